@@ -1,0 +1,113 @@
+cmake_minimum_required(VERSION 3.22)
+project(skein VERSION 0.1 LANGUAGES C CXX)
+
+# ---- build options ---------------------------------------------------------
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo)
+endif()
+option(SKEIN_WERROR "Treat warnings as errors (CI)" OFF)
+set(SKEIN_SANITIZE "" CACHE STRING "Sanitizer build: '', 'address' (ASan+UBSan) or 'thread' (TSan)")
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+add_compile_options(-Wall -Wextra)
+if(SKEIN_WERROR)
+  add_compile_options(-Werror)
+endif()
+if(SKEIN_SANITIZE STREQUAL "address")
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+elseif(SKEIN_SANITIZE STREQUAL "thread")
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=thread)
+elseif(NOT SKEIN_SANITIZE STREQUAL "")
+  message(FATAL_ERROR "SKEIN_SANITIZE must be '', 'address' or 'thread'")
+endif()
+
+# ---- dependencies: Debian 12 packages only, nothing vendored ----------------
+find_package(Threads REQUIRED)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(Boost 1.74 REQUIRED)            # header-only Asio
+find_package(fmt REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(Catch2 2 REQUIRED)
+include(Catch)
+
+# ---- libraries: one per part, sources globbed from src/<part>/ ---------------
+# skein_library(<part> DEPS ...): builds src/<part>/*.cpp into skein_<part>.
+function(skein_library part)
+  cmake_parse_arguments(ARG "" "" "DEPS" ${ARGN})
+  file(GLOB srcs CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/${part}/*.cpp)
+  if(srcs)
+    add_library(skein_${part} STATIC ${srcs})
+    target_include_directories(skein_${part} PUBLIC ${CMAKE_SOURCE_DIR}/include)
+    target_link_libraries(skein_${part} PUBLIC ${ARG_DEPS})
+  else()
+    add_library(skein_${part} INTERFACE)
+    target_include_directories(skein_${part} INTERFACE ${CMAKE_SOURCE_DIR}/include)
+    target_link_libraries(skein_${part} INTERFACE ${ARG_DEPS})
+  endif()
+endfunction()
+
+# Dependency order is the architecture: core is pure; I/O shells sit on top.
+skein_library(core   DEPS Eigen3::Eigen)
+skein_library(rt     DEPS Threads::Threads)
+skein_library(mocap  DEPS skein_core skein_rt Boost::boost)
+skein_library(tello  DEPS skein_core skein_rt Boost::boost)
+skein_library(config DEPS skein_core yaml-cpp)
+skein_library(sim    DEPS skein_core skein_config skein_mocap skein_tello Boost::boost yaml-cpp)
+skein_library(daemon DEPS skein_core skein_rt skein_config skein_mocap skein_tello
+                          spdlog::spdlog fmt::fmt nlohmann_json::nlohmann_json Boost::boost)
+
+# ---- executables: src/bin/<name>.cpp, thin mains over the parts --------------
+function(skein_executable name)
+  if(EXISTS ${CMAKE_SOURCE_DIR}/src/bin/${name}.cpp)
+    add_executable(${name} ${CMAKE_SOURCE_DIR}/src/bin/${name}.cpp)
+    target_link_libraries(${name} PRIVATE ${ARGN})
+  endif()
+endfunction()
+skein_executable(skein-pidlab skein_core CLI11::CLI11 nlohmann_json::nlohmann_json)
+skein_executable(skein-sim    skein_sim CLI11::CLI11 spdlog::spdlog fmt::fmt)
+skein_executable(skeind       skein_daemon CLI11::CLI11)
+skein_executable(skeinctl     skein_daemon CLI11::CLI11)
+skein_executable(skein-bench  skein_daemon skein_sim CLI11::CLI11)
+
+# ---- tests -----------------------------------------------------------------
+enable_testing()
+set(SKEIN_SHARED_DIR ${CMAKE_SOURCE_DIR}/../shared CACHE PATH "The shared/ folder (captures)")
+add_library(skein_catch_main STATIC ${CMAKE_SOURCE_DIR}/tests/catch_main.cpp)
+target_link_libraries(skein_catch_main PUBLIC Catch2::Catch2)
+target_compile_definitions(skein_catch_main PUBLIC
+  SKEIN_SOURCE_DIR="${CMAKE_SOURCE_DIR}" SKEIN_SHARED_DIR="${SKEIN_SHARED_DIR}"
+  SKEIN_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
+
+# Unit tests: tests/<part>/*.cpp -> one Catch2 binary per part, each TEST_CASE a ctest.
+function(skein_unit_tests part)
+  file(GLOB srcs CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/${part}/*.cpp)
+  if(srcs)
+    add_executable(test_${part} ${srcs})
+    target_link_libraries(test_${part} PRIVATE skein_catch_main ${ARGN})
+    catch_discover_tests(test_${part} TEST_PREFIX "${part}: " PROPERTIES LABELS "unit;${part}")
+  endif()
+endfunction()
+skein_unit_tests(core   skein_core)
+skein_unit_tests(rt     skein_rt skein_mocap)
+skein_unit_tests(mocap  skein_mocap skein_sim)
+skein_unit_tests(tello  skein_tello)
+skein_unit_tests(config skein_config)
+skein_unit_tests(sim    skein_sim)
+skein_unit_tests(daemon skein_daemon skein_sim)
+
+# Integration tests: real processes on loopback; fixed ports, so never in parallel.
+if(EXISTS ${CMAKE_SOURCE_DIR}/tests/integration/CMakeLists.txt)
+  add_subdirectory(tests/integration)
+endif()
+if(EXISTS ${CMAKE_SOURCE_DIR}/tests/fuzz/CMakeLists.txt)
+  add_subdirectory(tests/fuzz)
+endif()

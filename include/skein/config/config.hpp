@@ -1,0 +1,133 @@
+// The configuration of a Skein lab, read from YAML (config/skein.yaml, config/sim.yaml).
+// Both skeind and skein-sim read the same file: the lab (drones, mocap) is shared; the `sim:`
+// section is only read by skein-sim (kept here as a raw node, parsed by the sim).
+// Value types only; loading and validation live in loader.hpp. Never used from the loop except
+// as plain values copied in before the loop starts (or swapped in at a reload).
+#pragma once
+
+#include <yaml-cpp/yaml.h>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "skein/core/formation.hpp"
+#include "skein/core/geometry.hpp"
+#include "skein/core/pid.hpp"
+#include "skein/core/trajectory.hpp"
+
+namespace skein::config {
+
+struct DroneConfig {
+  std::string name;        // "uav1"
+  std::string ip;          // the drone's IPv4 address (station mode); it listens on UDP 8889
+  int body_id = 0;         // mocap rigid-body id (NatNet streaming id)
+  std::string body_name;   // mocap rigid-body name (NatNet model name, VRPN tracker name)
+};
+
+enum class MocapProtocol { natnet, vrpn };
+
+struct MocapConfig {
+  MocapProtocol protocol = MocapProtocol::natnet;
+  std::string server_ip = "127.0.0.2";
+  std::string local_ip = "0.0.0.0";       // local address the client binds
+  int command_port = 1510;                // NatNet command port on the server
+  int data_port = 1511;                   // NatNet data port
+  int vrpn_port = 3883;                   // VRPN TCP port
+  bool multicast = false;                 // NatNet multicast (else unicast)
+  std::string multicast_group = "239.255.42.99";
+  std::string multicast_interface;        // local interface address for the group join
+  double rate_hz = 120.0;                 // expected stream rate (server rate in the sim)
+  core::UpAxis up_axis = core::UpAxis::Z; // world convention of the mocap system
+};
+
+struct TelloConfig {
+  std::string local_ip = "0.0.0.0";  // local address for the command and state sockets
+  int command_local_port = 8889;     // ONE fixed local port for all drones' commands
+  int state_port = 8890;             // where drones send state (fixed by the firmware)
+  int drone_port = 8889;             // the drones' command port
+  double command_timeout_s = 1.0;    // reply timeout for ordinary commands
+  double takeoff_timeout_s = 20.0;   // takeoff/land may take several seconds before "ok"
+  int retries = 3;                   // retries of commands whose repetition is harmless
+  double keepalive_s = 5.0;          // max silence before a keepalive (auto-land is at 15 s)
+};
+
+struct LoopConfig {
+  double rate_hz = 50.0;
+  bool align_to_mocap = false;  // start each tick right after a mocap frame arrives
+  bool sched_fifo = false;      // SCHED_FIFO (needs CAP_SYS_NICE / LimitRTPRIO)
+  int priority = 50;
+};
+
+/// Gains per axis. x/y act in the follower's body frame (eq. 7-9), z on altitude, yaw on the
+/// yaw error to the leader's yaw plus the slot offset. Outputs are Tello rc units (-100..100).
+struct ControlConfig {
+  core::PidGains xy;
+  core::PidGains z;
+  core::PidGains yaw;
+  bool leader_feedforward = false;  // add the leader's velocity (off: the paper's law as written)
+  double feedforward_gain = 1.0;    // rc units per (m/s) when feed-forward is on... see formation_law
+  double takeoff_altitude_m = 1.0;  // formation altitude after takeoff
+  double transition_s = 3.0;        // formation-switch transition time
+  double form_up_s = 4.0;           // time allowed to form up before the leader starts moving
+};
+
+/// A formation as the config names it. `drones[i]` takes `slots[i]` initially; the list may be
+/// empty for a generated formation (`generate:`), in which case followers take slots in order.
+struct FormationSpec {
+  std::string name;
+  std::vector<std::string> drones;
+  std::vector<core::Slot> slots;
+};
+
+struct SafetyConfig {
+  double mocap_hover_timeout_s = 0.3;  // follower mocap lost beyond this -> hover (rc 0 0 0 0)
+  double mocap_land_timeout_s = 1.5;   // ... beyond this -> land
+  double leader_hold_timeout_s = 0.3;  // leader lost beyond this -> every drone holds
+  double leader_land_timeout_s = 2.0;  // ... beyond this -> every drone lands
+  core::Vec3 geofence_min = core::Vec3(-3, -3, 0);
+  core::Vec3 geofence_max = core::Vec3(3, 3, 2.5);
+  double geofence_lookahead_s = 0.5;   // "about to leave": position + velocity * lookahead
+  double min_separation_m = 0.5;       // centre to centre
+  double battery_floor_pct = 15.0;
+  double max_speed_mps = 3.0;          // plausibility: faster pose jumps are rejected
+  double max_tilt_rad = 1.4;           // plausibility: a tilt no Tello can fly
+  double link_timeout_s = 3.0;         // no state/reply for this long -> link lost
+};
+
+struct ControlSocketConfig {
+  std::string path = "/run/skein/skeind.sock";
+  std::string group;  // group allowed besides root; empty: root and the daemon's own user
+};
+
+struct FlightLogConfig {
+  bool enabled = true;
+  std::string directory = "/var/lib/skein/flights";
+};
+
+struct Config {
+  std::string source_file;
+  std::vector<DroneConfig> drones;
+  std::string leader;  // name of the leader drone
+  MocapConfig mocap;
+  TelloConfig tello;
+  LoopConfig loop;
+  ControlConfig control;
+  std::vector<FormationSpec> formations;
+  std::vector<core::TrajectorySpec> trajectories;
+  std::string default_formation;
+  std::string default_trajectory;
+  SafetyConfig safety;
+  ControlSocketConfig control_socket;
+  FlightLogConfig flight_log;
+  YAML::Node sim;  // the raw `sim:` section (skein-sim only); null when absent
+
+  /// Index of the named drone, or -1. Cheap (linear over a handful of drones).
+  int drone_index(const std::string& name) const noexcept {
+    for (std::size_t i = 0; i < drones.size(); ++i)
+      if (drones[i].name == name) return static_cast<int>(i);
+    return -1;
+  }
+};
+
+}  // namespace skein::config

@@ -1,0 +1,54 @@
+// The lock-free pose buffer between the mocap receiver thread (the one writer) and the control
+// loop (and any other reader): one seqlock slot per rigid body, latest value, fixed capacity set
+// at construction, no allocation afterwards.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+
+#include "skein/rt/seqlock.hpp"
+
+namespace skein::mocap {
+
+/// One rigid body's latest sample, already converted to Skein's Z-up world (metres).
+/// Trivially copyable: it travels through a seqlock.
+struct BodySample {
+  double x = 0, y = 0, z = 0;              // position, m
+  double qx = 0, qy = 0, qz = 0, qw = 1;   // orientation
+  std::int64_t capture_ns = 0;   // mocap capture time on CLOCK_MONOTONIC (estimated), ns
+  std::int64_t receive_ns = 0;   // datagram arrival on CLOCK_MONOTONIC, ns
+  std::uint32_t frame = 0;       // mocap frame number
+  bool valid = false;            // tracking valid (false: occluded/lost, pose not usable)
+};
+
+class PoseBuffer {
+ public:
+  /// Allocates `capacity` slots. Not control-loop safe (allocates).
+  explicit PoseBuffer(std::size_t capacity)
+      : slots_(std::make_unique<rt::Seqlock<BodySample>[]>(capacity)), capacity_(capacity) {}
+
+  std::size_t capacity() const noexcept { return capacity_; }
+
+  /// Writer (mocap thread) only. Out-of-range slots are ignored. Wait-free.
+  void write(std::size_t slot, const BodySample& s) noexcept {
+    if (slot < capacity_) slots_[slot].store(s);
+  }
+
+  /// Any thread. Returns the latest sample of `slot` (a default, invalid sample if never
+  /// written or out of range). Lock-free; control-loop safe.
+  BodySample read(std::size_t slot) const noexcept {
+    if (slot >= capacity_) return {};
+    return slots_[slot].load();
+  }
+
+  /// Number of writes to `slot` so far (cheap).
+  std::uint64_t version(std::size_t slot) const noexcept {
+    return slot < capacity_ ? slots_[slot].version() : 0;
+  }
+
+ private:
+  std::unique_ptr<rt::Seqlock<BodySample>[]> slots_;
+  std::size_t capacity_;
+};
+
+}  // namespace skein::mocap
