@@ -1,0 +1,77 @@
+// Plain records that cross thread boundaries inside skeind: operator requests into the control
+// loop, its replies, and flight-log records out of it. All trivially copyable, fixed size, so
+// they travel through rt::SpscRing without allocating.
+#pragma once
+
+#include <cstdint>
+#include <cstring>
+#include <string_view>
+
+namespace skein::config {
+struct Config;
+}
+
+namespace skein::daemon {
+
+enum class OpKind : std::uint8_t {
+  start,       // arg: formation ("" = default), arg2: trajectory ("" = default)
+  stop,        // end the mission, land all, idle
+  formation,   // arg: formation name; switch with slot assignment while flying
+  trajectory,  // arg: trajectory name
+  hold,        // every drone holds its position
+  land,        // arg: drone name, "" = all
+  emergency,   // motors off, all drones
+  reload,      // new_config: a validated config built outside the loop
+};
+
+/// Copies a string into a fixed char field, truncating and NUL-terminating.
+template <std::size_t N>
+inline void set_field(char (&dst)[N], std::string_view s) noexcept {
+  const std::size_t n = s.size() < N - 1 ? s.size() : N - 1;
+  std::memcpy(dst, s.data(), n);
+  dst[n] = '\0';
+}
+
+struct OpRequest {
+  std::uint64_t id = 0;  // chosen by the control socket; echoed in the reply
+  OpKind kind = OpKind::stop;
+  char arg[48] = {};
+  char arg2[48] = {};
+  // reload only: ownership passes to the loop; the loop hands the config it replaces (or this
+  // one, if refused) back in OpReply::release so that the socket thread frees it.
+  const config::Config* new_config = nullptr;
+};
+
+struct OpReply {
+  std::uint64_t id = 0;
+  bool accepted = false;
+  char reason[160] = {};                       // why refused, or a short note when accepted
+  const config::Config* release = nullptr;     // a config for the receiver to delete
+};
+
+/// One flight-log record. `type` says which fields are meaningful.
+struct LogRecord {
+  enum class Type : std::uint8_t { tick, event, timing } type = Type::tick;
+  std::int64_t t_ns = 0;       // CLOCK_MONOTONIC
+  std::uint32_t tick = 0;
+  // tick: one drone's state this tick
+  std::uint16_t drone = 0;
+  std::uint8_t fleet_state = 0;   // supervisor fleet state (enum value)
+  std::uint8_t drone_mode = 0;    // supervisor per-drone mode (enum value)
+  bool mocap_valid = false;
+  double pos[3] = {0, 0, 0};
+  double yaw = 0;
+  double setpoint[3] = {0, 0, 0};
+  double setpoint_yaw = 0;
+  double formation_error = 0;  // |e| in the leader frame (eq. 5), m; 0 for the leader
+  std::int8_t rc[4] = {0, 0, 0, 0};
+  // event: a state change, fault or operator command
+  char kind[24] = {};
+  char text[104] = {};
+  // timing: the loop's own figures for this tick
+  std::int32_t lateness_ns = 0;
+  std::int32_t compute_ns = 0;
+  bool overrun = false;
+};
+
+}  // namespace skein::daemon
