@@ -1,0 +1,16 @@
+# Integration tests: real skein-sim / skeind / skeinctl processes on loopback. They bind fixed
+# ports (8890, 1510, 3883, 127.0.0.N:8889), so they share one RESOURCE_LOCK and never run at
+# the same time under ctest -j. Each TEST_CASE is its own ctest entry.
+file(GLOB srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+if(srcs)
+  add_executable(test_integration ${srcs})
+  target_link_libraries(test_integration PRIVATE skein_catch_main skein_config skein_tello
+                        skein_mocap nlohmann_json::nlohmann_json Threads::Threads)
+  foreach(t skeind skeinctl skein-sim)
+    if(TARGET ${t})
+      add_dependencies(test_integration ${t})
+    endif()
+  endforeach()
+  catch_discover_tests(test_integration TEST_PREFIX "integration: "
+    PROPERTIES LABELS "integration;threaded" RESOURCE_LOCK skein_lab TIMEOUT 300)
+endif()
