@@ -1,0 +1,66 @@
+// The one small interface every mocap backend (NatNet, VRPN) sits behind. A Source owns its
+// receiver thread; it writes each bound body's latest pose into the PoseBuffer and keeps
+// per-body rate and latency figures (latency is data, not a log line).
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "skein/config/config.hpp"
+#include "skein/mocap/pose_buffer.hpp"
+
+namespace skein::mocap {
+
+/// Which rigid body feeds which pose-buffer slot. NatNet matches by `id` (or by `name` through
+/// the model definitions when the id is unknown, i.e. < 0); VRPN matches by `name`.
+struct BodyBinding {
+  std::string name;
+  int id = -1;
+  std::size_t slot = 0;
+};
+
+struct BodyStats {
+  std::string name;
+  std::uint64_t samples = 0;        // valid poses written
+  std::uint64_t invalid = 0;        // frames where the body was not tracking-valid
+  double rate_hz = 0.0;             // recent valid-sample rate
+  double latency_ms = 0.0;          // recent mean (receive - capture) per body
+  double max_latency_ms = 0.0;
+};
+
+struct SourceStats {
+  std::string protocol;             // "natnet 3.0", "vrpn 07.35", ...
+  bool connected = false;
+  std::uint64_t frames = 0;         // frames/messages decoded
+  std::uint64_t malformed = 0;      // packets rejected by the decoder
+  std::uint64_t unknown_body = 0;   // bodies in the stream with no binding
+  std::uint64_t reconnects = 0;
+  std::vector<BodyStats> bodies;    // in binding order
+};
+
+class Source {
+ public:
+  virtual ~Source() = default;
+  /// Starts the receiver thread (binds sockets, handshakes, reconnects by itself).
+  /// Never call from the control loop. Throws std::runtime_error if a socket cannot be bound.
+  virtual void start() = 0;
+  /// Stops and joins the receiver thread. Idempotent. Never call from the control loop.
+  virtual void stop() = 0;
+  /// A snapshot of the figures; thread-safe; allocates (not control-loop safe).
+  virtual SourceStats stats() const = 0;
+  /// Called on the receiver thread after all bound bodies of one frame were written, with the
+  /// frame's receive time (CLOCK_MONOTONIC ns). Set before start(). Must be cheap and non-blocking.
+  void set_on_frame(std::function<void(std::int64_t)> cb) { on_frame_ = std::move(cb); }
+
+ protected:
+  std::function<void(std::int64_t)> on_frame_;
+};
+
+/// The backend named by `cfg.protocol`. Not control-loop safe.
+std::unique_ptr<Source> make_source(const config::MocapConfig& cfg,
+                                    std::vector<BodyBinding> bindings, PoseBuffer& buffer);
+
+}  // namespace skein::mocap
