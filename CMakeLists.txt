@@ -14,6 +14,11 @@ set(SKEIN_SANITIZE "" CACHE STRING "Sanitizer build: '', 'address' (ASan+UBSan) 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
 add_compile_options(-Wall -Wextra)
+# g++ 12 reports -Wdangling-pointer inside yaml-cpp 0.7's own headers (node/impl.h) after
+# inlining, where system-header suppression does not reach. Not our code; off for GCC only.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  add_compile_options(-Wno-dangling-pointer)
+endif()
 if(SKEIN_WERROR)
   add_compile_options(-Werror)
 endif()
