@@ -1,0 +1,114 @@
+// The fleet's Tello I/O: ONE UDP command socket (tello.local_ip:command_local_port) and ONE state
+// socket (tello.local_ip:state_port) for all drones, every datagram dispatched by SOURCE IP to
+// that drone's Link; unknown sources dropped and counted. A boost::asio io_context runs on its own
+// thread; a ~20 ms timer drives each Link's tick (timeouts, keepalive, handshake), and an eventfd
+// lets the control loop wake it right after publishing rc (one rc per drone whose mailbox changed).
+//
+// Thread crossings (latest-value or bounded, never a lock):
+//   loop -> I/O : rc mailbox (rt::Seqlock per drone), action requests (rt::SpscRing), eventfd
+//   I/O -> loop : Telemetry (rt::Seqlock per drone), Counters (rt::Seqlock)
+// Exactly ONE thread (the control loop) may call set_rc/request/notify; any thread may read.
+#pragma once
+
+#include <atomic>
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <thread>
+#include <vector>
+
+#include "skein/config/config.hpp"
+#include "skein/rt/seqlock.hpp"
+#include "skein/rt/spsc_ring.hpp"
+#include "skein/tello/link.hpp"
+
+namespace skein::tello {
+
+/// One rc stick command; stream=false sends nothing (e.g. while landed).
+struct RcCommand {
+  std::int8_t a = 0, b = 0, c = 0, d = 0;  // right+, forward+, up+, clockwise+ (-100..100)
+  bool stream = false;
+};
+
+/// What the loop sees of one drone. Times are CLOCK_MONOTONIC ns (0: never).
+struct Telemetry {
+  LinkState link = LinkState::connecting;
+  FlightStatus flight = FlightStatus::landed;
+  bool sdk_mode = false;
+  bool found_flying = false;  // seen airborne while believed landed
+  bool has_state = false;     // at least one state datagram parsed
+  int battery = -1;           // percent, -1 unknown
+  int h_cm = 0, tof_cm = 0;
+  int pitch_deg = 0, roll_deg = 0, yaw_deg = 0;
+  int templ_c = 0, temph_c = 0;
+  std::int64_t last_state_ns = 0, last_reply_ns = 0;
+  ActionStatus action;  // the last requested action: seq, what, result, error text
+};
+
+struct Counters {
+  std::uint64_t dropped_unknown_source = 0;  // datagrams from addresses that are no drone
+  std::uint64_t garbage = 0;                 // garbage replies + unparseable state datagrams
+  std::uint64_t stale_replies = 0;
+  std::uint64_t timeouts = 0;
+  std::uint64_t tx = 0;
+  std::uint64_t rx = 0;
+  std::uint64_t dropped_requests = 0;  // request() refused: ring full or bad drone index
+  std::uint64_t send_errors = 0;
+};
+
+class FleetIo {
+ public:
+  /// `drones[i].ip` must be an IPv4 address (throws std::invalid_argument naming the drone
+  /// otherwise, or for a duplicate address). link_timeout_s: config::SafetyConfig::link_timeout_s.
+  /// Allocates; not control-loop code.
+  FleetIo(const std::vector<config::DroneConfig>& drones, const config::TelloConfig& tello,
+          double link_timeout_s = 3.0);
+  ~FleetIo();
+  FleetIo(const FleetIo&) = delete;
+  FleetIo& operator=(const FleetIo&) = delete;
+
+  /// Binds both sockets (throws std::runtime_error naming the address on failure) and starts the
+  /// I/O thread. Never call from the control loop.
+  void start();
+  /// Stops and joins the I/O thread; idempotent. Never call from the control loop.
+  void stop();
+
+  std::size_t size() const noexcept { return drones_.size(); }
+
+  /// Latest-value rc mailbox. Control-loop safe. Out-of-range drone: ignored.
+  void set_rc(std::size_t drone, const RcCommand& rc) noexcept;
+  /// Queues an action for the I/O thread. Control-loop safe. False if the ring is full, the drone
+  /// index is out of range or the action is none (counted in dropped_requests).
+  bool request(std::size_t drone, Action action, std::uint32_t seq) noexcept;
+  /// Latest telemetry of one drone (default-constructed for a bad index). Control-loop safe.
+  Telemetry telemetry(std::size_t drone) const noexcept;
+  /// Wakes the I/O thread (eventfd write, non-blocking) so rc goes out now. Control-loop safe.
+  void notify() noexcept;
+  /// Control-loop safe (published by the I/O thread every tick, ~20 ms).
+  Counters counters() const noexcept;
+
+ private:
+  struct Impl;
+  struct Request {
+    std::uint32_t drone = 0;
+    Action action = Action::none;
+    std::uint32_t seq = 0;
+  };
+  struct Slot {  // per drone, the thread-crossing cells
+    rt::Seqlock<RcCommand> rc;
+    rt::Seqlock<Telemetry> telemetry;
+  };
+
+  std::vector<config::DroneConfig> drones_;
+  config::TelloConfig cfg_;
+  double link_timeout_s_;
+  std::unique_ptr<Slot[]> slots_;
+  rt::SpscRing<Request> requests_;
+  rt::Seqlock<Counters> counters_;
+  std::atomic<std::uint64_t> dropped_requests_{0};
+  int event_fd_ = -1;
+  std::unique_ptr<Impl> impl_;
+  std::thread thread_;
+};
+
+}  // namespace skein::tello

@@ -1,0 +1,184 @@
+// One drone's SDK link as a pure state machine: handshake, one outstanding command with a
+// timeout, stale-reply rejection, harmless-only retries, preempting land/emergency, rc streaming,
+// keepalive, liveness and flight-status inference. Driven by injected time (CLOCK_MONOTONIC ns)
+// and a Transport; no sockets, threads or clocks of its own, so tests run it on a fake clock.
+// A Link is used by ONE thread (FleetIo's I/O thread). None of its methods allocate, lock, log or
+// block (they are safe on a real-time thread), but the control loop never calls them directly:
+// it goes through FleetIo's mailboxes.
+//
+// Decisions (facts: ../shared/reference/tello-sdk.md):
+// - Keepalive: after keepalive_s without any datagram sent, `battery?` (every firmware answers it,
+//   it refreshes the battery figure and its reply proves the link); while a long command
+//   (takeoff/land) is outstanding, `rc 0 0 0 0` instead (no reply, so no confusion with the
+//   outstanding reply). rc streaming counts as traffic. (`keepalive` itself is SDK 3.0 only.)
+// - Stale replies: UDP replies carry no id. A reply must FIT the outstanding command (ok/error for
+//   control commands, a value for queries). After a timeout no new command is sent for a guard
+//   interval (command_timeout_s), so a late reply finds nothing outstanding and is discarded; a
+//   command displaced by a preempting land/emergency is remembered for the same interval and the
+//   first fitting reply inside it is discarded as its late reply. Land completion is confirmed by
+//   telemetry (on the ground) when state is flowing, so a mistaken "ok" cannot end a landing early.
+// - Retries (after the guard): `command` (fast `retries` times, then every slow_retry), `land`,
+//   `emergency`, `stop` and `battery?` up to `retries`; `takeoff` only while telemetry still shows
+//   the drone on the ground (if it is airborne the takeoff is taken as done). Never a relative
+//   move.
+// - rc is not sent before SDK mode, nor while a land/emergency is outstanding or landing.
+// - Link lost (no reply or state for link_timeout_s): SDK mode is assumed gone and the handshake
+//   restarts (a rebooted drone needs `command` again; sending it to a live drone is harmless).
+#pragma once
+
+#include <cstdint>
+#include <string_view>
+
+#include "skein/config/config.hpp"
+#include "skein/tello/sdk.hpp"
+
+namespace skein::tello {
+
+enum class LinkState : std::uint8_t { connecting, ok, lost };
+enum class FlightStatus : std::uint8_t { landed, taking_off, flying, landing };
+enum class Action : std::uint8_t { none, takeoff, land, emergency, stop };
+enum class ActionResult : std::uint8_t { none, pending, ok, error, timeout };
+
+std::string_view link_state_name(LinkState s) noexcept;
+std::string_view flight_status_name(FlightStatus s) noexcept;
+std::string_view action_name(Action a) noexcept;
+std::string_view action_result_name(ActionResult r) noexcept;
+
+/// The last requested action and its outcome (error text truncated, NUL-terminated).
+struct ActionStatus {
+  std::uint32_t seq = 0;
+  Action action = Action::none;
+  ActionResult result = ActionResult::none;
+  char error[40] = {};
+};
+
+/// Where a Link's datagrams go (the UDP socket in FleetIo, a recorder in tests).
+class Transport {
+ public:
+  virtual ~Transport() = default;
+  virtual void send(std::string_view datagram) = 0;
+};
+
+struct LinkParams {
+  std::int64_t command_timeout_ns = 1'000'000'000;
+  std::int64_t takeoff_timeout_ns = 20'000'000'000;  // takeoff and land
+  int retries = 3;
+  std::int64_t slow_retry_ns = 5'000'000'000;  // handshake pace after `retries` failures
+  std::int64_t keepalive_ns = 5'000'000'000;
+  std::int64_t link_timeout_ns = 3'000'000'000;
+  std::int64_t min_command_gap_ns = 100'000'000;  // drones drop commands closer than ~0.1 s
+  int airborne_tof_cm = 30;                       // tof above this (or h > 0): airborne
+  int grounded_samples = 5;                       // on-ground state samples before "landed"
+  int airborne_samples = 2;                       // airborne samples before "found flying"
+
+  /// From the config (link_timeout_s lives in config::SafetyConfig). Not control-loop code.
+  static LinkParams from(const config::TelloConfig& t, double link_timeout_s);
+};
+
+struct LinkCounters {
+  std::uint64_t tx = 0, rx = 0, garbage = 0, stale_replies = 0, timeouts = 0, bad_state = 0;
+  std::uint64_t rc_sent = 0, handshakes = 0;
+};
+
+class Link {
+ public:
+  Link(Transport& transport, const LinkParams& params) noexcept;
+
+  /// Drives timeouts, retries, handshake, the next queued command, a pending rc, keepalive.
+  void tick(std::int64_t now_ns) noexcept;
+  /// Latest-value rc; sent by the next tick() (no reply expected, never waits).
+  void set_rc(int a, int b, int c, int d) noexcept;
+  /// Drops a pending, unsent rc (stream off).
+  void clear_rc() noexcept { rc_pending_ = false; }
+  /// Requests an action; land and emergency are sent at once (preempting what is outstanding),
+  /// others queue behind the outstanding command (a newer request replaces a queued one). The
+  /// result is readable through action_status(). False (and nothing changes) for Action::none.
+  bool request(Action a, std::uint32_t seq, std::int64_t now_ns) noexcept;
+  /// A datagram from the drone to our command port.
+  void on_reply(std::string_view bytes, std::int64_t now_ns) noexcept;
+  /// A datagram from the drone to our state port.
+  void on_state(std::string_view bytes, std::int64_t now_ns) noexcept;
+
+  LinkState link_state() const noexcept { return link_; }
+  FlightStatus flight() const noexcept { return flight_; }
+  bool sdk_mode() const noexcept { return sdk_mode_; }
+  /// The drone was seen airborne while we believed it landed (e.g. at daemon start).
+  bool found_flying() const noexcept { return found_flying_; }
+  bool has_state() const noexcept { return has_state_; }
+  const StateSample& last_state() const noexcept { return state_; }
+  int battery() const noexcept { return battery_; }  // -1 until known
+  std::int64_t last_state_ns() const noexcept { return last_state_ns_; }
+  std::int64_t last_reply_ns() const noexcept { return last_reply_ns_; }
+  const ActionStatus& action_status() const noexcept { return status_; }
+  const LinkCounters& counters() const noexcept { return counters_; }
+  /// True while a non-rc command awaits its reply.
+  bool busy() const noexcept { return out_.active; }
+
+ private:
+  struct Outstanding {
+    bool active = false;
+    Command cmd = Command::command;
+    Action action = Action::none;  // none: not an operator action (handshake, keepalive)
+    std::uint32_t seq = 0;
+    int attempt = 0;
+    std::int64_t deadline = 0;
+  };
+  struct Queued {
+    bool active = false;
+    Action action = Action::none;
+    std::uint32_t seq = 0;
+    int attempt = 0;
+  };
+  struct Recent {  // a command that ended without its reply (timed out or displaced)
+    bool active = false;
+    Command cmd = Command::command;
+    std::int64_t until = 0;
+  };
+
+  void send_command(Command c, Action a, std::uint32_t seq, int attempt, std::int64_t now) noexcept;
+  void send_raw(std::string_view d, std::int64_t now) noexcept;
+  void on_timeout(std::int64_t now) noexcept;
+  void complete(const Reply& r, std::int64_t now) noexcept;
+  void finish_action(std::uint32_t seq, Action a, ActionResult res,
+                     std::string_view error) noexcept;
+  void displace(std::int64_t now) noexcept;
+  void update_liveness(std::int64_t now) noexcept;
+  void update_flight_from_state(std::int64_t now) noexcept;
+  bool airborne() const noexcept;
+  bool state_fresh(std::int64_t now) const noexcept;
+  bool may_send_command(std::int64_t now) const noexcept;
+
+  Transport& tx_;
+  LinkParams p_;
+  LinkState link_ = LinkState::connecting;
+  FlightStatus flight_ = FlightStatus::landed;
+  bool sdk_mode_ = false;
+  bool found_flying_ = false;
+  bool ever_heard_ = false;
+  bool has_state_ = false;
+  bool land_acked_ = false;  // "ok" to land seen; waiting for telemetry to show the ground
+  StateSample state_;
+  int battery_ = -1;
+  int grounded_count_ = 0;
+  int airborne_count_ = 0;
+  int handshake_failures_ = 0;
+  std::int64_t next_handshake_ = 0;
+  std::int64_t last_tx_ = 0;
+  bool sent_anything_ = false;
+  std::int64_t last_cmd_tx_ = 0;
+  Command last_cmd_ = Command::command;
+  bool sent_command_ = false;
+  std::int64_t land_acked_ns_ = 0;
+  std::int64_t last_rx_ = 0;
+  std::int64_t last_state_ns_ = 0;
+  std::int64_t last_reply_ns_ = 0;
+  Outstanding out_;
+  Queued queued_;
+  Recent recent_;
+  bool rc_pending_ = false;
+  int rc_[4] = {0, 0, 0, 0};
+  ActionStatus status_;
+  LinkCounters counters_;
+};
+
+}  // namespace skein::tello

@@ -1,0 +1,462 @@
+// One drone's SDK link (see link.hpp for the decisions). No method allocates, locks, logs or
+// blocks; all run on FleetIo's I/O thread (or a test's fake clock).
+#include "skein/tello/link.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+namespace skein::tello {
+namespace {
+
+std::int64_t seconds_to_ns(double s, std::int64_t fallback) noexcept {
+  if (!std::isfinite(s) || s <= 0.0) return fallback;
+  return static_cast<std::int64_t>(std::llround(std::min(s, 1e6) * 1e9));
+}
+
+bool fits(Command c, const Reply& r) noexcept {
+  if (r.kind == ReplyKind::error || r.kind == ReplyKind::unknown_command) return true;
+  return is_query(c) ? r.kind == ReplyKind::value : r.kind == ReplyKind::ok;
+}
+
+Command command_of(Action a) noexcept {
+  switch (a) {
+    case Action::takeoff:
+      return Command::takeoff;
+    case Action::land:
+      return Command::land;
+    case Action::emergency:
+      return Command::emergency;
+    default:
+      return Command::stop;
+  }
+}
+
+}  // namespace
+
+std::string_view link_state_name(LinkState s) noexcept {
+  switch (s) {
+    case LinkState::connecting:
+      return "connecting";
+    case LinkState::ok:
+      return "ok";
+    case LinkState::lost:
+      return "lost";
+  }
+  return "?";
+}
+
+std::string_view flight_status_name(FlightStatus s) noexcept {
+  switch (s) {
+    case FlightStatus::landed:
+      return "landed";
+    case FlightStatus::taking_off:
+      return "taking_off";
+    case FlightStatus::flying:
+      return "flying";
+    case FlightStatus::landing:
+      return "landing";
+  }
+  return "?";
+}
+
+std::string_view action_name(Action a) noexcept {
+  switch (a) {
+    case Action::none:
+      return "none";
+    case Action::takeoff:
+      return "takeoff";
+    case Action::land:
+      return "land";
+    case Action::emergency:
+      return "emergency";
+    case Action::stop:
+      return "stop";
+  }
+  return "?";
+}
+
+std::string_view action_result_name(ActionResult r) noexcept {
+  switch (r) {
+    case ActionResult::none:
+      return "none";
+    case ActionResult::pending:
+      return "pending";
+    case ActionResult::ok:
+      return "ok";
+    case ActionResult::error:
+      return "error";
+    case ActionResult::timeout:
+      return "timeout";
+  }
+  return "?";
+}
+
+LinkParams LinkParams::from(const config::TelloConfig& t, double link_timeout_s) {
+  LinkParams p;
+  p.command_timeout_ns = seconds_to_ns(t.command_timeout_s, p.command_timeout_ns);
+  p.takeoff_timeout_ns = seconds_to_ns(t.takeoff_timeout_s, p.takeoff_timeout_ns);
+  p.retries = std::clamp(t.retries, 0, 100);
+  p.keepalive_ns = seconds_to_ns(t.keepalive_s, p.keepalive_ns);
+  p.link_timeout_ns = seconds_to_ns(link_timeout_s, p.link_timeout_ns);
+  p.slow_retry_ns = std::max(p.slow_retry_ns, p.command_timeout_ns);
+  return p;
+}
+
+Link::Link(Transport& transport, const LinkParams& params) noexcept : tx_(transport), p_(params) {}
+
+// ---- sending ----------------------------------------------------------------------------------
+
+void Link::send_raw(std::string_view d, std::int64_t now) noexcept {
+  tx_.send(d);
+  ++counters_.tx;
+  last_tx_ = now;
+  sent_anything_ = true;
+}
+
+void Link::send_command(Command c, Action a, std::uint32_t seq, int attempt,
+                        std::int64_t now) noexcept {
+  const bool long_cmd = c == Command::takeoff || c == Command::land;
+  out_ = Outstanding{
+      true, c, a, seq, attempt, now + (long_cmd ? p_.takeoff_timeout_ns : p_.command_timeout_ns)};
+  last_cmd_tx_ = now;
+  last_cmd_ = c;
+  sent_command_ = true;
+  if (c == Command::command) ++counters_.handshakes;
+  if (c == Command::takeoff) flight_ = FlightStatus::taking_off;
+  if (c == Command::land) {
+    flight_ = FlightStatus::landing;
+    land_acked_ = false;
+  }
+  send_raw(command_text(c), now);
+}
+
+bool Link::may_send_command(std::int64_t now) const noexcept {
+  if (recent_.active && now < recent_.until) return false;  // guard: let a late reply drain
+  return !sent_command_ || now - last_cmd_tx_ >= p_.min_command_gap_ns;
+}
+
+void Link::set_rc(int a, int b, int c, int d) noexcept {
+  rc_[0] = a;
+  rc_[1] = b;
+  rc_[2] = c;
+  rc_[3] = d;
+  rc_pending_ = true;
+}
+
+void Link::tick(std::int64_t now) noexcept {
+  update_liveness(now);
+  if (out_.active && now >= out_.deadline) on_timeout(now);
+  if (recent_.active && now >= recent_.until) recent_.active = false;
+
+  // A landing acknowledged by "ok" but not (yet) confirmed by telemetry.
+  if (flight_ == FlightStatus::landing && land_acked_ && !out_.active) {
+    if (!state_fresh(now)) {
+      flight_ = FlightStatus::landed;
+      land_acked_ = false;
+    } else if (now - land_acked_ns_ >= p_.takeoff_timeout_ns) {
+      flight_ = airborne() ? FlightStatus::flying : FlightStatus::landed;
+      land_acked_ = false;
+    }
+  }
+
+  if (!out_.active && may_send_command(now)) {
+    if (queued_.active) {
+      const Queued q = queued_;
+      queued_.active = false;
+      send_command(command_of(q.action), q.action, q.seq, q.attempt, now);
+    } else if (!sdk_mode_) {
+      if (now >= next_handshake_) send_command(Command::command, Action::none, 0, 0, now);
+    } else if (now - last_tx_ >= p_.keepalive_ns) {
+      send_command(Command::battery, Action::none, 0, 0, now);
+    }
+  }
+
+  if (rc_pending_) {
+    rc_pending_ = false;
+    const bool landing_now =
+        flight_ == FlightStatus::landing ||
+        (out_.active && (out_.cmd == Command::land || out_.cmd == Command::emergency));
+    if (sdk_mode_ && !landing_now) {
+      send_raw(encode_rc(rc_[0], rc_[1], rc_[2], rc_[3]).view(), now);
+      ++counters_.rc_sent;
+    }
+  }
+
+  // A long takeoff is outstanding: keep the 15 s auto-land at bay without a second command.
+  if (out_.active && out_.cmd == Command::takeoff && sdk_mode_ && now - last_tx_ >= p_.keepalive_ns)
+    send_raw(encode_rc(0, 0, 0, 0).view(), now);
+}
+
+// ---- actions ----------------------------------------------------------------------------------
+
+void Link::finish_action(std::uint32_t seq, Action a, ActionResult res,
+                         std::string_view error) noexcept {
+  if (status_.seq != seq || status_.action != a) return;  // a newer request owns the status
+  status_.result = res;
+  const std::size_t n = std::min(error.size(), sizeof(status_.error) - 1);
+  std::memcpy(status_.error, error.data(), n);
+  status_.error[n] = '\0';
+}
+
+void Link::displace(std::int64_t now) noexcept {
+  if (!out_.active) return;
+  // Keep an older control-command record over a query (a value reply never fits land anyway).
+  if (!recent_.active || !is_query(out_.cmd))
+    recent_ = Recent{true, out_.cmd, now + p_.command_timeout_ns};
+  out_.active = false;
+}
+
+bool Link::request(Action a, std::uint32_t seq, std::int64_t now) noexcept {
+  if (a == Action::none) return false;
+  status_ = ActionStatus{seq, a, ActionResult::pending, {}};
+  switch (a) {
+    case Action::takeoff:
+      if (flight_ == FlightStatus::flying || flight_ == FlightStatus::taking_off) {
+        finish_action(seq, a, ActionResult::error, "already flying");
+      } else if (flight_ == FlightStatus::landing) {
+        finish_action(seq, a, ActionResult::error, "landing in progress");
+      } else if (!sdk_mode_) {
+        finish_action(seq, a, ActionResult::error, "link not in SDK mode");
+      } else {
+        queued_ = Queued{true, a, seq, 0};
+      }
+      return true;
+    case Action::stop:
+      if (!sdk_mode_)
+        finish_action(seq, a, ActionResult::error, "link not in SDK mode");
+      else
+        queued_ = Queued{true, a, seq, 0};
+      return true;
+    case Action::land:
+      if (out_.active && out_.cmd == Command::land) {  // already landing: adopt the new seq
+        out_.seq = seq;
+        return true;
+      }
+      if (out_.active && out_.cmd == Command::emergency) {
+        finish_action(seq, a, ActionResult::error, "emergency in progress");
+        return true;
+      }
+      break;
+    case Action::emergency:
+      break;
+    case Action::none:
+      return false;
+  }
+  // land / emergency: preempt whatever is outstanding or queued; sent now, whatever the link
+  // state (a flying drone is never left without a path to land).
+  queued_.active = false;
+  displace(now);
+  send_command(command_of(a), a, seq, 0, now);
+  return true;
+}
+
+void Link::on_timeout(std::int64_t now) noexcept {
+  ++counters_.timeouts;
+  const Outstanding o = out_;
+  out_.active = false;
+  if (o.cmd == Command::command) {  // every "ok" to `command` means the same: no guard needed
+    ++handshake_failures_;
+    next_handshake_ = handshake_failures_ <= p_.retries ? now : now + p_.slow_retry_ns;
+    return;
+  }
+  recent_ = Recent{true, o.cmd, now + p_.command_timeout_ns};
+  if (o.action == Action::none) return;  // a keepalive probe: the next one comes anyway
+
+  const bool fresh = state_fresh(now);
+  const bool air = fresh && airborne();
+  switch (o.action) {
+    case Action::takeoff:
+      if (air) {  // the "ok" was lost; telemetry says it worked
+        flight_ = FlightStatus::flying;
+        finish_action(o.seq, o.action, ActionResult::ok, {});
+        return;
+      }
+      if (!fresh) {  // cannot tell whether it is up: never take off blindly again
+        flight_ = FlightStatus::landed;
+        finish_action(o.seq, o.action, ActionResult::timeout, "no reply, no telemetry");
+        return;
+      }
+      break;
+    case Action::land:
+    case Action::emergency:
+      if (fresh && !air) {
+        flight_ = FlightStatus::landed;
+        finish_action(o.seq, o.action, ActionResult::ok, {});
+        return;
+      }
+      break;
+    default:
+      break;
+  }
+  if (o.attempt < p_.retries) {
+    if (!queued_.active) queued_ = Queued{true, o.action, o.seq, o.attempt + 1};
+    return;
+  }
+  if (o.action == Action::takeoff) flight_ = FlightStatus::landed;
+  if (o.action == Action::land && air) flight_ = FlightStatus::flying;
+  finish_action(o.seq, o.action, ActionResult::timeout, "no reply");
+}
+
+void Link::complete(const Reply& r, std::int64_t now) noexcept {
+  const Outstanding o = out_;
+  out_.active = false;
+  const bool ok = r.kind == ReplyKind::ok;
+  const std::string_view err = r.kind == ReplyKind::unknown_command ? "unknown command" : r.text;
+  const bool fresh = state_fresh(now);
+  switch (o.cmd) {
+    case Command::command:
+      if (ok) {
+        if (handshake_failures_ > 0)  // an earlier `command` may still answer
+          recent_ = Recent{true, Command::command, now + p_.command_timeout_ns};
+        sdk_mode_ = true;
+        handshake_failures_ = 0;
+      } else {
+        next_handshake_ = now + p_.command_timeout_ns;
+      }
+      return;
+    case Command::takeoff:
+      flight_ = ok || (fresh && airborne()) ? FlightStatus::flying : FlightStatus::landed;
+      break;
+    case Command::land:
+      if (ok) {
+        if (fresh && airborne()) {  // wait for telemetry to show the ground
+          land_acked_ = true;
+          land_acked_ns_ = now;
+        } else {
+          flight_ = FlightStatus::landed;
+        }
+      } else {
+        flight_ = fresh && !airborne() ? FlightStatus::landed : FlightStatus::flying;
+      }
+      break;
+    case Command::emergency:
+      if (ok) flight_ = FlightStatus::landed;
+      break;
+    default:
+      if (is_query(o.cmd)) {
+        if (o.cmd == Command::battery && r.has_number && r.number >= 0 && r.number <= 100)
+          battery_ = static_cast<int>(std::lround(r.number));
+        return;
+      }
+      break;
+  }
+  if (o.action != Action::none)
+    finish_action(o.seq, o.action, ok ? ActionResult::ok : ActionResult::error, ok ? "" : err);
+  if (flight_ == FlightStatus::landed) found_flying_ = false;
+}
+
+// ---- receiving --------------------------------------------------------------------------------
+
+void Link::on_reply(std::string_view bytes, std::int64_t now) noexcept {
+  ++counters_.rx;
+  ever_heard_ = true;
+  last_rx_ = now;
+  last_reply_ns_ = now;
+  const Reply r = parse_reply(bytes);
+  if (r.kind == ReplyKind::garbage) {
+    ++counters_.garbage;
+  } else {
+    const bool fits_out = out_.active && fits(out_.cmd, r);
+    const bool fits_recent = recent_.active && now < recent_.until && fits(recent_.cmd, r);
+    if (fits_out && !fits_recent) {
+      complete(r, now);
+    } else {
+      ++counters_.stale_replies;
+      if (fits_recent) recent_.active = false;  // that was its late reply
+      // A late "ok" to `command` still proves SDK mode.
+      if (!fits_out && !sdk_mode_ && r.kind == ReplyKind::ok && last_cmd_ == Command::command &&
+          !out_.active) {
+        sdk_mode_ = true;
+        handshake_failures_ = 0;
+      }
+    }
+  }
+  update_liveness(now);
+}
+
+void Link::on_state(std::string_view bytes, std::int64_t now) noexcept {
+  ++counters_.rx;
+  ever_heard_ = true;
+  last_rx_ = now;
+  StateSample s;
+  if (!parse_state(bytes, s)) {
+    ++counters_.bad_state;
+    update_liveness(now);
+    return;
+  }
+  state_ = s;
+  has_state_ = true;
+  last_state_ns_ = now;
+  if (s.has(StateField::bat) && s.bat >= 0 && s.bat <= 100) battery_ = s.bat;
+  update_flight_from_state(now);
+  update_liveness(now);
+}
+
+bool Link::airborne() const noexcept {
+  return (state_.has(StateField::h) && state_.h > 0) ||
+         (state_.has(StateField::tof) && state_.tof > p_.airborne_tof_cm);
+}
+
+bool Link::state_fresh(std::int64_t now) const noexcept {
+  return has_state_ && now - last_state_ns_ < p_.link_timeout_ns;
+}
+
+void Link::update_flight_from_state(std::int64_t now) noexcept {
+  if (!state_.has(StateField::h) && !state_.has(StateField::tof)) return;
+  const bool air = airborne();
+  if (air) {
+    ++airborne_count_;
+    grounded_count_ = 0;
+  } else {
+    ++grounded_count_;
+    airborne_count_ = 0;
+  }
+  switch (flight_) {
+    case FlightStatus::landed:
+      if (air && airborne_count_ >= p_.airborne_samples) {
+        flight_ = FlightStatus::flying;  // found flying (daemon start, or a takeoff we missed)
+        found_flying_ = true;
+      }
+      break;
+    case FlightStatus::taking_off:
+      break;  // the reply (or its timeout) decides
+    case FlightStatus::flying:
+      if (!air && grounded_count_ >= p_.grounded_samples) {  // landed by itself (auto-land)
+        flight_ = FlightStatus::landed;
+        found_flying_ = false;
+      }
+      break;
+    case FlightStatus::landing:
+      if (!air && grounded_count_ >= 2) {
+        flight_ = FlightStatus::landed;
+        found_flying_ = false;
+        land_acked_ = false;
+        if (out_.active && (out_.cmd == Command::land || out_.cmd == Command::emergency)) {
+          const Outstanding o = out_;
+          displace(now);  // its "ok" may still come: discard it then
+          finish_action(o.seq, o.action, ActionResult::ok, {});
+        }
+      }
+      break;
+  }
+}
+
+void Link::update_liveness(std::int64_t now) noexcept {
+  if (!ever_heard_) {
+    link_ = LinkState::connecting;
+    return;
+  }
+  if (now - last_rx_ >= p_.link_timeout_ns) {
+    if (link_ != LinkState::lost) {  // silent: assume SDK mode gone (reboot) and re-handshake
+      link_ = LinkState::lost;
+      sdk_mode_ = false;
+      handshake_failures_ = 0;
+      next_handshake_ = now;
+    }
+    return;
+  }
+  link_ = sdk_mode_ ? LinkState::ok : LinkState::connecting;
+}
+
+}  // namespace skein::tello
