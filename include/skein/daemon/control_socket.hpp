@@ -1,0 +1,121 @@
+// The operator's door into skeind: a Unix stream socket speaking JSON lines (one request object
+// per line, one reply object per line). skeinctl is its client.
+//
+// Threading: ControlSocket runs its OWN thread (an asio io_context inside), so a slow client or
+// status provider never touches the Tello/mocap I/O or the loop. It is the only producer of the
+// request ring and the only consumer of the reply ring; the loop is the other end of both.
+//
+// Requests (extra or wrong-typed fields are refused, naming the field):
+//   {"cmd":"status"}                                        answered here from the provider
+//   {"cmd":"start","formation":"v","trajectory":"circle"}   both optional (default from config)
+//   {"cmd":"stop"}  {"cmd":"hold"}  {"cmd":"reload"}
+//   {"cmd":"formation","name":"line"}  {"cmd":"trajectory","name":"figure8"}
+//   {"cmd":"land"}  {"cmd":"land","drone":"uav2"}
+//   {"cmd":"emergency","confirm":true}
+// Replies: {"ok":true,"message":"..."} / {"ok":true,"status":{...}} (status.hpp) /
+//          {"ok":false,"error":"..."}.
+// Flight commands become OpRequests on `to_loop` (full -> "busy"); the reply is sent when the
+// OpReply with the same id comes back on `from_loop` (polled every poll_interval), or after
+// reply_timeout an error "control loop did not answer". `reload` first calls the reloader here
+// (outside the loop); errors are replied and the running config kept; a valid config travels
+// to the loop as OpRequest::new_config and every OpReply::release that comes back is deleted
+// here. One request per connection is in flight at a time (the next line is read after the
+// reply).
+//
+// Access: SO_PEERCRED; allowed are uid 0, the daemon's own uid, and members (primary or
+// supplementary group) of the configured group. Others get a "permission denied" reply and
+// the connection is closed.
+#pragma once
+
+#include <sys/types.h>
+
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <span>
+#include <string>
+#include <string_view>
+#include <variant>
+#include <vector>
+
+#include "skein/daemon/protocol.hpp"
+#include "skein/rt/spsc_ring.hpp"
+
+namespace skein::config {
+struct Config;
+}
+
+namespace skein::daemon {
+
+/// What the reloader hands back: a validated config, or the formatted errors (config kept).
+struct ReloadOutcome {
+  std::unique_ptr<config::Config> config;  // non-null on success
+  std::string errors;                      // non-empty on failure
+  ReloadOutcome();
+  ReloadOutcome(ReloadOutcome&&) noexcept;
+  ReloadOutcome& operator=(ReloadOutcome&&) noexcept;
+  ~ReloadOutcome();
+};
+
+struct ControlSocketOptions {
+  std::string path = "/run/skein/skeind.sock";
+  std::string group;  // "" = root and the daemon's user only
+  std::chrono::milliseconds reply_timeout{2000};
+  std::chrono::milliseconds poll_interval{5};
+  std::size_t max_line = 4096;   // longer request lines are refused and the connection closed
+  std::size_t max_clients = 16;  // more are refused and closed
+};
+
+using StatusProvider = std::function<nlohmann::json()>;
+using Reloader = std::function<ReloadOutcome()>;
+
+// ---- pure parts (tested without sockets) ------------------------------------------------
+
+/// A request line, checked. `status` and `reload` are handled by the socket side; the others
+/// carry the OpRequest for the loop (id not yet set).
+struct ParsedRequest {
+  enum class Kind { status, reload, op } kind = Kind::op;
+  OpRequest op;
+};
+/// Either the request or an error message naming what is wrong. Never throws.
+std::variant<ParsedRequest, std::string> parse_request(std::string_view line);
+
+/// The access rule above. `group` is the configured group's gid, if any.
+bool peer_allowed(uid_t uid, gid_t primary_gid, std::span<const gid_t> supplementary,
+                  uid_t daemon_uid, std::optional<gid_t> group) noexcept;
+
+/// The supplementary groups of `uid` (getgrouplist over its passwd name); empty when unknown.
+std::vector<gid_t> groups_of(uid_t uid, gid_t primary_gid);
+
+/// One reply line (no trailing newline), invalid UTF-8 replaced.
+std::string ok_reply(std::string_view message);
+std::string error_reply(std::string_view error);
+
+// ---- the socket -----------------------------------------------------------------------------
+
+class ControlSocket {
+ public:
+  /// Nothing is opened until start(). The rings must outlive the socket.
+  ControlSocket(ControlSocketOptions options, rt::SpscRing<OpRequest>& to_loop,
+                rt::SpscRing<OpReply>& from_loop, StatusProvider status, Reloader reloader);
+  ~ControlSocket();  // stop()
+  ControlSocket(const ControlSocket&) = delete;
+  ControlSocket& operator=(const ControlSocket&) = delete;
+
+  /// Creates the parent directory if missing, removes a stale socket file (refuses if another
+  /// process still listens there), binds, chmod 0660, chgrp to the group, starts the thread.
+  /// Throws std::runtime_error naming the path/group and the reason. Not control-loop safe.
+  void start();
+  /// Closes the listener and every connection, joins the thread, removes the socket file.
+  void stop();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace skein::daemon
