@@ -1,0 +1,249 @@
+// The flight supervisor: what every drone should be doing right now, and the safety rules.
+//
+// Pure and deterministic: the caller injects time `t` (seconds on one monotonic clock, the same
+// clock the pose sample times use) and every input; nothing here reads a clock, a socket or logs.
+// The constructor allocates (sized to the drone count); every other member is control-loop safe
+// (no allocation, no lock, no log, no block).
+//
+// Fleet states: idle -> (start) taking_off -> forming -> flying <-> switching
+//               any airborne state -> holding (operator or leader lost) -> back / landing
+//               landing -> landed -> idle;  any -> emergency (latched until stop).
+// Per drone a MODE is decided each tick from the fleet state and the per-drone rules, in this
+// order of precedence (first match wins):
+//   1. not airborne (telemetry says landed)          -> off (or takeoff while taking off)
+//   2. link lost                                     -> off: uncontrolled; retired; its last
+//                                                       position becomes an obstacle (rule 7)
+//   3. retired (battery, geofence, mocap land timeout, operator `land DRONE`, link came back)
+//                                                    -> land (the formation continues without it;
+//                                                       a retired LEADER lands the whole fleet)
+//   4. mocap lost > mocap_hover_timeout_s            -> hover (rc 0 0 0 0)
+//      (> mocap_land_timeout_s retires a follower; the leader's loss is rule 5)
+//   5. fleet holding (operator hold, or leader mocap lost > leader_hold_timeout_s; the leader
+//      lost > leader_land_timeout_s lands every drone) -> hold (its position when the hold began)
+//   6. a drone found airborne while the fleet is idle/landed (e.g. at daemon start)
+//                                                    -> hold for stray_hold_s, then land
+//   7. closer than min_separation_m to a higher-priority drone (the leader first, then lower
+//      index) or to an uncontrolled drone's last position -> keep_clear (rc 0 0 0 0)
+//   8. the fleet state's mode: takeoff / track (leader) / form (followers) / land / emergency.
+// Pose plausibility: a new sample that implies a speed above max_speed_mps from the last accepted
+// one, or a tilt above max_tilt_rad, or is not tracking-valid, is rejected (counted) and treated
+// as a dropout. After reseed_count consecutive rejected samples that agree with each other (each
+// plausible from the previous one), the track is re-seeded from them (a real relocation).
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "skein/core/geometry.hpp"
+
+namespace skein::core {
+
+enum class FleetState : std::uint8_t {
+  idle,
+  taking_off,
+  forming,
+  flying,
+  switching,
+  holding,
+  landing,
+  landed,
+  emergency
+};
+enum class LinkState : std::uint8_t { connecting, ok, lost };
+enum class FlightStatus : std::uint8_t { landed, taking_off, flying, landing };
+enum class DroneMode : std::uint8_t {
+  off,
+  takeoff,
+  track,
+  form,
+  hover,
+  hold,
+  keep_clear,
+  land,
+  emergency
+};
+/// Why a drone is in its mode (the rule that decided it).
+enum class Reason : std::uint8_t {
+  none,
+  fleet,          // the fleet state's mode (rule 8)
+  operator_land,  // `land DRONE`
+  battery,
+  geofence,
+  mocap_lost,
+  link_lost,
+  link_back,  // the link came back after a loss: land it
+  leader_lost,
+  separation,
+  stray,  // airborne while the fleet is idle (found flying at start)
+  takeoff_failed,
+};
+/// An action the supervisor wants sent to a drone (edge-triggered through DroneStatus::action_seq).
+enum class Action : std::uint8_t { none, takeoff, land, emergency };
+
+const char* to_string(FleetState s) noexcept;
+const char* to_string(LinkState s) noexcept;
+const char* to_string(FlightStatus s) noexcept;
+const char* to_string(DroneMode m) noexcept;
+const char* to_string(Reason r) noexcept;
+const char* to_string(Action a) noexcept;
+
+/// Every rule's threshold (the daemon fills it from config::SafetyConfig + ControlConfig).
+struct SupervisorParams {
+  double mocap_hover_timeout_s = 0.3;
+  double mocap_land_timeout_s = 1.5;
+  double leader_hold_timeout_s = 0.3;
+  double leader_land_timeout_s = 2.0;
+  Vec3 geofence_min = Vec3(-3, -3, 0);
+  Vec3 geofence_max = Vec3(3, 3, 2.5);
+  double geofence_lookahead_s = 0.5;
+  double min_separation_m = 0.5;
+  double battery_floor_pct = 15.0;
+  double max_speed_mps = 3.0;
+  double max_tilt_rad = 1.4;
+  double form_up_s = 4.0;           // forming -> flying after this long (leader waits at its start)
+  double takeoff_timeout_s = 25.0;  // not every drone airborne by then: land all
+  double land_retry_s = 5.0;        // re-request land while a landing drone still flies
+  double stray_hold_s = 2.0;        // a drone found flying at start is held this long, then landed
+  double landed_dwell_s = 1.0;      // landed -> idle after this long
+  int reseed_count = 5;             // consecutive agreeing rejected samples that re-seed a track
+  double velocity_alpha = 0.3;      // low-pass weight of a new finite-difference velocity
+};
+
+/// One drone's inputs for one tick.
+struct DroneInput {
+  LinkState link = LinkState::connecting;
+  FlightStatus flight = FlightStatus::landed;
+  double battery_pct = 100.0;
+  bool has_sample = false;     // a mocap sample exists (ever)
+  double sample_time_s = 0.0;  // capture time of the latest sample (same clock as t)
+  bool sample_valid = false;   // tracking-valid flag of the latest sample
+  Vec3 position = Vec3::Zero();
+  Quat orientation = Quat::Identity();
+};
+
+/// One drone's decision and tracked state after a tick.
+struct DroneStatus {
+  DroneMode mode = DroneMode::off;
+  Reason reason = Reason::none;
+  bool retired = false;          // out of this flight (lands; the formation continues without it)
+  bool airborne = false;         // telemetry says not landed
+  bool pose_ok = false;          // an accepted pose no older than mocap_hover_timeout_s
+  bool tracked = false;          // at least one accepted pose
+  double mocap_age_s = 1e9;      // t - capture time of the last accepted pose
+  Vec3 position = Vec3::Zero();  // last accepted pose
+  Vec3 velocity = Vec3::Zero();  // low-passed finite-difference velocity (world, m/s)
+  double yaw = 0.0;
+  Vec3 hold_position = Vec3::Zero();  // where hold/stray mode holds it
+  double hold_yaw = 0.0;
+  Action action = Action::none;  // the latest wanted action...
+  std::uint32_t action_seq = 0;  // ...and its sequence (incremented for each new request)
+  std::uint64_t rejected_poses = 0;
+};
+
+enum class CommandKind : std::uint8_t { start, stop, formation, trajectory, hold, land, emergency };
+
+/// An operator command, names already resolved by the caller.
+struct Command {
+  CommandKind kind = CommandKind::stop;
+  int drone = -1;                  // land: the drone index, -1 = all
+  double switch_duration_s = 0.0;  // formation: the planned transition's duration
+};
+
+/// Something worth a log line (collected per tick in fixed storage).
+struct SupervisorEvent {
+  enum class Kind : std::uint8_t { fleet_state, drone_mode, pose_rejected, reseeded } kind{};
+  int drone = -1;
+  FleetState from_state{}, to_state{};
+  DroneMode mode{};
+  Reason reason{};
+};
+
+class Supervisor {
+ public:
+  static constexpr std::size_t kMaxEvents = 64;
+
+  /// Not control-loop safe (allocates per-drone storage). `names` are used in refusal reasons.
+  Supervisor(const SupervisorParams& params, std::vector<std::string> names, std::size_t leader);
+
+  /// Replaces the thresholds (a reload); running state kept. Control-loop safe.
+  void set_params(const SupervisorParams& p) noexcept { params_ = p; }
+  const SupervisorParams& params() const noexcept { return params_; }
+
+  /// True if `cmd` can be applied now; otherwise false with a reason written into `reason`
+  /// (NUL-terminated, truncated). Nothing changes. Control-loop safe.
+  bool check(const Command& cmd, std::span<char> reason) const noexcept;
+  /// Applies a command that check() accepted (an unchecked one is ignored). Control-loop safe.
+  void apply(const Command& cmd, double t) noexcept;
+
+  /// One tick. `in` has one entry per drone (extra entries are ignored, missing ones keep the
+  /// previous inputs). Control-loop safe.
+  void step(std::span<const DroneInput> in, double t) noexcept;
+
+  FleetState state() const noexcept { return state_; }
+  /// Why the fleet is holding (leader_lost or operator_land... none = operator hold).
+  Reason hold_reason() const noexcept { return hold_reason_; }
+  std::size_t size() const noexcept { return drones_.size(); }
+  std::size_t leader() const noexcept { return leader_; }
+  const DroneStatus& drone(std::size_t i) const noexcept { return drones_[i].out; }
+  /// The leader's trajectory clock (s): 0 while forming, advances while flying/switching,
+  /// paused while holding.
+  double trajectory_time() const noexcept { return traj_time_; }
+  /// Time the current switch ends (valid in `switching`).
+  double switch_end() const noexcept { return switch_end_; }
+  /// Events of the last step()/apply() calls since the previous clear_events().
+  std::span<const SupervisorEvent> events() const noexcept { return {events_.data(), n_events_}; }
+  void clear_events() noexcept { n_events_ = 0; }
+  std::uint64_t dropped_events() const noexcept { return dropped_events_; }
+
+ private:
+  struct Track {
+    DroneStatus out;
+    DroneInput in;
+    bool have_input = false;
+    double last_sample_seen = -1e18;  // sample_time_s of the last sample looked at
+    double accepted_time = -1e18;     // capture time of the last accepted sample
+    int streak = 0;                   // consecutive rejected samples agreeing with each other
+    Vec3 streak_pos = Vec3::Zero();
+    double streak_time = 0.0;
+    double action_time = -1e18;  // when the current action was requested
+    double stray_since = -1.0;   // < 0: not a stray
+    bool link_was_lost = false;
+    Reason retire_reason = Reason::none;
+    DroneMode next_mode = DroneMode::off;  // decided this tick, committed after separation
+    Reason next_reason = Reason::none;
+  };
+
+  void ingest(std::size_t i, const DroneInput& in, double t) noexcept;
+  bool plausible(const Vec3& from, double from_t, const Vec3& to, double to_t) const noexcept;
+  void drone_rules(std::size_t i, double t) noexcept;
+  void fleet_rules(double t) noexcept;
+  void decide(std::size_t i, double t) noexcept;
+  void separation() noexcept;
+  void set_state(FleetState s, double t) noexcept;
+  void set_mode(std::size_t i, DroneMode m, Reason r, double t) noexcept;
+  void want(std::size_t i, Action a, double t) noexcept;
+  void retire(std::size_t i, Reason r) noexcept;
+  void push_event(const SupervisorEvent& e) noexcept;
+  bool airborne_state() const noexcept;
+
+  SupervisorParams params_;
+  std::vector<std::string> names_;
+  std::size_t leader_;
+  std::vector<Track> drones_;
+  FleetState state_ = FleetState::idle;
+  FleetState resume_state_ = FleetState::flying;  // where a leader-lost hold returns to
+  Reason hold_reason_ = Reason::none;
+  double state_since_ = 0.0;
+  double last_t_ = 0.0;
+  bool stepped_ = false;
+  double traj_time_ = 0.0;
+  double switch_end_ = 0.0;
+  std::vector<SupervisorEvent> events_;
+  std::size_t n_events_ = 0;
+  std::uint64_t dropped_events_ = 0;
+};
+
+}  // namespace skein::core
