@@ -99,11 +99,13 @@ function(skein_unit_tests part)
   if(srcs)
     add_executable(test_${part} ${srcs})
     target_link_libraries(test_${part} PRIVATE skein_catch_main ${ARGN})
-    set(labels unit ${part})
+    # One label per test ("unit-<part>[-threaded]"): catch_discover_tests splits lists, and
+    # ctest -L takes a regex, so -L threaded / -L unit select by substring.
+    set(label unit-${part})
     if(part IN_LIST SKEIN_THREADED_PARTS)
-      list(APPEND labels threaded)
+      string(APPEND label -threaded)
     endif()
-    catch_discover_tests(test_${part} TEST_PREFIX "${part}: " PROPERTIES LABELS "${labels}")
+    catch_discover_tests(test_${part} TEST_PREFIX "${part}: " PROPERTIES LABELS ${label})
   endif()
 endfunction()
 # Parts whose tests run threads: the TSan build runs these (label "threaded").

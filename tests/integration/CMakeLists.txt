@@ -12,5 +12,5 @@ if(srcs)
     endif()
   endforeach()
   catch_discover_tests(test_integration TEST_PREFIX "integration: "
-    PROPERTIES LABELS "integration;threaded" RESOURCE_LOCK skein_lab TIMEOUT 300)
+    PROPERTIES LABELS integration-threaded RESOURCE_LOCK skein_lab TIMEOUT 300)
 endif()

@@ -1,0 +1,19 @@
+// The VRPN tracker client (TCP-only mode): connects to server:vrpn_port, swaps cookies, learns
+// sender/type ids from the server's descriptions, and writes every `vrpn_Tracker Pos_Quat` of a
+// bound tracker (tracker name == rigid-body name) into the PoseBuffer. Reconnects by itself when
+// the server goes away or restarts. VRPN has no tracking-valid flag: an occluded body simply stops
+// arriving, which the loop sees as a growing mocap age.
+#pragma once
+
+#include <memory>
+#include <vector>
+
+#include "skein/mocap/source.hpp"
+
+namespace skein::mocap {
+
+/// Not control-loop safe (allocates; the returned Source owns a thread once started).
+std::unique_ptr<Source> make_vrpn_source(const config::MocapConfig& cfg,
+                                         std::vector<BodyBinding> bindings, PoseBuffer& buffer);
+
+}  // namespace skein::mocap

@@ -1,0 +1,252 @@
+#include "skein/mocap/vrpn_client.hpp"
+
+#include <arpa/inet.h>
+#include <fcntl.h>
+#include <netinet/in.h>
+#include <netinet/tcp.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cerrno>
+#include <chrono>
+#include <cstring>
+#include <ctime>
+#include <mutex>
+#include <stdexcept>
+#include <thread>
+#include <unordered_map>
+
+#include "skein/core/geometry.hpp"
+#include "skein/mocap/body_stats.hpp"
+#include "skein/mocap/vrpn.hpp"
+
+namespace skein::mocap {
+namespace {
+
+std::int64_t clock_ns(clockid_t id) {
+  timespec ts{};
+  clock_gettime(id, &ts);
+  return std::int64_t{ts.tv_sec} * 1'000'000'000 + ts.tv_nsec;
+}
+
+class VrpnSource final : public Source {
+ public:
+  VrpnSource(const config::MocapConfig& cfg, std::vector<BodyBinding> bindings, PoseBuffer& buf)
+      : cfg_(cfg), bindings_(std::move(bindings)), buffer_(buf), stats_(bindings_.size()) {
+    if (inet_pton(AF_INET, cfg_.server_ip.c_str(), &server_.sin_addr) != 1)
+      throw std::runtime_error("vrpn: server address '" + cfg_.server_ip + "' is not IPv4");
+    server_.sin_family = AF_INET;
+    server_.sin_port = htons(static_cast<std::uint16_t>(cfg_.vrpn_port));
+  }
+  ~VrpnSource() override { stop(); }
+
+  void start() override {
+    if (thread_.joinable()) return;
+    running_ = true;
+    thread_ = std::thread([this] { run(); });
+  }
+
+  void stop() override {
+    running_ = false;
+    if (thread_.joinable()) thread_.join();
+  }
+
+  SourceStats stats() const override {
+    SourceStats s;
+    s.protocol = "vrpn " + std::string(vrpn::kMagic.substr(11));
+    s.connected = connected_.load();
+    s.frames = frames_.load();
+    s.malformed = malformed_.load();
+    s.unknown_body = unknown_body_.load();
+    s.reconnects = reconnects_.load();
+    for (std::size_t i = 0; i < bindings_.size(); ++i)
+      s.bodies.push_back(stats_[i].snapshot(bindings_[i].name));
+    return s;
+  }
+
+ private:
+  void run() {
+    bool first = true;
+    while (running_) {
+      const int fd = connect_to_server();
+      if (fd < 0) {
+        sleep_while_running(500);
+        continue;
+      }
+      if (!first) reconnects_.fetch_add(1);
+      first = false;
+      session(fd);
+      ::close(fd);
+      connected_ = false;
+      if (running_) sleep_while_running(200);
+    }
+  }
+
+  void sleep_while_running(int ms) {
+    for (int i = 0; i < ms / 20 && running_; ++i)
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+
+  // Non-blocking connect with a 1 s bound, so stop() stays prompt.
+  int connect_to_server() {
+    const int fd = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0);
+    if (fd < 0) return -1;
+    if (cfg_.local_ip != "0.0.0.0" && !cfg_.local_ip.empty()) {
+      sockaddr_in local{};
+      local.sin_family = AF_INET;
+      if (inet_pton(AF_INET, cfg_.local_ip.c_str(), &local.sin_addr) == 1)
+        ::bind(fd, reinterpret_cast<sockaddr*>(&local), sizeof local);
+    }
+    int r = ::connect(fd, reinterpret_cast<const sockaddr*>(&server_), sizeof server_);
+    if (r < 0 && errno == EINPROGRESS) {
+      pollfd p{fd, POLLOUT, 0};
+      r = ::poll(&p, 1, 1000) == 1 ? 0 : -1;
+      int err = 0;
+      socklen_t len = sizeof err;
+      if (r == 0 && (::getsockopt(fd, SOL_SOCKET, SO_ERROR, &err, &len) < 0 || err != 0)) r = -1;
+    }
+    if (r < 0) {
+      ::close(fd);
+      return -1;
+    }
+    const int one = 1;
+    ::setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
+    return fd;
+  }
+
+  // One connection: cookies, then messages until EOF, an error or stop().
+  void session(int fd) {
+    const auto cookie = vrpn::make_cookie();
+    if (::send(fd, cookie.data(), cookie.size(), MSG_NOSIGNAL) != static_cast<ssize_t>(cookie.size()))
+      return;
+    senders_.clear();
+    pos_quat_type_ = INT32_MIN;
+    std::vector<std::uint8_t> buf;
+    buf.reserve(1 << 16);
+    bool cookie_ok = false;
+    std::uint8_t chunk[16384];
+    while (running_) {
+      pollfd p{fd, POLLIN, 0};
+      const int pr = ::poll(&p, 1, 100);
+      if (pr < 0 && errno != EINTR) return;
+      if (pr <= 0) continue;
+      const ssize_t n = ::recv(fd, chunk, sizeof chunk, 0);
+      if (n == 0) return;  // server closed
+      if (n < 0) {
+        if (errno == EAGAIN || errno == EINTR) continue;
+        return;
+      }
+      const std::int64_t rx_ns = clock_ns(CLOCK_MONOTONIC);
+      const std::int64_t rx_wall_ns = clock_ns(CLOCK_REALTIME);
+      buf.insert(buf.end(), chunk, chunk + n);
+      std::size_t off = 0;
+      if (!cookie_ok) {
+        if (buf.size() < vrpn::kCookieSize) continue;
+        if (!vrpn::check_cookie({buf.data(), vrpn::kCookieSize}).empty()) {
+          malformed_.fetch_add(1);
+          return;
+        }
+        cookie_ok = true;
+        connected_ = true;
+        off = vrpn::kCookieSize;
+      }
+      bool any_pose = false;
+      while (true) {
+        vrpn::Message m;
+        std::string_view err;
+        const auto st = vrpn::parse_message({buf.data() + off, buf.size() - off}, m, err);
+        if (st == vrpn::Parse::need_more) break;
+        if (st == vrpn::Parse::error) {  // framing lost: nothing after this can be trusted
+          malformed_.fetch_add(1);
+          return;
+        }
+        any_pose |= handle(m, rx_ns, rx_wall_ns);
+        off += m.consumed;
+      }
+      buf.erase(buf.begin(), buf.begin() + static_cast<std::ptrdiff_t>(off));
+      if (any_pose && on_frame_) on_frame_(rx_ns);
+    }
+  }
+
+  // Returns true if a bound pose was written.
+  bool handle(const vrpn::Message& m, std::int64_t rx_ns, std::int64_t rx_wall_ns) {
+    std::string_view err;
+    const auto& h = m.header;
+    if (h.type == vrpn::kSenderDescription || h.type == vrpn::kTypeDescription) {
+      std::string_view name;
+      if (!vrpn::parse_description(m.body, name, err)) {
+        malformed_.fetch_add(1);
+        return false;
+      }
+      if (h.type == vrpn::kTypeDescription) {
+        if (name == vrpn::kPosQuatType) pos_quat_type_ = h.sender;
+        return false;
+      }
+      int slot = -1;
+      for (std::size_t i = 0; i < bindings_.size(); ++i)
+        if (bindings_[i].name == name) slot = static_cast<int>(i);
+      senders_[h.sender] = slot;
+      return false;
+    }
+    if (h.type < 0 || h.type != pos_quat_type_) return false;  // other system/user messages
+    const auto it = senders_.find(h.sender);
+    if (it == senders_.end() || it->second < 0) {
+      unknown_body_.fetch_add(1);
+      return false;
+    }
+    vrpn::PosQuat pq;
+    if (!vrpn::parse_pos_quat(m.body, pq, err)) {
+      malformed_.fetch_add(1);
+      return false;
+    }
+    if (pq.sensor != 0) return false;  // a rigid body is sensor 0 of its tracker
+    frames_.fetch_add(1, std::memory_order_relaxed);
+    const auto& b = bindings_[static_cast<std::size_t>(it->second)];
+    const core::Pose pose =
+        core::pose_from_mocap(core::Vec3(pq.pos[0], pq.pos[1], pq.pos[2]),
+                              core::Quat(pq.quat[3], pq.quat[0], pq.quat[1], pq.quat[2]), cfg_.up_axis);
+    BodySample s;
+    s.x = pose.position.x();
+    s.y = pose.position.y();
+    s.z = pose.position.z();
+    s.qx = pose.orientation.x();
+    s.qy = pose.orientation.y();
+    s.qz = pose.orientation.z();
+    s.qw = pose.orientation.w();
+    s.receive_ns = rx_ns;
+    // The message time is the server's wall clock at capture; use it when plausible (same host
+    // or synchronised clocks), else the age is unknown and receive time stands in.
+    const std::int64_t msg_wall_ns = std::int64_t{h.sec} * 1'000'000'000 + std::int64_t{h.usec} * 1000;
+    const std::int64_t age = rx_wall_ns - msg_wall_ns;
+    s.capture_ns = (age >= 0 && age < 1'000'000'000) ? rx_ns - age : rx_ns;
+    s.frame = static_cast<std::uint32_t>(h.sequence);
+    s.valid = true;
+    buffer_.write(b.slot, s);
+    stats_[static_cast<std::size_t>(it->second)].on_sample(s.receive_ns, s.capture_ns, true);
+    return true;
+  }
+
+  config::MocapConfig cfg_;
+  std::vector<BodyBinding> bindings_;
+  PoseBuffer& buffer_;
+  std::vector<BodyStatsAccumulator> stats_;
+  sockaddr_in server_{};
+  std::thread thread_;
+  std::atomic<bool> running_{false};
+  std::atomic<bool> connected_{false};
+  std::atomic<std::uint64_t> frames_{0}, malformed_{0}, unknown_body_{0}, reconnects_{0};
+  // receiver thread only
+  std::unordered_map<std::int32_t, int> senders_;  // sender id -> binding index (-1: unbound)
+  std::int32_t pos_quat_type_ = INT32_MIN;
+};
+
+}  // namespace
+
+std::unique_ptr<Source> make_vrpn_source(const config::MocapConfig& cfg,
+                                         std::vector<BodyBinding> bindings, PoseBuffer& buffer) {
+  return std::make_unique<VrpnSource>(cfg, std::move(bindings), buffer);
+}
+
+}  // namespace skein::mocap
