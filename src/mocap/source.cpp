@@ -1,0 +1,19 @@
+#include "skein/mocap/source.hpp"
+
+#include "skein/mocap/natnet_client.hpp"
+#include "skein/mocap/vrpn_client.hpp"
+
+namespace skein::mocap {
+
+std::unique_ptr<Source> make_source(const config::MocapConfig& cfg,
+                                    std::vector<BodyBinding> bindings, PoseBuffer& buffer) {
+  switch (cfg.protocol) {
+    case config::MocapProtocol::natnet:
+      return make_natnet_source(cfg, std::move(bindings), buffer);
+    case config::MocapProtocol::vrpn:
+      return make_vrpn_source(cfg, std::move(bindings), buffer);
+  }
+  return nullptr;
+}
+
+}  // namespace skein::mocap
