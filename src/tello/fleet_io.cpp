@@ -188,7 +188,10 @@ void FleetIo::start() {
       while (f.requests_.pop(r)) {
         if (r.drone < m.links.size()) {
           m.links[r.drone]->request(r.action, r.seq, now);
-          if (!tick_all) publish(r.drone);
+          if (!tick_all) {  // send a queued action now, not at the next timer tick
+            m.links[r.drone]->tick(now);
+            publish(r.drone);
+          }
         }
       }
       for (std::size_t i = 0; i < m.links.size(); ++i) {

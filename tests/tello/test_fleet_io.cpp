@@ -1,0 +1,199 @@
+// FleetIo over real loopback sockets with two fake drones (plain UDP sockets).
+// Addresses/ports used only by this test: drones 127.0.0.71 and 127.0.0.72 on UDP 48889, a
+// stranger at 127.0.0.79; the daemon side on 127.0.0.1:48900 (commands) and 127.0.0.1:48890
+// (state); the bad-input test uses 127.0.0.1:48901 and :48891. Waits are bounded polls (up to 5 s),
+// never timing assertions.
+#include <catch2/catch.hpp>
+
+#include <boost/asio.hpp>
+#include <chrono>
+#include <functional>
+#include <optional>
+#include <string>
+#include <thread>
+
+#include "skein/tello/fleet_io.hpp"
+
+using namespace skein;
+using boost::asio::ip::udp;
+
+namespace {
+
+constexpr unsigned short kDronePort = 48889;
+constexpr unsigned short kStatePort = 48890;
+constexpr unsigned short kCmdLocalPort = 48900;
+
+bool wait_for(const std::function<bool()>& cond) {
+  const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+  while (std::chrono::steady_clock::now() < end) {
+    if (cond()) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  return cond();
+}
+
+/// A drone: a UDP socket at <ip>:48889 (receives commands), another at <ip>:ephemeral sending
+/// state (the source IP is what counts).
+struct FakeDrone {
+  boost::asio::io_context io;
+  udp::socket cmd{io};
+  udp::socket state{io};
+  udp::endpoint daemon;  // who sent the last command
+
+  explicit FakeDrone(const std::string& ip) {
+    const auto addr = boost::asio::ip::make_address_v4(ip);
+    cmd.open(udp::v4());
+    cmd.bind(udp::endpoint(addr, kDronePort));
+    cmd.non_blocking(true);
+    state.open(udp::v4());
+    state.bind(udp::endpoint(addr, 0));
+  }
+  /// The next datagram, if one arrives within the bounded wait.
+  std::optional<std::string> receive() {
+    char buf[2048];
+    std::optional<std::string> got;
+    wait_for([&] {
+      boost::system::error_code ec;
+      const std::size_t n = cmd.receive_from(boost::asio::buffer(buf), daemon, 0, ec);
+      if (ec) return false;
+      got = std::string(buf, n);
+      return true;
+    });
+    return got;
+  }
+  /// Receives until `want` arrives (skipping e.g. keepalives); false after the bounded wait.
+  bool expect(const std::string& want) {
+    for (int i = 0; i < 50; ++i) {
+      auto d = receive();
+      if (!d) return false;
+      if (*d == want) return true;
+    }
+    return false;
+  }
+  void reply(const std::string& text) { cmd.send_to(boost::asio::buffer(text), daemon); }
+  void send_state(const std::string& text) {
+    state.send_to(boost::asio::buffer(text),
+                  udp::endpoint(boost::asio::ip::make_address_v4("127.0.0.1"), kStatePort));
+  }
+};
+
+config::TelloConfig test_config() {
+  config::TelloConfig c;
+  c.local_ip = "127.0.0.1";
+  c.command_local_port = kCmdLocalPort;
+  c.state_port = kStatePort;
+  c.drone_port = kDronePort;
+  c.command_timeout_s = 1.0;
+  return c;
+}
+
+std::vector<config::DroneConfig> two_drones() {
+  return {{"uav1", "127.0.0.71", 1, "uav1"}, {"uav2", "127.0.0.72", 2, "uav2"}};
+}
+
+}  // namespace
+
+TEST_CASE("fleet_io: handshake, rc after notify, replies and state dispatched by source IP") {
+  FakeDrone d1("127.0.0.71"), d2("127.0.0.72");
+  tello::FleetIo fleet(two_drones(), test_config());
+  fleet.start();
+
+  REQUIRE(d1.expect("command"));
+  REQUIRE(d2.expect("command"));
+  CHECK(d1.daemon.port() == kCmdLocalPort);  // one fixed local port for every drone
+  CHECK(d2.daemon.port() == kCmdLocalPort);
+  d1.reply("ok");
+  REQUIRE(wait_for([&] { return fleet.telemetry(0).link == tello::LinkState::ok; }));
+  CHECK_FALSE(fleet.telemetry(1).sdk_mode);  // uav2's handshake is not answered yet
+  d2.reply("ok");
+  REQUIRE(wait_for([&] { return fleet.telemetry(1).sdk_mode; }));
+
+  // rc: published by the "loop" (this thread), sent after notify(), only to the drone asked.
+  fleet.set_rc(1, tello::RcCommand{10, -20, 30, -40, true});
+  fleet.notify();
+  REQUIRE(d2.expect("rc 10 -20 30 -40"));
+  fleet.set_rc(0, tello::RcCommand{0, 0, 0, 0, false});  // stream off: nothing goes out
+  fleet.set_rc(0, tello::RcCommand{5, 5, 5, 5, true});
+  fleet.notify();
+  REQUIRE(d1.expect("rc 5 5 5 5"));
+
+  // State by source IP.
+  d2.send_state(
+      "mid:-1;x:0;y:0;z:0;mpry:0,0,0;pitch:1;roll:2;yaw:-33;vgx:0;vgy:0;vgz:0;"
+      "templ:60;temph:63;tof:10;h:0;bat:71;baro:17.84;time:0;agx:10.00;agy:-98.00;"
+      "agz:-988.00;\r\n");
+  REQUIRE(wait_for([&] { return fleet.telemetry(1).has_state; }));
+  const auto t2 = fleet.telemetry(1);
+  CHECK(t2.battery == 71);
+  CHECK(t2.yaw_deg == -33);
+  CHECK(t2.roll_deg == 2);
+  CHECK_FALSE(fleet.telemetry(0).has_state);
+
+  // An action: request -> the drone gets "takeoff" -> its ok is matched to uav1 only.
+  d1.send_state("tof:10;h:0;bat:90;");
+  REQUIRE(wait_for([&] { return fleet.telemetry(0).has_state; }));
+  REQUIRE(fleet.request(0, tello::Action::takeoff, 42));
+  fleet.notify();
+  REQUIRE(d1.expect("takeoff"));
+  REQUIRE(wait_for([&] { return fleet.telemetry(0).flight == tello::FlightStatus::taking_off; }));
+  d1.reply("ok");
+  REQUIRE(wait_for([&] { return fleet.telemetry(0).action.result == tello::ActionResult::ok; }));
+  CHECK(fleet.telemetry(0).action.seq == 42);
+  CHECK(fleet.telemetry(0).flight == tello::FlightStatus::flying);
+  CHECK(fleet.telemetry(1).action.result == tello::ActionResult::none);
+
+  // A reply nobody waits for (uav2 has nothing outstanding) is stale; garbage is counted.
+  d2.reply("ok");
+  d2.reply(std::string(1, '\xCC'));
+  REQUIRE(wait_for([&] {
+    const auto c = fleet.counters();
+    return c.stale_replies >= 1 && c.garbage >= 1;
+  }));
+
+  // A stranger at 127.0.0.79 is dropped and counted, on both sockets.
+  {
+    boost::asio::io_context io;
+    udp::socket s(io);
+    s.open(udp::v4());
+    s.bind(udp::endpoint(boost::asio::ip::make_address_v4("127.0.0.79"), 0));
+    const auto local = boost::asio::ip::make_address_v4("127.0.0.1");
+    s.send_to(boost::asio::buffer(std::string("ok")), udp::endpoint(local, kCmdLocalPort));
+    s.send_to(boost::asio::buffer(std::string("h:100;tof:100;")), udp::endpoint(local, kStatePort));
+  }
+  REQUIRE(wait_for([&] { return fleet.counters().dropped_unknown_source >= 2; }));
+  CHECK(fleet.telemetry(1).h_cm == 0);  // nothing from the stranger reached a drone
+
+  const auto c = fleet.counters();
+  CHECK(c.tx >= 5);
+  CHECK(c.rx >= 8);
+  fleet.stop();
+  fleet.stop();  // idempotent
+}
+
+TEST_CASE("fleet_io: bad input is refused with clear errors") {
+  auto cfg = test_config();  // own ports (48901, 48891): may run beside the test above
+  cfg.command_local_port = 48901;
+  cfg.state_port = 48891;
+  CHECK_THROWS_WITH((tello::FleetIo({{"uav1", "not-an-ip", 1, "uav1"}}, cfg)),
+                    Catch::Contains("uav1") && Catch::Contains("not-an-ip"));
+  CHECK_THROWS_WITH(
+      (tello::FleetIo({{"uav1", "127.0.0.71", 1, "a"}, {"uav2", "127.0.0.71", 2, "b"}}, cfg)),
+      Catch::Contains("uav2") && Catch::Contains("another drone"));
+  auto bad_port = cfg;
+  bad_port.state_port = 70000;
+  CHECK_THROWS_WITH((tello::FleetIo(two_drones(), bad_port)), Catch::Contains("70000"));
+
+  tello::FleetIo fleet(two_drones(), cfg);
+  CHECK_FALSE(fleet.request(5, tello::Action::land, 1));  // no such drone
+  CHECK_FALSE(fleet.request(0, tello::Action::none, 1));
+  fleet.set_rc(9, tello::RcCommand{1, 1, 1, 1, true});  // ignored
+  CHECK(fleet.telemetry(9).link == tello::LinkState::connecting);
+  CHECK(fleet.telemetry(0).battery == -1);
+
+  // A port already taken: start() names the address.
+  boost::asio::io_context io;
+  udp::socket squatter(io);
+  squatter.open(udp::v4());
+  squatter.bind(udp::endpoint(boost::asio::ip::make_address_v4("127.0.0.1"), 48891));
+  CHECK_THROWS_WITH(fleet.start(), Catch::Contains("127.0.0.1:48891"));
+}

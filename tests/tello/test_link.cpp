@@ -1,0 +1,377 @@
+// tello::Link on a fake clock with an in-memory transport (no sockets, no sleeping).
+#include <catch2/catch.hpp>
+
+#include <algorithm>
+#include <string>
+#include <vector>
+
+#include "skein/tello/link.hpp"
+
+using namespace skein::tello;
+
+namespace {
+
+constexpr std::int64_t kMs = 1'000'000;
+constexpr std::int64_t kS = 1'000'000'000;
+
+struct Recorder final : Transport {
+  struct Sent {
+    std::string text;
+    std::int64_t t;
+  };
+  const std::int64_t* clock = nullptr;
+  std::vector<Sent> sent;
+  void send(std::string_view d) override { sent.push_back({std::string(d), clock ? *clock : 0}); }
+  std::size_t count(std::string_view s) const {
+    return static_cast<std::size_t>(
+        std::count_if(sent.begin(), sent.end(), [&](const Sent& x) { return x.text == s; }));
+  }
+  std::string last() const { return sent.empty() ? std::string() : sent.back().text; }
+};
+
+std::string state(int h, int tof, int bat = 80) {
+  return "pitch:0;roll:0;yaw:10;vgx:0;vgy:0;vgz:0;templ:50;temph:52;tof:" + std::to_string(tof) +
+         ";h:" + std::to_string(h) + ";bat:" + std::to_string(bat) +
+         ";baro:1.00;time:0;agx:0.00;agy:0.00;agz:-1000.00;\r\n";
+}
+
+LinkParams params() {
+  LinkParams p;  // 1 s command timeout, 20 s takeoff, 3 retries, 5 s keepalive, 3 s link timeout
+  return p;
+}
+
+/// A fake drone world: a clock, the link, the recorder.
+struct Bench {
+  std::int64_t now = 0;
+  Recorder rec;
+  Link link;
+  explicit Bench(const LinkParams& p = params()) : link(rec, p) { rec.clock = &now; }
+  void tick_until(std::int64_t t, std::int64_t step = 20 * kMs) {
+    while (now < t) {
+      now = std::min(now + step, t);
+      link.tick(now);
+    }
+  }
+  /// Handshake with an immediate "ok".
+  void connect() {
+    link.tick(now);
+    REQUIRE(rec.last() == "command");
+    now += 10 * kMs;
+    link.on_reply("ok\r\n", now);
+    REQUIRE(link.sdk_mode());
+    REQUIRE(link.link_state() == LinkState::ok);
+  }
+  void feed_state(int h, int tof, int n = 1) {
+    for (int i = 0; i < n; ++i) {
+      now += 100 * kMs;
+      link.on_state(state(h, tof), now);
+      link.tick(now);
+    }
+  }
+};
+
+}  // namespace
+
+TEST_CASE("link: handshake retries fast, then at the slow pace, until ok") {
+  Bench b;
+  CHECK(b.link.link_state() == LinkState::connecting);
+  b.link.tick(0);
+  CHECK(b.rec.count("command") == 1);
+  b.tick_until(900 * kMs);
+  CHECK(b.rec.count("command") == 1);  // nothing before the timeout
+  b.tick_until(3 * kS + 500 * kMs);    // timeouts at 1, 2, 3 s: three fast retries
+  CHECK(b.rec.count("command") == 4);
+  b.tick_until(8 * kS + 900 * kMs);  // 4th failure at 4 s: next try only at 9 s
+  CHECK(b.rec.count("command") == 4);
+  CHECK(b.link.link_state() == LinkState::connecting);
+  CHECK_FALSE(b.link.sdk_mode());
+  b.tick_until(9 * kS + 100 * kMs);
+  CHECK(b.rec.count("command") == 5);
+  CHECK(b.link.counters().timeouts == 4);
+  b.link.on_reply("ok", b.now);
+  CHECK(b.link.sdk_mode());
+  CHECK(b.link.link_state() == LinkState::ok);
+  CHECK_FALSE(b.link.busy());
+}
+
+TEST_CASE("link: a command times out, its late reply is stale, the retry gets the answer") {
+  Bench b;
+  b.connect();
+  b.feed_state(50, 60, 3);  // flying
+  REQUIRE(b.link.flight() == FlightStatus::flying);
+  REQUIRE(b.link.request(Action::stop, 7, b.now));
+  b.link.tick(b.now);
+  CHECK(b.rec.count("stop") == 1);
+  CHECK(b.link.action_status().result == ActionResult::pending);
+  const std::int64_t sent = b.now;
+  b.tick_until(sent + 1 * kS);  // timeout
+  CHECK(b.link.counters().timeouts == 1);
+  CHECK(b.rec.count("stop") == 1);  // guard: no retry while a late reply may come
+  b.now += 300 * kMs;
+  b.link.on_reply("ok", b.now);  // the late reply to the first "stop"
+  CHECK(b.link.counters().stale_replies == 1);
+  CHECK(b.link.action_status().result == ActionResult::pending);
+  b.tick_until(sent + 2 * kS + 100 * kMs);
+  CHECK(b.rec.count("stop") == 2);  // retried (harmless)
+  b.link.on_reply("ok", b.now);
+  CHECK(b.link.action_status().seq == 7);
+  CHECK(b.link.action_status().result == ActionResult::ok);
+}
+
+TEST_CASE("link: a stale reply is never taken for the next command") {
+  Bench b;
+  b.connect();
+  // Keepalive probe outstanding ("battery?"): a stray "ok" does not fit a query and is stale.
+  b.feed_state(0, 10, 51);  // state flows (else the link is lost), no datagram sent for 5 s
+  REQUIRE(b.rec.last() == "battery?");
+  b.link.on_reply("ok", b.now);
+  CHECK(b.link.counters().stale_replies == 1);
+  CHECK(b.link.busy());
+  b.link.on_reply("55\r\n", b.now);
+  CHECK(b.link.battery() == 55);
+  CHECK_FALSE(b.link.busy());
+
+  // A reply with nothing outstanding is stale.
+  b.link.on_reply("ok", b.now);
+  CHECK(b.link.counters().stale_replies == 2);
+
+  // Takeoff outstanding, land preempts: the takeoff's late "ok" must not complete the land.
+  b.feed_state(0, 10, 2);
+  REQUIRE(b.link.request(Action::takeoff, 1, b.now));
+  b.link.tick(b.now);
+  REQUIRE(b.rec.last() == "takeoff");
+  CHECK(b.link.flight() == FlightStatus::taking_off);
+  b.now += 500 * kMs;
+  REQUIRE(b.link.request(Action::land, 2, b.now));
+  CHECK(b.rec.last() == "land");  // sent at once
+  b.feed_state(40, 50, 1);        // it is in the air now
+  b.link.on_reply("ok", b.now);   // the takeoff's late ok
+  CHECK(b.link.counters().stale_replies == 3);
+  CHECK(b.link.action_status().seq == 2);
+  CHECK(b.link.action_status().result == ActionResult::pending);
+  b.link.on_reply("ok", b.now);  // the land's ok, drone still descending: wait for the ground
+  CHECK(b.link.action_status().result == ActionResult::ok);
+  CHECK(b.link.flight() == FlightStatus::landing);
+  b.feed_state(0, 10, 2);
+  CHECK(b.link.flight() == FlightStatus::landed);
+}
+
+TEST_CASE("link: garbage replies are counted and ignored") {
+  Bench b;
+  b.connect();
+  REQUIRE(b.link.request(Action::stop, 3, b.now));
+  b.link.tick(b.now + 200 * kMs);
+  b.link.on_reply(std::string(1, '\xCC'), b.now + 250 * kMs);
+  b.link.on_reply(std::string(1, '\xFF'), b.now + 260 * kMs);
+  CHECK(b.link.counters().garbage == 2);
+  CHECK(b.link.busy());
+  b.link.on_reply("error Not joystick\r\n", b.now + 300 * kMs);
+  CHECK(b.link.action_status().result == ActionResult::error);
+  CHECK(std::string(b.link.action_status().error) == "error Not joystick");
+}
+
+TEST_CASE("link: keepalive keeps traffic inside the 15 s auto-land window") {
+  Bench b;
+  b.connect();
+  b.rec.sent.clear();
+  // 60 s, state every 100 ms, each probe answered: no gap between datagrams exceeds keepalive.
+  const std::int64_t end = b.now + 60 * kS;
+  while (b.now < end) {
+    b.now += 100 * kMs;
+    b.link.on_state("h:0;tof:10;", b.now);  // no bat: the battery comes from the probe
+    b.link.tick(b.now);
+    if (b.link.busy()) b.link.on_reply("64", b.now);
+  }
+  REQUIRE(b.rec.sent.size() >= 10);
+  std::int64_t prev = b.rec.sent.front().t, max_gap = 0;
+  for (const auto& s : b.rec.sent) {
+    max_gap = std::max(max_gap, s.t - prev);
+    prev = s.t;
+    CHECK(s.text == "battery?");
+  }
+  CHECK(max_gap <= 5 * kS + 100 * kMs);
+  CHECK(max_gap < 15 * kS);
+  CHECK(b.link.battery() == 64);
+  CHECK(b.link.link_state() == LinkState::ok);
+
+  // rc streaming is traffic: no probe while rc flows.
+  b.rec.sent.clear();
+  for (int i = 0; i < 500; ++i) {  // 10 s at 50 Hz
+    b.now += 20 * kMs;
+    b.link.set_rc(0, 0, 0, 0);
+    b.link.tick(b.now);
+    if (i % 5 == 0) b.link.on_state("h:0;tof:10;", b.now);
+  }
+  CHECK(b.rec.count("rc 0 0 0 0") == 500);
+  CHECK(b.rec.count("battery?") == 0);
+}
+
+TEST_CASE("link: rc expects no reply and only the latest value goes out") {
+  Bench b;
+  b.link.set_rc(10, 10, 10, 10);
+  b.link.tick(0);
+  CHECK(b.rec.count("rc 10 10 10 10") == 0);  // not before SDK mode
+  b.connect();
+  b.link.set_rc(1, 2, 3, 4);
+  b.link.set_rc(5, -6, 7, -8);
+  b.link.tick(b.now);
+  CHECK(b.rec.last() == "rc 5 -6 7 -8");
+  CHECK(b.rec.count("rc 1 2 3 4") == 0);
+  CHECK_FALSE(b.link.busy());  // nothing awaits a reply
+  const std::size_t n = b.rec.sent.size();
+  b.link.tick(b.now + 20 * kMs);  // no new value: nothing sent
+  CHECK(b.rec.sent.size() == n);
+  b.link.set_rc(300, -300, 0, 0);
+  b.link.tick(b.now + 40 * kMs);
+  CHECK(b.rec.last() == "rc 100 -100 0 0");
+  // A command still goes out while rc streams, and the rc stream does not wait for its reply.
+  REQUIRE(b.link.request(Action::stop, 1, b.now + 50 * kMs));
+  b.link.set_rc(1, 1, 1, 1);
+  b.link.tick(b.now + 200 * kMs);
+  CHECK(b.rec.count("stop") == 1);
+  CHECK(b.rec.last() == "rc 1 1 1 1");
+  b.link.clear_rc();
+  b.link.tick(b.now + 220 * kMs);
+  CHECK(b.rec.last() == "rc 1 1 1 1");
+}
+
+TEST_CASE("link: emergency and land preempt an outstanding command") {
+  Bench b;
+  b.connect();
+  b.feed_state(60, 70, 3);
+  REQUIRE(b.link.flight() == FlightStatus::flying);
+  REQUIRE(b.link.request(Action::stop, 1, b.now));
+  b.link.tick(b.now);
+  REQUIRE(b.link.busy());
+  REQUIRE(b.rec.last() == "stop");
+  REQUIRE(b.link.request(Action::emergency, 2, b.now + kMs));
+  CHECK(b.rec.last() == "emergency");  // immediately, not at the next tick
+  CHECK(b.link.action_status().action == Action::emergency);
+  // rc is suppressed while the emergency is outstanding.
+  b.link.set_rc(0, 50, 0, 0);
+  b.link.tick(b.now + 20 * kMs);
+  CHECK(b.rec.count("rc 0 50 0 0") == 0);
+  // Emergency may get no reply: telemetry on the ground completes it at the timeout.
+  b.feed_state(0, 10, 12);
+  b.tick_until(b.now + 1500 * kMs);
+  CHECK(b.link.flight() == FlightStatus::landed);
+  CHECK(b.link.action_status().result == ActionResult::ok);
+
+  // land preempts the handshake of a lost link: it is sent whatever the link state.
+  Bench c;
+  c.link.tick(0);
+  REQUIRE(c.rec.last() == "command");
+  REQUIRE(c.link.request(Action::land, 9, 10 * kMs));
+  CHECK(c.rec.last() == "land");
+  CHECK(c.link.flight() == FlightStatus::landing);
+  // takeoff without SDK mode is refused with a reason.
+  REQUIRE(c.link.request(Action::takeoff, 10, 20 * kMs));
+  CHECK(c.link.action_status().result == ActionResult::error);
+  CHECK(std::string(c.link.action_status().error) == "landing in progress");
+}
+
+TEST_CASE("link: takeoff ok/error/timeout and the flight status") {
+  Bench b;
+  b.connect();
+  b.feed_state(0, 10, 2);
+  REQUIRE(b.link.request(Action::takeoff, 1, b.now));
+  b.link.tick(b.now);
+  CHECK(b.link.flight() == FlightStatus::taking_off);
+  b.link.on_reply("error Motor stop", b.now + 100 * kMs);
+  CHECK(b.link.flight() == FlightStatus::landed);
+  CHECK(b.link.action_status().result == ActionResult::error);
+  CHECK(std::string(b.link.action_status().error) == "error Motor stop");
+
+  REQUIRE(b.link.request(Action::takeoff, 2, b.now + 200 * kMs));
+  b.tick_until(b.now + 400 * kMs);
+  REQUIRE(b.rec.count("takeoff") == 2);
+  b.link.on_reply("ok", b.now);
+  CHECK(b.link.flight() == FlightStatus::flying);
+  CHECK(b.link.action_status().result == ActionResult::ok);
+  REQUIRE(b.link.request(Action::takeoff, 3, b.now));
+  CHECK(std::string(b.link.action_status().error) == "already flying");
+
+  // Lost "ok": the timeout finds the drone airborne in telemetry and takes the takeoff as done.
+  Bench c;
+  c.connect();
+  c.feed_state(0, 10, 2);
+  REQUIRE(c.link.request(Action::takeoff, 5, c.now));
+  c.link.tick(c.now);
+  const std::int64_t t0 = c.now;
+  while (c.now < t0 + 21 * kS) c.feed_state(80, 90);
+  CHECK(c.rec.count("takeoff") == 1);  // never retried while airborne
+  CHECK(c.link.action_status().result == ActionResult::ok);
+  CHECK(c.link.flight() == FlightStatus::flying);
+  CHECK_FALSE(c.link.found_flying());     // we flew it
+  CHECK(c.rec.count("rc 0 0 0 0") >= 3);  // keepalive during the long wait, no second command
+}
+
+TEST_CASE("link: a drone found flying is reported flying, then landed by land") {
+  Bench b;
+  b.connect();
+  b.feed_state(90, 100, 2);
+  CHECK(b.link.flight() == FlightStatus::flying);
+  CHECK(b.link.found_flying());
+  REQUIRE(b.link.request(Action::land, 4, b.now));
+  CHECK(b.rec.last() == "land");
+  b.link.set_rc(0, 0, 0, 0);
+  b.link.tick(b.now);
+  CHECK(b.rec.count("rc 0 0 0 0") == 0);  // no rc while landing
+  b.feed_state(30, 40, 3);                // descending, no reply yet
+  CHECK(b.link.flight() == FlightStatus::landing);
+  b.feed_state(0, 10, 2);  // on the ground: done even without the "ok"
+  CHECK(b.link.flight() == FlightStatus::landed);
+  CHECK_FALSE(b.link.found_flying());
+  CHECK(b.link.action_status().result == ActionResult::ok);
+  b.link.on_reply("ok", b.now + 10 * kMs);  // its late ok is stale now
+  CHECK(b.link.counters().stale_replies == 1);
+}
+
+TEST_CASE("link: a drone that lands by itself is seen landed") {
+  Bench b;
+  b.connect();
+  b.feed_state(80, 90, 3);
+  REQUIRE(b.link.flight() == FlightStatus::flying);
+  b.feed_state(0, 10, 4);
+  CHECK(b.link.flight() == FlightStatus::flying);  // a few samples are not enough
+  b.feed_state(0, 10, 1);
+  CHECK(b.link.flight() == FlightStatus::landed);
+}
+
+TEST_CASE("link: silence means lost; a rebooted drone is re-handshaken") {
+  Bench b;
+  b.connect();
+  b.feed_state(80, 90, 3);
+  const std::size_t handshakes = b.link.counters().handshakes;
+  b.tick_until(b.now + 2900 * kMs);
+  CHECK(b.link.link_state() == LinkState::ok);
+  b.tick_until(b.now + 200 * kMs);
+  CHECK(b.link.link_state() == LinkState::lost);
+  CHECK_FALSE(b.link.sdk_mode());
+  CHECK(b.link.counters().handshakes == handshakes + 1);  // `command` again, at once
+  CHECK(b.rec.last() == "command");
+  b.tick_until(b.now + 6 * kS);  // rebooting: retries keep coming
+  CHECK(b.link.counters().handshakes >= handshakes + 4);
+  CHECK(b.link.link_state() == LinkState::lost);
+  // Back up, out of SDK mode, landed: it answers the next `command`.
+  b.tick_until(b.now + 5 * kS);
+  REQUIRE(b.rec.last() == "command");
+  b.link.on_reply("ok", b.now + 5 * kMs);
+  CHECK(b.link.sdk_mode());
+  CHECK(b.link.link_state() == LinkState::ok);
+  b.feed_state(0, 10, 6);
+  CHECK(b.link.flight() == FlightStatus::landed);
+}
+
+TEST_CASE("link: state alone keeps the link alive but SDK mode needs the handshake") {
+  Bench b;
+  b.link.tick(0);
+  b.link.on_state(state(0, 10), 100 * kMs);
+  CHECK(b.link.link_state() == LinkState::connecting);
+  CHECK(b.link.has_state());
+  CHECK(b.link.battery() == 80);
+  b.link.on_state("\xCC", 200 * kMs);
+  CHECK(b.link.counters().bad_state == 1);
+  b.link.on_reply("ok", 300 * kMs);
+  CHECK(b.link.link_state() == LinkState::ok);
+}
