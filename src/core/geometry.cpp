@@ -12,14 +12,16 @@ const Quat& y_up_to_z_up() {
 }  // namespace
 
 double wrap_angle(double a) noexcept {
+  if (a > -M_PI && a <= M_PI) return a;  // already in range: exact (fmod below rounds)
   a = std::fmod(a + M_PI, 2.0 * M_PI);
   if (a <= 0.0) a += 2.0 * M_PI;
   return a - M_PI;
 }
 
 double yaw_of(const Quat& q) noexcept {
-  return std::atan2(2.0 * (q.w() * q.z() + q.x() * q.y()),
-                    1.0 - 2.0 * (q.y() * q.y() + q.z() * q.z()));
+  // wrap_angle: atan2 gives -pi for a -0.0 numerator; Pose::yaw promises (-pi, pi].
+  return wrap_angle(std::atan2(2.0 * (q.w() * q.z() + q.x() * q.y()),
+                               1.0 - 2.0 * (q.y() * q.y() + q.z() * q.z())));
 }
 
 Pose make_pose(const Vec3& position, const Quat& orientation) noexcept {
@@ -47,6 +49,8 @@ void pose_to_mocap(const Pose& pose, UpAxis up, Vec3& position, Quat& orientatio
   orientation = r.conjugate() * pose.orientation * r;
 }
 
-Quat quat_from_yaw(double yaw) noexcept { return Quat(Eigen::AngleAxisd(yaw, Vec3::UnitZ())); }
+Quat quat_from_yaw(double yaw) noexcept {
+  return Quat(Eigen::AngleAxisd(yaw, Vec3::UnitZ()));
+}
 
 }  // namespace skein::core

@@ -1,0 +1,88 @@
+#include "skein/core/formation_law.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "skein/core/frames.hpp"
+#include "skein/core/leader_follower.hpp"
+
+namespace skein::core {
+namespace {
+
+bool finite(const Vec3& v) noexcept {
+  return v.allFinite();
+}
+bool finite(const Pose& p) noexcept {
+  return finite(p.position) && std::isfinite(p.yaw);
+}
+
+// The shared PID path: target -> body error (eq. 9) -> PIDs -> rc.
+LawOutput drive(const Target& t, const Pose& self, const LawGains& g, LawState& st,
+                double dt) noexcept {
+  LawOutput out;
+  out.desired_position = t.position;
+  out.desired_yaw = wrap_angle(t.yaw);
+  if (!finite(self) || !finite(t.position) || !std::isfinite(t.yaw) || !std::isfinite(dt) ||
+      dt <= 0.0) {
+    return out;  // rc stays 0 0 0 0, states untouched
+  }
+  const Vec2 e_xy = body_frame_error(t.position.head<2>(), self.position.head<2>(), self.yaw);
+  out.body_error = Vec3(e_xy.x(), e_xy.y(), t.position.z() - self.position.z());
+  out.yaw_error = wrap_angle(out.desired_yaw - self.yaw);
+
+  double ux = pid_update(g.xy, st.x, out.body_error.x(), dt);
+  double uy = pid_update(g.xy, st.y, out.body_error.y(), dt);
+  double uz = pid_update(g.z, st.z, out.body_error.z(), dt);
+  double uyaw = pid_update(g.yaw, st.yaw, out.yaw_error, dt);
+
+  if (g.leader_feedforward && finite(t.velocity) && std::isfinite(t.yaw_rate)) {
+    const Vec3 vb = world_to_body(t.velocity, self.yaw);
+    ux += g.ff_rc_per_mps * vb.x();
+    uy += g.ff_rc_per_mps * vb.y();
+    uz += g.ff_rc_per_mps * vb.z();
+    uyaw += g.ff_rc_per_radps * t.yaw_rate;
+  }
+  out.rc = Rc{to_rc(-uy), to_rc(ux), to_rc(uz), to_rc(-uyaw)};
+  return out;
+}
+
+}  // namespace
+
+int to_rc(double u) noexcept {
+  if (!std::isfinite(u)) return 0;
+  return static_cast<int>(std::lround(std::clamp(u, -100.0, 100.0)));
+}
+
+LawOutput follow(const Pose& leader, const LeaderMotion* motion, const Pose& follower,
+                 const Slot& slot, const LawGains& gains, LawState& state, double dt) noexcept {
+  Target t;
+  const Vec2 offset_world = body_to_world(Vec2(slot.lx, slot.ly), leader.yaw);  // R(psi_L) l^d
+  t.position = Vec3(leader.position.x() + offset_world.x(), leader.position.y() + offset_world.y(),
+                    leader.position.z() + slot.dz);
+  t.yaw = leader.yaw + slot.dyaw;
+  if (motion != nullptr) {
+    // Velocity of the slot point: v_L + w_L x (R l^d).
+    t.velocity = motion->velocity +
+                 Vec3(-motion->yaw_rate * offset_world.y(), motion->yaw_rate * offset_world.x(), 0);
+    t.yaw_rate = motion->yaw_rate;
+  }
+  LawOutput out = drive(t, follower, gains, state, dt);
+  if (finite(leader) && finite(follower)) {
+    PlanarState L, F;
+    L.x = leader.position.x();
+    L.y = leader.position.y();
+    L.psi = leader.yaw;
+    F.x = follower.position.x();
+    F.y = follower.position.y();
+    F.psi = follower.yaw;
+    out.formation_error = formation_error(Vec2(slot.lx, slot.ly), separation(L, F));  // eq. 5, 2
+  }
+  return out;
+}
+
+LawOutput track_point(const Target& target, const Pose& self, const LawGains& gains,
+                      LawState& state, double dt) noexcept {
+  return drive(target, self, gains, state, dt);
+}
+
+}  // namespace skein::core
