@@ -1,0 +1,56 @@
+// skein-sim's configuration: the shared lab description (drones, mocap, tello: the same file the
+// daemon reads) plus the `sim:` section only the simulator reads. Loading happens once at start;
+// never in a control loop.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "skein/config/config.hpp"
+#include "skein/sim/tello_drone.hpp"
+#include "skein/sim/world.hpp"
+
+namespace skein::sim {
+
+/// The `sim:` section (every key optional; see config/sim.yaml for the documented defaults).
+struct SimSettings {
+  Dynamics dynamics;                       // sim.dynamics.*
+  TelloParams tello;                       // sim.auto_land_s, sim.battery.*
+  double physics_hz = 200.0;               // sim.physics_hz
+  double state_hz = 10.0;                  // sim.state_hz (Tello telemetry rate)
+  double noise_position_m = 0.001;         // sim.noise.position_m (1-sigma, per axis)
+  double noise_orientation_rad = 0.002;    // sim.noise.orientation_rad (1-sigma, small rotation)
+  double mocap_latency_s = 0.0;            // sim.mocap_latency_s: poses are this old when sent
+  core::UpAxis up_axis = core::UpAxis::Z;  // sim.up_axis (default: mocap.up_axis of the lab)
+  std::string natnet_version = "3.0";      // sim.natnet_version: 3.0, 3.1, 4.0, 4.1
+  std::string ground_truth;                // sim.ground_truth: CSV path ("" = none)
+  std::string scenario;                    // sim.scenario: fault scenario YAML ("" = none)
+  std::string control_ip = "127.0.0.1";    // sim.control: "ip:port" of the fault endpoint (UDP)
+  int control_port = 9900;
+  double reboot_silent_s = 3.0;  // sim.reboot_silent_s: default silence of `reboot`
+  double start_spacing_m = 1.0;  // sim.start_spacing_m: drones start on a grid this far apart
+  std::uint32_t seed = 1;        // sim.seed: noise and packet-loss random seed
+};
+
+struct SimConfig {
+  config::Config lab;
+  SimSettings sim;
+};
+
+/// Parses a `sim:` node. Throws std::runtime_error listing every problem as
+/// "file:line:col: sim.key: rule". A null node gives the defaults.
+SimSettings parse_sim_settings(const YAML::Node& sim, const std::string& file,
+                               core::UpAxis lab_up_axis);
+
+/// Loads the lab file (shared sections + `sim:`). Throws std::runtime_error with all errors.
+SimConfig load_sim_config(const std::string& path);
+
+/// Replaces the drones with n generated ones: uav1..uavN at 127.0.0.11 upwards, body ids 1..N.
+/// Throws std::invalid_argument if n is not in 1..240.
+void set_drone_count(config::Config& lab, int n);
+
+/// Parses "ip:port" (IPv4, port 1..65535). Throws std::invalid_argument naming the problem.
+void parse_endpoint(const std::string& text, std::string& ip, int& port);
+
+}  // namespace skein::sim

@@ -1,0 +1,128 @@
+// The simulated lab's physics: every drone's body as a point mass with a yaw, driven by Tello rc
+// sticks through a first-order velocity response, plus takeoff/land profiles, emergency free
+// fall, scripted moves, wind gusts and a crude downwash penalty. Pure: no sockets, clocks or
+// logging; `dt` and `now` are injected. step() never allocates (fixed capacity per drone).
+//
+// Frames: Skein's world is Z-up, yaw counter-clockwise positive. rc axes are body-frame sticks:
+// a = right(+), b = forward(+), c = up(+), d = clockwise(+) seen from above, so
+// body forward = (cos psi, sin psi), body right = (sin psi, -cos psi), and d>0 makes psi fall.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <vector>
+
+#include "skein/core/geometry.hpp"
+
+namespace skein::sim {
+
+/// Dynamics parameters. Defaults model a Tello in slow mode (see README "skein-sim"): the SDK does
+/// not document the rc scale; tello_gazebo's 8 m/s is fast mode, so we take 1.5 m/s xy, 1.0 m/s z
+/// and drone_arena's calibrated 1.55 rad/s yaw at full stick, tau 0.4 s, 100 ms transport delay.
+struct Dynamics {
+  double full_stick_xy_mps = 1.5;    // horizontal speed at |rc| = 100
+  double full_stick_z_mps = 1.0;     // vertical speed at |rc| = 100
+  double full_stick_yaw_rps = 1.55;  // yaw rate at |rc| = 100 (rad/s)
+  double tau_xy_s = 0.4;             // first-order time constants: v' = (k rc/100 - v)/tau
+  double tau_z_s = 0.4;
+  double tau_yaw_s = 0.15;
+  double max_acc_xy = 2.5;        // m/s^2 (norm of the horizontal acceleration)
+  double max_acc_z = 2.0;         // m/s^2
+  double delay_s = 0.1;           // rc transport delay (Wi-Fi + onboard): takes effect after it
+  double takeoff_alt_m = 0.8;     // takeoff climbs to this height
+  double takeoff_spinup_s = 1.0;  // motors spin before the climb
+  double takeoff_climb_mps = 0.5;
+  double land_mps = 0.5;           // descent speed while landing
+  double downwash_radius_m = 0.3;  // a drone below another within this horizontal distance ...
+  double downwash_height_m = 1.0;  // ... and this vertical distance ...
+  double downwash_acc = 1.5;       // ... is pushed down by up to this acceleration (m/s^2)
+  double gravity = 9.81;
+};
+
+/// What the motors are doing. Landed drones do not move.
+enum class Motor { landed, taking_off, flying, moving, landing, falling };
+
+/// Name of a motor state for CSVs and logs ("landed", "flying", ...).
+const char* motor_name(Motor m) noexcept;
+
+/// A latched rc stick command.
+struct Rc {
+  int a = 0, b = 0, c = 0, d = 0;
+};
+
+/// One drone's body. Plain data; the World owns an array of these.
+struct Body {
+  core::Vec3 pos = core::Vec3::Zero();  // m, world
+  core::Vec3 vel = core::Vec3::Zero();  // m/s, world
+  core::Vec3 acc = core::Vec3::Zero();  // m/s^2, world, last step (for tilt and agx/y/z)
+  double yaw = 0.0;                     // rad, CCW
+  double yaw_rate = 0.0;                // rad/s, CCW
+  Motor motor = Motor::landed;
+  double phase_t = 0.0;  // time spent in the current takeoff/land phase
+  Rc rc;                 // rc in effect (after the transport delay)
+  // Rc transport delay: a fixed ring of (apply time, rc); when full the oldest applies at once.
+  static constexpr std::size_t kDelaySlots = 64;
+  std::array<double, kDelaySlots> rc_due{};
+  std::array<Rc, kDelaySlots> rc_queue{};
+  std::size_t rc_head = 0, rc_count = 0;
+  // Scripted move (`up x`, `cw x`, `go x y z s`): straight line at `move_speed`, then yaw turn.
+  core::Vec3 move_target = core::Vec3::Zero();
+  double move_yaw_target = 0.0;  // absolute yaw to reach, unwrapped
+  double move_yaw_left = 0.0;    // signed yaw still to turn (rad)
+  double move_speed = 1.0;       // m/s
+  // Wind gust: an acceleration (m/s^2, world) applied until gust_until.
+  core::Vec3 gust = core::Vec3::Zero();
+  double gust_until = -1.0;
+  double motor_time_s = 0.0;  // seconds the motors have run (state `time:`)
+};
+
+class World {
+ public:
+  /// `n` drones on the ground at `start` positions (size n; missing ones at the origin).
+  /// Not control-loop safe (allocates).
+  World(std::size_t n, const Dynamics& dyn, const std::vector<core::Vec3>& start = {});
+
+  std::size_t size() const noexcept { return bodies_.size(); }
+  const Body& body(std::size_t i) const { return bodies_.at(i); }
+  Body& body(std::size_t i) { return bodies_.at(i); }
+  const Dynamics& dynamics() const noexcept { return dyn_; }
+  Dynamics& dynamics() noexcept { return dyn_; }
+
+  /// Latches an rc command received at `now`; it takes effect at now + delay. Values are clamped
+  /// to -100..100. No allocation.
+  void set_rc(std::size_t i, const Rc& rc, double now) noexcept;
+  /// Starts a takeoff (landed -> taking_off). Returns false if not landed.
+  bool takeoff(std::size_t i) noexcept;
+  /// Starts a landing from any airborne state. Returns false if not airborne.
+  bool land(std::size_t i) noexcept;
+  /// Motors stop at once; an airborne drone falls freely to the ground.
+  void emergency(std::size_t i) noexcept;
+  /// Hover: cancels a move, zeroes the latched and queued rc.
+  void stop(std::size_t i) noexcept;
+  /// Starts a move: `delta_body` (m) in the body frame (x forward, y right, z up), then a yaw turn
+  /// of `turn_cw` rad (clockwise positive), at `speed` m/s. Only from flying. Returns false
+  /// otherwise.
+  bool move(std::size_t i, const core::Vec3& delta_body, double turn_cw, double speed) noexcept;
+  /// A wind gust: acceleration `acc` (world, m/s^2) for `duration` s from `now`.
+  void gust(std::size_t i, const core::Vec3& acc, double duration, double now) noexcept;
+  /// Puts a drone back on the ground at its current xy, motors off, everything zeroed.
+  void reset_landed(std::size_t i) noexcept;
+
+  /// Advances every drone by `dt` to time `now` (= previous now + dt). No allocation.
+  void step(double dt, double now) noexcept;
+
+  /// Orientation for mocap and state: yaw plus the small-angle tilt that produces the current
+  /// horizontal acceleration (pitch nose-down to accelerate forward, roll right to go right).
+  core::Quat orientation(std::size_t i) const noexcept;
+  /// Tilt in the body frame (rad): pitch (nose up +), roll (right wing down +), from acceleration.
+  void tilt(std::size_t i, double& pitch, double& roll) const noexcept;
+
+ private:
+  void step_body(std::size_t i, double dt, double now) noexcept;
+  double downwash(std::size_t i) const noexcept;
+
+  Dynamics dyn_;
+  std::vector<Body> bodies_;
+};
+
+}  // namespace skein::sim

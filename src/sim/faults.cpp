@@ -1,0 +1,171 @@
+#include "skein/sim/faults.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <stdexcept>
+
+namespace skein::sim {
+
+namespace {
+
+std::vector<std::string_view> words(std::string_view s) {
+  std::vector<std::string_view> out;
+  std::size_t i = 0;
+  while (i < s.size()) {
+    while (i < s.size() && (s[i] == ' ' || s[i] == '\t' || s[i] == '\r' || s[i] == '\n')) ++i;
+    std::size_t j = i;
+    while (j < s.size() && !(s[j] == ' ' || s[j] == '\t' || s[j] == '\r' || s[j] == '\n')) ++j;
+    if (j > i) out.push_back(s.substr(i, j - i));
+    i = j;
+  }
+  return out;
+}
+
+bool number(std::string_view t, double& v) {
+  const char* end = t.data() + t.size();
+  auto [p, ec] = std::from_chars(t.data(), end, v);
+  return ec == std::errc() && p == end && std::isfinite(v);
+}
+
+std::string where(const std::string& file, const YAML::Mark& m) {
+  return file + ":" + std::to_string(m.line + 1) + ":" + std::to_string(m.column + 1) + ": ";
+}
+
+}  // namespace
+
+std::optional<FaultEvent> parse_fault(std::string_view line, std::string& error) {
+  const auto w = words(line);
+  if (w.empty()) {
+    error = "empty fault line";
+    return std::nullopt;
+  }
+  FaultEvent e;
+  const std::string verb(w[0]);
+  auto want = [&](std::size_t lo, std::size_t hi, const char* usage) {
+    if (w.size() - 1 < lo || w.size() - 1 > hi) {
+      error = verb + ": expected " + usage;
+      return false;
+    }
+    return true;
+  };
+  auto num = [&](std::size_t k, const char* what, double& v) {
+    if (!number(w[k], v)) {
+      error = verb + ": " + what + " '" + std::string(w[k]) + "' is not a number";
+      return false;
+    }
+    return true;
+  };
+  auto nonneg = [&](double v, const char* what) {
+    if (v < 0) {
+      error = verb + ": " + what + " must be >= 0";
+      return false;
+    }
+    return true;
+  };
+  if (verb == "gust") {
+    if (!want(5, 5, "<drone> <ax> <ay> <az> <duration_s>")) return std::nullopt;
+    e.kind = FaultKind::gust;
+    double a[3];
+    for (int k = 0; k < 3; ++k)
+      if (!num(2 + k, "acceleration", a[k])) return std::nullopt;
+    e.accel = core::Vec3(a[0], a[1], a[2]);
+    if (!num(5, "duration", e.duration_s) || !nonneg(e.duration_s, "duration")) return std::nullopt;
+  } else if (verb == "loss") {
+    if (!want(3, 3, "<drone> commands|replies|state <probability>")) return std::nullopt;
+    e.kind = FaultKind::loss;
+    if (w[2] == "commands")
+      e.direction = LossDirection::commands;
+    else if (w[2] == "replies")
+      e.direction = LossDirection::replies;
+    else if (w[2] == "state")
+      e.direction = LossDirection::state;
+    else {
+      error = "loss: direction '" + std::string(w[2]) + "' is not commands, replies or state";
+      return std::nullopt;
+    }
+    if (!num(3, "probability", e.value)) return std::nullopt;
+    if (e.value < 0 || e.value > 1) {
+      error = "loss: probability must be in [0, 1]";
+      return std::nullopt;
+    }
+  } else if (verb == "reboot") {
+    if (!want(1, 2, "<drone> [silent_s]")) return std::nullopt;
+    e.kind = FaultKind::reboot;
+    e.duration_s = 3.0;
+    if (w.size() == 3 &&
+        (!num(2, "silent time", e.duration_s) || !nonneg(e.duration_s, "silent time")))
+      return std::nullopt;
+  } else if (verb == "occlude") {
+    if (!want(2, 2, "<drone> <duration_s>")) return std::nullopt;
+    e.kind = FaultKind::occlude;
+    if (!num(2, "duration", e.duration_s) || !nonneg(e.duration_s, "duration")) return std::nullopt;
+  } else if (verb == "stall") {
+    if (!want(1, 1, "<duration_s>")) return std::nullopt;
+    e.kind = FaultKind::stall;
+    if (!num(1, "duration", e.duration_s) || !nonneg(e.duration_s, "duration")) return std::nullopt;
+    return e;
+  } else if (verb == "battery") {
+    if (!want(2, 2, "<drone> <pct>")) return std::nullopt;
+    e.kind = FaultKind::battery;
+    if (!num(2, "percent", e.value)) return std::nullopt;
+    if (e.value < 0 || e.value > 100) {
+      error = "battery: percent must be in [0, 100]";
+      return std::nullopt;
+    }
+  } else {
+    error = "unknown fault '" + verb + "' (gust, loss, reboot, occlude, stall, battery)";
+    return std::nullopt;
+  }
+  e.drone = std::string(w[1]);
+  return e;
+}
+
+std::vector<FaultEvent> load_scenario(const std::string& path) {
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(path);
+  } catch (const YAML::BadFile&) {
+    throw std::runtime_error(path + ": cannot open scenario file");
+  } catch (const YAML::ParserException& ex) {
+    throw std::runtime_error(where(path, ex.mark) + "YAML syntax error: " + ex.msg);
+  }
+  if (!root.IsMap()) throw std::runtime_error(path + ": scenario must be a map with 'events'");
+  const YAML::Node events = root["events"];
+  if (!events || !events.IsSequence())
+    throw std::runtime_error(where(path, root.Mark()) + "'events' must be a list");
+  std::vector<FaultEvent> out;
+  for (const auto& ev : events) {
+    if (!ev.IsMap()) throw std::runtime_error(where(path, ev.Mark()) + "an event must be a map");
+    for (const auto& kv : ev) {
+      const std::string k = kv.first.as<std::string>();
+      if (k != "at" && k != "do")
+        throw std::runtime_error(where(path, kv.first.Mark()) + "unknown key '" + k +
+                                 "' (an event has 'at' and 'do')");
+    }
+    if (!ev["at"] || !ev["do"])
+      throw std::runtime_error(where(path, ev.Mark()) + "an event needs 'at' and 'do'");
+    double at = 0;
+    try {
+      at = ev["at"].as<double>();
+    } catch (const YAML::Exception&) {
+      throw std::runtime_error(where(path, ev["at"].Mark()) + "'at' must be a number (seconds)");
+    }
+    if (!(at >= 0) || !std::isfinite(at))
+      throw std::runtime_error(where(path, ev["at"].Mark()) + "'at' must be >= 0");
+    if (!ev["do"].IsScalar())
+      throw std::runtime_error(where(path, ev["do"].Mark()) + "'do' must be a fault line");
+    std::string err;
+    auto f = parse_fault(ev["do"].as<std::string>(), err);
+    if (!f) throw std::runtime_error(where(path, ev["do"].Mark()) + err);
+    f->at_s = at;
+    out.push_back(*f);
+  }
+  std::stable_sort(out.begin(), out.end(),
+                   [](const FaultEvent& a, const FaultEvent& b) { return a.at_s < b.at_s; });
+  return out;
+}
+
+}  // namespace skein::sim

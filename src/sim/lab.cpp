@@ -1,0 +1,381 @@
+#include "skein/sim/lab.hpp"
+
+#include <sys/resource.h>
+
+#include <boost/asio.hpp>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <deque>
+#include <random>
+#include <stdexcept>
+
+#include "skein/sim/ground_truth.hpp"
+#include "skein/sim/tello_drone.hpp"
+#include "skein/sim/world.hpp"
+
+namespace skein::sim {
+
+namespace asio = boost::asio;
+using udp = asio::ip::udp;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+std::vector<core::Vec3> start_grid(std::size_t n, double spacing) {
+  std::vector<core::Vec3> out;
+  const std::size_t row = 10, cols = std::min(n, row);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double x = -static_cast<double>(i / row) * spacing;
+    const double y = (static_cast<double>(cols - 1) / 2.0 - static_cast<double>(i % row)) * spacing;
+    out.emplace_back(x, y, 0.0);
+  }
+  return out;
+}
+
+double cpu_seconds() {
+  rusage ru{};
+  getrusage(RUSAGE_SELF, &ru);
+  return ru.ru_utime.tv_sec + ru.ru_stime.tv_sec +
+         1e-6 * (ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
+}
+
+}  // namespace
+
+struct DroneLink {
+  explicit DroneLink(asio::io_context& io) : socket(io) {}
+  udp::socket socket;
+  std::array<char, 2048> buf{};
+  udp::endpoint from;
+  udp::endpoint last_sender;  // where deferred replies go
+  bool has_sender = false;
+  udp::endpoint state_to;
+  bool has_state_to = false;
+  double loss[3] = {0, 0, 0};  // commands, replies, state
+  double occluded_until = -1.0;
+};
+
+struct Lab::Impl {
+  explicit Impl(LabOptions o)
+      : opt(std::move(o)),
+        cfg(opt.config),
+        world(cfg.lab.drones.size(), cfg.sim.dynamics,
+              start_grid(cfg.lab.drones.size(), cfg.sim.start_spacing_m)),
+        physics_timer(io),
+        mocap_timer(io),
+        signals(io, SIGINT, SIGTERM),
+        control(io),
+        rng(cfg.sim.seed) {
+    for (std::size_t i = 0; i < cfg.lab.drones.size(); ++i) {
+      TelloParams p = cfg.sim.tello;
+      char sn[32];
+      std::snprintf(sn, sizeof sn, "0TQZKSIM%06zu", i + 1);
+      p.serial = sn;
+      drones.emplace_back(world, i, p);
+      links.push_back(std::make_unique<DroneLink>(io));
+    }
+    if (!cfg.sim.scenario.empty()) scenario = load_scenario(cfg.sim.scenario);
+    if (!cfg.sim.ground_truth.empty())
+      ground_truth = std::make_unique<GroundTruthWriter>(cfg.sim.ground_truth);
+  }
+
+  LabOptions opt;
+  SimConfig& cfg;
+  asio::io_context io;
+  World world;
+  std::deque<TelloDrone> drones;  // stable addresses (they hold a World&)
+  std::vector<std::unique_ptr<DroneLink>> links;
+  asio::steady_timer physics_timer, mocap_timer;
+  asio::signal_set signals;
+  udp::socket control;
+  std::array<char, 1024> control_buf{};
+  udp::endpoint control_from;
+  std::mt19937 rng;
+  std::uniform_real_distribution<double> uni{0.0, 1.0};
+  std::normal_distribution<double> gauss{0.0, 1.0};
+  std::vector<FaultEvent> scenario;
+  std::size_t scenario_next = 0;
+  std::unique_ptr<GroundTruthWriter> ground_truth;
+  Clock::time_point t0, physics_deadline, mocap_deadline;
+  std::uint64_t physics_ticks = 0, mocap_frames = 0;
+  double now = 0.0;  // sim time (s)
+  double stall_until = -1.0;
+  std::deque<std::vector<MocapBody>> mocap_history;  // for sim.mocap_latency_s
+
+  // Sim time is the physics clock: every event is stamped with the last stepped time.
+  double sim_now() const { return static_cast<double>(physics_ticks) / cfg.sim.physics_hz; }
+  bool lose(double p) { return p > 0.0 && uni(rng) < p; }
+  int drone_of(const std::string& name) const { return cfg.lab.drone_index(name); }
+
+  void bind_all() {
+    for (std::size_t i = 0; i < links.size(); ++i) {
+      const auto& d = cfg.lab.drones[i];
+      udp::endpoint ep(asio::ip::make_address_v4(d.ip),
+                       static_cast<unsigned short>(cfg.lab.tello.drone_port));
+      boost::system::error_code ec;
+      links[i]->socket.open(udp::v4(), ec);
+      if (!ec) links[i]->socket.bind(ep, ec);
+      if (ec)
+        throw std::runtime_error("cannot bind drone " + d.name + " to " + d.ip + ":" +
+                                 std::to_string(cfg.lab.tello.drone_port) + ": " + ec.message());
+      receive(i);
+    }
+    udp::endpoint cep(asio::ip::make_address_v4(cfg.sim.control_ip),
+                      static_cast<unsigned short>(cfg.sim.control_port));
+    boost::system::error_code ec;
+    control.open(udp::v4(), ec);
+    if (!ec) control.bind(cep, ec);
+    if (ec)
+      throw std::runtime_error("cannot bind the fault endpoint " + cfg.sim.control_ip + ":" +
+                               std::to_string(cfg.sim.control_port) + ": " + ec.message());
+    receive_control();
+  }
+
+  void send(std::size_t i, const std::string& text, const udp::endpoint& to) {
+    boost::system::error_code ec;
+    links[i]->socket.send_to(asio::buffer(text), to, 0, ec);  // loss of a datagram is UDP's way
+  }
+
+  void receive(std::size_t i) {
+    DroneLink& l = *links[i];
+    l.socket.async_receive_from(asio::buffer(l.buf), l.from,
+                                [this, i](const boost::system::error_code& ec, std::size_t n) {
+                                  if (ec == asio::error::operation_aborted) return;
+                                  if (!ec) on_datagram(i, n);
+                                  receive(i);
+                                });
+  }
+
+  void on_datagram(std::size_t i, std::size_t n) {
+    DroneLink& l = *links[i];
+    TelloDrone& d = drones[i];
+    now = sim_now();
+    if (lose(l.loss[0]) || d.silent(now)) return;
+    const std::string_view text(l.buf.data(), n);
+    const bool was_sdk = d.sdk_mode();
+    auto reply = d.handle(text, now);
+    if (d.sdk_mode()) {
+      l.last_sender = l.from;
+      l.has_sender = true;
+    }
+    if (d.sdk_mode() && (!was_sdk || text.substr(0, 7) == "command")) {
+      l.state_to =
+          udp::endpoint(l.from.address(), static_cast<unsigned short>(cfg.lab.tello.state_port));
+      l.has_state_to = true;
+    }
+    if (reply && !lose(l.loss[1])) send(i, *reply, l.from);
+  }
+
+  void receive_control() {
+    control.async_receive_from(asio::buffer(control_buf), control_from,
+                               [this](const boost::system::error_code& ec, std::size_t n) {
+                                 if (ec == asio::error::operation_aborted) return;
+                                 if (!ec) {
+                                   now = sim_now();
+                                   const std::string reply =
+                                       line(std::string(control_buf.data(), n));
+                                   boost::system::error_code e2;
+                                   control.send_to(asio::buffer(reply), control_from, 0, e2);
+                                 }
+                                 receive_control();
+                               });
+  }
+
+  std::string line(std::string text) {
+    while (!text.empty() && (text.back() == '\n' || text.back() == '\r' || text.back() == ' '))
+      text.pop_back();
+    if (text.rfind("pose ", 0) == 0) {
+      const int k = drone_of(text.substr(5));
+      if (k < 0) return "error unknown drone '" + text.substr(5) + "'";
+      const Body& b = world.body(static_cast<std::size_t>(k));
+      char buf[160];
+      std::snprintf(buf, sizeof buf, "ok %.4f %.4f %.4f %.4f %s", b.pos.x(), b.pos.y(), b.pos.z(),
+                    b.yaw, motor_name(b.motor));
+      return buf;
+    }
+    std::string err;
+    auto e = parse_fault(text, err);
+    if (!e) return "error " + err;
+    return apply(*e);
+  }
+
+  std::string apply(const FaultEvent& e) {
+    if (e.kind == FaultKind::stall) {
+      stall_until = now + e.duration_s;
+      return "ok";
+    }
+    const int k = drone_of(e.drone);
+    if (k < 0) return "error unknown drone '" + e.drone + "'";
+    const auto i = static_cast<std::size_t>(k);
+    switch (e.kind) {
+      case FaultKind::gust:
+        world.gust(i, e.accel, e.duration_s, now);
+        break;
+      case FaultKind::loss:
+        links[i]->loss[static_cast<int>(e.direction)] = e.value;
+        break;
+      case FaultKind::reboot:
+        drones[i].reboot(now, e.duration_s);
+        links[i]->has_state_to = false;
+        break;
+      case FaultKind::occlude:
+        links[i]->occluded_until = now + e.duration_s;
+        break;
+      case FaultKind::battery:
+        drones[i].set_battery(e.value);
+        break;
+      case FaultKind::stall:
+        break;
+    }
+    return "ok";
+  }
+
+  void physics_tick() {
+    const double dt = 1.0 / cfg.sim.physics_hz;
+    now = static_cast<double>(physics_ticks + 1) * dt;
+    ++physics_ticks;
+    while (scenario_next < scenario.size() && scenario[scenario_next].at_s <= now) {
+      const std::string r = apply(scenario[scenario_next]);
+      if (r != "ok")
+        std::fprintf(stderr, "skein-sim: scenario event %zu: %s\n", scenario_next, r.c_str());
+      ++scenario_next;
+    }
+    world.step(dt, now);
+    const auto state_every = static_cast<std::uint64_t>(
+        std::max(1.0, std::round(cfg.sim.physics_hz / cfg.sim.state_hz)));
+    const bool state_now = physics_ticks % state_every == 0;
+    for (std::size_t i = 0; i < drones.size(); ++i) {
+      TelloDrone& d = drones[i];
+      DroneLink& l = *links[i];
+      auto reply = d.update(now, dt);
+      if (reply && l.has_sender && !d.silent(now) && !lose(l.loss[1]))
+        send(i, *reply, l.last_sender);
+      if (state_now && d.sdk_mode() && l.has_state_to && !d.silent(now) && !lose(l.loss[2]))
+        send(i, d.state_string(now), l.state_to);
+      if (ground_truth) ground_truth->write(now, cfg.lab.drones[i].name, world.body(i));
+    }
+    if (ground_truth && physics_ticks % 50 == 0) ground_truth->flush();
+  }
+
+  std::vector<MocapBody> mocap_snapshot() {
+    std::vector<MocapBody> out;
+    out.reserve(drones.size());
+    const double pn = cfg.sim.noise_position_m, rn = cfg.sim.noise_orientation_rad;
+    for (std::size_t i = 0; i < drones.size(); ++i) {
+      const Body& b = world.body(i);
+      core::Pose pose;
+      pose.position = b.pos + core::Vec3(gauss(rng), gauss(rng), gauss(rng)) * pn;
+      const core::Quat noise(1.0, 0.5 * rn * gauss(rng), 0.5 * rn * gauss(rng),
+                             0.5 * rn * gauss(rng));
+      pose.orientation = (world.orientation(i) * noise.normalized()).normalized();
+      MocapBody m;
+      m.id = cfg.lab.drones[i].body_id;
+      m.name = cfg.lab.drones[i].body_name.empty() ? cfg.lab.drones[i].name
+                                                   : cfg.lab.drones[i].body_name;
+      core::pose_to_mocap(pose, cfg.sim.up_axis, m.position, m.orientation);
+      m.valid = now >= links[i]->occluded_until;
+      out.push_back(std::move(m));
+    }
+    return out;
+  }
+
+  void mocap_tick() {
+    now = static_cast<double>(physics_ticks) / cfg.sim.physics_hz;
+    ++mocap_frames;
+    mocap_history.push_back(mocap_snapshot());
+    const auto lag =
+        static_cast<std::size_t>(std::lround(cfg.sim.mocap_latency_s * cfg.lab.mocap.rate_hz));
+    while (mocap_history.size() > lag + 1) mocap_history.pop_front();
+    if (now < stall_until) return;
+    publish(mocap_history.front());
+  }
+
+  void publish(const std::vector<MocapBody>& /*bodies*/) {
+    // The mocap servers (sim::NatNetServer, sim::VrpnServer) are fed here once they exist.
+  }
+
+  void arm_physics() {
+    physics_deadline += std::chrono::duration_cast<Clock::duration>(
+        std::chrono::duration<double>(1.0 / (cfg.sim.physics_hz * opt.realtime_factor)));
+    physics_timer.expires_at(physics_deadline);
+    physics_timer.async_wait([this](const boost::system::error_code& ec) {
+      if (ec) return;
+      physics_tick();
+      arm_physics();
+    });
+  }
+
+  void arm_mocap() {
+    mocap_deadline += std::chrono::duration_cast<Clock::duration>(
+        std::chrono::duration<double>(1.0 / (cfg.lab.mocap.rate_hz * opt.realtime_factor)));
+    mocap_timer.expires_at(mocap_deadline);
+    mocap_timer.async_wait([this](const boost::system::error_code& ec) {
+      if (ec) return;
+      mocap_tick();
+      arm_mocap();
+    });
+  }
+};
+
+Lab::Lab(LabOptions options) : impl_(std::make_unique<Impl>(std::move(options))) {
+  if (impl_->cfg.lab.drones.empty()) throw std::runtime_error("the lab has no drones");
+  if (!(impl_->opt.realtime_factor > 0.0) || impl_->opt.realtime_factor > 100.0)
+    throw std::runtime_error("--realtime-factor must be in (0, 100]");
+}
+
+Lab::~Lab() = default;
+
+void Lab::run() {
+  Impl& m = *impl_;
+  m.bind_all();
+  m.signals.async_wait([&m](const boost::system::error_code& ec, int) {
+    if (!ec) m.io.stop();
+  });
+  m.t0 = Clock::now();
+  m.physics_deadline = m.mocap_deadline = m.t0;
+  m.arm_physics();
+  m.arm_mocap();
+  const char* proto = m.cfg.lab.mocap.protocol == config::MocapProtocol::vrpn ? "vrpn" : "natnet";
+  std::printf("skein-sim ready: %zu drones, %s %s on %s\n", m.drones.size(), proto,
+              m.cfg.lab.mocap.protocol == config::MocapProtocol::vrpn
+                  ? "07.35"
+                  : m.cfg.sim.natnet_version.c_str(),
+              m.cfg.lab.mocap.server_ip.c_str());
+  std::fflush(stdout);
+  asio::steady_timer bench(m.io);
+  const double cpu0 = cpu_seconds();
+  if (m.opt.bench_s > 0) {
+    bench.expires_after(
+        std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(m.opt.bench_s)));
+    bench.async_wait([&m](const boost::system::error_code& ec) {
+      if (!ec) m.io.stop();
+    });
+  }
+  m.io.run();
+  if (m.ground_truth) m.ground_truth->flush();
+  if (m.opt.bench_s > 0) {
+    const double wall = std::chrono::duration<double>(Clock::now() - m.t0).count();
+    const double cpu = cpu_seconds() - cpu0;
+    const double expect_ticks = wall * m.cfg.sim.physics_hz * m.opt.realtime_factor;
+    std::printf(
+        "skein-sim bench: %zu drones, wall %.2f s, cpu %.2f s (%.1f %% of one core), physics "
+        "ticks %llu of %.0f due (%.0f Hz), mocap frames %llu (%.1f Hz)\n",
+        m.drones.size(), wall, cpu, 100.0 * cpu / wall,
+        static_cast<unsigned long long>(m.physics_ticks), expect_ticks, m.cfg.sim.physics_hz,
+        static_cast<unsigned long long>(m.mocap_frames), m.mocap_frames / wall);
+    std::fflush(stdout);
+  }
+}
+
+void Lab::stop() {
+  asio::post(impl_->io, [this] { impl_->io.stop(); });
+}
+
+std::string Lab::apply(const FaultEvent& e) {
+  return impl_->apply(e);
+}
+std::string Lab::control_line(const std::string& line) {
+  return impl_->line(line);
+}
+
+}  // namespace skein::sim

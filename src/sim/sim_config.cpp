@@ -1,0 +1,154 @@
+#include "skein/sim/sim_config.hpp"
+
+#include <stdexcept>
+
+#include "skein/config/loader.hpp"
+
+namespace skein::sim {
+
+namespace {
+
+using config::Range;
+using config::Reader;
+
+void fail_if_errors(Reader& r) {
+  if (!r.ok()) throw std::runtime_error(config::format_errors(r.errors()));
+}
+
+}  // namespace
+
+void parse_endpoint(const std::string& text, std::string& ip, int& port) {
+  const auto colon = text.rfind(':');
+  if (colon == std::string::npos)
+    throw std::invalid_argument("endpoint '" + text + "' must be IPV4:PORT");
+  const std::string host = text.substr(0, colon), p = text.substr(colon + 1);
+  if (!config::is_ipv4(host))
+    throw std::invalid_argument("endpoint '" + text + "': '" + host + "' is not an IPv4 address");
+  std::size_t used = 0;
+  int v = 0;
+  try {
+    v = std::stoi(p, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used == 0 || used != p.size() || v < 1 || v > 65535)
+    throw std::invalid_argument("endpoint '" + text + "': port must be in [1, 65535]");
+  ip = host;
+  port = v;
+}
+
+SimSettings parse_sim_settings(const YAML::Node& sim, const std::string& file,
+                               core::UpAxis lab_up_axis) {
+  SimSettings s;
+  s.up_axis = lab_up_axis;
+  if (!sim || sim.IsNull()) return s;
+  Reader r(file);
+  const std::string p = "sim";
+  if (!r.check_map(sim, p,
+                   {"physics_hz", "state_hz", "auto_land_s", "up_axis", "natnet_version",
+                    "ground_truth", "scenario", "control", "reboot_silent_s", "start_spacing_m",
+                    "seed", "mocap_latency_s", "noise", "battery", "dynamics"})) {
+    fail_if_errors(r);
+  }
+  r.get_double(sim, p, "physics_hz", s.physics_hz, Range::closed(10, 2000));
+  r.get_double(sim, p, "state_hz", s.state_hz, Range::open_closed(0, 100));
+  r.get_double(sim, p, "auto_land_s", s.tello.auto_land_s, Range::positive());
+  r.get_enum(sim, p, "up_axis", s.up_axis, {{"z", core::UpAxis::Z}, {"y", core::UpAxis::Y}});
+  if (Reader::has(sim, "natnet_version")) {
+    std::string v;
+    if (r.get_string(sim, p, "natnet_version", v)) {
+      if (v == "3.0" || v == "3.1" || v == "4.0" || v == "4.1")
+        s.natnet_version = v;
+      else
+        r.error(Reader::child(sim, "natnet_version"), "sim.natnet_version",
+                "must be one of 3.0|3.1|4.0|4.1 (got '" + v + "')");
+    }
+  }
+  r.get_string(sim, p, "ground_truth", s.ground_truth, false, false);
+  r.get_string(sim, p, "scenario", s.scenario, false, false);
+  if (Reader::has(sim, "control")) {
+    std::string ep;
+    if (r.get_string(sim, p, "control", ep)) {
+      try {
+        parse_endpoint(ep, s.control_ip, s.control_port);
+      } catch (const std::invalid_argument& e) {
+        r.error(Reader::child(sim, "control"), "sim.control", e.what());
+      }
+    }
+  }
+  r.get_double(sim, p, "reboot_silent_s", s.reboot_silent_s, Range::non_negative());
+  r.get_double(sim, p, "start_spacing_m", s.start_spacing_m, Range::positive());
+  int seed = static_cast<int>(s.seed);
+  if (r.get_int(sim, p, "seed", seed, Range::non_negative()))
+    s.seed = static_cast<std::uint32_t>(seed);
+  r.get_double(sim, p, "mocap_latency_s", s.mocap_latency_s, Range::closed(0, 1));
+
+  const YAML::Node noise = Reader::child(sim, "noise");
+  if (r.check_map(noise, "sim.noise", {"position_m", "orientation_rad"})) {
+    r.get_double(noise, "sim.noise", "position_m", s.noise_position_m, Range::closed(0, 0.1));
+    r.get_double(noise, "sim.noise", "orientation_rad", s.noise_orientation_rad,
+                 Range::closed(0, 0.2));
+  }
+  const YAML::Node bat = Reader::child(sim, "battery");
+  if (r.check_map(bat, "sim.battery", {"start_pct", "drain_pct_per_s", "floor_pct"})) {
+    r.get_double(bat, "sim.battery", "start_pct", s.tello.battery_start_pct, Range::closed(0, 100));
+    r.get_double(bat, "sim.battery", "drain_pct_per_s", s.tello.battery_drain_pct_per_s,
+                 Range::non_negative());
+    r.get_double(bat, "sim.battery", "floor_pct", s.tello.battery_floor_pct, Range::closed(0, 100));
+  }
+  const YAML::Node dyn = Reader::child(sim, "dynamics");
+  const std::string dp = "sim.dynamics";
+  Dynamics& d = s.dynamics;
+  if (r.check_map(dyn, dp,
+                  {"full_stick_xy_mps", "full_stick_z_mps", "full_stick_yaw_rps", "tau_xy_s",
+                   "tau_z_s", "tau_yaw_s", "max_acc_xy", "max_acc_z", "delay_s", "takeoff_alt_m",
+                   "takeoff_spinup_s", "takeoff_climb_mps", "land_mps", "downwash_radius_m",
+                   "downwash_height_m", "downwash_acc"})) {
+    r.get_double(dyn, dp, "full_stick_xy_mps", d.full_stick_xy_mps, Range::positive());
+    r.get_double(dyn, dp, "full_stick_z_mps", d.full_stick_z_mps, Range::positive());
+    r.get_double(dyn, dp, "full_stick_yaw_rps", d.full_stick_yaw_rps, Range::positive());
+    r.get_double(dyn, dp, "tau_xy_s", d.tau_xy_s, Range::positive());
+    r.get_double(dyn, dp, "tau_z_s", d.tau_z_s, Range::positive());
+    r.get_double(dyn, dp, "tau_yaw_s", d.tau_yaw_s, Range::positive());
+    r.get_double(dyn, dp, "max_acc_xy", d.max_acc_xy, Range::positive());
+    r.get_double(dyn, dp, "max_acc_z", d.max_acc_z, Range::positive());
+    r.get_double(dyn, dp, "delay_s", d.delay_s, Range::closed(0, 2));
+    r.get_double(dyn, dp, "takeoff_alt_m", d.takeoff_alt_m, Range::open_closed(0, 3));
+    r.get_double(dyn, dp, "takeoff_spinup_s", d.takeoff_spinup_s, Range::non_negative());
+    r.get_double(dyn, dp, "takeoff_climb_mps", d.takeoff_climb_mps, Range::positive());
+    r.get_double(dyn, dp, "land_mps", d.land_mps, Range::positive());
+    r.get_double(dyn, dp, "downwash_radius_m", d.downwash_radius_m, Range::non_negative());
+    r.get_double(dyn, dp, "downwash_height_m", d.downwash_height_m, Range::non_negative());
+    r.get_double(dyn, dp, "downwash_acc", d.downwash_acc, Range::non_negative());
+  }
+  if (s.tello.battery_floor_pct >= s.tello.battery_start_pct && s.tello.battery_start_pct > 0 &&
+      Reader::has(sim, "battery"))
+    r.error(bat, "sim.battery", "floor_pct must be below start_pct");
+  fail_if_errors(r);
+  return s;
+}
+
+SimConfig load_sim_config(const std::string& path) {
+  config::LoadResult res = config::load_config_file(path);
+  if (!res.ok()) throw std::runtime_error(config::format_errors(res.errors));
+  SimConfig c;
+  c.lab = std::move(*res.config);
+  c.sim = parse_sim_settings(c.lab.sim, path, c.lab.mocap.up_axis);
+  return c;
+}
+
+void set_drone_count(config::Config& lab, int n) {
+  if (n < 1 || n > 240) throw std::invalid_argument("--drones must be in [1, 240]");
+  lab.drones.clear();
+  for (int i = 1; i <= n; ++i) {
+    config::DroneConfig d;
+    d.name = "uav" + std::to_string(i);
+    d.ip = "127.0.0." + std::to_string(10 + i);
+    d.body_id = i;
+    d.body_name = d.name;
+    lab.drones.push_back(d);
+  }
+  if (lab.drone_index(lab.leader) < 0) lab.leader = "uav1";
+}
+
+}  // namespace skein::sim

@@ -1,0 +1,287 @@
+#include "skein/sim/tello_drone.hpp"
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <vector>
+
+namespace skein::sim {
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+std::string_view trim(std::string_view s) {
+  while (!s.empty() && (s.front() == ' ' || s.front() == '\t' || s.front() == '\r' ||
+                        s.front() == '\n' || s.front() == '\0'))
+    s.remove_prefix(1);
+  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r' ||
+                        s.back() == '\n' || s.back() == '\0'))
+    s.remove_suffix(1);
+  return s;
+}
+
+std::vector<std::string_view> split(std::string_view s) {
+  std::vector<std::string_view> out;
+  while (!s.empty()) {
+    const auto b = s.find_first_not_of(' ');
+    if (b == std::string_view::npos) break;
+    s.remove_prefix(b);
+    const auto e = s.find(' ');
+    out.push_back(s.substr(0, e));
+    if (e == std::string_view::npos) break;
+    s.remove_prefix(e);
+  }
+  return out;
+}
+
+/// A whole-token decimal integer, or nothing.
+std::optional<int> to_int(std::string_view t) {
+  int v = 0;
+  const char* end = t.data() + t.size();
+  auto [p, ec] = std::from_chars(t.data(), end, v);
+  if (ec != std::errc() || p != end) return std::nullopt;
+  return v;
+}
+
+/// The printable part of a datagram, at most 64 characters (for `unknown command: X`).
+std::string printable(std::string_view s) {
+  std::string out;
+  for (char c : s) {
+    if (out.size() >= 64) break;
+    if (c >= 0x20 && c < 0x7f) out.push_back(c);
+  }
+  return out;
+}
+
+int iround(double v) {
+  return static_cast<int>(std::lround(v));
+}
+
+}  // namespace
+
+TelloDrone::TelloDrone(World& world, std::size_t index, TelloParams params)
+    : world_(world),
+      index_(index),
+      params_(std::move(params)),
+      battery_(params_.battery_start_pct) {}
+
+void TelloDrone::set_battery(double pct) noexcept {
+  battery_ = std::clamp(pct, 0.0, 100.0);
+}
+
+void TelloDrone::reboot(double now, double silent_s) noexcept {
+  world_.emergency(index_);
+  sdk_mode_ = false;
+  pending_ = Pending::none;
+  auto_landing_ = false;
+  silent_until_ = now + std::max(0.0, silent_s);
+}
+
+std::optional<std::string> TelloDrone::handle(std::string_view raw, double now) {
+  if (silent(now)) return std::nullopt;
+  const std::string_view cmd = trim(raw);
+  if (!sdk_mode_) {
+    if (cmd != "command") return std::nullopt;  // not in SDK mode: ignored like a real Tello
+    sdk_mode_ = true;
+    last_command_ = now;
+    return "ok";
+  }
+  last_command_ = now;
+  return execute(cmd, now);
+}
+
+std::optional<std::string> TelloDrone::execute(std::string_view cmd, double now) {
+  const std::vector<std::string_view> tok = split(cmd);
+  if (tok.empty()) return "error";
+  const std::string_view verb = tok[0];
+  const Body& body = world_.body(index_);
+  const bool busy = pending_ != Pending::none;
+
+  if (verb == "rc") {
+    if (tok.size() != 5) return "error";
+    int v[4];
+    for (int k = 0; k < 4; ++k) {
+      const auto x = to_int(tok[k + 1]);
+      if (!x) return "error";
+      v[k] = *x;
+    }
+    for (int k = 0; k < 4; ++k)
+      if (v[k] < -100 || v[k] > 100) return "out of range";
+    world_.set_rc(index_, Rc{v[0], v[1], v[2], v[3]}, now);
+    return std::nullopt;  // real drones never answer rc
+  }
+  if (verb == "emergency" && tok.size() == 1) {
+    world_.emergency(index_);
+    pending_ = Pending::none;
+    return "ok";
+  }
+  if (verb == "stop" && tok.size() == 1) {
+    if (pending_ == Pending::takeoff || pending_ == Pending::land) return "error";
+    if (pending_ == Pending::move) pending_ = Pending::none;  // the move gets no reply of its own
+    world_.stop(index_);
+    return "ok";
+  }
+  if (busy) return "error";  // one non-rc command at a time
+
+  if (tok.size() == 1) {
+    if (verb == "command" || verb == "keepalive" || verb == "streamon" || verb == "streamoff")
+      return "ok";
+    if (verb == "takeoff") {
+      if (battery_dead_ || battery_ <= params_.battery_floor_pct) return "error Motor stop";
+      if (!world_.takeoff(index_)) return "error";
+      pending_ = Pending::takeoff;
+      return std::nullopt;
+    }
+    if (verb == "land") {
+      if (body.motor == Motor::landed) return "ok";
+      if (!world_.land(index_)) return "error";
+      pending_ = Pending::land;
+      return std::nullopt;
+    }
+    if (verb == "battery?") return std::to_string(iround(std::floor(battery_)));
+    if (verb == "sdk?") return std::to_string(params_.sdk_version);
+    if (verb == "sn?") return params_.serial;
+    if (verb == "speed?") return std::to_string(speed_cm_s_);
+    if (verb == "time?") return std::to_string(iround(std::floor(body.motor_time_s)));
+    if (verb == "wifi?") return std::to_string(params_.wifi_snr);
+  }
+  if (verb == "speed") {
+    if (tok.size() != 2) return "error";
+    const auto v = to_int(tok[1]);
+    if (!v) return "error";
+    if (*v < 10 || *v > 100) return "out of range";
+    speed_cm_s_ = *v;
+    return "ok";
+  }
+  static constexpr std::string_view kMoves[] = {"up",   "down", "left", "right", "forward",
+                                                "back", "cw",   "ccw",  "go"};
+  if (std::find(std::begin(kMoves), std::end(kMoves), verb) != std::end(kMoves)) {
+    const std::size_t args_at = verb.size();
+    return start_move(verb, cmd.substr(std::min(args_at, cmd.size())));
+  }
+  // Known verbs with a wrong argument count are errors, not unknown commands.
+  static constexpr std::string_view kKnown[] = {
+      "command", "keepalive", "streamon", "streamoff", "takeoff", "land",      "battery?",
+      "sdk?",    "sn?",       "speed?",   "time?",     "wifi?",   "emergency", "stop"};
+  if (std::find(std::begin(kKnown), std::end(kKnown), verb) != std::end(kKnown)) return "error";
+  return "unknown command: " + printable(cmd);
+}
+
+std::optional<std::string> TelloDrone::start_move(std::string_view verb, std::string_view args) {
+  const std::vector<std::string_view> tok = split(args);
+  const bool go = verb == "go";
+  if (tok.size() != (go ? 4u : 1u)) return "error";
+  int v[4] = {0, 0, 0, 0};
+  for (std::size_t k = 0; k < tok.size(); ++k) {
+    const auto x = to_int(tok[k]);
+    if (!x) return "error";
+    v[k] = *x;
+  }
+  core::Vec3 delta = core::Vec3::Zero();  // body frame: x forward, y right, z up (m)
+  double turn_cw = 0.0;
+  double speed = speed_cm_s_ / 100.0;
+  if (go) {
+    for (int k = 0; k < 3; ++k)
+      if (v[k] < -500 || v[k] > 500) return "out of range";
+    if (v[3] < 10 || v[3] > 100) return "out of range";
+    if (std::abs(v[0]) <= 20 && std::abs(v[1]) <= 20 && std::abs(v[2]) <= 20) return "out of range";
+    // SDK `go x y z`: x forward, y LEFT, z up (cm).
+    delta = core::Vec3(v[0], -v[1], v[2]) / 100.0;
+    speed = v[3] / 100.0;
+  } else if (verb == "cw" || verb == "ccw") {
+    if (v[0] < 1 || v[0] > 360) return "out of range";
+    turn_cw = (verb == "cw" ? 1.0 : -1.0) * v[0] * kPi / 180.0;
+  } else {
+    if (v[0] < 20 || v[0] > 500) return "out of range";
+    const double d = v[0] / 100.0;
+    if (verb == "up") delta.z() = d;
+    if (verb == "down") delta.z() = -d;
+    if (verb == "forward") delta.x() = d;
+    if (verb == "back") delta.x() = -d;
+    if (verb == "right") delta.y() = d;
+    if (verb == "left") delta.y() = -d;
+  }
+  const Motor m = world_.body(index_).motor;
+  if (m == Motor::landed || battery_dead_) return "error Motor stop";
+  if (!world_.move(index_, delta, turn_cw, speed)) return "error";
+  pending_ = Pending::move;
+  return std::nullopt;
+}
+
+std::optional<std::string> TelloDrone::update(double now, double dt) {
+  const Body& b = world_.body(index_);
+  std::optional<std::string> reply;
+  if (b.motor != Motor::landed && b.motor != Motor::falling)
+    battery_ = std::max(0.0, battery_ - params_.battery_drain_pct_per_s * dt);
+  const bool airborne_ctl =
+      b.motor == Motor::flying || b.motor == Motor::moving || b.motor == Motor::taking_off;
+  if (battery_ <= params_.battery_floor_pct && !battery_dead_) {
+    battery_dead_ = true;
+    if (airborne_ctl) {
+      if (pending_ != Pending::none && pending_ != Pending::land) reply = "error Motor stop";
+      world_.land(index_);
+      pending_ = Pending::none;
+    }
+  } else if (sdk_mode_ && airborne_ctl && now - last_command_ >= params_.auto_land_s) {
+    if (pending_ == Pending::move || pending_ == Pending::takeoff) reply = "error Auto Land";
+    world_.land(index_);
+    pending_ = Pending::none;
+    auto_landing_ = true;
+  }
+  if (battery_ > params_.battery_floor_pct) battery_dead_ = false;  // a battery fault raised it
+  switch (pending_) {
+    case Pending::none:
+      break;
+    case Pending::takeoff:
+      if (b.motor == Motor::flying)
+        pending_ = Pending::none, reply = "ok";
+      else if (b.motor == Motor::landed)
+        pending_ = Pending::none, reply = "error";
+      break;
+    case Pending::land:
+      if (b.motor == Motor::landed) pending_ = Pending::none, reply = "ok";
+      break;
+    case Pending::move:
+      if (b.motor == Motor::flying)
+        pending_ = Pending::none, reply = "ok";
+      else if (b.motor != Motor::moving)
+        pending_ = Pending::none, reply = "error";
+      break;
+  }
+  if (b.motor == Motor::landed) auto_landing_ = false;
+  return reply;
+}
+
+std::string TelloDrone::state_string(double /*now*/) const {
+  const Body& b = world_.body(index_);
+  double pitch = 0, roll = 0;
+  world_.tilt(index_, pitch, roll);
+  const double deg = 180.0 / kPi;
+  // Tello yaw: degrees, clockwise positive (the opposite of Skein's CCW yaw).
+  int yaw = iround(-b.yaw * deg);
+  if (yaw <= -180) yaw += 360;
+  if (yaw > 180) yaw -= 360;
+  // Velocities and accelerations in the body frame x forward, y right, z down.
+  const core::Vec3 f(std::cos(b.yaw), std::sin(b.yaw), 0), r(std::sin(b.yaw), -std::cos(b.yaw), 0);
+  const double g = world_.dynamics().gravity;
+  const core::Vec3 sf = b.acc + core::Vec3(0, 0, g);  // specific force a - g (g points down)
+  const int vgx = iround(b.vel.dot(f) * 10), vgy = iround(b.vel.dot(r) * 10),
+            vgz = iround(-b.vel.z() * 10);  // dm/s
+  const int templ = 60 + std::min(25, iround(b.motor_time_s / 30.0));
+  const int h = iround(b.pos.z() * 100);
+  const int tof = std::max(10, h);
+  char buf[320];
+  std::snprintf(buf, sizeof buf,
+                "mid:-1;x:-100;y:-100;z:-100;mpry:0,0,0;pitch:%d;roll:%d;yaw:%d;vgx:%d;vgy:%d;"
+                "vgz:%d;templ:%d;temph:%d;tof:%d;h:%d;bat:%d;baro:%.2f;time:%d;agx:%.2f;"
+                "agy:%.2f;agz:%.2f;\r\n",
+                iround(pitch * deg), iround(roll * deg), yaw, vgx, vgy, vgz, templ, templ + 3, tof,
+                h, iround(std::floor(battery_)), params_.baro_base_m + b.pos.z(),
+                iround(std::floor(b.motor_time_s)), sf.dot(f) / g * 1000.0, sf.dot(r) / g * 1000.0,
+                -sf.z() / g * 1000.0);
+  return buf;
+}
+
+}  // namespace skein::sim
