@@ -361,9 +361,9 @@ Error decode_frame(std::span<const std::uint8_t> packet, Version v, Frame& out) 
     if (r.ok()) r.skip(end - r.pos(), "assets");
   }
 
-  // Labeled markers: id, xyz, size, params, residual (30 bytes).
+  // Labeled markers: id, xyz, size, params, residual (26 bytes).
   out.n_labeled = 0;
-  r.count(out.n_labeled_total, "labeled marker count", 30);
+  r.count(out.n_labeled_total, "labeled marker count", 26);
   byte_count(r, sized, "labeled marker byteCount", end);
   for (std::int32_t i = 0; i < out.n_labeled_total && r.ok(); ++i) {
     LabeledMarker m;

@@ -1,0 +1,375 @@
+#include "skein/mocap/natnet_client.hpp"
+
+#include <arpa/inet.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cerrno>
+#include <cstring>
+#include <ctime>
+#include <mutex>
+#include <stdexcept>
+#include <string>
+#include <thread>
+
+#include "skein/core/geometry.hpp"
+#include "skein/mocap/natnet.hpp"
+
+namespace skein::mocap {
+namespace {
+namespace nn = natnet;
+
+constexpr std::int64_t kSecond = 1'000'000'000;
+constexpr std::int64_t kRetryNs = kSecond;          // CONNECT / MODELDEF retry, keepalive period
+constexpr std::int64_t kReconnectNs = 2 * kSecond;  // no frame for this long -> re-CONNECT
+constexpr int kPollMs = 20;                         // stop() latency bound
+
+std::int64_t monotonic_ns() {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * kSecond + ts.tv_nsec;
+}
+
+sockaddr_in make_addr(const std::string& ip, int port, const char* what) {
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_port = htons(static_cast<std::uint16_t>(port));
+  if (port < 0 || port > 65535)
+    throw std::runtime_error(std::string("natnet: bad port for ") + what);
+  if (inet_pton(AF_INET, ip.c_str(), &a.sin_addr) != 1)
+    throw std::runtime_error(std::string("natnet: bad IPv4 address for ") + what + ": '" + ip +
+                             "'");
+  return a;
+}
+
+// Per-binding figures: written by the receiver thread, read by stats().
+struct BodyState {
+  BodyBinding binding;
+  int id = -1;  // resolved streaming id (thread only)
+  std::atomic<std::uint64_t> samples{0};
+  std::atomic<std::uint64_t> invalid{0};
+  std::atomic<double> rate_hz{0.0};
+  std::atomic<double> latency_ms{0.0};
+  std::atomic<double> max_latency_ms{0.0};
+  std::int64_t last_valid_ns = 0;  // thread only
+};
+
+class NatNetSource final : public Source {
+ public:
+  NatNetSource(const config::MocapConfig& cfg, std::vector<BodyBinding> bindings, PoseBuffer& buf)
+      : cfg_(cfg),
+        buffer_(buf),
+        n_bodies_(bindings.size()),
+        bodies_(std::make_unique<BodyState[]>(bindings.size())),
+        frame_(std::make_unique<nn::Frame>()) {
+    for (std::size_t i = 0; i < n_bodies_; ++i) {
+      bodies_[i].binding = std::move(bindings[i]);
+      bodies_[i].id = bodies_[i].binding.id;
+    }
+    server_ = make_addr(cfg.server_ip, cfg.command_port, "mocap.server_ip");
+  }
+  ~NatNetSource() override {
+    stop();
+    close_sockets();
+  }
+
+  void start() override {
+    if (thread_.joinable()) return;
+    if (cmd_fd_ < 0) open_sockets();
+    running_.store(true);
+    thread_ = std::thread([this] { run(); });
+  }
+
+  void stop() override {
+    running_.store(false);
+    if (thread_.joinable()) thread_.join();
+  }
+
+  SourceStats stats() const override {
+    SourceStats s;
+    {
+      std::lock_guard<std::mutex> lk(protocol_mu_);
+      s.protocol = protocol_;
+    }
+    s.connected = connected_.load(std::memory_order_relaxed);
+    s.frames = frames_.load(std::memory_order_relaxed);
+    s.malformed = malformed_.load(std::memory_order_relaxed);
+    s.unknown_body = unknown_body_.load(std::memory_order_relaxed);
+    s.reconnects = reconnects_.load(std::memory_order_relaxed);
+    for (std::size_t i = 0; i < n_bodies_; ++i) {
+      const BodyState& b = bodies_[i];
+      BodyStats bs;
+      bs.name = b.binding.name;
+      bs.samples = b.samples.load(std::memory_order_relaxed);
+      bs.invalid = b.invalid.load(std::memory_order_relaxed);
+      bs.rate_hz = b.rate_hz.load(std::memory_order_relaxed);
+      bs.latency_ms = b.latency_ms.load(std::memory_order_relaxed);
+      bs.max_latency_ms = b.max_latency_ms.load(std::memory_order_relaxed);
+      s.bodies.push_back(std::move(bs));
+    }
+    return s;
+  }
+
+ private:
+  void open_sockets() {
+    const sockaddr_in cmd_local = make_addr(cfg_.local_ip, 0, "mocap.local_ip");
+    cmd_fd_ = bound_socket(cmd_local, false, "command");
+    // Multicast: bind the group address (so only the group's datagrams arrive), join it on the
+    // explicit interface. Unicast: bind local_ip:data_port.
+    const sockaddr_in data_local =
+        cfg_.multicast ? make_addr(cfg_.multicast_group, cfg_.data_port, "mocap.multicast_group")
+                       : make_addr(cfg_.local_ip, cfg_.data_port, "mocap.local_ip");
+    data_fd_ = bound_socket(data_local, true, "data");
+    if (cfg_.multicast) {
+      const std::string ifc =
+          cfg_.multicast_interface.empty() ? cfg_.local_ip : cfg_.multicast_interface;
+      ip_mreq m{};
+      m.imr_multiaddr = data_local.sin_addr;
+      if (inet_pton(AF_INET, ifc.c_str(), &m.imr_interface) != 1 ||
+          ::setsockopt(data_fd_, IPPROTO_IP, IP_ADD_MEMBERSHIP, &m, sizeof m) != 0) {
+        const std::string err = strerror(errno);
+        close_sockets();
+        throw std::runtime_error("natnet: join " + cfg_.multicast_group + " on interface '" + ifc +
+                                 "': " + err);
+      }
+    }
+  }
+
+  int bound_socket(const sockaddr_in& a, bool reuse, const char* what) {
+    const int fd = ::socket(AF_INET, SOCK_DGRAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
+    if (fd < 0) throw std::runtime_error(std::string("natnet: socket: ") + strerror(errno));
+    const int one = 1;
+    if (reuse) ::setsockopt(fd, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
+    const int rcvbuf = 1 << 20;
+    ::setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &rcvbuf, sizeof rcvbuf);
+    if (::bind(fd, reinterpret_cast<const sockaddr*>(&a), sizeof a) != 0) {
+      const std::string err = strerror(errno);
+      ::close(fd);
+      close_sockets();
+      char ip[INET_ADDRSTRLEN] = {};
+      inet_ntop(AF_INET, &a.sin_addr, ip, sizeof ip);
+      throw std::runtime_error(std::string("natnet: bind ") + what + " socket " + ip + ":" +
+                               std::to_string(ntohs(a.sin_port)) + ": " + err);
+    }
+    return fd;
+  }
+
+  void close_sockets() {
+    if (cmd_fd_ >= 0) ::close(cmd_fd_);
+    if (data_fd_ >= 0) ::close(data_fd_);
+    cmd_fd_ = data_fd_ = -1;
+  }
+
+  void send_simple(std::uint16_t id) {
+    std::uint8_t pkt[4] = {static_cast<std::uint8_t>(id & 0xff), static_cast<std::uint8_t>(id >> 8),
+                           0, 0};
+    ::sendto(cmd_fd_, pkt, sizeof pkt, 0, reinterpret_cast<const sockaddr*>(&server_),
+             sizeof server_);
+  }
+
+  bool unresolved() const {
+    for (std::size_t i = 0; i < n_bodies_; ++i)
+      if (bodies_[i].id < 0) return true;
+    return false;
+  }
+
+  void run() {
+    pollfd fds[2] = {{cmd_fd_, POLLIN, 0}, {data_fd_, POLLIN, 0}};
+    while (running_.load(std::memory_order_relaxed)) {
+      tick(monotonic_ns());
+      if (::poll(fds, 2, kPollMs) <= 0) continue;
+      for (const pollfd& p : fds)
+        if (p.revents & POLLIN) drain(p.fd);
+    }
+    if (have_info_) send_simple(nn::kDisconnect);
+  }
+
+  // Timers: CONNECT until SERVERINFO, MODELDEF until names resolve, KEEPALIVE, reconnect.
+  void tick(std::int64_t now) {
+    if (!have_info_) {
+      if (now - last_connect_ >= kRetryNs) {
+        send_simple(nn::kConnect);
+        last_connect_ = now;
+      }
+      return;
+    }
+    const std::int64_t last_activity = std::max(last_frame_, last_connect_);
+    if (now - last_activity >= kReconnectNs) {
+      send_simple(nn::kConnect);  // no frame for 2 s: start over
+      last_connect_ = now;
+      connected_.store(false, std::memory_order_relaxed);
+      reconnects_.fetch_add(1, std::memory_order_relaxed);
+    }
+    if (want_modeldef_ && now - last_modeldef_ >= kRetryNs) {
+      send_simple(nn::kRequestModelDef);
+      last_modeldef_ = now;
+    }
+    if (!cfg_.multicast && now - last_keepalive_ >= kRetryNs) {
+      send_simple(nn::kKeepAlive);
+      last_keepalive_ = now;
+    }
+  }
+
+  void drain(int fd) {
+    for (;;) {
+      const ssize_t n = ::recv(fd, rx_, sizeof rx_, 0);
+      if (n < 0) return;  // EAGAIN
+      handle(std::span<const std::uint8_t>(rx_, static_cast<std::size_t>(n)), monotonic_ns());
+    }
+  }
+
+  void handle(std::span<const std::uint8_t> pkt, std::int64_t now) {
+    nn::Header h;
+    if (nn::read_header(pkt, h)) {
+      malformed_.fetch_add(1, std::memory_order_relaxed);
+      return;
+    }
+    switch (h.id) {
+      case nn::kServerInfo:
+        on_server_info(pkt, now);
+        break;
+      case nn::kModelDef:
+        on_model_def(pkt);
+        break;
+      case nn::kFrameOfData:
+        on_frame(pkt, now);
+        break;
+      default:
+        break;  // echo responses, unrecognized-request replies, message strings
+    }
+  }
+
+  void on_server_info(std::span<const std::uint8_t> pkt, std::int64_t now) {
+    nn::ServerInfo si;
+    if (nn::decode_server_info(pkt, si)) {
+      malformed_.fetch_add(1, std::memory_order_relaxed);
+      return;
+    }
+    version_ = si.version();
+    clock_hz_ = si.clock_hz;
+    {
+      std::lock_guard<std::mutex> lk(protocol_mu_);
+      protocol_ = "natnet " + std::to_string(version_.major) + "." + std::to_string(version_.minor);
+      if (!version_.supported()) protocol_ += " (unsupported)";
+    }
+    have_info_ = version_.supported();
+    last_frame_ = now;  // the 2 s no-frame window starts at the handshake
+    want_modeldef_ = unresolved();
+    last_modeldef_ = now - kRetryNs;  // request now
+  }
+
+  void on_model_def(std::span<const std::uint8_t> pkt) {
+    if (!have_info_) return;
+    nn::ModelDef md;
+    if (nn::decode_model_def(pkt, version_, md)) {
+      malformed_.fetch_add(1, std::memory_order_relaxed);
+      return;
+    }
+    for (std::size_t i = 0; i < n_bodies_; ++i) {
+      BodyState& b = bodies_[i];
+      if (b.binding.id >= 0) continue;  // configured ids win
+      for (const auto& d : md.rigid_bodies)
+        if (d.name == b.binding.name) b.id = d.id;
+    }
+    want_modeldef_ = false;
+  }
+
+  // The hot path: decode into fixed storage, write each bound body (no allocation).
+  void on_frame(std::span<const std::uint8_t> pkt, std::int64_t now) {
+    if (!have_info_) return;  // the version is not known yet
+    nn::Frame& f = *frame_;
+    if (nn::decode_frame(pkt, version_, f)) {
+      malformed_.fetch_add(1, std::memory_order_relaxed);
+      return;
+    }
+    frames_.fetch_add(1, std::memory_order_relaxed);
+    last_frame_ = now;
+    connected_.store(true, std::memory_order_relaxed);
+    const double lat_s = f.system_latency_s(clock_hz_);
+    const std::int64_t capture = lat_s >= 0 ? now - static_cast<std::int64_t>(lat_s * 1e9) : now;
+    for (std::size_t k = 0; k < f.n_bodies; ++k) {
+      const nn::RigidBody& rb = f.bodies[k];
+      BodyState* b = nullptr;
+      for (std::size_t i = 0; i < n_bodies_ && b == nullptr; ++i)
+        if (bodies_[i].id == rb.id) b = &bodies_[i];
+      if (b == nullptr) {
+        unknown_body_.fetch_add(1, std::memory_order_relaxed);
+        if (unresolved()) want_modeldef_ = true;  // maybe a new model: ask again
+        continue;
+      }
+      const core::Pose p = core::pose_from_mocap(
+          core::Vec3(rb.x, rb.y, rb.z), core::Quat(rb.qw, rb.qx, rb.qy, rb.qz), cfg_.up_axis);
+      BodySample s;
+      s.x = p.position.x();
+      s.y = p.position.y();
+      s.z = p.position.z();
+      s.qx = p.orientation.x();
+      s.qy = p.orientation.y();
+      s.qz = p.orientation.z();
+      s.qw = p.orientation.w();
+      s.receive_ns = now;
+      s.capture_ns = capture;
+      s.frame = static_cast<std::uint32_t>(f.frame_number);
+      s.valid = rb.tracking_valid();
+      buffer_.write(b->binding.slot, s);
+      if (!s.valid) {
+        b->invalid.fetch_add(1, std::memory_order_relaxed);
+        continue;
+      }
+      b->samples.fetch_add(1, std::memory_order_relaxed);
+      const double lat_ms = static_cast<double>(now - capture) / 1e6;
+      const double prev = b->latency_ms.load(std::memory_order_relaxed);
+      b->latency_ms.store(
+          b->samples.load(std::memory_order_relaxed) == 1 ? lat_ms : 0.95 * prev + 0.05 * lat_ms,
+          std::memory_order_relaxed);
+      if (lat_ms > b->max_latency_ms.load(std::memory_order_relaxed))
+        b->max_latency_ms.store(lat_ms, std::memory_order_relaxed);
+      if (b->last_valid_ns != 0 && now > b->last_valid_ns) {
+        const double inst = 1e9 / static_cast<double>(now - b->last_valid_ns);
+        const double r = b->rate_hz.load(std::memory_order_relaxed);
+        b->rate_hz.store(r == 0.0 ? inst : 0.9 * r + 0.1 * inst, std::memory_order_relaxed);
+      }
+      b->last_valid_ns = now;
+    }
+    if (on_frame_) on_frame_(now);
+  }
+
+  config::MocapConfig cfg_;
+  PoseBuffer& buffer_;
+  std::size_t n_bodies_;
+  std::unique_ptr<BodyState[]> bodies_;
+  std::unique_ptr<nn::Frame> frame_;
+  sockaddr_in server_{};
+  int cmd_fd_ = -1;
+  int data_fd_ = -1;
+  std::thread thread_;
+  std::atomic<bool> running_{false};
+
+  // Receiver-thread state.
+  nn::Version version_{};
+  std::uint64_t clock_hz_ = 0;
+  bool have_info_ = false;
+  bool want_modeldef_ = false;
+  std::int64_t last_connect_ = -kRetryNs * 10;
+  std::int64_t last_modeldef_ = 0;
+  std::int64_t last_keepalive_ = 0;
+  std::int64_t last_frame_ = 0;
+  std::uint8_t rx_[nn::kMaxPacket + 1];
+
+  // Shared figures.
+  mutable std::mutex protocol_mu_;
+  std::string protocol_ = "natnet";
+  std::atomic<bool> connected_{false};
+  std::atomic<std::uint64_t> frames_{0}, malformed_{0}, unknown_body_{0}, reconnects_{0};
+};
+
+}  // namespace
+
+std::unique_ptr<Source> make_natnet_source(const config::MocapConfig& cfg,
+                                           std::vector<BodyBinding> bindings, PoseBuffer& buffer) {
+  return std::make_unique<NatNetSource>(cfg, std::move(bindings), buffer);
+}
+
+}  // namespace skein::mocap
