@@ -18,7 +18,7 @@ using skein::pidlab::to_string;
 using namespace skein;
 
 nlohmann::json ms_or_null(const std::optional<double>& s) {
-  return s ? nlohmann::json(*s * 1000.0) : nlohmann::json(nullptr);
+  return s ? nlohmann::json(std::round(*s * 1e6) / 1e3) : nlohmann::json(nullptr);  // ms, 1 us
 }
 
 std::string ms_text(const std::optional<double>& s) {
@@ -155,7 +155,7 @@ int main(int argc, char** argv) {
 
   if (!csv.empty() && !write_csv(csv, results)) {
     std::cerr << "skein-pidlab: cannot write CSV file '" << csv << "'\n";
-    return 1;
+    return 2;
   }
   if (json) {
     nlohmann::json j = nlohmann::json::object();

@@ -18,8 +18,8 @@ std::string check_scenario(const Scenario& s) {
     return bad("setpoint must be finite and non-zero (the plant starts at 0)", s.setpoint);
   if (!std::isfinite(s.disturbance)) return bad("disturbance must be finite", s.disturbance);
   if (!std::isfinite(s.dt_s) || s.dt_s <= 0.0) return bad("dt must be > 0", s.dt_s);
-  if (!std::isfinite(s.horizon_s) || s.horizon_s < 10.0 * s.dt_s || s.horizon_s / s.dt_s > 1e7)
-    return bad("horizon must be between 10 and 1e7 steps of dt (seconds)", s.horizon_s);
+  if (!std::isfinite(s.horizon_s) || s.horizon_s < 10.0 * s.dt_s || s.horizon_s / s.dt_s > 2e5)
+    return bad("horizon must be between 10 and 200000 steps of dt (seconds)", s.horizon_s);
   if (!std::isfinite(s.t_dist_s) || s.t_dist_s <= s.dt_s || s.t_dist_s >= s.horizon_s)
     return bad("disturbance time must lie strictly inside the horizon (seconds)", s.t_dist_s);
   if (!(s.settle_band > 0.0 && s.settle_band < 1.0))
@@ -73,7 +73,7 @@ Metrics evaluate(const Trace& tr, const Scenario& sc) {
   const std::size_t n = tr.t_s.size();
   if (n == 0 || tr.output.size() != n || tr.error.size() != n) return m;
   std::size_t split = 0;  // first sample of the disturbance segment
-  while (split < n && tr.setpoint[split] == tr.setpoint[0]) ++split;
+  while (split < n && tr.t_s[split] < sc.t_dist_s - 0.5 * sc.dt_s) ++split;
   const std::span<const double> t(tr.t_s), y(tr.output);
   const auto t1 = t.first(split), y1 = y.first(split);
   const auto t2 = t.subspan(split), y2 = y.subspan(split);
