@@ -72,12 +72,18 @@ struct ControlConfig {
   double form_up_s = 4.0;           // time allowed to form up before the leader starts moving
 };
 
+/// How a formation's slots are made: listed in the config (`slots:`), or generated for however
+/// many followers there are (`generate:`) by core's make_* functions, which the daemon calls.
+enum class FormationShape { listed, v, column, line, circle, triangle };
+
 /// A formation as the config names it. `drones[i]` takes `slots[i]` initially; the list may be
 /// empty for a generated formation (`generate:`), in which case followers take slots in order.
 struct FormationSpec {
   std::string name;
   std::vector<std::string> drones;
   std::vector<core::Slot> slots;
+  FormationShape shape = FormationShape::listed;  // not listed: drones and slots are empty
+  double spacing = 0.0;  // generated: neighbour spacing (m); for `circle` the circle's radius (m)
 };
 
 struct SafetyConfig {
