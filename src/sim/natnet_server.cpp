@@ -312,10 +312,12 @@ void NatNetServer::send_frame(const FrameIn& f) {
   } else {
     pkt = encode_frame(version_, f);
   }
-  for (const Client& c : clients_) reply(pkt, c.addr);
-  if (mc_fd_ >= 0)
+  if (mc_fd_ >= 0) {  // multicast mode (as Motive): the group only, no unicast copies
     ::sendto(mc_fd_, pkt.data(), pkt.size(), 0, reinterpret_cast<const sockaddr*>(&mc_addr_),
              sizeof mc_addr_);
+    return;
+  }
+  for (const Client& c : clients_) reply(pkt, c.addr);
 }
 
 }  // namespace skein::sim

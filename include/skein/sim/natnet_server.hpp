@@ -92,7 +92,8 @@ class NatNetServer {
   /// `now_ns` is CLOCK_MONOTONIC (injectable for tests).
   void poll(std::int64_t now_ns);
   void poll();
-  /// Encodes and sends to every connected client and to the multicast group if configured.
+  /// Encodes and sends: to the multicast group if configured (only there, as Motive does),
+  /// else to every connected unicast client (the address its CONNECT came from).
   void send_frame(const FrameIn& f);
   /// Replaces the model list (next MODELDEF reflects it).
   void set_models(std::vector<NatNetModel> models) { models_ = std::move(models); }
