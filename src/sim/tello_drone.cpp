@@ -69,6 +69,7 @@ TelloDrone::TelloDrone(World& world, std::size_t index, TelloParams params)
 
 void TelloDrone::set_battery(double pct) noexcept {
   battery_ = std::clamp(pct, 0.0, 100.0);
+  if (battery_ > params_.battery_floor_pct) battery_dead_ = false;  // a fresh battery
 }
 
 void TelloDrone::reboot(double now, double silent_s) noexcept {
@@ -224,13 +225,13 @@ std::optional<std::string> TelloDrone::update(double now, double dt) {
       world_.land(index_);
       pending_ = Pending::none;
     }
-  } else if (sdk_mode_ && airborne_ctl && now - last_command_ >= params_.auto_land_s) {
-    if (pending_ == Pending::move || pending_ == Pending::takeoff) reply = "error Auto Land";
+  } else if (sdk_mode_ && b.motor == Motor::flying && pending_ == Pending::none &&
+             now - last_command_ >= params_.auto_land_s) {
+    // The silence is counted from the last command or the end of the last action.
     world_.land(index_);
     pending_ = Pending::none;
     auto_landing_ = true;
   }
-  if (battery_ > params_.battery_floor_pct) battery_dead_ = false;  // a battery fault raised it
   switch (pending_) {
     case Pending::none:
       break;
@@ -250,6 +251,7 @@ std::optional<std::string> TelloDrone::update(double now, double dt) {
         pending_ = Pending::none, reply = "error";
       break;
   }
+  if (reply) last_command_ = now;  // an action just ended: the silence starts now
   if (b.motor == Motor::landed) auto_landing_ = false;
   return reply;
 }

@@ -18,9 +18,9 @@
 //   move while landed -> `error Motor stop`; takeoff while airborne -> `error`; land while landed
 //   -> `ok`.
 // - Unknown commands -> `unknown command: X` (X the command as received, printable part).
-// - No command for `auto_land_s` while airborne -> the drone lands by itself (a pending move then
-//   answers `error Auto Land`). Battery drains while the motors run; at the floor it lands and from
-//   then on takeoff/moves answer `error Motor stop`.
+// - No command for `auto_land_s` while hovering/flying on rc (counted from the last command or the
+//   end of the last takeoff/move) -> the drone lands by itself. Battery drains while the motors
+//   run; at the floor it lands and from then on takeoff/moves answer `error Motor stop`.
 #pragma once
 
 #include <cstddef>

@@ -1,0 +1,140 @@
+// Fault lines, scenario files and the `sim:` section: accepted forms and errors that name the
+// problem (and file:line:col where there is a file).
+#include <catch2/catch.hpp>
+
+#include <cstdio>
+#include <fstream>
+#include <string>
+
+#include "skein/sim/faults.hpp"
+#include "skein/sim/sim_config.hpp"
+
+using skein::sim::FaultKind;
+using skein::sim::LossDirection;
+using skein::sim::parse_fault;
+
+TEST_CASE("fault lines parse into events") {
+  std::string err;
+  auto g = parse_fault("gust uav2 0 1.5 0 1.0", err);
+  REQUIRE(g);
+  CHECK(g->kind == FaultKind::gust);
+  CHECK(g->drone == "uav2");
+  CHECK(g->accel.y() == 1.5);
+  CHECK(g->duration_s == 1.0);
+  auto l = parse_fault("loss uav1 replies 0.3\n", err);
+  REQUIRE(l);
+  CHECK(l->direction == LossDirection::replies);
+  CHECK(l->value == 0.3);
+  auto rb = parse_fault("reboot uav3", err);
+  REQUIRE(rb);
+  CHECK(rb->duration_s == 3.0);
+  auto s = parse_fault("stall 1.0", err);
+  REQUIRE(s);
+  CHECK(s->kind == FaultKind::stall);
+  CHECK(s->drone.empty());
+  auto b = parse_fault("battery uav1 10", err);
+  REQUIRE(b);
+  CHECK(b->value == 10);
+  auto o = parse_fault("occlude uav2 2.0", err);
+  REQUIRE(o);
+  CHECK(o->kind == FaultKind::occlude);
+}
+
+TEST_CASE("bad fault lines name what is wrong") {
+  std::string err;
+  CHECK_FALSE(parse_fault("gust uav2 0 1.5 0", err));
+  CHECK(err.find("<duration_s>") != std::string::npos);
+  CHECK_FALSE(parse_fault("loss uav1 video 0.3", err));
+  CHECK(err.find("'video'") != std::string::npos);
+  CHECK_FALSE(parse_fault("loss uav1 state 1.5", err));
+  CHECK(err.find("[0, 1]") != std::string::npos);
+  CHECK_FALSE(parse_fault("occlude uav2 two", err));
+  CHECK(err.find("'two' is not a number") != std::string::npos);
+  CHECK_FALSE(parse_fault("stall -1", err));
+  CHECK(err.find(">= 0") != std::string::npos);
+  CHECK_FALSE(parse_fault("explode uav1", err));
+  CHECK(err.find("unknown fault 'explode'") != std::string::npos);
+  CHECK_FALSE(parse_fault("   ", err));
+  CHECK_FALSE(parse_fault("gust uav2 nan 0 0 1", err));
+}
+
+TEST_CASE("scenario files load sorted; errors carry file:line:col") {
+  const std::string path = std::string(SKEIN_BIN_DIR) + "/test_sim_scenario.yaml";
+  {
+    std::ofstream f(path);
+    f << "events:\n  - {at: 2.0, do: \"stall 0.5\"}\n  - {at: 1.0, do: \"gust uav1 1 0 0 0.5\"}\n";
+  }
+  auto ev = skein::sim::load_scenario(path);
+  REQUIRE(ev.size() == 2);
+  CHECK(ev[0].kind == FaultKind::gust);
+  CHECK(ev[0].at_s == 1.0);
+  {
+    std::ofstream f(path);
+    f << "events:\n  - at: 1.0\n    do: \"gust uav1 1 0\"\n";
+  }
+  try {
+    skein::sim::load_scenario(path);
+    FAIL("expected an error");
+  } catch (const std::runtime_error& e) {
+    const std::string m = e.what();
+    CHECK(m.find(path + ":3:9:") != std::string::npos);
+    CHECK(m.find("gust") != std::string::npos);
+  }
+  {
+    std::ofstream f(path);
+    f << "events:\n  - {at: 1.0, do: \"stall 1\", when: 3}\n";
+  }
+  CHECK_THROWS_WITH(skein::sim::load_scenario(path), Catch::Contains("unknown key 'when'"));
+  CHECK_THROWS_WITH(skein::sim::load_scenario(path + ".missing"), Catch::Contains("cannot open"));
+  std::remove(path.c_str());
+}
+
+TEST_CASE("the sim: section: defaults, values, and positioned errors") {
+  using skein::core::UpAxis;
+  auto d = skein::sim::parse_sim_settings(YAML::Node(), "x.yaml", UpAxis::Y);
+  CHECK(d.up_axis == UpAxis::Y);
+  CHECK(d.physics_hz == 200);
+  auto s = skein::sim::parse_sim_settings(
+      YAML::Load("physics_hz: 100\nauto_land_s: 3\ncontrol: 127.0.0.5:9999\n"
+                 "dynamics: {delay_s: 0.2, tau_xy_s: 0.3}\nbattery: {drain_pct_per_s: 2}\n"),
+      "x.yaml", UpAxis::Z);
+  CHECK(s.physics_hz == 100);
+  CHECK(s.tello.auto_land_s == 3);
+  CHECK(s.control_ip == "127.0.0.5");
+  CHECK(s.control_port == 9999);
+  CHECK(s.dynamics.delay_s == 0.2);
+  CHECK(s.dynamics.tau_xy_s == 0.3);
+  CHECK(s.tello.battery_drain_pct_per_s == 2);
+
+  try {
+    skein::sim::parse_sim_settings(
+        YAML::Load("physics_hz: 100\ndynamics:\n  tau_xy_s: -1\nnatnet_version: \"2.9\"\n"),
+        "lab.yaml", UpAxis::Z);
+    FAIL("expected errors");
+  } catch (const std::runtime_error& e) {
+    const std::string m = e.what();
+    CHECK(m.find("lab.yaml:3:13") != std::string::npos);
+    CHECK(m.find("tau_xy_s") != std::string::npos);
+    CHECK(m.find("natnet_version") != std::string::npos);  // every error, not just the first
+  }
+  CHECK_THROWS_WITH(skein::sim::parse_sim_settings(YAML::Load("phyiscs_hz: 100\n"), "f", UpAxis::Z),
+                    Catch::Contains("phyiscs_hz"));
+  CHECK_THROWS_WITH(
+      skein::sim::parse_sim_settings(YAML::Load("control: 127.0.0.1\n"), "f", UpAxis::Z),
+      Catch::Contains("IPV4:PORT"));
+}
+
+TEST_CASE("config/sim.yaml loads; --drones N regenerates the lab") {
+  auto c = skein::sim::load_sim_config(std::string(SKEIN_SOURCE_DIR) + "/config/sim.yaml");
+  REQUIRE(c.lab.drones.size() == 3);
+  CHECK(c.lab.drones[2].ip == "127.0.0.13");
+  CHECK(c.lab.mocap.server_ip == "127.0.0.2");
+  CHECK(c.lab.tello.command_local_port == 9889);
+  skein::sim::set_drone_count(c.lab, 200);
+  REQUIRE(c.lab.drones.size() == 200);
+  CHECK(c.lab.drones[199].ip == "127.0.0.210");
+  CHECK(c.lab.drones[199].name == "uav200");
+  CHECK(c.lab.drones[199].body_id == 200);
+  CHECK_THROWS_AS(skein::sim::set_drone_count(c.lab, 0), std::invalid_argument);
+  CHECK_THROWS_AS(skein::sim::set_drone_count(c.lab, 241), std::invalid_argument);
+}
