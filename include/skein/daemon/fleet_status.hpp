@@ -1,0 +1,84 @@
+// What the control loop publishes each tick for `status` (and for the daemon's own watchdog,
+// STATUS= line and flight-log bookkeeping): one rt::Seqlock per drone plus one for the fleet
+// header. The loop is the only writer; readers (the control socket's status provider, the
+// daemon's main thread) never block it.
+#pragma once
+
+#include <nlohmann/json.hpp>
+
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "skein/rt/seqlock.hpp"
+
+namespace skein::daemon {
+
+/// One drone as the loop saw it in its last tick. Enum fields hold core:: enum values
+/// (DroneMode, Reason, LinkState, FlightStatus). Trivially copyable.
+struct DroneView {
+  std::uint8_t mode = 0;
+  std::uint8_t reason = 0;
+  std::uint8_t link = 0;
+  std::uint8_t flight = 0;
+  bool leader = false;
+  bool retired = false;
+  bool pose_ok = false;
+  int battery = -1;         // percent, -1 unknown
+  double mocap_age_s = -1;  // -1: never seen
+  double position[3] = {0, 0, 0};
+  double yaw = 0;
+  double setpoint[3] = {0, 0, 0};
+  double formation_error = 0;  // m (eq. 5), 0 for the leader
+  std::int8_t rc[4] = {0, 0, 0, 0};
+  std::uint64_t rejected_poses = 0;
+};
+
+/// The fleet header. Trivially copyable.
+struct FleetView {
+  std::uint8_t state = 0;  // core::FleetState
+  char formation[48] = {};
+  char trajectory[48] = {};
+  std::uint64_t tick = 0;  // ticks completed: the loop's heartbeat
+  double trajectory_time = 0;
+  double rate_hz = 0;
+  double lateness_p99_us = 0;
+  double compute_p99_us = 0;
+  double lateness_max_us = 0;
+  std::uint64_t overruns = 0;
+  std::uint64_t late_wakeups = 0;     // woke more than 10 % of the period late
+  std::uint64_t dropped_logs = 0;     // log records not pushed (ring full / tick overflow)
+  std::uint64_t dropped_replies = 0;  // replies that could not be delivered
+  std::uint64_t rejected_poses = 0;   // over all drones
+};
+
+class FleetStatus {
+ public:
+  /// Allocates one slot per drone. Not control-loop safe.
+  explicit FleetStatus(std::size_t drones)
+      : drones_(std::make_unique<rt::Seqlock<DroneView>[]>(drones)), n_(drones) {}
+
+  std::size_t size() const noexcept { return n_; }
+  /// Writer (the loop) only. Control-loop safe.
+  void publish(std::size_t i, const DroneView& v) noexcept {
+    if (i < n_) drones_[i].store(v);
+  }
+  void publish(const FleetView& v) noexcept { fleet_.store(v); }
+  /// Any thread. Lock-free.
+  DroneView drone(std::size_t i) const noexcept { return i < n_ ? drones_[i].load() : DroneView{}; }
+  FleetView fleet() const noexcept { return fleet_.load(); }
+
+ private:
+  std::unique_ptr<rt::Seqlock<DroneView>[]> drones_;
+  std::size_t n_;
+  rt::Seqlock<FleetView> fleet_;
+};
+
+/// The `status` JSON (schema in status.hpp) from the published views. `names[i]` is drone i's
+/// name; `counters` are merged in. Not control-loop safe (allocates).
+nlohmann::json status_json(const FleetStatus& status, const std::vector<std::string>& names,
+                           const std::vector<std::pair<std::string, std::uint64_t>>& counters);
+
+}  // namespace skein::daemon

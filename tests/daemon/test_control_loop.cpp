@@ -1,0 +1,186 @@
+// ControlStep, the pure per-tick step, with scripted snapshots on a fake clock (fake_lab.hpp).
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <string>
+
+#include "fake_lab.hpp"
+#include "skein/core/frames.hpp"
+
+using namespace skein;
+using core::DroneMode;
+using core::FleetState;
+using daemon::OpKind;
+
+namespace {
+bool has(const daemon::OpReply& r, const char* text) {
+  return std::string(r.reason).find(text) != std::string::npos;
+}
+}  // namespace
+
+TEST_CASE("control step: start -> takeoff actions -> forming -> rc towards the slots") {
+  test::FakeLab lab;
+  lab.run(0.2);
+  CHECK(lab.step().supervisor().state() == FleetState::idle);
+  for (std::size_t i = 0; i < 3; ++i) CHECK_FALSE(lab.out().rc[i].stream);
+
+  const auto rep = lab.request(OpKind::start);
+  REQUIRE(rep.accepted);
+  CHECK(has(rep, "formation tri, trajectory hover"));
+  lab.tick();
+  for (std::size_t i = 0; i < 3; ++i) {
+    CHECK(lab.out().actions[i].action == core::Action::takeoff);
+    CHECK(lab.out().actions[i].seq >= 1);
+  }
+  lab.run(1.5);  // the fake takeoff takes 1 s
+  REQUIRE(lab.step().supervisor().state() == FleetState::forming);
+
+  // the first tick of forming: each follower's rc points at its slot in its body frame
+  lab.tick();
+  for (std::size_t i = 1; i < 3; ++i) {
+    const auto& rc = lab.out().rc[i];
+    REQUIRE(rc.stream);
+    const core::Vec3 to_slot = lab.slot_world(i) - lab.drone(i).p;
+    const core::Vec2 body =
+        core::world_to_body(core::Vec2(to_slot.x(), to_slot.y()), lab.drone(i).yaw);
+    if (std::abs(body.x()) > 0.2) CHECK((rc.b > 0) == (body.x() > 0));  // forward
+    if (std::abs(body.y()) > 0.2) CHECK((rc.a > 0) == (body.y() < 0));  // right = -left
+    CHECK(lab.out().views[i].mode == static_cast<std::uint8_t>(DroneMode::form));
+  }
+  // ... and they get there: formation error small once formed up
+  lab.run(5.0);
+  CHECK(lab.step().supervisor().state() == FleetState::flying);
+  lab.run(6.0);
+  for (std::size_t i = 1; i < 3; ++i) {
+    CHECK((lab.slot_world(i) - lab.drone(i).p).norm() < 0.15);
+    CHECK(lab.out().views[i].formation_error < 0.15);
+  }
+  // the leader sits on its hover trajectory
+  CHECK((lab.drone(0).p - core::Vec3(0, 0, 1.0)).norm() < 0.15);
+  // every drone logged a tick record this tick
+  int ticks = 0;
+  for (std::size_t k = 0; k < lab.out().n_logs; ++k)
+    if (lab.out().logs[k].type == daemon::LogRecord::Type::tick) ++ticks;
+  CHECK(ticks == 3);
+}
+
+TEST_CASE("control step: formation switch while flying (assignment + planned transition)") {
+  test::FakeLab lab;
+  REQUIRE(lab.request(OpKind::start).accepted);
+  lab.run(12.0);
+  REQUIRE(lab.step().supervisor().state() == FleetState::flying);
+  const int column = 1;
+  const auto rep = lab.request(OpKind::formation, "column");
+  REQUIRE(rep.accepted);
+  CHECK(has(rep, "switching to column"));
+  CHECK(lab.step().supervisor().state() == FleetState::switching);
+  double min_sep = 1e9;
+  for (int k = 0; k < 400 && lab.step().supervisor().state() == FleetState::switching; ++k) {
+    lab.tick();
+    for (std::size_t i = 0; i < 3; ++i)
+      for (std::size_t j = i + 1; j < 3; ++j)
+        min_sep = std::min(min_sep, (lab.drone(i).p - lab.drone(j).p).norm());
+  }
+  REQUIRE(lab.step().supervisor().state() == FleetState::flying);
+  CHECK(lab.step().formation() == column);
+  CHECK(min_sep > 0.4);  // planned >= 0.5 m; tracking lag allowed a little
+  // the followers now hold the column's slots (in some assignment)
+  const auto& spec = lab.step().config().formations[column];
+  for (std::size_t i = 1; i < 3; ++i) {
+    bool match = false;
+    for (const auto& s : spec.slots)
+      match = match || (std::abs(s.lx - lab.step().slot(i).lx) < 1e-9 &&
+                        std::abs(s.ly - lab.step().slot(i).ly) < 1e-9);
+    CHECK(match);
+  }
+  lab.run(6.0);
+  for (std::size_t i = 1; i < 3; ++i) CHECK((lab.slot_world(i) - lab.drone(i).p).norm() < 0.15);
+}
+
+TEST_CASE("control step: impossible requests are refused with a reason, nothing disturbed") {
+  test::FakeLab lab;
+  lab.run(0.2);
+  auto r = lab.request(OpKind::formation, "column");
+  CHECK_FALSE(r.accepted);
+  CHECK(has(r, "only while flying"));
+  r = lab.request(OpKind::start, "nosuch");
+  CHECK_FALSE(r.accepted);
+  CHECK(has(r, "unknown formation 'nosuch'"));
+  r = lab.request(OpKind::start, "", "nosuch");
+  CHECK_FALSE(r.accepted);
+  CHECK(has(r, "unknown trajectory 'nosuch'"));
+  r = lab.request(OpKind::land, "uav9");
+  CHECK_FALSE(r.accepted);
+  CHECK(has(r, "unknown drone 'uav9'"));
+  CHECK(lab.step().supervisor().state() == FleetState::idle);
+
+  REQUIRE(lab.request(OpKind::start).accepted);
+  r = lab.request(OpKind::start);
+  CHECK_FALSE(r.accepted);
+  CHECK(has(r, "cannot start"));
+  lab.run(12.0);
+  REQUIRE(lab.step().supervisor().state() == FleetState::flying);
+  r = lab.request(OpKind::formation, "tri");
+  CHECK_FALSE(r.accepted);
+  CHECK(has(r, "already in formation tri"));
+  r = lab.request(OpKind::formation, "bogus");
+  CHECK_FALSE(r.accepted);
+  const core::Vec3 before = lab.drone(1).p;
+  lab.run(1.0);
+  CHECK(lab.step().supervisor().state() == FleetState::flying);
+  CHECK((lab.drone(1).p - before).norm() < 0.1);  // still holding its slot
+}
+
+TEST_CASE("control step: trajectory change, hold, land one, stop -> all landed -> idle") {
+  test::FakeLab lab;
+  REQUIRE(lab.request(OpKind::start).accepted);
+  lab.run(12.0);
+  auto r = lab.request(OpKind::trajectory, "circle");
+  REQUIRE(r.accepted);
+  CHECK(lab.step().supervisor().state() == FleetState::forming);
+  CHECK(lab.step().trajectory() == 1);
+  lab.run(8.0);
+  CHECK(lab.step().supervisor().state() == FleetState::flying);
+  REQUIRE(lab.request(OpKind::hold).accepted);
+  lab.tick();
+  for (std::size_t i = 0; i < 3; ++i)
+    CHECK(lab.out().views[i].mode == static_cast<std::uint8_t>(DroneMode::hold));
+  REQUIRE(lab.request(OpKind::land, "uav3").accepted);
+  lab.run(2.0);
+  CHECK(lab.drone(2).flight == core::FlightStatus::landed);
+  CHECK(lab.drone(1).flight == core::FlightStatus::flying);
+  REQUIRE(lab.request(OpKind::stop).accepted);
+  lab.run(2.0);
+  for (std::size_t i = 0; i < 3; ++i) CHECK(lab.drone(i).flight == core::FlightStatus::landed);
+  lab.run(1.5);
+  CHECK(lab.step().supervisor().state() == FleetState::idle);
+}
+
+TEST_CASE("control step: reload swaps gains and keeps running; incompatible reload refused") {
+  test::FakeLab lab;
+  REQUIRE(lab.request(OpKind::start).accepted);
+  lab.run(12.0);
+  auto nc = test::make_config(3);
+  daemon::resolve_generated_formations(*nc);
+  nc->control.xy.kp = 30;
+  const config::Config* old = &lab.step().config();
+  const config::Config* raw = nc.release();
+  auto r = lab.request(OpKind::reload, "", "", raw);
+  REQUIRE(r.accepted);
+  CHECK(r.release == old);  // the replaced config goes back to be freed
+  delete r.release;
+  CHECK(&lab.step().config() == raw);
+  CHECK(lab.step().config().control.xy.kp == 30);
+  CHECK(lab.step().supervisor().state() == FleetState::flying);
+
+  auto bad = test::make_config(3);
+  daemon::resolve_generated_formations(*bad);
+  bad->drones[2].ip = "127.0.0.99";
+  const config::Config* bad_raw = bad.release();
+  r = lab.request(OpKind::reload, "", "", bad_raw);
+  CHECK_FALSE(r.accepted);
+  CHECK(has(r, "cannot change the drones"));
+  CHECK(r.release == bad_raw);  // refused: this one goes back
+  delete r.release;
+  CHECK(&lab.step().config() == raw);
+}
