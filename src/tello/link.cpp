@@ -164,7 +164,15 @@ void Link::tick(std::int64_t now) noexcept {
     if (queued_.active) {
       const Queued q = queued_;
       queued_.active = false;
-      send_command(command_of(q.action), q.action, q.seq, q.attempt, now);
+      const bool needs_sdk = q.action == Action::takeoff || q.action == Action::stop;
+      if (needs_sdk && !sdk_mode_) {  // the link went down while it waited
+        finish_action(q.seq, q.action, ActionResult::error, "link not in SDK mode");
+      } else if (q.action == Action::takeoff && q.attempt > 0 && state_fresh(now) && airborne()) {
+        flight_ = FlightStatus::flying;  // a retry that is no longer needed: it is up
+        finish_action(q.seq, q.action, ActionResult::ok, {});
+      } else {
+        send_command(command_of(q.action), q.action, q.seq, q.attempt, now);
+      }
     } else if (!sdk_mode_) {
       if (now >= next_handshake_) send_command(Command::command, Action::none, 0, 0, now);
     } else if (now - last_tx_ >= p_.keepalive_ns) {

@@ -304,6 +304,20 @@ TEST_CASE("link: takeoff ok/error/timeout and the flight status") {
   CHECK(c.link.flight() == FlightStatus::flying);
   CHECK_FALSE(c.link.found_flying());     // we flew it
   CHECK(c.rec.count("rc 0 0 0 0") >= 3);  // keepalive during the long wait, no second command
+
+  // No "ok" and still on the ground: takeoff is retried (after the guard), being harmless there.
+  Bench d;
+  d.connect();
+  d.feed_state(0, 10, 2);
+  REQUIRE(d.link.request(Action::takeoff, 6, d.now));
+  d.link.tick(d.now);
+  const std::int64_t t1 = d.now;
+  while (d.now < t1 + 20 * kS + 500 * kMs) d.feed_state(0, 10);
+  CHECK(d.rec.count("takeoff") == 1);  // guard after the timeout
+  while (d.now < t1 + 22 * kS) d.feed_state(0, 10);
+  CHECK(d.rec.count("takeoff") == 2);
+  CHECK(d.link.action_status().result == ActionResult::pending);
+  CHECK(d.link.flight() == FlightStatus::taking_off);
 }
 
 TEST_CASE("link: a drone found flying is reported flying, then landed by land") {
