@@ -162,6 +162,13 @@ class NatNetSource final : public Source {
     cmd_fd_ = data_fd_ = -1;
   }
 
+  // CONNECT carries "Ping\0" as open clients do (servers accept any payload).
+  void send_connect() {
+    const std::uint8_t pkt[9] = {0, 0, 5, 0, 'P', 'i', 'n', 'g', 0};
+    ::sendto(cmd_fd_, pkt, sizeof pkt, 0, reinterpret_cast<const sockaddr*>(&server_),
+             sizeof server_);
+  }
+
   void send_simple(std::uint16_t id) {
     std::uint8_t pkt[4] = {static_cast<std::uint8_t>(id & 0xff), static_cast<std::uint8_t>(id >> 8),
                            0, 0};
@@ -190,14 +197,14 @@ class NatNetSource final : public Source {
   void tick(std::int64_t now) {
     if (!have_info_) {
       if (now - last_connect_ >= kRetryNs) {
-        send_simple(nn::kConnect);
+        send_connect();
         last_connect_ = now;
       }
       return;
     }
     const std::int64_t last_activity = std::max(last_frame_, last_connect_);
     if (now - last_activity >= kReconnectNs) {
-      send_simple(nn::kConnect);  // no frame for 2 s: start over
+      send_connect();  // no frame for 2 s: start over
       last_connect_ = now;
       connected_.store(false, std::memory_order_relaxed);
       reconnects_.fetch_add(1, std::memory_order_relaxed);

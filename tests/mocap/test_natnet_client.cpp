@@ -136,7 +136,7 @@ TEST_CASE("natnet client: handshake, names, Y-up, latency, lost bodies, every ve
   }
 }
 
-TEST_CASE("natnet client: frames on the data port; malformed datagrams are counted",
+TEST_CASE("natnet client: frames on the data port, malformed datagrams counted",
           "[natnet][client]") {
   const auto cfg = lab(41520);
   sim::NatNetServer srv(cfg, {3, 0}, {{"alpha", 3}});
