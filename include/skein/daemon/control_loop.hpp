@@ -43,9 +43,10 @@ namespace skein::daemon {
 
 class FlightLogger;
 
-inline constexpr std::size_t kMaxDrones = 64;      // fixed capacity of plan records
-inline constexpr std::size_t kMaxFormations = 32;  // fixed capacity of the slot table
-inline constexpr std::size_t kMaxOpsPerTick = 8;   // operator requests taken per tick
+inline constexpr std::size_t kMaxDrones = 64;  // fixed capacity of plan records
+inline constexpr std::size_t kMaxFormations =
+    64;  // fixed capacity of the slot table (= the loader's)
+inline constexpr std::size_t kMaxOpsPerTick = 8;  // operator requests taken per tick
 
 // ---- formation-switch planning (outside the loop) -------------------------------------------
 

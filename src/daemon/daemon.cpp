@@ -1,0 +1,297 @@
+#include "skein/daemon/daemon.hpp"
+
+#include <poll.h>
+#include <pthread.h>
+#include <signal.h>
+#include <sys/signalfd.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <memory>
+#include <optional>
+#include <ostream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "skein/config/loader.hpp"
+#include "skein/daemon/control_loop.hpp"
+#include "skein/daemon/control_socket.hpp"
+#include "skein/daemon/fleet_status.hpp"
+#include "skein/daemon/flight_log.hpp"
+#include "skein/daemon/service.hpp"
+#include "skein/mocap/source.hpp"
+#include "skein/tello/fleet_io.hpp"
+
+namespace skein::daemon {
+
+namespace {
+
+std::int64_t mono_ns() {
+  timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
+
+/// Loads, validates, applies the command-line overrides and resolves generated formations.
+/// Errors as text (never throws).
+std::optional<config::Config> load(const DaemonOptions& o, std::string& errors) {
+  config::LoadResult lr = config::load_config_file(o.config_path);
+  if (!lr.ok()) {
+    errors = config::format_errors(lr.errors);
+    return std::nullopt;
+  }
+  config::Config cfg = std::move(*lr.config);
+  if (!o.socket_path.empty()) cfg.control_socket.path = o.socket_path;
+  if (!o.log_dir.empty()) cfg.flight_log.directory = o.log_dir;
+  try {
+    resolve_generated_formations(cfg);
+  } catch (const std::exception& e) {
+    errors = o.config_path + ": " + e.what() + "\n";
+    return std::nullopt;
+  }
+  return cfg;
+}
+
+bool all_down(const FleetStatus& st) {
+  for (std::size_t i = 0; i < st.size(); ++i) {
+    const DroneView v = st.drone(i);
+    if (static_cast<core::FlightStatus>(v.flight) != core::FlightStatus::landed &&
+        static_cast<core::LinkState>(v.link) != core::LinkState::lost)
+      return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+int check_config(const std::string& path, std::ostream& out, std::ostream& err) {
+  DaemonOptions o;
+  o.config_path = path;
+  std::string errors;
+  const auto cfg = load(o, errors);
+  if (!cfg) {
+    err << errors;
+    return 1;
+  }
+  out << path << ": ok (" << cfg->drones.size() << " drones, leader " << cfg->leader << ", "
+      << cfg->formations.size() << " formations, " << cfg->trajectories.size()
+      << " trajectories)\n";
+  return 0;
+}
+
+int run_daemon(const DaemonOptions& options) {
+  // Every thread created from here on inherits the mask: only the main thread's signalfd sees them.
+  sigset_t mask;
+  sigemptyset(&mask);
+  for (int s : {SIGTERM, SIGINT, SIGHUP, SIGUSR1}) sigaddset(&mask, s);
+  pthread_sigmask(SIG_BLOCK, &mask, nullptr);
+  const int sfd = signalfd(-1, &mask, SFD_CLOEXEC | SFD_NONBLOCK);
+  if (sfd < 0) {
+    spdlog::error("signalfd failed");
+    return 1;
+  }
+
+  service::setup_logging();
+  std::string errors;
+  auto loaded = load(options, errors);
+  if (!loaded) {
+    spdlog::error("invalid config {}:\n{}", options.config_path, errors);
+    ::close(sfd);
+    return 1;
+  }
+  const config::Config cfg = std::move(*loaded);
+  const std::size_t n = cfg.drones.size();
+  std::vector<std::string> names;
+  for (const auto& d : cfg.drones) names.push_back(d.name);
+
+  try {
+    mocap::PoseBuffer poses(n);
+    std::vector<mocap::BodyBinding> bindings;
+    for (std::size_t i = 0; i < n; ++i)
+      bindings.push_back(
+          {cfg.drones[i].body_name.empty() ? cfg.drones[i].name : cfg.drones[i].body_name,
+           cfg.drones[i].body_id, i});
+    auto source = mocap::make_source(cfg.mocap, bindings, poses);
+    if (!source) throw std::runtime_error("no mocap backend for the configured protocol");
+    tello::FleetIo fleet(cfg.drones, cfg.tello, cfg.safety.link_timeout_s);
+    rt::SpscRing<OpRequest> requests(64);
+    rt::SpscRing<OpReply> replies(64);
+
+    FlightLogOptions lo;
+    lo.directory = cfg.flight_log.directory;
+    lo.enabled = cfg.flight_log.enabled;
+    FlightLogNames ln;
+    ln.drones = names;
+    ln.fleet_state = [](std::uint8_t v) {
+      return std::string(core::to_string(static_cast<core::FleetState>(v)));
+    };
+    ln.drone_mode = [](std::uint8_t v) {
+      return std::string(core::to_string(static_cast<core::DroneMode>(v)));
+    };
+    FlightLogger logger(lo, ln);
+    FleetStatus status(n);
+    ThreadPlanner planner;
+    ControlStep step(std::make_unique<config::Config>(cfg), planner);
+    LoopIo io;
+    io.poses = &poses;
+    io.fleet = &fleet;
+    io.requests = &requests;
+    io.replies = &replies;
+    io.log = &logger;
+    io.status = &status;
+    ControlLoop loop(step, io, cfg.loop);
+
+    mocap::Source* src = source.get();
+    StatusProvider provider = [&status, &fleet, &logger, src, names] {
+      const tello::Counters c = fleet.counters();
+      const mocap::SourceStats ms = src->stats();
+      const FlightLogStats fl = logger.stats();
+      std::vector<std::pair<std::string, std::uint64_t>> counters = {
+          {"tello_unknown_source", c.dropped_unknown_source},
+          {"tello_garbage", c.garbage},
+          {"tello_stale_replies", c.stale_replies},
+          {"tello_timeouts", c.timeouts},
+          {"tello_dropped_requests", c.dropped_requests},
+          {"tello_send_errors", c.send_errors},
+          {"mocap_malformed", ms.malformed},
+          {"mocap_unknown_body", ms.unknown_body},
+          {"mocap_frames", ms.frames},
+          {"log_dropped_full", fl.dropped_full},
+          {"log_dropped_io", fl.dropped_io}};
+      auto j = status_json(status, names, counters);
+      j["mocap"] = {{"protocol", ms.protocol}, {"connected", ms.connected}};
+      return j;
+    };
+    Reloader reloader = [options] {
+      ReloadOutcome out;
+      std::string errs;
+      auto c = load(options, errs);
+      if (!c)
+        out.errors = errs;
+      else
+        out.config = std::make_unique<config::Config>(std::move(*c));
+      return out;
+    };
+    ControlSocketOptions so;
+    so.path = cfg.control_socket.path;
+    so.group = cfg.control_socket.group;
+    ControlSocket sock(so, requests, replies, provider, reloader);
+
+    source->start();
+    fleet.start();
+    sock.start();
+    loop.start();
+    spdlog::info("skeind: {} drones, mocap {} at {}, control socket {}", n,
+                 cfg.mocap.protocol == config::MocapProtocol::natnet ? "natnet" : "vrpn",
+                 cfg.mocap.server_ip, so.path);
+    service::ready();
+    service::status("fleet idle");
+
+    std::optional<service::Watchdog> wd;
+    if (auto iv = service::watchdog_interval()) wd = service::Watchdog::for_interval(*iv);
+    bool shutting_down = false;
+    std::int64_t shutdown_deadline = 0;
+    std::uint64_t local_id = 0;
+    std::uint8_t last_state = static_cast<std::uint8_t>(core::FleetState::idle);
+    bool flight_open = false;
+    for (;;) {
+      pollfd p{sfd, POLLIN, 0};
+      ::poll(&p, 1, 50);
+      signalfd_siginfo si;
+      while (::read(sfd, &si, sizeof si) == static_cast<ssize_t>(sizeof si)) {
+        const int sig = static_cast<int>(si.ssi_signo);
+        if (sig == SIGTERM || sig == SIGINT) {
+          if (!shutting_down) {
+            spdlog::info("skeind: signal {}: landing every drone, then exiting", sig);
+            service::stopping();
+            shutting_down = true;
+            shutdown_deadline =
+                mono_ns() + static_cast<std::int64_t>(options.shutdown_timeout_s * 1e9);
+            OpRequest r;
+            r.id = ControlLoop::kLocalBit | ++local_id;
+            r.kind = OpKind::land;
+            if (!loop.push_local(r)) spdlog::error("skeind: could not queue the land request");
+          }
+        } else if (sig == SIGHUP) {
+          service::reloading();
+          ReloadOutcome o = reloader();
+          if (!o.config) {
+            spdlog::error("skeind: reload refused, running config kept:\n{}", o.errors);
+          } else {
+            OpRequest r;
+            r.id = ControlLoop::kLocalBit | ++local_id;
+            r.kind = OpKind::reload;
+            r.new_config = o.config.get();
+            if (loop.push_local(r))
+              o.config.release();  // the loop owns it now; it comes back in OpReply::release
+            else
+              spdlog::error("skeind: reload queue full");
+          }
+          service::ready();
+        } else if (sig == SIGUSR1) {
+          if (options.allow_debug_stall) {
+            spdlog::warn("skeind: debug stall: the control loop sleeps 3 s");
+            loop.request_stall(3000);
+          } else {
+            spdlog::info("skeind: SIGUSR1 ignored (no --debug-allow-stall)");
+          }
+        }
+      }
+      OpReply rep;
+      while (loop.pop_local_reply(rep)) {
+        if (rep.accepted)
+          spdlog::info("skeind: {}", rep.reason);
+        else
+          spdlog::warn("skeind: refused: {}", rep.reason);
+        delete rep.release;
+      }
+      const std::int64_t now = mono_ns();
+      if (wd && wd->update(loop.heartbeat(), std::chrono::nanoseconds(now))) service::watchdog();
+
+      const FleetView f = status.fleet();
+      if (f.tick > 0 && f.state != last_state) {
+        const auto st = static_cast<core::FleetState>(f.state);
+        const auto prev = static_cast<core::FleetState>(last_state);
+        last_state = f.state;
+        service::status(std::string("fleet ") + core::to_string(st) + ", formation " + f.formation +
+                        ", trajectory " + f.trajectory);
+        spdlog::info("fleet: {} -> {}", core::to_string(prev), core::to_string(st));
+        if (st != core::FleetState::idle && !flight_open) {
+          if (auto dir = logger.begin_flight()) spdlog::info("flight log: {}", *dir);
+          flight_open = true;
+        } else if (st == core::FleetState::idle && flight_open) {
+          logger.end_flight();
+          flight_open = false;
+        }
+      }
+      if (shutting_down) {
+        if (f.tick > 0 && all_down(status)) break;
+        if (now > shutdown_deadline) {
+          spdlog::error("skeind: drones still airborne after {} s; exiting anyway",
+                        options.shutdown_timeout_s);
+          break;
+        }
+      }
+    }
+    loop.stop();
+    OpReply rep;
+    while (loop.pop_local_reply(rep)) delete rep.release;
+    sock.stop();
+    fleet.stop();
+    source->stop();
+    if (flight_open) logger.end_flight();
+    spdlog::info("skeind: stopped");
+  } catch (const std::exception& e) {
+    spdlog::error("skeind: {}", e.what());
+    ::close(sfd);
+    return 1;
+  }
+  ::close(sfd);
+  return 0;
+}
+
+}  // namespace skein::daemon
