@@ -38,4 +38,12 @@ Vec2 body_frame_error(const Vec2& desired, const Vec2& actual, double yaw) noexc
   return Vec2(e.x(), e.y());
 }
 
+Vec3 to_leader_frame(const Pose& leader, const Vec3& world) noexcept {
+  return world_to_body(Vec3(world - leader.position), leader.yaw);
+}
+
+Vec3 from_leader_frame(const Pose& leader, const Vec3& local) noexcept {
+  return leader.position + body_to_world(local, leader.yaw);
+}
+
 }  // namespace skein::core

@@ -51,3 +51,24 @@ TEST_CASE("eq. 9 equals eq. 7 minus eq. 8 for random states", "[frames]") {
   }
   CHECK(body_frame_error(Vec2(1, 1), Vec2(1, 1), 0.7).norm() < 1e-15);
 }
+
+TEST_CASE("leader-frame points: eq. 2 plus height, and back", "[frames]") {
+  std::mt19937 rng(6);
+  std::uniform_real_distribution<double> u(-5.0, 5.0);
+  for (int i = 0; i < 200; ++i) {
+    const Pose leader = make_pose(Vec3(u(rng), u(rng), u(rng)), quat_from_yaw(u(rng)));
+    const Vec3 w(u(rng), u(rng), u(rng));
+    const Vec3 l = to_leader_frame(leader, w);
+    CHECK((from_leader_frame(leader, l) - w).norm() < 1e-12);
+    CHECK(l.z() == Approx(w.z() - leader.position.z()));
+    // x/y equal eq. 9's body error of the point seen from the leader.
+    const Vec2 e = body_frame_error(w.head<2>(), leader.position.head<2>(), leader.yaw);
+    CHECK((l.head<2>() - e).norm() < 1e-12);
+  }
+  // A point 1 m behind a leader facing +y is at world -y.
+  const Pose facing_y = make_pose(Vec3(0, 0, 1), quat_from_yaw(M_PI / 2));
+  const Vec3 behind = from_leader_frame(facing_y, Vec3(-1, 0, 0.5));
+  CHECK(behind.x() == Approx(0.0).margin(1e-12));
+  CHECK(behind.y() == Approx(-1.0));
+  CHECK(behind.z() == Approx(1.5));
+}

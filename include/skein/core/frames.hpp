@@ -37,4 +37,12 @@ Eigen::Matrix3d world_to_body_transform(const Vec2& position, double yaw) noexce
 /// at `actual` with yaw `yaw`. Control-loop safe.
 Vec2 body_frame_error(const Vec2& desired, const Vec2& actual, double yaw) noexcept;
 
+/// A world point in the leader frame as (l_x, l_y, dz): eq. 2 plus the height above the
+/// leader; what assignment and transition planning take as a follower's current "slot".
+/// Control-loop safe.
+Vec3 to_leader_frame(const Pose& leader, const Vec3& world) noexcept;
+
+/// The inverse: the world point of a leader-frame (l_x, l_y, dz). Control-loop safe.
+Vec3 from_leader_frame(const Pose& leader, const Vec3& local) noexcept;
+
 }  // namespace skein::core
