@@ -247,7 +247,7 @@ struct ControlSocket::Impl {
     uid_t uid = 0;
   };
   struct Pending {
-    std::weak_ptr<Session> session;
+    std::shared_ptr<Session> session;  // keeps the connection open while the loop decides
     std::chrono::steady_clock::time_point deadline;
     OpKind kind;
   };
@@ -529,7 +529,7 @@ void ControlSocket::Impl::poll() {
     auto it = pending.find(rep.id);
     if (it == pending.end()) continue;  // timed out already
     const std::string reason(rep.reason, ::strnlen(rep.reason, sizeof(rep.reason)));
-    if (auto s = it->second.session.lock()) {
+    if (const auto& s = it->second.session; s->sock.is_open()) {
       if (rep.accepted)
         send(
             s,
@@ -546,7 +546,7 @@ void ControlSocket::Impl::poll() {
       ++it;
       continue;
     }
-    if (auto s = it->second.session.lock())
+    if (const auto& s = it->second.session; s->sock.is_open())
       send(s,
            error_reply("control loop did not answer within " +
                        std::to_string(opt.reply_timeout.count()) + " ms"),

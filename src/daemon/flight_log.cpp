@@ -66,7 +66,7 @@ FlightLogger::FlightLogger(FlightLogOptions options, FlightLogNames names)
     : opt_(std::move(options)), names_(std::move(names)), ring_(opt_.capacity) {
   if (!opt_.open_file)
     opt_.open_file = [](const std::string& p) { return std::fopen(p.c_str(), "w"); };
-  writer_ = std::thread([this] { writer_main(); });
+  if (opt_.writer_thread) writer_ = std::thread([this] { writer_main(); });
 }
 
 FlightLogger::~FlightLogger() {
@@ -75,7 +75,7 @@ FlightLogger::~FlightLogger() {
     stop_ = true;
   }
   cv_.notify_all();
-  writer_.join();
+  if (writer_.joinable()) writer_.join();
   std::lock_guard lk(mu_);
   drain_locked();
   close_locked();

@@ -91,12 +91,16 @@ std::string format_status_table(const json& st) {
       pos = fmt::format("{:.2f} {:.2f} {:.2f}", (*p)[0].get<double>(), (*p)[1].get<double>(),
                         (*p)[2].get<double>());
     }
+    // Negative battery / mocap age mean "unknown" / "never seen" (status.hpp).
     const std::string batt = number(d, "battery", 0);
-    const std::string age = number(d, "mocap_age_ms", 0);
+    std::string age = number(d, "mocap_age_ms", 0);
+    const bool neg_batt = !batt.empty() && batt[0] == '-';
+    if (!age.empty() && age[0] == '-') age = "never";
     out += fmt::format("{:<10} {:<8} {:<10} {:<10} {:>5} {:>8} {:>22} {:>7} {:>8}\n",
                        text(d, "name"), text(d, "role"), text(d, "link"), text(d, "flight"),
-                       batt == "?" ? batt : batt + "%", age == "?" ? age : age + "ms", pos,
-                       number(d, "yaw", 2), number(d, "formation_error_m", 3));
+                       batt == "?" || neg_batt ? std::string("?") : batt + "%",
+                       age == "?" || age == "never" ? age : age + "ms", pos, number(d, "yaw", 2),
+                       number(d, "formation_error_m", 3));
   }
   return out;
 }

@@ -47,6 +47,9 @@ struct FlightLogOptions {
   std::string directory = "/var/lib/skein/flights";
   std::size_t capacity = 8192;  // ring slots (rounded up to a power of two)
   bool enabled = true;          // false: records are drained and discarded, no files
+  // false: no writer thread; records are written only by flush()/begin_flight()/end_flight()
+  // (tests use this to make the ring's fill level deterministic).
+  bool writer_thread = true;
   // Test seam: opens a file for writing (default std::fopen(path, "w")).
   std::function<std::FILE*(const std::string& path)> open_file;
 };
