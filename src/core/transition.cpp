@@ -73,10 +73,15 @@ PairCheck check_pair(const SlotPath& a, const SlotPath& b, double horizon, doubl
     const Vec3 pa = point(sample(a, t)), pb = point(sample(b, t));
     const double d = (pa - pb).norm();
     r.min_distance = std::min(r.min_distance, d);
-    // Within +-dt/2 of t each body moves at most |v(t)| dt/2 + a_max dt^2/8.
-    const double margin =
-        (sample_velocity(a, t).norm() + sample_velocity(b, t).norm()) * dt / 2 + acc * dt * dt / 8;
-    if (d + kTolerance < limit + margin) r.ok = false;
+    // Between samples: within +-dt/2 of t the relative position r stays within
+    // (A_a + A_b) dt^2/8 of the line r(t) + v_rel s (A: each body's acceleration bound), so the
+    // distance is at least the line's closest approach to the origin minus that.
+    const Vec3 v = sample_velocity(a, t) - sample_velocity(b, t);
+    const Vec3 rel = pa - pb;
+    double s_star = 0.0;
+    if (v.squaredNorm() > 0.0) s_star = std::clamp(-rel.dot(v) / v.squaredNorm(), -dt / 2, dt / 2);
+    const double lower = (rel + v * s_star).norm() - acc * dt * dt / 8;
+    if (lower + kTolerance < limit) r.ok = false;
   }
   return r;
 }

@@ -176,6 +176,24 @@ TEST_CASE("paths start and end at rest and velocity is the derivative of positio
   CHECK(pt(sample(p, std::nan(""))) == pt(p.start));
 }
 
+TEST_CASE("followers exactly at the limit may move in parallel or tangentially", "[transition]") {
+  // A column at exactly the minimum separation shifts sideways as a whole: the distance between
+  // the two never changes, so no stagger is needed.
+  const std::vector<Slot> a{at(-0.5, 0.0), at(-1.0, 0.0)};
+  const std::vector<Slot> b{at(-0.5, 1.0), at(-1.0, 1.0)};
+  TransitionOptions o;
+  o.min_separation = 0.5;
+  // (slot 1 also starts exactly at the limit from the leader and moves tangentially)
+  const TransitionPlan plan = plan_transition(a, b, o);
+  REQUIRE(plan.feasible);
+  for (const SlotPath& p : plan.paths) {
+    CHECK(p.delay == 0.0);
+    CHECK(p.bump == 0.0);
+  }
+  CHECK(plan.min_separation == Approx(0.5));
+  CHECK(plan.total_duration == Approx(o.duration));
+}
+
 TEST_CASE("plan_transition rejects bad input with a reason", "[transition]") {
   TransitionOptions o;
   const std::vector<Slot> two{at(-1, 1), at(-1, -1)};
