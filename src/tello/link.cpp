@@ -203,7 +203,7 @@ void Link::finish_action(std::uint32_t seq, Action a, ActionResult res,
   if (status_.seq != seq || status_.action != a) return;  // a newer request owns the status
   status_.result = res;
   const std::size_t n = std::min(error.size(), sizeof(status_.error) - 1);
-  std::memcpy(status_.error, error.data(), n);
+  if (n > 0) std::memcpy(status_.error, error.data(), n);  // data() may be null when empty
   status_.error[n] = '\0';
 }
 
