@@ -46,6 +46,14 @@ bool parse_number(std::string_view s, double& out) noexcept {
 
 /// A number that fits an int (rounded); rejects absurd magnitudes.
 bool parse_int(std::string_view s, int& out) noexcept {
+  if (!s.empty() && s.front() != '+') {  // the common case: a plain integer
+    int i = 0;
+    const auto r = std::from_chars(s.data(), s.data() + s.size(), i);
+    if (r.ec == std::errc() && r.ptr == s.data() + s.size()) {
+      out = i;
+      return true;
+    }
+  }
   double v = 0.0;
   if (!parse_number(s, v) || std::fabs(v) > 1e9) return false;
   out = static_cast<int>(std::lround(v));
