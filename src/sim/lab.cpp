@@ -11,7 +11,9 @@
 #include <stdexcept>
 
 #include "skein/sim/ground_truth.hpp"
+#include "skein/sim/natnet_server.hpp"
 #include "skein/sim/tello_drone.hpp"
+#include "skein/sim/vrpn_server.hpp"
 #include "skein/sim/world.hpp"
 
 namespace skein::sim {
@@ -101,6 +103,29 @@ struct Lab::Impl {
   double now = 0.0;  // sim time (s)
   double stall_until = -1.0;
   std::deque<std::vector<MocapBody>> mocap_history;  // for sim.mocap_latency_s
+  std::unique_ptr<NatNetServer> natnet;
+  std::unique_ptr<VrpnServer> vrpn;
+
+  void start_mocap() {
+    const auto& m = cfg.lab.mocap;
+    if (m.protocol == config::MocapProtocol::vrpn) {
+      std::vector<std::string> trackers;
+      for (const auto& d : cfg.lab.drones)
+        trackers.push_back(d.body_name.empty() ? d.name : d.body_name);
+      vrpn = std::make_unique<VrpnServer>(m.server_ip, m.vrpn_port, std::move(trackers));
+      return;
+    }
+    const auto& v = cfg.sim.natnet_version;  // validated: "3.0" .. "4.1"
+    mocap::natnet::Version ver{v[0] - '0', v[2] - '0'};
+    std::vector<NatNetModel> models;
+    for (const auto& d : cfg.lab.drones)
+      models.push_back({d.body_name.empty() ? d.name : d.body_name, d.body_id});
+    natnet = std::make_unique<NatNetServer>(m, ver, std::move(models));
+  }
+  void poll_mocap() {
+    if (natnet) natnet->poll();
+    if (vrpn) vrpn->poll();
+  }
 
   // Sim time is the physics clock: every event is stamped with the last stepped time.
   double sim_now() const { return static_cast<double>(physics_ticks) / cfg.sim.physics_hz; }
@@ -129,6 +154,7 @@ struct Lab::Impl {
       throw std::runtime_error("cannot bind the fault endpoint " + cfg.sim.control_ip + ":" +
                                std::to_string(cfg.sim.control_port) + ": " + ec.message());
     receive_control();
+    start_mocap();
   }
 
   void send(std::size_t i, const std::string& text, const udp::endpoint& to) {
@@ -240,6 +266,7 @@ struct Lab::Impl {
         std::fprintf(stderr, "skein-sim: scenario event %zu: %s\n", scenario_next, r.c_str());
       ++scenario_next;
     }
+    poll_mocap();
     world.step(dt, now);
     const auto state_every = static_cast<std::uint64_t>(
         std::max(1.0, std::round(cfg.sim.physics_hz / cfg.sim.state_hz)));
@@ -290,8 +317,39 @@ struct Lab::Impl {
     publish(mocap_history.front());
   }
 
-  void publish(const std::vector<MocapBody>& /*bodies*/) {
-    // The mocap servers (sim::NatNetServer, sim::VrpnServer) are fed here once they exist.
+  void publish(const std::vector<MocapBody>& bodies) {
+    const double lag_s = cfg.sim.mocap_latency_s;
+    if (natnet) {
+      FrameIn f;
+      f.frame = static_cast<std::int32_t>(mocap_frames);
+      f.timestamp = now - lag_s;
+      f.bodies.reserve(bodies.size());
+      for (const auto& b : bodies) {
+        NatNetFrameBody nb;
+        nb.id = b.id;
+        nb.position = b.position;
+        nb.orientation = b.orientation;
+        nb.mean_error = static_cast<float>(cfg.sim.noise_position_m);
+        nb.valid = b.valid;
+        f.bodies.push_back(nb);
+      }
+      const std::uint64_t ticks = natnet->ticks();
+      const auto lag_ticks =
+          static_cast<std::uint64_t>(lag_s * static_cast<double>(natnet->clock_hz()));
+      f.mid_exposure = ticks > lag_ticks ? ticks - lag_ticks : 0;
+      f.data_received = ticks;
+      natnet->send_frame(f);
+    }
+    if (vrpn) {
+      std::vector<VrpnServer::Body> vb;
+      vb.reserve(bodies.size());
+      for (std::size_t i = 0; i < bodies.size(); ++i)
+        if (bodies[i].valid) vb.push_back({i, bodies[i].position, bodies[i].orientation});
+      const auto wall = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                            std::chrono::system_clock::now().time_since_epoch())
+                            .count();
+      vrpn->send_frame(vb, wall - static_cast<std::int64_t>(lag_s * 1e9));
+    }
   }
 
   void arm_physics() {
