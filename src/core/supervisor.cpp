@@ -454,15 +454,21 @@ void Supervisor::separation() noexcept {
     auto& a = drones_[i];
     if (!movable(a.next_mode)) continue;
     bool conflict = false;
-    for (std::size_t j = 0; j < drones_.size() && !conflict; ++j) {
+    double closest = min_sep;
+    for (std::size_t j = 0; j < drones_.size(); ++j) {
       if (j == i) continue;
       const auto& b = drones_[j];
       if (!b.out.airborne || !b.out.tracked) continue;
       const bool uncontrolled = b.in.link == LinkState::lost;
       if (!uncontrolled && !b.out.pose_ok) continue;
-      if ((a.out.position - b.out.position).norm() >= min_sep) continue;
-      // b outranks a, or b cannot be controlled: a stops its approach.
-      if (uncontrolled || rank(j) < rank(i)) conflict = true;
+      const double dist = (a.out.position - b.out.position).norm();
+      if (dist >= closest) continue;
+      // b outranks a, or b cannot be controlled: a stops its approach (the closest such b).
+      if (uncontrolled || rank(j) < rank(i)) {
+        conflict = true;
+        closest = dist;
+        a.out.avoid_point = b.out.position;
+      }
     }
     if (conflict) {
       a.next_mode = DroneMode::keep_clear;

@@ -614,8 +614,21 @@ void ControlStep::control(std::size_t i, double t, double dt, Outputs& out) noex
       law = true;
       break;
     }
+    case DroneMode::keep_clear: {
+      // Back off along the line from the other drone to min_separation + 0.1 m (same altitude).
+      core::Vec3 away = st.position - st.avoid_point;
+      away.z() = 0.0;
+      const double d = away.norm();
+      away = d > 1e-6 ? core::Vec3(away / d) : core::Vec3(-std::cos(st.yaw), -std::sin(st.yaw), 0);
+      core::Target target;
+      target.position = st.avoid_point + away * (cfg_->safety.min_separation_m + 0.1);
+      target.position.z() = st.position.z();
+      target.yaw = st.yaw;
+      lo = core::track_point(target, self, gains_, law_[i], dt);
+      law = true;
+      break;
+    }
     case DroneMode::hover:
-    case DroneMode::keep_clear:
       rc.stream = true;
       break;
     default:

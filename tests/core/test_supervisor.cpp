@@ -246,6 +246,7 @@ TEST_CASE("supervisor: too close -> the lower-priority drone keeps clear") {
   lab.run(0.5);
   CHECK(lab.d(2).mode == DroneMode::keep_clear);
   CHECK(lab.d(2).reason == Reason::separation);
+  CHECK(lab.d(2).avoid_point.isApprox(lab.in[1].position));  // what to back off from
   CHECK(lab.d(1).mode == DroneMode::form);
   // uav2 next to the leader: the follower yields, never the leader.
   lab.in[2].position = Vec3(0, 1.0, 1.0);

@@ -23,7 +23,9 @@
 //   6. a drone found airborne while the fleet is idle/landed (e.g. at daemon start)
 //                                                    -> hold for stray_hold_s, then land
 //   7. closer than min_separation_m to a higher-priority drone (the leader first, then lower
-//      index) or to an uncontrolled drone's last position -> keep_clear (rc 0 0 0 0)
+//      index) or to an uncontrolled drone's last position -> keep_clear: it stops its approach
+//      and backs off along the line between them (DroneStatus::avoid_point is the other drone;
+//      the daemon steers to min_separation_m + 0.1 m from it, holding altitude and yaw)
 //   8. the fleet state's mode: takeoff / track (leader) / form (followers) / land / emergency.
 // Pose plausibility: a new sample that implies a speed above max_speed_mps from the last accepted
 // one, or a tilt above max_tilt_rad, or is not tracking-valid, is rejected (counted) and treated
@@ -138,8 +140,9 @@ struct DroneStatus {
   double yaw = 0.0;
   Vec3 hold_position = Vec3::Zero();  // where hold/stray mode holds it
   double hold_yaw = 0.0;
-  Action action = Action::none;  // the latest wanted action...
-  std::uint32_t action_seq = 0;  // ...and its sequence (incremented for each new request)
+  Vec3 avoid_point = Vec3::Zero();  // keep_clear: the position of the drone to keep clear of
+  Action action = Action::none;     // the latest wanted action...
+  std::uint32_t action_seq = 0;     // ...and its sequence (incremented for each new request)
   std::uint64_t rejected_poses = 0;
 };
 
