@@ -22,6 +22,15 @@ endif()
 if(SKEIN_WERROR)
   add_compile_options(-Werror)
 endif()
+if(NOT SKEIN_SANITIZE STREQUAL "" AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  # Sanitizer instrumentation makes g++ 12 report maybe-uninitialized inside libstdc++'s
+  # std::function (via Catch2), and -Wtsan for atomic_thread_fence: TSan models the seqlock's
+  # fences conservatively (its tests still run race-free); neither is our code's warning.
+  add_compile_options(-Wno-maybe-uninitialized)
+  if(SKEIN_SANITIZE STREQUAL "thread")
+    add_compile_options(-Wno-tsan)
+  endif()
+endif()
 if(SKEIN_SANITIZE STREQUAL "address")
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
