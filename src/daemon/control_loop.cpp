@@ -48,13 +48,15 @@ PlanResult plan_switch(const PlanRequest& req) noexcept {
     std::vector<core::Vec3> current;
     for (std::size_t k = 0; k < req.n; ++k)
       current.emplace_back(req.current[k][0], req.current[k][1], req.current[k][2]);
-    const core::Assignment a = core::assign_slots(current, target);
+    core::Assignment a;
+    if (req.assign) a = core::assign_slots(current, target);
     if (!a.ok()) {
       std::snprintf(res.reason, sizeof res.reason, "slot assignment failed: %s", a.error.c_str());
       return res;
     }
     std::vector<core::Slot> start(req.start, req.start + req.n), end;
-    for (std::size_t k = 0; k < req.n; ++k) end.push_back(req.target[a.slot_of[k]]);
+    for (std::size_t k = 0; k < req.n; ++k)
+      end.push_back(req.target[req.assign ? static_cast<std::size_t>(a.slot_of[k]) : k]);
     core::TransitionOptions opt;
     opt.duration = req.duration_s > 0 ? req.duration_s : 3.0;
     opt.min_separation = req.min_separation_m;
@@ -240,6 +242,7 @@ ControlStep::ControlStep(std::unique_ptr<config::Config> cfg, Planner& planner)
   prev_mode_.assign(n_, DroneMode::off);
   inputs_.assign(n_, core::DroneInput{});
   plan_index_.assign(n_, -1);
+  start_slot_.assign(n_, core::Slot{});
   plan_req_ = std::make_unique<PlanRequest>();
   plan_ = std::make_unique<PlanResult>();
   plan_in_ = std::make_unique<PlanResult>();
@@ -391,6 +394,8 @@ void ControlStep::handle(const OpRequest& r, double t, Outputs& out) noexcept {
         }
         switch_active_ = false;
         plan_pending_ = false;
+        formup_active_ = false;
+        formup_pending_ = false;
       }
       return;
     }
@@ -445,6 +450,10 @@ void ControlStep::handle(const OpRequest& r, double t, Outputs& out) noexcept {
         reply(out, r.id, false, "a formation switch is being planned");
         return;
       }
+      if (formup_pending_ || formup_active_) {
+        reply(out, r.id, false, "the followers are still forming up");
+        return;
+      }
       if (f == formation_ && !switch_active_) {
         std::snprintf(why, sizeof why, "already in formation %s", r.arg);
         reply(out, r.id, false, why);
@@ -460,6 +469,7 @@ void ControlStep::handle(const OpRequest& r, double t, Outputs& out) noexcept {
       q.op_id = r.id;
       q.formation = f;
       q.n = 0;
+      q.assign = true;
       const auto& L = sup_.drone(leader_);
       for (std::size_t i = 0; i < n_; ++i) {
         const auto& d = sup_.drone(i);
@@ -502,7 +512,8 @@ void ControlStep::handle_reload(const OpRequest& r, Outputs& out) noexcept {
   }
   const auto refuse = [&](const char* text) { reply(out, r.id, false, text, nc); };
   if (!same_drones(*cfg_, *nc)) return refuse("reload cannot change the drones or the leader");
-  if (plan_pending_ || switch_active_) return refuse("reload refused during a formation switch");
+  if (plan_pending_ || switch_active_ || formup_pending_)
+    return refuse("reload refused during a formation switch or form-up");
   if (!load_tables(*nc, false, why, sizeof why)) return refuse(why);
   const FleetState st = sup_.state();
   const bool running = st != FleetState::idle && st != FleetState::landed;
@@ -527,8 +538,66 @@ void ControlStep::handle_reload(const OpRequest& r, Outputs& out) noexcept {
   reply(out, r.id, true, "reloaded: gains, formations, trajectories and limits swapped", old);
 }
 
+void ControlStep::submit_formup() noexcept {
+  PlanRequest& q = *plan_req_;
+  q.op_id = 0;
+  q.formation = formation_;
+  q.n = 0;
+  q.assign = false;
+  const auto& L = sup_.drone(leader_);
+  for (std::size_t i = 0; i < n_; ++i) {
+    const auto& d = sup_.drone(i);
+    if (i == leader_ || d.retired || !d.airborne || !d.tracked) continue;
+    const core::Vec2 rel = core::world_to_body(
+        core::Vec2(d.position.x() - L.position.x(), d.position.y() - L.position.y()), L.yaw);
+    core::Slot s;
+    s.lx = rel.x();
+    s.ly = rel.y();
+    s.dz = cur_slot_[i].dz;  // altitude straight to the slot's: they are side by side already
+    s.dyaw = cur_slot_[i].dyaw;
+    start_slot_[i] = s;
+    q.drone[q.n] = static_cast<int>(i);
+    q.start[q.n] = s;
+    q.current[q.n][0] = s.lx;
+    q.current[q.n][1] = s.ly;
+    q.current[q.n][2] = s.dz;
+    q.target[q.n] = cur_slot_[i];
+    ++q.n;
+  }
+  q.m = q.n;
+  q.duration_s = cfg_->control.transition_s;
+  q.min_separation_m = cfg_->safety.min_separation_m;
+  // A busy planner (a stale switch plan queued) only loses the form-up plan: straight to slots.
+  formup_pending_ = !plan_pending_ && planner_.submit(q);
+}
+
+void ControlStep::index_plan() noexcept {
+  std::fill(plan_index_.begin(), plan_index_.end(), -1);
+  for (std::size_t k = 0; k < plan_->n; ++k) {
+    const int d = plan_->drone[k];
+    if (d >= 0 && static_cast<std::size_t>(d) < n_)
+      plan_index_[static_cast<std::size_t>(d)] = static_cast<int>(k);
+  }
+}
+
 void ControlStep::poll_plan(double t, Outputs& out) noexcept {
   if (!planner_.poll(*plan_in_)) return;
+  if (formup_pending_ && plan_in_->op_id == 0) {
+    formup_pending_ = false;
+    const FleetState st = sup_.state();
+    if (!plan_in_->feasible) {
+      char text[104];
+      std::snprintf(text, sizeof text, "form-up unplanned (%.60s): straight to the slots",
+                    plan_in_->reason);
+      event(out, now_ns_, -1, "formup", text);
+    } else if (st == FleetState::forming || st == FleetState::flying) {
+      std::swap(plan_, plan_in_);
+      formup_active_ = true;
+      switch_start_ = t;
+      index_plan();
+    }
+    return;
+  }
   if (!plan_pending_ || plan_in_->op_id != pending_op_) return;  // stale (e.g. after a restart)
   plan_pending_ = false;
   const PlanResult& p = *plan_in_;
@@ -551,13 +620,9 @@ void ControlStep::poll_plan(double t, Outputs& out) noexcept {
 
 void ControlStep::begin_switch(double t, Outputs& out) noexcept {
   switch_active_ = true;
+  formup_active_ = false;
   switch_start_ = t;
-  std::fill(plan_index_.begin(), plan_index_.end(), -1);
-  for (std::size_t k = 0; k < plan_->n; ++k) {
-    const int d = plan_->drone[k];
-    if (d >= 0 && static_cast<std::size_t>(d) < n_)
-      plan_index_[static_cast<std::size_t>(d)] = static_cast<int>(k);
-  }
+  index_plan();
   char msg[160];
   std::snprintf(msg, sizeof msg, "switching to %s: %d ms, min separation %d mm",
                 cfg_->formations[static_cast<std::size_t>(plan_->formation)].name.c_str(),
@@ -600,8 +665,10 @@ void ControlStep::control(std::size_t i, double t, double dt, Outputs& out) noex
       core::LeaderMotion motion;
       motion.velocity = L.velocity;
       core::Slot slot = cur_slot_[i];
-      if (switch_active_ && plan_index_[i] >= 0)
+      if ((switch_active_ || formup_active_) && plan_index_[i] >= 0)
         slot = core::sample(plan_->path[plan_index_[i]], t - switch_start_);
+      else if (formup_pending_)
+        slot = start_slot_[i];  // stay put (leader frame) until the form-up plan is back
       lo = core::follow(leader, &motion, self, slot, gains_, law_[i], dt);
       law = true;
       break;
@@ -615,13 +682,14 @@ void ControlStep::control(std::size_t i, double t, double dt, Outputs& out) noex
       break;
     }
     case DroneMode::keep_clear: {
-      // Back off along the line from the other drone to min_separation + 0.1 m (same altitude).
+      // Back off along the line from the other drone, aiming at twice the minimum separation
+      // so that the retreat is brisk (the PID's output grows with that distance).
       core::Vec3 away = st.position - st.avoid_point;
       away.z() = 0.0;
       const double d = away.norm();
       away = d > 1e-6 ? core::Vec3(away / d) : core::Vec3(-std::cos(st.yaw), -std::sin(st.yaw), 0);
       core::Target target;
-      target.position = st.avoid_point + away * (cfg_->safety.min_separation_m + 0.1);
+      target.position = st.avoid_point + away * (2.0 * cfg_->safety.min_separation_m);
       target.position.z() = st.position.z();
       target.yaw = st.yaw;
       lo = core::track_point(target, self, gains_, law_[i], dt);
@@ -710,7 +778,16 @@ void ControlStep::step(const Snapshot& s, double t, Outputs& out) noexcept {
   sup_.clear_events();
   sup_.step(inputs_, t);
   for (const OpRequest& r : s.requests) handle(r, t, out);
+  const FleetState st = sup_.state();
+  if (prev_state_ == FleetState::taking_off && st == FleetState::forming) submit_formup();
+  if (st != FleetState::forming && st != FleetState::flying) formup_pending_ = false;
+  prev_state_ = st;
   poll_plan(t, out);
+  if (formup_active_ && ((st != FleetState::forming && st != FleetState::flying) ||
+                         t - switch_start_ >= plan_->total_duration_s)) {
+    formup_active_ = false;  // the paths end on the config's slots: cur_slot_ already holds them
+    std::fill(plan_index_.begin(), plan_index_.end(), -1);
+  }
   if (switch_active_ && sup_.state() != FleetState::switching) {
     for (std::size_t k = 0; k < plan_->n; ++k)
       cur_slot_[static_cast<std::size_t>(plan_->drone[k])] = plan_->path[k].end;

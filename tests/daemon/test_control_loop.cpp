@@ -35,20 +35,35 @@ TEST_CASE("control step: start -> takeoff actions -> forming -> rc towards the s
   lab.run(1.5);  // the fake takeoff takes 1 s
   REQUIRE(lab.step().supervisor().state() == FleetState::forming);
 
-  // the first tick of forming: each follower's rc points at its slot in its body frame
+  // the leader's first rc points at its trajectory's start (hover centre), in its body frame
   lab.tick();
-  for (std::size_t i = 1; i < 3; ++i) {
-    const auto& rc = lab.out().rc[i];
+  {
+    const auto& rc = lab.out().rc[0];
     REQUIRE(rc.stream);
-    const core::Vec3 to_slot = lab.slot_world(i) - lab.drone(i).p;
-    const core::Vec2 body =
-        core::world_to_body(core::Vec2(to_slot.x(), to_slot.y()), lab.drone(i).yaw);
+    const core::Vec3 to = core::Vec3(0, 0, 1.0) - lab.drone(0).p;
+    const core::Vec2 body = core::world_to_body(core::Vec2(to.x(), to.y()), lab.drone(0).yaw);
     if (std::abs(body.x()) > 0.2) CHECK((rc.b > 0) == (body.x() > 0));  // forward
     if (std::abs(body.y()) > 0.2) CHECK((rc.a > 0) == (body.y() < 0));  // right = -left
-    CHECK(lab.out().views[i].mode == static_cast<std::uint8_t>(DroneMode::form));
   }
+  // the followers fly planned form-up paths to their slots: closer every second, never closer
+  // than the minimum separation to anyone (this fake lab tracks almost perfectly)
+  double before[3] = {0, 0, 0};
+  for (std::size_t i = 1; i < 3; ++i) {
+    CHECK(lab.out().views[i].mode == static_cast<std::uint8_t>(DroneMode::form));
+    before[i] = (lab.slot_world(i) - lab.drone(i).p).norm();
+  }
+  double min_sep = 1e9;
+  for (int k = 0; k < 150; ++k) {
+    lab.tick();
+    for (std::size_t i = 0; i < 3; ++i)
+      for (std::size_t j = i + 1; j < 3; ++j)
+        min_sep = std::min(min_sep, (lab.drone(i).p - lab.drone(j).p).norm());
+  }
+  for (std::size_t i = 1; i < 3; ++i)
+    CHECK((lab.slot_world(i) - lab.drone(i).p).norm() < before[i]);
+  CHECK(min_sep > 0.45);
   // ... and they get there: formation error small once formed up
-  lab.run(5.0);
+  lab.run(2.0);
   CHECK(lab.step().supervisor().state() == FleetState::flying);
   lab.run(6.0);
   for (std::size_t i = 1; i < 3; ++i) {

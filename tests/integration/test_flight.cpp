@@ -87,8 +87,9 @@ class Lab {
           std::vector<std::string>{kBin + "/skein-sim", "--config", cfg_path, "--mocap", protocol,
                                    "--ground-truth", gt()},
           dir / "sim.out", dir / "sim.err");
-      INFO(sim->err());
-      REQUIRE(sim->wait_output("skein-sim ready", 30s));
+      const bool ready = sim->wait_output("skein-sim ready", 30s);
+      INFO("skein-sim: " << sim->out() << sim->err());
+      REQUIRE(ready);
     }
     std::vector<std::string> args{kBin + "/skeind", "--config",  cfg_path,       "--socket",
                                   sock(),           "--log-dir", dir / "flights"};

@@ -25,7 +25,7 @@
 //   7. closer than min_separation_m to a higher-priority drone (the leader first, then lower
 //      index) or to an uncontrolled drone's last position -> keep_clear: it stops its approach
 //      and backs off along the line between them (DroneStatus::avoid_point is the other drone;
-//      the daemon steers to min_separation_m + 0.1 m from it, holding altitude and yaw)
+//      the daemon steers to 2 x min_separation_m from it, holding altitude and yaw)
 //   8. the fleet state's mode: takeoff / track (leader) / form (followers) / land / emergency.
 // Pose plausibility: a new sample that implies a speed above max_speed_mps from the last accepted
 // one, or a tilt above max_tilt_rad, or is not tracking-valid, is rejected (counted) and treated

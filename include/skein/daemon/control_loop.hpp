@@ -62,6 +62,7 @@ struct PlanRequest {
   core::Slot target[kMaxDrones] = {};
   double duration_s = 3.0;
   double min_separation_m = 0.5;
+  bool assign = true;  // false: follower k goes to target[k] (the config's initial mapping)
 };
 
 /// The planned switch (trivially copyable).
@@ -205,6 +206,8 @@ class ControlStep {
   void control(std::size_t i, double t, double dt, Outputs& out) noexcept;
   int drone_by_name(const char* name) const noexcept;
   void begin_switch(double t, Outputs& out) noexcept;
+  void submit_formup() noexcept;
+  void index_plan() noexcept;
 
   std::unique_ptr<const config::Config> cfg_;
   Planner& planner_;
@@ -227,6 +230,12 @@ class ControlStep {
   std::uint64_t pending_op_ = 0;
   bool plan_pending_ = false;
   bool switch_active_ = false;
+  // form-up: from taking_off to forming, the followers fly planned paths (leader frame) from
+  // where they took off to their slots, so they never cross the leader or each other
+  bool formup_pending_ = false;
+  bool formup_active_ = false;
+  core::FleetState prev_state_ = core::FleetState::idle;
+  std::vector<core::Slot> start_slot_;  // per drone: where it was (leader frame) at form-up
   double switch_start_ = 0;
   std::unique_ptr<PlanRequest> plan_req_;
   std::unique_ptr<PlanResult> plan_;
