@@ -1,5 +1,7 @@
 #include "skein/mocap/natnet_client.hpp"
 
+#include "skein/mocap/body_stats.hpp"
+
 #include <arpa/inet.h>
 #include <poll.h>
 #include <sys/socket.h>
@@ -48,12 +50,7 @@ sockaddr_in make_addr(const std::string& ip, int port, const char* what) {
 struct BodyState {
   BodyBinding binding;
   int id = -1;  // resolved streaming id (thread only)
-  std::atomic<std::uint64_t> samples{0};
-  std::atomic<std::uint64_t> invalid{0};
-  std::atomic<double> rate_hz{0.0};
-  std::atomic<double> latency_ms{0.0};
-  std::atomic<double> max_latency_ms{0.0};
-  std::int64_t last_valid_ns = 0;  // thread only
+  BodyStatsAccumulator stats;
 };
 
 class NatNetSource final : public Source {
@@ -98,17 +95,8 @@ class NatNetSource final : public Source {
     s.malformed = malformed_.load(std::memory_order_relaxed);
     s.unknown_body = unknown_body_.load(std::memory_order_relaxed);
     s.reconnects = reconnects_.load(std::memory_order_relaxed);
-    for (std::size_t i = 0; i < n_bodies_; ++i) {
-      const BodyState& b = bodies_[i];
-      BodyStats bs;
-      bs.name = b.binding.name;
-      bs.samples = b.samples.load(std::memory_order_relaxed);
-      bs.invalid = b.invalid.load(std::memory_order_relaxed);
-      bs.rate_hz = b.rate_hz.load(std::memory_order_relaxed);
-      bs.latency_ms = b.latency_ms.load(std::memory_order_relaxed);
-      bs.max_latency_ms = b.max_latency_ms.load(std::memory_order_relaxed);
-      s.bodies.push_back(std::move(bs));
-    }
+    for (std::size_t i = 0; i < n_bodies_; ++i)
+      s.bodies.push_back(bodies_[i].stats.snapshot(bodies_[i].binding.name));
     return s;
   }
 
@@ -306,39 +294,12 @@ class NatNetSource final : public Source {
         if (unresolved()) want_modeldef_ = true;  // maybe a new model: ask again
         continue;
       }
-      const core::Pose p = core::pose_from_mocap(
-          core::Vec3(rb.x, rb.y, rb.z), core::Quat(rb.qw, rb.qx, rb.qy, rb.qz), cfg_.up_axis);
-      BodySample s;
-      s.x = p.position.x();
-      s.y = p.position.y();
-      s.z = p.position.z();
-      s.qx = p.orientation.x();
-      s.qy = p.orientation.y();
-      s.qz = p.orientation.z();
-      s.qw = p.orientation.w();
-      s.receive_ns = now;
-      s.capture_ns = capture;
-      s.frame = static_cast<std::uint32_t>(f.frame_number);
-      s.valid = rb.tracking_valid();
-      buffer_.write(b->binding.slot, s);
-      if (!s.valid) {
-        b->invalid.fetch_add(1, std::memory_order_relaxed);
-        continue;
-      }
-      b->samples.fetch_add(1, std::memory_order_relaxed);
-      const double lat_ms = static_cast<double>(now - capture) / 1e6;
-      const double prev = b->latency_ms.load(std::memory_order_relaxed);
-      b->latency_ms.store(
-          b->samples.load(std::memory_order_relaxed) == 1 ? lat_ms : 0.95 * prev + 0.05 * lat_ms,
-          std::memory_order_relaxed);
-      if (lat_ms > b->max_latency_ms.load(std::memory_order_relaxed))
-        b->max_latency_ms.store(lat_ms, std::memory_order_relaxed);
-      if (b->last_valid_ns != 0 && now > b->last_valid_ns) {
-        const double inst = 1e9 / static_cast<double>(now - b->last_valid_ns);
-        const double r = b->rate_hz.load(std::memory_order_relaxed);
-        b->rate_hz.store(r == 0.0 ? inst : 0.9 * r + 0.1 * inst, std::memory_order_relaxed);
-      }
-      b->last_valid_ns = now;
+      const BodySample smp = make_sample(
+          core::pose_from_mocap(core::Vec3(rb.x, rb.y, rb.z),
+                                core::Quat(rb.qw, rb.qx, rb.qy, rb.qz), cfg_.up_axis),
+          now, capture, static_cast<std::uint32_t>(f.frame_number), rb.tracking_valid());
+      buffer_.write(b->binding.slot, smp);
+      b->stats.on_sample(smp.receive_ns, smp.capture_ns, smp.valid);
     }
     if (on_frame_) on_frame_(now);
   }

@@ -119,7 +119,8 @@ class VrpnSource final : public Source {
   // One connection: cookies, then messages until EOF, an error or stop().
   void session(int fd) {
     const auto cookie = vrpn::make_cookie();
-    if (::send(fd, cookie.data(), cookie.size(), MSG_NOSIGNAL) != static_cast<ssize_t>(cookie.size()))
+    if (::send(fd, cookie.data(), cookie.size(), MSG_NOSIGNAL) !=
+        static_cast<ssize_t>(cookie.size()))
       return;
     senders_.clear();
     pos_quat_type_ = INT32_MIN;
@@ -204,25 +205,17 @@ class VrpnSource final : public Source {
     if (pq.sensor != 0) return false;  // a rigid body is sensor 0 of its tracker
     frames_.fetch_add(1, std::memory_order_relaxed);
     const auto& b = bindings_[static_cast<std::size_t>(it->second)];
-    const core::Pose pose =
-        core::pose_from_mocap(core::Vec3(pq.pos[0], pq.pos[1], pq.pos[2]),
-                              core::Quat(pq.quat[3], pq.quat[0], pq.quat[1], pq.quat[2]), cfg_.up_axis);
-    BodySample s;
-    s.x = pose.position.x();
-    s.y = pose.position.y();
-    s.z = pose.position.z();
-    s.qx = pose.orientation.x();
-    s.qy = pose.orientation.y();
-    s.qz = pose.orientation.z();
-    s.qw = pose.orientation.w();
-    s.receive_ns = rx_ns;
     // The message time is the server's wall clock at capture; use it when plausible (same host
     // or synchronised clocks), else the age is unknown and receive time stands in.
-    const std::int64_t msg_wall_ns = std::int64_t{h.sec} * 1'000'000'000 + std::int64_t{h.usec} * 1000;
+    const std::int64_t msg_wall_ns =
+        std::int64_t{h.sec} * 1'000'000'000 + std::int64_t{h.usec} * 1000;
     const std::int64_t age = rx_wall_ns - msg_wall_ns;
-    s.capture_ns = (age >= 0 && age < 1'000'000'000) ? rx_ns - age : rx_ns;
-    s.frame = static_cast<std::uint32_t>(h.sequence);
-    s.valid = true;
+    const BodySample s =
+        make_sample(core::pose_from_mocap(
+                        core::Vec3(pq.pos[0], pq.pos[1], pq.pos[2]),
+                        core::Quat(pq.quat[3], pq.quat[0], pq.quat[1], pq.quat[2]), cfg_.up_axis),
+                    rx_ns, (age >= 0 && age < 1'000'000'000) ? rx_ns - age : rx_ns,
+                    static_cast<std::uint32_t>(h.sequence), true);
     buffer_.write(b.slot, s);
     stats_[static_cast<std::size_t>(it->second)].on_sample(s.receive_ns, s.capture_ns, true);
     return true;

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <memory>
 
+#include "skein/core/geometry.hpp"
 #include "skein/rt/seqlock.hpp"
 
 namespace skein::mocap {
@@ -13,13 +14,32 @@ namespace skein::mocap {
 /// One rigid body's latest sample, already converted to Skein's Z-up world (metres).
 /// Trivially copyable: it travels through a seqlock.
 struct BodySample {
-  double x = 0, y = 0, z = 0;              // position, m
-  double qx = 0, qy = 0, qz = 0, qw = 1;   // orientation
-  std::int64_t capture_ns = 0;   // mocap capture time on CLOCK_MONOTONIC (estimated), ns
-  std::int64_t receive_ns = 0;   // datagram arrival on CLOCK_MONOTONIC, ns
-  std::uint32_t frame = 0;       // mocap frame number
-  bool valid = false;            // tracking valid (false: occluded/lost, pose not usable)
+  double x = 0, y = 0, z = 0;             // position, m
+  double qx = 0, qy = 0, qz = 0, qw = 1;  // orientation
+  std::int64_t capture_ns = 0;            // mocap capture time on CLOCK_MONOTONIC (estimated), ns
+  std::int64_t receive_ns = 0;            // datagram arrival on CLOCK_MONOTONIC, ns
+  std::uint32_t frame = 0;                // mocap frame number
+  bool valid = false;                     // tracking valid (false: occluded/lost, pose not usable)
 };
+
+/// The sample for a pose already converted to the Z-up world (core::pose_from_mocap): the one
+/// place every mocap backend fills a BodySample. Cheap, never allocates.
+inline BodySample make_sample(const core::Pose& p, std::int64_t receive_ns, std::int64_t capture_ns,
+                              std::uint32_t frame, bool valid) noexcept {
+  BodySample s;
+  s.x = p.position.x();
+  s.y = p.position.y();
+  s.z = p.position.z();
+  s.qx = p.orientation.x();
+  s.qy = p.orientation.y();
+  s.qz = p.orientation.z();
+  s.qw = p.orientation.w();
+  s.receive_ns = receive_ns;
+  s.capture_ns = capture_ns;
+  s.frame = frame;
+  s.valid = valid;
+  return s;
+}
 
 class PoseBuffer {
  public:
