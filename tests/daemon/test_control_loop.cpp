@@ -1,8 +1,11 @@
 // ControlStep, the pure per-tick step, with scripted snapshots on a fake clock (fake_lab.hpp).
 #include <catch2/catch.hpp>
 
+#include <chrono>
 #include <cmath>
+#include <set>
 #include <string>
+#include <thread>
 
 #include "fake_lab.hpp"
 #include "skein/core/frames.hpp"
@@ -198,4 +201,102 @@ TEST_CASE("control step: reload swaps gains and keeps running; incompatible relo
   CHECK(r.release == bad_raw);  // refused: this one goes back
   delete r.release;
   CHECK(&lab.step().config() == raw);
+}
+
+TEST_CASE("control loop thread: ticks, answers requests on both rings, publishes status") {
+  daemon::InlinePlanner planner;
+  daemon::ControlStep step(test::make_config(3), planner);
+  mocap::PoseBuffer poses(3);
+  rt::SpscRing<daemon::OpRequest> requests(8);
+  rt::SpscRing<daemon::OpReply> replies(8);
+  daemon::FleetStatus status(3);
+  daemon::LoopIo io;
+  io.poses = &poses;
+  io.requests = &requests;
+  io.replies = &replies;
+  io.status = &status;
+  config::LoopConfig lc;
+  lc.rate_hz = 200;
+  daemon::ControlLoop loop(step, io, lc);
+  loop.start();
+  const auto wait_for = [](auto pred) {  // pred may consume (a pop): called until true, once
+    for (int k = 0; k < 1000; ++k) {
+      if (pred()) return true;
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    return false;
+  };
+
+  REQUIRE(wait_for([&] { return loop.heartbeat() > 5; }));
+  daemon::OpRequest r;
+  r.id = 7;
+  r.kind = OpKind::start;
+  REQUIRE(requests.push(r));
+  daemon::OpReply rep;
+  REQUIRE(wait_for([&] { return replies.pop(rep); }));
+  CHECK(rep.id == 7);
+  CHECK_FALSE(rep.accepted);  // no Tello I/O here: every link is still connecting
+  CHECK(has(rep, "link is connecting"));
+  r.id = daemon::ControlLoop::kLocalBit | 1;
+  r.kind = OpKind::land;
+  REQUIRE(loop.push_local(r));
+  REQUIRE(wait_for([&] { return loop.pop_local_reply(rep); }));
+  CHECK(rep.id == r.id);
+  CHECK(has(rep, "nothing is flying"));
+  const auto f = status.fleet();
+  CHECK(f.tick > 5);
+  CHECK(f.state == static_cast<std::uint8_t>(FleetState::idle));
+  CHECK(std::string(f.formation) == "tri");
+  CHECK(status.drone(0).leader);
+  loop.stop();
+  const auto beat = loop.heartbeat();
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  CHECK(loop.heartbeat() == beat);  // stopped means stopped
+}
+
+TEST_CASE("switch planner thread: a plan comes back with every follower ending on a slot") {
+  daemon::ThreadPlanner planner;
+  auto req = std::make_unique<daemon::PlanRequest>();
+  req->op_id = 42;
+  req->formation = 1;
+  req->n = 2;
+  req->drone[0] = 1;
+  req->drone[1] = 2;
+  req->start[0] = core::Slot{-0.8, 0.8, 0, 0};
+  req->start[1] = core::Slot{-0.8, -0.8, 0, 0};
+  for (int k = 0; k < 2; ++k) {
+    req->current[k][0] = req->start[k].lx;
+    req->current[k][1] = req->start[k].ly;
+  }
+  req->m = 2;
+  req->target[0] = core::Slot{-0.9, 0, 0, 0};
+  req->target[1] = core::Slot{-1.8, 0, 0, 0};
+  REQUIRE(planner.submit(*req));
+  auto res = std::make_unique<daemon::PlanResult>();
+  bool got = false;
+  for (int k = 0; k < 1000 && !got; ++k) {
+    got = planner.poll(*res);
+    if (!got) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  REQUIRE(got);
+  INFO(res->reason);
+  REQUIRE(res->feasible);
+  CHECK(res->op_id == 42);
+  CHECK(res->n == 2);
+  CHECK(res->min_separation_m >= 0.5 - 1e-3);
+  std::set<double> ends;
+  for (std::size_t k = 0; k < res->n; ++k) ends.insert(res->path[k].end.lx);
+  CHECK(ends == std::set<double>{-0.9, -1.8});
+  // more followers than slots: refused with a reason
+  req->m = 1;
+  REQUIRE(planner.submit(*req));
+  got = false;
+  for (int k = 0; k < 1000 && !got; ++k) {
+    got = planner.poll(*res);
+    if (!got) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  REQUIRE(got);
+  CHECK_FALSE(res->feasible);
+  CHECK(std::string(res->reason).find("2 followers but the formation has 1 slots") !=
+        std::string::npos);
 }
