@@ -391,6 +391,16 @@ void Lab::run() {
   });
   m.t0 = Clock::now();
   m.physics_deadline = m.mocap_deadline = m.t0;
+  // Ground-truth `time` counts from t0; record t0 on CLOCK_MONOTONIC (steady_clock on Linux) so
+  // that tools/report can put the truth and skeind's flight log on one time axis.
+  if (!m.cfg.sim.ground_truth.empty()) {
+    if (std::FILE* f = std::fopen((m.cfg.sim.ground_truth + ".json").c_str(), "w")) {
+      std::fprintf(f, "{\"t0_monotonic_s\": %.9f, \"physics_hz\": %.3f}\n",
+                   std::chrono::duration<double>(m.t0.time_since_epoch()).count(),
+                   m.cfg.sim.physics_hz);
+      std::fclose(f);
+    }
+  }
   m.arm_physics();
   m.arm_mocap();
   const char* proto = m.cfg.lab.mocap.protocol == config::MocapProtocol::vrpn ? "vrpn" : "natnet";
