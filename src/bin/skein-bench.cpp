@@ -22,6 +22,7 @@
 #include <sched.h>
 #include <signal.h>
 #include <spdlog/spdlog.h>
+#include <sys/prctl.h>
 #include <sys/resource.h>
 #include <sys/socket.h>
 #include <sys/wait.h>
@@ -109,6 +110,10 @@ double r1(double x) {
 json stats_json(const Stats& s) {
   return {
       {"p50", r1(s.p50)}, {"p99", r1(s.p99)}, {"max", r1(s.max)}, {"mean", r1(s.mean)}, {"n", s.n}};
+}
+
+std::string first_line(const std::string& s) {
+  return s.substr(0, s.find('\n'));
 }
 
 std::string slurp(const std::string& path) {
@@ -219,15 +224,17 @@ std::string lab_yaml(int n, double rate_hz, bool fifo, const std::string& dir) {
        "d_cutoff_hz: 5}\n"
     << "  yaw: {kp: 80, ki: 5, kd: 0, u_max: 50, nu: 0.7, e_max: 0.3, anti_windup: multi_type}\n"
     << "  takeoff_altitude_m: 1.0\n  form_up_s: 2.0\n";
-  if (n > 1) {  // one drone: no followers, no formation
+  if (n == 1)  // no followers: a generated formation with no slots
+    y << "formations:\n  grid:\n    generate: {shape: line, spacing: 1.0}\n";
+  if (n > 1) {
     y << "formations:\n  grid:\n    slots:\n";
     for (int i = 1; i < n; ++i) {
       double x, yy;
       grid_pos(n, i, x, yy);
       y << "      uav" << i + 1 << ": [" << x - x0 << ", " << yy - y0 << "]\n";
     }
-    y << "default_formation: grid\n";
   }
+  y << "default_formation: grid\n";
   y << "trajectories:\n"
     << "  circle: {kind: circle, center: [" << x0 << ", " << y0
     << ", 1.0], radius: 0.5, speed: 0.3, yaw_deg: 0, ramp_s: 1.0}\n"
@@ -252,6 +259,7 @@ class SimProcess {
       return false;
     }
     if (pid_ == 0) {
+      ::prctl(PR_SET_PDEATHSIG, SIGKILL);  // never outlive the bench (it holds the ports)
       const int fd = ::open(out_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
       if (fd >= 0) {
         ::dup2(fd, 1);
@@ -440,7 +448,11 @@ json child_run(const ChildArgs& a) {
   const std::string yaml = lab_yaml(a.drones, a.rate_hz, a.fifo, dir);
   { std::ofstream(dir + "/lab.yaml") << yaml; }
   config::LoadResult lr = config::load_config_string(yaml, "bench-lab.yaml");
-  if (!lr.ok()) return {{"error", "config rejected: " + config::format_errors(lr.errors)}};
+  if (!lr.ok())  // the first error says it (e.g. the drone limit); the rest follow from it
+    return {
+        {"error",
+         "config rejected: " + config::format_errors({lr.errors.front()}) +
+             (lr.errors.size() > 1 ? "(+" + std::to_string(lr.errors.size() - 1) + " more)" : "")}};
   const config::Config cfg = *lr.config;
   const std::size_t n = cfg.drones.size();
 
@@ -462,11 +474,12 @@ json child_run(const ChildArgs& a) {
     std::vector<mocap::BodyBinding> bindings;
     for (std::size_t i = 0; i < n; ++i)
       bindings.push_back({cfg.drones[i].body_name, cfg.drones[i].body_id, i});
-    auto source = mocap::make_source(cfg.mocap, bindings, poses);
-    if (!source) return {{"error", "no mocap backend"}};
-    // The daemon's own receive stamp of every frame (inside view of the pose age).
+    // The daemon's own receive stamp of every frame (inside view of the pose age); declared
+    // before the source so that it outlives the receiver thread.
     std::vector<std::int64_t> frame_rx(static_cast<std::size_t>(200 * (a.seconds + 120)));
     std::atomic<std::size_t> n_rx{0};
+    auto source = mocap::make_source(cfg.mocap, bindings, poses);
+    if (!source) return {{"error", "no mocap backend"}};
     source->set_on_frame([&frame_rx, &n_rx](std::int64_t t) {
       const std::size_t k = n_rx.load(std::memory_order_relaxed);
       if (k < frame_rx.size()) {
@@ -796,6 +809,7 @@ int main(int argc, char** argv) {
   app.add_option("--only", only, "sections to run: parse,scale,latency,loop");
   app.add_option("--sim", sim, "skein-sim binary (default: next to skein-bench)");
   app.add_option("--fleet-sizes", fleet_sizes, "drone counts of the scale section")
+      ->delimiter(',')
       ->check(CLI::Range(1, 240));
   auto* ch = app.add_flag("--child", child, "internal: one fleet run, JSON line on stdout");
   ch->group("");
@@ -964,8 +978,8 @@ int main(int argc, char** argv) {
     t << "\nscale (50 Hz)  drones  compute/tick us  cpu %  rss MB  allocs/tick  loop faults\n";
     for (const auto& s : out["scale"]) {
       if (s.contains("error")) {
-        t << "               " << s["drones"] << "  not run: " << s["error"].get<std::string>()
-          << "\n";
+        t << "               " << s["drones"]
+          << "  not run: " << first_line(s["error"].get<std::string>()) << "\n";
         continue;
       }
       std::snprintf(line, sizeof line, "               %6d  %15.1f  %5.1f  %6.1f  %11.2f  %11ld\n",
@@ -979,7 +993,8 @@ int main(int argc, char** argv) {
          "  drones  frame->rc p50/p99/max us     pose age p99 us  wake->rc p99 us\n";
     for (const auto& l : out["latency_us"]) {
       if (l.contains("error")) {
-        t << "  " << l["drones"] << "  not run: " << l["error"].get<std::string>() << "\n";
+        t << "  " << l["drones"] << "  not run: " << first_line(l["error"].get<std::string>())
+          << "\n";
         continue;
       }
       std::snprintf(line, sizeof line, "  %6d  %7.0f / %7.0f / %7.0f    %15.0f  %15.1f\n",
@@ -995,7 +1010,7 @@ int main(int argc, char** argv) {
       const json& c = e["cyclictest_us"];
       if (e.contains("error")) {
         t << "  " << e["rate_hz"] << " " << e["policy"]
-          << " not run: " << e["error"].get<std::string>() << "\n";
+          << " not run: " << first_line(e["error"].get<std::string>()) << "\n";
         continue;
       }
       std::snprintf(line, sizeof line,
