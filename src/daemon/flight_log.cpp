@@ -149,7 +149,25 @@ std::optional<std::string> FlightLogger::begin_flight(std::optional<std::int64_t
       return std::nullopt;
     }
   }
+  write_meta_locked(dir / "flight.json");
   return flight_dir_;
+}
+
+// flight.json: the flight's clock anchor and names, so that tools/report can align the log with
+// other clocks (the sim's ground truth) and knows the drones. A failure here is reported like
+// any other flight-log failure but does not fail the flight's CSV files.
+void FlightLogger::write_meta_locked(const fs::path& path) {
+  std::FILE* f = opt_.open_file(path.string());
+  if (f == nullptr) {
+    fail_locked("cannot open flight log '" + path.string() +
+                "': " + std::strerror(errno ? errno : EIO));
+    return;
+  }
+  std::string drones;
+  for (const auto& d : names_.drones) drones += (drones.empty() ? "\"" : ", \"") + d + "\"";
+  std::fprintf(f, "{\"t0_monotonic_s\": %.9f, \"leader\": \"%s\", \"drones\": [%s]}\n",
+               static_cast<double>(t0_ns_) * 1e-9, names_.leader.c_str(), drones.c_str());
+  std::fclose(f);
 }
 
 void FlightLogger::end_flight() {

@@ -9,6 +9,7 @@
 //               sp_x,sp_y,sp_z,sp_yaw,formation_error,rc_a,rc_b,rc_c,rc_d
 //   events.csv  time,drone,kind,text
 //   timing.csv  time,tick,lateness_us,compute_us,overrun
+//   flight.json {"t0_monotonic_s": the CLOCK_MONOTONIC time `time` counts from, "leader", "drones"}
 // and end_flight() closes it. `time` is seconds since begin_flight (CLOCK_MONOTONIC, from
 // LogRecord::t_ns). Records that arrive while no flight is open are discarded (counted).
 // A directory that cannot be created, a file that cannot be opened or a write error (full disk)
@@ -20,6 +21,7 @@
 #include <condition_variable>
 #include <cstdint>
 #include <cstdio>
+#include <filesystem>
 #include <functional>
 #include <mutex>
 #include <optional>
@@ -39,6 +41,7 @@ inline constexpr std::uint16_t kFleetEvent = 0xffff;
 /// A missing callback, or an index past `drones`, writes the number.
 struct FlightLogNames {
   std::vector<std::string> drones;                       // LogRecord::drone -> name
+  std::string leader;                                    // written to flight.json
   std::function<std::string(std::uint8_t)> fleet_state;  // LogRecord::fleet_state -> name
   std::function<std::string(std::uint8_t)> drone_mode;   // LogRecord::drone_mode -> name
 };
@@ -105,6 +108,7 @@ class FlightLogger {
   void close_locked();
   void flush_files_locked();
   void fail_locked(const std::string& what);
+  void write_meta_locked(const std::filesystem::path& path);
   std::string drone_name(std::uint16_t i) const;
 
   FlightLogOptions opt_;
