@@ -62,8 +62,8 @@ control:
   xy:  {kp: 60, ki: 8, kd: 30, u_max: 60, nu: 0.7, e_max: 0.3, anti_windup: multi_type, d_cutoff_hz: 5}
   z:   {kp: 80, ki: 10, kd: 10, u_max: 60, nu: 0.7, e_max: 0.2, anti_windup: multi_type, d_cutoff_hz: 5}
   yaw: {kp: 80, ki: 5, kd: 0, u_max: 50, nu: 0.7, e_max: 0.3, anti_windup: multi_type}
-  leader_feedforward: false   # add the leader's velocity (off: the paper's law as written)
-  feedforward_gain: 1.0       # rc units per m/s when feed-forward is on
+  leader_feedforward: true    # add the leader's (slot's) velocity; false = the paper's law as written
+  feedforward_gain: 66.7      # rc units per m/s: 100 / sim.dynamics.full_stick_xy_mps (1.5 m/s)
   takeoff_altitude_m: 1.0     # formation altitude after takeoff (inside the geofence's z range)
   transition_s: 3.0           # formation-switch transition time
   form_up_s: 4.0              # time to form up before the leader starts moving
@@ -106,8 +106,8 @@ safety:
   mocap_land_timeout_s: 1.5   # ... this long -> it lands (must exceed the hover timeout)
   leader_hold_timeout_s: 0.3  # leader lost this long -> every drone holds
   leader_land_timeout_s: 2.0  # ... this long -> every drone lands (must exceed the hold timeout)
-  geofence_min: [-3.0, -3.0, 0.0]   # world box, m; min < max on each axis
-  geofence_max: [3.0, 3.0, 2.5]
+  geofence_min: [-4.5, -4.5, 0.0]   # world box, m; min < max on each axis (the simulated room is
+  geofence_max: [4.5, 4.5, 2.5]     # 9 x 9 m: the circle of 1 m plus a 1.8 m column fits inside)
   geofence_lookahead_s: 0.5   # "about to leave": position + velocity * lookahead
   min_separation_m: 0.5       # centre to centre, > 0
   battery_floor_pct: 15       # land below this, 0..100

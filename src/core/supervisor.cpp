@@ -228,7 +228,7 @@ bool Supervisor::plausible(const Vec3& from, double from_t, const Vec3& to,
                            double to_t) const noexcept {
   const double dt = to_t - from_t;
   if (!(dt > 0.0)) return false;
-  return (to - from).norm() <= params_.max_speed_mps * dt;
+  return (to - from).norm() <= params_.max_speed_mps * dt + params_.jump_tolerance_m;
 }
 
 void Supervisor::ingest(std::size_t i, const DroneInput& in, double t) noexcept {
@@ -258,7 +258,10 @@ void Supervisor::ingest(std::size_t i, const DroneInput& in, double t) noexcept 
         if (d.streak >= params_.reseed_count) accept = reseed = true;
       }
       if (accept) {
-        if (o.tracked && !reseed && ts > d.accepted_time) {
+        // Velocity from samples at least 2 ms apart (closer ones only add timing noise).
+        if (o.tracked && !reseed && ts - d.accepted_time < 0.002) {
+          // keep the previous velocity estimate
+        } else if (o.tracked && !reseed && ts > d.accepted_time) {
           const Vec3 v = (in.position - o.position) / (ts - d.accepted_time);
           o.velocity = params_.velocity_alpha * v + (1.0 - params_.velocity_alpha) * o.velocity;
         } else {

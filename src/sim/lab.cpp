@@ -318,7 +318,12 @@ struct Lab::Impl {
   }
 
   void publish(const std::vector<MocapBody>& bodies) {
-    const double lag_s = cfg.sim.mocap_latency_s;
+    // A frame's exposure is at its scheduled time (the mocap deadline), however late this
+    // thread gets to send it: a late wake-up shows as latency, as on a real system, and frames
+    // sent back to back after a stall keep their true spacing.
+    const double late_s =
+        std::max(0.0, std::chrono::duration<double>(Clock::now() - mocap_deadline).count());
+    const double lag_s = cfg.sim.mocap_latency_s + late_s;
     if (natnet) {
       FrameIn f;
       f.frame = static_cast<std::int32_t>(mocap_frames);

@@ -27,10 +27,10 @@
 //      and backs off along the line between them (DroneStatus::avoid_point is the other drone;
 //      the daemon steers to 2 x min_separation_m from it, holding altitude and yaw)
 //   8. the fleet state's mode: takeoff / track (leader) / form (followers) / land / emergency.
-// Pose plausibility: a new sample that implies a speed above max_speed_mps from the last accepted
-// one, or a tilt above max_tilt_rad, or is not tracking-valid, is rejected (counted) and treated
-// as a dropout. After reseed_count consecutive rejected samples that agree with each other (each
-// plausible from the previous one), the track is re-seeded from them (a real relocation).
+// Pose plausibility: a new sample farther than max_speed_mps * dt + jump_tolerance_m from the last
+// accepted one, or a tilt above max_tilt_rad, or is not tracking-valid, is rejected (counted) and
+// treated as a dropout. After reseed_count consecutive rejected samples that agree with each other
+// (each plausible from the previous one), the track is re-seeded from them (a real relocation).
 #pragma once
 
 #include <cstddef>
@@ -104,6 +104,7 @@ struct SupervisorParams {
   double min_separation_m = 0.5;
   double battery_floor_pct = 15.0;
   double max_speed_mps = 3.0;
+  double jump_tolerance_m = 0.03;  // plus this much (noise, frame-time jitter between samples)
   double max_tilt_rad = 1.4;
   double form_up_s = 4.0;           // forming -> flying after this long (leader waits at its start)
   double takeoff_timeout_s = 25.0;  // not every drone airborne by then: land all
