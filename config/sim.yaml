@@ -58,8 +58,13 @@ loop:
 # multi_type band nu*u_max; e_max >= 0: the error clamp f of eq. 12; i_max >= 0: clamp's limit on
 # |Ki*I| (0: u_max); kb >= 0: back_calculation tracking gain (0: Ki/Kp); d_cutoff_hz >= 0:
 # derivative low-pass (0: off; below loop.rate_hz / 2).
+# Tuning rationale (sim dynamics below: 1.5 m/s full stick, tau 0.4 s, 0.1 s delay): kp 120 rc/m
+# = 1.8 m/s per m of error, the highest that stays well damped with the 0.5 s of lag; kd 60 damps
+# it (filtered at 5 Hz against mocap noise); a small ki (5) removes the residual lag on the circle;
+# u_max 80 leaves headroom over the feed-forward. Measured by tools/demo: formation rms 0.08 m,
+# leader 0.07 m, gust recovery 2.2 s. (kp 60 / kd 30 gave 0.18 m and a 9 s gust recovery.)
 control:
-  xy:  {kp: 60, ki: 8, kd: 30, u_max: 60, nu: 0.7, e_max: 0.3, anti_windup: multi_type, d_cutoff_hz: 5}
+  xy:  {kp: 120, ki: 5, kd: 60, u_max: 80, nu: 0.7, e_max: 0.3, anti_windup: multi_type, d_cutoff_hz: 5}
   z:   {kp: 80, ki: 10, kd: 10, u_max: 60, nu: 0.7, e_max: 0.2, anti_windup: multi_type, d_cutoff_hz: 5}
   yaw: {kp: 80, ki: 5, kd: 0, u_max: 50, nu: 0.7, e_max: 0.3, anti_windup: multi_type}
   leader_feedforward: true    # add the leader's (slot's) velocity; false = the paper's law as written
