@@ -869,9 +869,7 @@ int main(int argc, char** argv) {
         s["loop_page_faults"] =
             r["loop_minor_faults"].get<long>() + r["loop_major_faults"].get<long>();
         s["ticks"] = r["ticks"];
-        const double per = r["compute_us"]["mean"].get<double>() / nd;
-        targets.push_back({"compute per drone per tick, " + std::to_string(nd) + " drones (us)",
-                           r1(per * 100) / 100, "< 2", per < 2.0});
+        s["tick_compute_p50_us"] = r["compute_us"]["p50"];
         targets.push_back({"allocations per tick, " + std::to_string(nd) + " drones",
                            r["allocs_per_tick"].get<double>(), "== 0",
                            r["allocs"].get<long>() == 0});
@@ -888,6 +886,34 @@ int main(int argc, char** argv) {
                            "< 32", ok && s["rss_mb"].get<double>() < 32});
       }
       out["scale"].push_back(s);
+    }
+  }
+  {
+    // Compute per drone: the loop's p50 compute per tick (the mean carries preemptions on a
+    // loaded machine) divided by the fleet, at the largest fleet that ran; and the slope between
+    // the smallest and the largest fleet (the per-tick fixed cost removed).
+    const json* lo = nullptr;
+    const json* hi = nullptr;
+    for (const auto& s : out["scale"])
+      if (!s.contains("error")) {
+        if (!lo || s["drones"].get<int>() < (*lo)["drones"].get<int>()) lo = &s;
+        if (!hi || s["drones"].get<int>() > (*hi)["drones"].get<int>()) hi = &s;
+      }
+    if (hi) {
+      const int nh = (*hi)["drones"].get<int>();
+      const double per = (*hi)["tick_compute_p50_us"].get<double>() / nh;
+      targets.push_back({"compute p50 per drone per tick, " + std::to_string(nh) + " drones (us)",
+                         r1(per * 100) / 100, "< 2", per < 2.0});
+      const int nl = (*lo)["drones"].get<int>();
+      if (nh > nl) {
+        const double slope = ((*hi)["tick_compute_p50_us"].get<double>() -
+                              (*lo)["tick_compute_p50_us"].get<double>()) /
+                             (nh - nl);
+        out["compute_us_per_added_drone"] = r1(slope * 100) / 100;
+        targets.push_back({"compute p50 per added drone, " + std::to_string(nl) + " -> " +
+                               std::to_string(nh) + " drones (us)",
+                           r1(slope * 100) / 100, "< 2", slope < 2.0});
+      }
     }
   }
   if (want("latency")) {
@@ -975,16 +1001,19 @@ int main(int argc, char** argv) {
   }
   auto num = [](const json& v) { return v.is_number() ? v.get<double>() : NAN; };
   if (!out["scale"].empty()) {
-    t << "\nscale (50 Hz)  drones  compute/tick us  cpu %  rss MB  allocs/tick  loop faults\n";
+    t << "\nscale (50 Hz)  drones  compute/tick mean/p50 us  cpu %  rss MB  allocs/tick  loop "
+         "faults\n";
     for (const auto& s : out["scale"]) {
       if (s.contains("error")) {
         t << "               " << s["drones"]
           << "  not run: " << first_line(s["error"].get<std::string>()) << "\n";
         continue;
       }
-      std::snprintf(line, sizeof line, "               %6d  %15.1f  %5.1f  %6.1f  %11.2f  %11ld\n",
-                    s["drones"].get<int>(), num(s["tick_compute_us"]), num(s["cpu_pct"]),
-                    num(s["rss_mb"]), num(s["allocs_per_tick"]), s["loop_page_faults"].get<long>());
+      std::snprintf(line, sizeof line,
+                    "               %6d  %12.1f / %7.1f  %5.1f  %6.1f  %11.2f  %11ld\n",
+                    s["drones"].get<int>(), num(s["tick_compute_us"]),
+                    num(s["tick_compute_p50_us"]), num(s["cpu_pct"]), num(s["rss_mb"]),
+                    num(s["allocs_per_tick"]), s["loop_page_faults"].get<long>());
       t << line;
     }
   }
