@@ -123,6 +123,28 @@ std::string slurp(const std::string& path) {
   return ss.str();
 }
 
+/// Jiffies of the whole machine from /proc/stat's "cpu" line: {total, steal}.
+std::pair<double, double> cpu_jiffies() {
+  std::istringstream in(slurp("/proc/stat"));
+  std::string cpu;
+  double v[8] = {0, 0, 0, 0, 0, 0, 0, 0};  // user nice system idle iowait irq softirq steal
+  in >> cpu;
+  double total = 0;
+  for (double& x : v) {
+    in >> x;
+    total += x;
+  }
+  return {total, v[7]};
+}
+
+/// The 1, 5 and 15 minute load averages.
+std::string loadavg() {
+  std::istringstream in(slurp("/proc/loadavg"));
+  std::string a, b, c;
+  in >> a >> b >> c;
+  return a + " " + b + " " + c;
+}
+
 /// Kernel thread ids of this process.
 std::set<long> thread_ids() {
   std::set<long> out;
@@ -838,12 +860,13 @@ int main(int argc, char** argv) {
   json out;
   out["quick"] = quick;
   out["seconds_per_sample"] = seconds;
-  out["loadavg_at_start"] = slurp("/proc/loadavg").substr(0, 30);
+  out["loadavg_at_start"] = loadavg();
   out["cpus"] = std::thread::hardware_concurrency();
   out["loop"] = json::array();
   out["latency_us"] = json::array();
   out["scale"] = json::array();
   std::vector<Target> targets;
+  const auto jiffies0 = cpu_jiffies();
 
   if (want("parse")) {
     std::fprintf(stderr, "skein-bench: parse costs ...\n");
@@ -987,6 +1010,13 @@ int main(int argc, char** argv) {
       }
   }
 
+  {
+    // How loaded the machine was: every figure above shares the CPUs with it.
+    const auto j1 = cpu_jiffies();
+    const double dt = j1.first - jiffies0.first;
+    out["loadavg_at_end"] = loadavg();
+    out["steal_pct"] = dt > 0 ? r1(100.0 * (j1.second - jiffies0.second) / dt) : 0.0;
+  }
   // ---- table ----
   std::ostringstream t;
   char line[256];
@@ -1053,6 +1083,10 @@ int main(int argc, char** argv) {
       t << line;
     }
   }
+  t << "\nmachine: " << out["cpus"] << " CPUs, load average at start "
+    << first_line(out["loadavg_at_start"].get<std::string>()) << ", at end "
+    << first_line(out["loadavg_at_end"].get<std::string>()) << ", hypervisor steal "
+    << out["steal_pct"] << " % of CPU time during the run\n";
   t << "\ntargets\n";
   json tj = json::array();
   int fails = 0;
