@@ -1,0 +1,218 @@
+// The simulated lab for integration tests: a real skein-sim and skeind on loopback (the lab of
+// config/sim.yaml), commanded with the real skeinctl, with the sim's ground truth to check
+// against. Shared by the flight and operator-surface tests.
+#pragma once
+
+#include <catch2/catch.hpp>
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "proc.hpp"
+#include "skein/config/loader.hpp"
+
+namespace skein::itest {
+
+using namespace std::chrono_literals;
+
+inline const std::string kBin = SKEIN_BIN_DIR;
+
+struct GtRow {
+  double t = 0, x = 0, y = 0, z = 0, yaw = 0;
+  std::string motor;
+};
+
+/// Every complete ground-truth row, per drone.
+inline std::map<std::string, std::vector<GtRow>> read_gt(const std::string& path) {
+  std::map<std::string, std::vector<GtRow>> out;
+  std::istringstream in(skein::itest::slurp(path));
+  std::string line;
+  std::getline(in, line);  // header
+  while (std::getline(in, line)) {
+    std::vector<std::string> f;
+    std::stringstream ss(line);
+    std::string cell;
+    while (std::getline(ss, cell, ',')) f.push_back(cell);
+    if (f.size() != 10) continue;  // a row being written
+    GtRow r;
+    try {
+      r.t = std::stod(f[0]);
+      r.x = std::stod(f[2]);
+      r.y = std::stod(f[3]);
+      r.z = std::stod(f[4]);
+      r.yaw = std::stod(f[5]);
+    } catch (...) {
+      continue;
+    }
+    r.motor = f[9];
+    out[f[1]].push_back(r);
+  }
+  return out;
+}
+
+class Lab {
+ public:
+  explicit Lab(const std::string& protocol,
+               std::vector<std::pair<std::string, std::string>> env = {}, bool debug_stall = false,
+               bool with_sim = true) {
+    std::string yaml = skein::itest::slurp(std::string(SKEIN_SOURCE_DIR) + "/config/sim.yaml");
+    if (protocol == "vrpn") {
+      const auto p = yaml.find("\n  protocol: natnet");
+      REQUIRE(p != std::string::npos);
+      yaml.replace(p, 19, "\n  protocol: vrpn  ");
+    }
+    cfg_path = dir / "sim.yaml";
+    std::ofstream(cfg_path) << yaml;
+    auto loaded = skein::config::load_config_file(cfg_path);
+    INFO(skein::config::format_errors(loaded.errors));
+    REQUIRE(loaded.ok());
+    cfg = *loaded.config;
+    if (with_sim) {
+      sim = std::make_unique<Process>(
+          std::vector<std::string>{kBin + "/skein-sim", "--config", cfg_path, "--mocap", protocol,
+                                   "--ground-truth", gt()},
+          dir / "sim.out", dir / "sim.err");
+      const bool ready = sim->wait_output("skein-sim ready", 30s);
+      INFO("skein-sim: " << sim->out() << sim->err());
+      REQUIRE(ready);
+    }
+    std::vector<std::string> args{kBin + "/skeind", "--config",  cfg_path,       "--socket",
+                                  sock(),           "--log-dir", dir / "flights"};
+    if (debug_stall) args.push_back("--debug-allow-stall");
+    daemon = std::make_unique<Process>(args, dir / "skeind.out", dir / "skeind.err", env);
+    const bool up = wait_until([&] { return status().contains("state"); }, 30s);
+    INFO(daemon->err());
+    REQUIRE(up);
+    if (with_sim) {  // every drone linked and seen by the mocap before a test commands anything
+      const bool ready = wait_until(
+          [&] {
+            const auto s = status();
+            if (!s.contains("drones") || s["drones"].size() != cfg.drones.size()) return false;
+            for (const auto& d : s["drones"])
+              if (d.value("link", "") != "ok" || d.value("mocap_age_ms", -1.0) < 0 ||
+                  d.value("mocap_age_ms", -1.0) > 200)
+                return false;
+            return true;
+          },
+          30s, 250ms);
+      INFO(status().dump());
+      REQUIRE(ready);
+    }
+  }
+  ~Lab() {
+    if (daemon) {
+      daemon->signal(SIGTERM);
+      daemon->wait_exit(60s);
+    }
+    if (sim) {
+      sim->signal(SIGTERM);
+      sim->wait_exit(10s);
+    }
+  }
+
+  std::string sock() const { return dir / "skeind.sock"; }
+  std::string gt() const { return dir / "gt.csv"; }
+  std::string ctl_cmd(const std::string& args) const {
+    return kBin + "/skeinctl --socket '" + sock() + "' " + args + " 2>&1";
+  }
+  int ctl(const std::string& args) {
+    auto [rc, out] = skein::itest::run(ctl_cmd(args));
+    last_ctl = out;
+    UNSCOPED_INFO("skeinctl " << args << " -> " << rc << ": " << out);
+    return rc;
+  }
+  nlohmann::json status() {
+    auto [rc, out] =
+        skein::itest::run(kBin + "/skeinctl --socket '" + sock() + "' --json status 2>/dev/null");
+    const auto j = nlohmann::json::parse(out, nullptr, false);
+    if (rc != 0 || !j.is_object()) return nlohmann::json::object();
+    if (j.contains("status")) return j["status"];
+    return j;
+  }
+  std::string state() {
+    const auto s = status();
+    return s.contains("state") && s["state"].is_string() ? s["state"].get<std::string>() : "";
+  }
+  bool wait_state(const std::string& want, std::chrono::milliseconds timeout) {
+    return wait_until([&] { return state() == want; }, timeout, 250ms);
+  }
+
+  /// Max distance of any follower from its nearest slot of `formation` (leader frame, ground
+  /// truth, the latest rows); a set-wise match because the switch assignment may permute.
+  double slot_error(const std::string& formation) {
+    const auto rows = read_gt(gt());
+    const auto& L = rows.at(cfg.leader).back();
+    const skein::config::FormationSpec* spec = nullptr;
+    for (const auto& f : cfg.formations)
+      if (f.name == formation) spec = &f;
+    REQUIRE(spec != nullptr);
+    std::vector<bool> used(spec->slots.size(), false);
+    double worst = 0;
+    for (const auto& d : cfg.drones) {
+      if (d.name == cfg.leader) continue;
+      const auto& F = rows.at(d.name).back();
+      const double dx = F.x - L.x, dy = F.y - L.y;
+      const double lx = std::cos(L.yaw) * dx + std::sin(L.yaw) * dy;
+      const double ly = -std::sin(L.yaw) * dx + std::cos(L.yaw) * dy;
+      double best = 1e9;
+      std::size_t best_k = 0;
+      for (std::size_t k = 0; k < spec->slots.size(); ++k) {
+        if (used[k]) continue;
+        const double e = std::hypot(lx - spec->slots[k].lx, ly - spec->slots[k].ly);
+        if (e < best) best = e, best_k = k;
+      }
+      if (best < 1e9) used[best_k] = true;
+      worst = std::max(worst, best);
+    }
+    return worst;
+  }
+
+  /// The smallest centre-to-centre distance between two airborne drones over the ground truth.
+  double min_separation() {
+    const auto rows = read_gt(gt());
+    std::vector<const std::vector<GtRow>*> v;
+    for (const auto& [name, r] : rows) v.push_back(&r);
+    double best = 1e9;
+    for (std::size_t a = 0; a < v.size(); ++a)
+      for (std::size_t b = a + 1; b < v.size(); ++b) {
+        const std::size_t n = std::min(v[a]->size(), v[b]->size());
+        for (std::size_t k = 0; k < n; ++k) {
+          const auto &p = (*v[a])[k], &q = (*v[b])[k];
+          if (p.z < 0.2 || q.z < 0.2) continue;
+          best = std::min(best, std::sqrt((p.x - q.x) * (p.x - q.x) + (p.y - q.y) * (p.y - q.y) +
+                                          (p.z - q.z) * (p.z - q.z)));
+        }
+      }
+    return best;
+  }
+
+  bool all_landed_in_gt() {
+    const auto rows = read_gt(gt());
+    if (rows.size() != cfg.drones.size()) return false;
+    for (const auto& [name, r] : rows)
+      if (r.empty() || r.back().motor != "landed" || r.back().z > 0.05) return false;
+    return true;
+  }
+  bool any_airborne_in_gt() {
+    const auto rows = read_gt(gt());
+    for (const auto& [name, r] : rows)
+      if (!r.empty() && r.back().z > 0.5) return true;
+    return false;
+  }
+
+  TempDir dir;
+  std::string cfg_path;
+  skein::config::Config cfg;
+  std::unique_ptr<Process> sim, daemon;
+  std::string last_ctl;
+};
+
+}  // namespace skein::itest
