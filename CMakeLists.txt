@@ -18,6 +18,8 @@ add_compile_options(-Wall -Wextra)
 # inlining, where system-header suppression does not reach. Not our code; off for GCC only.
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   add_compile_options(-Wno-dangling-pointer)
+  # ... and, at -O3 (Release), a -Wrestrict false positive inside std::string in loader.hpp.
+  add_compile_options(-Wno-restrict)
 endif()
 if(SKEIN_WERROR)
   add_compile_options(-Werror)

@@ -6,7 +6,7 @@ if(srcs)
   add_executable(test_integration ${srcs})
   target_link_libraries(test_integration PRIVATE skein_catch_main skein_config skein_tello
                         skein_mocap nlohmann_json::nlohmann_json Threads::Threads)
-  foreach(t skeind skeinctl skein-sim)
+  foreach(t skeind skeinctl skein-sim skein-bench)
     if(TARGET ${t})
       add_dependencies(test_integration ${t})
     endif()

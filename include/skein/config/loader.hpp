@@ -52,7 +52,7 @@ std::string format_errors(const std::vector<ConfigError>& errors);
 
 /// The largest config file (bytes) and counts the loader accepts.
 inline constexpr std::size_t kMaxFileBytes = 1 << 20;
-inline constexpr std::size_t kMaxDrones = 64;
+inline constexpr std::size_t kMaxDrones = 256;
 inline constexpr std::size_t kMaxFormations = 64;
 inline constexpr std::size_t kMaxTrajectories = 64;
 inline constexpr std::size_t kMaxWaypoints = 1000;

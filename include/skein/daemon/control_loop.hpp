@@ -43,7 +43,7 @@ namespace skein::daemon {
 
 class FlightLogger;
 
-inline constexpr std::size_t kMaxDrones = 64;  // fixed capacity of plan records
+inline constexpr std::size_t kMaxDrones = 256;  // fixed capacity of plan records
 inline constexpr std::size_t kMaxFormations =
     64;  // fixed capacity of the slot table (= the loader's)
 inline constexpr std::size_t kMaxOpsPerTick = 8;  // operator requests taken per tick

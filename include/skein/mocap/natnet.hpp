@@ -141,7 +141,7 @@ struct LabeledMarker {
 /// A decoded FRAMEOFDATA in fixed storage (no allocation). Bodies/markers beyond the capacity
 /// are counted in *_total but not stored.
 struct Frame {
-  static constexpr std::size_t kMaxBodies = 64;
+  static constexpr std::size_t kMaxBodies = 256;
   static constexpr std::size_t kMaxLabeled = 256;
 
   std::int32_t frame_number = 0;
