@@ -430,8 +430,10 @@ std::string ask_as_nobody(const std::string& path) {
     a.sun_family = AF_UNIX;
     std::strncpy(a.sun_path, path.c_str(), sizeof(a.sun_path) - 1);
     if (::connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0) ::_exit(3);
+    // The daemon may refuse and close before our request is written: no SIGPIPE, and read
+    // whatever reply is there even if the write failed.
     const char req[] = "{\"cmd\":\"status\"}\n";
-    if (::write(fd, req, sizeof req - 1) < 0) ::_exit(4);
+    (void)::send(fd, req, sizeof req - 1, MSG_NOSIGNAL);
     char buf[512];
     ssize_t n;
     while ((n = ::read(fd, buf, sizeof buf)) > 0) {  // up to the end of the reply line
