@@ -145,27 +145,7 @@ void read_generated(Reader& r, const YAML::Node& n, const std::string& p, const 
   if (!r.get_double(n, p, key, f.spacing, Range::open_closed(0, 100), true)) return;
   // Generate for the followers there are and check with the same rule as listed slots.
   const int followers = c.drones.empty() ? 0 : static_cast<int>(c.drones.size()) - 1;
-  core::Formation g;
-  switch (shape) {
-    case FormationShape::v:
-      g = core::make_v(followers, f.spacing);
-      break;
-    case FormationShape::column:
-      g = core::make_column(followers, f.spacing);
-      break;
-    case FormationShape::line:
-      g = core::make_line_abreast(followers, f.spacing);
-      break;
-    case FormationShape::circle:
-      g = core::make_circle(followers, f.spacing);
-      break;
-    case FormationShape::triangle:
-      g = core::make_triangle(followers, f.spacing);
-      break;
-    case FormationShape::listed:
-      break;
-  }
-  g.name = f.name;
+  core::Formation g = generate_formation(f, followers);
   for (const std::string& problem : core::validate_formation(g, min_sep))
     r.error(Reader::child(n, key), join_path(p, key),
             problem + " with " + std::to_string(followers) + " followers: " + key + " " +
@@ -380,3 +360,34 @@ void read_trajectories(Reader& r, const YAML::Node& root, Config& c) {
 }
 
 }  // namespace skein::config::detail
+
+namespace skein::config {
+
+core::Formation generate_formation(const FormationSpec& f, int followers) {
+  core::Formation g;
+  g.name = f.name;
+  switch (f.shape) {
+    case FormationShape::v:
+      g = core::make_v(followers, f.spacing);
+      break;
+    case FormationShape::column:
+      g = core::make_column(followers, f.spacing);
+      break;
+    case FormationShape::line:
+      g = core::make_line_abreast(followers, f.spacing);
+      break;
+    case FormationShape::circle:  // `radius:` is kept in `spacing`
+      g = core::make_circle(followers, f.spacing);
+      break;
+    case FormationShape::triangle:
+      g = core::make_triangle(followers, f.spacing);
+      break;
+    case FormationShape::listed:
+      g.slots = f.slots;
+      break;
+  }
+  g.name = f.name;
+  return g;
+}
+
+}  // namespace skein::config

@@ -1,5 +1,7 @@
 #include "skein/daemon/control_loop.hpp"
 
+#include "skein/config/loader.hpp"
+
 #include <pthread.h>
 #include <sched.h>
 #include <sys/mman.h>
@@ -137,26 +139,7 @@ void resolve_generated_formations(config::Config& cfg) {
         throw std::invalid_argument("formation '" + f.name + "': drones and slots differ in count");
       continue;
     }
-    core::Formation g;
-    switch (f.shape) {
-      case config::FormationShape::v:
-        g = core::make_v(n, f.spacing);
-        break;
-      case config::FormationShape::column:
-        g = core::make_column(n, f.spacing);
-        break;
-      case config::FormationShape::line:
-        g = core::make_line_abreast(n, f.spacing);
-        break;
-      case config::FormationShape::circle:
-        g = core::make_circle(n, f.spacing);
-        break;
-      case config::FormationShape::triangle:
-        g = core::make_triangle(n, f.spacing);
-        break;
-      case config::FormationShape::listed:
-        break;
-    }
+    const core::Formation g = config::generate_formation(f, n);
     if (g.slots.size() != followers.size())
       throw std::invalid_argument("formation '" + f.name + "': generator made " +
                                   std::to_string(g.slots.size()) + " slots for " +

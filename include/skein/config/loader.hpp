@@ -50,6 +50,11 @@ LoadResult load_config_string(const std::string& yaml, const std::string& name =
 /// the "path: " part is left out when the path is empty).
 std::string format_errors(const std::vector<ConfigError>& errors);
 
+/// The slots of a formation for `followers` followers: a generated shape (`generate:`) through
+/// core's make_v / make_column / make_line_abreast / make_circle / make_triangle, or the listed
+/// slots as they are. The one place a shape becomes slots. Not control-loop safe (allocates).
+core::Formation generate_formation(const FormationSpec& f, int followers);
+
 /// The largest config file (bytes) and counts the loader accepts.
 inline constexpr std::size_t kMaxFileBytes = 1 << 20;
 inline constexpr std::size_t kMaxDrones = 256;
