@@ -347,6 +347,9 @@ void ControlSocket::Impl::start() {
     throw std::runtime_error("control socket '" + path + "': chgrp " + opt.group + ": " +
                              std::strerror(e));
   }
+  // Log (and so build spdlog's registry) before the socket thread exists: its first use of
+  // spdlog must not race with the registry's construction (seen by TSan).
+  spdlog::info("control socket listening on {}", path);
   running = true;
   do_accept();
   arm_timer(opt.poll_interval);
@@ -357,7 +360,6 @@ void ControlSocket::Impl::start() {
       spdlog::error("control socket: thread stopped: {}", e.what());
     }
   });
-  spdlog::info("control socket listening on {}", path);
 }
 
 void ControlSocket::Impl::stop() {
