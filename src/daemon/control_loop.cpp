@@ -854,30 +854,6 @@ timespec to_timespec(std::int64_t ns) noexcept {
   ts.tv_nsec = static_cast<long>(ns % 1'000'000'000);
   return ts;
 }
-core::LinkState map_link(tello::LinkState s) noexcept {
-  switch (s) {
-    case tello::LinkState::connecting:
-      return core::LinkState::connecting;
-    case tello::LinkState::ok:
-      return core::LinkState::ok;
-    case tello::LinkState::lost:
-      return core::LinkState::lost;
-  }
-  return core::LinkState::lost;
-}
-core::FlightStatus map_flight(tello::FlightStatus s) noexcept {
-  switch (s) {
-    case tello::FlightStatus::landed:
-      return core::FlightStatus::landed;
-    case tello::FlightStatus::taking_off:
-      return core::FlightStatus::taking_off;
-    case tello::FlightStatus::flying:
-      return core::FlightStatus::flying;
-    case tello::FlightStatus::landing:
-      return core::FlightStatus::landing;
-  }
-  return core::FlightStatus::flying;  // unknown: assume the worst
-}
 tello::Action map_action(core::Action a) noexcept {
   switch (a) {
     case core::Action::none:
@@ -964,8 +940,8 @@ void ControlLoop::run() noexcept {
       d.pose = io_.poses ? io_.poses->read(i) : mocap::BodySample{};
       if (io_.fleet) {
         const tello::Telemetry tel = io_.fleet->telemetry(i);
-        d.link = map_link(tel.link);
-        d.flight = map_flight(tel.flight);
+        d.link = tel.link;
+        d.flight = tel.flight;
         d.battery = tel.battery;
       }
     }

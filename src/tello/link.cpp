@@ -34,32 +34,6 @@ Command command_of(Action a) noexcept {
 
 }  // namespace
 
-std::string_view link_state_name(LinkState s) noexcept {
-  switch (s) {
-    case LinkState::connecting:
-      return "connecting";
-    case LinkState::ok:
-      return "ok";
-    case LinkState::lost:
-      return "lost";
-  }
-  return "?";
-}
-
-std::string_view flight_status_name(FlightStatus s) noexcept {
-  switch (s) {
-    case FlightStatus::landed:
-      return "landed";
-    case FlightStatus::taking_off:
-      return "taking_off";
-    case FlightStatus::flying:
-      return "flying";
-    case FlightStatus::landing:
-      return "landing";
-  }
-  return "?";
-}
-
 std::string_view action_name(Action a) noexcept {
   switch (a) {
     case Action::none:

@@ -39,6 +39,7 @@
 #include <string>
 #include <vector>
 
+#include "skein/core/drone_link.hpp"
 #include "skein/core/geometry.hpp"
 
 namespace skein::core {
@@ -54,8 +55,6 @@ enum class FleetState : std::uint8_t {
   landed,
   emergency
 };
-enum class LinkState : std::uint8_t { connecting, ok, lost };
-enum class FlightStatus : std::uint8_t { landed, taking_off, flying, landing };
 enum class DroneMode : std::uint8_t {
   off,
   takeoff,
@@ -86,8 +85,6 @@ enum class Reason : std::uint8_t {
 enum class Action : std::uint8_t { none, takeoff, land, emergency };
 
 const char* to_string(FleetState s) noexcept;
-const char* to_string(LinkState s) noexcept;
-const char* to_string(FlightStatus s) noexcept;
 const char* to_string(DroneMode m) noexcept;
 const char* to_string(Reason r) noexcept;
 const char* to_string(Action a) noexcept;

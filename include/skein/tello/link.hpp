@@ -30,17 +30,16 @@
 #include <string_view>
 
 #include "skein/config/config.hpp"
+#include "skein/core/drone_link.hpp"
 #include "skein/tello/sdk.hpp"
 
 namespace skein::tello {
 
-enum class LinkState : std::uint8_t { connecting, ok, lost };
-enum class FlightStatus : std::uint8_t { landed, taking_off, flying, landing };
+using core::FlightStatus;  // the link decides them; the supervisor acts on them
+using core::LinkState;
 enum class Action : std::uint8_t { none, takeoff, land, emergency, stop };
 enum class ActionResult : std::uint8_t { none, pending, ok, error, timeout };
 
-std::string_view link_state_name(LinkState s) noexcept;
-std::string_view flight_status_name(FlightStatus s) noexcept;
 std::string_view action_name(Action a) noexcept;
 std::string_view action_result_name(ActionResult r) noexcept;
 
