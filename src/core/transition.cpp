@@ -13,8 +13,8 @@ namespace skein::core {
 namespace {
 
 constexpr double kTolerance = 1e-4;  // m: what the sampled check may miss in the worst case
-constexpr double kMaxJerkAccel = 5.7735026918962584;  // max |s''| = 10 / sqrt(3)
-constexpr double kMaxJerkRate = 1.875;                // max |s'| = s'(1/2)
+constexpr double kMaxJerkAccel = 5.7735026918962584;     // max |s''| = 10 / sqrt(3)
+[[maybe_unused]] constexpr double kMaxJerkRate = 1.875;  // max |s'| = s'(1/2)
 
 double clamp01(double x) noexcept {
   return x < 0.0 ? 0.0 : (x > 1.0 ? 1.0 : x);
