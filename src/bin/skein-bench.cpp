@@ -223,7 +223,7 @@ void grid_pos(int n, int i, double& x, double& y) {
   y = (cols - 1) / 2.0 - static_cast<double>(i % 10);
 }
 
-std::string lab_yaml(int n, double rate_hz, bool fifo, const std::string& dir) {
+std::string lab_yaml(int n, double rate_hz, bool fifo, bool align, const std::string& dir) {
   std::ostringstream y;
   y << "drones:\n";
   for (int i = 1; i <= n; ++i)
@@ -237,8 +237,8 @@ std::string lab_yaml(int n, double rate_hz, bool fifo, const std::string& dir) {
     << ", vrpn_port: " << kVrpnPort << ", multicast: false, rate_hz: 120, up_axis: z}\n"
     << "tello: {local_ip: 127.0.0.1, command_local_port: " << kTelloLocalPort
     << ", state_port: " << kStatePort << ", drone_port: " << kDronePort << "}\n"
-    << "loop: {rate_hz: " << rate_hz
-    << ", align_to_mocap: false, sched_fifo: " << (fifo ? "true" : "false") << ", priority: 80}\n"
+    << "loop: {rate_hz: " << rate_hz << ", align_to_mocap: " << (align ? "true" : "false")
+    << ", sched_fifo: " << (fifo ? "true" : "false") << ", priority: 80}\n"
     << "control:\n"
     << "  xy:  {kp: 60, ki: 8, kd: 30, u_max: 60, nu: 0.7, e_max: 0.3, anti_windup: multi_type, "
        "d_cutoff_hz: 5}\n"
@@ -445,6 +445,7 @@ struct ChildArgs {
   double seconds = 10;
   bool sniff = false;
   std::string sim;
+  bool align = false;  // loop.align_to_mocap
 };
 
 /// The latest value in sorted `v` that is <= t, or -1.
@@ -467,7 +468,7 @@ json child_run(const ChildArgs& a) {
     }
   } cleanup{dir};
 
-  const std::string yaml = lab_yaml(a.drones, a.rate_hz, a.fifo, dir);
+  const std::string yaml = lab_yaml(a.drones, a.rate_hz, a.fifo, a.align, dir);
   { std::ofstream(dir + "/lab.yaml") << yaml; }
   config::LoadResult lr = config::load_config_string(yaml, "bench-lab.yaml");
   if (!lr.ok())  // the first error says it (e.g. the drone limit); the rest follow from it
@@ -500,9 +501,11 @@ json child_run(const ChildArgs& a) {
     // before the source so that it outlives the receiver thread.
     std::vector<std::int64_t> frame_rx(static_cast<std::size_t>(200 * (a.seconds + 120)));
     std::atomic<std::size_t> n_rx{0};
+    rt::FrameSignal frames;  // as in the daemon: wakes an aligned loop; outlives the source
     auto source = mocap::make_source(cfg.mocap, bindings, poses);
     if (!source) return {{"error", "no mocap backend"}};
-    source->set_on_frame([&frame_rx, &n_rx](std::int64_t t) {
+    source->set_on_frame([&frame_rx, &n_rx, &frames](std::int64_t t) {
+      frames.notify(t);
       const std::size_t k = n_rx.load(std::memory_order_relaxed);
       if (k < frame_rx.size()) {
         frame_rx[k] = t;
@@ -527,7 +530,8 @@ json child_run(const ChildArgs& a) {
     io.replies = &replies;
     io.log = &logger;
     io.status = &status;
-    daemon::ControlLoop loop(step, io, cfg.loop);
+    io.frames = &frames;
+    daemon::ControlLoop loop(step, io, cfg.loop, cfg.mocap.rate_hz);
 
     source->start();
     fleet.start();
@@ -627,6 +631,8 @@ json child_run(const ChildArgs& a) {
     r["loop_minor_faults"] = f1.minor - f0.minor;
     r["loop_major_faults"] = f1.major - f0.major;
     r["mocap_frames"] = rx1 - rx0;
+    r["aligned_ticks"] = loop.aligned_ticks();
+    r["unaligned_ticks"] = loop.unaligned_ticks();
 
     // pose age at the law (inside: the daemon's own receive stamps vs the tick's wake time)
     std::vector<std::int64_t> rx(frame_rx.begin(), frame_rx.begin() + static_cast<long>(rx1));
@@ -801,9 +807,10 @@ json run_child_process(const std::string& self, const ChildArgs& a) {
   std::ostringstream cmd;
   cmd << "'" << self << "' --child --drones " << a.drones << " --rate " << a.rate_hz
       << " --seconds " << a.seconds << " --sim '" << a.sim << "'" << (a.fifo ? " --fifo" : "")
-      << (a.sniff ? " --sniff" : "");
-  std::fprintf(stderr, "skein-bench: %d drones, %g Hz, %s%s, %g s ...\n", a.drones, a.rate_hz,
-               a.fifo ? "fifo" : "other", a.sniff ? ", sniffing lo" : "", a.seconds);
+      << (a.sniff ? " --sniff" : "") << (a.align ? " --align" : "");
+  std::fprintf(stderr, "skein-bench: %d drones, %g Hz, %s%s%s, %g s ...\n", a.drones, a.rate_hz,
+               a.fifo ? "fifo" : "other", a.sniff ? ", sniffing lo" : "",
+               a.align ? ", aligned to mocap" : "", a.seconds);
   int st = 0;
   const std::string out = run_capture(cmd.str(), st);
   const auto pos = out.rfind("\n{");
@@ -819,7 +826,7 @@ json run_child_process(const std::string& self, const ChildArgs& a) {
 
 int main(int argc, char** argv) {
   CLI::App app{"skein-bench: loop timing, latency, scale and parse costs of the Skein daemon"};
-  bool quick = false, child = false, fifo = false, sniff = false;
+  bool quick = false, child = false, fifo = false, sniff = false, align = false;
   double seconds = 0, rate = 50;
   int drones = 3;
   std::string json_path, only = "parse,scale,latency,loop", sim;
@@ -839,6 +846,7 @@ int main(int argc, char** argv) {
   app.add_option("--rate", rate, "internal (--child)")->group("")->check(CLI::Range(1.0, 1000.0));
   app.add_flag("--fifo", fifo, "internal (--child)")->group("");
   app.add_flag("--sniff", sniff, "internal (--child)")->group("");
+  app.add_flag("--align", align, "internal (--child): loop.align_to_mocap")->group("");
   CLI11_PARSE(app, argc, argv);
 
   if (seconds <= 0) seconds = quick ? 3 : 10;
@@ -851,7 +859,7 @@ int main(int argc, char** argv) {
 
   if (child) {
     spdlog::set_level(spdlog::level::warn);
-    ChildArgs a{drones, rate, fifo, seconds, sniff, sim};
+    ChildArgs a{drones, rate, fifo, seconds, sniff, sim, align};
     std::printf("\n%s\n", child_run(a).dump().c_str());
     return 0;
   }
@@ -941,9 +949,10 @@ int main(int argc, char** argv) {
   }
   if (want("latency")) {
     for (int nd : {3, 64, 200}) {
-      const json r = run_child_process(self, {nd, 50, false, seconds, true, sim});
+      const json r = run_child_process(self, {nd, 50, false, seconds, true, sim, true});
       json l;
       l["drones"] = nd;
+      l["align_to_mocap"] = true;
       if (r.contains("error")) {
         l["error"] = r["error"];
         for (const char* k : {"p50", "p99", "max", "pose_age_p99_us"}) l[k] = nullptr;
@@ -957,6 +966,8 @@ int main(int argc, char** argv) {
         l["wake_to_rc_us"] = r["wake_to_rc_us"];
         l["rc_datagrams"] = r["rc_datagrams"];
         l["sniffer_kernel_drops"] = r["sniffer_kernel_drops"];
+        l["aligned_ticks"] = r["aligned_ticks"];
+        l["unaligned_ticks"] = r["unaligned_ticks"];
       }
       const double limit = nd <= 3 ? 500 : 2000;
       if (nd == 3 || nd == 200) {
@@ -1048,7 +1059,7 @@ int main(int argc, char** argv) {
     }
   }
   if (!out["latency_us"].empty()) {
-    t << "\nlatency (50 Hz, mocap 120 Hz, align_to_mocap not implemented)\n"
+    t << "\nlatency (50 Hz, mocap 120 Hz, loop.align_to_mocap on)\n"
          "  drones  frame->rc p50/p99/max us     pose age p99 us  wake->rc p99 us\n";
     for (const auto& l : out["latency_us"]) {
       if (l.contains("error")) {

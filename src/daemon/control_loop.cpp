@@ -869,7 +869,8 @@ tello::Action map_action(core::Action a) noexcept {
 }
 }  // namespace
 
-ControlLoop::ControlLoop(ControlStep& step, LoopIo io, const config::LoopConfig& cfg)
+ControlLoop::ControlLoop(ControlStep& step, LoopIo io, const config::LoopConfig& cfg,
+                         double mocap_rate_hz)
     : step_(step), io_(io), cfg_(cfg), out_(step.make_outputs()) {
   snap_.assign(step_.size(), DroneSnapshot{});
   ops_.assign(kMaxOpsPerTick, OpRequest{});
@@ -877,6 +878,13 @@ ControlLoop::ControlLoop(ControlStep& step, LoopIo io, const config::LoopConfig&
   backlog_.assign(16, OpReply{});
   if (!(cfg_.rate_hz > 0.0 && cfg_.rate_hz <= 1000.0))
     throw std::invalid_argument("loop.rate_hz must be in (0, 1000]");
+  if (cfg_.align_to_mocap) {
+    if (io_.frames == nullptr)
+      throw std::invalid_argument("loop.align_to_mocap needs the mocap frame signal");
+    if (!(mocap_rate_hz >= cfg_.rate_hz))
+      throw std::invalid_argument("loop.align_to_mocap needs mocap.rate_hz >= loop.rate_hz");
+    align_half_ns_ = static_cast<std::int64_t>(0.5e9 / mocap_rate_hz);
+  }
 }
 
 ControlLoop::~ControlLoop() {
@@ -902,7 +910,11 @@ void ControlLoop::start() {
     else
       spdlog::info("loop: SCHED_FIFO priority {}", cfg_.priority);
   }
-  spdlog::info("loop: {} Hz on absolute deadlines, {} drones", cfg_.rate_hz, step_.size());
+  if (align_half_ns_ > 0)
+    spdlog::info("loop: {} Hz, aligned to mocap frames (window +-{:.1f} ms), {} drones",
+                 cfg_.rate_hz, static_cast<double>(align_half_ns_) * 1e-6, step_.size());
+  else
+    spdlog::info("loop: {} Hz on absolute deadlines, {} drones", cfg_.rate_hz, step_.size());
   go_.store(true, std::memory_order_release);
 }
 
@@ -910,6 +922,33 @@ void ControlLoop::stop() {
   stop_.store(true, std::memory_order_release);
   go_.store(true, std::memory_order_release);
   if (thread_.joinable()) thread_.join();
+}
+
+std::int64_t ControlLoop::wait_for_tick(std::int64_t next, std::int64_t& late) noexcept {
+  if (align_half_ns_ == 0) {
+    const timespec dl = to_timespec(next);
+    while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &dl, nullptr) == EINTR) {
+    }
+    const std::int64_t wake = mono_ns();
+    late = wake - next;
+    return wake;
+  }
+  // Aligned: the window [next - h, next + h] holds one frame at the mocap rate. Frames that came
+  // before it opened belong to the previous tick.
+  const timespec open = to_timespec(next - align_half_ns_);
+  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &open, nullptr) == EINTR) {
+  }
+  const std::uint32_t seen = io_.frames->seq();
+  const bool by_frame = io_.frames->wait_newer(seen, next + align_half_ns_);
+  const std::int64_t wake = mono_ns();
+  if (by_frame) {
+    aligned_ticks_.fetch_add(1, std::memory_order_relaxed);
+    late = wake - io_.frames->last_rx_ns();
+  } else {
+    unaligned_ticks_.fetch_add(1, std::memory_order_relaxed);
+    late = wake - (next + align_half_ns_);
+  }
+  return wake;
 }
 
 void ControlLoop::run() noexcept {
@@ -923,11 +962,8 @@ void ControlLoop::run() noexcept {
   double lat_p99 = 0, comp_p99 = 0;
   const std::size_t n = step_.size();
   while (!stop_.load(std::memory_order_acquire)) {
-    const timespec dl = to_timespec(next);
-    while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &dl, nullptr) == EINTR) {
-    }
-    const std::int64_t wake = mono_ns();
-    const std::int64_t late = wake - next;
+    std::int64_t late = 0;
+    const std::int64_t wake = wait_for_tick(next, late);
     lateness_.add(late);
     if (late > period / 10) ++late_;
     if (const int ms = stall_ms_.exchange(0); ms > 0) {  // debug only: a deliberate stall

@@ -115,8 +115,11 @@ int run_daemon(const DaemonOptions& options) {
       bindings.push_back(
           {cfg.drones[i].body_name.empty() ? cfg.drones[i].name : cfg.drones[i].body_name,
            cfg.drones[i].body_id, i});
+    rt::FrameSignal frames;  // outlives the source: its thread notifies it after each frame
     auto source = mocap::make_source(cfg.mocap, bindings, poses);
     if (!source) throw std::runtime_error("no mocap backend for the configured protocol");
+    // Each frame wakes an aligned loop (loop.align_to_mocap); cheap on the receiver thread.
+    source->set_on_frame([&frames](std::int64_t rx_ns) { frames.notify(rx_ns); });
     tello::FleetIo fleet(cfg.drones, cfg.tello, cfg.safety.link_timeout_s);
     rt::SpscRing<OpRequest> requests(64);
     rt::SpscRing<OpReply> replies(64);
@@ -143,10 +146,11 @@ int run_daemon(const DaemonOptions& options) {
     io.replies = &replies;
     io.log = &logger;
     io.status = &status;
-    ControlLoop loop(step, io, cfg.loop);
+    io.frames = &frames;
+    ControlLoop loop(step, io, cfg.loop, cfg.mocap.rate_hz);
 
     mocap::Source* src = source.get();
-    StatusProvider provider = [&status, &fleet, &logger, src, names] {
+    StatusProvider provider = [&status, &fleet, &logger, &loop, src, names] {
       const tello::Counters c = fleet.counters();
       const mocap::SourceStats ms = src->stats();
       const FlightLogStats fl = logger.stats();
@@ -157,11 +161,21 @@ int run_daemon(const DaemonOptions& options) {
           {"tello_timeouts", c.timeouts},
           {"tello_dropped_requests", c.dropped_requests},
           {"tello_send_errors", c.send_errors},
+          {"tello_wrong_port", c.wrong_port},
+          {"tello_oversize", c.oversize},
+          {"tello_empty", c.empty},
+          {"tello_garbage_replies", c.garbage_replies},
+          {"tello_bad_state", c.bad_state},
           {"mocap_malformed", ms.malformed},
+          {"mocap_oversize", ms.oversize},
+          {"mocap_unknown_source", ms.unknown_source},
+          {"mocap_unexpected", ms.unexpected},
           {"mocap_unknown_body", ms.unknown_body},
           {"mocap_frames", ms.frames},
           {"log_dropped_full", fl.dropped_full},
-          {"log_dropped_io", fl.dropped_io}};
+          {"log_dropped_io", fl.dropped_io},
+          {"loop_aligned_ticks", loop.aligned_ticks()},
+          {"loop_unaligned_ticks", loop.unaligned_ticks()}};
       auto j = status_json(status, names, counters);
       j["mocap"] = {{"protocol", ms.protocol}, {"connected", ms.connected}};
       return j;

@@ -1,14 +1,18 @@
 // ControlStep, the pure per-tick step, with scripted snapshots on a fake clock (fake_lab.hpp).
 #include <catch2/catch.hpp>
 
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <set>
 #include <string>
 #include <thread>
 
+#include <time.h>
+
 #include "fake_lab.hpp"
 #include "skein/core/frames.hpp"
+#include "skein/rt/frame_signal.hpp"
 
 using namespace skein;
 using core::DroneMode;
@@ -252,6 +256,55 @@ TEST_CASE("control loop thread: ticks, answers requests on both rings, publishes
   const auto beat = loop.heartbeat();
   std::this_thread::sleep_for(std::chrono::milliseconds(50));
   CHECK(loop.heartbeat() == beat);  // stopped means stopped
+}
+
+TEST_CASE("control loop thread: align_to_mocap starts ticks on frames, and ticks without them") {
+  daemon::InlinePlanner planner;
+  daemon::ControlStep step(test::make_config(3), planner);
+  mocap::PoseBuffer poses(3);
+  daemon::LoopIo io;
+  io.poses = &poses;
+  config::LoopConfig lc;
+  lc.rate_hz = 50;
+  lc.align_to_mocap = true;
+  CHECK_THROWS_AS(daemon::ControlLoop(step, io, lc, 120.0), std::invalid_argument);  // no signal
+  rt::FrameSignal frames;
+  io.frames = &frames;
+  CHECK_THROWS_AS(daemon::ControlLoop(step, io, lc, 40.0), std::invalid_argument);  // mocap slower
+  daemon::ControlLoop loop(step, io, lc, 120.0);
+  const auto wait_for = [](auto pred) {
+    for (int k = 0; k < 1000; ++k) {
+      if (pred()) return true;
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    return false;
+  };
+  loop.start();
+  // No frames at all (a stalled stream): the loop still ticks, each at its window's end.
+  REQUIRE(wait_for([&] { return loop.heartbeat() >= 5; }));
+  CHECK(loop.aligned_ticks() == 0);
+  CHECK(loop.unaligned_ticks() >= 5);
+
+  // Frames every 2 ms (faster than any window): every later tick starts on a frame.
+  std::atomic<bool> stop{false};
+  std::thread producer([&] {
+    while (!stop.load()) {
+      timespec ts;
+      clock_gettime(CLOCK_MONOTONIC, &ts);
+      frames.notify(static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec);
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+  });
+  const auto unaligned_before = loop.unaligned_ticks();
+  REQUIRE(wait_for([&] { return loop.aligned_ticks() >= 20; }));
+  stop.store(true);
+  producer.join();
+  loop.stop();
+  INFO("aligned " << loop.aligned_ticks() << ", unaligned since frames began "
+                  << loop.unaligned_ticks() - unaligned_before);
+  // A tick whose window the (sleeping, descheduled) producer missed falls back; most must not.
+  CHECK(loop.unaligned_ticks() - unaligned_before < loop.aligned_ticks());
+  CHECK(loop.heartbeat() == loop.aligned_ticks() + loop.unaligned_ticks());
 }
 
 TEST_CASE("switch planner thread: a plan comes back with every follower ending on a slot") {

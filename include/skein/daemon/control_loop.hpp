@@ -18,6 +18,11 @@
 // (clock_nanosleep TIMER_ABSTIME, CLOCK_MONOTONIC), timer slack 1 us, optional SCHED_FIFO +
 // mlockall (warnings logged before the first tick), and records lateness, compute time and
 // overruns (p99 from fixed histograms).
+// With loop.align_to_mocap, a tick starts as soon as a mocap frame arrives (LoopIo::frames,
+// notified by the mocap receiver thread) inside a window of +-half a frame period (at most half a
+// loop period) around its nominal deadline; no frame in the window -> it starts at the window's
+// end, so a stalled stream never stops the loop. The nominal deadlines stay absolute, so the mean
+// rate stays loop.rate_hz. An aligned tick's lateness is measured from the frame's receive time.
 #pragma once
 
 #include <atomic>
@@ -36,6 +41,7 @@
 #include "skein/daemon/fleet_status.hpp"
 #include "skein/daemon/protocol.hpp"
 #include "skein/mocap/pose_buffer.hpp"
+#include "skein/rt/frame_signal.hpp"
 #include "skein/rt/spsc_ring.hpp"
 #include "skein/tello/fleet_io.hpp"
 
@@ -253,6 +259,9 @@ struct LoopIo {
   rt::SpscRing<OpReply>* replies = nullptr;     // to the control socket
   FlightLogger* log = nullptr;                  // may be null
   FleetStatus* status = nullptr;
+  /// Notified by the mocap Source after each frame (its on_frame callback); required when
+  /// loop.align_to_mocap is on. Owned by the caller; must outlive the Source's thread.
+  const rt::FrameSignal* frames = nullptr;
 };
 
 /// Fixed-bin histogram of durations (1 us bins up to 20 ms, one overflow bin). Control-loop safe
@@ -275,7 +284,11 @@ class Histogram {
 
 class ControlLoop {
  public:
-  ControlLoop(ControlStep& step, LoopIo io, const config::LoopConfig& cfg);
+  /// `mocap_rate_hz` sizes the align_to_mocap window (ignored when that is off). Throws
+  /// std::invalid_argument for a rate out of (0, 1000], or alignment without io.frames or with
+  /// mocap_rate_hz < rate_hz.
+  ControlLoop(ControlStep& step, LoopIo io, const config::LoopConfig& cfg,
+              double mocap_rate_hz = 0.0);
   ~ControlLoop();  // stop()
   ControlLoop(const ControlLoop&) = delete;
   ControlLoop& operator=(const ControlLoop&) = delete;
@@ -294,6 +307,15 @@ class ControlLoop {
   /// Ids of local requests carry this bit, so replies are routed back here.
   static constexpr std::uint64_t kLocalBit = 1ULL << 63;
 
+  /// Ticks started by a mocap frame (align_to_mocap), and ticks that reached the window's end
+  /// without one. Any thread.
+  std::uint64_t aligned_ticks() const noexcept {
+    return aligned_ticks_.load(std::memory_order_relaxed);
+  }
+  std::uint64_t unaligned_ticks() const noexcept {
+    return unaligned_ticks_.load(std::memory_order_relaxed);
+  }
+
   /// Ticks completed (the watchdog's heartbeat). Any thread.
   std::uint64_t heartbeat() const noexcept { return heartbeat_.load(std::memory_order_acquire); }
   /// Debug only (skeind --debug-allow-stall, SIGUSR1): the loop sleeps `ms` at its next tick,
@@ -302,10 +324,15 @@ class ControlLoop {
 
  private:
   void run() noexcept;
+  /// Sleeps until the tick due at `next` may start; returns the wake time and sets `late` (ns).
+  /// Control-loop safe (it is the loop's only blocking call).
+  std::int64_t wait_for_tick(std::int64_t next, std::int64_t& late) noexcept;
 
   ControlStep& step_;
   LoopIo io_;
   config::LoopConfig cfg_;
+  std::int64_t align_half_ns_ = 0;  // half the align window; 0 = not aligned
+  std::atomic<std::uint64_t> aligned_ticks_{0}, unaligned_ticks_{0};
   Outputs out_;
   std::vector<DroneSnapshot> snap_;
   std::vector<OpRequest> ops_;

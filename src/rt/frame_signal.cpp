@@ -1,0 +1,52 @@
+#include "skein/rt/frame_signal.hpp"
+
+#include <linux/futex.h>
+#include <sys/syscall.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <climits>
+
+namespace skein::rt {
+namespace {
+
+std::int64_t now_ns() noexcept {
+  timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
+
+// The futex word is the atomic's object representation (std::atomic<uint32_t> is lock-free and
+// has the size of uint32_t on every Linux target).
+static_assert(sizeof(std::atomic<std::uint32_t>) == sizeof(std::uint32_t));
+static_assert(std::atomic<std::uint32_t>::is_always_lock_free);
+
+std::uint32_t* word(const std::atomic<std::uint32_t>& a) noexcept {
+  return const_cast<std::uint32_t*>(reinterpret_cast<const std::uint32_t*>(&a));
+}
+
+}  // namespace
+
+void FrameSignal::notify(std::int64_t rx_ns) noexcept {
+  rx_ns_.store(rx_ns, std::memory_order_release);
+  seq_.fetch_add(1, std::memory_order_acq_rel);
+  syscall(SYS_futex, word(seq_), FUTEX_WAKE_PRIVATE, INT_MAX, nullptr, nullptr, 0);
+}
+
+bool FrameSignal::wait_newer(std::uint32_t seen, std::int64_t deadline_ns) const noexcept {
+  timespec dl;
+  dl.tv_sec = static_cast<time_t>(deadline_ns / 1'000'000'000);
+  dl.tv_nsec = static_cast<long>(deadline_ns % 1'000'000'000);
+  for (;;) {
+    if (seq_.load(std::memory_order_acquire) != seen) return true;
+    if (now_ns() >= deadline_ns) return false;
+    // FUTEX_WAIT_BITSET takes an ABSOLUTE CLOCK_MONOTONIC timeout; it returns at once (EAGAIN)
+    // if the word no longer equals `seen`, so a notify between the load and the wait is not lost.
+    const long rc = syscall(SYS_futex, word(seq_), FUTEX_WAIT_BITSET_PRIVATE, seen, &dl, nullptr,
+                            FUTEX_BITSET_MATCH_ANY);
+    if (rc != 0 && errno == ETIMEDOUT) return seq_.load(std::memory_order_acquire) != seen;
+  }
+}
+
+}  // namespace skein::rt
