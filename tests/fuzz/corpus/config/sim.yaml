@@ -1,0 +1,175 @@
+# Skein: the SIMULATED lab (skein-sim). skeind reads the shared sections exactly as for the real lab
+# (config/skein.yaml); skein-sim reads the same file plus the `sim:` section at the end.
+#     skein-sim --config config/sim.yaml          # then: skeind --config config/sim.yaml
+# Every address here is loopback: each simulated Tello owns 127.0.0.N:8889 (station mode on one
+# host), the simulated mocap serves from 127.0.0.2, the daemon commands from 127.0.0.1:9889.
+
+# The drones. name: used in commands and logs (letters, digits, '_', '-'); ip: the drone's
+# address in station mode (it listens on UDP drone_port); body_id: the mocap rigid-body id
+# (NatNet streaming id; defaults to the position in this list, 1-based); body_name: the mocap
+# rigid-body name (NatNet model name / VRPN tracker name; defaults to name).
+# No two drones may share a name, IP, body_id or body_name.
+drones:
+  - {name: uav1, ip: 127.0.0.11, body_id: 1, body_name: uav1}
+  - {name: uav2, ip: 127.0.0.12, body_id: 2, body_name: uav2}
+  - {name: uav3, ip: 127.0.0.13, body_id: 3, body_name: uav3}
+
+# The leader flies the reference trajectory; every other drone is a follower (eq. 1-6).
+leader: uav1
+
+# Motion capture. protocol: natnet | vrpn. The sim serves NatNet (UDP 1510/1511) and VRPN (TCP 3883)
+# from server_ip; bodies are addressed by the rigid-body ids/names above.
+mocap:
+  protocol: natnet            # skein-sim serves this one (override: skein-sim --mocap vrpn)
+  server_ip: 127.0.0.2        # the simulated mocap server's address
+  local_ip: 127.0.0.1          # local address the client binds (0.0.0.0: any)
+  vrpn_port: 3883
+  command_port: 1510          # NatNet only: server command port
+  data_port: 1511             # NatNet only: data port
+  multicast: false            # NatNet only: multicast (else unicast)
+  multicast_group: 239.255.42.99
+  multicast_interface: ""     # NatNet multicast: local interface address ("" = default)
+  rate_hz: 120                # expected stream rate (the watchdog compares against it)
+  up_axis: z                  # z | y: the mocap world's up axis (NOKOV: z; Motive default: y)
+
+# Tello SDK sockets. All drones are commanded from ONE local port and send state to one port
+# (8890, fixed by the firmware); drones are told apart by source IP.
+tello:
+  local_ip: 127.0.0.1         # local address for the command and state sockets
+  command_local_port: 9889    # NOT 8889: that would clash with the simulated drones' ports
+  state_port: 8890            # must differ from command_local_port
+  drone_port: 8889            # the drones' command port
+  command_timeout_s: 1.0      # reply timeout for ordinary commands, (0, 60]
+  takeoff_timeout_s: 20.0     # takeoff/land reply "ok" only when done, (0, 120]
+  retries: 3                  # retries of harmless-to-repeat commands, 0..10
+  keepalive_s: 5.0            # max silence before a keepalive; < 15 (Tellos auto-land at 15 s)
+
+# The control loop (absolute deadlines).
+loop:
+  rate_hz: 50                 # (0, 1000]
+  align_to_mocap: true        # start each tick right after a mocap frame (rate <= mocap.rate_hz)
+  sched_fifo: false           # SCHED_FIFO: needs CAP_SYS_NICE / LimitRTPRIO in the unit
+  priority: 50                # SCHED_FIFO priority, 1..99
+
+# PID gains per axis (eq. 10-12), output in Tello rc units. xy acts on the follower's body-frame
+# position error in m (eq. 7-9), z on the altitude error in m, yaw on the yaw error in rad.
+# Per axis: kp (required), ki, kd >= 0; u_max in (0, 100]; anti_windup: none | clamp |
+# conditional | back_calculation | multi_type (the paper's, eq. 11-12); nu in (0, 1): the
+# multi_type band nu*u_max; e_max >= 0: the error clamp f of eq. 12; i_max >= 0: clamp's limit on
+# |Ki*I| (0: u_max); kb >= 0: back_calculation tracking gain (0: Ki/Kp); d_cutoff_hz >= 0:
+# derivative low-pass (0: off; below loop.rate_hz / 2).
+# Tuning rationale (sim dynamics below: 1.5 m/s full stick, tau 0.4 s, 0.1 s delay): kp 120 rc/m
+# = 1.8 m/s per m of error, the highest that stays well damped with the 0.5 s of lag; kd 60 damps
+# it (filtered at 5 Hz against mocap noise); a small ki (5) removes the residual lag on the circle;
+# u_max 80 leaves headroom over the feed-forward. Measured by tools/demo: formation rms 0.08 m,
+# leader 0.07 m, gust recovery 2.2 s. (kp 60 / kd 30 gave 0.18 m and a 9 s gust recovery.)
+control:
+  xy:  {kp: 120, ki: 5, kd: 60, u_max: 80, nu: 0.7, e_max: 0.3, anti_windup: multi_type, d_cutoff_hz: 5}
+  z:   {kp: 80, ki: 10, kd: 10, u_max: 60, nu: 0.7, e_max: 0.2, anti_windup: multi_type, d_cutoff_hz: 5}
+  yaw: {kp: 80, ki: 5, kd: 0, u_max: 50, nu: 0.7, e_max: 0.3, anti_windup: multi_type}
+  leader_feedforward: true    # add the leader's (slot's) velocity; false = the paper's law as written
+  feedforward_gain: 66.7      # rc units per m/s: 100 / sim.dynamics.full_stick_xy_mps (1.5 m/s)
+  takeoff_altitude_m: 1.0     # formation altitude after takeoff (inside the geofence's z range)
+  transition_s: 3.0           # formation-switch transition time
+  form_up_s: 4.0              # time to form up before the leader starts moving
+
+# Formations, by name. A follower's slot is in the leader's body frame (x forward, y left), in m:
+#   slots: {drone: [lx, ly]}  or  [lx, ly, dz]  or  [lx, ly, dz, dyaw_deg]
+#          (dz: altitude offset from the leader, m; dyaw_deg: yaw offset from the leader, degrees)
+#          or the same as a map: {lx: -0.8, ly: 0.8, dz: 0, dyaw_deg: 0}.
+#          Every follower needs a slot; the leader takes none.
+#   generate: {shape: v | column | line | triangle, spacing: m}  or  {shape: circle, radius: m}:
+#          slots for however many followers there are, in the order of `drones`.
+# Every slot stays safety.min_separation_m from the others and from the leader.
+formations:
+  triangle:                   # Fig. 14a/c: the two followers behind and beside the leader
+    slots:
+      uav2: [-0.8, 0.8]
+      uav3: [-0.8, -0.8]
+  column:                     # Fig. 14b: follower 2 (uav3) behind follower 1 (uav2)
+    slots:
+      uav2: [-0.9, 0.0]
+      uav3: [-1.8, 0.0]
+  v:
+    generate: {shape: v, spacing: 0.9}
+default_formation: triangle   # default: the first formation
+
+# Leader reference trajectories, by name. kind: hover | waypoints | circle | figure8.
+#   center: [x, y, z] m (hover point / circle and figure-8 centre; z defaults to the takeoff
+#   altitude); radius: m (circle; figure-8 half-width); speed: m/s (<= safety.max_speed_mps);
+#   waypoints: [[x, y, z], ...] (waypoints kind only); yaw_along_path: face the direction of
+#   travel, else hold yaw_deg; ramp_s: speed ramp-in from rest.
+# Every point must lie inside the geofence. Default when the section is absent: one hover.
+trajectories:
+  hover: {kind: hover, center: [0, 0, 1.0], yaw_deg: 0}
+  circle: {kind: circle, center: [0, 0, 1.0], radius: 1.0, speed: 0.5, yaw_deg: 0, ramp_s: 2.0}
+default_trajectory: hover     # default: the first trajectory
+
+# Safety rules (the supervisor).
+safety:
+  mocap_hover_timeout_s: 0.3  # a follower's mocap lost this long -> it hovers (rc 0 0 0 0)
+  mocap_land_timeout_s: 1.5   # ... this long -> it lands (must exceed the hover timeout)
+  leader_hold_timeout_s: 0.3  # leader lost this long -> every drone holds
+  leader_land_timeout_s: 2.0  # ... this long -> every drone lands (must exceed the hold timeout)
+  geofence_min: [-4.5, -4.5, 0.0]   # world box, m; min < max on each axis (the simulated room is
+  geofence_max: [4.5, 4.5, 2.5]     # 9 x 9 m: the circle of 1 m plus a 1.8 m column fits inside)
+  geofence_lookahead_s: 0.5   # "about to leave": position + velocity * lookahead
+  min_separation_m: 0.5       # centre to centre, > 0
+  battery_floor_pct: 15       # land below this, 0..100
+  max_speed_mps: 3.0          # plausibility: faster pose jumps are rejected
+  max_tilt_deg: 80            # plausibility: a tilt no Tello can fly, (0, 90]
+  link_timeout_s: 3.0         # no state/reply this long -> link lost
+
+# The operator socket (skeinctl). path: absolute, at most 107 bytes. group: may use it besides
+# root (empty: root and the daemon's own user only).
+control_socket:
+  path: /tmp/skein-sim/skeind.sock
+  group: ""
+
+# Flight logs (CSV per flight).
+flight_log:
+  enabled: true
+  directory: /tmp/skein-sim/flights
+
+# ---- skein-sim only (skeind ignores this section) --------------------------------------------
+# Every key is optional; the value shown is the default. skein-sim validates it and reports
+# file:line:col: sim.key: rule for every mistake.
+sim:
+  physics_hz: 200             # physics step rate, [10, 2000] Hz (absolute deadlines)
+  state_hz: 10                # Tello state datagrams per second, (0, 100]
+  auto_land_s: 15             # a drone lands after this long without a command (> 0)
+  up_axis: z                  # z | y: the world convention the sim's mocap emits (default: mocap.up_axis)
+  natnet_version: "3.0"       # 3.0 | 3.1 | 4.0 | 4.1: what the NatNet server announces and encodes
+  mocap_latency_s: 0.0        # poses are this old when sent, [0, 1]
+  noise:
+    position_m: 0.001         # 1-sigma per axis, [0, 0.1]
+    orientation_rad: 0.002    # 1-sigma small rotation per axis, [0, 0.2]
+  battery:
+    start_pct: 100            # [0, 100]
+    drain_pct_per_s: 0.13     # while the motors run (about 12 min from full to the floor), >= 0
+    floor_pct: 10             # at the floor the drone lands; takeoff/moves answer "error Motor stop"
+  reboot_silent_s: 3.0        # how long `reboot <drone>` keeps a drone silent, >= 0
+  start_spacing_m: 1.0        # drones start on the ground on a grid (rows of 10) this far apart
+  seed: 1                     # noise and packet-loss random seed
+  control: 127.0.0.1:9900     # fault endpoint (UDP, one line per datagram, answers ok / error ...)
+  ground_truth: ""            # CSV of every physics step ("" = none; --ground-truth FILE)
+  scenario: ""                # timed fault events, YAML ("" = none; --scenario FILE)
+  # Body-frame rc -> first-order velocity response per axis: v' = (k rc/100 - v) / tau.
+  # Defaults: a Tello in slow mode (tello_gazebo's 8 m/s full stick is fast mode).
+  dynamics:
+    full_stick_xy_mps: 1.5    # horizontal speed at |rc| = 100
+    full_stick_z_mps: 1.0     # vertical speed at |rc| = 100
+    full_stick_yaw_rps: 1.55  # yaw rate at |rc| = 100, rad/s (drone_arena's calibration)
+    tau_xy_s: 0.4
+    tau_z_s: 0.4
+    tau_yaw_s: 0.15
+    max_acc_xy: 2.5           # m/s^2
+    max_acc_z: 2.0            # m/s^2
+    delay_s: 0.1              # rc transport delay (Wi-Fi + onboard), [0, 2]
+    takeoff_alt_m: 0.8        # takeoff climbs to this height, then replies ok
+    takeoff_spinup_s: 1.0
+    takeoff_climb_mps: 0.5
+    land_mps: 0.5
+    downwash_radius_m: 0.3    # a drone below another within this horizontal distance ...
+    downwash_height_m: 1.0    # ... and this height difference ...
+    downwash_acc: 1.5         # ... is pushed down by up to this much (m/s^2)

@@ -1,0 +1,128 @@
+# Skein: the paper's lab. Three Tello EDUs in station mode on the lab router, a NOKOV system
+# streaming VRPN, one leader and two followers. Check a change with:
+#     skeind --check-config config/skein.yaml
+# Every error names file:line:column, the key path and the rule. Units: metres, seconds, Hz;
+# angles are written in degrees (keys ending in _deg) and used in radians.
+# Optional keys may be left out: the default is the value shown (see config.hpp).
+
+# The drones. name: used in commands and logs (letters, digits, '_', '-'); ip: the drone's
+# address in station mode (it listens on UDP drone_port); body_id: the mocap rigid-body id
+# (NatNet streaming id; defaults to the position in this list, 1-based); body_name: the mocap
+# rigid-body name (NatNet model name / VRPN tracker name; defaults to name).
+# No two drones may share a name, IP, body_id or body_name.
+drones:
+  - {name: uav1, ip: 192.168.10.11, body_id: 1, body_name: uav1}
+  - {name: uav2, ip: 192.168.10.12, body_id: 2, body_name: uav2}
+  - {name: uav3, ip: 192.168.10.13, body_id: 3, body_name: uav3}
+
+# The leader flies the reference trajectory; every other drone is a follower (eq. 1-6).
+leader: uav1
+
+# Motion capture. protocol: natnet | vrpn. NOKOV XINGYING streams VRPN (TCP 3883) from its
+# casting address; trackers are addressed by the rigid-body names above.
+mocap:
+  protocol: vrpn
+  server_ip: 10.1.1.198       # NOKOV's default casting address
+  local_ip: 0.0.0.0           # local address the client binds (0.0.0.0: any)
+  vrpn_port: 3883
+  command_port: 1510          # NatNet only: server command port
+  data_port: 1511             # NatNet only: data port
+  multicast: false            # NatNet only: multicast (else unicast)
+  multicast_group: 239.255.42.99
+  multicast_interface: ""     # NatNet multicast: local interface address ("" = default)
+  rate_hz: 120                # expected stream rate (the watchdog compares against it)
+  up_axis: z                  # z | y: the mocap world's up axis (NOKOV: z; Motive default: y)
+
+# Tello SDK sockets. All drones are commanded from ONE local port and send state to one port
+# (8890, fixed by the firmware); drones are told apart by source IP.
+tello:
+  local_ip: 0.0.0.0           # local address for the command and state sockets
+  command_local_port: 8889    # local port the commands are sent from (replies come back here)
+  state_port: 8890            # must differ from command_local_port
+  drone_port: 8889            # the drones' command port
+  command_timeout_s: 1.0      # reply timeout for ordinary commands, (0, 60]
+  takeoff_timeout_s: 20.0     # takeoff/land reply "ok" only when done, (0, 120]
+  retries: 3                  # retries of harmless-to-repeat commands, 0..10
+  keepalive_s: 5.0            # max silence before a keepalive; < 15 (Tellos auto-land at 15 s)
+
+# The control loop (absolute deadlines).
+loop:
+  rate_hz: 50                 # (0, 1000]
+  align_to_mocap: false       # start each tick right after a mocap frame (rate <= mocap.rate_hz)
+  sched_fifo: false           # SCHED_FIFO: needs CAP_SYS_NICE / LimitRTPRIO in the unit
+  priority: 50                # SCHED_FIFO priority, 1..99
+
+# PID gains per axis (eq. 10-12), output in Tello rc units. xy acts on the follower's body-frame
+# position error in m (eq. 7-9), z on the altitude error in m, yaw on the yaw error in rad.
+# Per axis: kp (required), ki, kd >= 0; u_max in (0, 100]; anti_windup: none | clamp |
+# conditional | back_calculation | multi_type (the paper's, eq. 11-12); nu in (0, 1): the
+# multi_type band nu*u_max; e_max >= 0: the error clamp f of eq. 12; i_max >= 0: clamp's limit on
+# |Ki*I| (0: u_max); kb >= 0: back_calculation tracking gain (0: Ki/Kp); d_cutoff_hz >= 0:
+# derivative low-pass (0: off; below loop.rate_hz / 2).
+control:
+  xy:  {kp: 60, ki: 8, kd: 30, u_max: 60, nu: 0.7, e_max: 0.3, anti_windup: multi_type, d_cutoff_hz: 5}
+  z:   {kp: 80, ki: 10, kd: 10, u_max: 60, nu: 0.7, e_max: 0.2, anti_windup: multi_type, d_cutoff_hz: 5}
+  yaw: {kp: 80, ki: 5, kd: 0, u_max: 50, nu: 0.7, e_max: 0.3, anti_windup: multi_type}
+  leader_feedforward: false   # add the leader's velocity (off: the paper's law as written)
+  feedforward_gain: 1.0       # rc units per m/s when feed-forward is on
+  takeoff_altitude_m: 1.0     # formation altitude after takeoff (inside the geofence's z range)
+  transition_s: 3.0           # formation-switch transition time
+  form_up_s: 4.0              # time to form up before the leader starts moving
+
+# Formations, by name. A follower's slot is in the leader's body frame (x forward, y left), in m:
+#   slots: {drone: [lx, ly]}  or  [lx, ly, dz]  or  [lx, ly, dz, dyaw_deg]
+#          (dz: altitude offset from the leader, m; dyaw_deg: yaw offset from the leader, degrees)
+#          or the same as a map: {lx: -0.8, ly: 0.8, dz: 0, dyaw_deg: 0}.
+#          Every follower needs a slot; the leader takes none.
+#   generate: {shape: v | column | line | triangle, spacing: m}  or  {shape: circle, radius: m}:
+#          slots for however many followers there are, in the order of `drones`.
+# Every slot stays safety.min_separation_m from the others and from the leader.
+formations:
+  triangle:                   # Fig. 14a/c: the two followers behind and beside the leader
+    slots:
+      uav2: [-0.8, 0.8]
+      uav3: [-0.8, -0.8]
+  column:                     # Fig. 14b: follower 2 (uav3) behind follower 1 (uav2)
+    slots:
+      uav2: [-0.9, 0.0]
+      uav3: [-1.8, 0.0]
+  v:
+    generate: {shape: v, spacing: 0.9}
+default_formation: triangle   # default: the first formation
+
+# Leader reference trajectories, by name. kind: hover | waypoints | circle | figure8.
+#   center: [x, y, z] m (hover point / circle and figure-8 centre; z defaults to the takeoff
+#   altitude); radius: m (circle; figure-8 half-width); speed: m/s (<= safety.max_speed_mps);
+#   waypoints: [[x, y, z], ...] (waypoints kind only); yaw_along_path: face the direction of
+#   travel, else hold yaw_deg; ramp_s: speed ramp-in from rest.
+# Every point must lie inside the geofence. Default when the section is absent: one hover.
+trajectories:
+  hover: {kind: hover, center: [0, 0, 1.0], yaw_deg: 0}
+  circle: {kind: circle, center: [0, 0, 1.0], radius: 1.0, speed: 0.5, yaw_deg: 0, ramp_s: 2.0}
+default_trajectory: hover     # default: the first trajectory
+
+# Safety rules (the supervisor).
+safety:
+  mocap_hover_timeout_s: 0.3  # a follower's mocap lost this long -> it hovers (rc 0 0 0 0)
+  mocap_land_timeout_s: 1.5   # ... this long -> it lands (must exceed the hover timeout)
+  leader_hold_timeout_s: 0.3  # leader lost this long -> every drone holds
+  leader_land_timeout_s: 2.0  # ... this long -> every drone lands (must exceed the hold timeout)
+  geofence_min: [-3.0, -3.0, 0.0]   # world box, m; min < max on each axis
+  geofence_max: [3.0, 3.0, 2.5]
+  geofence_lookahead_s: 0.5   # "about to leave": position + velocity * lookahead
+  min_separation_m: 0.5       # centre to centre, > 0
+  battery_floor_pct: 15       # land below this, 0..100
+  max_speed_mps: 3.0          # plausibility: faster pose jumps are rejected
+  max_tilt_deg: 80            # plausibility: a tilt no Tello can fly, (0, 90]
+  link_timeout_s: 3.0         # no state/reply this long -> link lost
+
+# The operator socket (skeinctl). path: absolute, at most 107 bytes. group: may use it besides
+# root (empty: root and the daemon's own user only).
+control_socket:
+  path: /run/skein/skeind.sock
+  group: skein
+
+# Flight logs (CSV per flight).
+flight_log:
+  enabled: true
+  directory: /var/lib/skein/flights
