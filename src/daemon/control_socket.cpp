@@ -12,6 +12,7 @@
 #include <spdlog/spdlog.h>
 #include <boost/asio.hpp>
 
+#include <atomic>
 #include <cerrno>
 #include <cstring>
 #include <filesystem>
@@ -89,7 +90,10 @@ std::string command_list() {
 
 }  // namespace
 
-std::variant<ParsedRequest, std::string> parse_request(std::string_view line) {
+std::variant<ParsedRequest, std::string> parse_request(std::string_view line, RequestError* why) {
+  RequestError ignored = RequestError::none;
+  RequestError& kind = why != nullptr ? *why : ignored;
+  kind = RequestError::malformed_json;
   json j;
   try {
     j = json::parse(line.begin(), line.end());
@@ -99,6 +103,7 @@ std::variant<ParsedRequest, std::string> parse_request(std::string_view line) {
     if (auto p = what.find("] "); p != std::string::npos) what = what.substr(p + 2);
     return "malformed JSON: " + what;
   }
+  kind = RequestError::bad_request;
   if (!j.is_object()) return std::string("request must be a JSON object, got ") + type_name(j);
   auto cmd_it = j.find("cmd");
   if (cmd_it == j.end()) return std::string("missing field 'cmd'");
@@ -108,7 +113,10 @@ std::variant<ParsedRequest, std::string> parse_request(std::string_view line) {
   const CmdSpec* spec = nullptr;
   for (const CmdSpec& c : commands())
     if (cmd == c.cmd) spec = &c;
-  if (spec == nullptr) return "unknown cmd " + dump(json(cmd)) + " (known: " + command_list() + ")";
+  if (spec == nullptr) {
+    kind = RequestError::unknown_cmd;
+    return "unknown cmd " + dump(json(cmd)) + " (known: " + command_list() + ")";
+  }
 
   for (auto it = j.begin(); it != j.end(); ++it) {
     if (it.key() == "cmd") continue;
@@ -160,6 +168,7 @@ std::variant<ParsedRequest, std::string> parse_request(std::string_view line) {
     default:
       break;
   }
+  kind = RequestError::none;
   return out;
 }
 
@@ -191,6 +200,18 @@ std::vector<gid_t> groups_of(uid_t uid, gid_t primary_gid) {
     groups.resize(static_cast<std::size_t>(n));
   }
   return {};
+}
+
+std::vector<std::pair<std::string, std::uint64_t>> counter_list(const ControlCounters& c) {
+  return {{"control_malformed_json", c.malformed_json},
+          {"control_unknown_cmd", c.unknown_cmd},
+          {"control_bad_request", c.bad_request},
+          {"control_line_too_long", c.line_too_long},
+          {"control_too_many_clients", c.too_many_clients},
+          {"control_evicted_idle", c.evicted_idle},
+          {"control_permission_denied", c.permission_denied},
+          {"control_busy", c.busy},
+          {"control_loop_timeouts", c.loop_timeouts}};
 }
 
 std::string ok_reply(std::string_view message) {
@@ -245,7 +266,18 @@ struct ControlSocket::Impl {
     asio::streambuf buf;
     std::string out;
     uid_t uid = 0;
+    bool busy = false;  // a request in flight or a reply being written: never evicted
+    std::chrono::steady_clock::time_point last_active = std::chrono::steady_clock::now();
   };
+  // Socket-thread writers, any-thread readers (counters()).
+  struct AtomicCounters {
+    std::atomic<std::uint64_t> requests{0}, malformed_json{0}, unknown_cmd{0}, bad_request{0},
+        line_too_long{0}, too_many_clients{0}, evicted_idle{0}, permission_denied{0}, busy{0},
+        loop_timeouts{0};
+  };
+  static void bump(std::atomic<std::uint64_t>& c) noexcept {
+    c.fetch_add(1, std::memory_order_relaxed);
+  }
   struct Pending {
     std::shared_ptr<Session> session;  // keeps the connection open while the loop decides
     std::chrono::steady_clock::time_point deadline;
@@ -278,6 +310,26 @@ struct ControlSocket::Impl {
   std::uint64_t timer_gen = 0;
   std::map<std::uint64_t, Pending> pending;
   std::list<std::weak_ptr<Session>> sessions;
+  AtomicCounters count;
+
+  ControlCounters counters() const noexcept {
+    const auto r = [](const std::atomic<std::uint64_t>& a) {
+      return a.load(std::memory_order_relaxed);
+    };
+    ControlCounters c;
+    c.requests = r(count.requests);
+    c.malformed_json = r(count.malformed_json);
+    c.unknown_cmd = r(count.unknown_cmd);
+    c.bad_request = r(count.bad_request);
+    c.line_too_long = r(count.line_too_long);
+    c.too_many_clients = r(count.too_many_clients);
+    c.evicted_idle = r(count.evicted_idle);
+    c.permission_denied = r(count.permission_denied);
+    c.busy = r(count.busy);
+    c.loop_timeouts = r(count.loop_timeouts);
+    return c;
+  }
+  bool evict_one_idle();
 
   void start();
   void stop();
@@ -404,11 +456,13 @@ void ControlSocket::Impl::on_accept(const std::shared_ptr<Session>& s) {
         group_gid ? "root or in group " + opt.group
                   : "root or the daemon's user (uid " + std::to_string(self_uid) + ")";
     spdlog::warn("control socket: refused uid {} pid {}", cred.uid, cred.pid);
+    bump(count.permission_denied);
     send(s, error_reply("permission denied: uid " + std::to_string(cred.uid) + " is not " + who),
          true);
     return;
   }
-  if (sessions.size() >= opt.max_clients) {
+  if (sessions.size() >= opt.max_clients && !evict_one_idle()) {
+    bump(count.too_many_clients);
     send(s, error_reply("too many clients (max " + std::to_string(opt.max_clients) + ")"), true);
     return;
   }
@@ -416,10 +470,33 @@ void ControlSocket::Impl::on_accept(const std::shared_ptr<Session>& s) {
   do_read(s);
 }
 
+// Closes the connection idle longest (no request in flight, quiet for evict_idle_after), if any.
+bool ControlSocket::Impl::evict_one_idle() {
+  const auto now = std::chrono::steady_clock::now();
+  auto victim = sessions.end();
+  std::chrono::steady_clock::time_point oldest = now - opt.evict_idle_after;
+  for (auto it = sessions.begin(); it != sessions.end(); ++it) {
+    auto s = it->lock();
+    if (!s || s->busy || s->last_active > oldest) continue;
+    oldest = s->last_active;
+    victim = it;
+  }
+  if (victim == sessions.end()) return false;
+  if (auto s = victim->lock()) {
+    boost::system::error_code ignored;
+    s->sock.shutdown(asio::socket_base::shutdown_both, ignored);
+    s->sock.close(ignored);
+  }
+  sessions.erase(victim);
+  bump(count.evicted_idle);
+  return true;
+}
+
 void ControlSocket::Impl::do_read(const std::shared_ptr<Session>& s) {
   asio::async_read_until(
       s->sock, s->buf, '\n', [this, s](const boost::system::error_code& ec, std::size_t n) {
         if (ec == asio::error::not_found) {
+          bump(count.line_too_long);
           send(
               s,
               error_reply("request line too long (max " + std::to_string(opt.max_line) + " bytes)"),
@@ -430,6 +507,8 @@ void ControlSocket::Impl::do_read(const std::shared_ptr<Session>& s) {
         std::string line(asio::buffers_begin(s->buf.data()),
                          asio::buffers_begin(s->buf.data()) + static_cast<std::ptrdiff_t>(n));
         s->buf.consume(n);
+        s->last_active = std::chrono::steady_clock::now();
+        bump(count.requests);
         while (!line.empty() && (line.back() == '\n' || line.back() == '\r')) line.pop_back();
         handle_line(s, std::move(line));
       });
@@ -437,11 +516,16 @@ void ControlSocket::Impl::do_read(const std::shared_ptr<Session>& s) {
 
 void ControlSocket::Impl::handle_line(const std::shared_ptr<Session>& s, std::string line) {
   if (line.find_first_not_of(" \t") == std::string::npos) {
+    bump(count.bad_request);
     send(s, error_reply("empty request"), false);
     return;
   }
-  auto parsed = parse_request(line);
+  RequestError why = RequestError::none;
+  auto parsed = parse_request(line, &why);
   if (auto* err = std::get_if<std::string>(&parsed)) {
+    bump(why == RequestError::malformed_json ? count.malformed_json
+         : why == RequestError::unknown_cmd  ? count.unknown_cmd
+                                             : count.bad_request);
     send(s, error_reply(*err), false);
     return;
   }
@@ -453,7 +537,13 @@ void ControlSocket::Impl::handle_line(const std::shared_ptr<Session>& s, std::st
       return;
     }
     try {
-      send(s, dump(json{{"ok", true}, {"status", status()}}), false);
+      json st = status();
+      if (st.is_object()) {
+        json& c = st["counters"];
+        if (!c.is_object()) c = json::object();
+        for (const auto& [k, v] : counter_list(counters())) c[k] = v;
+      }
+      send(s, dump(json{{"ok", true}, {"status", std::move(st)}}), false);
     } catch (const std::exception& e) {
       send(s, error_reply(std::string("status failed: ") + e.what()), false);
     }
@@ -485,6 +575,7 @@ void ControlSocket::Impl::handle_line(const std::shared_ptr<Session>& s, std::st
   }
   req.op.id = next_id++;
   if (!to_loop.push(req.op)) {
+    bump(count.busy);
     send(s, error_reply("busy: the control loop's request queue is full"), false);
     return;  // a reloaded config is still ours: `owned` frees it
   }
@@ -492,6 +583,7 @@ void ControlSocket::Impl::handle_line(const std::shared_ptr<Session>& s, std::st
   (void)owned.release();
   spdlog::info("control socket: uid {} {} {} {}", s->uid, op_name(req.op.kind), req.op.arg,
                req.op.arg2);
+  s->busy = true;  // until the reply is written
   pending[req.op.id] =
       Pending{s, std::chrono::steady_clock::now() + opt.reply_timeout, req.op.kind};
   arm_timer(opt.poll_interval);
@@ -501,8 +593,11 @@ void ControlSocket::Impl::send(const std::shared_ptr<Session>& s, std::string re
                                bool then_close) {
   s->out = std::move(reply);
   s->out += '\n';
+  s->busy = true;
   asio::async_write(s->sock, asio::buffer(s->out),
                     [this, s, then_close](const boost::system::error_code& ec, std::size_t) {
+                      s->busy = false;
+                      s->last_active = std::chrono::steady_clock::now();
                       boost::system::error_code ignored;
                       if (ec || then_close) {
                         s->sock.shutdown(asio::socket_base::shutdown_both, ignored);
@@ -548,6 +643,7 @@ void ControlSocket::Impl::poll() {
       ++it;
       continue;
     }
+    bump(count.loop_timeouts);
     if (const auto& s = it->second.session; s->sock.is_open())
       send(s,
            error_reply("control loop did not answer within " +
@@ -572,6 +668,9 @@ void ControlSocket::start() {
 }
 void ControlSocket::stop() {
   impl_->stop();
+}
+ControlCounters ControlSocket::counters() const noexcept {
+  return impl_->counters();
 }
 
 }  // namespace skein::daemon

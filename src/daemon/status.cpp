@@ -69,12 +69,16 @@ std::string format_status_table(const json& st) {
   const json& l = loop != nullptr ? *loop : empty;
   out += fmt::format("loop:  {} Hz   lateness p99 {} us   overruns {}\n", number(l, "rate_hz", 1),
                      number(l, "lateness_p99_us", 0), number(l, "overruns", 0));
+  // Counters: only the non-zero ones (a flood shows as the reasons that grew), "none" if all 0.
   if (const json* c = member(st, "counters"); c != nullptr && c->is_object() && !c->empty()) {
-    out += "drops:";
-    for (auto it = c->begin(); it != c->end(); ++it)
-      out += fmt::format(" {}={}", it.key(),
-                         it.value().dump(-1, ' ', false, json::error_handler_t::replace));
-    out += "\n";
+    std::string line;
+    for (auto it = c->begin(); it != c->end(); ++it) {
+      const json& v = it.value();
+      if (v.is_number() && v.get<double>() == 0) continue;
+      line +=
+          fmt::format(" {}={}", it.key(), v.dump(-1, ' ', false, json::error_handler_t::replace));
+    }
+    out += "drops:" + (line.empty() ? std::string(" none") : line) + "\n";
   }
   out += fmt::format("{:<10} {:<8} {:<10} {:<10} {:>5} {:>8} {:>22} {:>7} {:>8}\n", "DRONE", "ROLE",
                      "LINK", "FLIGHT", "BATT", "MOCAP", "POSITION (m)", "YAW", "FORM ERR");

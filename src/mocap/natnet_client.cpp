@@ -93,6 +93,9 @@ class NatNetSource final : public Source {
     s.connected = connected_.load(std::memory_order_relaxed);
     s.frames = frames_.load(std::memory_order_relaxed);
     s.malformed = malformed_.load(std::memory_order_relaxed);
+    s.oversize = oversize_.load(std::memory_order_relaxed);
+    s.unknown_source = unknown_source_.load(std::memory_order_relaxed);
+    s.unexpected = unexpected_.load(std::memory_order_relaxed);
     s.unknown_body = unknown_body_.load(std::memory_order_relaxed);
     s.reconnects = reconnects_.load(std::memory_order_relaxed);
     for (std::size_t i = 0; i < n_bodies_; ++i)
@@ -207,12 +210,34 @@ class NatNetSource final : public Source {
     }
   }
 
+  // Every datagram is used or counted once: oversize (MSG_TRUNC reports the real length, from
+  // anyone), unknown_source (command socket: not from
+  // server_ip:command_port; unicast data socket: not from server_ip; multicast data is filtered
+  // by the group only, since Motive sends it from its interface address, which need not be
+  // server_ip), then handle()'s reasons.
   void drain(int fd) {
     for (;;) {
-      const ssize_t n = ::recv(fd, rx_, sizeof rx_, 0);
+      sockaddr_in from{};
+      socklen_t len = sizeof from;
+      const ssize_t n =
+          ::recvfrom(fd, rx_, sizeof rx_, MSG_TRUNC, reinterpret_cast<sockaddr*>(&from), &len);
       if (n < 0) return;  // EAGAIN
+      if (static_cast<std::size_t>(n) > nn::kMaxPacket) {
+        oversize_.fetch_add(1, std::memory_order_relaxed);
+        continue;
+      }
+      if (!from_server(fd, from, len)) {
+        unknown_source_.fetch_add(1, std::memory_order_relaxed);
+        continue;
+      }
       handle(std::span<const std::uint8_t>(rx_, static_cast<std::size_t>(n)), monotonic_ns());
     }
+  }
+
+  bool from_server(int fd, const sockaddr_in& from, socklen_t len) const noexcept {
+    if (len < sizeof from || from.sin_family != AF_INET) return false;
+    if (from.sin_addr.s_addr != server_.sin_addr.s_addr) return fd == data_fd_ && cfg_.multicast;
+    return fd == data_fd_ || from.sin_port == server_.sin_port;
   }
 
   void handle(std::span<const std::uint8_t> pkt, std::int64_t now) {
@@ -231,8 +256,9 @@ class NatNetSource final : public Source {
       case nn::kFrameOfData:
         on_frame(pkt, now);
         break;
-      default:
-        break;  // echo responses, unrecognized-request replies, message strings
+      default:  // echo responses, unrecognized-request replies, message strings
+        unexpected_.fetch_add(1, std::memory_order_relaxed);
+        break;
     }
   }
 
@@ -256,7 +282,10 @@ class NatNetSource final : public Source {
   }
 
   void on_model_def(std::span<const std::uint8_t> pkt) {
-    if (!have_info_) return;
+    if (!have_info_) {
+      unexpected_.fetch_add(1, std::memory_order_relaxed);
+      return;
+    }
     nn::ModelDef md;
     if (nn::decode_model_def(pkt, version_, md)) {
       malformed_.fetch_add(1, std::memory_order_relaxed);
@@ -273,7 +302,10 @@ class NatNetSource final : public Source {
 
   // The hot path: decode into fixed storage, write each bound body (no allocation).
   void on_frame(std::span<const std::uint8_t> pkt, std::int64_t now) {
-    if (!have_info_) return;  // the version is not known yet
+    if (!have_info_) {  // the version is not known yet
+      unexpected_.fetch_add(1, std::memory_order_relaxed);
+      return;
+    }
     nn::Frame& f = *frame_;
     if (nn::decode_frame(pkt, version_, f)) {
       malformed_.fetch_add(1, std::memory_order_relaxed);
@@ -331,6 +363,7 @@ class NatNetSource final : public Source {
   std::string protocol_ = "natnet";
   std::atomic<bool> connected_{false};
   std::atomic<std::uint64_t> frames_{0}, malformed_{0}, unknown_body_{0}, reconnects_{0};
+  std::atomic<std::uint64_t> oversize_{0}, unknown_source_{0}, unexpected_{0};
 };
 
 }  // namespace

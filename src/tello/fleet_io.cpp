@@ -63,10 +63,12 @@ struct FleetIo::Impl {
   std::vector<std::unique_ptr<Link>> links;
   std::vector<std::uint64_t> rc_version;
   std::vector<std::pair<std::uint32_t, std::uint32_t>> by_ip;  // (IPv4, drone), sorted
-  std::array<char, 2048> cmd_buf{}, state_buf{};
+  std::array<char, kMaxDatagram + 1> cmd_buf{}, state_buf{};   // +1: longer ones are seen
   udp::endpoint cmd_from, state_from;
   std::uint64_t wake_value = 0;
-  std::uint64_t dropped_unknown = 0, rx = 0, send_errors = 0;
+  std::uint64_t dropped_unknown = 0, wrong_port = 0, oversize = 0, empty = 0, rx = 0,
+                send_errors = 0;
+  unsigned short drone_port = 0;
   std::chrono::steady_clock::time_point next_tick;
 
   int find(const udp::endpoint& from) const noexcept {
@@ -127,6 +129,7 @@ void FleetIo::start() {
   const int wake_fd = ::dup(event_fd_);
   if (wake_fd < 0) throw std::runtime_error(std::string("tello: dup: ") + std::strerror(errno));
   m.wake.assign(wake_fd);
+  m.drone_port = static_cast<unsigned short>(cfg_.drone_port);
 
   const LinkParams lp = LinkParams::from(cfg_, link_timeout_s_);
   for (std::size_t i = 0; i < drones_.size(); ++i) {
@@ -170,11 +173,16 @@ void FleetIo::start() {
     void publish_counters() const noexcept {
       Counters c;
       c.dropped_unknown_source = m.dropped_unknown;
+      c.wrong_port = m.wrong_port;
+      c.oversize = m.oversize;
+      c.empty = m.empty;
       c.rx = m.rx;
       c.send_errors = m.send_errors;
       c.dropped_requests = f.dropped_requests_.load(std::memory_order_relaxed);
       for (const auto& l : m.links) {
         const LinkCounters& lc = l->counters();
+        c.garbage_replies += lc.garbage;
+        c.bad_state += lc.bad_state;
         c.garbage += lc.garbage + lc.bad_state;
         c.stale_replies += lc.stale_replies;
         c.timeouts += lc.timeouts;
@@ -246,11 +254,26 @@ void FleetIo::start() {
                              arm_recv(state);
                            });
     }
+    /// Size first (oversize from anyone), then the source (unknown IP, then not from
+    /// ip:drone_port), then empty; only a datagram that passes all reaches the drone's Link.
     void on_datagram(bool state, std::size_t n) const noexcept {
       ++m.rx;
-      const int i = m.find(state ? m.state_from : m.cmd_from);
+      if (n > kMaxDatagram) {
+        ++m.oversize;
+        return;
+      }
+      const udp::endpoint& from = state ? m.state_from : m.cmd_from;
+      const int i = m.find(from);
       if (i < 0) {
         ++m.dropped_unknown;
+        return;
+      }
+      if (from.port() != m.drone_port) {
+        ++m.wrong_port;
+        return;
+      }
+      if (n == 0) {
+        ++m.empty;
         return;
       }
       const std::string_view bytes((state ? m.state_buf : m.cmd_buf).data(), n);

@@ -152,6 +152,9 @@ TEST_CASE("natnet client: frames on the data port, malformed datagrams counted",
   to.sin_family = AF_INET;
   to.sin_port = htons(41521);
   inet_pton(AF_INET, "127.0.0.60", &to.sin_addr);
+  sockaddr_in from = to;  // the server's IP: the client drops data from other addresses
+  from.sin_port = 0;
+  REQUIRE(::bind(raw, reinterpret_cast<sockaddr*>(&from), sizeof from) == 0);
   const std::uint8_t junk[] = {7, 0, 200, 0, 1, 2, 3};  // nDataBytes lies
   ::sendto(raw, junk, sizeof junk, 0, reinterpret_cast<sockaddr*>(&to), sizeof to);
   sim::FrameIn f;

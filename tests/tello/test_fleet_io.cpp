@@ -32,8 +32,8 @@ bool wait_for(const std::function<bool()>& cond) {
   return cond();
 }
 
-/// A drone: a UDP socket at <ip>:48889 (receives commands), another at <ip>:ephemeral sending
-/// state (the source IP is what counts).
+/// A drone: a UDP socket at <ip>:48889 (receives commands, replies and sends state: FleetIo takes
+/// a drone's datagrams only from ip:drone_port); `state` (<ip>:ephemeral) is unused.
 struct FakeDrone {
   boost::asio::io_context io;
   udp::socket cmd{io};
@@ -71,8 +71,8 @@ struct FakeDrone {
     return false;
   }
   void reply(const std::string& text) { cmd.send_to(boost::asio::buffer(text), daemon); }
-  void send_state(const std::string& text) {
-    state.send_to(boost::asio::buffer(text),
+  void send_state(const std::string& text) {  // from <ip>:48889, as a real Tello (fleet_io.hpp)
+    cmd.send_to(boost::asio::buffer(text),
                   udp::endpoint(boost::asio::ip::make_address_v4("127.0.0.1"), kStatePort));
   }
 };

@@ -22,6 +22,9 @@
 // here. One request per connection is in flight at a time (the next line is read after the
 // reply).
 //
+// Every refused line or connection is counted by reason (ControlCounters) and the counters are
+// merged into the `status` reply's "counters" object here, so `skeinctl status` shows them.
+//
 // Access: SO_PEERCRED; allowed are uid 0, the daemon's own uid, and members (primary or
 // supplementary group) of the configured group. Others get a "permission denied" reply and
 // the connection is closed.
@@ -67,8 +70,30 @@ struct ControlSocketOptions {
   std::chrono::milliseconds reply_timeout{2000};
   std::chrono::milliseconds poll_interval{5};
   std::size_t max_line = 4096;   // longer request lines are refused and the connection closed
-  std::size_t max_clients = 16;  // more are refused and closed
+  std::size_t max_clients = 16;  // more are refused and closed, unless one can be evicted:
+  // a full socket closes its longest-idle connection (no request in flight, no complete line for
+  // at least evict_idle_after) to admit a new one, so idle floods cannot lock skeinctl out.
+  std::chrono::milliseconds evict_idle_after{1000};
 };
+
+/// Why requests and connections were refused (each event counted once). Any thread may read
+/// them (ControlSocket::counters()); the `status` reply carries them as control_<name>.
+struct ControlCounters {
+  std::uint64_t requests = 0;           // complete lines received (all kinds)
+  std::uint64_t malformed_json = 0;     // the line is not JSON (random bytes, a cut-off object)
+  std::uint64_t unknown_cmd = 0;        // a JSON object whose "cmd" is no known command
+  std::uint64_t bad_request = 0;        // empty line, not an object, missing/extra/wrong field
+  std::uint64_t line_too_long = 0;      // longer than max_line: refused, connection closed
+  std::uint64_t too_many_clients = 0;   // refused at max_clients with nobody to evict
+  std::uint64_t evicted_idle = 0;       // idle connections closed to admit a new one
+  std::uint64_t permission_denied = 0;  // SO_PEERCRED check failed
+  std::uint64_t busy = 0;               // the loop's request ring was full
+  std::uint64_t loop_timeouts = 0;      // the loop did not answer within reply_timeout
+};
+
+/// (name, value) pairs of `c` as the status reply lists them ("control_malformed_json", ...),
+/// without `requests` (not a drop). Not control-loop safe (allocates).
+std::vector<std::pair<std::string, std::uint64_t>> counter_list(const ControlCounters& c);
 
 using StatusProvider = std::function<nlohmann::json()>;
 using Reloader = std::function<ReloadOutcome()>;
@@ -81,8 +106,12 @@ struct ParsedRequest {
   enum class Kind { status, reload, op } kind = Kind::op;
   OpRequest op;
 };
-/// Either the request or an error message naming what is wrong. Never throws.
-std::variant<ParsedRequest, std::string> parse_request(std::string_view line);
+/// Why parse_request refused a line (for the counters above).
+enum class RequestError { none, malformed_json, unknown_cmd, bad_request };
+/// Either the request or an error message naming what is wrong; `why` (if given) gets the class
+/// of the error (none on success). Never throws.
+std::variant<ParsedRequest, std::string> parse_request(std::string_view line,
+                                                       RequestError* why = nullptr);
 
 /// The access rule above. `group` is the configured group's gid, if any.
 bool peer_allowed(uid_t uid, gid_t primary_gid, std::span<const gid_t> supplementary,
@@ -112,6 +141,8 @@ class ControlSocket {
   void start();
   /// Closes the listener and every connection, joins the thread, removes the socket file.
   void stop();
+  /// The refusal counters so far. Any thread; lock-free. Not control-loop code.
+  ControlCounters counters() const noexcept;
 
  private:
   struct Impl;

@@ -24,21 +24,25 @@ struct BodyBinding {
 
 struct BodyStats {
   std::string name;
-  std::uint64_t samples = 0;        // valid poses written
-  std::uint64_t invalid = 0;        // frames where the body was not tracking-valid
-  double rate_hz = 0.0;             // recent valid-sample rate
-  double latency_ms = 0.0;          // recent mean (receive - capture) per body
+  std::uint64_t samples = 0;  // valid poses written
+  std::uint64_t invalid = 0;  // frames where the body was not tracking-valid
+  double rate_hz = 0.0;       // recent valid-sample rate
+  double latency_ms = 0.0;    // recent mean (receive - capture) per body
   double max_latency_ms = 0.0;
 };
 
 struct SourceStats {
-  std::string protocol;             // "natnet 3.0", "vrpn 07.35", ...
+  std::string protocol;  // "natnet 3.0", "vrpn 07.35", ...
   bool connected = false;
-  std::uint64_t frames = 0;         // frames/messages decoded
-  std::uint64_t malformed = 0;      // packets rejected by the decoder
-  std::uint64_t unknown_body = 0;   // bodies in the stream with no binding
+  std::uint64_t frames = 0;          // frames/messages decoded
+  std::uint64_t malformed = 0;       // packets rejected by the decoder
+  std::uint64_t oversize = 0;        // datagrams longer than the protocol's maximum (NatNet)
+  std::uint64_t unknown_source = 0;  // datagrams not from the configured server (NatNet)
+  std::uint64_t unexpected = 0;      // well-formed messages the client does not use: other
+                                     // message ids, frames before the handshake (NatNet)
+  std::uint64_t unknown_body = 0;    // bodies in the stream with no binding
   std::uint64_t reconnects = 0;
-  std::vector<BodyStats> bodies;    // in binding order
+  std::vector<BodyStats> bodies;  // in binding order
 };
 
 class Source {

@@ -1,6 +1,11 @@
 // The fleet's Tello I/O: ONE UDP command socket (tello.local_ip:command_local_port) and ONE state
 // socket (tello.local_ip:state_port) for all drones, every datagram dispatched by SOURCE IP to
-// that drone's Link; unknown sources dropped and counted. A boost::asio io_context runs on its own
+// that drone's Link; unknown sources dropped and counted. A datagram counts for a drone only
+// from its configured address ip:drone_port (the firmware replies and sends state from its 8889
+// socket, as the sim does); from the drone's IP on another port it is dropped as wrong_port, so
+// a local process sharing a drone's address cannot forge its state. Replies feed only
+// Link::on_reply and state only Link::on_state, so a datagram on the wrong
+// socket can never be read as the other kind. A boost::asio io_context runs on its own
 // thread; a ~20 ms timer drives each Link's tick (timeouts, keepalive, handshake), and an eventfd
 // lets the control loop wake it right after publishing rc (one rc per drone whose mailbox changed).
 //
@@ -45,9 +50,20 @@ struct Telemetry {
   ActionStatus action;  // the last requested action: seq, what, result, error text
 };
 
+/// The longest datagram FleetIo accepts (a state string is ~160 B, a reply a few bytes); the
+/// receive buffers are one byte larger, so a longer datagram is seen (truncated) and dropped.
+inline constexpr std::size_t kMaxDatagram = 2047;
+
+/// Every received datagram lands in exactly one of: dropped_unknown_source, wrong_port, oversize,
+/// empty, garbage_replies, bad_state, stale_replies, or was used.
 struct Counters {
   std::uint64_t dropped_unknown_source = 0;  // datagrams from addresses that are no drone
-  std::uint64_t garbage = 0;                 // garbage replies + unparseable state datagrams
+  std::uint64_t wrong_port = 0;              // a drone's IP, but a reply not from its drone_port
+  std::uint64_t oversize = 0;         // longer than kMaxDatagram (dropped before any parsing)
+  std::uint64_t empty = 0;            // zero-length datagrams (dropped before any parsing)
+  std::uint64_t garbage = 0;          // garbage_replies + bad_state
+  std::uint64_t garbage_replies = 0;  // command-socket datagrams that are no valid reply
+  std::uint64_t bad_state = 0;        // state-socket datagrams that do not parse
   std::uint64_t stale_replies = 0;
   std::uint64_t timeouts = 0;
   std::uint64_t tx = 0;
