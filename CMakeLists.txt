@@ -116,7 +116,10 @@ function(skein_unit_tests part)
     if(part IN_LIST SKEIN_THREADED_PARTS)
       string(APPEND label -threaded)
     endif()
-    catch_discover_tests(test_${part} TEST_PREFIX "${part}: " PROPERTIES LABELS ${label})
+    # --warn NoTests: an entry whose name matches no test case FAILS instead of passing empty
+    # (a ';' in a TEST_CASE name splits it into two entries that match nothing).
+    catch_discover_tests(test_${part} TEST_PREFIX "${part}: " EXTRA_ARGS --warn NoTests
+                         PROPERTIES LABELS ${label})
   endif()
 endfunction()
 # Parts whose tests run threads: the TSan build runs these (label "threaded").

@@ -163,7 +163,7 @@ TEST_CASE("supervisor: formation switch while flying, then back to flying") {
   CHECK(lab.sup.state() == FleetState::flying);
 }
 
-TEST_CASE("supervisor: follower mocap lost -> hover, then land; the formation continues") {
+TEST_CASE("supervisor: follower mocap lost -> hover, then land, the formation continues") {
   Lab lab;
   lab.fly();
   lab.mocap[2] = false;
@@ -186,7 +186,7 @@ TEST_CASE("supervisor: follower mocap lost -> hover, then land; the formation co
   CHECK(lab.sup.state() == FleetState::flying);
 }
 
-TEST_CASE("supervisor: leader lost -> everyone holds; back -> resume; too long -> land all") {
+TEST_CASE("supervisor: leader lost -> everyone holds, back -> resume, too long -> land all") {
   Lab lab;
   lab.fly();
   lab.mocap[0] = false;
@@ -276,7 +276,7 @@ TEST_CASE("supervisor: low battery lands that drone only") {
   CHECK(lab.sup.state() == FleetState::landing);
 }
 
-TEST_CASE("supervisor: link lost -> uncontrolled obstacle; others keep clear of it") {
+TEST_CASE("supervisor: link lost -> uncontrolled obstacle, others keep clear of it") {
   Lab lab;
   lab.fly();
   lab.in[1].link = LinkState::lost;
@@ -394,7 +394,7 @@ TEST_CASE("supervisor: a consistent relocation re-seeds the track") {
   CHECK(saw);
 }
 
-TEST_CASE("supervisor: emergency from any state; stop only after all are down") {
+TEST_CASE("supervisor: emergency from any state, stop only after all are down") {
   Lab lab;
   lab.fly();
   REQUIRE(lab.command(CommandKind::emergency));

@@ -178,7 +178,7 @@ TEST_CASE("control step: trajectory change, hold, land one, stop -> all landed -
   CHECK(lab.step().supervisor().state() == FleetState::idle);
 }
 
-TEST_CASE("control step: reload swaps gains and keeps running; incompatible reload refused") {
+TEST_CASE("control step: reload swaps gains and keeps running, incompatible reload refused") {
   test::FakeLab lab;
   REQUIRE(lab.request(OpKind::start).accepted);
   lab.run(12.0);

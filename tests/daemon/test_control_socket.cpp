@@ -323,7 +323,7 @@ TEST_CASE("control socket: reload validates outside the loop and frees the relea
   CHECK(loop.reloads == 1);  // the loop got the new config (ASan checks that it is freed once)
 }
 
-TEST_CASE("control socket: a silent loop times out; a full queue answers busy") {
+TEST_CASE("control socket: a silent loop times out, a full queue answers busy") {
   Fixture fx;
   auto o = fx.opts();
   o.reply_timeout = 200ms;
@@ -380,7 +380,7 @@ TEST_CASE("control socket: over-long lines are refused and the connection closed
   CHECK(c.at_eof());
 }
 
-TEST_CASE("control socket: stale socket files are replaced; live ones and other files refused") {
+TEST_CASE("control socket: stale socket files are replaced, live ones and other files refused") {
   Fixture fx;
   fs::create_directories(fs::path(fx.path).parent_path());
   {  // a stale socket: bound, then its owner went away without unlinking

@@ -153,7 +153,7 @@ TEST_CASE("flight log: records become ticks/events/timing CSV rows in a per-flig
   CHECK(s.flights == 1);
 }
 
-TEST_CASE("flight log: each flight gets its own directory; records between flights are discarded") {
+TEST_CASE("flight log: each flight gets its own directory, records between flights are discarded") {
   TempDir tmp;
   FlightLogOptions o;
   o.directory = tmp.path.string();
@@ -200,7 +200,7 @@ TEST_CASE("flight log: a full ring refuses the push and counts the drop") {
   CHECK(lines_of(fs::path(*dir) / "ticks.csv").size() == 10);  // header + 9
 }
 
-TEST_CASE("flight log: an unwritable directory is reported; pushes still succeed and are counted") {
+TEST_CASE("flight log: an unwritable directory is reported, pushes still succeed and are counted") {
   TempDir tmp;
   const fs::path file = tmp.path / "plain-file";
   { std::ofstream(file) << "not a directory"; }

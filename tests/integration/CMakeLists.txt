@@ -11,6 +11,6 @@ if(srcs)
       add_dependencies(test_integration ${t})
     endif()
   endforeach()
-  catch_discover_tests(test_integration TEST_PREFIX "integration: "
+  catch_discover_tests(test_integration TEST_PREFIX "integration: " EXTRA_ARGS --warn NoTests
     PROPERTIES LABELS integration-threaded RESOURCE_LOCK skein_lab TIMEOUT 300)
 endif()

@@ -135,7 +135,7 @@ struct NotifySink {
 }  // namespace
 
 TEST_CASE(
-    "flight: sd_notify READY, STATUS, WATCHDOG; the watchdog goes quiet while the loop stalls") {
+    "flight: sd_notify READY, STATUS, WATCHDOG, the watchdog goes quiet while the loop stalls") {
   // The stall trick: skeind --debug-allow-stall makes SIGUSR1 put the loop thread to sleep for
   // 3 s at its next tick; its heartbeat stops, so the main thread must stop sending WATCHDOG=1
   // (WATCHDOG_USEC=1 s: pings every 0.5 s, none once the heartbeat is 0.25 s old).

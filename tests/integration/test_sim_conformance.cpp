@@ -220,7 +220,7 @@ TEST_CASE("skein-sim: command, state stream fields, reads, bad and unknown comma
   CHECK(control("loss uav1 video 1").rfind("error", 0) == 0);
 }
 
-TEST_CASE("skein-sim: rc moves the drone the right way; ground truth records it") {
+TEST_CASE("skein-sim: rc moves the drone the right way, ground truth records it") {
   const std::string gt = std::string(SKEIN_BIN_DIR) + "/test_sim_ground_truth.csv";
   {
     Sim sim({"--ground-truth", gt});

@@ -58,7 +58,7 @@ TEST_CASE("bad fault lines name what is wrong") {
   CHECK_FALSE(parse_fault("gust uav2 nan 0 0 1", err));
 }
 
-TEST_CASE("scenario files load sorted; errors carry file:line:col") {
+TEST_CASE("scenario files load sorted, errors carry file:line:col") {
   const std::string path = std::string(SKEIN_BIN_DIR) + "/test_sim_scenario.yaml";
   {
     std::ofstream f(path);
@@ -124,7 +124,7 @@ TEST_CASE("the sim: section: defaults, values, and positioned errors") {
       Catch::Contains("IPV4:PORT"));
 }
 
-TEST_CASE("config/sim.yaml loads; --drones N regenerates the lab") {
+TEST_CASE("config/sim.yaml loads, --drones N regenerates the lab") {
   auto c = skein::sim::load_sim_config(std::string(SKEIN_SOURCE_DIR) + "/config/sim.yaml");
   REQUIRE(c.lab.drones.size() == 3);
   CHECK(c.lab.drones[2].ip == "127.0.0.13");

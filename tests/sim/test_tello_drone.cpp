@@ -114,7 +114,7 @@ TEST_CASE("unknown commands and garbage") {
   CHECK(r.send("") == R("error"));
 }
 
-TEST_CASE("takeoff replies ok only when done; land; moves while landed are refused") {
+TEST_CASE("takeoff replies ok only when done, land, moves while landed are refused") {
   Rig r;
   r.send("command");
   CHECK(r.send("forward 50") == R("error Motor stop"));
@@ -216,7 +216,7 @@ TEST_CASE("auto-land after the configured silence, kept alive by any command") {
   CHECK(r.world.body(0).motor == Motor::landed);
 }
 
-TEST_CASE("battery drains in flight; at the floor the drone lands and refuses motors") {
+TEST_CASE("battery drains in flight, at the floor the drone lands and refuses motors") {
   TelloParams p;
   p.battery_start_pct = 30;
   p.battery_drain_pct_per_s = 4.0;
