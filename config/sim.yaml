@@ -47,7 +47,7 @@ tello:
 # The control loop (absolute deadlines).
 loop:
   rate_hz: 50                 # (0, 1000]
-  align_to_mocap: false       # start each tick right after a mocap frame (rate <= mocap.rate_hz)
+  align_to_mocap: true        # start each tick right after a mocap frame (rate <= mocap.rate_hz)
   sched_fifo: false           # SCHED_FIFO: needs CAP_SYS_NICE / LimitRTPRIO in the unit
   priority: 50                # SCHED_FIFO priority, 1..99
 
