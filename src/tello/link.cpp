@@ -90,7 +90,9 @@ void Link::send_raw(std::string_view d, std::int64_t now) noexcept {
 
 void Link::send_command(Command c, Action a, std::uint32_t seq, int attempt,
                         std::int64_t now) noexcept {
-  const bool long_cmd = c == Command::takeoff || c == Command::land;
+  // Out of SDK mode only `command` is answered: a long wait for a land's "ok" would only delay
+  // the next handshake (the land is retried, alternating with `command`, see tick()).
+  const bool long_cmd = (c == Command::takeoff || c == Command::land) && sdk_mode_;
   out_ = Outstanding{
       true, c, a, seq, attempt, now + (long_cmd ? p_.takeoff_timeout_ns : p_.command_timeout_ns)};
   last_cmd_tx_ = now;
@@ -135,7 +137,13 @@ void Link::tick(std::int64_t now) noexcept {
   }
 
   if (!out_.active && may_send_command(now)) {
-    if (queued_.active) {
+    const bool probe = queued_.active && !sdk_mode_ && probe_due_ && now >= next_handshake_ &&
+                       (queued_.action == Action::land || queued_.action == Action::emergency);
+    if (probe) {
+      probe_due_ = false;
+      send_command(Command::command, Action::none, 0, 0, now);
+    } else if (queued_.active) {
+      probe_due_ = !sdk_mode_;
       const Queued q = queued_;
       queued_.active = false;
       const bool needs_sdk = q.action == Action::takeoff || q.action == Action::stop;
@@ -230,6 +238,7 @@ bool Link::request(Action a, std::uint32_t seq, std::int64_t now) noexcept {
   queued_.active = false;
   displace(now);
   send_command(command_of(a), a, seq, 0, now);
+  probe_due_ = !sdk_mode_;
   return true;
 }
 
@@ -435,6 +444,12 @@ void Link::update_liveness(std::int64_t now) noexcept {
       sdk_mode_ = false;
       handshake_failures_ = 0;
       next_handshake_ = now;
+      if (out_.active && (out_.action == Action::land || out_.action == Action::emergency)) {
+        const Outstanding o = out_;  // its reply may never come: queue it again behind `command`
+        displace(now);
+        if (!queued_.active) queued_ = Queued{true, o.action, o.seq, o.attempt};
+        probe_due_ = true;
+      }
     }
     return;
   }

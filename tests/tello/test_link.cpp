@@ -352,7 +352,7 @@ TEST_CASE("link: a drone that lands by itself is seen landed") {
   CHECK(b.link.flight() == FlightStatus::landed);
 }
 
-TEST_CASE("link: silence means lost; a rebooted drone is re-handshaken") {
+TEST_CASE("link: silence means lost, a rebooted drone is re-handshaken") {
   Bench b;
   b.connect();
   b.feed_state(80, 90, 3);
@@ -388,4 +388,31 @@ TEST_CASE("link: state alone keeps the link alive but SDK mode needs the handsha
   CHECK(b.link.counters().bad_state == 1);
   b.link.on_reply("ok", 300 * kMs);
   CHECK(b.link.link_state() == LinkState::ok);
+}
+
+TEST_CASE(
+    "link: a land outstanding when a rebooting drone goes silent does not starve the handshake") {
+  // Seen in flight (tests/integration/test_faults.cpp): a follower rebooted mid-flight, the daemon
+  // asked it to land, the land waited 20 s for an "ok" a drone out of SDK mode never sends, and
+  // retried, so the drone stayed "lost" long after it was back.
+  Bench b;
+  b.connect();
+  b.feed_state(80, 90, 3);
+  REQUIRE(b.link.request(Action::land, 7, b.now));
+  REQUIRE(b.rec.last() == "land");
+  const std::size_t handshakes = b.link.counters().handshakes;
+  b.tick_until(b.now + 3100 * kMs);  // silent: lost
+  REQUIRE(b.link.link_state() == LinkState::lost);
+  // The land is still wanted, but `command` probes go out between its retries.
+  b.tick_until(b.now + 3 * kS);
+  CHECK(b.link.counters().handshakes > handshakes);
+  CHECK(b.rec.count("land") >= 2);
+  // Back, out of SDK mode, on the ground: it answers the next `command`.
+  for (int i = 0; i < 500 && b.rec.last() != "command"; ++i) b.tick_until(b.now + 20 * kMs);
+  REQUIRE(b.rec.last() == "command");
+  b.link.on_reply("ok", b.now + 5 * kMs);
+  CHECK(b.link.sdk_mode());
+  CHECK(b.link.link_state() == LinkState::ok);
+  b.feed_state(0, 10, 6);
+  CHECK(b.link.flight() == FlightStatus::landed);
 }

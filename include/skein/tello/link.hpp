@@ -24,6 +24,10 @@
 // - rc is not sent before SDK mode, nor while a land/emergency is outstanding or landing.
 // - Link lost (no reply or state for link_timeout_s): SDK mode is assumed gone and the handshake
 //   restarts (a rebooted drone needs `command` again; sending it to a live drone is harmless).
+//   A land/emergency outstanding at the loss is displaced and queued again; while out of SDK mode
+//   it is sent with the ordinary command timeout (a drone out of SDK mode answers nothing but
+//   `command`) and alternates with `command` probes, so a rebooted drone is re-linked at once
+//   instead of after the long land timeout and its retries.
 #pragma once
 
 #include <cstdint>
@@ -173,6 +177,7 @@ class Link {
   std::int64_t last_reply_ns_ = 0;
   Outstanding out_;
   Queued queued_;
+  bool probe_due_ = false;  // out of SDK mode with a land/emergency queued: `command` goes next
   Recent recent_;
   bool rc_pending_ = false;
   int rc_[4] = {0, 0, 0, 0};
