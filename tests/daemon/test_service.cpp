@@ -9,12 +9,14 @@
 #include <unistd.h>
 #include <catch2/catch.hpp>
 
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <regex>
 #include <sstream>
 #include <string>
+#include <utility>
 
 #include "skein/daemon/service.hpp"
 
@@ -195,41 +197,75 @@ TEST_CASE("service: under_systemd follows JOURNAL_STREAM / INVOCATION_ID") {
   ::unsetenv("JOURNAL_STREAM");
 }
 
-TEST_CASE("service: systemd-analyze verify accepts systemd/skeind.service") {
-  if (std::system("command -v systemd-analyze >/dev/null 2>&1") != 0) {
-    WARN("systemd-analyze not installed: skipped");
-    return;
-  }
+namespace {
+bool have_systemd_analyze() {
+  return std::system("command -v systemd-analyze >/dev/null 2>&1") == 0;
+}
+
+/// A copy of systemd/skeind.service in a fresh temp dir whose ExecStart names an existing binary
+/// (verify insists that it exists): the built skeind, or a stand-in when it is not built here.
+fs::path unit_copy() {
   const fs::path unit = fs::path(SKEIN_SOURCE_DIR) / "systemd" / "skeind.service";
   std::ifstream in(unit);
   REQUIRE(in);
   std::stringstream ss;
   ss << in.rdbuf();
   std::string text = ss.str();
-  // verify insists that ExecStart's binary exists: point it at the built skeind, or at a
-  // stand-in when skeind is not built in this tree.
   const fs::path built = fs::path(SKEIN_BIN_DIR) / "skeind";
   const std::string exe = fs::exists(built) ? built.string() : std::string("/bin/true");
   const std::string from = "/usr/local/bin/skeind";
   const auto pos = text.find("ExecStart=" + from);
   REQUIRE(pos != std::string::npos);
   text.replace(pos + 10, from.size(), exe);
-
   char tmpl[] = "/tmp/skein-unit-XXXXXX";
   REQUIRE(::mkdtemp(tmpl) != nullptr);
-  const fs::path dir = tmpl;
-  const fs::path copy = dir / "skeind.service";
+  const fs::path copy = fs::path(tmpl) / "skeind.service";
   std::ofstream(copy) << text;
-  const fs::path out = dir / "verify.txt";
-  const std::string cmd =
-      "systemd-analyze verify --man=no '" + copy.string() + "' >'" + out.string() + "' 2>&1";
-  const int rc = std::system(cmd.c_str());
+  return copy;
+}
+
+/// Runs `cmd` with its output in a file next to `unit`; returns {exit status, output}.
+std::pair<int, std::string> run_beside(const fs::path& unit, const std::string& cmd) {
+  const fs::path out = unit.parent_path() / "out.txt";
+  const int rc = std::system((cmd + " >'" + out.string() + "' 2>&1").c_str());
   std::ifstream o(out);
   std::stringstream os;
   os << o.rdbuf();
-  INFO("systemd-analyze said:\n" << os.str());
+  return {rc, os.str()};
+}
+}  // namespace
+
+TEST_CASE("service: systemd-analyze verify accepts systemd/skeind.service") {
+  if (!have_systemd_analyze()) {
+    WARN("systemd-analyze not installed: skipped");
+    return;
+  }
+  const fs::path copy = unit_copy();
+  const auto [rc, out] =
+      run_beside(copy, "systemd-analyze verify --man=no '" + copy.string() + "'");
+  INFO("systemd-analyze said:\n" << out);
   CHECK(rc == 0);
   // Warnings about the unit itself (not about the host) must not appear either.
-  CHECK(os.str().find("skeind.service:") == std::string::npos);
-  fs::remove_all(dir);
+  CHECK(out.find("skeind.service:") == std::string::npos);
+  fs::remove_all(copy.parent_path());
+}
+
+TEST_CASE("service: systemd-analyze security rates skeind.service 2.0 or lower (OK)") {
+  if (!have_systemd_analyze()) {
+    WARN("systemd-analyze not installed: skipped");
+    return;
+  }
+  const fs::path copy = unit_copy();
+  const auto [rc, out] =
+      run_beside(copy, "systemd-analyze security --offline=true '" + copy.string() + "'");
+  INFO("systemd-analyze security said:\n" << out);
+  REQUIRE(rc == 0);
+  const std::string key = "Overall exposure level for skeind.service: ";
+  const auto pos = out.find(key);
+  REQUIRE(pos != std::string::npos);
+  const double score = std::strtod(out.c_str() + pos + key.size(), nullptr);
+  std::printf("systemd-analyze security: skeind.service exposure %.1f\n", score);
+  CHECK(score > 0.0);  // parsed
+  CHECK(score <= 2.0);
+  fs::remove_all(copy.parent_path());
 }
