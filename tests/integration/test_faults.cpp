@@ -204,13 +204,18 @@ TEST_CASE("faults: 20 % loss of commands, replies and state on every drone - fli
     for (const char* dir : {"commands", "replies", "state"})
       REQUIRE(fault("loss " + d.name + " " + dir + " 0.2") == "ok");
   fly_formed(lab);  // takeoff and form-up under loss too
+  // The leader flies the circle (0.5 m/s), so lost rc commands and state show as tracking error.
+  REQUIRE(lab.ctl("trajectory circle") == 0);
+  REQUIRE(lab.wait_state("flying", 30s));
+  std::this_thread::sleep_for(3s);  // the speed ramp-in
   const double t0 = gt_now(lab);
   std::this_thread::sleep_for(10s);
   const double t1 = gt_now(lab);
   const double err = slot_error_over(lab, lab.cfg.default_formation, kFollowers, t0, t1);
-  INFO("worst follower slot error over " << (t1 - t0) << " s under 20 % loss: " << err << " m");
-  // Bound: 0.4 m (the clean flight holds 0.25 m, test_flight.cpp).
-  const bool formation_error_bounded = err < 0.4;
+  INFO("worst follower slot error over " << (t1 - t0) << " s of the circle under 20 % loss: " << err
+                                         << " m");
+  // Bound: 0.45 m (the clean hover holds 0.25 m after form-up, test_flight.cpp).
+  const bool formation_error_bounded = err < 0.45;
   CHECK(formation_error_bounded);
   const bool still_flying = lab.state() == "flying";
   CHECK(still_flying);
