@@ -1,5 +1,7 @@
 // Entry points: parse the YAML, read every section in dependency order, collect all errors.
 // Not control-loop safe (allocates, reads files).
+#include <yaml-cpp/eventhandler.h>
+
 #include <algorithm>
 #include <cerrno>
 #include <cstring>
@@ -11,6 +13,54 @@
 namespace skein::config {
 
 namespace {
+
+// The documents of a YAML stream, for the "expected one" rule. This replaces YAML::LoadAll,
+// which in yaml-cpp 0.7 never returns on some malformed streams (a ',' where a document would
+// start, e.g. a top-level line ", x": jbeder/yaml-cpp#1040, fixed upstream by #1319): its
+// parser then reports an empty document without consuming the token, again and again,
+// allocating a node each time until memory runs out. Found by tests/fuzz/config.cpp. Here a
+// document that does not start after the previous one is that case, reported at the token.
+class DocumentCounter final : public YAML::EventHandler {
+ public:
+  std::size_t documents = 0;
+  YAML::Mark second;  // where the second document starts
+  bool stuck = false;
+  YAML::Mark stuck_at;
+
+  void OnDocumentStart(const YAML::Mark& mark) override {
+    ++documents;
+    if (documents == 2) second = mark;
+    if (documents >= 2 && mark.pos <= last_.pos) {
+      stuck = true;
+      stuck_at = mark;
+    }
+    last_ = mark;
+  }
+  void OnDocumentEnd() override {}
+  void OnNull(const YAML::Mark&, YAML::anchor_t) override {}
+  void OnAlias(const YAML::Mark&, YAML::anchor_t) override {}
+  void OnScalar(const YAML::Mark&, const std::string&, YAML::anchor_t,
+                const std::string&) override {}
+  void OnSequenceStart(const YAML::Mark&, const std::string&, YAML::anchor_t,
+                       YAML::EmitterStyle::value) override {}
+  void OnSequenceEnd() override {}
+  void OnMapStart(const YAML::Mark&, const std::string&, YAML::anchor_t,
+                  YAML::EmitterStyle::value) override {}
+  void OnMapEnd() override {}
+
+ private:
+  YAML::Mark last_ = YAML::Mark::null_mark();
+};
+
+// Throws YAML::ParserException on a syntax error, like YAML::Load.
+DocumentCounter count_documents(const std::string& yaml) {
+  std::istringstream in(yaml);
+  YAML::Parser parser(in);
+  DocumentCounter counter;
+  while (!counter.stuck && parser.HandleNextDocument(counter)) {
+  }
+  return counter;
+}
 
 void read_root(Reader& r, const YAML::Node& root, Config& c) {
   if (!root.IsDefined() || root.IsNull()) {
@@ -62,21 +112,28 @@ LoadResult load_config_string(const std::string& yaml, const std::string& name) 
   LoadResult out;
   Reader r(name);
   try {
-    std::vector<YAML::Node> docs;
+    DocumentCounter shape;
+    YAML::Node doc(YAML::NodeType::Undefined);
     try {
-      docs = YAML::LoadAll(yaml);
+      shape = count_documents(yaml);
+      if (!shape.stuck && shape.documents == 1) doc = YAML::Load(yaml);
     } catch (const YAML::ParserException& e) {  // includes DeepRecursion
       r.error(e.mark, "", "YAML syntax error: " + e.msg);
       out.errors = r.take_errors();
       return out;
     }
-    if (docs.size() > 1) {
-      r.error(docs[1], "",
-              "the file holds " + std::to_string(docs.size()) + " YAML documents; expected one");
+    if (shape.stuck) {
+      const auto at = static_cast<std::size_t>(shape.stuck_at.pos);
+      const std::string token = at < yaml.size() ? std::string(1, yaml[at]) : std::string("end");
+      r.error(shape.stuck_at, "", "YAML syntax error: unexpected '" + token + "'");
+    } else if (shape.documents > 1) {
+      r.error(
+          shape.second, "",
+          "the file holds " + std::to_string(shape.documents) + " YAML documents; expected one");
     } else {
       Config c;
       c.source_file = name;
-      read_root(r, docs.empty() ? YAML::Node(YAML::NodeType::Undefined) : docs[0], c);
+      read_root(r, doc, c);
       if (r.ok()) out.config = std::move(c);
     }
   } catch (const std::exception& e) {  // not expected: a YAML or allocation failure mid-read
