@@ -266,7 +266,7 @@ struct ControlSocket::Impl {
     asio::streambuf buf;
     std::string out;
     uid_t uid = 0;
-    bool busy = false;  // a request in flight or a reply being written: never evicted
+    bool busy = false;  // a request in flight to the loop: never evicted (a stuck write is)
     std::chrono::steady_clock::time_point last_active = std::chrono::steady_clock::now();
   };
   // Socket-thread writers, any-thread readers (counters()).
@@ -470,7 +470,9 @@ void ControlSocket::Impl::on_accept(const std::shared_ptr<Session>& s) {
   do_read(s);
 }
 
-// Closes the connection idle longest (no request in flight, quiet for evict_idle_after), if any.
+// Closes the connection idle longest (no request in flight, no line read or reply written for
+// evict_idle_after), if any. A client that never reads its replies stalls its write and so
+// becomes evictable too.
 bool ControlSocket::Impl::evict_one_idle() {
   const auto now = std::chrono::steady_clock::now();
   auto victim = sessions.end();
@@ -583,7 +585,7 @@ void ControlSocket::Impl::handle_line(const std::shared_ptr<Session>& s, std::st
   (void)owned.release();
   spdlog::info("control socket: uid {} {} {} {}", s->uid, op_name(req.op.kind), req.op.arg,
                req.op.arg2);
-  s->busy = true;  // until the reply is written
+  s->busy = true;  // until the loop answers or reply_timeout passes
   pending[req.op.id] =
       Pending{s, std::chrono::steady_clock::now() + opt.reply_timeout, req.op.kind};
   arm_timer(opt.poll_interval);
@@ -593,10 +595,9 @@ void ControlSocket::Impl::send(const std::shared_ptr<Session>& s, std::string re
                                bool then_close) {
   s->out = std::move(reply);
   s->out += '\n';
-  s->busy = true;
+  s->busy = false;  // the loop answered (or timed out): the request is no longer in flight
   asio::async_write(s->sock, asio::buffer(s->out),
                     [this, s, then_close](const boost::system::error_code& ec, std::size_t) {
-                      s->busy = false;
                       s->last_active = std::chrono::steady_clock::now();
                       boost::system::error_code ignored;
                       if (ec || then_close) {

@@ -164,14 +164,14 @@ TEST_CASE("control socket hostile: idle connections are evicted for a new client
     std::vector<std::unique_ptr<Client>> flood;
     for (int i = 0; i < 3; ++i) flood.push_back(std::make_unique<Client>(fx.path));
     CHECK(flood[2]->ask(R"({"cmd":"status"})")["ok"] == true);  // 4 admitted
-    // Each newcomer evicts the longest-idle flood connection, never `waiting`.
+    // Each newcomer (kept open) evicts the longest-idle flood connection, never `waiting`.
+    std::vector<std::unique_ptr<Client>> ops;
     for (int i = 0; i < 3; ++i) {
-      Client op(fx.path);
-      const json r = op.ask(R"({"cmd":"status"})");
-      CHECK(r["ok"] == true);
+      ops.push_back(std::make_unique<Client>(fx.path));
+      CHECK(ops.back()->ask(R"({"cmd":"status"})")["ok"] == true);
     }
-    CHECK(flood[0]->line().empty());  // evicted: EOF
-    CHECK(cs.counters().evicted_idle >= 3);
+    for (auto& f : flood) CHECK(f->line().empty());  // evicted: EOF
+    CHECK(cs.counters().evicted_idle == 3);
     CHECK(cs.counters().too_many_clients == 0);
     // `waiting` is still connected: its request times out later with a reply, not an EOF.
     pollfd p{waiting.fd, POLLIN, 0};
@@ -181,8 +181,9 @@ TEST_CASE("control socket hostile: idle connections are evicted for a new client
 }
 
 TEST_CASE("status table: the drops line lists the non-zero counters only, or none") {
-  const json with = {{"counters", {{"tello_unknown_source", 12}, {"mocap_oversize", 0},
-                                   {"control_malformed_json", 3}}}};
+  const json with = {
+      {"counters",
+       {{"tello_unknown_source", 12}, {"mocap_oversize", 0}, {"control_malformed_json", 3}}}};
   const std::string t = format_status_table(with);
   CHECK(t.find("drops: control_malformed_json=3 tello_unknown_source=12\n") != std::string::npos);
   CHECK(t.find("mocap_oversize") == std::string::npos);

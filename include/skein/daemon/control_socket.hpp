@@ -71,9 +71,10 @@ struct ControlSocketOptions {
   std::chrono::milliseconds poll_interval{5};
   std::size_t max_line = 4096;   // longer request lines are refused and the connection closed
   std::size_t max_clients = 16;  // more are refused and closed, unless one can be evicted:
-  // a full socket closes its longest-idle connection (no request in flight, no complete line for
-  // at least evict_idle_after) to admit a new one, so idle floods cannot lock skeinctl out.
-  std::chrono::milliseconds evict_idle_after{1000};
+  // a full socket closes its longest-idle connection (no request in flight to the loop, no line
+  // read and no reply written for at least evict_idle_after) to admit a new one, so idle floods
+  // (or clients that never read their replies) cannot lock skeinctl out.
+  std::chrono::milliseconds evict_idle_after{100};
 };
 
 /// Why requests and connections were refused (each event counted once). Any thread may read
