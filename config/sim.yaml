@@ -70,7 +70,8 @@ control:
   leader_feedforward: true    # add the leader's (slot's) velocity; false = the paper's law as written
   feedforward_gain: 66.7      # rc units per m/s: 100 / sim.dynamics.full_stick_xy_mps (1.5 m/s)
   takeoff_altitude_m: 1.0     # formation altitude after takeoff (inside the geofence's z range)
-  transition_s: 3.0           # formation-switch transition time
+  transition_s: 3.0           # formation-switch transition time (the shortest; s)
+  transition_max_speed_mps: 1.0  # longer switches keep every path under this peak speed
   form_up_s: 4.0              # time to form up before the leader starts moving
 
 # Formations, by name. A follower's slot is in the leader's body frame (x forward, y left), in m:

@@ -66,7 +66,8 @@ control:
   leader_feedforward: false   # add the leader's velocity (off: the paper's law as written)
   feedforward_gain: 1.0       # rc units per m/s when feed-forward is on
   takeoff_altitude_m: 1.0     # formation altitude after takeoff (inside the geofence's z range)
-  transition_s: 3.0           # formation-switch transition time
+  transition_s: 3.0           # formation-switch transition time (the shortest; s)
+  transition_max_speed_mps: 1.0  # longer switches keep every path under this peak speed
   form_up_s: 4.0              # time to form up before the leader starts moving
 
 # Formations, by name. A follower's slot is in the leader's body frame (x forward, y left), in m:

@@ -165,7 +165,7 @@ void read_control(Reader& r, const YAML::Node& n, const LoopConfig& loop, Contro
   const std::string p = "control";
   if (!r.check_map(n, p,
                    {"xy", "z", "yaw", "leader_feedforward", "feedforward_gain",
-                    "takeoff_altitude_m", "transition_s", "form_up_s"},
+                    "takeoff_altitude_m", "transition_s", "transition_max_speed_mps", "form_up_s"},
                    true))
     return;
   read_gains(r, n, p, "xy", loop, c.xy);
@@ -175,6 +175,8 @@ void read_control(Reader& r, const YAML::Node& n, const LoopConfig& loop, Contro
   r.get_double(n, p, "feedforward_gain", c.feedforward_gain, Range::non_negative());
   r.get_double(n, p, "takeoff_altitude_m", c.takeoff_altitude_m, Range::open_closed(0, 10));
   r.get_double(n, p, "transition_s", c.transition_s, Range::open_closed(0, 600));
+  r.get_double(n, p, "transition_max_speed_mps", c.transition_max_speed_mps,
+               Range::open_closed(0, 10));
   r.get_double(n, p, "form_up_s", c.form_up_s, Range::closed(0, 600));
 }
 

@@ -61,6 +61,15 @@ PlanResult plan_switch(const PlanRequest& req) noexcept {
       end.push_back(req.target[req.assign ? static_cast<std::size_t>(a.slot_of[k]) : k]);
     core::TransitionOptions opt;
     opt.duration = req.duration_s > 0 ? req.duration_s : 3.0;
+    // A minimum-jerk path of length D over T peaks at 1.875 D / T: a long path gets the time
+    // that keeps it under max_speed_mps (one duration for all, so the paths stay in step).
+    if (req.max_speed_mps > 0)
+      for (std::size_t k = 0; k < req.n; ++k) {
+        const core::Slot& s0 = start[k];
+        const core::Slot& s1 = end[k];
+        const double d = std::hypot(s1.lx - s0.lx, s1.ly - s0.ly, s1.dz - s0.dz);
+        opt.duration = std::max(opt.duration, 1.875 * d / req.max_speed_mps);
+      }
     opt.min_separation = req.min_separation_m;
     const core::TransitionPlan plan = core::plan_transition(start, end, opt);
     if (!plan.feasible) {
@@ -470,6 +479,7 @@ void ControlStep::handle(const OpRequest& r, double t, Outputs& out) noexcept {
       q.m = std::min(spec.slots.size(), kMaxDrones);
       for (std::size_t k = 0; k < q.m; ++k) q.target[k] = spec.slots[k];
       q.duration_s = cfg_->control.transition_s;
+      q.max_speed_mps = cfg_->control.transition_max_speed_mps;
       q.min_separation_m = cfg_->safety.min_separation_m;
       if (!planner_.submit(q)) {
         reply(out, r.id, false, "the switch planner is busy");
@@ -549,6 +559,7 @@ void ControlStep::submit_formup() noexcept {
   }
   q.m = q.n;
   q.duration_s = cfg_->control.transition_s;
+  q.max_speed_mps = cfg_->control.transition_max_speed_mps;
   q.min_separation_m = cfg_->safety.min_separation_m;
   // A busy planner (a stale switch plan queued) only loses the form-up plan: straight to slots.
   formup_pending_ = !plan_pending_ && planner_.submit(q);

@@ -122,6 +122,8 @@ TEST_CASE("ranges are enforced") {
        "tello.state_port", "state_port: 8890", "8890", "must differ from command_local_port"},
       {"socket path absolute", "path: /tmp/skein-config-test.sock", "path: skeind.sock",
        "control_socket.path", "skeind.sock", "skeind.sock", "absolute"},
+      {"switch speed > 0", "  yaw: {kp: 70}\n", "  yaw: {kp: 70}\n  transition_max_speed_mps: 0\n",
+       "control.transition_max_speed_mps", "transition_max_speed_mps: 0", "0", "in (0, 10]"},
       {"trajectory speed limit", "speed: 0.4", "speed: 4.5", "trajectories.square.speed", "4.5",
        "4.5", "exceeds safety.max_speed_mps"},
   };

@@ -19,10 +19,10 @@
 namespace skein::config {
 
 struct DroneConfig {
-  std::string name;        // "uav1"
-  std::string ip;          // the drone's IPv4 address (station mode); it listens on UDP 8889
-  int body_id = 0;         // mocap rigid-body id (NatNet streaming id)
-  std::string body_name;   // mocap rigid-body name (NatNet model name, VRPN tracker name)
+  std::string name;       // "uav1"
+  std::string ip;         // the drone's IPv4 address (station mode); it listens on UDP 8889
+  int body_id = 0;        // mocap rigid-body id (NatNet streaming id)
+  std::string body_name;  // mocap rigid-body name (NatNet model name, VRPN tracker name)
 };
 
 enum class MocapProtocol { natnet, vrpn };
@@ -30,15 +30,15 @@ enum class MocapProtocol { natnet, vrpn };
 struct MocapConfig {
   MocapProtocol protocol = MocapProtocol::natnet;
   std::string server_ip = "127.0.0.2";
-  std::string local_ip = "0.0.0.0";       // local address the client binds
-  int command_port = 1510;                // NatNet command port on the server
-  int data_port = 1511;                   // NatNet data port
-  int vrpn_port = 3883;                   // VRPN TCP port
-  bool multicast = false;                 // NatNet multicast (else unicast)
+  std::string local_ip = "0.0.0.0";  // local address the client binds
+  int command_port = 1510;           // NatNet command port on the server
+  int data_port = 1511;              // NatNet data port
+  int vrpn_port = 3883;              // VRPN TCP port
+  bool multicast = false;            // NatNet multicast (else unicast)
   std::string multicast_group = "239.255.42.99";
-  std::string multicast_interface;        // local interface address for the group join
-  double rate_hz = 120.0;                 // expected stream rate (server rate in the sim)
-  core::UpAxis up_axis = core::UpAxis::Z; // world convention of the mocap system
+  std::string multicast_interface;         // local interface address for the group join
+  double rate_hz = 120.0;                  // expected stream rate (server rate in the sim)
+  core::UpAxis up_axis = core::UpAxis::Z;  // world convention of the mocap system
 };
 
 struct TelloConfig {
@@ -66,10 +66,11 @@ struct ControlConfig {
   core::PidGains z;
   core::PidGains yaw;
   bool leader_feedforward = false;  // add the leader's velocity (off: the paper's law as written)
-  double feedforward_gain = 1.0;    // rc units per (m/s) when feed-forward is on... see formation_law
-  double takeoff_altitude_m = 1.0;  // formation altitude after takeoff
-  double transition_s = 3.0;        // formation-switch transition time
-  double form_up_s = 4.0;           // time allowed to form up before the leader starts moving
+  double feedforward_gain = 1.0;  // rc units per (m/s) when feed-forward is on... see formation_law
+  double takeoff_altitude_m = 1.0;        // formation altitude after takeoff
+  double transition_s = 3.0;              // formation-switch transition time (the shortest)
+  double transition_max_speed_mps = 1.0;  // a longer switch keeps every path under this peak
+  double form_up_s = 4.0;                 // time allowed to form up before the leader starts moving
 };
 
 /// How a formation's slots are made: listed in the config (`slots:`), or generated for however
@@ -93,12 +94,12 @@ struct SafetyConfig {
   double leader_land_timeout_s = 2.0;  // ... beyond this -> every drone lands
   core::Vec3 geofence_min = core::Vec3(-3, -3, 0);
   core::Vec3 geofence_max = core::Vec3(3, 3, 2.5);
-  double geofence_lookahead_s = 0.5;   // "about to leave": position + velocity * lookahead
-  double min_separation_m = 0.5;       // centre to centre
+  double geofence_lookahead_s = 0.5;  // "about to leave": position + velocity * lookahead
+  double min_separation_m = 0.5;      // centre to centre
   double battery_floor_pct = 15.0;
-  double max_speed_mps = 3.0;          // plausibility: faster pose jumps are rejected
-  double max_tilt_rad = 1.4;           // plausibility: a tilt no Tello can fly
-  double link_timeout_s = 3.0;         // no state/reply for this long -> link lost
+  double max_speed_mps = 3.0;   // plausibility: faster pose jumps are rejected
+  double max_tilt_rad = 1.4;    // plausibility: a tilt no Tello can fly
+  double link_timeout_s = 3.0;  // no state/reply for this long -> link lost
 };
 
 struct ControlSocketConfig {

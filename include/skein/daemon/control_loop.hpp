@@ -66,7 +66,8 @@ struct PlanRequest {
   double current[kMaxDrones][3] = {};  // their measured leader-frame positions (lx, ly, dz)
   std::size_t m = 0;                   // target slots
   core::Slot target[kMaxDrones] = {};
-  double duration_s = 3.0;
+  double duration_s = 3.0;   // the shortest switch
+  double max_speed_mps = 0;  // > 0: lengthen it so no path peaks above this (leader frame)
   double min_separation_m = 0.5;
   bool assign = true;  // false: follower k goes to target[k] (the config's initial mapping)
 };
