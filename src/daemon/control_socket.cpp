@@ -425,6 +425,8 @@ void ControlSocket::Impl::stop() {
       if (auto s = w.lock()) s->sock.close(ec);
     sessions.clear();
     pending.clear();
+    OpReply rep;  // replies that came back after the last poll: free their released configs
+    while (from_loop.pop(rep)) delete rep.release;
   });
   thread.join();
   running = false;

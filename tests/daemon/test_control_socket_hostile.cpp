@@ -104,7 +104,7 @@ TEST_CASE("control socket hostile: junk lines are counted by reason and listed i
   cs.start();
   {
     Client c(fx.path);
-    CHECK(c.ask(std::string("\x13\xff\xfe random \x01 bytes", 21))["ok"] == false);
+    CHECK(c.ask("\x13\xff\xfe random \x01 bytes")["ok"] == false);
     CHECK(c.ask(R"({"cmd":"status")")["ok"] == false);  // cut off: malformed JSON too
     CHECK(c.ask(R"({"cmd":"fly"})")["ok"] == false);
     CHECK(c.ask(R"([1,2])")["ok"] == false);

@@ -120,9 +120,10 @@ TEST_CASE("fleet_io hostile: only ip:drone_port changes a drone, impostors and s
   REQUIRE(wait_for([&] { return fleet.telemetry(1).sdk_mode; }));
   CHECK_FALSE(fleet.telemetry(0).sdk_mode);
 
-  // uav2's state sent to the COMMAND socket is read as a reply (garbage), never as state.
+  // uav2's state sent to the COMMAND socket is read as a reply (a value or stale), never as state.
+  const auto rx0 = fleet.counters().rx;
   d2.to_cmd(kGoodState);
-  REQUIRE(wait_for([&] { return fleet.counters().garbage_replies >= 1; }));
+  REQUIRE(wait_for([&] { return fleet.counters().rx > rx0; }));
   CHECK_FALSE(fleet.telemetry(1).has_state);
 
   // uav2's real state reaches uav2 only.

@@ -54,11 +54,11 @@ struct Telemetry {
 /// receive buffers are one byte larger, so a longer datagram is seen (truncated) and dropped.
 inline constexpr std::size_t kMaxDatagram = 2047;
 
-/// Every received datagram lands in exactly one of: dropped_unknown_source, wrong_port, oversize,
-/// empty, garbage_replies, bad_state, stale_replies, or was used.
+/// Every received datagram (rx) lands in exactly one of: oversize, dropped_unknown_source,
+/// wrong_port, empty, garbage_replies, bad_state, stale_replies, or was used (checked in order).
 struct Counters {
   std::uint64_t dropped_unknown_source = 0;  // datagrams from addresses that are no drone
-  std::uint64_t wrong_port = 0;              // a drone's IP, but a reply not from its drone_port
+  std::uint64_t wrong_port = 0;              // a drone's IP, but not from its drone_port
   std::uint64_t oversize = 0;         // longer than kMaxDatagram (dropped before any parsing)
   std::uint64_t empty = 0;            // zero-length datagrams (dropped before any parsing)
   std::uint64_t garbage = 0;          // garbage_replies + bad_state
