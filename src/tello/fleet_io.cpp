@@ -254,8 +254,8 @@ void FleetIo::start() {
                              arm_recv(state);
                            });
     }
-    /// Size first (oversize from anyone), then the source (unknown IP, then not from
-    /// ip:drone_port), then empty; only a datagram that passes all reaches the drone's Link.
+    /// Size first (oversize from anyone), then the source (unknown IP, then, for a reply, not
+    /// from ip:drone_port), then empty; only a datagram that passes all reaches the drone's Link.
     void on_datagram(bool state, std::size_t n) const noexcept {
       ++m.rx;
       if (n > kMaxDatagram) {
@@ -268,7 +268,7 @@ void FleetIo::start() {
         ++m.dropped_unknown;
         return;
       }
-      if (from.port() != m.drone_port) {
+      if (!state && from.port() != m.drone_port) {
         ++m.wrong_port;
         return;
       }

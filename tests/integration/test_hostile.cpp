@@ -93,7 +93,7 @@ struct Flood {
     udp_thread = std::thread([=, this] {
       std::mt19937 rng(8);
       Udp stranger("127.0.0.200"), stranger2("127.0.0.201");
-      Udp drone_ip("127.0.0.11");  // uav1's IP, not its port 8889: an impostor on the sim side
+      Udp drone_ip("127.0.0.11");  // uav1's IP, not its port 8889: a reply impostor
       Udp mocap_ip("127.0.0.2");   // the mocap server's IP, not its port
       const std::string big(65000, 'h');
       const std::string spoof_state = "mid:-1;x:0;y:0;z:0;pitch:0;roll:0;yaw:90;tof:10;h:0;bat:3;";
@@ -110,7 +110,8 @@ struct Flood {
           u->send(spoof_state.substr(0, rng() % spoof_state.size()), state_port);  // truncated
           u->send(random_bytes(rng, 1 + rng() % 600), mocap_data_port);
         }
-        drone_ip.send(spoof_state, state_port);
+        // (State from a drone's own IP is that drone's state, whatever the port: the firmware's
+        // state source port is not documented, so only replies are checked by port.)
         drone_ip.send("error", cmd_port);
         if (bursts % 10 == 0) {
           stranger.send(big, state_port);

@@ -90,18 +90,19 @@ std::vector<config::DroneConfig> two_drones() {
 
 }  // namespace
 
-TEST_CASE("fleet_io hostile: only ip:drone_port changes a drone, impostors and strangers counted") {
+TEST_CASE(
+    "fleet_io hostile: replies count only from ip:drone_port, state by IP, strangers counted") {
   Sender d1("127.0.9.1", kDronePort), d2("127.0.9.2", kDronePort);
   tello::FleetIo fleet(two_drones(), test_config());
   fleet.start();
   REQUIRE(d1.expect("command"));
   REQUIRE(d2.expect("command"));
 
-  // An impostor on uav1's IP but another port: its "ok" and its state are dropped as wrong_port.
+  // An impostor on uav1's IP but another port: its "ok" is dropped as wrong_port (replies come
+  // from the drone's command socket only); no handshake completes from it.
   Sender imp1("127.0.9.1");
   imp1.to_cmd("ok");
-  imp1.to_state(kGoodState);
-  REQUIRE(wait_for([&] { return fleet.counters().wrong_port == 2; }));
+  REQUIRE(wait_for([&] { return fleet.counters().wrong_port == 1; }));
   CHECK_FALSE(fleet.telemetry(0).sdk_mode);
   CHECK_FALSE(fleet.telemetry(0).has_state);
 
@@ -136,10 +137,15 @@ TEST_CASE("fleet_io hostile: only ip:drone_port changes a drone, impostors and s
   d1.to_cmd("ok");
   REQUIRE(wait_for([&] { return fleet.telemetry(0).sdk_mode; }));
   const auto c = fleet.counters();
-  CHECK(c.wrong_port == 2);
+  CHECK(c.wrong_port == 1);
   CHECK(c.dropped_unknown_source == 2);
   CHECK(c.oversize == 0);
   CHECK(c.bad_state == 0);
+  // State is told apart by source IP only (the firmware's state source port is undocumented):
+  // uav1's IP from another port is uav1's state, and it is not counted as wrong_port.
+  imp1.to_state(kGoodState);
+  REQUIRE(wait_for([&] { return fleet.telemetry(0).has_state; }));
+  CHECK(fleet.counters().wrong_port == 1);
   fleet.stop();
 }
 

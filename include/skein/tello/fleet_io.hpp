@@ -1,9 +1,10 @@
 // The fleet's Tello I/O: ONE UDP command socket (tello.local_ip:command_local_port) and ONE state
 // socket (tello.local_ip:state_port) for all drones, every datagram dispatched by SOURCE IP to
-// that drone's Link; unknown sources dropped and counted. A datagram counts for a drone only
-// from its configured address ip:drone_port (the firmware replies and sends state from its 8889
-// socket, as the sim does); from the drone's IP on another port it is dropped as wrong_port, so
-// a local process sharing a drone's address cannot forge its state. Replies feed only
+// that drone's Link; unknown sources dropped and counted. A REPLY counts for a drone only from
+// its configured address ip:drone_port (the drone answers from the socket it was sent to); from
+// the drone's IP on another port it is dropped as wrong_port. STATE is told apart by source IP
+// only (../shared/reference/tello-sdk.md: the firmware's state source port is not documented, and
+// a drone whose state were dropped could not be flown). Replies feed only
 // Link::on_reply and state only Link::on_state, so a datagram on the wrong
 // socket can never be read as the other kind. A boost::asio io_context runs on its own
 // thread; a ~20 ms timer drives each Link's tick (timeouts, keepalive, handshake), and an eventfd
@@ -58,7 +59,7 @@ inline constexpr std::size_t kMaxDatagram = 2047;
 /// wrong_port, empty, garbage_replies, bad_state, stale_replies, or was used (checked in order).
 struct Counters {
   std::uint64_t dropped_unknown_source = 0;  // datagrams from addresses that are no drone
-  std::uint64_t wrong_port = 0;              // a drone's IP, but not from its drone_port
+  std::uint64_t wrong_port = 0;              // a reply from a drone's IP, not its drone_port
   std::uint64_t oversize = 0;         // longer than kMaxDatagram (dropped before any parsing)
   std::uint64_t empty = 0;            // zero-length datagrams (dropped before any parsing)
   std::uint64_t garbage = 0;          // garbage_replies + bad_state
