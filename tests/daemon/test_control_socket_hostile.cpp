@@ -20,6 +20,7 @@
 
 #include "skein/daemon/control_socket.hpp"
 #include "skein/daemon/status.hpp"
+#include "socket_client.hpp"
 
 namespace fs = std::filesystem;
 using namespace skein::daemon;
@@ -28,61 +29,11 @@ using namespace std::chrono_literals;
 
 namespace {
 
-struct Dir {
-  fs::path path;
-  Dir() {
-    char tmpl[] = "/tmp/skein-hostile-XXXXXX";
-    REQUIRE(::mkdtemp(tmpl) != nullptr);
-    path = tmpl;
-  }
-  ~Dir() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
-};
-
-struct Client {
-  int fd = -1;
-  std::string pending;
-  explicit Client(const std::string& path) {
-    fd = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
-    REQUIRE(fd >= 0);
-    sockaddr_un a{};
-    a.sun_family = AF_UNIX;
-    std::strncpy(a.sun_path, path.c_str(), sizeof(a.sun_path) - 1);
-    REQUIRE(::connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0);
-  }
-  ~Client() { ::close(fd); }
-  void send(const std::string& s) {
-    REQUIRE(::send(fd, s.data(), s.size(), MSG_NOSIGNAL) == static_cast<ssize_t>(s.size()));
-  }
-  /// A reply line, or "" at EOF / after the hang guard.
-  std::string line() {
-    for (;;) {
-      if (auto p = pending.find('\n'); p != std::string::npos) {
-        std::string l = pending.substr(0, p);
-        pending.erase(0, p + 1);
-        return l;
-      }
-      pollfd p{fd, POLLIN, 0};
-      if (::poll(&p, 1, 5000) != 1) return "";
-      char buf[4096];
-      const ssize_t n = ::recv(fd, buf, sizeof buf, 0);
-      if (n <= 0) return "";
-      pending.append(buf, static_cast<std::size_t>(n));
-    }
-  }
-  json ask(const std::string& req) {
-    send(req + "\n");
-    const std::string l = line();
-    INFO("request '" << req << "' -> '" << l << "'");
-    REQUIRE(!l.empty());
-    return json::parse(l);
-  }
-};
+using skein::test::Client;
+using TempDir = skein::test::TempDir;
 
 struct Fixture {
-  Dir dir;
+  TempDir dir;
   std::string path = (dir.path / "skeind.sock").string();
   skein::rt::SpscRing<OpRequest> to_loop{8};
   skein::rt::SpscRing<OpReply> from_loop{8};
@@ -118,7 +69,7 @@ TEST_CASE("control socket hostile: junk lines are counted by reason and listed i
   }
   {
     Client c(fx.path);
-    c.send(std::string(1000, '{'));
+    c.send_raw(std::string(1000, '{'));
     CHECK(json::parse(c.line())["error"] == "request line too long (max 256 bytes)");
   }
   Client c(fx.path);
@@ -158,7 +109,7 @@ TEST_CASE("control socket hostile: idle connections are evicted for a new client
     ControlSocket cs(o, fx.to_loop, fx.from_loop, fx.status, nullptr);
     cs.start();
     Client waiting(fx.path);
-    waiting.send("{\"cmd\":\"hold\"}\n");  // nobody plays the loop: in flight for 10 s
+    waiting.send_raw("{\"cmd\":\"hold\"}\n");  // nobody plays the loop: in flight for 10 s
     for (int k = 0; k < 5000 && fx.to_loop.size() < 1; ++k) std::this_thread::sleep_for(1ms);
     REQUIRE(fx.to_loop.size() == 1);
     std::vector<std::unique_ptr<Client>> flood;

@@ -12,25 +12,17 @@
 #include <string>
 #include <thread>
 
+#include "fleet_io_test.hpp"
 #include "skein/tello/fleet_io.hpp"
 
 using namespace skein;
 using boost::asio::ip::udp;
+using test::kCmdLocalPort;
+using test::kDronePort;
+using test::kStatePort;
+using test::wait_for;
 
 namespace {
-
-constexpr unsigned short kDronePort = 48889;
-constexpr unsigned short kStatePort = 48890;
-constexpr unsigned short kCmdLocalPort = 48900;
-
-bool wait_for(const std::function<bool()>& cond) {
-  const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(5);
-  while (std::chrono::steady_clock::now() < end) {
-    if (cond()) return true;
-    std::this_thread::sleep_for(std::chrono::milliseconds(2));
-  }
-  return cond();
-}
 
 /// A drone: a UDP socket at <ip>:48889 (receives commands, replies and sends state: FleetIo takes
 /// a drone's datagrams only from ip:drone_port); `state` (<ip>:ephemeral) is unused.
@@ -73,18 +65,12 @@ struct FakeDrone {
   void reply(const std::string& text) { cmd.send_to(boost::asio::buffer(text), daemon); }
   void send_state(const std::string& text) {  // from <ip>:48889, as a real Tello (fleet_io.hpp)
     cmd.send_to(boost::asio::buffer(text),
-                  udp::endpoint(boost::asio::ip::make_address_v4("127.0.0.1"), kStatePort));
+                udp::endpoint(boost::asio::ip::make_address_v4("127.0.0.1"), kStatePort));
   }
 };
 
 config::TelloConfig test_config() {
-  config::TelloConfig c;
-  c.local_ip = "127.0.0.1";
-  c.command_local_port = kCmdLocalPort;
-  c.state_port = kStatePort;
-  c.drone_port = kDronePort;
-  c.command_timeout_s = 1.0;
-  return c;
+  return test::fleet_test_config("127.0.0.1");
 }
 
 std::vector<config::DroneConfig> two_drones() {

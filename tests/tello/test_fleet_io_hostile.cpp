@@ -13,29 +13,22 @@
 #include <string>
 #include <thread>
 
+#include "fleet_io_test.hpp"
 #include "skein/tello/fleet_io.hpp"
 
 using namespace skein;
 using boost::asio::ip::udp;
+using test::kCmdLocalPort;
+using test::kDronePort;
+using test::kStatePort;
+using test::wait_for;
 
 namespace {
 
-constexpr unsigned short kDronePort = 48889;
-constexpr unsigned short kStatePort = 48890;
-constexpr unsigned short kCmdLocalPort = 48900;
 const char* const kLocal = "127.0.9.100";
 const std::string kGoodState =
     "mid:-1;x:0;y:0;z:0;mpry:0,0,0;pitch:0;roll:0;yaw:0;vgx:0;vgy:0;vgz:0;templ:60;temph:63;"
     "tof:10;h:0;bat:80;baro:17.84;time:0;agx:10.00;agy:-98.00;agz:-988.00;\r\n";
-
-bool wait_for(const std::function<bool()>& cond) {
-  const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(5);
-  while (std::chrono::steady_clock::now() < end) {
-    if (cond()) return true;
-    std::this_thread::sleep_for(std::chrono::milliseconds(2));
-  }
-  return cond();
-}
 
 udp::endpoint daemon_ep(unsigned short port) {
   return udp::endpoint(boost::asio::ip::make_address_v4(kLocal), port);
@@ -75,13 +68,7 @@ struct Sender {
 };
 
 config::TelloConfig test_config() {
-  config::TelloConfig c;
-  c.local_ip = kLocal;
-  c.command_local_port = kCmdLocalPort;
-  c.state_port = kStatePort;
-  c.drone_port = kDronePort;
-  c.command_timeout_s = 1.0;
-  return c;
+  return test::fleet_test_config(kLocal);
 }
 
 std::vector<config::DroneConfig> two_drones() {
