@@ -1,7 +1,8 @@
 // FleetIo under hostile datagrams: only a drone's configured address ip:drone_port changes that
 // drone's state; everything else is dropped and counted by reason (fleet_io.hpp Counters).
 // Addresses used only by this file: drones 127.0.9.1 and 127.0.9.2 on UDP 48889, the daemon
-// side on 127.0.9.100 (48900 commands, 48890 state), a stranger at 127.0.9.200, and impostors
+// side on 127.0.9.100 (48900 commands, 48890 state), a stranger at 127.0.9.200; the second case
+// has its own (drone 127.0.9.11, daemon side 127.0.9.110); and impostors
 // bound to a drone's IP on an ephemeral port. Waits are bounded polls (up to 5 s), never timing
 // assertions.
 #include <catch2/catch.hpp>
@@ -30,20 +31,26 @@ const std::string kGoodState =
     "mid:-1;x:0;y:0;z:0;mpry:0,0,0;pitch:0;roll:0;yaw:0;vgx:0;vgy:0;vgz:0;templ:60;temph:63;"
     "tof:10;h:0;bat:80;baro:17.84;time:0;agx:10.00;agy:-98.00;agz:-988.00;\r\n";
 
-udp::endpoint daemon_ep(unsigned short port) {
-  return udp::endpoint(boost::asio::ip::make_address_v4(kLocal), port);
-}
+// The second test case's own addresses (ctest -j runs the two cases at the same time).
+const char* const kLocal2 = "127.0.9.110";
+const char* const kDrone2 = "127.0.9.11";
 
-/// A UDP socket bound to ip:port (port 0: ephemeral) that sends to the daemon's sockets.
+/// A UDP socket bound to ip:port (port 0: ephemeral) that sends to the daemon's sockets on
+/// `daemon_ip`.
 struct Sender {
   boost::asio::io_context io;
   udp::socket sock{io};
   udp::endpoint daemon;  // who sent the last command (drones only)
+  std::string daemon_ip;
 
-  explicit Sender(const std::string& ip, unsigned short port = 0) {
+  explicit Sender(const std::string& ip, unsigned short port = 0, const std::string& to = kLocal)
+      : daemon_ip(to) {
     sock.open(udp::v4());
     sock.bind(udp::endpoint(boost::asio::ip::make_address_v4(ip), port));
     sock.non_blocking(true);
+  }
+  udp::endpoint daemon_ep(unsigned short port) const {
+    return udp::endpoint(boost::asio::ip::make_address_v4(daemon_ip), port);
   }
   void to_cmd(const std::string& d) {
     sock.send_to(boost::asio::buffer(d), daemon_ep(kCmdLocalPort));
@@ -138,8 +145,8 @@ TEST_CASE(
 
 TEST_CASE(
     "fleet_io hostile: oversize, empty and junk datagrams from a drone are dropped by reason") {
-  Sender d1("127.0.9.1", kDronePort);
-  tello::FleetIo fleet({{"uav1", "127.0.9.1", 1, "uav1"}}, test_config());
+  Sender d1(kDrone2, kDronePort, kLocal2);
+  tello::FleetIo fleet({{"uav1", kDrone2, 1, "uav1"}}, test::fleet_test_config(kLocal2));
   fleet.start();
   REQUIRE(d1.expect("command"));
 
