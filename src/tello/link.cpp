@@ -3,8 +3,11 @@
 #include "skein/tello/link.hpp"
 
 #include <algorithm>
+#include <bit>
+#include <climits>
 #include <cmath>
 #include <cstring>
+#include <iterator>
 
 namespace skein::tello {
 namespace {
@@ -93,8 +96,24 @@ void Link::send_command(Command c, Action a, std::uint32_t seq, int attempt,
   // Out of SDK mode only `command` is answered: a long wait for a land's "ok" would only delay
   // the next handshake (the land is retried, alternating with `command`, see tick()).
   const bool long_cmd = (c == Command::takeoff || c == Command::land) && sdk_mode_;
-  out_ = Outstanding{
-      true, c, a, seq, attempt, now + (long_cmd ? p_.takeoff_timeout_ns : p_.command_timeout_ns)};
+  if (c == Command::emergency) {
+    // No reply on real drones (see link.hpp): done when sent, nothing outstanding; a late "ok"
+    // from firmware that does answer is its late reply, discarded.
+    recent_ = Recent{true, c, now + p_.command_timeout_ns};
+    emergency_ = true;
+    emergency_ns_ = now;
+    emergency_attempt_ = attempt;
+    emergency_seq_ = seq;
+    flight_ = FlightStatus::landing;  // falling: telemetry tells when it is down
+    land_acked_ = true;
+    land_acked_ns_ = now;
+  } else {
+    out_ = Outstanding{
+        true, c, a, seq, attempt, now + (long_cmd ? p_.takeoff_timeout_ns : p_.command_timeout_ns),
+        now};
+  }
+  if (a != Action::none && status_.seq == seq && status_.action == a)
+    status_.attempts = static_cast<std::uint8_t>(std::min(attempt + 1, 255));
   last_cmd_tx_ = now;
   last_cmd_ = c;
   sent_command_ = true;
@@ -105,11 +124,45 @@ void Link::send_command(Command c, Action a, std::uint32_t seq, int attempt,
     land_acked_ = false;
   }
   send_raw(command_text(c), now);
+  if (c == Command::emergency) finish_action(seq, a, ActionResult::ok, {});
+}
+
+bool Link::gap_ok(std::int64_t now) const noexcept {
+  return !sent_command_ || now - last_cmd_tx_ >= p_.min_command_gap_ns;
 }
 
 bool Link::may_send_command(std::int64_t now) const noexcept {
   if (recent_.active && now < recent_.until) return false;  // guard: let a late reply drain
-  return !sent_command_ || now - last_cmd_tx_ >= p_.min_command_gap_ns;
+  return gap_ok(now);
+}
+
+void Link::send_urgent(std::int64_t now) noexcept {
+  if (!urgent_.active || !gap_ok(now)) return;
+  const Queued u = urgent_;
+  urgent_.active = false;
+  displace(now);  // whatever went out meanwhile (a keepalive) is preempted too
+  send_command(command_of(u.action), u.action, u.seq, u.attempt, now);
+  probe_due_ = !sdk_mode_;
+}
+
+void Link::check_emergency(std::int64_t now) noexcept {
+  if (!emergency_) return;
+  if (flight_ == FlightStatus::landed) {
+    emergency_ = false;
+    return;
+  }
+  if (now - emergency_ns_ < p_.emergency_check_ns || !state_fresh(now) || !airborne() ||
+      last_state_ns_ <= emergency_ns_ + p_.emergency_check_ns / 2 || urgent_.active)
+    return;
+  // Fresh telemetry long after the emergency still shows it in the air: the firmware dropped it.
+  if (emergency_attempt_ < p_.retries) {
+    urgent_ = Queued{true, Action::emergency, emergency_seq_, emergency_attempt_ + 1};
+    emergency_ns_ = now;  // wait again before the next check
+  } else {
+    emergency_ = false;
+    land_acked_ = false;
+    flight_ = FlightStatus::flying;
+  }
 }
 
 void Link::set_rc(int a, int b, int c, int d) noexcept {
@@ -124,6 +177,8 @@ void Link::tick(std::int64_t now) noexcept {
   update_liveness(now);
   if (out_.active && now >= out_.deadline) on_timeout(now);
   if (recent_.active && now >= recent_.until) recent_.active = false;
+  check_emergency(now);
+  send_urgent(now);
 
   // A landing acknowledged by "ok" but not (yet) confirmed by telemetry.
   if (flight_ == FlightStatus::landing && land_acked_ && !out_.active) {
@@ -165,7 +220,7 @@ void Link::tick(std::int64_t now) noexcept {
   if (rc_pending_) {
     rc_pending_ = false;
     const bool landing_now =
-        flight_ == FlightStatus::landing ||
+        flight_ == FlightStatus::landing || urgent_.active ||
         (out_.active && (out_.cmd == Command::land || out_.cmd == Command::emergency));
     if (sdk_mode_ && !landing_now) {
       send_raw(encode_rc(rc_[0], rc_[1], rc_[2], rc_[3]).view(), now);
@@ -223,7 +278,11 @@ bool Link::request(Action a, std::uint32_t seq, std::int64_t now) noexcept {
         out_.seq = seq;
         return true;
       }
-      if (out_.active && out_.cmd == Command::emergency) {
+      if (urgent_.active && urgent_.action == Action::land) {
+        urgent_.seq = seq;
+        return true;
+      }
+      if (emergency_ || (urgent_.active && urgent_.action == Action::emergency)) {
         finish_action(seq, a, ActionResult::error, "emergency in progress");
         return true;
       }
@@ -233,17 +292,18 @@ bool Link::request(Action a, std::uint32_t seq, std::int64_t now) noexcept {
     case Action::none:
       return false;
   }
-  // land / emergency: preempt whatever is outstanding or queued; sent now, whatever the link
-  // state (a flying drone is never left without a path to land).
+  // land / emergency: preempt whatever is outstanding or queued; sent now (or after the command
+  // gap), whatever the link state (a flying drone is never left without a path to land).
   queued_.active = false;
   displace(now);
-  send_command(command_of(a), a, seq, 0, now);
-  probe_due_ = !sdk_mode_;
+  urgent_ = Queued{true, a, seq, 0};
+  send_urgent(now);
   return true;
 }
 
 void Link::on_timeout(std::int64_t now) noexcept {
   ++counters_.timeouts;
+  record_outcome(false, 0);
   const Outstanding o = out_;
   out_.active = false;
   if (o.cmd == Command::command) {  // every "ok" to `command` means the same: no guard needed
@@ -292,6 +352,7 @@ void Link::on_timeout(std::int64_t now) noexcept {
 void Link::complete(const Reply& r, std::int64_t now) noexcept {
   const Outstanding o = out_;
   out_.active = false;
+  record_outcome(true, now - o.sent);
   const bool ok = r.kind == ReplyKind::ok;
   const std::string_view err = r.kind == ReplyKind::unknown_command ? "unknown command" : r.text;
   const bool fresh = state_fresh(now);
@@ -317,12 +378,16 @@ void Link::complete(const Reply& r, std::int64_t now) noexcept {
         } else {
           flight_ = FlightStatus::landed;
         }
+      } else if (fresh && !airborne()) {
+        flight_ = FlightStatus::landed;
+      } else if (o.attempt < p_.retries && o.action != Action::none) {
+        // Refused: retry after the command gap (harmless to repeat); still landing meanwhile.
+        urgent_ = Queued{true, o.action, o.seq, o.attempt + 1};
+        status_.error_kind = r.error;
+        return;
       } else {
-        flight_ = fresh && !airborne() ? FlightStatus::landed : FlightStatus::flying;
+        flight_ = FlightStatus::flying;
       }
-      break;
-    case Command::emergency:
-      if (ok) flight_ = FlightStatus::landed;
       break;
     default:
       if (is_query(o.cmd)) {
@@ -332,8 +397,10 @@ void Link::complete(const Reply& r, std::int64_t now) noexcept {
       }
       break;
   }
-  if (o.action != Action::none)
+  if (o.action != Action::none) {
     finish_action(o.seq, o.action, ok ? ActionResult::ok : ActionResult::error, ok ? "" : err);
+    if (!ok && status_.seq == o.seq && status_.action == o.action) status_.error_kind = r.error;
+  }
   if (flight_ == FlightStatus::landed) found_flying_ = false;
 }
 
@@ -346,7 +413,7 @@ void Link::on_reply(std::string_view bytes, std::int64_t now) noexcept {
   last_reply_ns_ = now;
   const Reply r = parse_reply(bytes);
   if (r.kind == ReplyKind::garbage) {
-    ++counters_.garbage;
+    ++counters_.garbage;  // never a reply: the outstanding command still waits for its own
   } else {
     const bool fits_out = out_.active && fits(out_.cmd, r);
     const bool fits_recent = recent_.active && now < recent_.until && fits(recent_.cmd, r);
@@ -379,6 +446,9 @@ void Link::on_state(std::string_view bytes, std::int64_t now) noexcept {
   state_ = s;
   has_state_ = true;
   last_state_ns_ = now;
+  state_times_[state_head_] = now;
+  state_head_ = (state_head_ + 1) % std::size(state_times_);
+  state_count_ = std::min(state_count_ + 1, std::size(state_times_));
   if (s.has(StateField::bat) && s.bat >= 0 && s.bat <= 100) battery_ = s.bat;
   update_flight_from_state(now);
   update_liveness(now);
@@ -454,6 +524,53 @@ void Link::update_liveness(std::int64_t now) noexcept {
     return;
   }
   link_ = sdk_mode_ ? LinkState::ok : LinkState::connecting;
+}
+
+// ---- link quality -----------------------------------------------------------------------------
+
+void Link::record_outcome(bool answered, std::int64_t rtt_ns) noexcept {
+  outcome_bits_ = (outcome_bits_ << 1) | (answered ? 0U : 1U);
+  outcome_count_ = std::min(outcome_count_ + 1, LinkQuality::kLossWindow);
+  if (!answered) {
+    ++lost_;
+    return;
+  }
+  ++answered_;
+  const std::int64_t us = std::clamp<std::int64_t>(rtt_ns / 1000, 0, INT32_MAX);
+  rtt_us_[rtt_head_] = static_cast<std::int32_t>(us);
+  rtt_head_ = (rtt_head_ + 1) % LinkQuality::kRttSamples;
+  rtt_count_ = std::min(rtt_count_ + 1, LinkQuality::kRttSamples);
+}
+
+LinkQuality Link::quality(std::int64_t now) const noexcept {
+  LinkQuality q;
+  std::size_t in_window = 0;
+  for (std::size_t k = 0; k < state_count_; ++k) {
+    const std::int64_t t = state_times_[k];
+    if (t <= now && now - t < LinkQuality::kStateWindowNs) ++in_window;
+  }
+  q.state_hz = static_cast<double>(in_window) * 1e9 / LinkQuality::kStateWindowNs;
+  q.window = outcome_count_;
+  const std::uint32_t mask = outcome_count_ >= 32 ? 0xffffffffU : ((1U << outcome_count_) - 1U);
+  const int lost_in_window = std::popcount(outcome_bits_ & mask);
+  q.lost_pct = outcome_count_ == 0 ? 0.0 : 100.0 * lost_in_window / outcome_count_;
+  q.lost = lost_;
+  q.answered = answered_;
+  q.rtt_samples = static_cast<std::uint32_t>(rtt_count_);
+  if (rtt_count_ > 0) {
+    std::int32_t sorted[LinkQuality::kRttSamples];
+    std::copy_n(rtt_us_, rtt_count_, sorted);
+    std::sort(sorted, sorted + rtt_count_);
+    // Nearest rank: the smallest sample with at least p of the samples at or below it.
+    const auto rank = [&](double p) {
+      const auto r = static_cast<std::size_t>(std::ceil(p * static_cast<double>(rtt_count_)));
+      return sorted[std::clamp<std::size_t>(r, 1, rtt_count_) - 1];
+    };
+    q.rtt_p50_ms = rank(0.50) / 1000.0;
+    q.rtt_p99_ms = rank(0.99) / 1000.0;
+  }
+  q.garbage = counters_.garbage;
+  return q;
 }
 
 }  // namespace skein::tello

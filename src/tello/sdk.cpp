@@ -60,6 +60,42 @@ bool parse_int(std::string_view s, int& out) noexcept {
   return true;
 }
 
+bool iequal(std::string_view a, std::string_view lower) noexcept {
+  return a.size() == lower.size() && iequal_prefix(a, lower);
+}
+
+/// The units read replies carry on some firmware (../shared/reference/tello-sdk.md, "Replies";
+/// TelloSwift's DroneTello.swift: speed? "100.0", time? "11s", tof? "875mm", height? "15dm",
+/// temp? "85~88C"). A known list, so a serial number such as "0TQZH77ED00H1A" is no number.
+constexpr std::string_view kUnits[] = {"s", "mm", "cm", "dm", "m", "C", "%"};
+
+/// A decimal number followed by nothing or one of kUnits.
+bool parse_number_unit(std::string_view s, double& out, std::string_view& unit) noexcept {
+  std::size_t n = s.size();
+  while (n > 0 && ((s[n - 1] >= 'a' && s[n - 1] <= 'z') || (s[n - 1] >= 'A' && s[n - 1] <= 'Z') ||
+                   s[n - 1] == '%'))
+    --n;
+  const std::string_view suffix = s.substr(n);
+  if (!suffix.empty() &&
+      std::find(std::begin(kUnits), std::end(kUnits), suffix) == std::end(kUnits))
+    return false;
+  if (!parse_number(s.substr(0, n), out)) return false;
+  unit = suffix;
+  return true;
+}
+
+ErrorKind classify_error(std::string_view s) noexcept {
+  if (iequal_prefix(s, "out of range")) return ErrorKind::out_of_range;
+  std::string_view rest = trim(s.substr(5));  // after "error"
+  if (rest.empty()) return ErrorKind::bare;
+  if (iequal(rest, "motor stop")) return ErrorKind::motor_stop;
+  if (iequal(rest, "not joystick")) return ErrorKind::not_joystick;
+  if (iequal(rest, "no valid imu")) return ErrorKind::no_valid_imu;
+  if (iequal(rest, "auto land")) return ErrorKind::auto_land;
+  if (iequal(rest, "run timeout")) return ErrorKind::run_timeout;
+  return ErrorKind::other;
+}
+
 struct Appender {
   CommandText t;
   void put(std::string_view s) noexcept {
@@ -192,24 +228,82 @@ Reply parse_reply(std::string_view bytes) noexcept {
     r.text = trim(s.substr(std::min<std::size_t>(3, s.size())));
     return r;
   }
-  if (iequal_prefix(s, "error")) {
+  if (iequal_prefix(s, "error") || iequal_prefix(s, "out of range")) {
     r.kind = ReplyKind::error;
+    r.error = classify_error(s);
     return r;  // keep the whole message ("error Motor stop")
-  }
-  if (iequal_prefix(s, "out of range")) {
-    r.kind = ReplyKind::error;
-    return r;
   }
   if (iequal_prefix(s, "unknown command")) {
     r.kind = ReplyKind::unknown_command;
+    r.error = ErrorKind::unknown_command;
     std::string_view rest = s.substr(15);
     if (!rest.empty() && rest.front() == ':') rest.remove_prefix(1);
     r.text = trim(rest);
     return r;
   }
   r.kind = ReplyKind::value;
-  r.has_number = parse_number(s, r.number);
+  r.has_number = parse_number_unit(s, r.number, r.unit);
   return r;
+}
+
+std::string_view error_kind_name(ErrorKind k) noexcept {
+  switch (k) {
+    case ErrorKind::none:
+      return "none";
+    case ErrorKind::bare:
+      return "error";
+    case ErrorKind::motor_stop:
+      return "motor_stop";
+    case ErrorKind::not_joystick:
+      return "not_joystick";
+    case ErrorKind::no_valid_imu:
+      return "no_valid_imu";
+    case ErrorKind::auto_land:
+      return "auto_land";
+    case ErrorKind::run_timeout:
+      return "run_timeout";
+    case ErrorKind::out_of_range:
+      return "out_of_range";
+    case ErrorKind::unknown_command:
+      return "unknown_command";
+    case ErrorKind::other:
+      return "other";
+  }
+  return "other";
+}
+
+bool length_cm(const Reply& r, double& cm) noexcept {
+  if (r.kind != ReplyKind::value || !r.has_number) return false;
+  double scale = 0.0;
+  if (r.unit.empty() || r.unit == "cm")
+    scale = 1.0;
+  else if (r.unit == "mm")
+    scale = 0.1;
+  else if (r.unit == "dm")
+    scale = 10.0;
+  else if (r.unit == "m")
+    scale = 100.0;
+  else
+    return false;
+  cm = r.number * scale;
+  return true;
+}
+
+bool parse_temperature(std::string_view text, int& lo, int& hi) noexcept {
+  std::string_view s = trim(text);
+  if (s.empty() || (s.back() != 'C' && s.back() != 'c')) return false;
+  s.remove_suffix(1);
+  const std::size_t tilde = s.find('~');
+  int a = 0, b = 0;
+  if (!parse_int(trim(s.substr(0, tilde)), a)) return false;
+  if (tilde == std::string_view::npos)
+    b = a;
+  else if (!parse_int(trim(s.substr(tilde + 1)), b))
+    return false;
+  if (a > b) return false;
+  lo = a;
+  hi = b;
+  return true;
 }
 
 std::string_view reply_kind_name(ReplyKind k) noexcept {

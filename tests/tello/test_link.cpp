@@ -235,7 +235,7 @@ TEST_CASE("link: rc expects no reply and only the latest value goes out") {
   CHECK(b.rec.last() == "rc 1 1 1 1");
 }
 
-TEST_CASE("link: emergency and land preempt an outstanding command") {
+TEST_CASE("link: emergency and land preempt an outstanding command after the command gap") {
   Bench b;
   b.connect();
   b.feed_state(60, 70, 3);
@@ -244,30 +244,269 @@ TEST_CASE("link: emergency and land preempt an outstanding command") {
   b.link.tick(b.now);
   REQUIRE(b.link.busy());
   REQUIRE(b.rec.last() == "stop");
+  const std::int64_t stop_at = b.now;
   REQUIRE(b.link.request(Action::emergency, 2, b.now + kMs));
-  CHECK(b.rec.last() == "emergency");  // immediately, not at the next tick
+  CHECK(b.rec.count("emergency") == 0);  // 1 ms after `stop`: the firmware would drop it
   CHECK(b.link.action_status().action == Action::emergency);
-  // rc is suppressed while the emergency is outstanding.
+  // rc is suppressed while the emergency waits for the gap.
   b.link.set_rc(0, 50, 0, 0);
   b.link.tick(b.now + 20 * kMs);
   CHECK(b.rec.count("rc 0 50 0 0") == 0);
-  // Emergency may get no reply: telemetry on the ground completes it at the timeout.
-  b.feed_state(0, 10, 12);
-  b.tick_until(b.now + 1500 * kMs);
-  CHECK(b.link.flight() == FlightStatus::landed);
+  b.now = stop_at + 100 * kMs;
+  b.link.tick(b.now);
+  REQUIRE(b.rec.last() == "emergency");  // at the first tick after the gap
+  CHECK(b.rec.sent.back().t - stop_at == 100 * kMs);
+  CHECK_FALSE(b.link.busy());  // nothing waits on it
   CHECK(b.link.action_status().result == ActionResult::ok);
 
-  // land preempts the handshake of a lost link: it is sent whatever the link state.
+  // land preempts the handshake of a lost link: sent whatever the link state, after the gap.
   Bench c;
   c.link.tick(0);
   REQUIRE(c.rec.last() == "command");
   REQUIRE(c.link.request(Action::land, 9, 10 * kMs));
+  CHECK(c.rec.last() == "command");
+  c.now = 100 * kMs;
+  c.link.tick(c.now);
   CHECK(c.rec.last() == "land");
   CHECK(c.link.flight() == FlightStatus::landing);
   // takeoff without SDK mode is refused with a reason.
-  REQUIRE(c.link.request(Action::takeoff, 10, 20 * kMs));
+  REQUIRE(c.link.request(Action::takeoff, 10, 120 * kMs));
   CHECK(c.link.action_status().result == ActionResult::error);
   CHECK(std::string(c.link.action_status().error) == "landing in progress");
+}
+
+TEST_CASE("link: emergency without a reply is done when sent and the drone counts as fallen") {
+  Bench b;
+  b.connect();
+  b.feed_state(80, 90, 3);
+  REQUIRE(b.link.flight() == FlightStatus::flying);
+  b.now += 200 * kMs;
+  REQUIRE(b.link.request(Action::emergency, 4, b.now));
+  REQUIRE(b.rec.last() == "emergency");
+  CHECK(b.link.action_status().result == ActionResult::ok);
+  CHECK(b.link.action_status().attempts == 1);
+  CHECK_FALSE(b.link.busy());
+  CHECK(b.link.flight() == FlightStatus::landing);  // falling
+  // No reply ever comes: nothing times out, nothing is retried while it falls.
+  b.feed_state(40, 50, 2);
+  b.feed_state(0, 10, 1);
+  CHECK(b.link.flight() == FlightStatus::landing);
+  b.feed_state(0, 10, 1);
+  CHECK(b.link.flight() == FlightStatus::landed);
+  CHECK(b.link.counters().timeouts == 0);
+  CHECK(b.link.quality(b.now).lost == 0);  // not counted as a lost reply
+  b.tick_until(b.now + 30 * kS, 100 * kMs);
+  CHECK(b.rec.count("emergency") == 1);
+
+  // Firmware that does answer: its late "ok" is stale, never the next command's reply.
+  Bench c;
+  c.connect();
+  c.feed_state(80, 90, 3);
+  c.now += 200 * kMs;
+  REQUIRE(c.link.request(Action::emergency, 5, c.now));
+  c.now += 150 * kMs;
+  c.link.tick(c.now);
+  c.link.on_reply("ok", c.now);  // 150 ms later: the emergency's own reply
+  CHECK(c.link.counters().stale_replies == 1);
+  c.feed_state(0, 10, 3);
+  REQUIRE(c.link.flight() == FlightStatus::landed);
+  c.now += 2 * kS;
+  REQUIRE(c.link.request(Action::takeoff, 6, c.now));
+  c.link.tick(c.now);
+  REQUIRE(c.rec.last() == "takeoff");
+  c.link.on_reply("error Motor stop", c.now + 50 * kMs);
+  CHECK(c.link.action_status().result == ActionResult::error);
+
+  // Without telemetry the motors are off: landed at once.
+  Bench d;
+  d.connect();
+  d.now += 200 * kMs;
+  REQUIRE(d.link.request(Action::emergency, 7, d.now));
+  d.link.tick(d.now + 20 * kMs);
+  CHECK(d.link.flight() == FlightStatus::landed);
+
+  // Dropped by the firmware (fresh telemetry still airborne 2 s later): sent again, never waited.
+  Bench e;
+  e.connect();
+  e.feed_state(80, 90, 3);
+  REQUIRE(e.link.request(Action::emergency, 8, e.now));
+  const std::int64_t t0 = e.now;
+  while (e.now < t0 + 2500 * kMs) e.feed_state(80, 90);
+  CHECK(e.rec.count("emergency") == 2);
+  e.feed_state(0, 10, 2);
+  CHECK(e.link.flight() == FlightStatus::landed);
+  e.tick_until(e.now + 10 * kS, 100 * kMs);
+  CHECK(e.rec.count("emergency") == 2);
+}
+
+TEST_CASE("link: a refused land is retried after the command gap within the budget") {
+  Bench b;
+  b.connect();
+  b.feed_state(80, 90, 3);
+  b.now += 200 * kMs;
+  REQUIRE(b.link.request(Action::land, 3, b.now));
+  REQUIRE(b.rec.last() == "land");
+  b.now += 45 * kMs;
+  b.link.on_reply("error Not joystick", b.now);
+  CHECK(b.link.flight() == FlightStatus::landing);
+  CHECK(b.link.action_status().result == ActionResult::pending);
+  CHECK(b.link.action_status().error_kind == ErrorKind::not_joystick);
+  b.tick_until(b.now + 40 * kMs, 10 * kMs);
+  CHECK(b.rec.count("land") == 1);  // 85 ms after the first land: inside the gap
+  b.tick_until(b.now + 30 * kMs, 10 * kMs);
+  CHECK(b.rec.count("land") == 2);
+  // Refused every time: the budget (1 + retries) ends it with the drone's error.
+  for (int i = 0; i < 3; ++i) {
+    b.now += 45 * kMs;
+    b.link.on_reply("error", b.now);
+    b.tick_until(b.now + 100 * kMs, 10 * kMs);
+  }
+  CHECK(b.rec.count("land") == 4);
+  CHECK(b.link.action_status().result == ActionResult::error);
+  CHECK(b.link.action_status().error_kind == ErrorKind::bare);
+  CHECK(b.link.action_status().attempts == 4);
+  CHECK(b.link.flight() == FlightStatus::flying);  // still up: the supervisor decides
+  std::int64_t prev = -kS;
+  for (const auto& s : b.rec.sent)
+    if (s.text == "land") {
+      CHECK(s.t - prev >= 100 * kMs);
+      prev = s.t;
+    }
+
+  // A land whose reply is lost (and the drone not seen down) is retried after its timeout.
+  Bench c;
+  c.connect();
+  REQUIRE(c.link.request(Action::land, 4, c.now + 200 * kMs));
+  c.now += 200 * kMs;
+  c.link.tick(c.now);
+  REQUIRE(c.rec.count("land") == 1);
+  const std::int64_t t0 = c.now;
+  while (c.now < t0 + 22 * kS) c.feed_state(80, 90);  // airborne, no reply
+  CHECK(c.rec.count("land") == 2);
+  CHECK(c.link.action_status().result == ActionResult::pending);
+  c.feed_state(0, 10, 2);
+  CHECK(c.link.flight() == FlightStatus::landed);
+  CHECK(c.link.action_status().result == ActionResult::ok);
+}
+
+TEST_CASE("link: every non-rc command keeps the command gap") {
+  // Handshake retries, keepalive probes, queued actions, retries and preempting land/emergency,
+  // driven by requests and replies at awkward moments: no two non-rc datagrams closer than 0.1 s.
+  Bench b;
+  std::uint32_t seq = 0;
+  std::uint64_t x = 12345;  // a fixed LCG: the same sequence every run
+  auto rnd = [&](int n) {
+    x = x * 6364136223846793005ULL + 1442695040888963407ULL;
+    return static_cast<int>((x >> 33) % static_cast<std::uint64_t>(n));
+  };
+  const char* replies[] = {"ok", "error", "error Not joystick", "55", "\xCC", "error Auto land"};
+  const Action actions[] = {Action::takeoff, Action::land, Action::emergency, Action::stop};
+  for (int step = 0; step < 6000; ++step) {  // 2 min at 20 ms
+    b.now += 20 * kMs;
+    if (step % 5 == 0) b.link.on_state(state(rnd(2) ? 80 : 0, rnd(2) ? 90 : 10), b.now);
+    if (rnd(40) == 0) b.link.request(actions[rnd(4)], ++seq, b.now);
+    if (rnd(8) == 0) b.link.on_reply(replies[rnd(6)], b.now);
+    b.link.set_rc(1, 2, 3, 4);
+    b.link.tick(b.now);
+  }
+  std::int64_t prev = -kS;
+  std::size_t non_rc = 0, land = 0, emergency = 0, command = 0;
+  for (const auto& s : b.rec.sent) {
+    if (s.text.rfind("rc ", 0) == 0) continue;
+    ++non_rc;
+    land += s.text == "land";
+    emergency += s.text == "emergency";
+    command += s.text == "command";
+    CHECK(s.t - prev >= 100 * kMs);
+    prev = s.t;
+  }
+  CHECK(non_rc > 100);
+  CHECK(land > 5);
+  CHECK(emergency > 5);
+  CHECK(command > 0);
+}
+
+TEST_CASE("link: quality shows state rate, lost replies and the round trip") {
+  Bench b;
+  LinkQuality q = b.link.quality(0);
+  CHECK(q.state_hz == 0);
+  CHECK(q.rtt_samples == 0);
+  CHECK(q.rtt_p50_ms < 0);
+  b.connect();  // `command` answered after 10 ms
+  q = b.link.quality(b.now);
+  CHECK(q.answered == 1);
+  CHECK(q.rtt_p50_ms == Approx(10.0));
+  // 10 Hz state for 3 s: 10/s over the 2 s window.
+  for (int i = 0; i < 30; ++i) {
+    b.now += 100 * kMs;
+    b.link.on_state(state(0, 10), b.now);
+    b.link.tick(b.now);
+  }
+  CHECK(b.link.quality(b.now).state_hz == Approx(10.0));
+  CHECK(b.link.quality(b.now + 1 * kS).state_hz == Approx(5.0));  // silent for 1 s
+  CHECK(b.link.quality(b.now + 3 * kS).state_hz == 0);
+  // 99 answered `stop`s at 40..89 ms and one at 500 ms, then 4 lost (timed out).
+  Bench c;
+  c.connect();
+  for (int i = 0; i < 100; ++i) {
+    c.now += 200 * kMs;
+    c.link.on_state(state(0, 10), c.now);
+    REQUIRE(c.link.request(Action::stop, static_cast<std::uint32_t>(i + 1), c.now));
+    c.link.tick(c.now);
+    REQUIRE(c.link.busy());
+    const std::int64_t rtt = i == 50 ? 500 * kMs : (40 + i % 50) * kMs;
+    c.now += rtt;
+    c.link.on_reply("ok", c.now);
+    REQUIRE_FALSE(c.link.busy());
+  }
+  q = c.link.quality(c.now);
+  CHECK(q.rtt_samples == LinkQuality::kRttSamples);  // the last 64 replies
+  CHECK(q.lost == 0);
+  CHECK(q.lost_pct == 0);
+  // The last 64: i = 36..99: 41..89 ms once, 76..89 ms twice, one 500 ms; rank 32 is 72 ms.
+  CHECK(q.rtt_p50_ms == Approx(72.0));
+  CHECK(q.rtt_p99_ms == Approx(500.0));  // nearest rank 64 of 64
+  for (int i = 0; i < 4; ++i) {
+    c.now += 200 * kMs;
+    c.link.on_state(state(0, 10), c.now);
+    REQUIRE(c.link.request(Action::stop, static_cast<std::uint32_t>(200 + i), c.now));
+    c.tick_until(c.now + 2100 * kMs);
+    c.link.on_state(state(0, 10), c.now);
+  }
+  q = c.link.quality(c.now);
+  CHECK(q.lost >= 4);
+  CHECK(q.window == LinkQuality::kLossWindow);
+  CHECK(q.lost_pct == Approx(100.0 * static_cast<double>(q.lost) / LinkQuality::kLossWindow));
+  c.link.on_reply("\xFF", c.now);
+  CHECK(c.link.quality(c.now).garbage == 1);
+}
+
+TEST_CASE("link: error replies are classified into the action status") {
+  struct Case {
+    const char* reply;
+    ErrorKind kind;
+  };
+  const Case cases[] = {{"error Motor stop", ErrorKind::motor_stop},
+                        {"error Not joystick", ErrorKind::not_joystick},
+                        {"error No valid imu", ErrorKind::no_valid_imu},
+                        {"error Auto land", ErrorKind::auto_land},
+                        {"error", ErrorKind::bare},
+                        {"unknown command: takeoff", ErrorKind::unknown_command}};
+  for (const Case& k : cases) {
+    Bench b;
+    b.connect();
+    b.feed_state(0, 10, 2);
+    REQUIRE(b.link.request(Action::takeoff, 1, b.now));
+    b.link.tick(b.now);
+    b.link.on_reply(std::string(1, '\xCC'), b.now + 20 * kMs);  // garbage first: ignored
+    CHECK(b.link.busy());
+    b.link.on_reply(k.reply, b.now + 45 * kMs);
+    INFO(k.reply);
+    CHECK(b.link.action_status().result == ActionResult::error);
+    CHECK(b.link.action_status().error_kind == k.kind);
+    CHECK(b.link.flight() == FlightStatus::landed);
+    CHECK(b.link.counters().garbage == 1);
+  }
 }
 
 TEST_CASE("link: takeoff ok/error/timeout and the flight status") {

@@ -173,3 +173,88 @@ TEST_CASE("truncated and garbage state datagrams") {
   CHECK_FALSE(s.has(StateField::h));
   CHECK(s.bat == 5);
 }
+
+TEST_CASE("read replies with units parse: the number, the unit tolerated") {
+  // Formats reported from real drones (../shared/reference/tello-sdk.md; TelloSwift's
+  // DroneTello.swift records "100.0", "15dm", "11s", "85~88C", "875mm", "-102.865509").
+  Reply r = parse_reply("100.0\r\n");  // speed?
+  CHECK(r.kind == ReplyKind::value);
+  CHECK(r.has_number);
+  CHECK(r.number == Approx(100.0));
+  CHECK(r.unit.empty());
+  r = parse_reply("11s\r\n");  // time?
+  CHECK(r.has_number);
+  CHECK(r.number == Approx(11.0));
+  CHECK(r.unit == "s");
+  double cm = 0;
+  r = parse_reply("100mm");  // tof?
+  CHECK(r.has_number);
+  CHECK(r.unit == "mm");
+  REQUIRE(length_cm(r, cm));
+  CHECK(cm == Approx(10.0));
+  r = parse_reply("10dm\r\n");  // height?
+  REQUIRE(length_cm(r, cm));
+  CHECK(cm == Approx(100.0));
+  CHECK(r.number == Approx(10.0));
+  r = parse_reply("-102.865509");  // baro?
+  CHECK(r.has_number);
+  CHECK(r.number == Approx(-102.865509));
+  CHECK_FALSE(length_cm(parse_reply("11s"), cm));  // a time is no length
+  int lo = 0, hi = 0;
+  r = parse_reply("63~65C\r\n");  // temp?: a range, no single number
+  CHECK(r.kind == ReplyKind::value);
+  CHECK_FALSE(r.has_number);
+  REQUIRE(parse_temperature(r.text, lo, hi));
+  CHECK(lo == 63);
+  CHECK(hi == 65);
+  REQUIRE(parse_temperature("70C", lo, hi));
+  CHECK((lo == 70 && hi == 70));
+  CHECK_FALSE(parse_temperature("65~63C", lo, hi));
+  CHECK_FALSE(parse_temperature("63~65", lo, hi));
+  CHECK_FALSE(parse_temperature("~C", lo, hi));
+  // A serial number or unknown suffix is no number.
+  CHECK_FALSE(parse_reply("0TQZH77ED00H1A").has_number);
+  CHECK_FALSE(parse_reply("12kg").has_number);
+  CHECK_FALSE(parse_reply("mm").has_number);
+}
+
+TEST_CASE("attitude and acceleration replies read as state key:value pairs") {
+  StateSample s;
+  REQUIRE(parse_state("pitch:0;roll:-1;yaw:12;\r\n", s));
+  CHECK(s.has(StateField::pitch));
+  CHECK(s.roll == -1);
+  CHECK(s.yaw == 12);
+  CHECK_FALSE(s.has(StateField::agx));
+  REQUIRE(parse_state("agx:-5.00;agy:7.00;agz:-999.00;", s));
+  CHECK(s.agx == Approx(-5.0));
+  CHECK(s.agy == Approx(7.0));
+  CHECK(s.agz == Approx(-999.0));
+  CHECK(parse_reply("pitch:0;roll:0;yaw:0;").kind == ReplyKind::value);
+}
+
+TEST_CASE("error replies are classified by what they say") {
+  struct Case {
+    const char* text;
+    ErrorKind kind;
+  };
+  const Case cases[] = {{"error", ErrorKind::bare},
+                        {"error Motor stop\r\n", ErrorKind::motor_stop},
+                        {"error Not joystick", ErrorKind::not_joystick},
+                        {"error No valid imu", ErrorKind::no_valid_imu},
+                        {"error Auto land", ErrorKind::auto_land},
+                        {"error Auto Land", ErrorKind::auto_land},
+                        {"error Run timeout", ErrorKind::run_timeout},
+                        {"out of range", ErrorKind::out_of_range},
+                        {"error Something new", ErrorKind::other},
+                        {"unknown command: motoron", ErrorKind::unknown_command}};
+  for (const Case& c : cases) {
+    INFO(c.text);
+    const Reply r = parse_reply(c.text);
+    CHECK(r.error == c.kind);
+    CHECK(error_kind_name(r.error) != "none");
+  }
+  CHECK(parse_reply("ok").error == ErrorKind::none);
+  CHECK(parse_reply("87").error == ErrorKind::none);
+  CHECK(parse_reply("\xCC").error == ErrorKind::none);
+  CHECK(error_kind_name(ErrorKind::motor_stop) == "motor_stop");
+}

@@ -21,6 +21,22 @@
 //   `emergency`, `stop` and `battery?` up to `retries`; `takeoff` only while telemetry still shows
 //   the drone on the ground (if it is airborne the takeoff is taken as done). Never a relative
 //   move.
+// - `emergency` gets NO reply on real drones (DJITelloPy#125, dji-sdk/Tello-Python#85; the
+//   reference): it is done when sent (result ok at once), nothing waits on it, and an `ok` some
+//   firmware may still send is remembered as its late reply for command_timeout_s and discarded
+//   (never taken for the next command's). The drone then counts as falling (flight `landing`)
+//   until telemetry shows the ground (`landed`; at once without fresh telemetry: motors are off).
+//   Still airborne in fresh telemetry emergency_check_ns after it was sent (the firmware drops
+//   commands, below): sent again, up to `retries`; never waited on.
+// - A refused `land` (`error ...`, e.g. `error Not joystick`) is retried (land is harmless to
+//   repeat, the reference's "Several drones"), up to `retries`, each after the command gap; one
+//   whose reply is lost is retried after its timeout and the guard. Errors are classified
+//   (sdk.hpp ErrorKind) into ActionStatus::error_kind.
+// - Spacing: every non-rc command (handshake, keepalive, queued actions, retries, preempting
+//   land/emergency) goes out at least min_command_gap_ns after the previous non-rc command: the
+//   firmware drops a command sent closer than ~0.1 s after the previous one (the reference's
+//   "Timing rules"). land/emergency preempt at once when the gap allows, else at the first tick
+//   after it; they ignore the late-reply guard, nothing else does.
 // - rc is not sent before SDK mode, nor while a land/emergency is outstanding or landing.
 // - Link lost (no reply or state for link_timeout_s): SDK mode is assumed gone and the handshake
 //   restarts (a rebooted drone needs `command` again; sending it to a live drone is harmless).
@@ -30,6 +46,7 @@
 //   instead of after the long land timeout and its retries.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <string_view>
 
@@ -52,7 +69,30 @@ struct ActionStatus {
   std::uint32_t seq = 0;
   Action action = Action::none;
   ActionResult result = ActionResult::none;
+  ErrorKind error_kind = ErrorKind::none;  // what the drone's error reply said (result error)
+  std::uint8_t attempts = 0;               // datagrams sent for it (1 + retries)
   char error[40] = {};
+};
+
+/// How well a drone's link works (measured by Link, no allocation; fixed-size windows).
+struct LinkQuality {
+  // Valid state datagrams per second over the last kStateWindowNs (the firmware sends a fixed
+  // ~10 Hz, the reference's "Ports and roles").
+  double state_hz = 0;
+  // Commands that expect a reply (all but rc and emergency) that timed out without a fitting
+  // one, in % of the last kLossWindow such commands (window = how many there were so far);
+  // `lost`/`answered` count since start.
+  double lost_pct = 0;
+  std::uint32_t window = 0;
+  std::uint64_t lost = 0, answered = 0;
+  // Command -> fitting reply round trip over the last kRttSamples replies; -1 before the first.
+  double rtt_p50_ms = -1, rtt_p99_ms = -1;
+  std::uint32_t rtt_samples = 0;
+  std::uint64_t garbage = 0;  // reply datagrams that were garbage (0xCC, 0xFF, ...), ignored
+
+  static constexpr std::int64_t kStateWindowNs = 2'000'000'000;
+  static constexpr std::uint32_t kLossWindow = 32;
+  static constexpr std::size_t kRttSamples = 64;
 };
 
 /// Where a Link's datagrams go (the UDP socket in FleetIo, a recorder in tests).
@@ -69,10 +109,11 @@ struct LinkParams {
   std::int64_t slow_retry_ns = 5'000'000'000;  // handshake pace after `retries` failures
   std::int64_t keepalive_ns = 5'000'000'000;
   std::int64_t link_timeout_ns = 3'000'000'000;
-  std::int64_t min_command_gap_ns = 100'000'000;  // drones drop commands closer than ~0.1 s
-  int airborne_tof_cm = 30;                       // tof above this (or h > 0): airborne
-  int grounded_samples = 5;                       // on-ground state samples before "landed"
-  int airborne_samples = 2;                       // airborne samples before "found flying"
+  std::int64_t min_command_gap_ns = 100'000'000;    // drones drop commands closer than ~0.1 s
+  int airborne_tof_cm = 30;                         // tof above this (or h > 0): airborne
+  int grounded_samples = 5;                         // on-ground state samples before "landed"
+  int airborne_samples = 2;                         // airborne samples before "found flying"
+  std::int64_t emergency_check_ns = 2'000'000'000;  // still airborne this long after: resend
 
   /// From the config (link_timeout_s lives in config::SafetyConfig). Not control-loop code.
   static LinkParams from(const config::TelloConfig& t, double link_timeout_s);
@@ -114,6 +155,8 @@ class Link {
   std::int64_t last_reply_ns() const noexcept { return last_reply_ns_; }
   const ActionStatus& action_status() const noexcept { return status_; }
   const LinkCounters& counters() const noexcept { return counters_; }
+  /// The link-quality figures at `now` (state rate window ends at now). No allocation.
+  LinkQuality quality(std::int64_t now_ns) const noexcept;
   /// True while a non-rc command awaits its reply.
   bool busy() const noexcept { return out_.active; }
 
@@ -125,6 +168,7 @@ class Link {
     std::uint32_t seq = 0;
     int attempt = 0;
     std::int64_t deadline = 0;
+    std::int64_t sent = 0;
   };
   struct Queued {
     bool active = false;
@@ -139,6 +183,10 @@ class Link {
   };
 
   void send_command(Command c, Action a, std::uint32_t seq, int attempt, std::int64_t now) noexcept;
+  void send_urgent(std::int64_t now) noexcept;
+  void check_emergency(std::int64_t now) noexcept;
+  void record_outcome(bool answered, std::int64_t rtt_ns) noexcept;
+  bool gap_ok(std::int64_t now) const noexcept;
   void send_raw(std::string_view d, std::int64_t now) noexcept;
   void on_timeout(std::int64_t now) noexcept;
   void complete(const Reply& r, std::int64_t now) noexcept;
@@ -177,6 +225,19 @@ class Link {
   std::int64_t last_reply_ns_ = 0;
   Outstanding out_;
   Queued queued_;
+  Queued urgent_;           // a land/emergency (or its retry) waiting only for the command gap
+  bool emergency_ = false;  // an emergency was sent and the drone is not yet seen down
+  std::int64_t emergency_ns_ = 0;
+  int emergency_attempt_ = 0;
+  std::uint32_t emergency_seq_ = 0;
+  // Link quality (fixed storage).
+  std::int64_t state_times_[64] = {};
+  std::size_t state_head_ = 0, state_count_ = 0;
+  std::uint32_t outcome_bits_ = 0;  // bit i: the i-th most recent command was lost
+  std::uint32_t outcome_count_ = 0;
+  std::uint64_t lost_ = 0, answered_ = 0;
+  std::int32_t rtt_us_[LinkQuality::kRttSamples] = {};
+  std::size_t rtt_head_ = 0, rtt_count_ = 0;
   bool probe_due_ = false;  // out of SDK mode with a land/emergency queued: `command` goes next
   Recent recent_;
   bool rc_pending_ = false;

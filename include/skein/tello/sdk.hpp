@@ -62,17 +62,50 @@ enum class ReplyKind : std::uint8_t {
   garbage,          // empty, a lone 0xCC/0xFF byte, or any non-printable content
 };
 
+/// What an error reply says (../shared/reference/tello-sdk.md, "Errors seen in the wild"; matched
+/// case-insensitively: the reference writes `error Auto Land`, field reports `error Auto land`).
+enum class ErrorKind : std::uint8_t {
+  none,             // not an error reply
+  bare,             // "error" alone
+  motor_stop,       // "error Motor stop" (usually a low battery)
+  not_joystick,     // "error Not joystick"
+  no_valid_imu,     // "error No valid imu"
+  auto_land,        // "error Auto land": the drone is landing by itself
+  run_timeout,      // "error Run timeout"
+  out_of_range,     // "out of range"
+  unknown_command,  // "unknown command: X"
+  other,            // any other "error ..." text
+};
+
 struct Reply {
   ReplyKind kind = ReplyKind::garbage;
-  std::string_view text;    // trimmed; points into the parsed bytes
-  bool has_number = false;  // `text` is a complete decimal number (value replies)
+  std::string_view text;  // trimmed; points into the parsed bytes
+  // Value replies: `text` is a decimal number, optionally followed by a unit the firmware writes
+  // (`unit`: one of s, mm, cm, dm, m, C, %; e.g. "11s", "100mm", "10dm"). A range such as
+  // temp?'s "63~65C" is no single number: use parse_temperature().
+  bool has_number = false;
   double number = 0.0;
+  std::string_view unit;
+  ErrorKind error = ErrorKind::none;
 };
 
 /// Classifies one reply datagram; strips surrounding whitespace and "\r\n". Control-loop safe.
 Reply parse_reply(std::string_view bytes) noexcept;
 
 std::string_view reply_kind_name(ReplyKind k) noexcept;
+std::string_view error_kind_name(ErrorKind k) noexcept;
+
+/// A length value reply in cm: tof? answers "100mm", height? "10dm" (TelloSwift's DroneTello.swift
+/// records "875mm" and "15dm" from real drones, though the SDK guide says cm); a bare number is
+/// taken as cm. False when `r` is no number or its unit is no length. Control-loop safe.
+bool length_cm(const Reply& r, double& cm) noexcept;
+
+/// temp?'s "63~65C" (low~high, degrees C; TelloSwift records "85~88C"); a single "63C" gives
+/// lo == hi. False for anything else. Control-loop safe.
+bool parse_temperature(std::string_view text, int& lo, int& hi) noexcept;
+
+// attitude? ("pitch:0;roll:0;yaw:0;") and acceleration? ("agx:-5.00;agy:7.00;agz:-999.00;") reply
+// with key:value pairs of the state string's keys: parse_state() reads them (Skein sends neither).
 
 // ---- state telemetry --------------------------------------------------------------------------
 
