@@ -142,6 +142,9 @@ sim:
   up_axis: z                  # z | y: the world convention the sim's mocap emits (default: mocap.up_axis)
   natnet_version: "3.0"       # 3.0 | 3.1 | 4.0 | 4.1: what the NatNet server announces and encodes
   mocap_latency_s: 0.0        # poses are this old when sent, [0, 1]
+  vrpn:                       # the VRPN server (served on TCP and UDP mocap.vrpn_port)
+    answer_pings: true        # pong each client ping, as VRPN servers do; false reproduces a server
+                              # that does not (real clients warn "No response from server")
   noise:
     position_m: 0.001         # 1-sigma per axis, [0, 0.1]
     orientation_rad: 0.002    # 1-sigma small rotation per axis, [0, 0.2]
@@ -152,6 +155,25 @@ sim:
   reboot_silent_s: 3.0        # how long `reboot <drone>` keeps a drone silent, >= 0
   start_spacing_m: 1.0        # drones start on the ground on a grid (rows of 10) this far apart
   seed: 1                     # noise and packet-loss random seed
+  # The Tello firmware: realistic (as real Tello EDU firmware behaves: no reply to emergency,
+  # reads with units, SDK 3.0 commands, slow takeoff, reply latency, dropped rapid commands,
+  # dirty replies, noisy state) | ideal (clean and immediate; for tests that need it).
+  firmware: realistic
+  tello:                      # the realistic firmware's knobs (ideal ignores them)
+    takeoff_min_s: 5.0        # takeoff replies ok this long after the command ...
+    takeoff_max_s: 7.0        # ... up to this (seeded uniform), [0, 60]
+    reply_latency_s: 0.045    # command -> reply delay (an EDU measured 43-51 ms), [0, 2]
+    reply_jitter_s: 0.005     # ... +- this, uniform, [0, 1]
+    rapid_window_s: 0.1       # a non-rc command this soon after the previous one ...
+    rapid_drop_p: 0.5         # ... is dropped (no reply, not done) with this probability
+    move_error_m: 0.03        # moves end up to this far off target per axis, [0, 0.5]
+    faults:                   # probabilities in [0, 1]
+      garbage: 0.01           # a reply replaced by one garbage byte (0xCC or 0xFF)
+      error: 0.0              # a control/set command refused with `error`
+      motor_stop: 0.0         # ... with `error Motor stop`
+      not_joystick: 0.0       # ... with `error Not joystick`
+      no_valid_imu: 0.0       # ... with `error No valid imu`
+      auto_land: 0.0          # ... with `error Auto land`
   control: 127.0.0.1:9900     # fault endpoint (UDP, one line per datagram, answers ok / error ...)
   ground_truth: ""            # CSV of every physics step ("" = none; --ground-truth FILE)
   scenario: ""                # timed fault events, YAML ("" = none; --scenario FILE)

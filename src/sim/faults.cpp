@@ -115,8 +115,28 @@ std::optional<FaultEvent> parse_fault(std::string_view line, std::string& error)
       error = "battery: percent must be in [0, 100]";
       return std::nullopt;
     }
+  } else if (verb == "reply") {
+    if (w.size() < 3) {
+      error = "reply: expected <drone> <text|garbage> [count]";
+      return std::nullopt;
+    }
+    e.kind = FaultKind::reply;
+    std::size_t last = w.size();
+    double c = 0;
+    if (w.size() > 3 && number(w.back(), c)) {  // a trailing number is the count
+      if (c < 1 || c > 1000 || c != std::floor(c)) {
+        error = "reply: count must be a whole number in [1, 1000]";
+        return std::nullopt;
+      }
+      e.count = static_cast<int>(c);
+      --last;
+    }
+    const auto from = w[2].data() - line.data();
+    const auto to = w[last - 1].data() + w[last - 1].size() - line.data();
+    e.text = std::string(
+        line.substr(static_cast<std::size_t>(from), static_cast<std::size_t>(to - from)));
   } else {
-    error = "unknown fault '" + verb + "' (gust, loss, reboot, occlude, stall, battery)";
+    error = "unknown fault '" + verb + "' (gust, loss, reboot, occlude, stall, battery, reply)";
     return std::nullopt;
   }
   e.drone = std::string(w[1]);

@@ -105,6 +105,35 @@ struct Lab::Impl {
   std::deque<std::vector<MocapBody>> mocap_history;  // for sim.mocap_latency_s
   std::unique_ptr<NatNetServer> natnet;
   std::unique_ptr<VrpnServer> vrpn;
+  // Replies waiting out the firmware's reply latency (TelloDrone::reply_delay_s), sent by the
+  // physics tick once due (sim time).
+  struct Outgoing {
+    double due;
+    std::size_t drone;
+    std::string text;
+    udp::endpoint to;
+  };
+  std::deque<Outgoing> outbox;
+
+  void reply(std::size_t i, std::string text, const udp::endpoint& to) {
+    const double delay = drones[i].reply_delay_s();
+    if (delay <= 0.0)
+      send(i, text, to);
+    else
+      outbox.push_back({now + delay, i, std::move(text), to});
+  }
+  void flush_outbox() {
+    for (auto it = outbox.begin(); it != outbox.end();) {
+      if (it->due <= now && !drones[it->drone].silent(now)) {
+        send(it->drone, it->text, it->to);
+        it = outbox.erase(it);
+      } else if (drones[it->drone].silent(now)) {
+        it = outbox.erase(it);  // rebooted before the reply left
+      } else {
+        ++it;
+      }
+    }
+  }
 
   void start_mocap() {
     const auto& m = cfg.lab.mocap;
@@ -112,7 +141,8 @@ struct Lab::Impl {
       std::vector<std::string> trackers;
       for (const auto& d : cfg.lab.drones)
         trackers.push_back(d.body_name.empty() ? d.name : d.body_name);
-      vrpn = std::make_unique<VrpnServer>(m.server_ip, m.vrpn_port, std::move(trackers));
+      vrpn = std::make_unique<VrpnServer>(m.server_ip, m.vrpn_port, std::move(trackers),
+                                          VrpnServerOptions{cfg.sim.vrpn_answer_pings});
       return;
     }
     const auto& v = cfg.sim.natnet_version;  // validated: "3.0" .. "4.1"
@@ -184,12 +214,16 @@ struct Lab::Impl {
       l.last_sender = l.from;
       l.has_sender = true;
     }
+    const int state_port = d.state_port() > 0 ? d.state_port() : cfg.lab.tello.state_port;
     if (d.sdk_mode() && (!was_sdk || text.substr(0, 7) == "command")) {
-      l.state_to =
-          udp::endpoint(l.from.address(), static_cast<unsigned short>(cfg.lab.tello.state_port));
+      l.state_to = udp::endpoint(l.from.address(), static_cast<unsigned short>(state_port));
       l.has_state_to = true;
     }
-    if (reply && !lose(l.loss[1])) send(i, *reply, l.from);
+    // SDK 3.0 `port <state> <video>`: the state stream moves to that port (tello-sdk.md).
+    if (l.has_state_to && l.state_to.port() != state_port)
+      l.state_to.port(static_cast<unsigned short>(state_port));
+    if (!d.sdk_mode()) l.has_state_to = false;  // the `reboot` command: no state until `command`
+    if (reply && !lose(l.loss[1])) this->reply(i, *reply, l.from);
   }
 
   void receive_control() {
@@ -250,6 +284,9 @@ struct Lab::Impl {
       case FaultKind::battery:
         drones[i].set_battery(e.value);
         break;
+      case FaultKind::reply:
+        drones[i].script_reply(e.text, e.count);
+        break;
       case FaultKind::stall:
         break;
     }
@@ -274,13 +311,14 @@ struct Lab::Impl {
     for (std::size_t i = 0; i < drones.size(); ++i) {
       TelloDrone& d = drones[i];
       DroneLink& l = *links[i];
-      auto reply = d.update(now, dt);
-      if (reply && l.has_sender && !d.silent(now) && !lose(l.loss[1]))
-        send(i, *reply, l.last_sender);
+      auto done = d.update(now, dt);
+      if (done && l.has_sender && !d.silent(now) && !lose(l.loss[1]))
+        reply(i, *done, l.last_sender);
       if (state_now && d.sdk_mode() && l.has_state_to && !d.silent(now) && !lose(l.loss[2]))
         send(i, d.state_string(now), l.state_to);
       if (ground_truth) ground_truth->write(now, cfg.lab.drones[i].name, world.body(i));
     }
+    if (!outbox.empty()) flush_outbox();
     if (ground_truth && physics_ticks % 50 == 0) ground_truth->flush();
   }
 

@@ -1,5 +1,6 @@
 #include "skein/sim/sim_config.hpp"
 
+#include <algorithm>
 #include <stdexcept>
 
 #include "skein/config/loader.hpp"
@@ -13,6 +14,68 @@ using config::Reader;
 
 void fail_if_errors(Reader& r) {
   if (!r.ok()) throw std::runtime_error(config::format_errors(r.errors()));
+}
+
+/// sim.tello.*: the realistic firmware's knobs.
+// sim.natnet: {ids: [11, 12, 13] | shuffle}. The count is checked against the drones where the
+// ids are used (sim::streaming_ids), since this section is parsed without them.
+void parse_natnet(Reader& r, const YAML::Node& n, SimSettings& s) {
+  const std::string p = "sim.natnet";
+  if (!r.check_map(n, p, {"ids"}) || !Reader::has(n, "ids")) return;
+  const YAML::Node ids = Reader::child(n, "ids");
+  if (ids.IsScalar()) {
+    if (ids.Scalar() == "shuffle")
+      s.natnet_shuffle = true;
+    else
+      r.error(ids, p + ".ids", "must be a list of streaming ids or 'shuffle' (got '" +
+                                   ids.Scalar() + "')");
+    return;
+  }
+  if (!r.check_sequence(ids, p + ".ids", 240)) return;
+  for (std::size_t i = 0; i < ids.size(); ++i) {
+    int v = -1;
+    try {
+      v = ids[i].as<int>();
+    } catch (const YAML::Exception&) {
+      v = -1;
+    }
+    if (v < 0)
+      r.error(ids[i], p + ".ids[" + std::to_string(i) + "]",
+              "must be a non-negative integer streaming id");
+    else if (std::find(s.natnet_ids.begin(), s.natnet_ids.end(), v) != s.natnet_ids.end())
+      r.error(ids[i], p + ".ids[" + std::to_string(i) + "]",
+              "duplicate streaming id " + std::to_string(v));
+    s.natnet_ids.push_back(v);
+  }
+}
+
+void parse_tello(Reader& r, const YAML::Node& t, TelloParams& p) {
+  const std::string tp = "sim.tello";
+  if (!r.check_map(t, tp,
+                   {"takeoff_min_s", "takeoff_max_s", "reply_latency_s", "reply_jitter_s",
+                    "rapid_window_s", "rapid_drop_p", "move_error_m", "faults"}))
+    return;
+  r.get_double(t, tp, "takeoff_min_s", p.takeoff_min_s, Range::closed(0, 60));
+  r.get_double(t, tp, "takeoff_max_s", p.takeoff_max_s, Range::closed(0, 60));
+  r.get_double(t, tp, "reply_latency_s", p.reply_latency_s, Range::closed(0, 2));
+  r.get_double(t, tp, "reply_jitter_s", p.reply_jitter_s, Range::closed(0, 1));
+  r.get_double(t, tp, "rapid_window_s", p.rapid_window_s, Range::closed(0, 2));
+  r.get_double(t, tp, "rapid_drop_p", p.rapid_drop_p, Range::closed(0, 1));
+  r.get_double(t, tp, "move_error_m", p.move_error_m, Range::closed(0, 0.5));
+  if (p.takeoff_max_s < p.takeoff_min_s)
+    r.error(t, tp, "takeoff_max_s must be >= takeoff_min_s");
+  const YAML::Node f = Reader::child(t, "faults");
+  const std::string fp = "sim.tello.faults";
+  FirmwareFaults& k = p.faults;
+  if (r.check_map(f, fp,
+                  {"garbage", "error", "motor_stop", "not_joystick", "no_valid_imu", "auto_land"})) {
+    r.get_double(f, fp, "garbage", k.garbage, Range::closed(0, 1));
+    r.get_double(f, fp, "error", k.error, Range::closed(0, 1));
+    r.get_double(f, fp, "motor_stop", k.motor_stop, Range::closed(0, 1));
+    r.get_double(f, fp, "not_joystick", k.not_joystick, Range::closed(0, 1));
+    r.get_double(f, fp, "no_valid_imu", k.no_valid_imu, Range::closed(0, 1));
+    r.get_double(f, fp, "auto_land", k.auto_land, Range::closed(0, 1));
+  }
 }
 
 }  // namespace
@@ -47,7 +110,8 @@ SimSettings parse_sim_settings(const YAML::Node& sim, const std::string& file,
   if (!r.check_map(sim, p,
                    {"physics_hz", "state_hz", "auto_land_s", "up_axis", "natnet_version",
                     "ground_truth", "scenario", "control", "reboot_silent_s", "start_spacing_m",
-                    "seed", "mocap_latency_s", "noise", "battery", "dynamics"})) {
+                    "seed", "mocap_latency_s", "noise", "battery", "dynamics", "firmware", "vrpn", "natnet",
+                    "tello"})) {
     fail_if_errors(r);
   }
   r.get_double(sim, p, "physics_hz", s.physics_hz, Range::closed(10, 2000));
@@ -83,6 +147,10 @@ SimSettings parse_sim_settings(const YAML::Node& sim, const std::string& file,
     s.seed = static_cast<std::uint32_t>(seed);
   r.get_double(sim, p, "mocap_latency_s", s.mocap_latency_s, Range::closed(0, 1));
 
+  parse_natnet(r, Reader::child(sim, "natnet"), s);
+  const YAML::Node vrpn = Reader::child(sim, "vrpn");
+  if (r.check_map(vrpn, "sim.vrpn", {"answer_pings"}))
+    r.get_bool(vrpn, "sim.vrpn", "answer_pings", s.vrpn_answer_pings);
   const YAML::Node noise = Reader::child(sim, "noise");
   if (r.check_map(noise, "sim.noise", {"position_m", "orientation_rad"})) {
     r.get_double(noise, "sim.noise", "position_m", s.noise_position_m, Range::closed(0, 0.1));
@@ -96,6 +164,11 @@ SimSettings parse_sim_settings(const YAML::Node& sim, const std::string& file,
                  Range::non_negative());
     r.get_double(bat, "sim.battery", "floor_pct", s.tello.battery_floor_pct, Range::closed(0, 100));
   }
+  r.get_enum(sim, p, "firmware", s.tello.firmware,
+             {{"realistic", Firmware::realistic}, {"ideal", Firmware::ideal}});
+  parse_tello(r, Reader::child(sim, "tello"), s.tello);
+  s.tello.seed = s.seed;
+  s.tello.reboot_silent_s = s.reboot_silent_s;
   const YAML::Node dyn = Reader::child(sim, "dynamics");
   const std::string dp = "sim.dynamics";
   Dynamics& d = s.dynamics;

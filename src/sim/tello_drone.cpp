@@ -1,5 +1,7 @@
 #include "skein/sim/tello_drone.hpp"
 
+#include "tello_text.hpp"
+
 #include <algorithm>
 #include <charconv>
 #include <cmath>
@@ -8,64 +10,27 @@
 
 namespace skein::sim {
 
-namespace {
-
-constexpr double kPi = 3.14159265358979323846;
-
-std::string_view trim(std::string_view s) {
-  while (!s.empty() && (s.front() == ' ' || s.front() == '\t' || s.front() == '\r' ||
-                        s.front() == '\n' || s.front() == '\0'))
-    s.remove_prefix(1);
-  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r' ||
-                        s.back() == '\n' || s.back() == '\0'))
-    s.remove_suffix(1);
-  return s;
-}
-
-std::vector<std::string_view> split(std::string_view s) {
-  std::vector<std::string_view> out;
-  while (!s.empty()) {
-    const auto b = s.find_first_not_of(' ');
-    if (b == std::string_view::npos) break;
-    s.remove_prefix(b);
-    const auto e = s.find(' ');
-    out.push_back(s.substr(0, e));
-    if (e == std::string_view::npos) break;
-    s.remove_prefix(e);
-  }
-  return out;
-}
-
-/// A whole-token decimal integer, or nothing.
-std::optional<int> to_int(std::string_view t) {
-  int v = 0;
-  const char* end = t.data() + t.size();
-  auto [p, ec] = std::from_chars(t.data(), end, v);
-  if (ec != std::errc() || p != end) return std::nullopt;
-  return v;
-}
-
-/// The printable part of a datagram, at most 64 characters (for `unknown command: X`).
-std::string printable(std::string_view s) {
-  std::string out;
-  for (char c : s) {
-    if (out.size() >= 64) break;
-    if (c >= 0x20 && c < 0x7f) out.push_back(c);
-  }
-  return out;
-}
-
-int iround(double v) {
-  return static_cast<int>(std::lround(v));
-}
-
-}  // namespace
+using tello_text::iround;
+using tello_text::printable;
+using tello_text::split;
+using tello_text::to_int;
+using tello_text::trim;
+constexpr double kPi = tello_text::kPi;
 
 TelloDrone::TelloDrone(World& world, std::size_t index, TelloParams params)
     : world_(world),
       index_(index),
       params_(std::move(params)),
-      battery_(params_.battery_start_pct) {}
+      battery_(params_.battery_start_pct) {
+  std::seed_seq seq{params_.seed, static_cast<std::uint32_t>(index)};
+  rng_.seed(seq);
+  if (realistic()) {
+    // A resting Tello's IMU reads tens of mg off (0, 0, -1000): the reference's real packet shows
+    // agx:10.00;agy:-98.00;agz:-988.00 on the ground (tello-sdk.md). A fixed bias per drone.
+    std::uniform_real_distribution<double> b(-20.0, 20.0);
+    acc_bias_ = core::Vec3(b(rng_), b(rng_), b(rng_));
+  }
+}
 
 void TelloDrone::set_battery(double pct) noexcept {
   battery_ = std::clamp(pct, 0.0, 100.0);
@@ -77,6 +42,8 @@ void TelloDrone::reboot(double now, double silent_s) noexcept {
   sdk_mode_ = false;
   pending_ = Pending::none;
   auto_landing_ = false;
+  motors_idle_ = false;
+  state_port_ = 0;
   silent_until_ = now + std::max(0.0, silent_s);
 }
 
@@ -87,10 +54,18 @@ std::optional<std::string> TelloDrone::handle(std::string_view raw, double now) 
     if (cmd != "command") return std::nullopt;  // not in SDK mode: ignored like a real Tello
     sdk_mode_ = true;
     last_command_ = now;
-    return "ok";
+    last_non_rc_ = now;
+    return dirty("ok");
+  }
+  const bool rc = cmd.substr(0, 3) == "rc " || cmd == "rc";
+  if (!rc && realistic()) {
+    // Back-to-back commands closer than ~0.1 s are reported dropped (tello-sdk.md, timing rules).
+    const bool rapid = now - last_non_rc_ < params_.rapid_window_s;
+    last_non_rc_ = now;
+    if (rapid && chance(params_.rapid_drop_p)) return std::nullopt;
   }
   last_command_ = now;
-  return execute(cmd, now);
+  return dirty(execute(cmd, now));
 }
 
 std::optional<std::string> TelloDrone::execute(std::string_view cmd, double now) {
@@ -116,6 +91,10 @@ std::optional<std::string> TelloDrone::execute(std::string_view cmd, double now)
   if (verb == "emergency" && tok.size() == 1) {
     world_.emergency(index_);
     pending_ = Pending::none;
+    motors_idle_ = false;
+    // Real drones send nothing: the motors stop at once (DJITelloPy#125, dji-sdk/Tello-Python#85;
+    // DJITelloPy sends it without waiting). Ideal keeps the old `ok`.
+    if (realistic()) return std::nullopt;
     return "ok";
   }
   if (verb == "stop" && tok.size() == 1) {
@@ -125,6 +104,11 @@ std::optional<std::string> TelloDrone::execute(std::string_view cmd, double now)
     return "ok";
   }
   if (busy) return "error";  // one non-rc command at a time
+  if (realistic()) {
+    if (verb.back() != '?' && verb != "command")
+      if (auto r = refused()) return r;
+    if (auto r = firmware_command(tok, now)) return *r;
+  }
 
   if (tok.size() == 1) {
     if (verb == "command" || verb == "keepalive" || verb == "streamon" || verb == "streamoff")
@@ -133,6 +117,12 @@ std::optional<std::string> TelloDrone::execute(std::string_view cmd, double now)
       if (battery_dead_ || battery_ <= params_.battery_floor_pct) return "error Motor stop";
       if (!world_.takeoff(index_)) return "error";
       pending_ = Pending::takeoff;
+      motors_idle_ = false;
+      if (realistic()) {
+        // takeoff replies `ok` only when done, ~5-7 s after the command (tello-sdk.md).
+        std::uniform_real_distribution<double> t(params_.takeoff_min_s, params_.takeoff_max_s);
+        takeoff_due_ = now + t(rng_);
+      }
       return std::nullopt;
     }
     if (verb == "land") {
@@ -206,9 +196,21 @@ std::optional<std::string> TelloDrone::start_move(std::string_view verb, std::st
   }
   const Motor m = world_.body(index_).motor;
   if (m == Motor::landed || battery_dead_) return "error Motor stop";
-  if (!world_.move(index_, delta, turn_cw, speed)) return "error";
-  pending_ = Pending::move;
+  if (!start_world_move(delta, turn_cw, speed)) return "error";
   return std::nullopt;
+}
+
+bool TelloDrone::start_world_move(const core::Vec3& delta, double turn_cw, double speed) {
+  core::Vec3 d = delta;
+  if (realistic() && d.norm() > 0 && params_.move_error_m > 0) {
+    // Moves end near their target, not on it: the Tello's downward vision holds position to a
+    // few cm (issue 12). Uniform error per axis.
+    std::uniform_real_distribution<double> e(-params_.move_error_m, params_.move_error_m);
+    d += core::Vec3(e(rng_), e(rng_), e(rng_));
+  }
+  if (!world_.move(index_, d, turn_cw, speed)) return false;
+  pending_ = Pending::move;
+  return true;
 }
 
 std::optional<std::string> TelloDrone::update(double now, double dt) {
@@ -216,6 +218,11 @@ std::optional<std::string> TelloDrone::update(double now, double dt) {
   std::optional<std::string> reply;
   if (b.motor != Motor::landed && b.motor != Motor::falling)
     battery_ = std::max(0.0, battery_ - params_.battery_drain_pct_per_s * dt);
+  if (motors_idle_ && b.motor == Motor::landed) {  // `motoron`: props at idle on the ground
+    battery_ = std::max(0.0, battery_ - params_.battery_drain_pct_per_s * dt);
+    world_.body(index_).motor_time_s += dt;
+    if (battery_ <= params_.battery_floor_pct) motors_idle_ = false;
+  }
   const bool airborne_ctl =
       b.motor == Motor::flying || b.motor == Motor::moving || b.motor == Motor::taking_off;
   if (battery_ <= params_.battery_floor_pct && !battery_dead_) {
@@ -236,7 +243,7 @@ std::optional<std::string> TelloDrone::update(double now, double dt) {
     case Pending::none:
       break;
     case Pending::takeoff:
-      if (b.motor == Motor::flying)
+      if (b.motor == Motor::flying && (!realistic() || now >= takeoff_due_))
         pending_ = Pending::none, reply = "ok";
       else if (b.motor == Motor::landed)
         pending_ = Pending::none, reply = "error";
@@ -253,10 +260,11 @@ std::optional<std::string> TelloDrone::update(double now, double dt) {
   }
   if (reply) last_command_ = now;  // an action just ended: the silence starts now
   if (b.motor == Motor::landed) auto_landing_ = false;
-  return reply;
+  if (!reply) return reply;
+  return dirty(std::move(reply));
 }
 
-std::string TelloDrone::state_string(double /*now*/) const {
+std::string TelloDrone::state_string(double /*now*/) {
   const Body& b = world_.body(index_);
   double pitch = 0, roll = 0;
   world_.tilt(index_, pitch, roll);
@@ -271,18 +279,32 @@ std::string TelloDrone::state_string(double /*now*/) const {
   const core::Vec3 sf = b.acc + core::Vec3(0, 0, g);  // specific force a - g (g points down)
   const int vgx = iround(b.vel.dot(f) * 10), vgy = iround(b.vel.dot(r) * 10),
             vgz = iround(-b.vel.z() * 10);  // dm/s
-  const int templ = 60 + std::min(25, iround(b.motor_time_s / 30.0));
-  const int h = iround(b.pos.z() * 100);
-  const int tof = std::max(10, h);
+  int templ = 60 + std::min(25, iround(b.motor_time_s / 30.0));
+  int h = iround(b.pos.z() * 100);
+  int tof = std::max(10, h);
+  double baro = params_.baro_base_m + b.pos.z();
+  core::Vec3 ag(sf.dot(f) / g * 1000.0, sf.dot(r) / g * 1000.0, -sf.z() / g * 1000.0);  // mg
+  if (realistic()) {
+    // Sensor noise: accelerations (bias + a few mg of noise; the reference's resting packet reads
+    // agx:10.00;agy:-98.00;agz:-988.00), barometer jitter of several cm, h from the height in dm
+    // (`height?` answers dm: TelloSwift DroneTello.swift "15dm"), tof in whole cm with a floor of
+    // 10 on the ground (the reference's resting packet: tof:10;h:0).
+    std::normal_distribution<double> n(0.0, 1.0);
+    ag += acc_bias_ + core::Vec3(n(rng_), n(rng_), n(rng_)) * 4.0;
+    for (int k = 0; k < 3; ++k) ag[k] = std::round(ag[k]);  // whole mg, printed "10.00"
+    baro += 0.08 * n(rng_);
+    h = 10 * height_dm();
+    tof = tof_cm();
+    if (n(rng_) > 1.5) templ += 1;  // a degree of flicker on the drift over motor time
+  }
   char buf[320];
   std::snprintf(buf, sizeof buf,
                 "mid:-1;x:-100;y:-100;z:-100;mpry:0,0,0;pitch:%d;roll:%d;yaw:%d;vgx:%d;vgy:%d;"
                 "vgz:%d;templ:%d;temph:%d;tof:%d;h:%d;bat:%d;baro:%.2f;time:%d;agx:%.2f;"
                 "agy:%.2f;agz:%.2f;\r\n",
                 iround(pitch * deg), iround(roll * deg), yaw, vgx, vgy, vgz, templ, templ + 3, tof,
-                h, iround(std::floor(battery_)), params_.baro_base_m + b.pos.z(),
-                iround(std::floor(b.motor_time_s)), sf.dot(f) / g * 1000.0, sf.dot(r) / g * 1000.0,
-                -sf.z() / g * 1000.0);
+                h, iround(std::floor(battery_)), baro, iround(std::floor(b.motor_time_s)), ag.x(),
+                ag.y(), ag.z());
   return buf;
 }
 

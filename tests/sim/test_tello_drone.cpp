@@ -21,8 +21,15 @@ namespace {
 
 constexpr double kDt = 0.005;
 
+/// These tests pin the ideal firmware (the realistic one: test_tello_firmware.cpp).
+TelloParams ideal_params() {
+  TelloParams p;
+  p.firmware = skein::sim::Firmware::ideal;
+  return p;
+}
+
 struct Rig {
-  explicit Rig(TelloParams p = {}, Dynamics d = {}) : world(1, d), drone(world, 0, p) {}
+  explicit Rig(TelloParams p = ideal_params(), Dynamics d = {}) : world(1, d), drone(world, 0, p) {}
   World world;
   TelloDrone drone;
   double t = 0;
@@ -83,7 +90,7 @@ TEST_CASE("before `command` the drone is not in SDK mode and ignores everything"
 }
 
 TEST_CASE("read commands answer bare values") {
-  TelloParams p;
+  TelloParams p = ideal_params();
   p.serial = "0TQZKTEST00042";
   p.battery_start_pct = 87.6;
   Rig r(p);
@@ -201,7 +208,7 @@ TEST_CASE("rc gets no reply and drives the body") {
 }
 
 TEST_CASE("auto-land after the configured silence, kept alive by any command") {
-  TelloParams p;
+  TelloParams p = ideal_params();
   p.auto_land_s = 2.0;
   Rig r(p);
   r.take_off();
@@ -217,7 +224,7 @@ TEST_CASE("auto-land after the configured silence, kept alive by any command") {
 }
 
 TEST_CASE("battery drains in flight, at the floor the drone lands and refuses motors") {
-  TelloParams p;
+  TelloParams p = ideal_params();
   p.battery_start_pct = 30;
   p.battery_drain_pct_per_s = 4.0;
   p.battery_floor_pct = 10;

@@ -9,6 +9,9 @@
 //   occlude <drone> <duration_s>                   mocap tracking-valid cleared for a while
 //   stall <duration_s>                             the whole mocap stream stops for a while
 //   battery <drone> <pct>                          battery set to pct (0..100)
+//   reply <drone> <text|garbage> [count]           the drone's next count (default 1) replies
+//                                                  are replaced by text (may hold spaces, e.g.
+//                                                  `error Motor stop`) or one garbage byte
 // Scenario file (YAML): `events: [{at: 2.0, do: "gust uav2 0 1.5 0 1.0"}, ...]`, `at` in seconds
 // since the lab started.
 #pragma once
@@ -22,7 +25,7 @@
 
 namespace skein::sim {
 
-enum class FaultKind { gust, loss, reboot, occlude, stall, battery };
+enum class FaultKind { gust, loss, reboot, occlude, stall, battery, reply };
 enum class LossDirection { commands, replies, state };
 
 struct FaultEvent {
@@ -32,6 +35,8 @@ struct FaultEvent {
   double duration_s = 0.0;                // gust, occlude, stall, reboot (silent time)
   LossDirection direction = LossDirection::commands;
   double value = 0.0;  // loss probability, battery percent
+  std::string text;    // reply: the replacement ("garbage": one garbage byte)
+  int count = 1;       // reply: how many replies
   double at_s = 0.0;   // scenario time
 };
 

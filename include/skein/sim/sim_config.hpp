@@ -16,7 +16,7 @@ namespace skein::sim {
 /// The `sim:` section (every key optional; see config/sim.yaml for the documented defaults).
 struct SimSettings {
   Dynamics dynamics;                       // sim.dynamics.*
-  TelloParams tello;                       // sim.auto_land_s, sim.battery.*
+  TelloParams tello;  // sim.firmware, sim.tello.*, sim.auto_land_s, sim.battery.*, sim.seed
   double physics_hz = 200.0;               // sim.physics_hz
   double state_hz = 10.0;                  // sim.state_hz (Tello telemetry rate)
   double noise_position_m = 0.001;         // sim.noise.position_m (1-sigma, per axis)
@@ -24,6 +24,11 @@ struct SimSettings {
   double mocap_latency_s = 0.0;            // sim.mocap_latency_s: poses are this old when sent
   core::UpAxis up_axis = core::UpAxis::Z;  // sim.up_axis (default: mocap.up_axis of the lab)
   std::string natnet_version = "3.0";      // sim.natnet_version: 3.0, 3.1, 4.0, 4.1
+  // sim.natnet.ids: the streaming ids the simulated Motive gives the drones' bodies, in drone
+  // order ([11, 12, 13]) or `shuffle` (a seeded permutation of 1..N); default: each drone's
+  // body_id, else its position 1..N. Names are always the configured body names.
+  std::vector<int> natnet_ids;
+  bool natnet_shuffle = false;
   std::string ground_truth;                // sim.ground_truth: CSV path ("" = none)
   std::string scenario;                    // sim.scenario: fault scenario YAML ("" = none)
   std::string control_ip = "127.0.0.1";    // sim.control: "ip:port" of the fault endpoint (UDP)
@@ -31,6 +36,7 @@ struct SimSettings {
   double reboot_silent_s = 3.0;  // sim.reboot_silent_s: default silence of `reboot`
   double start_spacing_m = 1.0;  // sim.start_spacing_m: drones start on a grid this far apart
   std::uint32_t seed = 1;        // sim.seed: noise and packet-loss random seed
+  bool vrpn_answer_pings = true;  // sim.vrpn.answer_pings: pong each VRPN ping (servers do)
 };
 
 struct SimConfig {

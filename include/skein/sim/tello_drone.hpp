@@ -21,18 +21,55 @@
 // - No command for `auto_land_s` while hovering/flying on rc (counted from the last command or the
 //   end of the last takeoff/move) -> the drone lands by itself. Battery drains while the motors
 //   run; at the floor it lands and from then on takeoff/moves answer `error Motor stop`.
+//
+// Firmware::realistic (the default) adds what real Tello EDU firmware does (tello_firmware.cpp;
+// every fact with its source there): no reply to `emergency`; every read an EDU answers, in its
+// format and units (`speed?` -> `100.0`, `time?` -> `11s`, `height?` -> `10dm`, ...); the SDK 3.0
+// commands (`motoron`, `reboot`, `port`, video/mission-pad settings, `flip`, `curve`, ...);
+// takeoff `ok` 5-7 s after the command; reply latency with jitter (reply_delay_s()); non-rc
+// commands closer than ~0.1 s dropped under a knob; moves ending a few cm off target; dirty
+// replies (garbage bytes, error replies) under knobs; a noisy state string with quantised h/tof.
+// All randomness comes from a generator seeded with TelloParams::seed and the drone's index.
+// Scripted reply faults (script_reply) apply in both modes. Firmware::ideal is the old behaviour.
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
+#include <deque>
 #include <optional>
+#include <random>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "skein/sim/world.hpp"
 
 namespace skein::sim {
 
+enum class Firmware { ideal, realistic };
+
+/// Probabilities (each in [0, 1], per reply or command) of dirty replies (realistic only).
+struct FirmwareFaults {
+  double garbage = 0.01;      // a reply replaced by one garbage byte (0xCC or 0xFF)
+  double error = 0.0;         // a control/set command refused with a bare `error`
+  double motor_stop = 0.0;    // ... with `error Motor stop`
+  double not_joystick = 0.0;  // ... with `error Not joystick`
+  double no_valid_imu = 0.0;  // ... with `error No valid imu`
+  double auto_land = 0.0;     // ... with `error Auto land`
+};
+
 struct TelloParams {
+  Firmware firmware = Firmware::realistic;
+  std::uint32_t seed = 1;          // with the drone's index: the firmware's random generator
+  double takeoff_min_s = 5.0;      // realistic: takeoff `ok` this long after the command ...
+  double takeoff_max_s = 7.0;      // ... up to this (uniform)
+  double reply_latency_s = 0.045;  // realistic: command -> reply delay, mean
+  double reply_jitter_s = 0.005;   // ... +- this (uniform)
+  double rapid_window_s = 0.1;     // a non-rc command this soon after the previous one ...
+  double rapid_drop_p = 0.5;       // ... is dropped with this probability
+  double move_error_m = 0.03;      // a move ends off its target by up to this per axis
+  double reboot_silent_s = 3.0;    // the `reboot` command keeps the drone silent this long
+  FirmwareFaults faults;
   double auto_land_s = 15.0;  // land after this long without any command
   double battery_start_pct = 100.0;
   double battery_drain_pct_per_s = 0.13;  // while motors run (~12 min from full to the floor)
@@ -57,7 +94,17 @@ class TelloDrone {
   std::optional<std::string> update(double now, double dt);
 
   /// The SDK 2.0/3.0 state datagram, all fields in order, `\r\n`-terminated (units: see README).
-  std::string state_string(double now) const;
+  /// Realistic: sensor noise (draws from the generator, hence not const).
+  std::string state_string(double now);
+
+  /// The delay before the reply just produced goes on the wire (0 in ideal). Draws once per call.
+  double reply_delay_s();
+  /// The next `count` replies (immediate or deferred) are replaced by `text` ("garbage": one
+  /// garbage byte). Any mode.
+  void script_reply(std::string text, int count);
+  /// The state port set by `port <state> <video>` (0: not set, the lab's default).
+  int state_port() const noexcept { return state_port_; }
+  bool realistic() const noexcept { return params_.firmware == Firmware::realistic; }
 
   bool sdk_mode() const noexcept { return sdk_mode_; }
   /// True while rebooting: no replies, no state.
@@ -76,6 +123,16 @@ class TelloDrone {
   enum class Pending { none, takeoff, land, move };
   std::optional<std::string> execute(std::string_view cmd, double now);
   std::optional<std::string> start_move(std::string_view verb, std::string_view args);
+  bool start_world_move(const core::Vec3& delta, double turn_cw, double speed);
+  // Realistic firmware (tello_firmware.cpp).
+  std::optional<std::optional<std::string>> firmware_command(
+      const std::vector<std::string_view>& tok, double now);
+  std::optional<std::string> read(std::string_view verb);
+  std::optional<std::string> refused();
+  std::optional<std::string> dirty(std::optional<std::string> reply);
+  bool chance(double p);
+  int height_dm() const;
+  int tof_cm() const;
 
   World& world_;
   std::size_t index_;
@@ -88,6 +145,13 @@ class TelloDrone {
   bool auto_landing_ = false;
   double silent_until_ = -1.0;
   int speed_cm_s_ = 100;  // `speed x` setting, used by the move commands
+  std::mt19937 rng_;
+  double takeoff_due_ = 0.0;                  // realistic: takeoff `ok` not before this
+  double last_non_rc_ = -1e9;                 // when the last non-rc command arrived
+  bool motors_idle_ = false;                  // `motoron`: props at idle on the ground
+  int state_port_ = 0;                        // `port <state> <video>`
+  core::Vec3 acc_bias_ = core::Vec3::Zero();  // realistic IMU bias (mg)
+  std::deque<std::string> scripted_;          // script_reply()
 };
 
 }  // namespace skein::sim
