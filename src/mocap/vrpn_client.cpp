@@ -61,6 +61,14 @@ class VrpnSource final : public Source {
     s.malformed = malformed_.load();
     s.unknown_body = unknown_body_.load();
     s.reconnects = reconnects_.load();
+    s.pings = pings_.load();
+    s.pongs = pongs_.load();
+    s.ping_rtt_ms = static_cast<double>(rtt_ns_.load()) / 1e6;
+    s.ping_rtt_max_ms = static_cast<double>(rtt_max_ns_.load()) / 1e6;
+    const std::int64_t oldest = oldest_unanswered_ns_.load();
+    s.pong_overdue =
+        connected_.load() && oldest > 0 &&
+        clock_ns(CLOCK_MONOTONIC) - oldest >= static_cast<std::int64_t>(vrpn::kPongWarnS * 1e9);
     for (std::size_t i = 0; i < bindings_.size(); ++i)
       s.bodies.push_back(stats_[i].snapshot(bindings_[i].name));
     return s;
@@ -116,6 +124,63 @@ class VrpnSource final : public Source {
     return fd;
   }
 
+  bool send_all(int fd, const std::vector<std::uint8_t>& m) {
+    return ::send(fd, m.data(), m.size(), MSG_NOSIGNAL | MSG_DONTWAIT) ==
+           static_cast<ssize_t>(m.size());
+  }
+
+  // After the server's cookie, as the library's endpoints do (vrpn.hpp): our sender descriptions
+  // (one per bound tracker, ids = binding index) and type descriptions (ping 0, pong 1). A
+  // `tcp://` connection is TCP-only: no UDP description.
+  bool describe(int fd) {
+    std::int32_t seq = 0;
+    for (std::size_t i = 0; i < bindings_.size(); ++i)
+      if (!send_all(fd,
+                    vrpn::encode_description(vrpn::kSenderDescription, static_cast<std::int32_t>(i),
+                                             bindings_[i].name, 0, 0, seq++)))
+        return false;
+    return send_all(fd, vrpn::encode_description(vrpn::kTypeDescription, kOurPing,
+                                                 std::string(vrpn::kPingType), 0, 0, seq++)) &&
+           send_all(fd, vrpn::encode_description(vrpn::kTypeDescription, kOurPong,
+                                                 std::string(vrpn::kPongType), 0, 0, seq++));
+  }
+
+  // Once a second, a ping from every bound tracker (the library pings once a second only until
+  // the first pong; pinging on measures the round trip and notices a server that stops answering,
+  // and a server answers every ping). Each pong is matched to the oldest unanswered ping of its
+  // tracker: the server answers in order on one TCP stream.
+  bool ping_all(int fd, std::int64_t now) {
+    for (std::size_t i = 0; i < bindings_.size(); ++i) {
+      if (!send_all(fd, vrpn::encode_message(static_cast<std::int32_t>(i), kOurPing, 0, 0, 0, {})))
+        return false;
+      pings_.fetch_add(1, std::memory_order_relaxed);
+      auto& q = outstanding_[i];
+      if (q.size() >= kMaxOutstanding) q.erase(q.begin());
+      q.push_back(now);
+    }
+    update_oldest();
+    return true;
+  }
+
+  void update_oldest() {
+    std::int64_t oldest = 0;
+    for (const auto& q : outstanding_)
+      if (!q.empty() && (oldest == 0 || q.front() < oldest)) oldest = q.front();
+    oldest_unanswered_ns_ = oldest;
+  }
+
+  void on_pong(int slot, std::int64_t now) {
+    if (slot < 0) return;
+    auto& q = outstanding_[static_cast<std::size_t>(slot)];
+    if (q.empty()) return;
+    const std::int64_t rtt = now - q.front();
+    q.erase(q.begin());
+    pongs_.fetch_add(1, std::memory_order_relaxed);
+    rtt_ns_ = rtt;
+    if (rtt > rtt_max_ns_.load()) rtt_max_ns_ = rtt;
+    update_oldest();
+  }
+
   // One connection: cookies, then messages until EOF, an error or stop().
   void session(int fd) {
     const auto cookie = vrpn::make_cookie();
@@ -123,12 +188,23 @@ class VrpnSource final : public Source {
         static_cast<ssize_t>(cookie.size()))
       return;
     senders_.clear();
-    pos_quat_type_ = INT32_MIN;
+    pos_quat_type_ = ping_type_ = pong_type_ = INT32_MIN;
+    outstanding_.assign(bindings_.size(), {});
+    oldest_unanswered_ns_ = 0;
+    std::int64_t next_ping = 0;
+    fd_ = fd;
     std::vector<std::uint8_t> buf;
     buf.reserve(1 << 16);
     bool cookie_ok = false;
     std::uint8_t chunk[16384];
     while (running_) {
+      if (cookie_ok) {
+        const std::int64_t now = clock_ns(CLOCK_MONOTONIC);
+        if (now >= next_ping) {
+          if (!ping_all(fd, now)) return;
+          next_ping = now + 1'000'000'000;
+        }
+      }
       pollfd p{fd, POLLIN, 0};
       const int pr = ::poll(&p, 1, 100);
       if (pr < 0 && errno != EINTR) return;
@@ -152,6 +228,7 @@ class VrpnSource final : public Source {
         cookie_ok = true;
         connected_ = true;
         off = vrpn::kCookieSize;
+        if (!describe(fd)) return;
       }
       bool any_pose = false;
       while (true) {
@@ -183,12 +260,24 @@ class VrpnSource final : public Source {
       }
       if (h.type == vrpn::kTypeDescription) {
         if (name == vrpn::kPosQuatType) pos_quat_type_ = h.sender;
+        if (name == vrpn::kPingType) ping_type_ = h.sender;
+        if (name == vrpn::kPongType) pong_type_ = h.sender;
         return false;
       }
       int slot = -1;
       for (std::size_t i = 0; i < bindings_.size(); ++i)
         if (bindings_[i].name == name) slot = static_cast<int>(i);
       senders_[h.sender] = slot;
+      return false;
+    }
+    if (h.type >= 0 && (h.type == pong_type_ || h.type == ping_type_)) {
+      const auto s = senders_.find(h.sender);
+      const int slot = s == senders_.end() ? -1 : s->second;
+      if (h.type == pong_type_) {
+        on_pong(slot, rx_ns);
+      } else if (slot >= 0) {  // a server's ping (the library's servers send none): answer it
+        send_all(fd_, vrpn::encode_message(slot, kOurPong, 0, 0, 0, {}));
+      }
       return false;
     }
     if (h.type < 0 || h.type != pos_quat_type_) return false;  // other system/user messages
@@ -230,9 +319,15 @@ class VrpnSource final : public Source {
   std::atomic<bool> running_{false};
   std::atomic<bool> connected_{false};
   std::atomic<std::uint64_t> frames_{0}, malformed_{0}, unknown_body_{0}, reconnects_{0};
+  std::atomic<std::uint64_t> pings_{0}, pongs_{0};
+  std::atomic<std::int64_t> rtt_ns_{0}, rtt_max_ns_{0}, oldest_unanswered_ns_{0};
+  static constexpr std::int32_t kOurPing = 0, kOurPong = 1;  // our type ids
+  static constexpr std::size_t kMaxOutstanding = 16;
   // receiver thread only
   std::unordered_map<std::int32_t, int> senders_;  // sender id -> binding index (-1: unbound)
-  std::int32_t pos_quat_type_ = INT32_MIN;
+  std::int32_t pos_quat_type_ = INT32_MIN, ping_type_ = INT32_MIN, pong_type_ = INT32_MIN;
+  std::vector<std::vector<std::int64_t>> outstanding_;  // per binding: unanswered ping times
+  int fd_ = -1;
 };
 
 }  // namespace

@@ -42,6 +42,13 @@ struct SourceStats {
                                      // message ids, frames before the handshake (NatNet)
   std::uint64_t unknown_body = 0;    // bodies in the stream with no binding
   std::uint64_t reconnects = 0;
+  // VRPN server liveness: the client pings the server once a second per bound tracker and
+  // times each pong (the library's clients ping; servers answer). Zero for NatNet.
+  std::uint64_t pings = 0;       // pings sent
+  std::uint64_t pongs = 0;       // pongs received
+  double ping_rtt_ms = 0.0;      // latest ping -> pong round trip
+  double ping_rtt_max_ms = 0.0;  // largest since start
+  bool pong_overdue = false;     // a ping unanswered >= 3 s (where a VRPN client starts warning)
   std::vector<BodyStats> bodies;  // in binding order
 };
 
