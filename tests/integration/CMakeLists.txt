@@ -14,3 +14,12 @@ if(srcs)
   catch_discover_tests(test_integration TEST_PREFIX "integration: " EXTRA_ARGS --warn NoTests
     PROPERTIES LABELS integration-threaded RESOURCE_LOCK skein_lab TIMEOUT 300)
 endif()
+
+# A Tello client that binds 0.0.0.0:8889 (DJITelloPy's way) against skein-sim in two network
+# namespaces (tools/netns-lab, the README's recipe). Needs root; SKEIN_NO_NETNS=1 skips it.
+if(TARGET skein-sim)
+  add_test(NAME "integration: a client bound to 0.0.0.0:8889 flies the sim across network namespaces"
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/netns_client.sh $<TARGET_FILE:skein-sim>)
+  set_tests_properties("integration: a client bound to 0.0.0.0:8889 flies the sim across network namespaces"
+    PROPERTIES LABELS integration RESOURCE_LOCK skein_lab TIMEOUT 120 SKIP_RETURN_CODE 77)
+endif()
