@@ -124,6 +124,55 @@ TEST_CASE("the sim: section: defaults, values, and positioned errors") {
       Catch::Contains("IPV4:PORT"));
 }
 
+TEST_CASE("sim.firmware and sim.tello: values, defaults and positioned errors") {
+  using skein::core::UpAxis;
+  using skein::sim::Firmware;
+  const auto d = skein::sim::parse_sim_settings(YAML::Node(), "x.yaml", UpAxis::Z);
+  CHECK(d.tello.firmware == Firmware::realistic);  // the default
+  const auto s = skein::sim::parse_sim_settings(
+      YAML::Load("firmware: ideal\nseed: 7\nreboot_silent_s: 2\n"
+                 "tello: {takeoff_min_s: 4, takeoff_max_s: 6, rapid_drop_p: 1,\n"
+                 "        faults: {garbage: 0.5, not_joystick: 0.25}}\n"),
+      "x.yaml", UpAxis::Z);
+  CHECK(s.tello.firmware == Firmware::ideal);
+  CHECK(s.tello.seed == 7);
+  CHECK(s.tello.reboot_silent_s == 2);
+  CHECK(s.tello.takeoff_min_s == 4);
+  CHECK(s.tello.takeoff_max_s == 6);
+  CHECK(s.tello.rapid_drop_p == 1);
+  CHECK(s.tello.faults.garbage == 0.5);
+  CHECK(s.tello.faults.not_joystick == 0.25);
+  CHECK_THROWS_WITH(skein::sim::parse_sim_settings(YAML::Load("firmware: real\n"), "f", UpAxis::Z),
+                    Catch::Contains("firmware"));
+  CHECK_THROWS_WITH(
+      skein::sim::parse_sim_settings(YAML::Load("tello: {faults: {garbage: 2}}\n"), "f", UpAxis::Z),
+      Catch::Contains("sim.tello.faults.garbage"));
+  CHECK_THROWS_WITH(
+      skein::sim::parse_sim_settings(YAML::Load("tello: {takeoff_min_s: 8, takeoff_max_s: 6}\n"),
+                                     "f", UpAxis::Z),
+      Catch::Contains("takeoff_max_s must be >= takeoff_min_s"));
+  CHECK_THROWS_WITH(skein::sim::parse_sim_settings(YAML::Load("tello: {lag: 1}\n"), "f", UpAxis::Z),
+                    Catch::Contains("lag"));
+}
+
+TEST_CASE("the reply fault line: text with spaces, garbage, a count, errors") {
+  std::string err;
+  auto e = skein::sim::parse_fault("reply uav2 error Motor stop", err);
+  REQUIRE(e);
+  CHECK(e->kind == skein::sim::FaultKind::reply);
+  CHECK(e->drone == "uav2");
+  CHECK(e->text == "error Motor stop");
+  CHECK(e->count == 1);
+  e = skein::sim::parse_fault("reply uav1 garbage 3", err);
+  REQUIRE(e);
+  CHECK(e->text == "garbage");
+  CHECK(e->count == 3);
+  CHECK_FALSE(skein::sim::parse_fault("reply uav1", err));
+  CHECK(err.find("reply: expected <drone> <text|garbage> [count]") != std::string::npos);
+  CHECK_FALSE(skein::sim::parse_fault("reply uav1 error 0", err));
+  CHECK(err.find("count") != std::string::npos);
+}
+
 TEST_CASE("config/sim.yaml loads, --drones N regenerates the lab") {
   auto c = skein::sim::load_sim_config(std::string(SKEIN_SOURCE_DIR) + "/config/sim.yaml");
   REQUIRE(c.lab.drones.size() == 3);
