@@ -255,7 +255,8 @@ Outputs ControlStep::make_outputs() const {
   o.actions.assign(n_, ActionOut{});
   o.views.assign(n_, DroneView{});
   o.replies.assign(kMaxOpsPerTick + 4, OpReply{});
-  o.logs.assign(n_ + core::Supervisor::kMaxEvents + 2 * kMaxOpsPerTick + 8, LogRecord{});
+  // Per drone: its tick record and, once a second, its "link" quality event.
+  o.logs.assign(2 * n_ + core::Supervisor::kMaxEvents + 2 * kMaxOpsPerTick + 8, LogRecord{});
   return o;
 }
 
@@ -768,6 +769,8 @@ void ControlStep::step(const Snapshot& s, double t, Outputs& out) noexcept {
     in.position = core::Vec3(d.pose.x, d.pose.y, d.pose.z);
     in.orientation = core::Quat(d.pose.qw, d.pose.qx, d.pose.qy, d.pose.qz);
     out.views[i].battery = d.battery;
+    out.views[i].quality = d.quality;
+    out.views[i].action = d.action;
   }
   sup_.clear_events();
   sup_.step(inputs_, t);
@@ -792,6 +795,20 @@ void ControlStep::step(const Snapshot& s, double t, Outputs& out) noexcept {
   for (std::size_t i = 0; i < n_; ++i) control(i, t, dt, out);
 
   char text[104];
+  // Once a second each drone's link quality goes to the flight log (events.csv, kind "link"):
+  // lost % is over the last `of` commands that expect a reply (tello::LinkQuality).
+  if (t - last_link_log_ >= 1.0) {
+    last_link_log_ = t;
+    for (std::size_t i = 0; i < n_ && i < s.drones.size(); ++i) {
+      const tello::LinkQuality& q = s.drones[i].quality;
+      std::snprintf(text, sizeof text,
+                    "state %.1f/s lost %.1f%% of %u (%llu total) rtt p50 %.1f p99 %.1f ms "
+                    "garbage %llu",
+                    q.state_hz, q.lost_pct, q.window, static_cast<unsigned long long>(q.lost),
+                    q.rtt_p50_ms, q.rtt_p99_ms, static_cast<unsigned long long>(q.garbage));
+      event(out, now_ns_, static_cast<int>(i), "link", text);
+    }
+  }
   for (const auto& e : sup_.events()) {
     const char* name =
         e.drone >= 0 ? cfg_->drones[static_cast<std::size_t>(e.drone)].name.c_str() : "";
@@ -990,6 +1007,8 @@ void ControlLoop::run() noexcept {
         d.link = tel.link;
         d.flight = tel.flight;
         d.battery = tel.battery;
+        d.quality = tel.quality;
+        d.action = tel.action;
       }
     }
     std::size_t nops = 0;

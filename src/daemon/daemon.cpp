@@ -171,13 +171,14 @@ int run_daemon(const DaemonOptions& options) {
           {"mocap_unknown_source", ms.unknown_source},
           {"mocap_unexpected", ms.unexpected},
           {"mocap_unknown_body", ms.unknown_body},
-          {"mocap_frames", ms.frames},
           {"log_dropped_full", fl.dropped_full},
           {"log_dropped_io", fl.dropped_io},
-          {"loop_aligned_ticks", loop.aligned_ticks()},
-          {"loop_unaligned_ticks", loop.unaligned_ticks()}};
+      };
       auto j = status_json(status, names, counters);
-      j["mocap"] = {{"protocol", ms.protocol}, {"connected", ms.connected}};
+      j["mocap"] = {{"protocol", ms.protocol}, {"connected", ms.connected}, {"frames", ms.frames}};
+      // Figures, not drops: beside the loop's own, never on the counters' "drops:" line.
+      j["loop"]["aligned_ticks"] = loop.aligned_ticks();
+      j["loop"]["unaligned_ticks"] = loop.unaligned_ticks();
       return j;
     };
     Reloader reloader = [options] {

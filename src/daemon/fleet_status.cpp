@@ -50,6 +50,17 @@ nlohmann::json status_json(const FleetStatus& status, const std::vector<std::str
     d["retired"] = v.retired;
     d["setpoint"] = {v.setpoint[0], v.setpoint[1], v.setpoint[2]};
     d["rc"] = {v.rc[0], v.rc[1], v.rc[2], v.rc[3]};
+    const tello::LinkQuality& q = v.quality;
+    // lost_pct: of the last lost_window commands that expect a reply; lost/answered since start.
+    d["link_quality"] = {{"state_hz", q.state_hz},     {"lost_pct", q.lost_pct},
+                         {"lost_window", q.window},    {"lost", q.lost},
+                         {"answered", q.answered},     {"rtt_p50_ms", q.rtt_p50_ms},
+                         {"rtt_p99_ms", q.rtt_p99_ms}, {"garbage", q.garbage}};
+    d["action"] = {{"action", std::string(tello::action_name(v.action.action))},
+                   {"result", std::string(tello::action_result_name(v.action.result))},
+                   {"error_kind", std::string(tello::error_kind_name(v.action.error_kind))},
+                   {"error", std::string(v.action.error)},
+                   {"attempts", v.action.attempts}};
   }
   return j;
 }

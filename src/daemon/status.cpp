@@ -67,8 +67,15 @@ std::string format_status_table(const json& st) {
   const json* loop = member(st, "loop");
   const json empty = json::object();
   const json& l = loop != nullptr ? *loop : empty;
-  out += fmt::format("loop:  {} Hz   lateness p99 {} us   overruns {}\n", number(l, "rate_hz", 1),
+  out += fmt::format("loop:  {} Hz   lateness p99 {} us   overruns {}", number(l, "rate_hz", 1),
                      number(l, "lateness_p99_us", 0), number(l, "overruns", 0));
+  if (member(l, "aligned_ticks") != nullptr)
+    out += fmt::format("   ticks aligned {} / unaligned {}", number(l, "aligned_ticks", 0),
+                       number(l, "unaligned_ticks", 0));
+  out += "\n";
+  if (const json* m = member(st, "mocap"); m != nullptr && m->is_object())
+    out += fmt::format("mocap: {}   connected {}   frames {}\n", text(*m, "protocol"),
+                       text(*m, "connected"), number(*m, "frames", 0));
   // Counters: only the non-zero ones (a flood shows as the reasons that grew), "none" if all 0.
   if (const json* c = member(st, "counters"); c != nullptr && c->is_object() && !c->empty()) {
     std::string line;
@@ -105,6 +112,28 @@ std::string format_status_table(const json& st) {
                        batt == "?" || neg_batt ? std::string("?") : batt + "%",
                        age == "?" || age == "never" ? age : age + "ms", pos, number(d, "yaw", 2),
                        number(d, "formation_error_m", 3));
+  }
+  // Link quality (tello::LinkQuality): state datagrams/s (the firmware sends 10), replies lost in
+  // % of the last N commands that expect one, round trip p50/p99, and the last action's outcome.
+  out += fmt::format("{:<10} {:>8} {:>14} {:>16} {:>8}  {}\n", "LINK", "STATE/S", "LOST % (N)",
+                     "RTT p50/p99 ms", "GARBAGE", "LAST ACTION");
+  for (const json& d : *drones) {
+    const json* q = member(d, "link_quality");
+    const json* a = member(d, "action");
+    if (q == nullptr && a == nullptr) continue;
+    const json& lq = q != nullptr ? *q : empty;
+    std::string rtt = "-";
+    if (const json* p = member(lq, "rtt_p50_ms"); p != nullptr && p->is_number() && *p >= 0)
+      rtt = number(lq, "rtt_p50_ms", 0) + "/" + number(lq, "rtt_p99_ms", 0);
+    std::string act = "-";
+    if (a != nullptr && text(*a, "action") != "none") {
+      act = text(*a, "action") + " " + text(*a, "result");
+      if (const std::string e = text(*a, "error"); !e.empty() && e != "?") act += " (" + e + ")";
+    }
+    out += fmt::format("{:<10} {:>8} {:>14} {:>16} {:>8}  {}\n", text(d, "name"),
+                       number(lq, "state_hz", 1),
+                       number(lq, "lost_pct", 1) + " (" + number(lq, "lost_window", 0) + ")", rtt,
+                       number(lq, "garbage", 0), act);
   }
   return out;
 }

@@ -168,6 +168,7 @@ void FleetIo::start() {
       t.last_state_ns = l.last_state_ns();
       t.last_reply_ns = l.last_reply_ns();
       t.action = l.action_status();
+      t.quality = l.quality(monotonic_ns());
       f.slots_[i].telemetry.store(t);
     }
     void publish_counters() const noexcept {

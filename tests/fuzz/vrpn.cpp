@@ -6,6 +6,8 @@
 // parsed as a description and as a Pos_Quat. Properties: framing never reads past what has
 // arrived, consumed is a padded multiple of 8, rejected input names its reason, accepted
 // Pos_Quats are finite with a non-zero quaternion, description names are non-empty and NUL-free.
+// The bytes are also framed as one UDP datagram and parsed as a UDP connection request.
+#include <cctype>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -43,6 +45,15 @@ void check_bodies(const vrpn::Message& m) {
     FUZZ_CHECK(name.data() >= reinterpret_cast<const char*>(m.body.data()) + 4);
     FUZZ_CHECK(name.data() + name.size() <=
                reinterpret_cast<const char*>(m.body.data() + m.body.size()));
+  } else {
+    FUZZ_CHECK(!err.empty());
+  }
+  err = {};
+  std::string_view host;
+  if (vrpn::parse_udp_description(m.body, host, err)) {
+    FUZZ_CHECK(!host.empty() && host.find('\0') == std::string_view::npos);
+    FUZZ_CHECK(host.data() + host.size() <
+               reinterpret_cast<const char*>(m.body.data() + m.body.size()));  // its NUL is inside
   } else {
     FUZZ_CHECK(!err.empty());
   }
@@ -122,6 +133,24 @@ Outcome chunked(std::span<const std::uint8_t> stream, std::uint32_t seed) {
   return out;
 }
 
+// The stream read as a UDP connection request ("<ip> <port>\0"): accepted ones hold what the
+// library's server accepts, and encode back to a request that parses the same.
+void check_request(std::span<const std::uint8_t> datagram) {
+  std::string host, err;
+  int port = 0;
+  if (!vrpn::parse_udp_request(datagram, host, port, err)) {
+    FUZZ_CHECK(!err.empty());
+    return;
+  }
+  FUZZ_CHECK(port >= 1024 && port <= 65535);
+  FUZZ_CHECK(!host.empty() && host.size() <= vrpn::kMaxUdpRequest);
+  for (char c : host) FUZZ_CHECK(std::isalnum(static_cast<unsigned char>(c)) || c == '.');
+  std::string host2, err2;
+  int port2 = 0;
+  FUZZ_CHECK(vrpn::parse_udp_request(vrpn::encode_udp_request(host, port), host2, port2, err2));
+  FUZZ_CHECK(host2 == host && port2 == port);
+}
+
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
@@ -138,5 +167,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   FUZZ_CHECK(a.cookie_ok == b.cookie_ok);
   FUZZ_CHECK(a.framing_error == b.framing_error);
   FUZZ_CHECK(a.messages == b.messages);
+  // The same bytes as one UDP datagram of messages (no cookie: the server's UDP path), and as a
+  // connection request.
+  Outcome datagram;
+  frame_all(stream, datagram);
+  check_request(stream);
   return 0;
 }

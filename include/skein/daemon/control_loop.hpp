@@ -143,6 +143,9 @@ struct DroneSnapshot {
   core::LinkState link = core::LinkState::connecting;
   core::FlightStatus flight = core::FlightStatus::landed;
   int battery = -1;  // percent; -1 unknown (the battery rule is then not applied)
+  // Link quality and the last action: carried to the status and (once a second) the flight log.
+  tello::LinkQuality quality;
+  tello::ActionStatus action;
 };
 
 struct Snapshot {
@@ -232,6 +235,7 @@ class ControlStep {
   int trajectory_ = 0;
   std::int64_t now_ns_ = 0;
   double last_t_ = 0;
+  double last_link_log_ = -1e9;  // the last "link" quality events (once a second)
   bool stepped_ = false;
   // the switch being planned / flown
   std::uint64_t pending_op_ = 0;

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "skein/rt/seqlock.hpp"
+#include "skein/tello/link.hpp"
 
 namespace skein::daemon {
 
@@ -34,6 +35,8 @@ struct DroneView {
   double formation_error = 0;  // m (eq. 5), 0 for the leader
   std::int8_t rc[4] = {0, 0, 0, 0};
   std::uint64_t rejected_poses = 0;
+  tello::LinkQuality quality;  // the drone's link quality (tello::Link::quality)
+  tello::ActionStatus action;  // its last action and how it ended (error kind and text)
 };
 
 /// The fleet header. Trivially copyable.

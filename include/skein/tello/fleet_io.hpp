@@ -49,6 +49,7 @@ struct Telemetry {
   int templ_c = 0, temph_c = 0;
   std::int64_t last_state_ns = 0, last_reply_ns = 0;
   ActionStatus action;  // the last requested action: seq, what, result, error text
+  LinkQuality quality;  // state rate, replies lost, round trip (Link::quality at publish time)
 };
 
 /// The longest datagram FleetIo accepts (a state string is ~160 B, a reply a few bytes); the
