@@ -34,6 +34,15 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   } else {
     FUZZ_CHECK(r.number == 0.0);
   }
+  // A unit only after a number; an error kind exactly for error replies.
+  if (!r.unit.empty()) FUZZ_CHECK(r.has_number);
+  FUZZ_CHECK((r.error != skein::tello::ErrorKind::none) ==
+             (r.kind == ReplyKind::error || r.kind == ReplyKind::unknown_command));
+  FUZZ_CHECK(!skein::tello::error_kind_name(r.error).empty());
+  double cm = 0.0;
+  if (skein::tello::length_cm(r, cm)) FUZZ_CHECK(std::isfinite(cm));
+  int lo = 0, hi = 0;
+  if (skein::tello::parse_temperature(r.text, lo, hi)) FUZZ_CHECK(lo <= hi);
   if (r.kind == ReplyKind::ok || r.kind == ReplyKind::error ||
       r.kind == ReplyKind::unknown_command) {
     std::string upper(bytes);
