@@ -494,9 +494,8 @@ json child_run(const ChildArgs& a) {
   try {
     // The daemon's wiring (as in daemon.cpp run_daemon), minus the control socket and signals.
     mocap::PoseBuffer poses(n);
-    std::vector<mocap::BodyBinding> bindings;
-    for (std::size_t i = 0; i < n; ++i)
-      bindings.push_back({cfg.drones[i].body_name, cfg.drones[i].body_id, i});
+    const std::vector<mocap::BodyBinding> bindings =
+        mocap::bindings_for(cfg.drones, cfg.mocap.protocol);
     // The daemon's own receive stamp of every frame (inside view of the pose age); declared
     // before the source so that it outlives the receiver thread.
     std::vector<std::int64_t> frame_rx(static_cast<std::size_t>(200 * (a.seconds + 120)));

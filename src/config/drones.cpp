@@ -27,7 +27,6 @@ void read_drones(Reader& r, const YAML::Node& n, Config& c) {
     const std::string dp = index_path(p, i);
     if (!r.check_map(d, dp, {"name", "ip", "body_id", "body_name"}, true)) continue;
     DroneConfig drone;
-    drone.body_id = static_cast<int>(i) + 1;
     if (r.get_string(d, dp, "name", drone.name, true) && !is_plain_name(drone.name)) {
       r.error(Reader::child(d, "name"), join_path(dp, "name"),
               "must be 1..64 letters, digits, '_' or '-' (got '" + drone.name + "')");
@@ -38,9 +37,12 @@ void read_drones(Reader& r, const YAML::Node& n, Config& c) {
               "must be the drone's unicast address (got " + drone.ip + ")");
       drone.ip.clear();
     }
+    // Bodies bind by name unless told otherwise: body_id no longer defaults to the position in
+    // the list (with streaming ids unlike list positions that flew a drone on another's pose).
     const bool has_id = r.get_int(d, dp, "body_id", drone.body_id, Range::non_negative());
-    drone.body_name = drone.name;
+    if (!has_id) drone.body_id = -1;
     const bool has_body = r.get_string(d, dp, "body_name", drone.body_name);
+    if (!has_body && !has_id) drone.body_name = drone.name;
 
     // Uniqueness against the drones before this one: report at this one, naming the other.
     for (std::size_t j = 0; j < c.drones.size(); ++j) {
@@ -52,16 +54,14 @@ void read_drones(Reader& r, const YAML::Node& n, Config& c) {
       if (!drone.ip.empty() && drone.ip == o.ip)
         r.error(Reader::child(d, "ip"), join_path(dp, "ip"),
                 "two drones on one IP: " + drone.ip + " is also " + other);
-      if (drone.body_id == o.body_id)
-        r.error(has_id ? Reader::child(d, "body_id") : d, join_path(dp, "body_id"),
+      if (has_id && drone.body_id == o.body_id)
+        r.error(Reader::child(d, "body_id"), join_path(dp, "body_id"),
                 "two drones on one rigid-body id: " + std::to_string(drone.body_id) + " is also " +
-                    other +
-                    (has_id ? ""
-                            : " (body_id defaults to the position in "
-                              "the list, 1-based)"));
+                    other);
       if (!drone.body_name.empty() && drone.body_name == o.body_name)
         r.error(has_body ? Reader::child(d, "body_name") : d, join_path(dp, "body_name"),
-                "two drones on one rigid-body name: '" + drone.body_name + "' is also " + other);
+                "two drones on one rigid-body name: '" + drone.body_name + "' is also " + other +
+                    (has_body ? "" : " (body_name defaults to the drone's name)"));
     }
     c.drones.push_back(std::move(drone));
   }

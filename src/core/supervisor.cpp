@@ -502,7 +502,7 @@ void Supervisor::step(std::span<const DroneInput> in, double t) noexcept {
 }
 
 bool Supervisor::check(const Command& cmd, std::span<char> reason) const noexcept {
-  char buf[160];
+  char buf[288];
   const char* st = to_string(state_);
   switch (cmd.kind) {
     case CommandKind::start:
@@ -524,6 +524,10 @@ bool Supervisor::check(const Command& cmd, std::span<char> reason) const noexcep
           std::snprintf(buf, sizeof buf, "cannot start: %s battery %d%% is below the floor %d%%", n,
                         static_cast<int>(d.in.battery_pct),
                         static_cast<int>(params_.battery_floor_pct));
+        } else if (!d.in.binding.bound()) {
+          char why[200];
+          describe(d.in.binding, why, sizeof why);
+          std::snprintf(buf, sizeof buf, "cannot start: %s %s", n, why);
         } else if (!d.out.pose_ok) {
           std::snprintf(buf, sizeof buf, "cannot start: %s has no fresh mocap pose", n);
         } else {

@@ -768,6 +768,7 @@ void ControlStep::step(const Snapshot& s, double t, Outputs& out) noexcept {
     in.sample_valid = d.pose.valid;
     in.position = core::Vec3(d.pose.x, d.pose.y, d.pose.z);
     in.orientation = core::Quat(d.pose.qw, d.pose.qx, d.pose.qy, d.pose.qz);
+    in.binding = d.binding;
     out.views[i].battery = d.battery;
     out.views[i].quality = d.quality;
     out.views[i].action = d.action;
@@ -1002,6 +1003,7 @@ void ControlLoop::run() noexcept {
     for (std::size_t i = 0; i < n; ++i) {
       DroneSnapshot& d = snap_[i];
       d.pose = io_.poses ? io_.poses->read(i) : mocap::BodySample{};
+      d.binding = io_.poses ? io_.poses->read_binding(i) : core::BindingState{};
       if (io_.fleet) {
         const tello::Telemetry tel = io_.fleet->telemetry(i);
         d.link = tel.link;

@@ -110,14 +110,13 @@ int run_daemon(const DaemonOptions& options) {
 
   try {
     mocap::PoseBuffer poses(n);
-    std::vector<mocap::BodyBinding> bindings;
-    for (std::size_t i = 0; i < n; ++i)
-      bindings.push_back(
-          {cfg.drones[i].body_name.empty() ? cfg.drones[i].name : cfg.drones[i].body_name,
-           cfg.drones[i].body_id, i});
     rt::FrameSignal frames;  // outlives the source: its thread notifies it after each frame
-    auto source = mocap::make_source(cfg.mocap, bindings, poses);
+    auto source =
+        mocap::make_source(cfg.mocap, mocap::bindings_for(cfg.drones, cfg.mocap.protocol), poses);
     if (!source) throw std::runtime_error("no mocap backend for the configured protocol");
+    // Each binding change (bound, missing from the definitions, id/name disagreement) is logged
+    // from the receiver thread; the loop reads the state lock-free from the PoseBuffer.
+    source->set_on_binding([](const std::string& line) { spdlog::warn("{}", line); });
     // Each frame wakes an aligned loop (loop.align_to_mocap); cheap on the receiver thread.
     source->set_on_frame([&frames](std::int64_t rx_ns) { frames.notify(rx_ns); });
     tello::FleetIo fleet(cfg.drones, cfg.tello, cfg.safety.link_timeout_s);
@@ -179,6 +178,13 @@ int run_daemon(const DaemonOptions& options) {
       // Figures, not drops: beside the loop's own, never on the counters' "drops:" line.
       j["loop"]["aligned_ticks"] = loop.aligned_ticks();
       j["loop"]["unaligned_ticks"] = loop.unaligned_ticks();
+      // Each drone's body binding (bodies are in binding order = drone order).
+      if (j["drones"].is_array())
+        for (std::size_t i = 0; i < ms.bodies.size() && i < j["drones"].size(); ++i) {
+          j["drones"][i]["mocap_body"] = ms.bodies[i].binding;
+          if (!ms.bodies[i].binding_detail.empty())
+            j["drones"][i]["mocap_body_problem"] = ms.bodies[i].binding_detail;
+        }
       return j;
     };
     Reloader reloader = [options] {

@@ -112,6 +112,9 @@ std::string format_status_table(const json& st) {
                        batt == "?" || neg_batt ? std::string("?") : batt + "%",
                        age == "?" || age == "never" ? age : age + "ms", pos, number(d, "yaw", 2),
                        number(d, "formation_error_m", 3));
+    // An unbound mocap body (missing from the definitions, id/name disagreement): say why.
+    if (const json* why = member(d, "mocap_body_problem"); why != nullptr && why->is_string())
+      out += fmt::format("  {}: {}\n", text(d, "name"), why->get<std::string>());
   }
   // Link quality (tello::LinkQuality): state datagrams/s (the firmware sends 10), replies lost in
   // % of the last N commands that expect one, round trip p50/p99, and the last action's outcome.

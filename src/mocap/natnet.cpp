@@ -1,5 +1,6 @@
 #include "skein/mocap/natnet.hpp"
 
+#include <algorithm>
 #include <cstring>
 #include <string_view>
 
@@ -225,6 +226,37 @@ Error decode_server_info(std::span<const std::uint8_t> packet, ServerInfo& out) 
     out.multicast = p[274] != 0;
     std::memcpy(out.multicast_group.data(), p + 275, 4);
   }
+  return {};
+}
+
+std::vector<std::uint8_t> encode_connect(const SenderInfo& s) {
+  std::vector<std::uint8_t> pkt(4 + kConnectPayload, 0);
+  const auto n = static_cast<std::uint16_t>(kConnectPayload);
+  pkt[0] = static_cast<std::uint8_t>(kConnect & 0xff);
+  pkt[1] = static_cast<std::uint8_t>(kConnect >> 8);
+  pkt[2] = static_cast<std::uint8_t>(n & 0xff);
+  pkt[3] = static_cast<std::uint8_t>(n >> 8);
+  std::memcpy(pkt.data() + 4, s.name.data(), std::min(s.name.size(), kSenderNameBytes - 1));
+  std::memcpy(pkt.data() + 4 + kSenderNameBytes, s.app_version.data(), 4);
+  std::memcpy(pkt.data() + 4 + kSenderNameBytes + 4, s.natnet_version.data(), 4);
+  return pkt;
+}
+
+// Longer payloads are accepted: NaturalPoint's NatNetClient.py (SDK 4.1) sends a 271-byte one
+// ("Ping", zeros, its version at offsets 265..268, a trailing NUL); only a payload too short to
+// hold the record is refused.
+Error decode_connect(std::span<const std::uint8_t> packet, SenderInfo& out) {
+  Header h;
+  if (Error e = check_message(packet, kConnect, h)) return e;
+  if (h.n_bytes < kConnectPayload)
+    return Error{Errc::short_packet, "CONNECT sender record (264 bytes)", 4};
+  const std::uint8_t* p = packet.data() + 4;
+  const void* nul = std::memchr(p, 0, kSenderNameBytes);
+  if (nul == nullptr) return Error{Errc::unterminated_string, "sender name", 4};
+  out.name.assign(reinterpret_cast<const char*>(p),
+                  static_cast<std::size_t>(static_cast<const std::uint8_t*>(nul) - p));
+  std::memcpy(out.app_version.data(), p + kSenderNameBytes, 4);
+  std::memcpy(out.natnet_version.data(), p + kSenderNameBytes + 4, 4);
   return {};
 }
 

@@ -15,7 +15,9 @@
 #include <stdexcept>
 #include <string>
 #include <thread>
+#include <vector>
 
+#include "skein/core/body_binding.hpp"
 #include "skein/core/geometry.hpp"
 #include "skein/mocap/natnet.hpp"
 
@@ -49,9 +51,46 @@ sockaddr_in make_addr(const std::string& ip, int port, const char* what) {
 // Per-binding figures: written by the receiver thread, read by stats().
 struct BodyState {
   BodyBinding binding;
-  int id = -1;  // resolved streaming id (thread only)
+  int id = -1;               // bound streaming id, -1 = unbound: no pose written (thread only)
+  core::BindingState state;  // the last state published to the PoseBuffer (thread only)
   BodyStatsAccumulator stats;
 };
+
+// How one configured body binds against the server's model definitions (the rules of issue 12:
+// the name through the definitions, the id by id, both given: they must agree).
+core::BindingState resolve(const BodyBinding& b, const nn::ModelDef& md) {
+  core::BindingState st;
+  core::BindingState::set(st.name, b.name);
+  st.id = b.id;
+  const nn::RigidBodyDescription* by_name = nullptr;
+  const nn::RigidBodyDescription* by_id = nullptr;
+  for (const auto& d : md.rigid_bodies) {
+    if (by_name == nullptr && !b.name.empty() && d.name == b.name) by_name = &d;
+    if (by_id == nullptr && b.id >= 0 && d.id == b.id) by_id = &d;
+  }
+  if (b.name.empty()) {  // body_id alone
+    st.state = by_id ? core::BindState::bound_by_id : core::BindState::id_missing;
+    return st;
+  }
+  if (b.id < 0) {  // body_name alone (or the drone's name)
+    st.state = by_name ? core::BindState::bound_by_name : core::BindState::name_missing;
+    if (by_name) st.id = by_name->id;
+    return st;
+  }
+  if (by_name != nullptr && by_name->id == b.id) {
+    st.state = core::BindState::bound_by_name;
+  } else if (by_id != nullptr) {
+    st.state = core::BindState::disagree;
+    core::BindingState::set(st.defined_name, by_id->name);
+  } else {
+    st.state = by_name ? core::BindState::id_missing : core::BindState::name_missing;
+  }
+  return st;
+}
+
+bool same_state(const core::BindingState& a, const core::BindingState& b) {
+  return a.state == b.state && a.id == b.id && a.defined_name == b.defined_name;
+}
 
 class NatNetSource final : public Source {
  public:
@@ -62,8 +101,13 @@ class NatNetSource final : public Source {
         bodies_(std::make_unique<BodyState[]>(bindings.size())),
         frame_(std::make_unique<nn::Frame>()) {
     for (std::size_t i = 0; i < n_bodies_; ++i) {
-      bodies_[i].binding = std::move(bindings[i]);
-      bodies_[i].id = bodies_[i].binding.id;
+      BodyState& b = bodies_[i];
+      b.binding = std::move(bindings[i]);
+      // Nothing binds before the server's definitions: even a configured id is checked first.
+      b.state.state = core::BindState::waiting;
+      b.state.id = b.binding.id;
+      core::BindingState::set(b.state.name, b.binding.name);
+      buffer_.write_binding(b.binding.slot, b.state);
     }
     server_ = make_addr(cfg.server_ip, cfg.command_port, "mocap.server_ip");
   }
@@ -98,8 +142,16 @@ class NatNetSource final : public Source {
     s.unexpected = unexpected_.load(std::memory_order_relaxed);
     s.unknown_body = unknown_body_.load(std::memory_order_relaxed);
     s.reconnects = reconnects_.load(std::memory_order_relaxed);
-    for (std::size_t i = 0; i < n_bodies_; ++i)
-      s.bodies.push_back(bodies_[i].stats.snapshot(bodies_[i].binding.name));
+    for (std::size_t i = 0; i < n_bodies_; ++i) {
+      const BodyBinding& b = bodies_[i].binding;
+      s.bodies.push_back(
+          bodies_[i].stats.snapshot(b.name.empty() ? "#" + std::to_string(b.id) : b.name));
+      const core::BindingState st = buffer_.read_binding(b.slot);  // lock-free
+      char why[200];
+      core::describe(st, why, sizeof why);
+      s.bodies.back().binding = core::to_string(st.state);
+      s.bodies.back().binding_detail = why;
+    }
     return s;
   }
 
@@ -153,10 +205,16 @@ class NatNetSource final : public Source {
     cmd_fd_ = data_fd_ = -1;
   }
 
-  // CONNECT carries "Ping\0" as open clients do (servers accept any payload).
+  // CONNECT carries the full sender record as NatNetLib sends it (the capture
+  // connect_packet_v3.bin: 268 bytes, name zero-padded to 256): servers that parse the whole
+  // record do not answer a short "Ping\0" one. The NatNet version claimed is 4.1.0.0, what
+  // NaturalPoint's own SDK 4.1 client (NatNetClient.py, `tmp_version=[4,1,0,0]`) sends; the
+  // server answers with its own version in SERVERINFO and every later parse follows that one
+  // (3.0 .. 4.x are decoded), so an older server is read as it streams.
   void send_connect() {
-    const std::uint8_t pkt[9] = {0, 0, 5, 0, 'P', 'i', 'n', 'g', 0};
-    ::sendto(cmd_fd_, pkt, sizeof pkt, 0, reinterpret_cast<const sockaddr*>(&server_),
+    static const std::vector<std::uint8_t> pkt =
+        nn::encode_connect({"skeind", {0, 1, 0, 0}, {4, 1, 0, 0}});
+    ::sendto(cmd_fd_, pkt.data(), pkt.size(), 0, reinterpret_cast<const sockaddr*>(&server_),
              sizeof server_);
   }
 
@@ -170,6 +228,12 @@ class NatNetSource final : public Source {
   bool unresolved() const {
     for (std::size_t i = 0; i < n_bodies_; ++i)
       if (bodies_[i].id < 0) return true;
+    return false;
+  }
+
+  bool defined(int id) const noexcept {
+    for (int d : defined_ids_)
+      if (d == id) return true;
     return false;
   }
 
@@ -276,8 +340,8 @@ class NatNetSource final : public Source {
       if (!version_.supported()) protocol_ += " (unsupported)";
     }
     have_info_ = version_.supported();
-    last_frame_ = now;  // the 2 s no-frame window starts at the handshake
-    want_modeldef_ = unresolved();
+    last_frame_ = now;                // the 2 s no-frame window starts at the handshake
+    want_modeldef_ = true;            // every binding (ids too) is checked against the definitions
     last_modeldef_ = now - kRetryNs;  // request now
   }
 
@@ -291,11 +355,26 @@ class NatNetSource final : public Source {
       malformed_.fetch_add(1, std::memory_order_relaxed);
       return;
     }
+    defined_ids_.clear();
+    for (const auto& d : md.rigid_bodies) defined_ids_.push_back(d.id);
     for (std::size_t i = 0; i < n_bodies_; ++i) {
       BodyState& b = bodies_[i];
-      if (b.binding.id >= 0) continue;  // configured ids win
-      for (const auto& d : md.rigid_bodies)
-        if (d.name == b.binding.name) b.id = d.id;
+      const core::BindingState st = resolve(b.binding, md);
+      // A body renamed away mid-flight is unbound here: no more poses, so the loop's mocap-loss
+      // rules act on it.
+      b.id = st.bound() ? st.id : -1;
+      if (same_state(st, b.state)) continue;
+      b.state = st;
+      buffer_.write_binding(b.binding.slot, st);
+      if (on_binding_) {
+        char why[200];
+        core::describe(st, why, sizeof why);
+        const std::string who = b.binding.name.empty() ? "body_id " + std::to_string(b.binding.id)
+                                                       : "'" + b.binding.name + "'";
+        on_binding_(st.bound() ? "natnet: mocap body " + who + " " + core::to_string(st.state) +
+                                     " (streaming id " + std::to_string(st.id) + ")"
+                               : std::string("natnet: ") + why);
+      }
     }
     want_modeldef_ = false;
   }
@@ -313,6 +392,8 @@ class NatNetSource final : public Source {
     }
     frames_.fetch_add(1, std::memory_order_relaxed);
     last_frame_ = now;
+    // Motive flags a change of its model list in frameParams (0x02): ask for the definitions.
+    if (f.frame_params & nn::kFrameModelsChanged) want_modeldef_ = true;
     connected_.store(true, std::memory_order_relaxed);
     const double lat_s = f.system_latency_s(clock_hz_);
     const std::int64_t capture = lat_s >= 0 ? now - static_cast<std::int64_t>(lat_s * 1e9) : now;
@@ -320,10 +401,11 @@ class NatNetSource final : public Source {
       const nn::RigidBody& rb = f.bodies[k];
       BodyState* b = nullptr;
       for (std::size_t i = 0; i < n_bodies_ && b == nullptr; ++i)
-        if (bodies_[i].id == rb.id) b = &bodies_[i];
+        if (bodies_[i].id >= 0 && bodies_[i].id == rb.id) b = &bodies_[i];
       if (b == nullptr) {
         unknown_body_.fetch_add(1, std::memory_order_relaxed);
-        if (unresolved()) want_modeldef_ = true;  // maybe a new model: ask again
+        // A body the definitions do not name: a new model, ask again (tick() spaces requests).
+        if (!defined(rb.id) || unresolved()) want_modeldef_ = true;
         continue;
       }
       const BodySample smp = make_sample(
@@ -356,6 +438,7 @@ class NatNetSource final : public Source {
   std::int64_t last_modeldef_ = 0;
   std::int64_t last_keepalive_ = 0;
   std::int64_t last_frame_ = 0;
+  std::vector<int> defined_ids_;  // rigid-body ids of the last MODELDEF
   std::uint8_t rx_[nn::kMaxPacket + 1];
 
   // Shared figures.

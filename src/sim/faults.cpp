@@ -135,8 +135,21 @@ std::optional<FaultEvent> parse_fault(std::string_view line, std::string& error)
     const auto to = w[last - 1].data() + w[last - 1].size() - line.data();
     e.text = std::string(
         line.substr(static_cast<std::size_t>(from), static_cast<std::size_t>(to - from)));
+  } else if (verb == "natnet_rename") {
+    if (!want(2, 2, "<drone> <new_name>")) return std::nullopt;
+    e.kind = FaultKind::natnet_rename;
+    e.text = std::string(w[2]);
+  } else if (verb == "natnet_ids") {
+    if (!want(2, 2, "<drone> <id>")) return std::nullopt;
+    e.kind = FaultKind::natnet_id;
+    if (!num(2, "streaming id", e.value)) return std::nullopt;
+    if (e.value < 0 || e.value > 2147483647.0 || e.value != std::floor(e.value)) {
+      error = "natnet_ids: streaming id must be a whole number >= 0";
+      return std::nullopt;
+    }
   } else {
-    error = "unknown fault '" + verb + "' (gust, loss, reboot, occlude, stall, battery, reply)";
+    error = "unknown fault '" + verb +
+            "' (gust, loss, reboot, occlude, stall, battery, reply, natnet_rename, natnet_ids)";
     return std::nullopt;
   }
   e.drone = std::string(w[1]);

@@ -104,6 +104,7 @@ struct Lab::Impl {
   double stall_until = -1.0;
   std::deque<std::vector<MocapBody>> mocap_history;  // for sim.mocap_latency_s
   std::unique_ptr<NatNetServer> natnet;
+  std::vector<NatNetModel> natnet_models;  // per drone: the body's name and streaming id
   std::unique_ptr<VrpnServer> vrpn;
   // Replies waiting out the firmware's reply latency (TelloDrone::reply_delay_s), sent by the
   // physics tick once due (sim time).
@@ -147,10 +148,16 @@ struct Lab::Impl {
     }
     const auto& v = cfg.sim.natnet_version;  // validated: "3.0" .. "4.1"
     mocap::natnet::Version ver{v[0] - '0', v[2] - '0'};
-    std::vector<NatNetModel> models;
-    for (const auto& d : cfg.lab.drones)
-      models.push_back({d.body_name.empty() ? d.name : d.body_name, d.body_id});
-    natnet = std::make_unique<NatNetServer>(m, ver, std::move(models));
+    // Motive's streaming ids are its own (sim.natnet.ids), not the drones' list positions.
+    // streaming_ids throws std::invalid_argument naming a bad sim.natnet.ids.
+    const std::vector<int> ids = streaming_ids(cfg.lab.drones, cfg.sim.natnet_ids,
+                                               cfg.sim.natnet_shuffle, cfg.sim.seed);
+    natnet_models.clear();
+    for (std::size_t i = 0; i < ids.size(); ++i) {
+      const auto& d = cfg.lab.drones[i];
+      natnet_models.push_back({d.body_name.empty() ? d.name : d.body_name, ids[i]});
+    }
+    natnet = std::make_unique<NatNetServer>(m, ver, natnet_models);
   }
   void poll_mocap() {
     if (natnet) natnet->poll();
@@ -287,6 +294,15 @@ struct Lab::Impl {
       case FaultKind::reply:
         drones[i].script_reply(e.text, e.count);
         break;
+      case FaultKind::natnet_rename:
+      case FaultKind::natnet_id:
+        if (!natnet) return "error natnet faults need mocap.protocol natnet";
+        if (e.kind == FaultKind::natnet_rename)
+          natnet_models[i].name = e.text;
+        else
+          natnet_models[i].id = static_cast<int>(e.value);
+        natnet->set_models(natnet_models);
+        break;
       case FaultKind::stall:
         break;
     }
@@ -334,9 +350,14 @@ struct Lab::Impl {
                              0.5 * rn * gauss(rng));
       pose.orientation = (world.orientation(i) * noise.normalized()).normalized();
       MocapBody m;
-      m.id = cfg.lab.drones[i].body_id;
-      m.name = cfg.lab.drones[i].body_name.empty() ? cfg.lab.drones[i].name
-                                                   : cfg.lab.drones[i].body_name;
+      if (i < natnet_models.size()) {
+        m.id = natnet_models[i].id;
+        m.name = natnet_models[i].name;
+      } else {
+        m.id = cfg.lab.drones[i].body_id;
+        m.name = cfg.lab.drones[i].body_name.empty() ? cfg.lab.drones[i].name
+                                                     : cfg.lab.drones[i].body_name;
+      }
       core::pose_to_mocap(pose, cfg.sim.up_axis, m.position, m.orientation);
       m.valid = now >= links[i]->occluded_until;
       out.push_back(std::move(m));

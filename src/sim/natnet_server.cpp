@@ -7,8 +7,10 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cstdio>
 #include <cstring>
 #include <ctime>
+#include <random>
 #include <stdexcept>
 
 namespace skein::sim {
@@ -187,6 +189,41 @@ std::vector<std::uint8_t> encode_frame(nn::Version v, const FrameIn& f) {
   return w.finish();
 }
 
+std::vector<int> streaming_ids(const std::vector<config::DroneConfig>& drones,
+                               const std::vector<int>& configured, bool shuffle,
+                               std::uint32_t seed) {
+  std::vector<int> ids;
+  if (!configured.empty()) {
+    if (configured.size() != drones.size())
+      throw std::invalid_argument("sim.natnet.ids: " + std::to_string(configured.size()) +
+                                  " ids for " + std::to_string(drones.size()) + " drones");
+    ids = configured;
+  } else {
+    for (std::size_t i = 0; i < drones.size(); ++i)
+      ids.push_back(drones[i].body_id >= 0 ? drones[i].body_id : static_cast<int>(i) + 1);
+    if (shuffle) {
+      for (std::size_t i = 0; i < ids.size(); ++i) ids[i] = static_cast<int>(i) + 1;
+      std::mt19937 rng(seed);
+      // Fisher-Yates until no id equals its list position (N >= 2), so a binding by position
+      // can never pass by luck.
+      for (int tries = 0; tries < 100; ++tries) {
+        std::shuffle(ids.begin(), ids.end(), rng);
+        bool moved = true;
+        for (std::size_t i = 0; i < ids.size(); ++i)
+          moved = moved && ids[i] != static_cast<int>(i) + 1;
+        if (moved || ids.size() < 2) break;
+      }
+    }
+  }
+  for (std::size_t i = 0; i < ids.size(); ++i)
+    for (std::size_t j = 0; j < i; ++j)
+      if (ids[i] == ids[j])
+        throw std::invalid_argument("sim.natnet.ids: two drones on streaming id " +
+                                    std::to_string(ids[i]) + " (" + drones[j].name + ", " +
+                                    drones[i].name + ")");
+  return ids;
+}
+
 NatNetServer::NatNetServer(const config::MocapConfig& cfg, nn::Version version,
                            std::vector<NatNetModel> models, std::uint64_t clock_hz)
     : cfg_(cfg), version_(version), models_(std::move(models)), clock_hz_(clock_hz) {
@@ -265,6 +302,21 @@ void NatNetServer::handle(const std::uint8_t* p, std::size_t n, const sockaddr_i
 
   switch (h.id) {
     case nn::kConnect: {
+      // Strict, as servers that parse the whole sender record are: a CONNECT without the full
+      // 264-byte record (e.g. an open client's "Ping\0") gets no SERVERINFO at all.
+      nn::SenderInfo sender;
+      if (const nn::Error e = nn::decode_connect({p, n}, sender)) {
+        if (short_connects_++ == 0) {
+          char ip[INET_ADDRSTRLEN] = {};
+          inet_ntop(AF_INET, &from.sin_addr, ip, sizeof ip);
+          std::fprintf(stderr,
+                       "skein-sim: natnet: CONNECT from %s:%d with a %u-byte payload ignored "
+                       "(%s): a server wants the 264-byte sender record (logged once)\n",
+                       ip, ntohs(from.sin_port), static_cast<unsigned>(h.n_bytes),
+                       e.message().c_str());
+        }
+        break;
+      }
       if (known == nullptr) clients_.push_back({from, now});
       ServerInfoIn si;
       si.version = version_;
@@ -279,6 +331,7 @@ void NatNetServer::handle(const std::uint8_t* p, std::size_t n, const sockaddr_i
     }
     case nn::kRequestModelDef:
       reply(encode_model_def(version_, models_), from);
+      models_changed_ = false;
       break;
     case nn::kKeepAlive:
       break;
@@ -303,11 +356,20 @@ void NatNetServer::reply(const std::vector<std::uint8_t>& pkt, const sockaddr_in
   ::sendto(cmd_fd_, pkt.data(), pkt.size(), 0, reinterpret_cast<const sockaddr*>(&to), sizeof to);
 }
 
+void NatNetServer::set_models(std::vector<NatNetModel> models) {
+  bool same = models.size() == models_.size();
+  for (std::size_t i = 0; same && i < models.size(); ++i)
+    same = models[i].name == models_[i].name && models[i].id == models_[i].id;
+  models_ = std::move(models);
+  if (!same) models_changed_ = true;
+}
+
 void NatNetServer::send_frame(const FrameIn& f) {
   std::vector<std::uint8_t> pkt;
-  if (f.transmit == 0) {  // "now": stamp the transmit time
+  if (f.transmit == 0 || models_changed_) {  // "now": stamp the transmit time
     FrameIn g = f;
-    g.transmit = ticks();
+    if (g.transmit == 0) g.transmit = ticks();
+    if (models_changed_) g.frame_params |= nn::kFrameModelsChanged;
     pkt = encode_frame(version_, g);
   } else {
     pkt = encode_frame(version_, f);

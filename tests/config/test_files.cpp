@@ -126,7 +126,7 @@ control:
   const Config& c = *r.config;
   CHECK(c.source_file == "<string>");
   REQUIRE(c.drones.size() == 1);
-  CHECK(c.drones[0].body_id == 1);         // position in the list, 1-based
+  CHECK(c.drones[0].body_id == -1);        // not configured: never the position in the list
   CHECK(c.drones[0].body_name == "solo");  // the drone's name
   const MocapConfig m;
   CHECK(c.mocap.protocol == m.protocol);

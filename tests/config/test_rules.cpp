@@ -15,7 +15,8 @@ TEST_CASE("base config loads with the values written") {
   CHECK(c.source_file == "base.yaml");
   REQUIRE(c.drones.size() == 3);
   CHECK(c.drones[2].ip == "127.0.0.13");
-  CHECK(c.drones[2].body_name == "uav3");  // defaults to the name
+  CHECK(c.drones[2].body_id == 3);
+  CHECK(c.drones[2].body_name.empty());  // body_id alone binds by id: no name is made up
   CHECK(c.leader == "uav1");
   CHECK(c.tello.command_local_port == 9889);
   REQUIRE(c.formations.size() == 3);
@@ -170,9 +171,10 @@ TEST_CASE("references between sections are resolved") {
        "uav3, ip: 127.0.0.12", "127.0.0.12", "two drones on one IP"},
       {"two drones on one body id", "127.0.0.13, body_id: 3", "127.0.0.13, body_id: 2",
        "drones[2].body_id", "127.0.0.13, body_id: 2", "2", "one rigid-body id"},
-      {"two drones on one body name", "127.0.0.13, body_id: 3",
-       "127.0.0.13, body_id: 3, body_name: uav2", "drones[2].body_name", "body_name: uav2", "uav2",
-       "one rigid-body name"},
+      {"two drones on one body name",
+       "127.0.0.12, body_id: 2}\n  - {name: uav3, ip: 127.0.0.13, body_id: 3}",
+       "127.0.0.12}\n  - {name: uav3, ip: 127.0.0.13, body_name: uav2}", "drones[2].body_name",
+       "body_name: uav2", "uav2", "one rigid-body name: 'uav2' is also drones[1] (uav2)"},
       {"duplicate drone name", "{name: uav3,", "{name: uav2,", "drones[2].name",
        "name: uav2, ip: 127.0.0.13", "uav2", "duplicate drone name"},
       {"slots too close to each other", "      uav3: [-0.8, -0.8]", "      uav3: [-0.8, 0.6]",
@@ -205,4 +207,37 @@ TEST_CASE("required keys missing are reported at their map") {
        "required key 'yaw' is missing"},
   };
   for (const Rule& rule : rules) check_rule(rule);
+}
+
+TEST_CASE("mocap bodies bind by name unless an id is given, never by list position") {
+  const std::string drones = R"(  - {name: uav1, ip: 127.0.0.11, body_id: 1}
+  - {name: uav2, ip: 127.0.0.12, body_id: 2}
+  - {name: uav3, ip: 127.0.0.13, body_id: 3}
+)";
+  const LoadResult r =
+      load_config_string(edit(kBase, drones, R"(  - {name: uav1, ip: 127.0.0.11, body_name: Quad1}
+  - {name: uav2, ip: 127.0.0.12, body_id: 12}
+  - {name: uav3, ip: 127.0.0.13, body_id: 7, body_name: Quad7}
+)"));
+  INFO(format_errors(r.errors));
+  REQUIRE(r.ok());
+  const Config& c = *r.config;
+  REQUIRE(c.drones.size() == 3);
+  CHECK(c.drones[0].body_id == -1);  // the name alone (neither: the drone's name, test_files)
+  CHECK(c.drones[0].body_name == "Quad1");
+  CHECK(c.drones[1].body_id == 12);  // the id alone
+  CHECK(c.drones[1].body_name.empty());
+  CHECK(c.drones[2].body_id == 7);  // both (they must agree with the server's definitions)
+  CHECK(c.drones[2].body_name == "Quad7");
+
+  // Two drones without ids are no duplicate any more; a defaulted name still collides.
+  const LoadResult dup = load_config_string(edit(kBase, drones, R"(  - {name: uav1, ip: 127.0.0.11}
+  - {name: uav2, ip: 127.0.0.12, body_name: uav1}
+  - {name: uav3, ip: 127.0.0.13}
+)"));
+  REQUIRE_FALSE(dup.ok());
+  const std::string text = format_errors(dup.errors);
+  CHECK(text.find("drones[1].body_name") != std::string::npos);
+  CHECK(text.find("'uav1' is also drones[0] (uav1)") != std::string::npos);
+  CHECK(text.find("body_id") == std::string::npos);
 }

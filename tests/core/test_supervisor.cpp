@@ -458,3 +458,55 @@ TEST_CASE("supervisor: thresholds are configurable and swappable at run time") {
   lab.tick();
   CHECK(lab.d(1).mode == DroneMode::hover);
 }
+
+TEST_CASE("supervisor: start is refused while a mocap body is not bound, with the reason") {
+  Lab lab;
+  std::string why;
+  // Waiting for the server's model definitions.
+  lab.in[1].binding.state = BindState::waiting;
+  BindingState::set(lab.in[1].binding.name, "uav2");
+  lab.tick();
+  CHECK_FALSE(lab.command(CommandKind::start, -1, 0, &why));
+  CHECK(why == "cannot start: uav2 mocap body 'uav2': no model definitions from the server yet");
+  // The name is not in the definitions (the pose is fresh: the binding is what refuses).
+  lab.in[1].binding.state = BindState::name_missing;
+  lab.tick();
+  REQUIRE(lab.d(1).pose_ok);
+  CHECK_FALSE(lab.command(CommandKind::start, -1, 0, &why));
+  CHECK(why == "cannot start: uav2 mocap body 'uav2' is not in the server's model definitions");
+  // body_id and body_name disagree with the definitions.
+  lab.in[1].binding.state = BindState::disagree;
+  lab.in[1].binding.id = 12;
+  BindingState::set(lab.in[1].binding.defined_name, "uav3");
+  lab.tick();
+  CHECK_FALSE(lab.command(CommandKind::start, -1, 0, &why));
+  CHECK(why == "cannot start: uav2 mocap body_id 12 is 'uav3' in the definitions, not 'uav2'");
+  // An id-only binding whose id is not defined.
+  lab.in[1].binding.state = BindState::id_missing;
+  lab.tick();
+  CHECK_FALSE(lab.command(CommandKind::start, -1, 0, &why));
+  CHECK(why == "cannot start: uav2 mocap body_id 12 is not in the server's model definitions");
+  CHECK(lab.sup.state() == FleetState::idle);
+  // Bound (by id or by name): start goes.
+  lab.in[1].binding.state = BindState::bound_by_id;
+  lab.tick();
+  REQUIRE(lab.command(CommandKind::start, -1, 0, &why));
+  CHECK(lab.sup.state() == FleetState::taking_off);
+}
+
+TEST_CASE("supervisor: a binding broken in flight stops the poses and the mocap-loss rules act") {
+  Lab lab;
+  lab.fly();
+  // The definitions changed and uav3's name is gone: the mocap source writes no more poses for
+  // it (its binding says name_missing) -> hover, then retired and landed, the others fly on.
+  lab.in[2].binding.state = BindState::name_missing;
+  BindingState::set(lab.in[2].binding.name, "uav3");
+  lab.mocap[2] = false;
+  lab.run(lab.p.mocap_hover_timeout_s + 0.1);
+  CHECK(lab.d(2).mode == DroneMode::hover);
+  CHECK(lab.d(2).reason == Reason::mocap_lost);
+  lab.run(lab.p.mocap_land_timeout_s);
+  CHECK(lab.d(2).mode == DroneMode::land);
+  CHECK(lab.d(2).retired);
+  CHECK(lab.sup.state() == FleetState::flying);
+}

@@ -288,7 +288,13 @@ TEST_CASE("natnet server: command socket answers and serves unicast clients", "[
   sim::NatNetServer srv(cfg, {4, 1}, {{"uav1", 3}});
   RawClient c(41610);
 
-  c.send({0, 0, 5, 0, 'P', 'i', 'n', 'g', 0});  // CONNECT with a "Ping" payload
+  // A strict server: CONNECT with a bare "Ping" payload is not answered (and counted) ...
+  c.send({0, 0, 5, 0, 'P', 'i', 'n', 'g', 0});
+  CHECK(c.recv(srv).empty());
+  CHECK(srv.short_connects() == 1);
+  CHECK(srv.clients() == 0);
+  // ... the full sender record is.
+  c.send(nn::encode_connect({"NatNetLib", {3, 0, 0, 0}, {3, 0, 0, 0}}));
   auto r = c.recv(srv);
   nn::ServerInfo si;
   REQUIRE_FALSE(nn::decode_server_info(r, si));

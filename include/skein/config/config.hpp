@@ -21,8 +21,11 @@ namespace skein::config {
 struct DroneConfig {
   std::string name;       // "uav1"
   std::string ip;         // the drone's IPv4 address (station mode); it listens on UDP 8889
-  int body_id = 0;        // mocap rigid-body id (NatNet streaming id)
-  std::string body_name;  // mocap rigid-body name (NatNet model name, VRPN tracker name)
+  // The mocap body. NatNet binds body_name through the server's model definitions and body_id
+  // by id; both given: they must agree. Neither: body_name is the drone's name (never the
+  // position in the list). body_id alone: bound by id, body_name empty (VRPN: the drone's name).
+  int body_id = -1;       // NatNet streaming id; -1 = not configured
+  std::string body_name;  // NatNet model name / VRPN tracker name; "" = not configured
 };
 
 enum class MocapProtocol { natnet, vrpn };

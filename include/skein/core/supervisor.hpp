@@ -39,6 +39,7 @@
 #include <string>
 #include <vector>
 
+#include "skein/core/body_binding.hpp"
 #include "skein/core/drone_link.hpp"
 #include "skein/core/geometry.hpp"
 
@@ -122,6 +123,9 @@ struct DroneInput {
   bool sample_valid = false;   // tracking-valid flag of the latest sample
   Vec3 position = Vec3::Zero();
   Quat orientation = Quat::Identity();
+  /// The mocap body binding (mocap::PoseBuffer::read_binding); `start` is refused unless bound.
+  /// A binding that breaks in flight stops the poses, so the mocap-loss rules act.
+  BindingState binding;
 };
 
 /// One drone's decision and tracked state after a tick.

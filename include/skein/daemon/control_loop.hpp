@@ -140,6 +140,7 @@ core::LawGains law_gains(const config::ControlConfig& c);
 /// One drone's inputs for a tick (poses already Z-up, telemetry already mapped to core enums).
 struct DroneSnapshot {
   mocap::BodySample pose;
+  core::BindingState binding;  // mocap::PoseBuffer::read_binding (start refused unless bound)
   core::LinkState link = core::LinkState::connecting;
   core::FlightStatus flight = core::FlightStatus::landed;
   int battery = -1;  // percent; -1 unknown (the battery rule is then not applied)

@@ -36,6 +36,15 @@ inline constexpr std::size_t kMaxPacket = 65503;
 inline constexpr std::size_t kServerInfoPayload = 279;        // NatNet 3.0+
 inline constexpr std::size_t kServerInfoLegacyPayload = 264;  // before 3.0
 inline constexpr std::size_t kRigidBodyBytes = 38;            // one 3.0+ rigid body in a frame
+/// CONNECT's sender record: char name[256], uint8 appVersion[4], uint8 natnetVersion[4] (the
+/// NatNetLib 3.0 capture connect_packet_v3.bin: 268 bytes, nDataBytes 264).
+inline constexpr std::size_t kSenderNameBytes = 256;
+inline constexpr std::size_t kConnectPayload = kSenderNameBytes + 4 + 4;
+/// frameParams bits (NaturalPoint's NatNetClient.py, NatNet SDK 4.x: `is_recording = param &
+/// 0x01`, `tracked_models_changed = param & 0x02`; python_natnet re-requests the model
+/// definitions when the latter is set).
+inline constexpr std::int16_t kFrameRecording = 0x01;
+inline constexpr std::int16_t kFrameModelsChanged = 0x02;
 
 /// A NatNet stream version (major.minor); every parse after SERVERINFO branches on it.
 struct Version {
@@ -98,6 +107,22 @@ struct ServerInfo {
 
 /// SERVERINFO (279-byte payload, or the 264-byte legacy form). Allocates (name).
 Error decode_server_info(std::span<const std::uint8_t> packet, ServerInfo& out);
+
+/// The sender record a client puts in CONNECT (and DISCOVERY).
+struct SenderInfo {
+  std::string name;  // cut to 255 bytes; zero-padded to 256 on the wire
+  std::array<std::uint8_t, 4> app_version{};
+  std::array<std::uint8_t, 4> natnet_version{};
+};
+
+/// A whole CONNECT datagram (header + 264-byte sender record), byte-for-byte as NatNetLib sends
+/// it. Pure; allocates the result.
+std::vector<std::uint8_t> encode_connect(const SenderInfo& s);
+
+/// CONNECT as strict servers read it: the payload must be a full 264-byte sender record (the
+/// name NUL-terminated inside its 256 bytes). A short payload ("Ping\0") is length_mismatch /
+/// short_packet. Allocates (name).
+Error decode_connect(std::span<const std::uint8_t> packet, SenderInfo& out);
 
 struct RigidBodyDescription {
   std::string name;

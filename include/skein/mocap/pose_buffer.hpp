@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <memory>
 
+#include "skein/core/body_binding.hpp"
 #include "skein/core/geometry.hpp"
 #include "skein/rt/seqlock.hpp"
 
@@ -45,7 +46,9 @@ class PoseBuffer {
  public:
   /// Allocates `capacity` slots. Not control-loop safe (allocates).
   explicit PoseBuffer(std::size_t capacity)
-      : slots_(std::make_unique<rt::Seqlock<BodySample>[]>(capacity)), capacity_(capacity) {}
+      : slots_(std::make_unique<rt::Seqlock<BodySample>[]>(capacity)),
+        bindings_(std::make_unique<rt::Seqlock<core::BindingState>[]>(capacity)),
+        capacity_(capacity) {}
 
   std::size_t capacity() const noexcept { return capacity_; }
 
@@ -61,6 +64,18 @@ class PoseBuffer {
     return slots_[slot].load();
   }
 
+  /// Writer (mocap thread) only: how `slot`'s body is bound (a default BindingState, "bound by
+  /// name", until a backend writes one: VRPN binds by name and never does). Wait-free.
+  void write_binding(std::size_t slot, const core::BindingState& b) noexcept {
+    if (slot < capacity_) bindings_[slot].store(b);
+  }
+
+  /// Any thread: the latest binding of `slot`. Lock-free; control-loop safe.
+  core::BindingState read_binding(std::size_t slot) const noexcept {
+    if (slot >= capacity_) return {};
+    return bindings_[slot].load();
+  }
+
   /// Number of writes to `slot` so far (cheap).
   std::uint64_t version(std::size_t slot) const noexcept {
     return slot < capacity_ ? slots_[slot].version() : 0;
@@ -68,6 +83,7 @@ class PoseBuffer {
 
  private:
   std::unique_ptr<rt::Seqlock<BodySample>[]> slots_;
+  std::unique_ptr<rt::Seqlock<core::BindingState>[]> bindings_;
   std::size_t capacity_;
 };
 

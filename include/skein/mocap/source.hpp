@@ -14,13 +14,21 @@
 
 namespace skein::mocap {
 
-/// Which rigid body feeds which pose-buffer slot. NatNet matches by `id` (or by `name` through
-/// the model definitions when the id is unknown, i.e. < 0); VRPN matches by `name`.
+/// Which rigid body feeds which pose-buffer slot. NatNet: `name` binds through the server's model
+/// definitions, `id` (>= 0) by streaming id, both must agree with the definitions; VRPN matches
+/// the tracker by `name`.
 struct BodyBinding {
-  std::string name;
-  int id = -1;
+  std::string name;  // "" = bind by id alone (NatNet)
+  int id = -1;       // -1 = not configured
   std::size_t slot = 0;
 };
+
+/// One binding per drone, slot = the drone's index: name = body_name, id = body_id (the config
+/// loader already defaulted body_name to the drone's name when neither was given); for VRPN an
+/// id-only drone is tracked under its drone name. The one place the daemon and skein-bench build
+/// bindings. Not control-loop safe (allocates).
+std::vector<BodyBinding> bindings_for(const std::vector<config::DroneConfig>& drones,
+                                      config::MocapProtocol protocol);
 
 struct BodyStats {
   std::string name;
@@ -29,6 +37,8 @@ struct BodyStats {
   double rate_hz = 0.0;       // recent valid-sample rate
   double latency_ms = 0.0;    // recent mean (receive - capture) per body
   double max_latency_ms = 0.0;
+  std::string binding = "bound by name";  // core::to_string(BindState) of the body's binding
+  std::string binding_detail;             // why it is not bound ("" when bound)
 };
 
 struct SourceStats {
@@ -44,11 +54,11 @@ struct SourceStats {
   std::uint64_t reconnects = 0;
   // VRPN server liveness: the client pings the server once a second per bound tracker and
   // times each pong (the library's clients ping; servers answer). Zero for NatNet.
-  std::uint64_t pings = 0;       // pings sent
-  std::uint64_t pongs = 0;       // pongs received
-  double ping_rtt_ms = 0.0;      // latest ping -> pong round trip
-  double ping_rtt_max_ms = 0.0;  // largest since start
-  bool pong_overdue = false;     // a ping unanswered >= 3 s (where a VRPN client starts warning)
+  std::uint64_t pings = 0;        // pings sent
+  std::uint64_t pongs = 0;        // pongs received
+  double ping_rtt_ms = 0.0;       // latest ping -> pong round trip
+  double ping_rtt_max_ms = 0.0;   // largest since start
+  bool pong_overdue = false;      // a ping unanswered >= 3 s (where a VRPN client starts warning)
   std::vector<BodyStats> bodies;  // in binding order
 };
 
@@ -65,9 +75,14 @@ class Source {
   /// Called on the receiver thread after all bound bodies of one frame were written, with the
   /// frame's receive time (CLOCK_MONOTONIC ns). Set before start(). Must be cheap and non-blocking.
   void set_on_frame(std::function<void(std::int64_t)> cb) { on_frame_ = std::move(cb); }
+  /// Called on the receiver thread (never the control loop) with a line to log each time a
+  /// binding changes state ("uav2: mocap body 'uav2' is not in the server's model definitions").
+  /// Set before start(). May allocate and log.
+  void set_on_binding(std::function<void(const std::string&)> cb) { on_binding_ = std::move(cb); }
 
  protected:
   std::function<void(std::int64_t)> on_frame_;
+  std::function<void(const std::string&)> on_binding_;
 };
 
 /// The backend named by `cfg.protocol`. Not control-loop safe.

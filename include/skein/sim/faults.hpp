@@ -12,6 +12,9 @@
 //   reply <drone> <text|garbage> [count]           the drone's next count (default 1) replies
 //                                                  are replaced by text (may hold spaces, e.g.
 //                                                  `error Motor stop`) or one garbage byte
+//   natnet_rename <drone> <new_name>               the simulated Motive renames the drone's body
+//                                                  (models-changed bit, then a new MODELDEF)
+//   natnet_ids <drone> <id>                        ... gives the drone's body another streaming id
 // Scenario file (YAML): `events: [{at: 2.0, do: "gust uav2 0 1.5 0 1.0"}, ...]`, `at` in seconds
 // since the lab started.
 #pragma once
@@ -25,7 +28,7 @@
 
 namespace skein::sim {
 
-enum class FaultKind { gust, loss, reboot, occlude, stall, battery, reply };
+enum class FaultKind { gust, loss, reboot, occlude, stall, battery, reply, natnet_rename, natnet_id };
 enum class LossDirection { commands, replies, state };
 
 struct FaultEvent {
@@ -34,8 +37,8 @@ struct FaultEvent {
   core::Vec3 accel = core::Vec3::Zero();  // gust
   double duration_s = 0.0;                // gust, occlude, stall, reboot (silent time)
   LossDirection direction = LossDirection::commands;
-  double value = 0.0;  // loss probability, battery percent
-  std::string text;    // reply: the replacement ("garbage": one garbage byte)
+  double value = 0.0;  // loss probability, battery percent, natnet_ids streaming id
+  std::string text;    // reply: the replacement ("garbage": one garbage byte); natnet_rename: name
   int count = 1;       // reply: how many replies
   double at_s = 0.0;   // scenario time
 };

@@ -76,6 +76,14 @@ std::vector<std::uint8_t> encode_model_def(mocap::natnet::Version v,
 /// Throws std::invalid_argument for an unsupported version or a frame too big for one packet.
 std::vector<std::uint8_t> encode_frame(mocap::natnet::Version v, const FrameIn& f);
 
+/// The streaming id of each drone's body, in drone order: `configured` (sim.natnet.ids) if given,
+/// a permutation of 1..N seeded by `seed` if `shuffle`, else each drone's body_id (its position
+/// 1..N when it has none). Throws std::invalid_argument naming the problem (a count unlike the
+/// drones', a duplicate id).
+std::vector<int> streaming_ids(const std::vector<config::DroneConfig>& drones,
+                               const std::vector<int>& configured, bool shuffle,
+                               std::uint32_t seed);
+
 class NatNetServer {
  public:
   /// Binds a non-blocking UDP socket on cfg.server_ip:cfg.command_port (and a sender for
@@ -95,11 +103,17 @@ class NatNetServer {
   /// Encodes and sends: to the multicast group if configured (only there, as Motive does),
   /// else to every connected unicast client (the address its CONNECT came from).
   void send_frame(const FrameIn& f);
-  /// Replaces the model list (next MODELDEF reflects it).
-  void set_models(std::vector<NatNetModel> models) { models_ = std::move(models); }
+  /// Replaces the model list. As Motive does, every frame sent after a change carries the
+  /// "models changed" frameParams bit (0x02) until a client asks for MODELDEF again; that
+  /// MODELDEF reflects the new list.
+  void set_models(std::vector<NatNetModel> models);
+  const std::vector<NatNetModel>& models() const noexcept { return models_; }
 
   std::size_t clients() const noexcept { return clients_.size(); }
   std::uint64_t malformed() const noexcept { return malformed_; }
+  /// CONNECTs whose payload is not a full 264-byte sender record: not answered, as strict servers
+  /// do not answer them (the first is logged to stderr).
+  std::uint64_t short_connects() const noexcept { return short_connects_; }
   std::uint64_t clock_hz() const noexcept { return clock_hz_; }
   mocap::natnet::Version version() const noexcept { return version_; }
   /// Current server clock in ticks (CLOCK_MONOTONIC scaled to clock_hz).
@@ -122,6 +136,8 @@ class NatNetServer {
   sockaddr_in mc_addr_{};
   std::vector<Client> clients_;
   std::uint64_t malformed_ = 0;
+  std::uint64_t short_connects_ = 0;
+  bool models_changed_ = false;
 };
 
 }  // namespace skein::sim

@@ -1,0 +1,51 @@
+#include "skein/core/body_binding.hpp"
+
+#include <cstdio>
+
+namespace skein::core {
+
+const char* to_string(BindState s) noexcept {
+  switch (s) {
+    case BindState::bound_by_name:
+      return "bound by name";
+    case BindState::bound_by_id:
+      return "bound by id";
+    case BindState::waiting:
+      return "waiting for definitions";
+    case BindState::name_missing:
+      return "name not in definitions";
+    case BindState::id_missing:
+      return "id not in definitions";
+    case BindState::disagree:
+      return "id and name disagree";
+  }
+  return "?";
+}
+
+void describe(const BindingState& b, char* out, std::size_t size) noexcept {
+  if (size == 0) return;
+  const char* name = b.name.data();
+  switch (b.state) {
+    case BindState::bound_by_name:
+    case BindState::bound_by_id:
+      out[0] = '\0';
+      return;
+    case BindState::waiting:
+      std::snprintf(out, size, "mocap body '%s': no model definitions from the server yet", name);
+      return;
+    case BindState::name_missing:
+      std::snprintf(out, size, "mocap body '%s' is not in the server's model definitions", name);
+      return;
+    case BindState::id_missing:
+      std::snprintf(out, size, "mocap body_id %d is not in the server's model definitions",
+                    static_cast<int>(b.id));
+      return;
+    case BindState::disagree:
+      std::snprintf(out, size, "mocap body_id %d is '%s' in the definitions, not '%s'",
+                    static_cast<int>(b.id), b.defined_name.data(), name);
+      return;
+  }
+  out[0] = '\0';
+}
+
+}  // namespace skein::core
