@@ -5,10 +5,12 @@
 # host), the simulated mocap serves from 127.0.0.2, the daemon commands from 127.0.0.1:9889.
 
 # The drones. name: used in commands and logs (letters, digits, '_', '-'); ip: the drone's
-# address in station mode (it listens on UDP drone_port); body_id: the mocap rigid-body id
-# (NatNet streaming id; defaults to the position in this list, 1-based); body_name: the mocap
-# rigid-body name (NatNet model name / VRPN tracker name; defaults to name).
-# No two drones may share a name, IP, body_id or body_name.
+# address in station mode (it listens on UDP drone_port). The mocap body: body_name is the
+# rigid-body name (NatNet: looked up in the server's model definitions; VRPN: the tracker name),
+# body_id the NatNet streaming id (bound by id). Give either or both; both: they must agree with
+# the definitions, or the drone is reported and cannot take off. Neither: body_name is the
+# drone's name (never the position in this list). A body missing from the definitions is
+# reported and cannot take off. No two drones may share a name, IP, body_id or body_name.
 drones:
   - {name: uav1, ip: 127.0.0.11, body_id: 1, body_name: uav1}
   - {name: uav2, ip: 127.0.0.12, body_id: 2, body_name: uav2}
@@ -141,6 +143,10 @@ sim:
   auto_land_s: 15             # a drone lands after this long without a command (> 0)
   up_axis: z                  # z | y: the world convention the sim's mocap emits (default: mocap.up_axis)
   natnet_version: "3.0"       # 3.0 | 3.1 | 4.0 | 4.1: what the NatNet server announces and encodes
+  # natnet: {ids: [11, 12, 13]}  # the simulated Motive's streaming ids per drone, or `shuffle`
+                              # (no id at its list position); default: each body_id, else 1..N.
+                              # Fault lines `natnet_rename <drone> <name>` / `natnet_ids <drone>
+                              # <id>` change the definitions mid-session (models-changed bit).
   mocap_latency_s: 0.0        # poses are this old when sent, [0, 1]
   vrpn:                       # the VRPN server (served on TCP and UDP mocap.vrpn_port)
     answer_pings: true        # pong each client ping, as VRPN servers do; false reproduces a server

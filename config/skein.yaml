@@ -6,10 +6,12 @@
 # Optional keys may be left out: the default is the value shown (see config.hpp).
 
 # The drones. name: used in commands and logs (letters, digits, '_', '-'); ip: the drone's
-# address in station mode (it listens on UDP drone_port); body_id: the mocap rigid-body id
-# (NatNet streaming id; defaults to the position in this list, 1-based); body_name: the mocap
-# rigid-body name (NatNet model name / VRPN tracker name; defaults to name).
-# No two drones may share a name, IP, body_id or body_name.
+# address in station mode (it listens on UDP drone_port). The mocap body: body_name is the
+# rigid-body name (NatNet: looked up in the server's model definitions; VRPN: the tracker name),
+# body_id the NatNet streaming id (bound by id). Give either or both; both: they must agree with
+# the definitions, or the drone is reported and cannot take off. Neither: body_name is the
+# drone's name (never the position in this list). A body missing from the definitions is
+# reported and cannot take off. No two drones may share a name, IP, body_id or body_name.
 drones:
   - {name: uav1, ip: 192.168.10.11, body_id: 1, body_name: uav1}
   - {name: uav2, ip: 192.168.10.12, body_id: 2, body_name: uav2}

@@ -80,6 +80,15 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     }
   }
 
+  // CONNECT as the sim's strict server reads it: a full sender record or an error.
+  nn::SenderInfo sender;
+  const nn::Error ce = nn::decode_connect(packet, sender);
+  check_error(ce, n);
+  if (!ce) {
+    FUZZ_CHECK(h.id == nn::kConnect && n >= 4 + nn::kConnectPayload);
+    FUZZ_CHECK(sender.name.size() < nn::kSenderNameBytes);
+  }
+
   nn::ServerInfo si;
   const nn::Error se = nn::decode_server_info(packet, si);
   check_error(se, n);

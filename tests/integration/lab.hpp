@@ -3,6 +3,12 @@
 // against. Shared by the flight and operator-surface tests.
 #pragma once
 
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
 #include <catch2/catch.hpp>
 
 #include <nlohmann/json.hpp>
@@ -10,6 +16,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <memory>
 #include <sstream>
@@ -58,12 +65,38 @@ inline std::map<std::string, std::vector<GtRow>> read_gt(const std::string& path
   return out;
 }
 
+/// Sends one fault line to the sim's fault endpoint (sim.control in config/sim.yaml) and returns
+/// its reply ("ok" or "error ..."; "" if none came within 3 s).
+inline std::string fault(const std::string& line) {
+  const int fd = socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+  if (fd < 0) return "";
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_port = htons(9900);
+  a.sin_addr.s_addr = htonl(0x7F000001);  // 127.0.0.1
+  std::string reply;
+  if (sendto(fd, line.data(), line.size(), 0, reinterpret_cast<sockaddr*>(&a), sizeof a) ==
+      static_cast<ssize_t>(line.size())) {
+    pollfd p{fd, POLLIN, 0};
+    if (poll(&p, 1, 3000) > 0) {
+      char buf[512];
+      const ssize_t n = recv(fd, buf, sizeof buf, 0);
+      if (n > 0) reply.assign(buf, static_cast<std::size_t>(n));
+    }
+  }
+  close(fd);
+  UNSCOPED_INFO("fault '" << line << "' -> " << reply);
+  return reply;
+}
+
 class Lab {
  public:
+  /// `edit_yaml` may change config/sim.yaml's text before both processes read it.
   explicit Lab(const std::string& protocol,
                std::vector<std::pair<std::string, std::string>> env = {}, bool debug_stall = false,
-               bool with_sim = true) {
+               bool with_sim = true, const std::function<void(std::string&)>& edit_yaml = {}) {
     std::string yaml = skein::itest::slurp(std::string(SKEIN_SOURCE_DIR) + "/config/sim.yaml");
+    if (edit_yaml) edit_yaml(yaml);
     if (protocol == "vrpn") {
       const auto p = yaml.find("\n  protocol: natnet");
       REQUIRE(p != std::string::npos);

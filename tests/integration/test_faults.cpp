@@ -29,6 +29,7 @@
 #include "lab.hpp"
 
 using namespace std::chrono_literals;
+using skein::itest::fault;
 using skein::itest::GtRow;
 using skein::itest::Lab;
 using skein::itest::Process;
@@ -36,30 +37,6 @@ using skein::itest::read_gt;
 using skein::itest::wait_until;
 
 namespace {
-
-/// Sends one fault line to the sim's fault endpoint (sim.control in config/sim.yaml) and returns
-/// its reply ("ok" or "error ..."; "" if none came within 3 s).
-std::string fault(const std::string& line) {
-  const int fd = socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
-  if (fd < 0) return "";
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_port = htons(9900);
-  a.sin_addr.s_addr = htonl(0x7F000001);  // 127.0.0.1
-  std::string reply;
-  if (sendto(fd, line.data(), line.size(), 0, reinterpret_cast<sockaddr*>(&a), sizeof a) ==
-      static_cast<ssize_t>(line.size())) {
-    pollfd p{fd, POLLIN, 0};
-    if (poll(&p, 1, 3000) > 0) {
-      char buf[512];
-      const ssize_t n = recv(fd, buf, sizeof buf, 0);
-      if (n > 0) reply.assign(buf, static_cast<std::size_t>(n));
-    }
-  }
-  close(fd);
-  UNSCOPED_INFO("fault '" << line << "' -> " << reply);
-  return reply;
-}
 
 nlohmann::json drone_of(const nlohmann::json& status, const std::string& name) {
   if (status.contains("drones"))

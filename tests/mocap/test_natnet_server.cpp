@@ -2,7 +2,8 @@
 // equal to the real capture's; a 3.0 frame equal byte for byte to Motive's real frame (content
 // read from the capture at hand-written offsets); 4.1 byte counts at hand-computed offsets.
 // Round trips (encoder -> decoder) for every version come last: alone they would prove nothing.
-// Sockets: the server binds 127.0.0.61:41610 (used by no other test); the client is ephemeral.
+// Sockets: the server binds 127.0.0.61:41610 and :41630 (used by no other test); the client is
+// ephemeral.
 #include <arpa/inet.h>
 #include <poll.h>
 #include <sys/socket.h>
@@ -10,6 +11,7 @@
 
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cstring>
 #include <fstream>
 #include <iterator>
@@ -18,6 +20,7 @@
 #include <vector>
 
 #include "skein/mocap/natnet.hpp"
+#include "skein/sim/faults.hpp"
 #include "skein/sim/natnet_server.hpp"
 
 namespace nn = skein::mocap::natnet;
@@ -352,4 +355,78 @@ TEST_CASE("natnet server: command socket answers and serves unicast clients", "[
   CHECK(srv.clients() == 1);  // 8.5 s after the keepalive
   srv.poll(now + 20'000'000'000);
   CHECK(srv.clients() == 0);
+}
+
+TEST_CASE("natnet server: changed definitions flag frames until MODELDEF is asked again",
+          "[natnet][server]") {
+  skein::config::MocapConfig cfg;
+  cfg.server_ip = "127.0.0.61";
+  cfg.command_port = 41630;
+  cfg.data_port = 41631;
+  sim::NatNetServer srv(cfg, {3, 0}, {{"uav1", 12}, {"uav2", 13}});
+  RawClient c(41630);
+  c.send(nn::encode_connect({"NatNetLib", {3, 0, 0, 0}, {3, 0, 0, 0}}));
+  REQUIRE_FALSE(c.recv(srv).empty());
+  auto frame_params = [&] {
+    sim::FrameIn f;
+    f.bodies = {{12, {1, 2, 3}, skein::core::Quat::Identity(), 0.0f, true}};
+    srv.send_frame(f);
+    const auto r = c.recv(srv);
+    auto d = std::make_unique<nn::Frame>();
+    REQUIRE_FALSE(nn::decode_frame(r, {3, 0}, *d));
+    return d->frame_params;
+  };
+  CHECK((frame_params() & nn::kFrameModelsChanged) == 0);
+  srv.set_models({{"uav1", 12}, {"uav2", 13}});  // the same list: no change
+  CHECK((frame_params() & nn::kFrameModelsChanged) == 0);
+  srv.set_models({{"uav1", 12}, {"spare", 13}});
+  CHECK((frame_params() & nn::kFrameModelsChanged) != 0);
+  CHECK((frame_params() & nn::kFrameModelsChanged) != 0);  // every frame until asked
+  c.send({4, 0, 0, 0});
+  nn::ModelDef md;
+  REQUIRE_FALSE(nn::decode_model_def(c.recv(srv), {3, 0}, md));
+  REQUIRE(md.rigid_bodies.size() == 2);
+  CHECK(md.rigid_bodies[1].name == "spare");
+  CHECK((frame_params() & nn::kFrameModelsChanged) == 0);
+}
+
+TEST_CASE("natnet server: streaming ids are configured, shuffled or the body ids, never clashing",
+          "[natnet][server]") {
+  std::vector<skein::config::DroneConfig> ds(4);
+  for (std::size_t i = 0; i < ds.size(); ++i) ds[i].name = "uav" + std::to_string(i + 1);
+  CHECK(sim::streaming_ids(ds, {}, false, 1) == std::vector<int>{1, 2, 3, 4});
+  ds[1].body_id = 7;
+  CHECK(sim::streaming_ids(ds, {}, false, 1) == std::vector<int>{1, 7, 3, 4});
+  CHECK(sim::streaming_ids(ds, {11, 12, 13, 14}, false, 1) == std::vector<int>{11, 12, 13, 14});
+  for (std::uint32_t seed : {1u, 2u, 3u}) {
+    const auto ids = sim::streaming_ids(ds, {}, true, seed);
+    REQUIRE(ids.size() == 4);
+    for (std::size_t i = 0; i < 4; ++i) CHECK(ids[i] != static_cast<int>(i) + 1);  // none in place
+    CHECK(std::is_permutation(ids.begin(), ids.end(), std::vector<int>{1, 2, 3, 4}.begin()));
+  }
+  CHECK_THROWS_WITH(sim::streaming_ids(ds, {11, 12}, false, 1),
+                    Catch::Contains("2 ids for 4 drones"));
+  ds[3].body_id = 3;
+  CHECK_THROWS_WITH(sim::streaming_ids(ds, {}, false, 1),
+                    Catch::Contains("two drones on streaming id 3 (uav3, uav4)"));
+}
+
+TEST_CASE("natnet server: natnet_rename and natnet_ids fault lines parse or say what is wrong",
+          "[natnet][server]") {
+  std::string err;
+  auto e = sim::parse_fault("natnet_rename uav2 spare", err);
+  REQUIRE(e);
+  CHECK(e->kind == sim::FaultKind::natnet_rename);
+  CHECK(e->drone == "uav2");
+  CHECK(e->text == "spare");
+  e = sim::parse_fault("natnet_ids uav3 21", err);
+  REQUIRE(e);
+  CHECK(e->kind == sim::FaultKind::natnet_id);
+  CHECK(e->value == 21);
+  CHECK_FALSE(sim::parse_fault("natnet_ids uav3 -1", err));
+  CHECK(err.find("whole number >= 0") != std::string::npos);
+  CHECK_FALSE(sim::parse_fault("natnet_ids uav3 x", err));
+  CHECK(err.find("'x' is not a number") != std::string::npos);
+  CHECK_FALSE(sim::parse_fault("natnet_rename uav2", err));
+  CHECK(err.find("<drone> <new_name>") != std::string::npos);
 }
