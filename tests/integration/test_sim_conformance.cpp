@@ -299,8 +299,9 @@ TEST_CASE("skein-sim: the battery drains in flight") {
 TEST_CASE("skein-sim: NatNet server info, model definitions, frames and occlusion") {
   Sim sim({"--mocap", "natnet"});
   Udp nat("127.0.0.1", 0);
-  // CONNECT: id 0, payload ignored by the server.
-  nat.send_bytes({0, 0, 0, 0}, "127.0.0.2", 1510);
+  // CONNECT: id 0 with the full sender record (a strict server, as the sim is, does not answer
+  // a CONNECT without one).
+  nat.send_bytes(nn::encode_connect({"NatNetLib", {3, 0, 0, 0}, {3, 0, 0, 0}}), "127.0.0.2", 1510);
   std::optional<std::string> info;
   for (int k = 0; k < 20; ++k) {
     info = nat.recv(1.0);
