@@ -99,7 +99,9 @@ void Link::send_command(Command c, Action a, std::uint32_t seq, int attempt,
   if (c == Command::emergency) {
     // No reply on real drones (see link.hpp): done when sent, nothing outstanding; a late "ok"
     // from firmware that does answer is its late reply, discarded.
-    recent_ = Recent{true, c, now + p_.command_timeout_ns};
+    // A displaced takeoff/land's longer record stays (both fit the same ok/error replies).
+    if (!recent_.active || recent_.until < now + p_.command_timeout_ns || is_query(recent_.cmd))
+      recent_ = Recent{true, c, now + p_.command_timeout_ns, now + p_.command_timeout_ns};
     emergency_ = true;
     emergency_ns_ = now;
     emergency_attempt_ = attempt;
@@ -122,6 +124,7 @@ void Link::send_command(Command c, Action a, std::uint32_t seq, int attempt,
   if (c == Command::land) {
     flight_ = FlightStatus::landing;
     land_acked_ = false;
+    land_ref_cm_ = state_fresh(now) ? height_cm() : -1;
   }
   send_raw(command_text(c), now);
   if (c == Command::emergency) finish_action(seq, a, ActionResult::ok, {});
@@ -132,12 +135,20 @@ bool Link::gap_ok(std::int64_t now) const noexcept {
 }
 
 bool Link::may_send_command(std::int64_t now) const noexcept {
-  if (recent_.active && now < recent_.until) return false;  // guard: let a late reply drain
+  if (recent_.active && now < recent_.guard) return false;  // guard: let a late reply drain
   return gap_ok(now);
 }
 
+// S1: the firmware is busy during the 5-7 s takeoff and refuses a land with `error` (issue 12,
+// the reference's "One non-rc command at a time"): a land requested meanwhile waits for the
+// takeoff's reply or timeout instead of preempting it. An emergency never waits.
+bool Link::land_held() const noexcept {
+  return urgent_.active && urgent_.action == Action::land && out_.active &&
+         out_.cmd == Command::takeoff;
+}
+
 void Link::send_urgent(std::int64_t now) noexcept {
-  if (!urgent_.active || !gap_ok(now)) return;
+  if (!urgent_.active || !gap_ok(now) || land_held()) return;
   const Queued u = urgent_;
   urgent_.active = false;
   displace(now);  // whatever went out meanwhile (a keepalive) is preempted too
@@ -151,18 +162,41 @@ void Link::check_emergency(std::int64_t now) noexcept {
     emergency_ = false;
     return;
   }
-  if (now - emergency_ns_ < p_.emergency_check_ns || !state_fresh(now) || !airborne() ||
-      last_state_ns_ <= emergency_ns_ + p_.emergency_check_ns / 2 || urgent_.active)
+  if (now - emergency_ns_ < p_.emergency_check_ns || urgent_.active) return;
+  // Stale telemetry (an outage) means "unknown", never "down": resend within the budget and stay
+  // falling until fresh telemetry shows the ground; the supervisor decides after that.
+  const bool unknown = !state_fresh(now);
+  if (!unknown && (!airborne() || last_state_ns_ <= emergency_ns_ + p_.emergency_check_ns / 2))
     return;
-  // Fresh telemetry long after the emergency still shows it in the air: the firmware dropped it.
+  // Still in the air in fresh telemetry long after the emergency: the firmware dropped it.
   if (emergency_attempt_ < p_.retries) {
     urgent_ = Queued{true, Action::emergency, emergency_seq_, emergency_attempt_ + 1};
     emergency_ns_ = now;  // wait again before the next check
-  } else {
+  } else if (!unknown) {
     emergency_ = false;
     land_acked_ = false;
     flight_ = FlightStatus::flying;
   }
+}
+
+// S2: a land the firmware dropped gets no reply for takeoff_timeout; resend it (land is harmless
+// to repeat, the reference's "Several drones"; a land that does nothing is reported in
+// DJITelloPy#2) when fresh telemetry land_check_ns after it was
+// sent shows it neither descending nor down. The same land stays outstanding (any fitting reply
+// answers it: both mean the same).
+void Link::check_land(std::int64_t now) noexcept {
+  if (!out_.active || out_.cmd != Command::land || out_.action == Action::none || !sdk_mode_ ||
+      out_.attempt >= p_.retries || now - out_.sent < p_.land_check_ns || land_ref_cm_ < 0 ||
+      !state_fresh(now) || last_state_ns_ <= out_.sent + p_.land_check_ns / 2 || !gap_ok(now))
+    return;
+  if (!airborne() || height_cm() <= land_ref_cm_ - p_.land_descent_cm) return;  // it is landing
+  const Outstanding o = out_;
+  send_command(Command::land, o.action, o.seq, o.attempt + 1, now);
+}
+
+int Link::height_cm() const noexcept {
+  if (state_.has(StateField::h)) return state_.h;
+  return state_.has(StateField::tof) ? state_.tof : -1;
 }
 
 void Link::set_rc(int a, int b, int c, int d) noexcept {
@@ -179,9 +213,11 @@ void Link::tick(std::int64_t now) noexcept {
   if (recent_.active && now >= recent_.until) recent_.active = false;
   check_emergency(now);
   send_urgent(now);
+  check_land(now);
 
-  // A landing acknowledged by "ok" but not (yet) confirmed by telemetry.
-  if (flight_ == FlightStatus::landing && land_acked_ && !out_.active) {
+  // A landing acknowledged by "ok" but not (yet) confirmed by telemetry (an emergency: see
+  // check_emergency, never landed without telemetry).
+  if (flight_ == FlightStatus::landing && land_acked_ && !out_.active && !emergency_) {
     if (!state_fresh(now)) {
       flight_ = FlightStatus::landed;
       land_acked_ = false;
@@ -244,11 +280,15 @@ void Link::finish_action(std::uint32_t seq, Action a, ActionResult res,
   status_.error[n] = '\0';
 }
 
-void Link::displace(std::int64_t now) noexcept {
+void Link::displace(std::int64_t now, bool own_timeout) noexcept {
   if (!out_.active) return;
   // Keep an older control-command record over a query (a value reply never fits land anyway).
+  // A displaced takeoff/land may still answer until its own (long) deadline; the send guard
+  // stays the short one.
+  const std::int64_t until = own_timeout ? std::max(out_.deadline, now + p_.command_timeout_ns)
+                                         : now + p_.command_timeout_ns;
   if (!recent_.active || !is_query(out_.cmd))
-    recent_ = Recent{true, out_.cmd, now + p_.command_timeout_ns};
+    recent_ = Recent{true, out_.cmd, until, now + p_.command_timeout_ns};
   out_.active = false;
 }
 
@@ -293,8 +333,13 @@ bool Link::request(Action a, std::uint32_t seq, std::int64_t now) noexcept {
       return false;
   }
   // land / emergency: preempt whatever is outstanding or queued; sent now (or after the command
-  // gap), whatever the link state (a flying drone is never left without a path to land).
+  // gap), whatever the link state (a flying drone is never left without a path to land). A land
+  // during an outstanding takeoff waits for it instead (land_held()).
   queued_.active = false;
+  if (a == Action::land && out_.active && out_.cmd == Command::takeoff) {
+    urgent_ = Queued{true, a, seq, 0};
+    return true;
+  }
   displace(now);
   urgent_ = Queued{true, a, seq, 0};
   send_urgent(now);
@@ -303,7 +348,7 @@ bool Link::request(Action a, std::uint32_t seq, std::int64_t now) noexcept {
 
 void Link::on_timeout(std::int64_t now) noexcept {
   ++counters_.timeouts;
-  record_outcome(false, 0);
+  record_outcome(false, 0, false);
   const Outstanding o = out_;
   out_.active = false;
   if (o.cmd == Command::command) {  // every "ok" to `command` means the same: no guard needed
@@ -311,7 +356,7 @@ void Link::on_timeout(std::int64_t now) noexcept {
     next_handshake_ = handshake_failures_ <= p_.retries ? now : now + p_.slow_retry_ns;
     return;
   }
-  recent_ = Recent{true, o.cmd, now + p_.command_timeout_ns};
+  recent_ = Recent{true, o.cmd, now + p_.command_timeout_ns, now + p_.command_timeout_ns};
   if (o.action == Action::none) return;  // a keepalive probe: the next one comes anyway
 
   const bool fresh = state_fresh(now);
@@ -340,6 +385,10 @@ void Link::on_timeout(std::int64_t now) noexcept {
     default:
       break;
   }
+  if (o.action == Action::takeoff && urgent_.active) {  // a held land goes instead of a retry
+    flight_ = FlightStatus::landed;
+    return;
+  }
   if (o.attempt < p_.retries) {
     if (!queued_.active) queued_ = Queued{true, o.action, o.seq, o.attempt + 1};
     return;
@@ -352,15 +401,19 @@ void Link::on_timeout(std::int64_t now) noexcept {
 void Link::complete(const Reply& r, std::int64_t now) noexcept {
   const Outstanding o = out_;
   out_.active = false;
-  record_outcome(true, now - o.sent);
+  // R4: takeoff/land replies come when the manoeuvre ends, seconds later (the reference: 5-7 s
+  // for takeoff; DJITelloPy#31/#41 needed a longer takeoff timeout): not a round trip.
+  record_outcome(true, now - o.sent, o.cmd != Command::takeoff && o.cmd != Command::land);
   const bool ok = r.kind == ReplyKind::ok;
   const std::string_view err = r.kind == ReplyKind::unknown_command ? "unknown command" : r.text;
   const bool fresh = state_fresh(now);
   switch (o.cmd) {
     case Command::command:
       if (ok) {
-        if (handshake_failures_ > 0)  // an earlier `command` may still answer
-          recent_ = Recent{true, Command::command, now + p_.command_timeout_ns};
+        if (handshake_failures_ > 0) {  // an earlier `command` may still answer
+          const std::int64_t until = now + p_.command_timeout_ns;
+          recent_ = Recent{true, Command::command, until, until};
+        }
         sdk_mode_ = true;
         handshake_failures_ = 0;
       } else {
@@ -514,9 +567,10 @@ void Link::update_liveness(std::int64_t now) noexcept {
       sdk_mode_ = false;
       handshake_failures_ = 0;
       next_handshake_ = now;
+      if (land_held()) displace(now, false);  // no takeoff reply is coming: the land goes now
       if (out_.active && (out_.action == Action::land || out_.action == Action::emergency)) {
         const Outstanding o = out_;  // its reply may never come: queue it again behind `command`
-        displace(now);
+        displace(now, false);
         if (!queued_.active) queued_ = Queued{true, o.action, o.seq, o.attempt};
         probe_due_ = true;
       }
@@ -528,7 +582,7 @@ void Link::update_liveness(std::int64_t now) noexcept {
 
 // ---- link quality -----------------------------------------------------------------------------
 
-void Link::record_outcome(bool answered, std::int64_t rtt_ns) noexcept {
+void Link::record_outcome(bool answered, std::int64_t rtt_ns, bool rtt_sample) noexcept {
   outcome_bits_ = (outcome_bits_ << 1) | (answered ? 0U : 1U);
   outcome_count_ = std::min(outcome_count_ + 1, LinkQuality::kLossWindow);
   if (!answered) {
@@ -536,6 +590,7 @@ void Link::record_outcome(bool answered, std::int64_t rtt_ns) noexcept {
     return;
   }
   ++answered_;
+  if (!rtt_sample) return;
   const std::int64_t us = std::clamp<std::int64_t>(rtt_ns / 1000, 0, INT32_MAX);
   rtt_us_[rtt_head_] = static_cast<std::int32_t>(us);
   rtt_head_ = (rtt_head_ + 1) % LinkQuality::kRttSamples;

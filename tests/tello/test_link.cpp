@@ -135,7 +135,7 @@ TEST_CASE("link: a stale reply is never taken for the next command") {
   b.link.on_reply("ok", b.now);
   CHECK(b.link.counters().stale_replies == 2);
 
-  // Takeoff outstanding, land preempts: the takeoff's late "ok" must not complete the land.
+  // Takeoff outstanding, land waits for it: the takeoff's "ok" must not complete the land.
   b.feed_state(0, 10, 2);
   REQUIRE(b.link.request(Action::takeoff, 1, b.now));
   b.link.tick(b.now);
@@ -143,11 +143,14 @@ TEST_CASE("link: a stale reply is never taken for the next command") {
   CHECK(b.link.flight() == FlightStatus::taking_off);
   b.now += 500 * kMs;
   REQUIRE(b.link.request(Action::land, 2, b.now));
-  CHECK(b.rec.last() == "land");  // sent at once
-  b.feed_state(40, 50, 1);        // it is in the air now
-  b.link.on_reply("ok", b.now);   // the takeoff's late ok
-  CHECK(b.link.counters().stale_replies == 3);
+  CHECK(b.rec.count("land") == 0);  // held: the busy firmware would refuse it
+  b.feed_state(40, 50, 1);          // it is in the air now
+  b.link.on_reply("ok", b.now);     // the takeoff's ok
+  CHECK(b.link.counters().stale_replies == 2);
   CHECK(b.link.action_status().seq == 2);
+  CHECK(b.link.action_status().result == ActionResult::pending);
+  b.link.tick(b.now);
+  REQUIRE(b.rec.last() == "land");
   CHECK(b.link.action_status().result == ActionResult::pending);
   b.link.on_reply("ok", b.now);  // the land's ok, drone still descending: wait for the ground
   CHECK(b.link.action_status().result == ActionResult::ok);
@@ -252,10 +255,13 @@ TEST_CASE("link: emergency and land preempt an outstanding command after the com
   b.link.set_rc(0, 50, 0, 0);
   b.link.tick(b.now + 20 * kMs);
   CHECK(b.rec.count("rc 0 50 0 0") == 0);
-  b.now = stop_at + 100 * kMs;
+  b.now = stop_at + 119 * kMs;
+  b.link.tick(b.now);
+  CHECK(b.rec.count("emergency") == 0);  // the default gap has 20 ms margin over ~0.1 s
+  b.now = stop_at + 120 * kMs;
   b.link.tick(b.now);
   REQUIRE(b.rec.last() == "emergency");  // at the first tick after the gap
-  CHECK(b.rec.sent.back().t - stop_at == 100 * kMs);
+  CHECK(b.rec.sent.back().t - stop_at == 120 * kMs);
   CHECK_FALSE(b.link.busy());  // nothing waits on it
   CHECK(b.link.action_status().result == ActionResult::ok);
 
@@ -265,12 +271,12 @@ TEST_CASE("link: emergency and land preempt an outstanding command after the com
   REQUIRE(c.rec.last() == "command");
   REQUIRE(c.link.request(Action::land, 9, 10 * kMs));
   CHECK(c.rec.last() == "command");
-  c.now = 100 * kMs;
+  c.now = 120 * kMs;
   c.link.tick(c.now);
   CHECK(c.rec.last() == "land");
   CHECK(c.link.flight() == FlightStatus::landing);
   // takeoff without SDK mode is refused with a reason.
-  REQUIRE(c.link.request(Action::takeoff, 10, 120 * kMs));
+  REQUIRE(c.link.request(Action::takeoff, 10, 140 * kMs));
   CHECK(c.link.action_status().result == ActionResult::error);
   CHECK(std::string(c.link.action_status().error) == "landing in progress");
 }
@@ -317,14 +323,6 @@ TEST_CASE("link: emergency without a reply is done when sent and the drone count
   c.link.on_reply("error Motor stop", c.now + 50 * kMs);
   CHECK(c.link.action_status().result == ActionResult::error);
 
-  // Without telemetry the motors are off: landed at once.
-  Bench d;
-  d.connect();
-  d.now += 200 * kMs;
-  REQUIRE(d.link.request(Action::emergency, 7, d.now));
-  d.link.tick(d.now + 20 * kMs);
-  CHECK(d.link.flight() == FlightStatus::landed);
-
   // Dropped by the firmware (fresh telemetry still airborne 2 s later): sent again, never waited.
   Bench e;
   e.connect();
@@ -351,9 +349,9 @@ TEST_CASE("link: a refused land is retried after the command gap within the budg
   CHECK(b.link.flight() == FlightStatus::landing);
   CHECK(b.link.action_status().result == ActionResult::pending);
   CHECK(b.link.action_status().error_kind == ErrorKind::not_joystick);
-  b.tick_until(b.now + 40 * kMs, 10 * kMs);
-  CHECK(b.rec.count("land") == 1);  // 85 ms after the first land: inside the gap
-  b.tick_until(b.now + 30 * kMs, 10 * kMs);
+  b.tick_until(b.now + 70 * kMs, 10 * kMs);
+  CHECK(b.rec.count("land") == 1);  // 115 ms after the first land: inside the gap
+  b.tick_until(b.now + 10 * kMs, 10 * kMs);
   CHECK(b.rec.count("land") == 2);
   // Refused every time: the budget (1 + retries) ends it with the drone's error.
   for (int i = 0; i < 3; ++i) {
@@ -362,6 +360,7 @@ TEST_CASE("link: a refused land is retried after the command gap within the budg
     b.tick_until(b.now + 100 * kMs, 10 * kMs);
   }
   CHECK(b.rec.count("land") == 4);
+  CHECK(b.link.counters().stale_replies == 0);  // every refusal was the land's own
   CHECK(b.link.action_status().result == ActionResult::error);
   CHECK(b.link.action_status().error_kind == ErrorKind::bare);
   CHECK(b.link.action_status().attempts == 4);
@@ -369,11 +368,11 @@ TEST_CASE("link: a refused land is retried after the command gap within the budg
   std::int64_t prev = -kS;
   for (const auto& s : b.rec.sent)
     if (s.text == "land") {
-      CHECK(s.t - prev >= 100 * kMs);
+      CHECK(s.t - prev >= 120 * kMs);
       prev = s.t;
     }
 
-  // A land whose reply is lost (and the drone not seen down) is retried after its timeout.
+  // A land whose reply is lost without telemetry is retried after its timeout and the guard.
   Bench c;
   c.connect();
   REQUIRE(c.link.request(Action::land, 4, c.now + 200 * kMs));
@@ -381,7 +380,13 @@ TEST_CASE("link: a refused land is retried after the command gap within the budg
   c.link.tick(c.now);
   REQUIRE(c.rec.count("land") == 1);
   const std::int64_t t0 = c.now;
-  while (c.now < t0 + 22 * kS) c.feed_state(80, 90);  // airborne, no reply
+  while (c.now < t0 + 20 * kS + 500 * kMs) {
+    c.now += 100 * kMs;
+    c.link.on_reply("55", c.now);  // a stray value keeps the link up; never fits the land
+    c.link.tick(c.now);
+  }
+  CHECK(c.rec.count("land") == 1);
+  c.tick_until(t0 + 21 * kS + 100 * kMs);
   CHECK(c.rec.count("land") == 2);
   CHECK(c.link.action_status().result == ActionResult::pending);
   c.feed_state(0, 10, 2);
@@ -391,7 +396,8 @@ TEST_CASE("link: a refused land is retried after the command gap within the budg
 
 TEST_CASE("link: every non-rc command keeps the command gap") {
   // Handshake retries, keepalive probes, queued actions, retries and preempting land/emergency,
-  // driven by requests and replies at awkward moments: no two non-rc datagrams closer than 0.1 s.
+  // driven by requests and replies at awkward moments: no two non-rc datagrams closer than the
+  // gap (0.1 s the firmware needs, plus margin).
   Bench b;
   std::uint32_t seq = 0;
   std::uint64_t x = 12345;  // a fixed LCG: the same sequence every run
@@ -417,7 +423,7 @@ TEST_CASE("link: every non-rc command keeps the command gap") {
     land += s.text == "land";
     emergency += s.text == "emergency";
     command += s.text == "command";
-    CHECK(s.t - prev >= 100 * kMs);
+    CHECK(s.t - prev >= 120 * kMs);
     prev = s.t;
   }
   CHECK(non_rc > 100);
@@ -654,4 +660,216 @@ TEST_CASE(
   CHECK(b.link.link_state() == LinkState::ok);
   b.feed_state(0, 10, 6);
   CHECK(b.link.flight() == FlightStatus::landed);
+}
+
+TEST_CASE("link: a land during the takeoff waits for the takeoff reply and keeps its budget") {
+  // Review S1: the busy firmware refuses a land during the 5-7 s takeoff. Sent at once, the
+  // land's `error` was discarded as the takeoff's late reply and the takeoff's `ok` then taken
+  // for the land's: land reported ok while the drone hovered.
+  Bench b;
+  b.connect();
+  b.feed_state(0, 10, 2);
+  REQUIRE(b.link.request(Action::takeoff, 1, b.now));
+  b.link.tick(b.now);
+  REQUIRE(b.rec.last() == "takeoff");
+  const std::int64_t t0 = b.now;
+  b.now += 500 * kMs;
+  REQUIRE(b.link.request(Action::land, 2, b.now));
+  b.link.set_rc(0, 30, 0, 0);
+  while (b.now < t0 + 6 * kS) b.feed_state(80, 90);  // climbing, then hovering
+  CHECK(b.rec.count("land") == 0);
+  CHECK(b.rec.count("rc 0 30 0 0") == 0);  // no rc while a land waits
+  b.link.on_reply("ok", b.now);            // the takeoff's ok
+  CHECK(b.link.action_status().result == ActionResult::pending);
+  b.link.tick(b.now);
+  REQUIRE(b.rec.last() == "land");  // as soon as the takeoff answered
+  CHECK(b.link.flight() == FlightStatus::landing);
+  b.now += 45 * kMs;
+  b.link.on_reply("error Not joystick", b.now);  // refused: the land's own, first retry
+  b.tick_until(b.now + 200 * kMs);
+  CHECK(b.rec.count("land") == 2);
+  CHECK(b.link.action_status().attempts == 2);
+  CHECK(b.link.action_status().result == ActionResult::pending);
+  b.feed_state(40, 50, 2);
+  b.link.on_reply("ok", b.now);
+  b.feed_state(0, 10, 2);
+  CHECK(b.link.flight() == FlightStatus::landed);
+  CHECK(b.link.action_status().seq == 2);
+  CHECK(b.link.action_status().result == ActionResult::ok);
+
+  // The takeoff refused or timed out: the held land goes then, no takeoff retry.
+  for (const bool refused : {true, false}) {
+    Bench c;
+    c.connect();
+    c.feed_state(0, 10, 2);
+    REQUIRE(c.link.request(Action::takeoff, 1, c.now));
+    c.link.tick(c.now);
+    const std::int64_t t1 = c.now;
+    REQUIRE(c.link.request(Action::land, 2, c.now + 300 * kMs));
+    if (refused) {
+      c.feed_state(0, 10, 5);
+      c.link.on_reply("error Motor stop", c.now);
+      c.link.tick(c.now);
+    } else {
+      while (c.now < t1 + 20 * kS + 100 * kMs) c.feed_state(0, 10);
+    }
+    INFO(refused);
+    CHECK(c.rec.count("land") == 1);
+    CHECK(c.rec.count("takeoff") == 1);
+  }
+
+  // An emergency during the takeoff never waits.
+  Bench e;
+  e.connect();
+  e.feed_state(0, 10, 2);
+  REQUIRE(e.link.request(Action::takeoff, 1, e.now));
+  e.link.tick(e.now);
+  e.feed_state(60, 70, 2);
+  REQUIRE(e.link.request(Action::emergency, 2, e.now));
+  CHECK(e.rec.last() == "emergency");
+}
+
+TEST_CASE("link: a displaced takeoff is remembered for its own timeout") {
+  // Its late ok (5-7 s after it was sent) must not answer a later takeoff.
+  Bench b;
+  b.connect();
+  b.feed_state(0, 10, 2);
+  REQUIRE(b.link.request(Action::takeoff, 1, b.now));
+  b.link.tick(b.now);
+  const std::int64_t t0 = b.now;
+  b.feed_state(30, 40, 5);
+  REQUIRE(b.link.request(Action::emergency, 2, b.now));  // displaces the takeoff
+  REQUIRE(b.rec.last() == "emergency");
+  b.feed_state(0, 10, 3);
+  REQUIRE(b.link.flight() == FlightStatus::landed);
+  b.now = t0 + 3 * kS;
+  REQUIRE(b.link.request(Action::takeoff, 3, b.now));
+  b.link.tick(b.now);
+  REQUIRE(b.rec.count("takeoff") == 2);
+  b.now = t0 + 5500 * kMs;
+  b.link.on_reply("ok", b.now);  // the first takeoff's late ok
+  CHECK(b.link.counters().stale_replies == 1);
+  CHECK(b.link.action_status().result == ActionResult::pending);
+  CHECK(b.link.busy());
+  b.link.on_reply("ok", b.now + 3 * kS);  // its own
+  CHECK(b.link.action_status().result == ActionResult::ok);
+}
+
+TEST_CASE("link: a land the firmware dropped is resent when telemetry shows no descent") {
+  // Review S2: no reply and still hovering 1.5 s after the land: sent again, within retries.
+  Bench b;
+  b.connect();
+  b.feed_state(80, 90, 3);
+  REQUIRE(b.link.request(Action::land, 5, b.now));
+  REQUIRE(b.rec.last() == "land");
+  const std::int64_t t0 = b.now;
+  while (b.now < t0 + 1400 * kMs) b.feed_state(80, 90);
+  CHECK(b.rec.count("land") == 1);
+  while (b.now < t0 + 1700 * kMs) b.feed_state(80, 90);
+  CHECK(b.rec.count("land") == 2);
+  CHECK(b.link.action_status().attempts == 2);
+  while (b.now < t0 + 10 * kS) b.feed_state(80, 90);
+  CHECK(b.rec.count("land") == 4);  // 1 + retries, then it waits for the long timeout
+  CHECK(b.link.action_status().result == ActionResult::pending);
+  CHECK(b.link.counters().timeouts == 0);
+
+  // Descending (no reply yet): not resent.
+  Bench c;
+  c.connect();
+  c.feed_state(80, 90, 3);
+  REQUIRE(c.link.request(Action::land, 6, c.now));
+  for (int h = 78; h > 20; h -= 3) c.feed_state(h, h + 10);
+  CHECK(c.rec.count("land") == 1);
+  c.feed_state(0, 10, 2);
+  CHECK(c.link.flight() == FlightStatus::landed);
+  CHECK(c.link.action_status().result == ActionResult::ok);
+
+  // No fresh telemetry after the land: nothing to judge by, no resend before the timeout.
+  Bench d;
+  d.connect();
+  d.feed_state(80, 90, 3);
+  REQUIRE(d.link.request(Action::land, 7, d.now));
+  const std::int64_t t1 = d.now;
+  while (d.now < t1 + 2500 * kMs) {
+    d.now += 100 * kMs;
+    d.link.on_reply("55", d.now);  // keeps the link up, never fits the land
+    d.link.tick(d.now);
+  }
+  CHECK(d.rec.count("land") == 1);
+}
+
+TEST_CASE("link: an emergency under stale telemetry is resent and never taken as landed") {
+  // Review S3: an outage says nothing about the drone; keep falling and resending, within
+  // retries, spaced by emergency_check_ns; only fresh telemetry shows the ground.
+  Bench b;
+  b.connect();
+  b.feed_state(80, 90, 3);
+  b.tick_until(b.now + 3500 * kMs, 20 * kMs);  // telemetry stale (and link lost)
+  REQUIRE(b.rec.count("emergency") == 0);
+  REQUIRE(b.link.request(Action::emergency, 7, b.now));
+  b.tick_until(b.now + 200 * kMs, 20 * kMs);  // after the gap to a `command` probe
+  REQUIRE(b.rec.count("emergency") == 1);
+  std::int64_t t0 = 0;
+  for (const auto& s : b.rec.sent)
+    if (s.text == "emergency") t0 = s.t;
+  b.tick_until(t0 + 1900 * kMs, 20 * kMs);
+  CHECK(b.rec.count("emergency") == 1);
+  CHECK(b.link.flight() == FlightStatus::landing);
+  b.tick_until(t0 + 2100 * kMs, 20 * kMs);
+  CHECK(b.rec.count("emergency") == 2);
+  b.tick_until(t0 + 30 * kS, 20 * kMs);
+  CHECK(b.rec.count("emergency") == 4);             // 1 + retries
+  CHECK(b.link.flight() == FlightStatus::landing);  // the supervisor decides
+  std::int64_t prev = -100 * kS;
+  for (const auto& s : b.rec.sent)
+    if (s.text == "emergency") {
+      CHECK(s.t - prev >= 2 * kS);
+      prev = s.t;
+    }
+  CHECK(b.link.action_status().result == ActionResult::ok);
+  REQUIRE(b.link.request(Action::land, 8, b.now));
+  CHECK(std::string(b.link.action_status().error) == "emergency in progress");
+  b.feed_state(0, 10, 2);  // back: on the ground
+  CHECK(b.link.flight() == FlightStatus::landed);
+  b.tick_until(b.now + 5 * kS, 20 * kMs);
+  CHECK(b.rec.count("emergency") == 4);
+
+  // Telemetry back after the budget showing it still up: flying, the supervisor decides.
+  Bench c;
+  c.connect();
+  REQUIRE(c.link.request(Action::emergency, 9, c.now + 200 * kMs));
+  c.tick_until(c.now + 10 * kS, 20 * kMs);
+  CHECK(c.rec.count("emergency") == 4);
+  CHECK(c.link.flight() == FlightStatus::landing);
+  c.feed_state(80, 90, 3);
+  CHECK(c.link.flight() == FlightStatus::flying);
+}
+
+TEST_CASE("link: takeoff and land completions are not round-trip samples") {
+  // Review R4: their replies come when the manoeuvre ends, seconds later.
+  Bench b;
+  b.connect();  // one 10 ms sample
+  b.feed_state(0, 10, 2);
+  REQUIRE(b.link.request(Action::takeoff, 1, b.now));
+  b.link.tick(b.now);
+  const std::int64_t t0 = b.now;
+  while (b.now < t0 + 6 * kS) b.feed_state(80, 90);
+  b.link.on_reply("ok", b.now);  // 6 s after the takeoff
+  REQUIRE(b.link.flight() == FlightStatus::flying);
+  b.now += 200 * kMs;
+  REQUIRE(b.link.request(Action::stop, 2, b.now));
+  b.link.tick(b.now);
+  REQUIRE(b.rec.last() == "stop");
+  b.now += 40 * kMs;
+  b.link.on_reply("ok", b.now);
+  b.now += 200 * kMs;
+  REQUIRE(b.link.request(Action::land, 3, b.now));
+  REQUIRE(b.rec.last() == "land");
+  for (int h = 78; h > 0; h -= 8) b.feed_state(h, h + 10);
+  b.link.on_reply("ok", b.now);
+  const LinkQuality q = b.link.quality(b.now);
+  CHECK(q.answered == 4);  // command, takeoff, stop, land
+  CHECK(q.rtt_samples == 2);
+  CHECK(q.rtt_p99_ms == Approx(40.0));
+  CHECK(q.rtt_p50_ms == Approx(10.0));
 }

@@ -14,8 +14,9 @@
 // - Stale replies: UDP replies carry no id. A reply must FIT the outstanding command (ok/error for
 //   control commands, a value for queries). After a timeout no new command is sent for a guard
 //   interval (command_timeout_s), so a late reply finds nothing outstanding and is discarded; a
-//   command displaced by a preempting land/emergency is remembered for the same interval and the
-//   first fitting reply inside it is discarded as its late reply. Land completion is confirmed by
+//   command displaced by a preempting land/emergency is remembered until its own deadline (a
+//   takeoff/land: the long one; the send guard stays command_timeout_s) and the first fitting
+//   reply inside it is discarded as its late reply. Land completion is confirmed by
 //   telemetry (on the ground) when state is flowing, so a mistaken "ok" cannot end a landing early.
 // - Retries (after the guard): `command` (fast `retries` times, then every slow_retry), `land`,
 //   `emergency`, `stop` and `battery?` up to `retries`; `takeoff` only while telemetry still shows
@@ -25,9 +26,17 @@
 //   reference): it is done when sent (result ok at once), nothing waits on it, and an `ok` some
 //   firmware may still send is remembered as its late reply for command_timeout_s and discarded
 //   (never taken for the next command's). The drone then counts as falling (flight `landing`)
-//   until telemetry shows the ground (`landed`; at once without fresh telemetry: motors are off).
-//   Still airborne in fresh telemetry emergency_check_ns after it was sent (the firmware drops
-//   commands, below): sent again, up to `retries`; never waited on.
+//   until fresh telemetry shows the ground (`landed`). Still airborne in fresh telemetry, or no
+//   fresh telemetry at all (unknown, never "down"), emergency_check_ns after it was sent (the
+//   firmware drops commands, below): sent again, up to `retries`; never waited on. Retries spent
+//   without telemetry: it stays `landing` (the supervisor decides).
+// - takeoff keeps the firmware busy for 5-7 s and it answers `error` to a land meanwhile (issue
+//   12, the reference's "One non-rc command at a time"): a land requested during an outstanding
+//   takeoff is held and sent once the takeoff answers or times out (or the link is lost);
+//   emergency never waits.
+// - A land with no reply that fresh telemetry land_check_ns after it was sent shows neither
+//   descending (land_descent_cm) nor down was dropped: sent again, up to `retries`.
+// - Round-trip samples leave out takeoff/land (their reply comes when the manoeuvre ends).
 // - A refused `land` (`error ...`, e.g. `error Not joystick`) is retried (land is harmless to
 //   repeat, the reference's "Several drones"), up to `retries`, each after the command gap; one
 //   whose reply is lost is retried after its timeout and the guard. Errors are classified
@@ -35,8 +44,9 @@
 // - Spacing: every non-rc command (handshake, keepalive, queued actions, retries, preempting
 //   land/emergency) goes out at least min_command_gap_ns after the previous non-rc command: the
 //   firmware drops a command sent closer than ~0.1 s after the previous one (the reference's
-//   "Timing rules"). land/emergency preempt at once when the gap allows, else at the first tick
-//   after it; they ignore the late-reply guard, nothing else does.
+//   "Timing rules"; the 120 ms default adds margin for jitter). land/emergency preempt at once when
+//   the gap allows, else at the first tick after it; they ignore the late-reply guard, nothing else
+//   does.
 // - rc is not sent before SDK mode, nor while a land/emergency is outstanding or landing.
 // - Link lost (no reply or state for link_timeout_s): SDK mode is assumed gone and the handshake
 //   restarts (a rebooted drone needs `command` again; sending it to a live drone is harmless).
@@ -109,11 +119,17 @@ struct LinkParams {
   std::int64_t slow_retry_ns = 5'000'000'000;  // handshake pace after `retries` failures
   std::int64_t keepalive_ns = 5'000'000'000;
   std::int64_t link_timeout_ns = 3'000'000'000;
-  std::int64_t min_command_gap_ns = 100'000'000;    // drones drop commands closer than ~0.1 s
+  // Drones drop commands closer than ~0.1 s (the reference's "Timing rules"); 20 ms of margin
+  // for scheduling and Wi-Fi jitter.
+  std::int64_t min_command_gap_ns = 120'000'000;
   int airborne_tof_cm = 30;                         // tof above this (or h > 0): airborne
   int grounded_samples = 5;                         // on-ground state samples before "landed"
   int airborne_samples = 2;                         // airborne samples before "found flying"
   std::int64_t emergency_check_ns = 2'000'000'000;  // still airborne this long after: resend
+  // A land not answered and not seen descending (or down) in fresh telemetry this long after it
+  // was sent was dropped by the firmware: sent again (within retries).
+  std::int64_t land_check_ns = 1'500'000'000;
+  int land_descent_cm = 10;  // height drop since the land was sent that counts as descending
 
   /// From the config (link_timeout_s lives in config::SafetyConfig). Not control-loop code.
   static LinkParams from(const config::TelloConfig& t, double link_timeout_s);
@@ -134,7 +150,8 @@ class Link {
   void set_rc(int a, int b, int c, int d) noexcept;
   /// Drops a pending, unsent rc (stream off).
   void clear_rc() noexcept { rc_pending_ = false; }
-  /// Requests an action; land and emergency are sent at once (preempting what is outstanding),
+  /// Requests an action; land and emergency are sent at once (preempting what is outstanding;
+  /// a land waits for an outstanding takeoff),
   /// others queue behind the outstanding command (a newer request replaces a queued one). The
   /// result is readable through action_status(). False (and nothing changes) for Action::none.
   bool request(Action a, std::uint32_t seq, std::int64_t now_ns) noexcept;
@@ -179,20 +196,24 @@ class Link {
   struct Recent {  // a command that ended without its reply (timed out or displaced)
     bool active = false;
     Command cmd = Command::command;
-    std::int64_t until = 0;
+    std::int64_t until = 0;  // its first fitting reply before this is its late reply
+    std::int64_t guard = 0;  // no queued command goes out before this
   };
 
   void send_command(Command c, Action a, std::uint32_t seq, int attempt, std::int64_t now) noexcept;
   void send_urgent(std::int64_t now) noexcept;
   void check_emergency(std::int64_t now) noexcept;
-  void record_outcome(bool answered, std::int64_t rtt_ns) noexcept;
+  void check_land(std::int64_t now) noexcept;
+  void record_outcome(bool answered, std::int64_t rtt_ns, bool rtt_sample) noexcept;
+  bool land_held() const noexcept;
+  int height_cm() const noexcept;
   bool gap_ok(std::int64_t now) const noexcept;
   void send_raw(std::string_view d, std::int64_t now) noexcept;
   void on_timeout(std::int64_t now) noexcept;
   void complete(const Reply& r, std::int64_t now) noexcept;
   void finish_action(std::uint32_t seq, Action a, ActionResult res,
                      std::string_view error) noexcept;
-  void displace(std::int64_t now) noexcept;
+  void displace(std::int64_t now, bool own_timeout = true) noexcept;
   void update_liveness(std::int64_t now) noexcept;
   void update_flight_from_state(std::int64_t now) noexcept;
   bool airborne() const noexcept;
@@ -220,6 +241,7 @@ class Link {
   Command last_cmd_ = Command::command;
   bool sent_command_ = false;
   std::int64_t land_acked_ns_ = 0;
+  int land_ref_cm_ = -1;  // height when the outstanding land was sent (-1: unknown)
   std::int64_t last_rx_ = 0;
   std::int64_t last_state_ns_ = 0;
   std::int64_t last_reply_ns_ = 0;
