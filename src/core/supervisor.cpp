@@ -234,7 +234,10 @@ bool Supervisor::plausible(const Vec3& from, double from_t, const Vec3& to,
 void Supervisor::ingest(std::size_t i, const DroneInput& in, double t) noexcept {
   auto& d = drones_[i];
   auto& o = d.out;
-  if (in.has_sample && in.sample_time_s > d.last_sample_seen) {
+  // A sample of a body that is not bound is not used: the body may be another drone's (two
+  // bindings on one streaming id, a renamed model). The mocap sources stop writing such poses;
+  // this holds even if one did not, so the mocap-loss rules act on an unbound drone.
+  if (in.has_sample && in.binding.bound() && in.sample_time_s > d.last_sample_seen) {
     d.last_sample_seen = in.sample_time_s;
     const double ts = in.sample_time_s;
     const Quat q = in.orientation;

@@ -333,6 +333,21 @@ void ControlStep::event(Outputs& out, std::int64_t now_ns, int drone, const char
   set_field(r->text, text);
 }
 
+void ControlStep::binding_event(Outputs& out, std::size_t i, const core::BindingState& b) noexcept {
+  char why[200];
+  core::describe(b, why, sizeof why);
+  char text[sizeof why + 64];
+  const char* name = cfg_->drones[i].name.c_str();
+  if (b.bound() && b.id >= 0)
+    std::snprintf(text, sizeof text, "%s %s (streaming id %d)", name, core::to_string(b.state),
+                  static_cast<int>(b.id));
+  else if (b.bound())
+    std::snprintf(text, sizeof text, "%s %s", name, core::to_string(b.state));
+  else
+    std::snprintf(text, sizeof text, "%s %s", name, why);
+  event(out, now_ns_, static_cast<int>(i), "binding", text);  // cut to the record's text field
+}
+
 void ControlStep::reply(Outputs& out, std::uint64_t id, bool ok, const char* text,
                         const config::Config* release) noexcept {
   char buf[160];
@@ -768,6 +783,9 @@ void ControlStep::step(const Snapshot& s, double t, Outputs& out) noexcept {
     in.sample_valid = d.pose.valid;
     in.position = core::Vec3(d.pose.x, d.pose.y, d.pose.z);
     in.orientation = core::Quat(d.pose.qw, d.pose.qx, d.pose.qy, d.pose.qz);
+    // A changed binding goes to the flight log (events.csv, kind "binding") from here, beside
+    // the receiver thread's spdlog line: "uav2 mocap body 'uav2' is not in the server's ...".
+    if (!d.binding.same_as(in.binding)) binding_event(out, i, d.binding);
     in.binding = d.binding;
     out.views[i].battery = d.battery;
     out.views[i].quality = d.quality;

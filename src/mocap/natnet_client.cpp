@@ -88,10 +88,6 @@ core::BindingState resolve(const BodyBinding& b, const nn::ModelDef& md) {
   return st;
 }
 
-bool same_state(const core::BindingState& a, const core::BindingState& b) {
-  return a.state == b.state && a.id == b.id && a.defined_name == b.defined_name;
-}
-
 class NatNetSource final : public Source {
  public:
   NatNetSource(const config::MocapConfig& cfg, std::vector<BodyBinding> bindings, PoseBuffer& buf)
@@ -357,13 +353,16 @@ class NatNetSource final : public Source {
     }
     defined_ids_.clear();
     for (const auto& d : md.rigid_bodies) defined_ids_.push_back(d.id);
+    std::vector<core::BindingState> states(n_bodies_);
+    for (std::size_t i = 0; i < n_bodies_; ++i) states[i] = resolve(bodies_[i].binding, md);
+    unbind_shared(states);
     for (std::size_t i = 0; i < n_bodies_; ++i) {
       BodyState& b = bodies_[i];
-      const core::BindingState st = resolve(b.binding, md);
+      const core::BindingState& st = states[i];
       // A body renamed away mid-flight is unbound here: no more poses, so the loop's mocap-loss
       // rules act on it.
       b.id = st.bound() ? st.id : -1;
-      if (same_state(st, b.state)) continue;
+      if (st.same_as(b.state)) continue;
       b.state = st;
       buffer_.write_binding(b.binding.slot, st);
       if (on_binding_) {
@@ -377,6 +376,24 @@ class NatNetSource final : public Source {
       }
     }
     want_modeldef_ = false;
+    defs_stale_ = false;
+  }
+
+  // Two bindings that resolve to one streaming id (drone A `body_id: 2`, drone B named 'uav2'
+  // which the server defines as id 2; or two definitions sharing an id) would fly one drone on
+  // the other's body: every binding on a shared id is unbound (shared_id), so start is refused
+  // and no pose is written for any of them. `defined_name` names the other binding.
+  void unbind_shared(std::vector<core::BindingState>& states) const {
+    std::vector<bool> shared(states.size(), false);
+    for (std::size_t i = 0; i < states.size(); ++i)
+      for (std::size_t j = i + 1; j < states.size(); ++j)
+        if (states[i].bound() && states[j].bound() && states[i].id == states[j].id) {
+          if (!shared[i]) core::BindingState::set(states[i].defined_name, bodies_[j].binding.name);
+          if (!shared[j]) core::BindingState::set(states[j].defined_name, bodies_[i].binding.name);
+          shared[i] = shared[j] = true;
+        }
+    for (std::size_t i = 0; i < states.size(); ++i)
+      if (shared[i]) states[i].state = core::BindState::shared_id;
   }
 
   // The hot path: decode into fixed storage, write each bound body (no allocation).
@@ -392,8 +409,19 @@ class NatNetSource final : public Source {
     }
     frames_.fetch_add(1, std::memory_order_relaxed);
     last_frame_ = now;
-    // Motive flags a change of its model list in frameParams (0x02): ask for the definitions.
-    if (f.frame_params & nn::kFrameModelsChanged) want_modeldef_ = true;
+    // Motive flags a change of its model list in frameParams (0x02): ask for the definitions at
+    // once, and until they arrive trust no name: an id may now belong to another body, so bodies
+    // bound by name (or checked against one) get no pose (the loop's mocap-loss rules hold them
+    // for that round trip). Bodies bound by a bare body_id keep flowing: the id is the user's word.
+    // The rising edge counts (a server that keeps the bit set for a while, as skein-sim does
+    // until it is asked again, is one change, not a stream of them).
+    const bool changed = (f.frame_params & nn::kFrameModelsChanged) != 0;
+    if (changed && !models_changed_bit_ && !defs_stale_) {
+      defs_stale_ = true;
+      want_modeldef_ = true;
+      last_modeldef_ = now - kRetryNs;  // tick() sends the request now
+    }
+    models_changed_bit_ = changed;
     connected_.store(true, std::memory_order_relaxed);
     const double lat_s = f.system_latency_s(clock_hz_);
     const std::int64_t capture = lat_s >= 0 ? now - static_cast<std::int64_t>(lat_s * 1e9) : now;
@@ -402,6 +430,7 @@ class NatNetSource final : public Source {
       BodyState* b = nullptr;
       for (std::size_t i = 0; i < n_bodies_ && b == nullptr; ++i)
         if (bodies_[i].id >= 0 && bodies_[i].id == rb.id) b = &bodies_[i];
+      if (b != nullptr && defs_stale_ && !b->binding.name.empty()) continue;
       if (b == nullptr) {
         unknown_body_.fetch_add(1, std::memory_order_relaxed);
         // A body the definitions do not name: a new model, ask again (tick() spaces requests).
@@ -434,6 +463,8 @@ class NatNetSource final : public Source {
   std::uint64_t clock_hz_ = 0;
   bool have_info_ = false;
   bool want_modeldef_ = false;
+  bool defs_stale_ = false;          // a frame flagged changed models; no MODELDEF since
+  bool models_changed_bit_ = false;  // the previous frame's models-changed bit
   std::int64_t last_connect_ = -kRetryNs * 10;
   std::int64_t last_modeldef_ = 0;
   std::int64_t last_keepalive_ = 0;

@@ -39,6 +39,7 @@ class VrpnSource final : public Source {
       throw std::runtime_error("vrpn: server address '" + cfg_.server_ip + "' is not IPv4");
     server_.sin_family = AF_INET;
     server_.sin_port = htons(static_cast<std::uint16_t>(cfg_.vrpn_port));
+    write_waiting();
   }
   ~VrpnSource() override { stop(); }
 
@@ -69,12 +70,33 @@ class VrpnSource final : public Source {
     s.pong_overdue =
         connected_.load() && oldest > 0 &&
         clock_ns(CLOCK_MONOTONIC) - oldest >= static_cast<std::int64_t>(vrpn::kPongWarnS * 1e9);
-    for (std::size_t i = 0; i < bindings_.size(); ++i)
+    for (std::size_t i = 0; i < bindings_.size(); ++i) {
       s.bodies.push_back(stats_[i].snapshot(bindings_[i].name));
+      const core::BindingState st = buffer_.read_binding(bindings_[i].slot);  // lock-free
+      char why[200];
+      core::describe(st, why, sizeof why);
+      s.bodies.back().binding = core::to_string(st.state);
+      s.bodies.back().binding_detail = why;
+    }
     return s;
   }
 
  private:
+  // A tracker is bound once the server's SENDER_DESCRIPTION names it (vrpn_Connection: every
+  // message's sender id refers to a name the server described first; vrpn_Tracker_Server names
+  // the tracker so). Until then, and again from each new connection (sender ids are per
+  // connection), `waiting`: start is refused with "waiting for the server to name tracker".
+  void write_waiting() {
+    for (const BodyBinding& b : bindings_) write_state(b, core::BindState::waiting);
+  }
+  void write_state(const BodyBinding& b, core::BindState state) {
+    core::BindingState st;
+    st.state = state;
+    st.tracker = true;
+    core::BindingState::set(st.name, b.name);
+    buffer_.write_binding(b.slot, st);
+  }
+
   void run() {
     bool first = true;
     while (running_) {
@@ -188,6 +210,7 @@ class VrpnSource final : public Source {
         static_cast<ssize_t>(cookie.size()))
       return;
     senders_.clear();
+    write_waiting();
     pos_quat_type_ = ping_type_ = pong_type_ = INT32_MIN;
     outstanding_.assign(bindings_.size(), {});
     oldest_unanswered_ns_ = 0;
@@ -268,6 +291,11 @@ class VrpnSource final : public Source {
       for (std::size_t i = 0; i < bindings_.size(); ++i)
         if (bindings_[i].name == name) slot = static_cast<int>(i);
       senders_[h.sender] = slot;
+      if (slot >= 0) {
+        write_state(bindings_[static_cast<std::size_t>(slot)], core::BindState::bound_by_name);
+        if (on_binding_)
+          on_binding_("vrpn: tracker '" + std::string(name) + "' named by the server (bound)");
+      }
       return false;
     }
     if (h.type >= 0 && (h.type == pong_type_ || h.type == ping_type_)) {

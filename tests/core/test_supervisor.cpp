@@ -27,6 +27,7 @@ struct Lab {
       in[i].battery_pct = 90;
       in[i].sample_valid = true;
       in[i].position = Vec3(0.0, -1.0 + static_cast<double>(i), 0.0);
+      in[i].binding.state = BindState::bound_by_name;  // the default is `waiting`: not bound
     }
     tick();
   }
@@ -494,19 +495,31 @@ TEST_CASE("supervisor: start is refused while a mocap body is not bound, with th
   CHECK(lab.sup.state() == FleetState::taking_off);
 }
 
-TEST_CASE("supervisor: a binding broken in flight stops the poses and the mocap-loss rules act") {
+TEST_CASE("supervisor: a binding broken in flight alone makes the mocap-loss rules act") {
   Lab lab;
   lab.fly();
-  // The definitions changed and uav3's name is gone: the mocap source writes no more poses for
-  // it (its binding says name_missing) -> hover, then retired and landed, the others fly on.
+  // The definitions changed and uav3's name is gone (name_missing). Poses keep arriving here
+  // (lab.mocap stays true), so only the binding input can make the supervisor act: it uses no
+  // sample of an unbound body -> hover, then retired and landed; the others fly on.
+  REQUIRE(lab.mocap[2]);
   lab.in[2].binding.state = BindState::name_missing;
   BindingState::set(lab.in[2].binding.name, "uav3");
-  lab.mocap[2] = false;
   lab.run(lab.p.mocap_hover_timeout_s + 0.1);
   CHECK(lab.d(2).mode == DroneMode::hover);
   CHECK(lab.d(2).reason == Reason::mocap_lost);
+  CHECK(lab.d(1).pose_ok);
   lab.run(lab.p.mocap_land_timeout_s);
   CHECK(lab.d(2).mode == DroneMode::land);
   CHECK(lab.d(2).retired);
   CHECK(lab.sup.state() == FleetState::flying);
+}
+
+TEST_CASE("supervisor: the default binding is not bound, so start is refused") {
+  Lab lab;
+  lab.in[0].binding = BindingState{};
+  BindingState::set(lab.in[0].binding.name, "uav1");
+  lab.tick();
+  std::string why;
+  CHECK_FALSE(lab.command(CommandKind::start, -1, 0, &why));
+  CHECK(why == "cannot start: uav1 mocap body 'uav1': no model definitions from the server yet");
 }

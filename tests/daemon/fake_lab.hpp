@@ -88,6 +88,8 @@ class FakeLab {
     // on the ground in a row along y, 1 m apart, behind the origin
     for (int i = 0; i < n; ++i)
       drones_[static_cast<std::size_t>(i)].p = core::Vec3(-1.0 * (i % 2), 1.0 * i - n / 2.0, 0);
+    // No mocap source here: the bodies are bound (a default binding is `waiting`, not bound).
+    for (auto& s : snap_) s.binding.state = core::BindState::bound_by_name;
   }
 
   /// One tick: physics for kDt with the previous rc, then the step.
@@ -144,6 +146,8 @@ class FakeLab {
 
   daemon::ControlStep& step() { return step_; }
   const daemon::Outputs& out() const { return out_; }
+  /// Drone i's next snapshot: its binding stays as set (tick() rewrites pose, link and flight).
+  daemon::DroneSnapshot& snapshot(std::size_t i) { return snap_[i]; }
   FakeDrone& drone(std::size_t i) { return drones_[i]; }
   double t() const { return t_; }
   std::vector<daemon::OpReply> replies;

@@ -387,3 +387,37 @@ TEST_CASE("switch planner thread: a plan comes back with every follower ending o
   CHECK(std::string(res->reason).find("2 followers but the formation has 1 slots") !=
         std::string::npos);
 }
+
+TEST_CASE("control step: a changed mocap binding is a flight-log event, once per change") {
+  test::FakeLab lab;
+  lab.tick();  // the fake's bodies are bound from the first tick
+  const auto binding_events = [&] {
+    std::vector<std::pair<int, std::string>> got;
+    for (std::size_t k = 0; k < lab.out().n_logs; ++k) {
+      const auto& r = lab.out().logs[k];
+      if (r.type == daemon::LogRecord::Type::event && std::string(r.kind) == "binding")
+        got.emplace_back(static_cast<int>(r.drone), std::string(r.text));
+    }
+    return got;
+  };
+  lab.tick();
+  CHECK(binding_events().empty());  // no change, no event
+  core::BindingState b;
+  b.state = core::BindState::name_missing;
+  core::BindingState::set(b.name, "uav2");
+  lab.snapshot(1).binding = b;
+  lab.tick();
+  auto ev = binding_events();
+  REQUIRE(ev.size() == 1);
+  CHECK(ev[0].first == 1);
+  CHECK(ev[0].second == "uav2 mocap body 'uav2' is not in the server's model definitions");
+  lab.tick();
+  CHECK(binding_events().empty());
+  b.state = core::BindState::bound_by_name;
+  b.id = 13;
+  lab.snapshot(1).binding = b;
+  lab.tick();
+  ev = binding_events();
+  REQUIRE(ev.size() == 1);
+  CHECK(ev[0].second == "uav2 bound by name (streaming id 13)");
+}

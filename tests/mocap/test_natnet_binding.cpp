@@ -273,3 +273,120 @@ TEST_CASE("natnet client: definitions that change mid-session are re-requested a
   CHECK(src->stats().bodies[1].binding_detail ==
         "mocap body 'uav2' is not in the server's model definitions");
 }
+
+TEST_CASE("natnet client: after a models-changed frame no name is trusted until MODELDEF",
+          "[natnet][binding]") {
+  const auto cfg = lab("127.0.0.63", 41746);
+  sim::NatNetServer srv(cfg, {3, 0}, {{"uav1", 12}, {"uav2", 13}});
+  auto ds = drones({"uav1", "uav2"});
+  ds[1].body_name.clear();  // uav2 binds by a bare body_id
+  ds[1].body_id = 13;
+  PoseBuffer buf(2);
+  auto src = skein::mocap::make_natnet_source(
+      cfg, skein::mocap::bindings_for(ds, skein::config::MocapProtocol::natnet), buf);
+  src->start();
+  const std::vector<int> ids{12, 13};
+  REQUIRE(pump(
+      srv, [&](int n) { return frame_of(ids, n); },
+      [&] { return buf.version(0) > 0 && buf.version(1) > 0; }));
+  // Frames flag changed models, and the server does not read the client's REQUEST_MODELDEF
+  // (no poll()): id 12 may now be another body, so uav1 (bound by name) gets no pose while
+  // uav2 (bound by a bare id) keeps flowing. Frames are handled in order, so once uav2 has the
+  // first flagged frame's sample, every earlier frame is done.
+  auto flagged_until = [&](std::uint64_t v1) {
+    for (int i = 0; i < 2500 && buf.version(1) < v1; ++i) {
+      srv.send_frame(frame_of(ids, 1000 + i, nn::kFrameModelsChanged));
+      ::usleep(2000);
+    }
+    return buf.version(1) >= v1;
+  };
+  REQUIRE(flagged_until(buf.version(1) + 1));
+  const std::uint64_t v0 = buf.version(0);
+  REQUIRE(flagged_until(buf.version(1) + 50));
+  CHECK(buf.version(0) == v0);  // 50 frames of uav2, none of uav1
+  // Serve MODELDEF: the names are trusted again (the bit keeps its level: only its rising edge
+  // is a change).
+  bool resumed = false;
+  for (int i = 0; i < 2500 && !resumed; ++i) {
+    srv.poll();
+    srv.send_frame(frame_of(ids, 5000 + i, nn::kFrameModelsChanged));
+    resumed = buf.version(0) > v0 + 10;
+    ::usleep(2000);
+  }
+  src->stop();
+  CHECK(resumed);
+  CHECK(buf.read(0).x == Approx(12.0));
+}
+
+TEST_CASE("natnet client: two bindings on one streaming id are both unbound (shared_id)",
+          "[natnet][binding]") {
+  const auto cfg = lab("127.0.0.62", 41760);
+  sim::NatNetServer srv(cfg, {4, 1}, {{"uav1", 1}, {"uav2", 2}, {"uav3", 3}});
+  auto ds = drones({"uav1", "uav2", "uav3"});
+  ds[0].body_name.clear();  // uav1 `body_id: 2` only; uav2 by name, which the server gives id 2
+  ds[0].body_id = 2;
+  PoseBuffer buf(3);
+  auto src = skein::mocap::make_natnet_source(
+      cfg, skein::mocap::bindings_for(ds, skein::config::MocapProtocol::natnet), buf);
+  src->start();
+  const std::vector<int> ids{1, 2, 3};
+  // uav3 has poses: the definitions were read, frames flow. Then 50 more frames of uav3.
+  REQUIRE(pump(
+      srv, [&](int n) { return frame_of(ids, n); }, [&] { return buf.version(2) > 0; }));
+  const std::uint64_t v2 = buf.version(2);
+  REQUIRE(pump(
+      srv, [&](int n) { return frame_of(ids, 100 + n); },
+      [&] { return buf.version(2) >= v2 + 50; }));
+  src->stop();
+  CHECK(buf.version(0) == 0);  // neither drone on id 2 ever got a pose
+  CHECK(buf.version(1) == 0);
+  CHECK(buf.read_binding(0).state == core::BindState::shared_id);
+  CHECK(buf.read_binding(1).state == core::BindState::shared_id);
+  CHECK(buf.read_binding(2).state == core::BindState::bound_by_name);
+  const auto st = src->stats();
+  REQUIRE(st.bodies.size() == 3);
+  CHECK(st.bodies[0].binding == "streaming id shared");
+  CHECK(st.bodies[0].binding_detail ==
+        "mocap body_id 2 is also named by another drone's body 'uav2' (one body, two drones)");
+  CHECK(st.bodies[1].binding_detail ==
+        "mocap body 'uav2' has streaming id 2, which another drone's body_id also names (one "
+        "body, two drones)");
+  CHECK(st.bodies[2].binding_detail.empty());
+}
+
+TEST_CASE("natnet client: two definitions with one id unbind both bodies named by them",
+          "[natnet][binding]") {
+  const auto cfg = lab("127.0.0.62", 41762);
+  // As the sim's natnet_ids fault does: uav1 and uav2 are both defined as streaming id 5.
+  sim::NatNetServer srv(cfg, {3, 1}, {{"uav1", 5}, {"uav2", 5}, {"uav3", 7}});
+  const auto ds = drones({"uav1", "uav2", "uav3"});
+  PoseBuffer buf(3);
+  auto src = skein::mocap::make_natnet_source(
+      cfg, skein::mocap::bindings_for(ds, skein::config::MocapProtocol::natnet), buf);
+  src->start();
+  const std::vector<int> ids{5, 7};
+  REQUIRE(pump(
+      srv, [&](int n) { return frame_of(ids, n); }, [&] { return buf.version(2) > 0; }));
+  const std::uint64_t v2 = buf.version(2);
+  REQUIRE(pump(
+      srv, [&](int n) { return frame_of(ids, 100 + n); },
+      [&] { return buf.version(2) >= v2 + 50; }));
+  src->stop();
+  CHECK(buf.version(0) == 0);
+  CHECK(buf.version(1) == 0);
+  CHECK(buf.read_binding(0).state == core::BindState::shared_id);
+  CHECK(buf.read_binding(1).state == core::BindState::shared_id);
+  CHECK(buf.read_binding(2).bound());
+  CHECK(src->stats().bodies[1].binding_detail ==
+        "mocap body 'uav2' has streaming id 5, which another drone's body 'uav1' also names (one "
+        "body, two drones)");
+}
+
+TEST_CASE("natnet client: a default or out-of-range binding reads as waiting, not bound",
+          "[natnet][binding]") {
+  PoseBuffer buf(1);
+  CHECK(buf.read_binding(0).state == core::BindState::waiting);
+  CHECK_FALSE(buf.read_binding(0).bound());
+  CHECK_FALSE(buf.read_binding(7).bound());
+  CHECK_FALSE(core::BindingState{}.bound());
+}

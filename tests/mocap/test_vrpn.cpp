@@ -178,10 +178,12 @@ bool pump(sim::VrpnServer& srv, const std::vector<sim::VrpnServer::Body>& bodies
 
 TEST_CASE("vrpn client against the sim server: poses land in their slots, Y-up converted") {
   sim::VrpnServer srv("127.0.0.61", 43883, {"uav1", "other", "uav2"});
-  mocap::PoseBuffer buf(2);
+  mocap::PoseBuffer buf(3);
   auto cfg = test_cfg();
   cfg.up_axis = core::UpAxis::Y;
-  auto src = mocap::make_vrpn_source(cfg, {{"uav1", -1, 0}, {"uav2", -1, 1}}, buf);
+  // uav3 is a tracker the server never names.
+  auto src = mocap::make_vrpn_source(cfg, {{"uav1", -1, 0}, {"uav2", -1, 1}, {"uav3", -1, 2}}, buf);
+  CHECK(buf.read_binding(0).state == core::BindState::waiting);  // not bound before the server
   src->start();
   // Y-up world: (x, y_up, z) = (0.3, 1.2, -0.4)  ->  Z-up (0.3, 0.4, 1.2).
   const std::vector<sim::VrpnServer::Body> bodies = {
@@ -202,8 +204,15 @@ TEST_CASE("vrpn client against the sim server: poses land in their slots, Y-up c
   const auto st = src->stats();
   CHECK(st.connected);
   CHECK(st.unknown_body > 0);  // "other" has no binding
-  REQUIRE(st.bodies.size() == 2);
+  REQUIRE(st.bodies.size() == 3);
   CHECK(st.bodies[0].samples > 0);
+  // Named by the server's sender descriptions: bound; never named: waiting, with the reason.
+  CHECK(buf.read_binding(0).state == core::BindState::bound_by_name);
+  CHECK(buf.read_binding(1).state == core::BindState::bound_by_name);
+  CHECK(buf.read_binding(2).state == core::BindState::waiting);
+  CHECK(st.bodies[0].binding == "bound by name");
+  CHECK(st.bodies[2].binding_detail == "waiting for the server to name tracker 'uav3'");
+  CHECK_FALSE(buf.read(2).valid);
   src->stop();
 }
 

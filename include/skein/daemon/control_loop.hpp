@@ -211,6 +211,7 @@ class ControlStep {
   LogRecord* log(Outputs& out) noexcept;
   void event(Outputs& out, std::int64_t now_ns, int drone, const char* kind,
              const char* text) noexcept;
+  void binding_event(Outputs& out, std::size_t i, const core::BindingState& b) noexcept;
   bool load_tables(const config::Config& c, bool commit, char* why, std::size_t n) noexcept;
   int find_formation(const config::Config& c, const char* name) const noexcept;
   int find_trajectory(const config::Config& c, const char* name) const noexcept;

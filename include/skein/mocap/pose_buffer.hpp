@@ -64,8 +64,9 @@ class PoseBuffer {
     return slots_[slot].load();
   }
 
-  /// Writer (mocap thread) only: how `slot`'s body is bound (a default BindingState, "bound by
-  /// name", until a backend writes one: VRPN binds by name and never does). Wait-free.
+  /// Writer (mocap thread) only: how `slot`'s body is bound. Until a backend writes one (NatNet
+  /// and VRPN do from their constructors), and for out-of-range slots, reads give a default
+  /// BindingState: `waiting`, not bound. Wait-free.
   void write_binding(std::size_t slot, const core::BindingState& b) noexcept {
     if (slot < capacity_) bindings_[slot].store(b);
   }

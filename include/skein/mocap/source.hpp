@@ -37,8 +37,8 @@ struct BodyStats {
   double rate_hz = 0.0;       // recent valid-sample rate
   double latency_ms = 0.0;    // recent mean (receive - capture) per body
   double max_latency_ms = 0.0;
-  std::string binding = "bound by name";  // core::to_string(BindState) of the body's binding
-  std::string binding_detail;             // why it is not bound ("" when bound)
+  std::string binding = "waiting";  // core::to_string(BindState) of the body's binding
+  std::string binding_detail;       // why it is not bound ("" when bound)
 };
 
 struct SourceStats {
