@@ -10,7 +10,7 @@
 
 int main(int argc, char** argv) {
   CLI::App app{"skein-sim: simulated Tello drones and motion capture on loopback"};
-  std::string config_path = "config/sim.yaml", mocap, ground_truth, scenario, control;
+  std::string config_path = "config/sim.yaml", mocap, ground_truth, scenario, control, firmware;
   int drones = 0;
   double auto_land_s = 0, rt_factor = 1.0, bench_s = 0, battery_drain = -1;
   app.add_option("--config", config_path, "lab description (YAML)")->check(CLI::ExistingFile);
@@ -18,6 +18,10 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 240));
   app.add_option("--mocap", mocap, "mocap protocol to serve")
       ->check(CLI::IsMember({"natnet", "vrpn"}));
+  app.add_option("--firmware", firmware,
+                 "override sim.firmware: realistic (real Tello EDU behaviour) or ideal (clean, "
+                 "instant replies)")
+      ->check(CLI::IsMember({"realistic", "ideal"}));
   app.add_option("--ground-truth", ground_truth, "CSV file for the ground truth");
   app.add_option("--scenario", scenario, "fault scenario YAML")->check(CLI::ExistingFile);
   app.add_option("--control", control, "fault endpoint IPV4:PORT (UDP)");
@@ -38,6 +42,8 @@ int main(int argc, char** argv) {
     if (drones > 0) skein::sim::set_drone_count(c.lab, drones);
     if (mocap == "natnet") c.lab.mocap.protocol = skein::config::MocapProtocol::natnet;
     if (mocap == "vrpn") c.lab.mocap.protocol = skein::config::MocapProtocol::vrpn;
+    if (firmware == "realistic") c.sim.tello.firmware = skein::sim::Firmware::realistic;
+    if (firmware == "ideal") c.sim.tello.firmware = skein::sim::Firmware::ideal;
     if (!ground_truth.empty()) c.sim.ground_truth = ground_truth;
     if (!scenario.empty()) c.sim.scenario = scenario;
     if (!control.empty()) skein::sim::parse_endpoint(control, c.sim.control_ip, c.sim.control_port);

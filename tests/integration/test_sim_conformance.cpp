@@ -23,10 +23,12 @@
 #include <vector>
 
 #include "skein/mocap/natnet.hpp"
+#include "udp.hpp"
 
 namespace {
 
 namespace nn = skein::mocap::natnet;
+using skein::itest::Udp;
 using Clock = std::chrono::steady_clock;
 
 /// The skein-sim process: started with args, waited for its ready line, SIGTERM'd at the end.
@@ -34,8 +36,13 @@ struct Sim {
   pid_t pid = -1;
   std::string ready;
   explicit Sim(std::vector<std::string> extra) {
+    // The SDK's documented behaviour, answered at once and cleanly (sim.firmware ideal): these
+    // tests send commands back to back and compare exact replies. What real firmware adds (reply
+    // latency, dropped rapid commands, garbage, no emergency reply) is pinned from the wire by
+    // test_firmware.cpp on the realistic firmware.
     std::vector<std::string> args = {std::string(SKEIN_BIN_DIR) + "/skein-sim", "--config",
-                                     std::string(SKEIN_SOURCE_DIR) + "/config/sim.yaml"};
+                                     std::string(SKEIN_SOURCE_DIR) + "/config/sim.yaml",
+                                     "--firmware", "ideal"};
     args.insert(args.end(), extra.begin(), extra.end());
     int fds[2];
     REQUIRE(pipe(fds) == 0);
@@ -76,54 +83,6 @@ struct Sim {
         kill(pid, SIGKILL);
         waitpid(pid, &st, 0);
       }
-    }
-  }
-};
-
-sockaddr_in addr(const char* ip, int port) {
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_port = htons(static_cast<std::uint16_t>(port));
-  inet_pton(AF_INET, ip, &a.sin_addr);
-  return a;
-}
-
-struct Udp {
-  int fd = -1;
-  Udp(const char* ip, int port) {
-    fd = socket(AF_INET, SOCK_DGRAM, 0);
-    int one = 1;
-    setsockopt(fd, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
-    const sockaddr_in a = addr(ip, port);
-    REQUIRE(bind(fd, reinterpret_cast<const sockaddr*>(&a), sizeof a) == 0);
-  }
-  ~Udp() { close(fd); }
-  void send(const std::string& s, const char* ip, int port) const {
-    const sockaddr_in a = addr(ip, port);
-    sendto(fd, s.data(), s.size(), 0, reinterpret_cast<const sockaddr*>(&a), sizeof a);
-  }
-  void send_bytes(const std::vector<std::uint8_t>& b, const char* ip, int port) const {
-    const sockaddr_in a = addr(ip, port);
-    sendto(fd, b.data(), b.size(), 0, reinterpret_cast<const sockaddr*>(&a), sizeof a);
-  }
-  /// One datagram within `timeout_s`, with its source address.
-  std::optional<std::string> recv(double timeout_s, std::string* from = nullptr) const {
-    pollfd p{fd, POLLIN, 0};
-    if (::poll(&p, 1, static_cast<int>(timeout_s * 1000)) <= 0) return std::nullopt;
-    char buf[65536];
-    sockaddr_in src{};
-    socklen_t len = sizeof src;
-    const ssize_t n = recvfrom(fd, buf, sizeof buf, 0, reinterpret_cast<sockaddr*>(&src), &len);
-    if (n < 0) return std::nullopt;
-    if (from) {
-      char ip[INET_ADDRSTRLEN];
-      inet_ntop(AF_INET, &src.sin_addr, ip, sizeof ip);
-      *from = ip;
-    }
-    return std::string(buf, static_cast<std::size_t>(n));
-  }
-  void drain() const {
-    while (recv(0.0)) {
     }
   }
 };
