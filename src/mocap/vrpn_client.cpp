@@ -82,10 +82,12 @@ class VrpnSource final : public Source {
   }
 
  private:
-  // A tracker is bound once the server's SENDER_DESCRIPTION names it (vrpn_Connection: every
-  // message's sender id refers to a name the server described first; vrpn_Tracker_Server names
-  // the tracker so). Until then, and again from each new connection (sender ids are per
-  // connection), `waiting`: start is refused with "waiting for the server to name tracker".
+  // A tracker is bound once the server's SENDER_DESCRIPTION (type -1) names it: sender ids are
+  // allocated per side and per connection and map to their stable names only through those
+  // messages (VRPN Protocol.md, Ryan Pavlik / Collabora 2018: "Sender IDs and message type IDs
+  // are dynamically allocated ... between different connections ... communicated via
+  // SENDER_DESCRIPTION"). Until then, and again from each new connection, `waiting`: start is
+  // refused with "waiting for the server to name tracker 'uav3'".
   void write_waiting() {
     for (const BodyBinding& b : bindings_) write_state(b, core::BindState::waiting);
   }
