@@ -18,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "natnet_pump.hpp"
 #include "skein/config/config.hpp"
 #include "skein/mocap/natnet.hpp"
 #include "skein/mocap/natnet_client.hpp"
@@ -67,16 +68,7 @@ sim::FrameIn frame_of(const std::vector<int>& ids, int n, std::int16_t params = 
   return f;
 }
 
-bool pump(sim::NatNetServer& srv, const std::function<sim::FrameIn(int)>& frame,
-          const std::function<bool()>& done, int max_iters = 2500) {
-  for (int i = 0; i < max_iters; ++i) {
-    srv.poll();
-    if (frame && srv.clients() > 0) srv.send_frame(frame(i));
-    if (done()) return true;
-    ::usleep(2000);
-  }
-  return false;
-}
+using skein::sim::test::pump;
 
 const std::string kCaptures = std::string(SKEIN_SHARED_DIR) + "/natnet-captures/";
 

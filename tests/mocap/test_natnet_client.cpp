@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "natnet_pump.hpp"
 #include "skein/core/geometry.hpp"
 #include "skein/mocap/natnet.hpp"
 #include "skein/mocap/natnet_client.hpp"
@@ -39,17 +40,7 @@ skein::config::MocapConfig lab(int command_port) {
   return cfg;
 }
 
-// Pumps the server, sending a frame whenever a client is connected, until `done` (bounded).
-bool pump(sim::NatNetServer& srv, const std::function<sim::FrameIn(int)>& frame,
-          const std::function<bool()>& done, int max_iters = 2500) {
-  for (int i = 0; i < max_iters; ++i) {
-    srv.poll();
-    if (frame && srv.clients() > 0) srv.send_frame(frame(i));
-    if (done()) return true;
-    ::usleep(2000);
-  }
-  return false;
-}
+using skein::sim::test::pump;
 
 sim::FrameIn three_bodies(int n, std::uint64_t clock_hz, std::uint64_t now_ticks) {
   sim::FrameIn f;

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "drone_rig.hpp"
 #include "skein/sim/tello_drone.hpp"
 
 using skein::core::Vec3;
@@ -19,8 +20,6 @@ using skein::sim::World;
 
 namespace {
 
-constexpr double kDt = 0.005;
-
 /// These tests pin the ideal firmware (the realistic one: test_tello_firmware.cpp).
 TelloParams ideal_params() {
   TelloParams p;
@@ -28,33 +27,8 @@ TelloParams ideal_params() {
   return p;
 }
 
-struct Rig {
-  explicit Rig(TelloParams p = ideal_params(), Dynamics d = {}) : world(1, d), drone(world, 0, p) {}
-  World world;
-  TelloDrone drone;
-  double t = 0;
-  std::vector<std::string> deferred;
-
-  std::optional<std::string> send(const std::string& c) { return drone.handle(c, t); }
-  void run(double seconds) {
-    const int n = static_cast<int>(std::lround(seconds / kDt));
-    for (int k = 0; k < n; ++k) {
-      t += kDt;
-      world.step(kDt, t);
-      if (auto r = drone.update(t, kDt)) deferred.push_back(*r);
-    }
-  }
-  /// Runs until a deferred reply arrives (at most `limit` s); returns it or "".
-  std::string wait_reply(double limit = 20.0) {
-    deferred.clear();
-    for (double s = 0; s < limit && deferred.empty(); s += 0.05) run(0.05);
-    return deferred.empty() ? "" : deferred.front();
-  }
-  void take_off() {
-    REQUIRE(send("command") == std::optional<std::string>("ok"));
-    REQUIRE_FALSE(send("takeoff").has_value());
-    REQUIRE(wait_reply() == "ok");
-  }
+struct Rig : skein::sim::test::DroneRig {
+  explicit Rig(TelloParams p = ideal_params(), Dynamics d = {}) : DroneRig(std::move(p), d, 0.0) {}
 };
 
 std::map<std::string, std::string> parse_state(const std::string& s,

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "drone_rig.hpp"
 #include "skein/sim/tello_drone.hpp"
 
 using skein::sim::Firmware;
@@ -20,8 +21,6 @@ using skein::sim::World;
 
 namespace {
 
-constexpr double kDt = 0.005;
-
 /// Realistic firmware, no random dirt unless a test asks for it.
 TelloParams clean() {
   TelloParams p;
@@ -31,38 +30,8 @@ TelloParams clean() {
   return p;
 }
 
-struct Rig {
-  explicit Rig(TelloParams p = clean()) : world(1, {}), drone(world, 0, p) {}
-  World world;
-  TelloDrone drone;
-  double t = 0;
-  std::vector<std::pair<double, std::string>> deferred;
-
-  std::optional<std::string> send(const std::string& c) {
-    t += 0.2;  // commands well apart unless a test says otherwise
-    run(0.0);
-    return drone.handle(c, t);
-  }
-  void run(double seconds) {
-    const int n = static_cast<int>(std::lround(seconds / kDt));
-    for (int k = 0; k < n; ++k) {
-      t += kDt;
-      world.step(kDt, t);
-      if (auto r = drone.update(t, kDt)) deferred.emplace_back(t, *r);
-    }
-  }
-  std::string wait_reply(double limit = 20.0) {
-    deferred.clear();
-    for (double s = 0; s < limit && deferred.empty(); s += 0.05) run(0.05);
-    return deferred.empty() ? "" : deferred.front().second;
-  }
-  double take_off() {
-    REQUIRE(send("command") == std::optional<std::string>("ok"));
-    REQUIRE_FALSE(send("takeoff").has_value());
-    const double t0 = t;
-    REQUIRE(wait_reply() == "ok");
-    return deferred.front().first - t0;
-  }
+struct Rig : skein::sim::test::DroneRig {
+  explicit Rig(TelloParams p = clean()) : DroneRig(std::move(p), {}, 0.2) {}  // commands apart
 };
 
 bool matches(const std::optional<std::string>& r, const char* re) {
