@@ -175,6 +175,12 @@ int run_daemon(const DaemonOptions& options) {
       };
       auto j = status_json(status, names, counters);
       j["mocap"] = {{"protocol", ms.protocol}, {"connected", ms.connected}, {"frames", ms.frames}};
+      if (ms.pings > 0)  // VRPN: the server's liveness, from the client's pings and its pongs
+        j["mocap"]["ping"] = {{"pings", ms.pings},
+                              {"pongs", ms.pongs},
+                              {"rtt_ms", ms.ping_rtt_ms},
+                              {"rtt_max_ms", ms.ping_rtt_max_ms},
+                              {"pong_overdue", ms.pong_overdue}};
       // Figures, not drops: beside the loop's own, never on the counters' "drops:" line.
       j["loop"]["aligned_ticks"] = loop.aligned_ticks();
       j["loop"]["unaligned_ticks"] = loop.unaligned_ticks();

@@ -73,9 +73,17 @@ std::string format_status_table(const json& st) {
     out += fmt::format("   ticks aligned {} / unaligned {}", number(l, "aligned_ticks", 0),
                        number(l, "unaligned_ticks", 0));
   out += "\n";
-  if (const json* m = member(st, "mocap"); m != nullptr && m->is_object())
-    out += fmt::format("mocap: {}   connected {}   frames {}\n", text(*m, "protocol"),
+  if (const json* m = member(st, "mocap"); m != nullptr && m->is_object()) {
+    out += fmt::format("mocap: {}   connected {}   frames {}", text(*m, "protocol"),
                        text(*m, "connected"), number(*m, "frames", 0));
+    if (const json* p = member(*m, "ping"); p != nullptr && p->is_object())
+      out += fmt::format(
+          "   ping rtt {} ms (max {}){}", number(*p, "rtt_ms", 1), number(*p, "rtt_max_ms", 1),
+          member(*p, "pong_overdue") != nullptr && *member(*p, "pong_overdue") == true
+              ? "   NO PONG for >= 3 s"
+              : "");
+    out += "\n";
+  }
   // Counters: only the non-zero ones (a flood shows as the reasons that grew), "none" if all 0.
   if (const json* c = member(st, "counters"); c != nullptr && c->is_object() && !c->empty()) {
     std::string line;

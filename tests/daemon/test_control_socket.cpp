@@ -465,6 +465,23 @@ TEST_CASE("status: to_json follows the schema and the table shows it") {
   CHECK(t.find("0.50 -1.25 1.00") != std::string::npos);
   CHECK(t.find("55%") != std::string::npos);
   CHECK(t.find("0.042") != std::string::npos);
+  // VRPN's ping figures on the mocap line; a missing pong is said; drops stay drops only.
+  json v = j;
+  v["mocap"] = {
+      {"protocol", "vrpn 07.35"},
+      {"connected", true},
+      {"frames", 120},
+      {"ping",
+       {{"pings", 9}, {"pongs", 8}, {"rtt_ms", 0.4}, {"rtt_max_ms", 1.5}, {"pong_overdue", true}}}};
+  const std::string tv = format_status_table(v);
+  CHECK(tv.find("mocap: vrpn 07.35   connected true   frames 120   ping rtt 0.4 ms (max 1.5)") !=
+        std::string::npos);
+  CHECK(tv.find("NO PONG for >= 3 s") != std::string::npos);
+  CHECK(tv.find("drops: short_packet=4\n") != std::string::npos);
+  v["mocap"]["ping"]["pong_overdue"] = false;
+  CHECK(format_status_table(v).find("NO PONG") == std::string::npos);
+  v["mocap"]["ping"] = {{"rtt_ms", "x"}, {"pong_overdue", 3}};  // malformed: placeholders
+  CHECK_NOTHROW(format_status_table(v));
   // Malformed input prints placeholders, never throws.
   CHECK_NOTHROW(format_status_table(json::parse(R"({"drones":[{"position":"x"},3],"loop":7})")));
   CHECK(format_status_table(json::array()).find("(no drones)") != std::string::npos);
