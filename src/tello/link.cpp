@@ -120,7 +120,11 @@ void Link::send_command(Command c, Action a, std::uint32_t seq, int attempt,
   last_cmd_ = c;
   sent_command_ = true;
   if (c == Command::command) ++counters_.handshakes;
-  if (c == Command::takeoff) flight_ = FlightStatus::taking_off;
+  if (c == Command::takeoff) {
+    flight_ = FlightStatus::taking_off;
+    takeoff_ref_motor_s_ =
+        state_fresh(now) && state_.has(StateField::time) && !airborne() ? state_.time : -1;
+  }
   if (c == Command::land) {
     flight_ = FlightStatus::landing;
     land_acked_ = false;
@@ -194,6 +198,27 @@ void Link::check_land(std::int64_t now) noexcept {
   send_command(Command::land, o.action, o.seq, o.attempt + 1, now);
 }
 
+// A takeoff the firmware dropped (UDP loss; a command inside the ~0.1 s window) gets no reply
+// until takeoff_timeout. The state's `time` is the seconds the motors have run (the reference's
+// state string): a drone that got the takeoff spins its motors at once, so fresh telemetry
+// takeoff_check_ns later that shows it on the ground with the same motor time says the command
+// never arrived. Sent again under the same outstanding record. A land held behind it (S1) goes
+// instead: nothing is taking off, so nothing would answer.
+void Link::check_takeoff(std::int64_t now) noexcept {
+  if (!out_.active || out_.cmd != Command::takeoff || out_.action == Action::none || !sdk_mode_ ||
+      now - out_.sent < p_.takeoff_check_ns || takeoff_ref_motor_s_ < 0 || !state_fresh(now) ||
+      last_state_ns_ <= out_.sent + p_.takeoff_check_ns / 2 || !gap_ok(now))
+    return;
+  if (airborne() || !state_.has(StateField::time) || state_.time != takeoff_ref_motor_s_) return;
+  if (land_held()) {
+    displace(now, false);  // the held land goes now
+    return;
+  }
+  if (out_.attempt >= p_.retries) return;  // the timeout decides
+  const Outstanding o = out_;
+  send_command(Command::takeoff, o.action, o.seq, o.attempt + 1, now);
+}
+
 int Link::height_cm() const noexcept {
   if (state_.has(StateField::h)) return state_.h;
   return state_.has(StateField::tof) ? state_.tof : -1;
@@ -214,6 +239,7 @@ void Link::tick(std::int64_t now) noexcept {
   check_emergency(now);
   send_urgent(now);
   check_land(now);
+  check_takeoff(now);
 
   // A landing acknowledged by "ok" but not (yet) confirmed by telemetry (an emergency: see
   // check_emergency, never landed without telemetry).

@@ -29,10 +29,10 @@ struct Recorder final : Transport {
   std::string last() const { return sent.empty() ? std::string() : sent.back().text; }
 };
 
-std::string state(int h, int tof, int bat = 80) {
+std::string state(int h, int tof, int bat = 80, int motor_s = 0) {
   return "pitch:0;roll:0;yaw:10;vgx:0;vgy:0;vgz:0;templ:50;temph:52;tof:" + std::to_string(tof) +
          ";h:" + std::to_string(h) + ";bat:" + std::to_string(bat) +
-         ";baro:1.00;time:0;agx:0.00;agy:0.00;agz:-1000.00;\r\n";
+         ";baro:1.00;time:" + std::to_string(motor_s) + ";agx:0.00;agy:0.00;agz:-1000.00;\r\n";
 }
 
 LinkParams params() {
@@ -61,10 +61,10 @@ struct Bench {
     REQUIRE(link.sdk_mode());
     REQUIRE(link.link_state() == LinkState::ok);
   }
-  void feed_state(int h, int tof, int n = 1) {
+  void feed_state(int h, int tof, int n = 1, int motor_s = 0) {
     for (int i = 0; i < n; ++i) {
       now += 100 * kMs;
-      link.on_state(state(h, tof), now);
+      link.on_state(state(h, tof, 80, motor_s), now);
       link.tick(now);
     }
   }
@@ -550,16 +550,19 @@ TEST_CASE("link: takeoff ok/error/timeout and the flight status") {
   CHECK_FALSE(c.link.found_flying());     // we flew it
   CHECK(c.rec.count("rc 0 0 0 0") >= 3);  // keepalive during the long wait, no second command
 
-  // No "ok" and still on the ground: takeoff is retried (after the guard), being harmless there.
+  // No "ok" and still on the ground with its motors running (it got the takeoff, so no early
+  // resend: that is the dropped-takeoff test's case): takeoff is retried after the timeout and
+  // the guard, being harmless there.
   Bench d;
   d.connect();
   d.feed_state(0, 10, 2);
   REQUIRE(d.link.request(Action::takeoff, 6, d.now));
   d.link.tick(d.now);
   const std::int64_t t1 = d.now;
-  while (d.now < t1 + 20 * kS + 500 * kMs) d.feed_state(0, 10);
+  int k = 0;
+  while (d.now < t1 + 20 * kS + 500 * kMs) d.feed_state(0, 10, 1, ++k / 10);
   CHECK(d.rec.count("takeoff") == 1);  // guard after the timeout
-  while (d.now < t1 + 22 * kS) d.feed_state(0, 10);
+  while (d.now < t1 + 22 * kS) d.feed_state(0, 10, 1, ++k / 10);
   CHECK(d.rec.count("takeoff") == 2);
   CHECK(d.link.action_status().result == ActionResult::pending);
   CHECK(d.link.flight() == FlightStatus::taking_off);
@@ -796,6 +799,52 @@ TEST_CASE("link: a land the firmware dropped is resent when telemetry shows no d
     d.link.tick(d.now);
   }
   CHECK(d.rec.count("land") == 1);
+}
+
+TEST_CASE("link: a takeoff the firmware dropped is resent when the motors never started") {
+  // Found by the 20 % loss flight on the realistic firmware: a lost takeoff waited the 20 s
+  // takeoff timeout, then took 5-7 s, past the supervisor's 25 s takeoff deadline.
+  Bench b;
+  b.connect();
+  b.feed_state(0, 10, 3);
+  REQUIRE(b.link.request(Action::takeoff, 5, b.now));
+  b.tick_until(b.now + 200 * kMs, 20 * kMs);
+  REQUIRE(b.rec.count("takeoff") == 1);
+  std::int64_t t0 = 0;
+  for (const auto& sent : b.rec.sent)
+    if (sent.text == "takeoff") t0 = sent.t;
+  while (b.now < t0 + 2900 * kMs) b.feed_state(0, 10);  // on the ground, motor time 0
+  CHECK(b.rec.count("takeoff") == 1);
+  while (b.now < t0 + 3200 * kMs) b.feed_state(0, 10);
+  CHECK(b.rec.count("takeoff") == 2);
+  CHECK(b.link.action_status().attempts == 2);
+  CHECK(b.link.flight() == FlightStatus::taking_off);
+  while (b.now < t0 + 15 * kS) b.feed_state(0, 10);
+  CHECK(b.rec.count("takeoff") == 4);  // 1 + retries, then the long timeout decides
+  b.link.on_reply("ok", b.now);        // the last one arrived after all
+  CHECK(b.link.action_status().result == ActionResult::ok);
+
+  // The motors run (the drone got it, climbing slowly or still spooling up): never resent.
+  Bench c;
+  c.connect();
+  c.feed_state(0, 10, 3);
+  REQUIRE(c.link.request(Action::takeoff, 6, c.now));
+  c.tick_until(c.now + 200 * kMs, 20 * kMs);
+  const std::int64_t t1 = c.now;
+  for (int k = 0; c.now < t1 + 6 * kS; ++k) c.feed_state(0, 10, 1, k / 10);
+  CHECK(c.rec.count("takeoff") == 1);
+
+  // A land held behind a takeoff that never arrived goes instead of a second takeoff.
+  Bench d;
+  d.connect();
+  d.feed_state(0, 10, 3);
+  REQUIRE(d.link.request(Action::takeoff, 7, d.now));
+  d.tick_until(d.now + 200 * kMs, 20 * kMs);
+  const std::int64_t t2 = d.now;
+  REQUIRE(d.link.request(Action::land, 8, d.now));
+  while (d.now < t2 + 3500 * kMs) d.feed_state(0, 10);
+  CHECK(d.rec.count("takeoff") == 1);
+  CHECK(d.rec.last() == "land");
 }
 
 TEST_CASE("link: an emergency under stale telemetry is resent and never taken as landed") {

@@ -36,6 +36,10 @@
 //   emergency never waits.
 // - A land with no reply that fresh telemetry land_check_ns after it was sent shows neither
 //   descending (land_descent_cm) nor down was dropped: sent again, up to `retries`.
+// - A takeoff with no reply that fresh telemetry takeoff_check_ns after it was sent shows on the
+//   ground with its motors never started (the state's motor time unchanged) was dropped: sent
+//   again, up to `retries` (without this a lost takeoff waits takeoff_timeout, 20 s, and then a
+//   5-7 s takeoff: past the supervisor's takeoff deadline).
 // - Round-trip samples leave out takeoff/land (their reply comes when the manoeuvre ends).
 // - A refused `land` (`error ...`, e.g. `error Not joystick`) is retried (land is harmless to
 //   repeat, the reference's "Several drones"), up to `retries`, each after the command gap; one
@@ -130,6 +134,10 @@ struct LinkParams {
   // was sent was dropped by the firmware: sent again (within retries).
   std::int64_t land_check_ns = 1'500'000'000;
   int land_descent_cm = 10;  // height drop since the land was sent that counts as descending
+  // A takeoff not answered whose fresh telemetry this long after it was sent still shows the
+  // motors stopped (motor time unchanged) and the drone on the ground never reached the drone:
+  // sent again (within retries). Motors spin from the first second of a takeoff.
+  std::int64_t takeoff_check_ns = 3'000'000'000;
 
   /// From the config (link_timeout_s lives in config::SafetyConfig). Not control-loop code.
   static LinkParams from(const config::TelloConfig& t, double link_timeout_s);
@@ -204,6 +212,7 @@ class Link {
   void send_urgent(std::int64_t now) noexcept;
   void check_emergency(std::int64_t now) noexcept;
   void check_land(std::int64_t now) noexcept;
+  void check_takeoff(std::int64_t now) noexcept;
   void record_outcome(bool answered, std::int64_t rtt_ns, bool rtt_sample) noexcept;
   bool land_held() const noexcept;
   int height_cm() const noexcept;
@@ -241,7 +250,8 @@ class Link {
   Command last_cmd_ = Command::command;
   bool sent_command_ = false;
   std::int64_t land_acked_ns_ = 0;
-  int land_ref_cm_ = -1;  // height when the outstanding land was sent (-1: unknown)
+  int land_ref_cm_ = -1;          // height when the outstanding land was sent (-1: unknown)
+  int takeoff_ref_motor_s_ = -1;  // motor time when the outstanding takeoff was sent (-1: unknown)
   std::int64_t last_rx_ = 0;
   std::int64_t last_state_ns_ = 0;
   std::int64_t last_reply_ns_ = 0;
