@@ -196,8 +196,17 @@ TEST_CASE("faults: 20 % loss of commands, replies and state on every drone - fli
   CHECK(formation_error_bounded);
   const bool still_flying = lab.state() == "flying";
   CHECK(still_flying);
-  // (The loss itself is the sim's: its fault endpoint answered "ok" to every line above; the
-  // daemon counts no per-link datagram loss, and rc expects no reply, so no counter shows it.)
+  // The loss shows in each drone's link quality (skeinctl status): the state rate under the
+  // firmware's 10/s (20 % of it lost: ~8/s over a 2 s window; over three drones, a bound one of
+  // them meets). (Replies lost stay 0 here: in flight the rc stream is the keepalive, so no
+  // command that expects a reply is sent; a takeoff lost on the way is resent, not timed out.)
+  const auto st = lab.status();
+  double lowest_state_hz = 1e9;
+  for (const auto& d : st["drones"]) {
+    lowest_state_hz = std::min(lowest_state_hz, d["link_quality"].value("state_hz", 1e9));
+  }
+  INFO(st.dump());
+  CHECK(lowest_state_hz < 9.5);
 
   REQUIRE(lab.ctl("stop") == 0);
   const bool landed_under_loss =
