@@ -150,8 +150,8 @@ struct Lab::Impl {
     mocap::natnet::Version ver{v[0] - '0', v[2] - '0'};
     // Motive's streaming ids are its own (sim.natnet.ids), not the drones' list positions.
     // streaming_ids throws std::invalid_argument naming a bad sim.natnet.ids.
-    const std::vector<int> ids = streaming_ids(cfg.lab.drones, cfg.sim.natnet_ids,
-                                               cfg.sim.natnet_shuffle, cfg.sim.seed);
+    const std::vector<int> ids =
+        streaming_ids(cfg.lab.drones, cfg.sim.natnet_ids, cfg.sim.natnet_shuffle, cfg.sim.seed);
     natnet_models.clear();
     for (std::size_t i = 0; i < ids.size(); ++i) {
       const auto& d = cfg.lab.drones[i];

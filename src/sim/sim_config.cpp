@@ -27,8 +27,8 @@ void parse_natnet(Reader& r, const YAML::Node& n, SimSettings& s) {
     if (ids.Scalar() == "shuffle")
       s.natnet_shuffle = true;
     else
-      r.error(ids, p + ".ids", "must be a list of streaming ids or 'shuffle' (got '" +
-                                   ids.Scalar() + "')");
+      r.error(ids, p + ".ids",
+              "must be a list of streaming ids or 'shuffle' (got '" + ids.Scalar() + "')");
     return;
   }
   if (!r.check_sequence(ids, p + ".ids", 240)) return;
@@ -62,13 +62,12 @@ void parse_tello(Reader& r, const YAML::Node& t, TelloParams& p) {
   r.get_double(t, tp, "rapid_window_s", p.rapid_window_s, Range::closed(0, 2));
   r.get_double(t, tp, "rapid_drop_p", p.rapid_drop_p, Range::closed(0, 1));
   r.get_double(t, tp, "move_error_m", p.move_error_m, Range::closed(0, 0.5));
-  if (p.takeoff_max_s < p.takeoff_min_s)
-    r.error(t, tp, "takeoff_max_s must be >= takeoff_min_s");
+  if (p.takeoff_max_s < p.takeoff_min_s) r.error(t, tp, "takeoff_max_s must be >= takeoff_min_s");
   const YAML::Node f = Reader::child(t, "faults");
   const std::string fp = "sim.tello.faults";
   FirmwareFaults& k = p.faults;
-  if (r.check_map(f, fp,
-                  {"garbage", "error", "motor_stop", "not_joystick", "no_valid_imu", "auto_land"})) {
+  if (r.check_map(
+          f, fp, {"garbage", "error", "motor_stop", "not_joystick", "no_valid_imu", "auto_land"})) {
     r.get_double(f, fp, "garbage", k.garbage, Range::closed(0, 1));
     r.get_double(f, fp, "error", k.error, Range::closed(0, 1));
     r.get_double(f, fp, "motor_stop", k.motor_stop, Range::closed(0, 1));
@@ -107,11 +106,11 @@ SimSettings parse_sim_settings(const YAML::Node& sim, const std::string& file,
   if (!sim || sim.IsNull()) return s;
   Reader r(file);
   const std::string p = "sim";
-  if (!r.check_map(sim, p,
-                   {"physics_hz", "state_hz", "auto_land_s", "up_axis", "natnet_version",
-                    "ground_truth", "scenario", "control", "reboot_silent_s", "start_spacing_m",
-                    "seed", "mocap_latency_s", "noise", "battery", "dynamics", "firmware", "vrpn", "natnet",
-                    "tello"})) {
+  if (!r.check_map(
+          sim, p,
+          {"physics_hz", "state_hz", "auto_land_s", "up_axis", "natnet_version", "ground_truth",
+           "scenario", "control", "reboot_silent_s", "start_spacing_m", "seed", "mocap_latency_s",
+           "noise", "battery", "dynamics", "firmware", "vrpn", "natnet", "tello"})) {
     fail_if_errors(r);
   }
   r.get_double(sim, p, "physics_hz", s.physics_hz, Range::closed(10, 2000));

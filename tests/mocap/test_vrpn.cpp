@@ -17,31 +17,32 @@ namespace vrpn = skein::mocap::vrpn;
 using Bytes = std::vector<std::uint8_t>;
 
 namespace {
-// Pos_Quat from tracker sender 2, type 0, seq 7, t = 1 s + 500000 us, pos (1, -2.5, 0.5), q = identity.
+// Pos_Quat from tracker sender 2, type 0, seq 7, t = 1 s + 500000 us, pos (1, -2.5, 0.5), q =
+// identity.
 const Bytes kPosQuat = {
-    0x00, 0x00, 0x00, 0x58,  // length = 24 + 64
-    0x00, 0x00, 0x00, 0x01,  // sec
-    0x00, 0x07, 0xA1, 0x20,  // usec = 500000
-    0x00, 0x00, 0x00, 0x02,  // sender
-    0x00, 0x00, 0x00, 0x00,  // type
-    0x00, 0x00, 0x00, 0x07,  // sequence
+    0x00, 0x00, 0x00, 0x58,                          // length = 24 + 64
+    0x00, 0x00, 0x00, 0x01,                          // sec
+    0x00, 0x07, 0xA1, 0x20,                          // usec = 500000
+    0x00, 0x00, 0x00, 0x02,                          // sender
+    0x00, 0x00, 0x00, 0x00,                          // type
+    0x00, 0x00, 0x00, 0x07,                          // sequence
     0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00,  // sensor 0, padding
-    0x3F, 0xF0, 0, 0, 0, 0, 0, 0,                    // x = 1.0
-    0xC0, 0x04, 0, 0, 0, 0, 0, 0,                    // y = -2.5
-    0x3F, 0xE0, 0, 0, 0, 0, 0, 0,                    // z = 0.5
-    0, 0, 0, 0, 0, 0, 0, 0,                          // qx
-    0, 0, 0, 0, 0, 0, 0, 0,                          // qy
-    0, 0, 0, 0, 0, 0, 0, 0,                          // qz
-    0x3F, 0xF0, 0, 0, 0, 0, 0, 0,                    // qw = 1.0
+    0x3F, 0xF0, 0,    0,    0,    0,    0,    0,     // x = 1.0
+    0xC0, 0x04, 0,    0,    0,    0,    0,    0,     // y = -2.5
+    0x3F, 0xE0, 0,    0,    0,    0,    0,    0,     // z = 0.5
+    0,    0,    0,    0,    0,    0,    0,    0,     // qx
+    0,    0,    0,    0,    0,    0,    0,    0,     // qy
+    0,    0,    0,    0,    0,    0,    0,    0,     // qz
+    0x3F, 0xF0, 0,    0,    0,    0,    0,    0,     // qw = 1.0
 };
 // SENDER_DESCRIPTION (type -1) of sender id 3 named "uav1": body int32 5, "uav1\0", pad to 16.
 const Bytes kSenderDesc = {
-    0x00, 0x00, 0x00, 0x21,  // length = 24 + 9
-    0x00, 0x00, 0x00, 0x00,  0x00, 0x00, 0x00, 0x00,  // sec, usec
-    0x00, 0x00, 0x00, 0x03,  // sender = the id described
-    0xFF, 0xFF, 0xFF, 0xFF,  // type = -1
-    0x00, 0x00, 0x00, 0x00,  // sequence
-    0x00, 0x00, 0x00, 0x05, 'u', 'a', 'v', '1', 0x00, 0, 0, 0, 0, 0, 0, 0,
+    0x00, 0x00, 0x00, 0x21,                          // length = 24 + 9
+    0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00,  // sec, usec
+    0x00, 0x00, 0x00, 0x03,                          // sender = the id described
+    0xFF, 0xFF, 0xFF, 0xFF,                          // type = -1
+    0x00, 0x00, 0x00, 0x00,                          // sequence
+    0x00, 0x00, 0x00, 0x05, 'u',  'a',  'v',  '1',  0x00, 0, 0, 0, 0, 0, 0, 0,
 };
 }  // namespace
 

@@ -28,7 +28,17 @@
 
 namespace skein::sim {
 
-enum class FaultKind { gust, loss, reboot, occlude, stall, battery, reply, natnet_rename, natnet_id };
+enum class FaultKind {
+  gust,
+  loss,
+  reboot,
+  occlude,
+  stall,
+  battery,
+  reply,
+  natnet_rename,
+  natnet_id
+};
 enum class LossDirection { commands, replies, state };
 
 struct FaultEvent {

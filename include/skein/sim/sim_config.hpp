@@ -15,10 +15,10 @@ namespace skein::sim {
 
 /// The `sim:` section (every key optional; see config/sim.yaml for the documented defaults).
 struct SimSettings {
-  Dynamics dynamics;                       // sim.dynamics.*
-  TelloParams tello;  // sim.firmware, sim.tello.*, sim.auto_land_s, sim.battery.*, sim.seed
-  double physics_hz = 200.0;               // sim.physics_hz
-  double state_hz = 10.0;                  // sim.state_hz (Tello telemetry rate)
+  Dynamics dynamics;          // sim.dynamics.*
+  TelloParams tello;          // sim.firmware, sim.tello.*, sim.auto_land_s, sim.battery.*, sim.seed
+  double physics_hz = 200.0;  // sim.physics_hz
+  double state_hz = 10.0;     // sim.state_hz (Tello telemetry rate)
   double noise_position_m = 0.001;         // sim.noise.position_m (1-sigma, per axis)
   double noise_orientation_rad = 0.002;    // sim.noise.orientation_rad (1-sigma, small rotation)
   double mocap_latency_s = 0.0;            // sim.mocap_latency_s: poses are this old when sent
@@ -29,13 +29,13 @@ struct SimSettings {
   // body_id, else its position 1..N. Names are always the configured body names.
   std::vector<int> natnet_ids;
   bool natnet_shuffle = false;
-  std::string ground_truth;                // sim.ground_truth: CSV path ("" = none)
-  std::string scenario;                    // sim.scenario: fault scenario YAML ("" = none)
-  std::string control_ip = "127.0.0.1";    // sim.control: "ip:port" of the fault endpoint (UDP)
+  std::string ground_truth;              // sim.ground_truth: CSV path ("" = none)
+  std::string scenario;                  // sim.scenario: fault scenario YAML ("" = none)
+  std::string control_ip = "127.0.0.1";  // sim.control: "ip:port" of the fault endpoint (UDP)
   int control_port = 9900;
-  double reboot_silent_s = 3.0;  // sim.reboot_silent_s: default silence of `reboot`
-  double start_spacing_m = 1.0;  // sim.start_spacing_m: drones start on a grid this far apart
-  std::uint32_t seed = 1;        // sim.seed: noise and packet-loss random seed
+  double reboot_silent_s = 3.0;   // sim.reboot_silent_s: default silence of `reboot`
+  double start_spacing_m = 1.0;   // sim.start_spacing_m: drones start on a grid this far apart
+  std::uint32_t seed = 1;         // sim.seed: noise and packet-loss random seed
   bool vrpn_answer_pings = true;  // sim.vrpn.answer_pings: pong each VRPN ping (servers do)
 };
 
