@@ -239,7 +239,11 @@ TEST_CASE("faults: a follower reboots mid-flight and comes back, another never c
            s.value("state", "") == "landing";
   });
   CHECK(others_flew_on);
-  CHECK(landed_in_gt(lab, "uav3"));
+  // Bounded wait, not an instant read: the sim flushes its ground truth every 0.25 s. (This check
+  // failed once in eight runs as an instant read, with skeind showing uav3 landed and its mocap
+  // z at 1 mm; the root cause is not established, see the closing note of the session.)
+  const bool uav3_landed_in_gt = wait_until([&] { return landed_in_gt(lab, "uav3"); }, 5s, 200ms);
+  CHECK(uav3_landed_in_gt);
 
   // ---- uav2 reboots and stays silent longer than the test
   REQUIRE(fault("reboot uav2 1000") == "ok");
