@@ -189,13 +189,27 @@ void Link::check_emergency(std::int64_t now) noexcept {
 // sent shows it neither descending nor down. The same land stays outstanding (any fitting reply
 // answers it: both mean the same).
 void Link::check_land(std::int64_t now) noexcept {
-  if (!out_.active || out_.cmd != Command::land || out_.action == Action::none || !sdk_mode_ ||
-      out_.attempt >= p_.retries || now - out_.sent < p_.land_check_ns || land_ref_cm_ < 0 ||
-      !state_fresh(now) || last_state_ns_ <= out_.sent + p_.land_check_ns / 2 || !gap_ok(now))
+  if (!long_check_due(Command::land, p_.land_check_ns, land_ref_cm_, now) ||
+      out_.attempt >= p_.retries)
     return;
   if (!airborne() || height_cm() <= land_ref_cm_ - p_.land_descent_cm) return;  // it is landing
+  resend_outstanding(now);
+}
+
+// The outstanding operator `c` (takeoff or land) was sent at least check_ns ago with a telemetry
+// reference (ref >= 0), telemetry is fresh and has come since half that time, and the command gap
+// allows a send: time to judge from telemetry whether the drone got it.
+bool Link::long_check_due(Command c, std::int64_t check_ns, int ref,
+                          std::int64_t now) const noexcept {
+  return out_.active && out_.cmd == c && out_.action != Action::none && sdk_mode_ &&
+         now - out_.sent >= check_ns && ref >= 0 && state_fresh(now) &&
+         last_state_ns_ > out_.sent + check_ns / 2 && gap_ok(now);
+}
+
+// Sends the outstanding command again under the same record (any fitting reply answers both).
+void Link::resend_outstanding(std::int64_t now) noexcept {
   const Outstanding o = out_;
-  send_command(Command::land, o.action, o.seq, o.attempt + 1, now);
+  send_command(o.cmd, o.action, o.seq, o.attempt + 1, now);
 }
 
 // A takeoff the firmware dropped (UDP loss; a command inside the ~0.1 s window) gets no reply
@@ -205,18 +219,14 @@ void Link::check_land(std::int64_t now) noexcept {
 // never arrived. Sent again under the same outstanding record. A land held behind it (S1) goes
 // instead: nothing is taking off, so nothing would answer.
 void Link::check_takeoff(std::int64_t now) noexcept {
-  if (!out_.active || out_.cmd != Command::takeoff || out_.action == Action::none || !sdk_mode_ ||
-      now - out_.sent < p_.takeoff_check_ns || takeoff_ref_motor_s_ < 0 || !state_fresh(now) ||
-      last_state_ns_ <= out_.sent + p_.takeoff_check_ns / 2 || !gap_ok(now))
-    return;
+  if (!long_check_due(Command::takeoff, p_.takeoff_check_ns, takeoff_ref_motor_s_, now)) return;
   if (airborne() || !state_.has(StateField::time) || state_.time != takeoff_ref_motor_s_) return;
   if (land_held()) {
     displace(now, false);  // the held land goes now
     return;
   }
   if (out_.attempt >= p_.retries) return;  // the timeout decides
-  const Outstanding o = out_;
-  send_command(Command::takeoff, o.action, o.seq, o.attempt + 1, now);
+  resend_outstanding(now);
 }
 
 int Link::height_cm() const noexcept {

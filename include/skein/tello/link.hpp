@@ -213,6 +213,8 @@ class Link {
   void check_emergency(std::int64_t now) noexcept;
   void check_land(std::int64_t now) noexcept;
   void check_takeoff(std::int64_t now) noexcept;
+  bool long_check_due(Command c, std::int64_t check_ns, int ref, std::int64_t now) const noexcept;
+  void resend_outstanding(std::int64_t now) noexcept;
   void record_outcome(bool answered, std::int64_t rtt_ns, bool rtt_sample) noexcept;
   bool land_held() const noexcept;
   int height_cm() const noexcept;
