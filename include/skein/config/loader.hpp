@@ -22,6 +22,7 @@
 
 #include "skein/config/config.hpp"
 #include "skein/core/geometry.hpp"
+#include "skein/core/limits.hpp"
 
 namespace skein::config {
 
@@ -55,12 +56,12 @@ std::string format_errors(const std::vector<ConfigError>& errors);
 /// slots as they are. The one place a shape becomes slots. Not control-loop safe (allocates).
 core::Formation generate_formation(const FormationSpec& f, int followers);
 
-/// The largest config file (bytes) and counts the loader accepts.
+/// The largest config file (bytes) the loader accepts; the counts are core/limits.hpp's.
 inline constexpr std::size_t kMaxFileBytes = 1 << 20;
-inline constexpr std::size_t kMaxDrones = 256;
-inline constexpr std::size_t kMaxFormations = 64;
-inline constexpr std::size_t kMaxTrajectories = 64;
-inline constexpr std::size_t kMaxWaypoints = 1000;
+using core::kMaxDrones;
+using core::kMaxFormations;
+using core::kMaxTrajectories;
+using core::kMaxWaypoints;
 
 /// A numeric interval with open or closed ends, for range checks. describe() gives the rule as
 /// text: "> 0", "in (0, 1)", "in [1, 65535]", ">= 0".

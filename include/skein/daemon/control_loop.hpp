@@ -36,6 +36,7 @@
 
 #include "skein/config/config.hpp"
 #include "skein/core/formation_law.hpp"
+#include "skein/core/limits.hpp"
 #include "skein/core/supervisor.hpp"
 #include "skein/core/transition.hpp"
 #include "skein/daemon/fleet_status.hpp"
@@ -49,9 +50,8 @@ namespace skein::daemon {
 
 class FlightLogger;
 
-inline constexpr std::size_t kMaxDrones = 256;  // fixed capacity of plan records
-inline constexpr std::size_t kMaxFormations =
-    64;  // fixed capacity of the slot table (= the loader's)
+using core::kMaxDrones;      // fixed capacity of plan records (core/limits.hpp)
+using core::kMaxFormations;  // fixed capacity of the slot table (core/limits.hpp)
 inline constexpr std::size_t kMaxOpsPerTick = 8;  // operator requests taken per tick
 
 // ---- formation-switch planning (outside the loop) -------------------------------------------
