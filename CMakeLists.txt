@@ -81,6 +81,7 @@ skein_library(config DEPS skein_core yaml-cpp)
 skein_library(sim    DEPS skein_core skein_config skein_mocap skein_tello Boost::boost yaml-cpp)
 skein_library(daemon DEPS skein_core skein_rt skein_config skein_mocap skein_tello
                           spdlog::spdlog fmt::fmt nlohmann_json::nlohmann_json Boost::boost)
+skein_library(bench  DEPS skein_daemon skein_sim nlohmann_json::nlohmann_json)
 
 # ---- executables: src/bin/<name>.cpp, thin mains over the parts --------------
 function(skein_executable name)
@@ -93,7 +94,7 @@ skein_executable(skein-pidlab skein_pidlab CLI11::CLI11 nlohmann_json::nlohmann_
 skein_executable(skein-sim    skein_sim CLI11::CLI11 spdlog::spdlog fmt::fmt)
 skein_executable(skeind       skein_daemon CLI11::CLI11)
 skein_executable(skeinctl     skein_daemon CLI11::CLI11)
-skein_executable(skein-bench  skein_daemon skein_sim CLI11::CLI11)
+skein_executable(skein-bench  skein_bench CLI11::CLI11)
 
 # ---- tests -----------------------------------------------------------------
 enable_testing()

@@ -4,7 +4,6 @@
 #include <pthread.h>
 #include <signal.h>
 #include <sys/signalfd.h>
-#include <time.h>
 #include <unistd.h>
 
 #include <spdlog/spdlog.h>
@@ -22,19 +21,13 @@
 #include "skein/daemon/control_socket.hpp"
 #include "skein/daemon/fleet_status.hpp"
 #include "skein/daemon/flight_log.hpp"
+#include "skein/daemon/flight_stack.hpp"
 #include "skein/daemon/service.hpp"
-#include "skein/mocap/source.hpp"
-#include "skein/tello/fleet_io.hpp"
+#include "skein/rt/clock.hpp"
 
 namespace skein::daemon {
 
 namespace {
-
-std::int64_t mono_ns() {
-  timespec ts;
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
-}
 
 /// Loads, validates, applies the command-line overrides and resolves generated formations.
 /// Errors as text (never throws).
@@ -105,94 +98,10 @@ int run_daemon(const DaemonOptions& options) {
   }
   const config::Config cfg = std::move(*loaded);
   const std::size_t n = cfg.drones.size();
-  std::vector<std::string> names;
-  for (const auto& d : cfg.drones) names.push_back(d.name);
 
   try {
-    mocap::PoseBuffer poses(n);
-    rt::FrameSignal frames;  // outlives the source: its thread notifies it after each frame
-    auto source =
-        mocap::make_source(cfg.mocap, mocap::bindings_for(cfg.drones, cfg.mocap.protocol), poses);
-    if (!source) throw std::runtime_error("no mocap backend for the configured protocol");
-    // Each binding change (bound, missing from the definitions, id/name disagreement) is logged
-    // from the receiver thread; the loop reads the state lock-free from the PoseBuffer.
-    source->set_on_binding([](const std::string& line) { spdlog::warn("{}", line); });
-    // Each frame wakes an aligned loop (loop.align_to_mocap); cheap on the receiver thread.
-    source->set_on_frame([&frames](std::int64_t rx_ns) { frames.notify(rx_ns); });
-    tello::FleetIo fleet(cfg.drones, cfg.tello, cfg.safety.link_timeout_s);
-    rt::SpscRing<OpRequest> requests(64);
-    rt::SpscRing<OpReply> replies(64);
-
-    FlightLogOptions lo;
-    lo.directory = cfg.flight_log.directory;
-    lo.enabled = cfg.flight_log.enabled;
-    FlightLogNames ln;
-    ln.drones = names;
-    ln.fleet_state = [](std::uint8_t v) {
-      return std::string(core::to_string(static_cast<core::FleetState>(v)));
-    };
-    ln.drone_mode = [](std::uint8_t v) {
-      return std::string(core::to_string(static_cast<core::DroneMode>(v)));
-    };
-    FlightLogger logger(lo, ln);
-    FleetStatus status(n);
-    ThreadPlanner planner;
-    ControlStep step(std::make_unique<config::Config>(cfg), planner);
-    LoopIo io;
-    io.poses = &poses;
-    io.fleet = &fleet;
-    io.requests = &requests;
-    io.replies = &replies;
-    io.log = &logger;
-    io.status = &status;
-    io.frames = &frames;
-    ControlLoop loop(step, io, cfg.loop, cfg.mocap.rate_hz);
-
-    mocap::Source* src = source.get();
-    StatusProvider provider = [&status, &fleet, &logger, &loop, src, names] {
-      const tello::Counters c = fleet.counters();
-      const mocap::SourceStats ms = src->stats();
-      const FlightLogStats fl = logger.stats();
-      std::vector<std::pair<std::string, std::uint64_t>> counters = {
-          {"tello_unknown_source", c.dropped_unknown_source},
-          {"tello_garbage", c.garbage},
-          {"tello_stale_replies", c.stale_replies},
-          {"tello_timeouts", c.timeouts},
-          {"tello_dropped_requests", c.dropped_requests},
-          {"tello_send_errors", c.send_errors},
-          {"tello_wrong_port", c.wrong_port},
-          {"tello_oversize", c.oversize},
-          {"tello_empty", c.empty},
-          {"tello_garbage_replies", c.garbage_replies},
-          {"tello_bad_state", c.bad_state},
-          {"mocap_malformed", ms.malformed},
-          {"mocap_oversize", ms.oversize},
-          {"mocap_unknown_source", ms.unknown_source},
-          {"mocap_unexpected", ms.unexpected},
-          {"mocap_unknown_body", ms.unknown_body},
-          {"log_dropped_full", fl.dropped_full},
-          {"log_dropped_io", fl.dropped_io},
-      };
-      auto j = status_json(status, names, counters);
-      j["mocap"] = {{"protocol", ms.protocol}, {"connected", ms.connected}, {"frames", ms.frames}};
-      if (ms.pings > 0)  // VRPN: the server's liveness, from the client's pings and its pongs
-        j["mocap"]["ping"] = {{"pings", ms.pings},
-                              {"pongs", ms.pongs},
-                              {"rtt_ms", ms.ping_rtt_ms},
-                              {"rtt_max_ms", ms.ping_rtt_max_ms},
-                              {"pong_overdue", ms.pong_overdue}};
-      // Figures, not drops: beside the loop's own, never on the counters' "drops:" line.
-      j["loop"]["aligned_ticks"] = loop.aligned_ticks();
-      j["loop"]["unaligned_ticks"] = loop.unaligned_ticks();
-      // Each drone's body binding (bodies are in binding order = drone order).
-      if (j["drones"].is_array())
-        for (std::size_t i = 0; i < ms.bodies.size() && i < j["drones"].size(); ++i) {
-          j["drones"][i]["mocap_body"] = ms.bodies[i].binding;
-          if (!ms.bodies[i].binding_detail.empty())
-            j["drones"][i]["mocap_body_problem"] = ms.bodies[i].binding_detail;
-        }
-      return j;
-    };
+    FlightStack stack(cfg);
+    StatusProvider provider = [&stack] { return stack.status_json(); };
     Reloader reloader = [options] {
       ReloadOutcome out;
       std::string errs;
@@ -206,12 +115,11 @@ int run_daemon(const DaemonOptions& options) {
     ControlSocketOptions so;
     so.path = cfg.control_socket.path;
     so.group = cfg.control_socket.group;
-    ControlSocket sock(so, requests, replies, provider, reloader);
+    ControlSocket sock(so, stack.requests(), stack.replies(), provider, reloader);
 
-    source->start();
-    fleet.start();
+    stack.start_io();
     sock.start();
-    loop.start();
+    stack.start_loop();
     spdlog::info("skeind: {} drones, mocap {} at {}, control socket {}", n,
                  cfg.mocap.protocol == config::MocapProtocol::natnet ? "natnet" : "vrpn",
                  cfg.mocap.server_ip, so.path);
@@ -225,6 +133,9 @@ int run_daemon(const DaemonOptions& options) {
     std::uint64_t local_id = 0;
     std::uint8_t last_state = static_cast<std::uint8_t>(core::FleetState::idle);
     bool flight_open = false;
+    ControlLoop& loop = stack.loop();
+    const FleetStatus& status = stack.status();
+    FlightLogger& logger = stack.logger();
     for (;;) {
       pollfd p{sfd, POLLIN, 0};
       ::poll(&p, 1, 50);
@@ -237,7 +148,7 @@ int run_daemon(const DaemonOptions& options) {
             service::stopping();
             shutting_down = true;
             shutdown_deadline =
-                mono_ns() + static_cast<std::int64_t>(options.shutdown_timeout_s * 1e9);
+                rt::mono_ns() + static_cast<std::int64_t>(options.shutdown_timeout_s * 1e9);
             OpRequest r;
             r.id = ControlLoop::kLocalBit | ++local_id;
             r.kind = OpKind::land;
@@ -276,7 +187,7 @@ int run_daemon(const DaemonOptions& options) {
           spdlog::warn("skeind: refused: {}", rep.reason);
         delete rep.release;
       }
-      const std::int64_t now = mono_ns();
+      const std::int64_t now = rt::mono_ns();
       if (wd && wd->update(loop.heartbeat(), std::chrono::nanoseconds(now))) service::watchdog();
 
       const FleetView f = status.fleet();
@@ -304,12 +215,11 @@ int run_daemon(const DaemonOptions& options) {
         }
       }
     }
-    loop.stop();
+    stack.stop_loop();
     OpReply rep;
     while (loop.pop_local_reply(rep)) delete rep.release;
     sock.stop();
-    fleet.stop();
-    source->stop();
+    stack.stop_io();
     if (flight_open) logger.end_flight();
     spdlog::info("skeind: stopped");
   } catch (const std::exception& e) {

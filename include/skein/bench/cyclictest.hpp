@@ -1,0 +1,12 @@
+// The machine's floor beside the loop's figures: cyclictest run with the loop's period and
+// policy, its histogram read back as p50/p99/max (us) and the sample count, or {"error": ...}.
+// Not control-loop safe.
+#pragma once
+
+#include <nlohmann/json.hpp>
+
+namespace skein::bench {
+
+nlohmann::json cyclictest(double rate_hz, bool fifo, double seconds);
+
+}  // namespace skein::bench

@@ -1,0 +1,33 @@
+// One fleet measurement, in a child process of its own (`skein-bench --child ...`): the daemon's
+// own parts built by daemon::FlightStack exactly as skeind builds them (minus the control socket
+// and signals), against a real skein-sim process on loopback (the bench's own ports), flying
+// the lab's circle in formation; during the measured window: the loop's per-tick timing (its own
+// timing.csv), CPU, RSS, page faults and heap allocations of the loop's thread, the pose age, and
+// with the sniffer the mocap-frame -> rc-datagram latency seen on the wire. Not control-loop safe;
+// the loop is the daemon's own code.
+#pragma once
+
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+namespace skein::bench {
+
+struct ChildArgs {
+  int drones = 3;
+  double rate_hz = 50;
+  bool fifo = false;
+  double seconds = 10;
+  bool sniff = false;
+  std::string sim;
+  bool align = false;  // loop.align_to_mocap
+};
+
+/// The run itself (in the child): its figures, or {"error": why}.
+nlohmann::json child_run(const ChildArgs& a);
+
+/// Runs `self --child ...` for `a` (a line on stderr says which) and parses the JSON line it
+/// prints last; {"error": ...} when it printed none.
+nlohmann::json run_child_process(const std::string& self, const ChildArgs& a);
+
+}  // namespace skein::bench

@@ -1,0 +1,25 @@
+// The bench's simulated lab: its own loopback addresses and ports, and the YAML config that both
+// the fleet run (the daemon's parts) and skein-sim read. Pure (text only).
+#pragma once
+
+#include <string>
+
+namespace skein::bench {
+
+// Own ports and server address, so that the bench never meets the integration tests' fixed
+// ports (1510/1511/3883/8889/8890/9889/9900). Every address is loopback.
+inline constexpr const char* kServerIp = "127.0.0.251";
+inline constexpr int kCommandPort = 21510, kDataPort = 21511, kVrpnPort = 23883;
+inline constexpr int kTelloLocalPort = 29889, kStatePort = 28890, kDronePort = 28889,
+                     kFaultPort = 29900;
+
+/// skein-sim's start grid (sim/lab.cpp start_grid, spacing 1 m): drone i at
+/// (-(i / 10), (cols - 1) / 2 - i % 10). The formation "grid" keeps every follower where it took
+/// off relative to the leader, so forming up needs no crossing.
+void grid_pos(int n, int i, double& x, double& y);
+
+/// The lab of n drones (uav1..uavN on 127.0.0.11..), the loop at rate_hz (SCHED_FIFO when
+/// `fifo`, aligned to mocap frames when `align`), the control socket and flight logs under `dir`.
+std::string lab_yaml(int n, double rate_hz, bool fifo, bool align, const std::string& dir);
+
+}  // namespace skein::bench

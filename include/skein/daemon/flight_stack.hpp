@@ -1,0 +1,117 @@
+// The flight stack: every part that flies the fleet, built once from a config and in one order,
+// for skeind (run_daemon) and skein-bench (the fleet run) alike:
+//   pose buffer -> frame signal -> mocap source (binding and frame callbacks) -> FleetIo ->
+//   request/reply rings -> flight logger -> FleetStatus -> planner -> ControlStep -> ControlLoop.
+// The members are declared in that order, so destruction is the reverse and safe: the loop stops
+// before anything it uses goes, the frame signal outlives the source's receiver thread.
+// What is not here stays with the caller: signals, the watchdog, the control socket and the
+// flights (begin_flight/end_flight) in skeind; the sniffer and the measured window in the bench.
+// Nothing here runs in the control loop. Not control-loop safe (every member function).
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "skein/config/config.hpp"
+#include "skein/daemon/control_loop.hpp"
+#include "skein/daemon/fleet_status.hpp"
+#include "skein/daemon/flight_log.hpp"
+#include "skein/daemon/protocol.hpp"
+#include "skein/mocap/pose_buffer.hpp"
+#include "skein/mocap/source.hpp"
+#include "skein/rt/frame_signal.hpp"
+#include "skein/rt/spsc_ring.hpp"
+#include "skein/tello/fleet_io.hpp"
+
+namespace skein::daemon {
+
+/// Where the switch planner runs.
+enum class PlannerKind {
+  thread,  // ThreadPlanner: its own thread (skeind, the bench)
+  inline_  // InlinePlanner: on the loop's thread (tests)
+};
+
+/// The few things that differ between the programs that build a stack.
+struct FlightStackOptions {
+  PlannerKind planner = PlannerKind::thread;
+  /// Called on the source's receiver thread after each frame (after the frame signal), with the
+  /// frame's receive time (CLOCK_MONOTONIC ns); e.g. the bench records the daemon's own receive
+  /// stamps. Must be cheap and must outlive the stack's source. Empty: nothing.
+  std::function<void(std::int64_t rx_ns)> on_frame;
+  /// Each mocap binding change, as a line (receiver thread). Empty: logged with spdlog::warn.
+  std::function<void(const std::string& line)> on_binding;
+};
+
+class FlightStack {
+ public:
+  /// Builds every part (binds no socket yet: start_io() does). Throws std::runtime_error("no mocap
+  /// backend for the configured protocol") when the config names no backend this build has, and
+  /// whatever a part's constructor throws (e.g. std::invalid_argument from the loop).
+  explicit FlightStack(config::Config cfg, FlightStackOptions options = {});
+  ~FlightStack();  // stop()
+  FlightStack(const FlightStack&) = delete;
+  FlightStack& operator=(const FlightStack&) = delete;
+
+  /// Starts the inputs and outputs: the mocap source, then the Tello fleet I/O (binds its
+  /// sockets; throws std::runtime_error naming the address on failure).
+  void start_io();
+  /// Starts the control loop's thread (after start_io(); skeind starts its control socket between
+  /// the two).
+  void start_loop();
+  /// Stops the control loop (joins its thread). Idempotent.
+  void stop_loop();
+  /// Stops the fleet I/O, then the mocap source. Idempotent; call after stop_loop().
+  void stop_io();
+  void start() {
+    start_io();
+    start_loop();
+  }
+  void stop() {
+    stop_loop();
+    stop_io();
+  }
+
+  /// The status JSON the control socket serves (`skeinctl status`): the fleet's status, the
+  /// counters of every part, the mocap source's state and each drone's body binding. Called from
+  /// the control socket's thread.
+  nlohmann::json status_json() const;
+
+  const config::Config& config() const noexcept { return cfg_; }  // as built (reloads not seen)
+  const std::vector<std::string>& names() const noexcept { return names_; }
+  std::size_t size() const noexcept { return names_.size(); }
+  ControlLoop& loop() noexcept { return loop_; }
+  const ControlLoop& loop() const noexcept { return loop_; }
+  tello::FleetIo& fleet() noexcept { return fleet_; }
+  FleetStatus& status() noexcept { return status_; }
+  const FleetStatus& status() const noexcept { return status_; }
+  FlightLogger& logger() noexcept { return logger_; }
+  mocap::SourceStats source_stats() const { return source_->stats(); }
+  /// The rings of operator requests into the loop and its replies (the control socket's ends).
+  rt::SpscRing<OpRequest>& requests() noexcept { return requests_; }
+  rt::SpscRing<OpReply>& replies() noexcept { return replies_; }
+
+ private:
+  LoopIo loop_io() noexcept;  // the addresses of the members above loop_ (built before it)
+
+  const config::Config cfg_;
+  const std::vector<std::string> names_;
+  std::function<void(std::int64_t)> on_frame_;  // before the source: its thread calls it
+  mocap::PoseBuffer poses_;
+  rt::FrameSignal frames_;  // outlives the source: its thread notifies it after each frame
+  std::unique_ptr<mocap::Source> source_;
+  tello::FleetIo fleet_;
+  rt::SpscRing<OpRequest> requests_;
+  rt::SpscRing<OpReply> replies_;
+  FlightLogger logger_;
+  FleetStatus status_;
+  std::unique_ptr<Planner> planner_;
+  ControlStep step_;
+  ControlLoop loop_;
+};
+
+}  // namespace skein::daemon

@@ -1,0 +1,313 @@
+#include "skein/bench/fleet_run.hpp"
+
+#include <sched.h>
+#include <stdlib.h>
+#include <time.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <set>
+#include <sstream>
+#include <vector>
+
+#include "skein/bench/alloc_count.hpp"
+#include "skein/bench/lab.hpp"
+#include "skein/bench/proc_stats.hpp"
+#include "skein/bench/sim_process.hpp"
+#include "skein/bench/sniffer.hpp"
+#include "skein/bench/stats.hpp"
+#include "skein/config/loader.hpp"
+#include "skein/core/supervisor.hpp"
+#include "skein/daemon/flight_stack.hpp"
+#include "skein/rt/clock.hpp"
+
+namespace skein::bench {
+
+using nlohmann::json;
+namespace fs = std::filesystem;
+
+namespace {
+
+/// A directory removed with everything in it when this goes.
+struct TempDir {
+  std::string path;
+  ~TempDir() {
+    std::error_code ec;
+    fs::remove_all(path, ec);
+  }
+};
+
+/// The daemon's own receive stamp of every frame (inside view of the pose age), written on the
+/// source's thread through the stack's on_frame hook. Declared before the stack, so that it
+/// outlives the receiver thread.
+struct FrameStamps {
+  explicit FrameStamps(std::size_t capacity) : t(capacity) {}
+  void add(std::int64_t ns) {
+    const std::size_t k = n.load(std::memory_order_relaxed);
+    if (k < t.size()) {
+      t[k] = ns;
+      n.store(k + 1, std::memory_order_release);
+    }
+  }
+  std::size_t count() const { return n.load(std::memory_order_acquire); }
+  std::vector<std::int64_t> t;
+  std::atomic<std::size_t> n{0};
+};
+
+/// The thread that is not in `before` (the loop's, just started), or 0.
+long new_thread(const std::set<long>& before) {
+  long tid = 0;
+  for (long t : thread_ids())
+    if (!before.count(t)) tid = t;
+  return tid;
+}
+
+/// Starts the fleet and waits until it flies: "" or why not.
+std::string fly(daemon::FlightStack& stack) {
+  sleep_s(1.0);  // links: command handshake
+  daemon::OpRequest start;
+  start.id = 1;
+  start.kind = daemon::OpKind::start;
+  stack.requests().push(start);
+  const auto give_up = rt::mono_ns() + 40'000'000'000LL;
+  daemon::OpReply rep;
+  bool answered = false;
+  while (stack.status().fleet().state != static_cast<std::uint8_t>(core::FleetState::flying)) {
+    while (stack.replies().pop(rep)) {
+      answered = true;
+      if (!rep.accepted) return std::string("start refused: ") + rep.reason;
+    }
+    if (rt::mono_ns() > give_up)
+      return std::string("fleet not flying after 40 s (state ") +
+             core::to_string(static_cast<core::FleetState>(stack.status().fleet().state)) +
+             (answered ? ")" : ", start not answered)");
+    sleep_s(0.05);
+  }
+  return "";
+}
+
+/// What the measured window read, before and after.
+struct Window {
+  std::string flight;               // the flight-log directory of the window
+  std::int64_t off0 = 0, off1 = 0;  // CLOCK_REALTIME - CLOCK_MONOTONIC at both ends
+  std::int64_t w0 = 0, w1 = 0;
+  std::size_t rx0 = 0, rx1 = 0;
+  ThreadFaults f0, f1;
+  double lcpu0 = 0, lcpu1 = 0, cpu0 = 0, cpu1 = 0, rss = 0;
+  long allocs = 0;
+  daemon::FleetView fleet;
+};
+
+std::int64_t real_minus_mono() {
+  return rt::clock_ns(CLOCK_REALTIME) - rt::mono_ns();
+}
+
+/// The measured window: one flight of the flight log (time column = monotonic s), the sniffer
+/// recording, the loop's thread counted. False: the flight directory could not be created.
+bool measure(daemon::FlightStack& stack, Sniffer* sniffer, const FrameStamps& stamps, long loop_tid,
+             double seconds, Window& w) {
+  const auto flight = stack.logger().begin_flight(std::int64_t{0});
+  if (!flight) return false;
+  w.flight = *flight;
+  w.off0 = real_minus_mono();
+  if (sniffer) sniffer->record(true);
+  w.rx0 = stamps.count();
+  w.f0 = thread_faults(loop_tid);
+  w.lcpu0 = thread_cpu_ns(loop_tid), w.cpu0 = process_cpu_s();
+  w.w0 = rt::mono_ns();
+  alloc::start(loop_tid);
+  sleep_s(seconds);
+  w.allocs = alloc::stop();
+  w.w1 = rt::mono_ns();
+  w.lcpu1 = thread_cpu_ns(loop_tid), w.cpu1 = process_cpu_s();
+  w.f1 = thread_faults(loop_tid);
+  w.rx1 = stamps.count();
+  if (sniffer) sniffer->record(false);
+  w.rss = rss_mb();
+  w.fleet = stack.status().fleet();
+  stack.logger().end_flight();
+  w.off1 = real_minus_mono();
+  return true;
+}
+
+/// The per-tick records the loop itself wrote (timing.csv: time,tick,lateness_us,compute_us,
+/// overrun).
+struct Timing {
+  std::vector<double> late, comp;
+  std::vector<std::int64_t> wakes;
+  long overruns = 0;
+};
+Timing read_timing(const std::string& path) {
+  Timing tm;
+  std::ifstream in(path);
+  std::string line;
+  std::getline(in, line);  // header
+  while (std::getline(in, line)) {
+    double t = 0, l = 0, c = 0;
+    unsigned tick = 0;
+    int ov = 0;
+    if (std::sscanf(line.c_str(), "%lf,%u,%lf,%lf,%d", &t, &tick, &l, &c, &ov) != 5) continue;
+    tm.wakes.push_back(static_cast<std::int64_t>(std::llround(t * 1e9)));
+    tm.late.push_back(l);
+    tm.comp.push_back(c);
+    tm.overruns += ov;
+  }
+  return tm;
+}
+
+json figures(const ChildArgs& a, const daemon::FlightStack& stack, int policy, const Window& w,
+             const Timing& tm) {
+  const double wall = static_cast<double>(w.w1 - w.w0) * 1e-9;
+  json r;
+  r["drones"] = stack.size();
+  r["rate_hz"] = a.rate_hz;
+  r["policy"] = a.fifo ? "fifo" : "other";
+  r["policy_granted"] = policy == SCHED_FIFO ? "fifo" : "other";
+  r["seconds"] = r1(wall);
+  r["ticks"] = tm.late.size();
+  r["lateness_us"] = stats_json(stats_of(tm.late));
+  r["compute_us"] = stats_json(stats_of(tm.comp));
+  r["overruns"] = tm.overruns;
+  r["late_wakeups_total"] = w.fleet.late_wakeups;
+  r["cpu_pct"] = r1(100.0 * (w.cpu1 - w.cpu0) / wall);
+  r["loop_cpu_pct"] = r1(100.0 * (w.lcpu1 - w.lcpu0) * 1e-9 / wall);
+  r["rss_mb"] = r1(w.rss);
+  r["allocs"] = w.allocs;
+  r["allocs_per_tick"] =
+      tm.late.empty() ? 0.0 : static_cast<double>(w.allocs) / static_cast<double>(tm.late.size());
+  r["loop_minor_faults"] = w.f1.minor - w.f0.minor;
+  r["loop_major_faults"] = w.f1.major - w.f0.major;
+  r["mocap_frames"] = w.rx1 - w.rx0;
+  r["aligned_ticks"] = stack.loop().aligned_ticks();
+  r["unaligned_ticks"] = stack.loop().unaligned_ticks();
+  return r;
+}
+
+/// Pose age at the law, inside: the daemon's own receive stamps vs each tick's wake time.
+json pose_age_inside(const FrameStamps& stamps, std::size_t rx1, const Timing& tm) {
+  std::vector<std::int64_t> rx(stamps.t.begin(), stamps.t.begin() + static_cast<long>(rx1));
+  std::vector<double> age_in;
+  for (std::int64_t w : tm.wakes) {
+    const std::int64_t m = latest_before(rx, w);
+    if (m > 0) age_in.push_back(static_cast<double>(w - m) * 1e-3);
+  }
+  return stats_json(stats_of(age_in));
+}
+
+/// Outside: kernel timestamps on lo (CLOCK_REALTIME -> monotonic with the measured offset).
+void wire_figures(const Sniffer& sniffer, const Window& win, const Timing& tm, json& r) {
+  const std::int64_t off = (win.off0 + win.off1) / 2;
+  std::vector<std::int64_t> fr;
+  for (std::int64_t t : sniffer.frames()) fr.push_back(t - off);
+  std::sort(fr.begin(), fr.end());
+  std::vector<double> lat, wire, age_out;
+  for (const auto& rc : sniffer.rc()) {
+    const std::int64_t t = rc.t_ns - off;
+    const std::int64_t w = latest_before(tm.wakes, t);
+    if (w < 0) continue;
+    const std::int64_t m = latest_before(fr, w);
+    if (m < 0) continue;
+    lat.push_back(static_cast<double>(t - m) * 1e-3);
+    wire.push_back(static_cast<double>(t - w) * 1e-3);
+  }
+  for (std::int64_t w : tm.wakes) {
+    const std::int64_t m = latest_before(fr, w);
+    if (m > 0) age_out.push_back(static_cast<double>(w - m) * 1e-3);
+  }
+  r["frame_to_rc_us"] = stats_json(stats_of(lat));
+  r["wake_to_rc_us"] = stats_json(stats_of(wire));
+  r["pose_age_outside_us"] = stats_json(stats_of(age_out));
+  r["rc_datagrams"] = lat.size();
+  r["sniffed_frames"] = fr.size();
+  r["sniffer_kernel_drops"] = sniffer.kernel_drops();
+}
+
+/// The flight itself, once the lab runs: the stack built, started, flying, measured, stopped.
+json fly_and_measure(const ChildArgs& a, const config::Config& cfg, Sniffer* sniffer) {
+  FrameStamps stamps(static_cast<std::size_t>(200 * (a.seconds + 120)));
+  daemon::FlightStackOptions so;
+  so.on_frame = [&stamps](std::int64_t t) { stamps.add(t); };
+  daemon::FlightStack stack(cfg, so);
+  stack.start_io();
+  const std::set<long> before = thread_ids();
+  stack.start_loop();
+  const long loop_tid = new_thread(before);
+  if (loop_tid == 0) return {{"error", "could not find the loop's thread"}};
+  const int policy = ::sched_getscheduler(static_cast<pid_t>(loop_tid));
+
+  if (const std::string why = fly(stack); !why.empty()) return {{"error", why}};
+  sleep_s(1.5);  // the leader on its trajectory, followers in formation
+  Window w;
+  if (!measure(stack, sniffer, stamps, loop_tid, a.seconds, w))
+    return {{"error", "flight log directory could not be created"}};
+  stack.stop();
+  if (sniffer) sniffer->stop();
+
+  const Timing tm = read_timing(w.flight + "/timing.csv");
+  json r = figures(a, stack, policy, w, tm);
+  r["pose_age_inside_us"] = pose_age_inside(stamps, w.rx1, tm);
+  if (sniffer) wire_figures(*sniffer, w, tm, r);
+  return r;
+}
+
+}  // namespace
+
+json child_run(const ChildArgs& a) {
+  char tmpl[] = "/tmp/skein-bench-XXXXXX";
+  const char* d = ::mkdtemp(tmpl);
+  if (!d) return {{"error", "mkdtemp failed"}};
+  const TempDir dir{d};
+
+  const std::string yaml = lab_yaml(a.drones, a.rate_hz, a.fifo, a.align, dir.path);
+  { std::ofstream(dir.path + "/lab.yaml") << yaml; }
+  config::LoadResult lr = config::load_config_string(yaml, "bench-lab.yaml");
+  if (!lr.ok())  // the first error says it (e.g. the drone limit); the rest follow from it
+    return {
+        {"error",
+         "config rejected: " + config::format_errors({lr.errors.front()}) +
+             (lr.errors.size() > 1 ? "(+" + std::to_string(lr.errors.size() - 1) + " more)" : "")}};
+
+  std::unique_ptr<Sniffer> sniffer;
+  if (a.sniff) {
+    sniffer = std::make_unique<Sniffer>();
+    std::string why;
+    if (!sniffer->open(why)) return {{"error", why}};
+  }
+  SimProcess sim;
+  {
+    std::string why;
+    if (!sim.start(a.sim, dir.path + "/lab.yaml", dir.path + "/sim.out", why))
+      return {{"error", why}};
+  }
+  try {
+    return fly_and_measure(a, *lr.config, sniffer.get());
+  } catch (const std::exception& e) {
+    return {{"error", e.what()}};
+  }
+}
+
+json run_child_process(const std::string& self, const ChildArgs& a) {
+  std::ostringstream cmd;
+  cmd << "'" << self << "' --child --drones " << a.drones << " --rate " << a.rate_hz
+      << " --seconds " << a.seconds << " --sim '" << a.sim << "'" << (a.fifo ? " --fifo" : "")
+      << (a.sniff ? " --sniff" : "") << (a.align ? " --align" : "");
+  std::fprintf(stderr, "skein-bench: %d drones, %g Hz, %s%s%s, %g s ...\n", a.drones, a.rate_hz,
+               a.fifo ? "fifo" : "other", a.sniff ? ", sniffing lo" : "",
+               a.align ? ", aligned to mocap" : "", a.seconds);
+  int st = 0;
+  const std::string out = run_capture(cmd.str(), st);
+  const auto pos = out.rfind("\n{");
+  const std::string last = out.substr(pos == std::string::npos ? 0 : pos + 1);
+  try {
+    return json::parse(last);
+  } catch (const std::exception&) {
+    return {{"error", "child produced no result (status " + std::to_string(st) + ")"}};
+  }
+}
+
+}  // namespace skein::bench

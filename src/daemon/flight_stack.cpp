@@ -1,0 +1,160 @@
+#include "skein/daemon/flight_stack.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <stdexcept>
+#include <utility>
+
+#include "skein/core/supervisor.hpp"
+
+namespace skein::daemon {
+
+namespace {
+
+std::vector<std::string> drone_names(const config::Config& cfg) {
+  std::vector<std::string> names;
+  for (const auto& d : cfg.drones) names.push_back(d.name);
+  return names;
+}
+
+std::unique_ptr<mocap::Source> make_source_or_throw(const config::Config& cfg,
+                                                    mocap::PoseBuffer& poses) {
+  auto source =
+      mocap::make_source(cfg.mocap, mocap::bindings_for(cfg.drones, cfg.mocap.protocol), poses);
+  if (!source) throw std::runtime_error("no mocap backend for the configured protocol");
+  return source;
+}
+
+FlightLogOptions log_options(const config::Config& cfg) {
+  FlightLogOptions lo;
+  lo.directory = cfg.flight_log.directory;
+  lo.enabled = cfg.flight_log.enabled;
+  return lo;
+}
+
+FlightLogNames log_names(const std::vector<std::string>& names) {
+  FlightLogNames ln;
+  ln.drones = names;
+  ln.fleet_state = [](std::uint8_t v) {
+    return std::string(core::to_string(static_cast<core::FleetState>(v)));
+  };
+  ln.drone_mode = [](std::uint8_t v) {
+    return std::string(core::to_string(static_cast<core::DroneMode>(v)));
+  };
+  return ln;
+}
+
+std::unique_ptr<Planner> make_planner(PlannerKind kind) {
+  if (kind == PlannerKind::inline_) return std::make_unique<InlinePlanner>();
+  return std::make_unique<ThreadPlanner>();
+}
+
+}  // namespace
+
+FlightStack::FlightStack(config::Config cfg, FlightStackOptions options)
+    : cfg_(std::move(cfg)),
+      names_(drone_names(cfg_)),
+      on_frame_(std::move(options.on_frame)),
+      poses_(cfg_.drones.size()),
+      source_(make_source_or_throw(cfg_, poses_)),
+      fleet_(cfg_.drones, cfg_.tello, cfg_.safety.link_timeout_s),
+      requests_(64),
+      replies_(64),
+      logger_(log_options(cfg_), log_names(names_)),
+      status_(cfg_.drones.size()),
+      planner_(make_planner(options.planner)),
+      step_(std::make_unique<config::Config>(cfg_), *planner_),
+      loop_(step_, loop_io(), cfg_.loop, cfg_.mocap.rate_hz) {
+  // Each binding change (bound, missing from the definitions, id/name disagreement) is logged
+  // from the receiver thread; the loop reads the state lock-free from the PoseBuffer.
+  if (options.on_binding)
+    source_->set_on_binding(std::move(options.on_binding));
+  else
+    source_->set_on_binding([](const std::string& line) { spdlog::warn("{}", line); });
+  // Each frame wakes an aligned loop (loop.align_to_mocap); cheap on the receiver thread.
+  source_->set_on_frame([this](std::int64_t rx_ns) {
+    frames_.notify(rx_ns);
+    if (on_frame_) on_frame_(rx_ns);
+  });
+}
+
+LoopIo FlightStack::loop_io() noexcept {
+  LoopIo io;
+  io.poses = &poses_;
+  io.fleet = &fleet_;
+  io.requests = &requests_;
+  io.replies = &replies_;
+  io.log = &logger_;
+  io.status = &status_;
+  io.frames = &frames_;
+  return io;
+}
+
+FlightStack::~FlightStack() {
+  stop();
+}
+
+void FlightStack::start_io() {
+  source_->start();
+  fleet_.start();
+}
+
+void FlightStack::start_loop() {
+  loop_.start();
+}
+
+void FlightStack::stop_loop() {
+  loop_.stop();
+}
+
+void FlightStack::stop_io() {
+  fleet_.stop();
+  source_->stop();
+}
+
+nlohmann::json FlightStack::status_json() const {
+  const tello::Counters c = fleet_.counters();
+  const mocap::SourceStats ms = source_->stats();
+  const FlightLogStats fl = logger_.stats();
+  std::vector<std::pair<std::string, std::uint64_t>> counters = {
+      {"tello_unknown_source", c.dropped_unknown_source},
+      {"tello_garbage", c.garbage},
+      {"tello_stale_replies", c.stale_replies},
+      {"tello_timeouts", c.timeouts},
+      {"tello_dropped_requests", c.dropped_requests},
+      {"tello_send_errors", c.send_errors},
+      {"tello_wrong_port", c.wrong_port},
+      {"tello_oversize", c.oversize},
+      {"tello_empty", c.empty},
+      {"tello_garbage_replies", c.garbage_replies},
+      {"tello_bad_state", c.bad_state},
+      {"mocap_malformed", ms.malformed},
+      {"mocap_oversize", ms.oversize},
+      {"mocap_unknown_source", ms.unknown_source},
+      {"mocap_unexpected", ms.unexpected},
+      {"mocap_unknown_body", ms.unknown_body},
+      {"log_dropped_full", fl.dropped_full},
+      {"log_dropped_io", fl.dropped_io},
+  };
+  auto j = daemon::status_json(status_, names_, counters);
+  j["mocap"] = {{"protocol", ms.protocol}, {"connected", ms.connected}, {"frames", ms.frames}};
+  if (ms.pings > 0)  // VRPN: the server's liveness, from the client's pings and its pongs
+    j["mocap"]["ping"] = {{"pings", ms.pings},
+                          {"pongs", ms.pongs},
+                          {"rtt_ms", ms.ping_rtt_ms},
+                          {"rtt_max_ms", ms.ping_rtt_max_ms},
+                          {"pong_overdue", ms.pong_overdue}};
+  // Figures, not drops: beside the loop's own, never on the counters' "drops:" line.
+  j["loop"]["aligned_ticks"] = loop_.aligned_ticks();
+  j["loop"]["unaligned_ticks"] = loop_.unaligned_ticks();
+  // Each drone's body binding (bodies are in binding order = drone order).
+  if (j["drones"].is_array())
+    for (std::size_t i = 0; i < ms.bodies.size() && i < j["drones"].size(); ++i) {
+      j["drones"][i]["mocap_body"] = ms.bodies[i].binding;
+      if (!ms.bodies[i].binding_detail.empty())
+        j["drones"][i]["mocap_body_problem"] = ms.bodies[i].binding_detail;
+    }
+  return j;
+}
+
+}  // namespace skein::daemon
