@@ -73,7 +73,7 @@ endfunction()
 
 # Dependency order is the architecture: core is pure; I/O shells sit on top.
 skein_library(core   DEPS Eigen3::Eigen)
-skein_library(pidlab DEPS skein_core)
+skein_library(pidlab DEPS skein_core nlohmann_json::nlohmann_json)
 skein_library(rt     DEPS Threads::Threads)
 skein_library(mocap  DEPS skein_core skein_rt skein_config Boost::boost)
 skein_library(tello  DEPS skein_core skein_rt Boost::boost)
