@@ -51,12 +51,6 @@ void Sniffer::stop() {
   stop_ = true;
   if (thread_.joinable()) thread_.join();
 }
-const std::vector<std::int64_t>& frames() const {
-  return frames_;
-}
-const std::vector<Rc>& rc() const {
-  return rc_;
-}
 
 std::uint64_t Sniffer::kernel_drops() const {
   tpacket_stats st{};

@@ -59,6 +59,125 @@ bool all_down(const FleetStatus& st) {
   return true;
 }
 
+/// The main thread's duties while skeind runs: the signals (from the signalfd), the loop's
+/// replies to local requests, the systemd watchdog and STATUS=, the flights of the flight log
+/// (open when the fleet leaves idle, closed when it is idle again), and the shutdown.
+class MainThread {
+ public:
+  MainThread(const DaemonOptions& options, FlightStack& stack, const Reloader& reloader, int sfd)
+      : options_(options), stack_(stack), reloader_(reloader), sfd_(sfd) {
+    if (auto iv = service::watchdog_interval()) wd_ = service::Watchdog::for_interval(*iv);
+  }
+
+  /// Until SIGTERM/SIGINT and every drone down (or shutdown_timeout_s).
+  void run() {
+    for (;;) {
+      pollfd p{sfd_, POLLIN, 0};
+      ::poll(&p, 1, 50);
+      signalfd_siginfo si;
+      while (::read(sfd_, &si, sizeof si) == static_cast<ssize_t>(sizeof si))
+        on_signal(static_cast<int>(si.ssi_signo));
+      drain_local_replies();
+      const std::int64_t now = rt::mono_ns();
+      if (wd_ && wd_->update(stack_.loop().heartbeat(), std::chrono::nanoseconds(now)))
+        service::watchdog();
+
+      const FleetView f = stack_.status().fleet();
+      track_fleet(f);
+      if (shutting_down_) {
+        if (f.tick > 0 && all_down(stack_.status())) return;
+        if (now > shutdown_deadline_) {
+          spdlog::error("skeind: drones still airborne after {} s; exiting anyway",
+                        options_.shutdown_timeout_s);
+          return;
+        }
+      }
+    }
+  }
+
+  bool flight_open() const noexcept { return flight_open_; }
+
+ private:
+  void on_signal(int sig) {
+    ControlLoop& loop = stack_.loop();
+    if (sig == SIGTERM || sig == SIGINT) {
+      if (!shutting_down_) {
+        spdlog::info("skeind: signal {}: landing every drone, then exiting", sig);
+        service::stopping();
+        shutting_down_ = true;
+        shutdown_deadline_ =
+            rt::mono_ns() + static_cast<std::int64_t>(options_.shutdown_timeout_s * 1e9);
+        OpRequest r;
+        r.id = ControlLoop::kLocalBit | ++local_id_;
+        r.kind = OpKind::land;
+        if (!loop.push_local(r)) spdlog::error("skeind: could not queue the land request");
+      }
+    } else if (sig == SIGHUP) {
+      service::reloading();
+      ReloadOutcome o = reloader_();
+      if (!o.config) {
+        spdlog::error("skeind: reload refused, running config kept:\n{}", o.errors);
+      } else {
+        OpRequest r;
+        r.id = ControlLoop::kLocalBit | ++local_id_;
+        r.kind = OpKind::reload;
+        r.new_config = o.config.get();
+        if (loop.push_local(r))
+          o.config.release();  // the loop owns it now; it comes back in OpReply::release
+        else
+          spdlog::error("skeind: reload queue full");
+      }
+      service::ready();
+    } else if (sig == SIGUSR1) {
+      if (options_.allow_debug_stall) {
+        spdlog::warn("skeind: debug stall: the control loop sleeps 3 s");
+        loop.request_stall(3000);
+      } else {
+        spdlog::info("skeind: SIGUSR1 ignored (no --debug-allow-stall)");
+      }
+    }
+  }
+
+  void drain_local_replies() {
+    OpReply rep;
+    while (stack_.loop().pop_local_reply(rep)) {
+      if (rep.accepted)
+        spdlog::info("skeind: {}", rep.reason);
+      else
+        spdlog::warn("skeind: refused: {}", rep.reason);
+      delete rep.release;
+    }
+  }
+
+  void track_fleet(const FleetView& f) {
+    if (f.tick == 0 || f.state == last_state_) return;
+    const auto st = static_cast<core::FleetState>(f.state);
+    const auto prev = static_cast<core::FleetState>(last_state_);
+    last_state_ = f.state;
+    service::status(std::string("fleet ") + core::to_string(st) + ", formation " + f.formation +
+                    ", trajectory " + f.trajectory);
+    spdlog::info("fleet: {} -> {}", core::to_string(prev), core::to_string(st));
+    if (st != core::FleetState::idle && !flight_open_) {
+      if (auto dir = stack_.logger().begin_flight()) spdlog::info("flight log: {}", *dir);
+      flight_open_ = true;
+    } else if (st == core::FleetState::idle && flight_open_) {
+      stack_.logger().end_flight();
+      flight_open_ = false;
+    }
+  }
+
+  const DaemonOptions& options_;
+  FlightStack& stack_;
+  const Reloader& reloader_;
+  const int sfd_;
+  std::optional<service::Watchdog> wd_;
+  bool shutting_down_ = false;
+  std::int64_t shutdown_deadline_ = 0;
+  std::uint64_t local_id_ = 0;
+  std::uint8_t last_state_ = static_cast<std::uint8_t>(core::FleetState::idle);
+  bool flight_open_ = false;
+};
+
 }  // namespace
 
 int check_config(const std::string& path, std::ostream& out, std::ostream& err) {
@@ -126,101 +245,14 @@ int run_daemon(const DaemonOptions& options) {
     service::ready();
     service::status("fleet idle");
 
-    std::optional<service::Watchdog> wd;
-    if (auto iv = service::watchdog_interval()) wd = service::Watchdog::for_interval(*iv);
-    bool shutting_down = false;
-    std::int64_t shutdown_deadline = 0;
-    std::uint64_t local_id = 0;
-    std::uint8_t last_state = static_cast<std::uint8_t>(core::FleetState::idle);
-    bool flight_open = false;
-    ControlLoop& loop = stack.loop();
-    const FleetStatus& status = stack.status();
-    FlightLogger& logger = stack.logger();
-    for (;;) {
-      pollfd p{sfd, POLLIN, 0};
-      ::poll(&p, 1, 50);
-      signalfd_siginfo si;
-      while (::read(sfd, &si, sizeof si) == static_cast<ssize_t>(sizeof si)) {
-        const int sig = static_cast<int>(si.ssi_signo);
-        if (sig == SIGTERM || sig == SIGINT) {
-          if (!shutting_down) {
-            spdlog::info("skeind: signal {}: landing every drone, then exiting", sig);
-            service::stopping();
-            shutting_down = true;
-            shutdown_deadline =
-                rt::mono_ns() + static_cast<std::int64_t>(options.shutdown_timeout_s * 1e9);
-            OpRequest r;
-            r.id = ControlLoop::kLocalBit | ++local_id;
-            r.kind = OpKind::land;
-            if (!loop.push_local(r)) spdlog::error("skeind: could not queue the land request");
-          }
-        } else if (sig == SIGHUP) {
-          service::reloading();
-          ReloadOutcome o = reloader();
-          if (!o.config) {
-            spdlog::error("skeind: reload refused, running config kept:\n{}", o.errors);
-          } else {
-            OpRequest r;
-            r.id = ControlLoop::kLocalBit | ++local_id;
-            r.kind = OpKind::reload;
-            r.new_config = o.config.get();
-            if (loop.push_local(r))
-              o.config.release();  // the loop owns it now; it comes back in OpReply::release
-            else
-              spdlog::error("skeind: reload queue full");
-          }
-          service::ready();
-        } else if (sig == SIGUSR1) {
-          if (options.allow_debug_stall) {
-            spdlog::warn("skeind: debug stall: the control loop sleeps 3 s");
-            loop.request_stall(3000);
-          } else {
-            spdlog::info("skeind: SIGUSR1 ignored (no --debug-allow-stall)");
-          }
-        }
-      }
-      OpReply rep;
-      while (loop.pop_local_reply(rep)) {
-        if (rep.accepted)
-          spdlog::info("skeind: {}", rep.reason);
-        else
-          spdlog::warn("skeind: refused: {}", rep.reason);
-        delete rep.release;
-      }
-      const std::int64_t now = rt::mono_ns();
-      if (wd && wd->update(loop.heartbeat(), std::chrono::nanoseconds(now))) service::watchdog();
-
-      const FleetView f = status.fleet();
-      if (f.tick > 0 && f.state != last_state) {
-        const auto st = static_cast<core::FleetState>(f.state);
-        const auto prev = static_cast<core::FleetState>(last_state);
-        last_state = f.state;
-        service::status(std::string("fleet ") + core::to_string(st) + ", formation " + f.formation +
-                        ", trajectory " + f.trajectory);
-        spdlog::info("fleet: {} -> {}", core::to_string(prev), core::to_string(st));
-        if (st != core::FleetState::idle && !flight_open) {
-          if (auto dir = logger.begin_flight()) spdlog::info("flight log: {}", *dir);
-          flight_open = true;
-        } else if (st == core::FleetState::idle && flight_open) {
-          logger.end_flight();
-          flight_open = false;
-        }
-      }
-      if (shutting_down) {
-        if (f.tick > 0 && all_down(status)) break;
-        if (now > shutdown_deadline) {
-          spdlog::error("skeind: drones still airborne after {} s; exiting anyway",
-                        options.shutdown_timeout_s);
-          break;
-        }
-      }
-    }
+    MainThread main_thread(options, stack, reloader, sfd);
+    main_thread.run();
     stack.stop_loop();
     OpReply rep;
-    while (loop.pop_local_reply(rep)) delete rep.release;
+    while (stack.loop().pop_local_reply(rep)) delete rep.release;
     sock.stop();
     stack.stop_io();
-    if (flight_open) logger.end_flight();
+    if (main_thread.flight_open()) stack.logger().end_flight();
     spdlog::info("skeind: stopped");
   } catch (const std::exception& e) {
     spdlog::error("skeind: {}", e.what());

@@ -1,6 +1,6 @@
 // daemon::FlightStack: the parts skeind and skein-bench fly with, built once. Real sockets on
-// loopback with ephemeral local ports (no server answers: every link stays connecting, no mocap
-// frame arrives), so this never meets the integration tests' fixed ports.
+// loopback on ports of its own (451xx; no server answers: every link stays connecting, no mocap
+// frame arrives), so this never meets the integration tests' or the bench's fixed ports.
 #include <catch2/catch.hpp>
 
 #include <chrono>
@@ -21,10 +21,10 @@ config::Config loopback_config(int n) {
   c.mocap.server_ip = "127.0.0.1";
   c.mocap.local_ip = "127.0.0.1";
   c.mocap.command_port = 45101;  // nobody listens: requests go unanswered
-  c.mocap.data_port = 0;
+  c.mocap.data_port = 45105;
   c.tello.local_ip = "127.0.0.1";
-  c.tello.command_local_port = 0;
-  c.tello.state_port = 0;
+  c.tello.command_local_port = 45103;
+  c.tello.state_port = 45104;
   c.tello.drone_port = 45102;
   c.loop.rate_hz = 200;
   c.flight_log.enabled = false;
