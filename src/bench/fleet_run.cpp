@@ -69,7 +69,13 @@ long new_thread(const std::set<long>& before) {
 
 /// Starts the fleet and waits until it flies: "" or why not.
 std::string fly(daemon::FlightStack& stack) {
-  sleep_s(1.0);  // links: command handshake
+  // Every link through its `command` handshake first: on the realistic firmware a `command` can
+  // be dropped and is only retried after the reply timeout, so a fixed wait refused the start of
+  // 50+ drone fleets ("link is connecting"). 20 s bounds a drone that never answers.
+  const auto links_due = rt::mono_ns() + 20'000'000'000LL;
+  for (std::size_t i = 0; i < stack.size() && rt::mono_ns() < links_due; ++i)
+    while (stack.fleet().telemetry(i).link != core::LinkState::ok && rt::mono_ns() < links_due)
+      sleep_s(0.05);
   daemon::OpRequest start;
   start.id = 1;
   start.kind = daemon::OpKind::start;
