@@ -71,13 +71,17 @@ function(skein_library part)
   endif()
 endfunction()
 
-# Dependency order is the architecture: core is pure; I/O shells sit on top.
+# Dependency order is the architecture: core is pure; the parts (mocap, tello) sit on core and rt
+# and own their options as plain structs (mocap/options.hpp, tello/options.hpp, and the loop's
+# daemon/loop_options.hpp, header only); config reads YAML and maps it onto those options
+# (config.hpp aliases, config/to_parts.hpp), so config depends on the parts, never the reverse;
+# sim and daemon, the shells, sit on top.
 skein_library(core   DEPS Eigen3::Eigen)
 skein_library(pidlab DEPS skein_core nlohmann_json::nlohmann_json)
 skein_library(rt     DEPS Threads::Threads)
-skein_library(mocap  DEPS skein_core skein_rt skein_config Boost::boost)
+skein_library(mocap  DEPS skein_core skein_rt Boost::boost)
 skein_library(tello  DEPS skein_core skein_rt Boost::boost)
-skein_library(config DEPS skein_core yaml-cpp)
+skein_library(config DEPS skein_core skein_mocap skein_tello yaml-cpp)
 skein_library(sim    DEPS skein_core skein_config skein_mocap skein_tello Boost::boost yaml-cpp)
 skein_library(daemon DEPS skein_core skein_rt skein_config skein_mocap skein_tello
                           spdlog::spdlog fmt::fmt nlohmann_json::nlohmann_json Boost::boost)

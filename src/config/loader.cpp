@@ -102,8 +102,7 @@ void read_root(Reader& r, const YAML::Node& root, Config& c) {
   detail::read_trajectories(r, root, c);
   detail::read_control_socket(r, Reader::child(root, "control_socket"), c.control_socket);
   detail::read_flight_log(r, Reader::child(root, "flight_log"), c.flight_log);
-  const YAML::Node sim = Reader::child(root, "sim");
-  if (sim.IsDefined()) c.sim = sim;  // validated by skein-sim
+  // `sim:` is a known key, read and validated by skein-sim itself (sim/sim_config.cpp).
 }
 
 }  // namespace

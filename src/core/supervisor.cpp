@@ -115,6 +115,8 @@ const char* to_string(Action a) noexcept {
       return "land";
     case Action::emergency:
       return "emergency";
+    case Action::stop:
+      return "stop";
   }
   return "?";
 }

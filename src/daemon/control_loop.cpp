@@ -901,18 +901,9 @@ timespec to_timespec(std::int64_t ns) noexcept {
   ts.tv_nsec = static_cast<long>(ns % 1'000'000'000);
   return ts;
 }
+// One enum since #16 (core/action.hpp, tello uses core::Action): the identity, to be removed.
 tello::Action map_action(core::Action a) noexcept {
-  switch (a) {
-    case core::Action::none:
-      return tello::Action::none;
-    case core::Action::takeoff:
-      return tello::Action::takeoff;
-    case core::Action::land:
-      return tello::Action::land;
-    case core::Action::emergency:
-      return tello::Action::emergency;
-  }
-  return tello::Action::none;
+  return a;
 }
 }  // namespace
 

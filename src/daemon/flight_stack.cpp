@@ -5,6 +5,7 @@
 #include <stdexcept>
 #include <utility>
 
+#include "skein/config/to_parts.hpp"
 #include "skein/core/supervisor.hpp"
 
 namespace skein::daemon {
@@ -20,7 +21,7 @@ std::vector<std::string> drone_names(const config::Config& cfg) {
 std::unique_ptr<mocap::Source> make_source_or_throw(const config::Config& cfg,
                                                     mocap::PoseBuffer& poses) {
   auto source =
-      mocap::make_source(cfg.mocap, mocap::bindings_for(cfg.drones, cfg.mocap.protocol), poses);
+      mocap::make_source(cfg.mocap, config::bindings_for(cfg.drones, cfg.mocap.protocol), poses);
   if (!source) throw std::runtime_error("no mocap backend for the configured protocol");
   return source;
 }
@@ -57,7 +58,7 @@ FlightStack::FlightStack(config::Config cfg, FlightStackOptions options)
       on_frame_(std::move(options.on_frame)),
       poses_(cfg_.drones.size()),
       source_(make_source_or_throw(cfg_, poses_)),
-      fleet_(cfg_.drones, cfg_.tello, cfg_.safety.link_timeout_s),
+      fleet_(config::drone_addresses(cfg_.drones), config::fleet_options(cfg_)),
       requests_(64),
       replies_(64),
       logger_(log_options(cfg_), log_names(names_)),

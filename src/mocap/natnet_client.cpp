@@ -20,6 +20,7 @@
 #include "skein/core/body_binding.hpp"
 #include "skein/core/geometry.hpp"
 #include "skein/mocap/natnet.hpp"
+#include "skein/rt/clock.hpp"
 
 namespace skein::mocap {
 namespace {
@@ -29,12 +30,6 @@ constexpr std::int64_t kSecond = 1'000'000'000;
 constexpr std::int64_t kRetryNs = kSecond;          // CONNECT / MODELDEF retry, keepalive period
 constexpr std::int64_t kReconnectNs = 2 * kSecond;  // no frame for this long -> re-CONNECT
 constexpr int kPollMs = 20;                         // stop() latency bound
-
-std::int64_t monotonic_ns() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * kSecond + ts.tv_nsec;
-}
 
 sockaddr_in make_addr(const std::string& ip, int port, const char* what) {
   sockaddr_in a{};
@@ -90,7 +85,7 @@ core::BindingState resolve(const BodyBinding& b, const nn::ModelDef& md) {
 
 class NatNetSource final : public Source {
  public:
-  NatNetSource(const config::MocapConfig& cfg, std::vector<BodyBinding> bindings, PoseBuffer& buf)
+  NatNetSource(const SourceOptions& cfg, std::vector<BodyBinding> bindings, PoseBuffer& buf)
       : cfg_(cfg),
         buffer_(buf),
         n_bodies_(bindings.size()),
@@ -236,7 +231,7 @@ class NatNetSource final : public Source {
   void run() {
     pollfd fds[2] = {{cmd_fd_, POLLIN, 0}, {data_fd_, POLLIN, 0}};
     while (running_.load(std::memory_order_relaxed)) {
-      tick(monotonic_ns());
+      tick(rt::mono_ns());
       if (::poll(fds, 2, kPollMs) <= 0) continue;
       for (const pollfd& p : fds)
         if (p.revents & POLLIN) drain(p.fd);
@@ -290,7 +285,7 @@ class NatNetSource final : public Source {
         unknown_source_.fetch_add(1, std::memory_order_relaxed);
         continue;
       }
-      handle(std::span<const std::uint8_t>(rx_, static_cast<std::size_t>(n)), monotonic_ns());
+      handle(std::span<const std::uint8_t>(rx_, static_cast<std::size_t>(n)), rt::mono_ns());
     }
   }
 
@@ -447,7 +442,7 @@ class NatNetSource final : public Source {
     if (on_frame_) on_frame_(now);
   }
 
-  config::MocapConfig cfg_;
+  SourceOptions cfg_;
   PoseBuffer& buffer_;
   std::size_t n_bodies_;
   std::unique_ptr<BodyState[]> bodies_;
@@ -482,7 +477,7 @@ class NatNetSource final : public Source {
 
 }  // namespace
 
-std::unique_ptr<Source> make_natnet_source(const config::MocapConfig& cfg,
+std::unique_ptr<Source> make_natnet_source(const SourceOptions& cfg,
                                            std::vector<BodyBinding> bindings, PoseBuffer& buffer) {
   return std::make_unique<NatNetSource>(cfg, std::move(bindings), buffer);
 }

@@ -21,19 +21,14 @@
 #include "skein/core/geometry.hpp"
 #include "skein/mocap/body_stats.hpp"
 #include "skein/mocap/vrpn.hpp"
+#include "skein/rt/clock.hpp"
 
 namespace skein::mocap {
 namespace {
 
-std::int64_t clock_ns(clockid_t id) {
-  timespec ts{};
-  clock_gettime(id, &ts);
-  return std::int64_t{ts.tv_sec} * 1'000'000'000 + ts.tv_nsec;
-}
-
 class VrpnSource final : public Source {
  public:
-  VrpnSource(const config::MocapConfig& cfg, std::vector<BodyBinding> bindings, PoseBuffer& buf)
+  VrpnSource(const SourceOptions& cfg, std::vector<BodyBinding> bindings, PoseBuffer& buf)
       : cfg_(cfg), bindings_(std::move(bindings)), buffer_(buf), stats_(bindings_.size()) {
     if (inet_pton(AF_INET, cfg_.server_ip.c_str(), &server_.sin_addr) != 1)
       throw std::runtime_error("vrpn: server address '" + cfg_.server_ip + "' is not IPv4");
@@ -69,7 +64,7 @@ class VrpnSource final : public Source {
     const std::int64_t oldest = oldest_unanswered_ns_.load();
     s.pong_overdue =
         connected_.load() && oldest > 0 &&
-        clock_ns(CLOCK_MONOTONIC) - oldest >= static_cast<std::int64_t>(vrpn::kPongWarnS * 1e9);
+        rt::mono_ns() - oldest >= static_cast<std::int64_t>(vrpn::kPongWarnS * 1e9);
     for (std::size_t i = 0; i < bindings_.size(); ++i) {
       s.bodies.push_back(stats_[i].snapshot(bindings_[i].name));
       const core::BindingState st = buffer_.read_binding(bindings_[i].slot);  // lock-free
@@ -224,7 +219,7 @@ class VrpnSource final : public Source {
     std::uint8_t chunk[16384];
     while (running_) {
       if (cookie_ok) {
-        const std::int64_t now = clock_ns(CLOCK_MONOTONIC);
+        const std::int64_t now = rt::mono_ns();
         if (now >= next_ping) {
           if (!ping_all(fd, now)) return;
           next_ping = now + 1'000'000'000;
@@ -240,8 +235,8 @@ class VrpnSource final : public Source {
         if (errno == EAGAIN || errno == EINTR) continue;
         return;
       }
-      const std::int64_t rx_ns = clock_ns(CLOCK_MONOTONIC);
-      const std::int64_t rx_wall_ns = clock_ns(CLOCK_REALTIME);
+      const std::int64_t rx_ns = rt::mono_ns();
+      const std::int64_t rx_wall_ns = rt::clock_ns(CLOCK_REALTIME);
       buf.insert(buf.end(), chunk, chunk + n);
       std::size_t off = 0;
       if (!cookie_ok) {
@@ -340,7 +335,7 @@ class VrpnSource final : public Source {
     return true;
   }
 
-  config::MocapConfig cfg_;
+  SourceOptions cfg_;
   std::vector<BodyBinding> bindings_;
   PoseBuffer& buffer_;
   std::vector<BodyStatsAccumulator> stats_;
@@ -362,7 +357,7 @@ class VrpnSource final : public Source {
 
 }  // namespace
 
-std::unique_ptr<Source> make_vrpn_source(const config::MocapConfig& cfg,
+std::unique_ptr<Source> make_vrpn_source(const SourceOptions& cfg,
                                          std::vector<BodyBinding> bindings, PoseBuffer& buffer) {
   return std::make_unique<VrpnSource>(cfg, std::move(bindings), buffer);
 }

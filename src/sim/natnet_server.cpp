@@ -13,6 +13,8 @@
 #include <random>
 #include <stdexcept>
 
+#include "skein/rt/clock.hpp"
+
 namespace skein::sim {
 namespace nn = mocap::natnet;
 namespace {
@@ -55,12 +57,6 @@ class Writer {
  private:
   std::vector<std::uint8_t> b_;
 };
-
-std::int64_t monotonic_ns() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
-}
 
 sockaddr_in make_addr(const std::string& ip, int port) {
   sockaddr_in a{};
@@ -266,12 +262,12 @@ NatNetServer::~NatNetServer() {
 }
 
 std::uint64_t NatNetServer::ticks() const noexcept {
-  const auto ns = static_cast<unsigned __int128>(monotonic_ns());
+  const auto ns = static_cast<unsigned __int128>(rt::mono_ns());
   return static_cast<std::uint64_t>(ns * clock_hz_ / 1'000'000'000u);
 }
 
 void NatNetServer::poll() {
-  poll(monotonic_ns());
+  poll(rt::mono_ns());
 }
 
 void NatNetServer::poll(std::int64_t now_ns) {

@@ -205,7 +205,10 @@ SimConfig load_sim_config(const std::string& path) {
   if (!res.ok()) throw std::runtime_error(config::format_errors(res.errors));
   SimConfig c;
   c.lab = std::move(*res.config);
-  c.sim = parse_sim_settings(c.lab.sim, path, c.lab.mocap.up_axis);
+  // The lab loader accepted the file (one document, valid YAML, within its size limit) and keeps
+  // no YAML; the `sim:` section is read here, from the same file.
+  const YAML::Node sim = Reader::child(YAML::LoadFile(path), "sim");
+  c.sim = parse_sim_settings(sim, path, c.lab.mocap.up_axis);
   return c;
 }
 

@@ -14,6 +14,7 @@
 #include <stdexcept>
 
 #include "skein/mocap/vrpn.hpp"
+#include "skein/rt/clock.hpp"
 
 namespace skein::sim {
 namespace vrpn = mocap::vrpn;
@@ -37,10 +38,9 @@ sockaddr_in address(const std::string& ip, int port) {
 }
 
 void now_wall(std::int32_t& sec, std::int32_t& usec) {
-  timespec ts{};
-  clock_gettime(CLOCK_REALTIME, &ts);
-  sec = static_cast<std::int32_t>(ts.tv_sec);
-  usec = static_cast<std::int32_t>(ts.tv_nsec / 1000);
+  const std::int64_t ns = rt::clock_ns(CLOCK_REALTIME);
+  sec = static_cast<std::int32_t>(ns / 1'000'000'000);
+  usec = static_cast<std::int32_t>(ns % 1'000'000'000 / 1000);
 }
 
 void close_fd(int& fd) {

@@ -7,7 +7,6 @@
 
 #include <algorithm>
 #include <array>
-#include <boost/asio.hpp>
 #include <cerrno>
 #include <chrono>
 #include <cstring>
@@ -15,17 +14,16 @@
 #include <string>
 #include <utility>
 
+// After <utility>: asio 1.74's awaitable.hpp uses std::exchange without including it.
+#include <boost/asio.hpp>
+
+#include "skein/rt/clock.hpp"
+
 namespace skein::tello {
 namespace asio = boost::asio;
 using asio::ip::udp;
 
 namespace {
-
-std::int64_t monotonic_ns() noexcept {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
-}
 
 asio::ip::address_v4 parse_v4(const std::string& text, const std::string& what) {
   boost::system::error_code ec;
@@ -80,13 +78,11 @@ struct FleetIo::Impl {
   }
 };
 
-FleetIo::FleetIo(const std::vector<config::DroneConfig>& drones, const config::TelloConfig& tello,
-                 double link_timeout_s)
-    : drones_(drones),
-      cfg_(tello),
-      link_timeout_s_(link_timeout_s),
-      slots_(std::make_unique<Slot[]>(drones.size())),
-      requests_(std::max<std::size_t>(64, drones.size() * 4)) {
+FleetIo::FleetIo(std::vector<DroneAddress> drones, const FleetOptions& options)
+    : drones_(std::move(drones)),
+      cfg_(options),
+      slots_(std::make_unique<Slot[]>(drones_.size())),
+      requests_(std::max<std::size_t>(64, drones_.size() * 4)) {
   std::vector<std::uint32_t> seen;
   for (const auto& d : drones_) {
     const std::uint32_t ip = parse_v4(d.ip, "tello: drone '" + d.name + "' ip").to_uint();
@@ -131,7 +127,7 @@ void FleetIo::start() {
   m.wake.assign(wake_fd);
   m.drone_port = static_cast<unsigned short>(cfg_.drone_port);
 
-  const LinkParams lp = LinkParams::from(cfg_, link_timeout_s_);
+  const LinkParams lp = LinkParams::from(cfg_);
   for (std::size_t i = 0; i < drones_.size(); ++i) {
     const udp::endpoint ep(asio::ip::make_address_v4(drones_[i].ip),
                            static_cast<unsigned short>(cfg_.drone_port));
@@ -168,7 +164,7 @@ void FleetIo::start() {
       t.last_state_ns = l.last_state_ns();
       t.last_reply_ns = l.last_reply_ns();
       t.action = l.action_status();
-      t.quality = l.quality(monotonic_ns());
+      t.quality = l.quality(rt::mono_ns());
       f.slots_[i].telemetry.store(t);
     }
     void publish_counters() const noexcept {
@@ -210,7 +206,7 @@ void FleetIo::start() {
           m.rc_version[i] = v;
           const RcCommand rc = f.slots_[i].rc.load();
           if (rc.stream)
-            m.links[i]->set_rc(rc.a, rc.b, rc.c, rc.d);
+            m.links[i]->set_rc(rc);
           else
             m.links[i]->clear_rc();
         }
@@ -227,7 +223,7 @@ void FleetIo::start() {
       m.timer.expires_at(m.next_tick);
       m.timer.async_wait([*this](const boost::system::error_code& ec) {
         if (ec) return;
-        service(monotonic_ns(), true);
+        service(rt::mono_ns(), true);
         publish_counters();
         arm_timer();
       });
@@ -240,7 +236,7 @@ void FleetIo::start() {
                           if (::read(m.wake.native_handle(), &v, sizeof v) < 0) {
                             // EAGAIN: a spurious wake-up; nothing to drain.
                           }
-                          service(monotonic_ns(), false);
+                          service(rt::mono_ns(), false);
                           arm_wake();
                         });
     }
@@ -280,9 +276,9 @@ void FleetIo::start() {
       const std::string_view bytes((state ? m.state_buf : m.cmd_buf).data(), n);
       Link& l = *m.links[static_cast<std::size_t>(i)];
       if (state)
-        l.on_state(bytes, monotonic_ns());
+        l.on_state(bytes, rt::mono_ns());
       else
-        l.on_reply(bytes, monotonic_ns());
+        l.on_reply(bytes, rt::mono_ns());
       publish(static_cast<std::size_t>(i));
     }
   };

@@ -69,13 +69,13 @@ std::string_view action_result_name(ActionResult r) noexcept {
   return "?";
 }
 
-LinkParams LinkParams::from(const config::TelloConfig& t, double link_timeout_s) {
+LinkParams LinkParams::from(const FleetOptions& t) {
   LinkParams p;
   p.command_timeout_ns = seconds_to_ns(t.command_timeout_s, p.command_timeout_ns);
   p.takeoff_timeout_ns = seconds_to_ns(t.takeoff_timeout_s, p.takeoff_timeout_ns);
   p.retries = std::clamp(t.retries, 0, 100);
   p.keepalive_ns = seconds_to_ns(t.keepalive_s, p.keepalive_ns);
-  p.link_timeout_ns = seconds_to_ns(link_timeout_s, p.link_timeout_ns);
+  p.link_timeout_ns = seconds_to_ns(t.link_timeout_s, p.link_timeout_ns);
   p.slow_retry_ns = std::max(p.slow_retry_ns, p.command_timeout_ns);
   return p;
 }
@@ -234,11 +234,8 @@ int Link::height_cm() const noexcept {
   return state_.has(StateField::tof) ? state_.tof : -1;
 }
 
-void Link::set_rc(int a, int b, int c, int d) noexcept {
-  rc_[0] = a;
-  rc_[1] = b;
-  rc_[2] = c;
-  rc_[3] = d;
+void Link::set_rc(const core::Rc& rc) noexcept {
+  rc_ = rc;
   rc_pending_ = true;
 }
 
@@ -295,14 +292,14 @@ void Link::tick(std::int64_t now) noexcept {
         flight_ == FlightStatus::landing || urgent_.active ||
         (out_.active && (out_.cmd == Command::land || out_.cmd == Command::emergency));
     if (sdk_mode_ && !landing_now) {
-      send_raw(encode_rc(rc_[0], rc_[1], rc_[2], rc_[3]).view(), now);
+      send_raw(encode_rc(rc_).view(), now);
       ++counters_.rc_sent;
     }
   }
 
   // A long takeoff is outstanding: keep the 15 s auto-land at bay without a second command.
   if (out_.active && out_.cmd == Command::takeoff && sdk_mode_ && now - last_tx_ >= p_.keepalive_ns)
-    send_raw(encode_rc(0, 0, 0, 0).view(), now);
+    send_raw(encode_rc(core::Rc{}).view(), now);
 }
 
 // ---- actions ----------------------------------------------------------------------------------

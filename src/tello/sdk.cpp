@@ -181,10 +181,10 @@ bool is_query(Command c) noexcept {
   return !t.empty() && t.back() == '?';
 }
 
-CommandText encode_rc(int a, int b, int c, int d) noexcept {
+CommandText encode_rc(const core::Rc& rc) noexcept {
   Appender out;
   out.put("rc");
-  for (int v : {a, b, c, d}) {
+  for (int v : {rc.a, rc.b, rc.c, rc.d}) {
     out.put(" ");
     out.put(std::clamp(v, -100, 100));
   }

@@ -70,7 +70,7 @@ TEST_CASE("config/sim.yaml (the simulated lab) loads with zero errors") {
   const LoadResult r = load_config_file(path);
   INFO(format_errors(r.errors));
   REQUIRE(r.ok());
-  CHECK(r.config->sim.IsMap());
+  // Its `sim:` section is skein-sim's (tests/sim: load_sim_config reads it from the file).
   for (const auto& d : r.config->drones) CHECK(d.ip.rfind("127.", 0) == 0);  // loopback lab
 }
 
@@ -181,10 +181,9 @@ TEST_CASE("followers without any formation is an error") {
   CHECK(errors_at(r, "formations")[0].message.find("at least one formation") != std::string::npos);
 }
 
-TEST_CASE("the sim section is kept raw for skein-sim") {
+TEST_CASE("the sim section is a known key, left to skein-sim") {
+  // Accepted whatever it holds (skein-sim validates it: tests/sim "load_sim_config reads ...").
   const LoadResult r = load_config_string(kBase + "sim:\n  physics_hz: 400\n  anything: [1, 2]\n");
   INFO(format_errors(r.errors));
   REQUIRE(r.ok());
-  REQUIRE(r.config->sim.IsMap());
-  CHECK(r.config->sim["physics_hz"].as<int>() == 400);
 }

@@ -43,7 +43,7 @@ TEST_CASE("base config loads with the values written") {
   CHECK(c.control.z.d_cutoff_hz == 5);
   CHECK(c.control_socket.group.empty());
   CHECK_FALSE(c.flight_log.enabled);
-  CHECK(c.sim.IsNull());  // no sim: section
+  // (Config no longer keeps the raw `sim:` node: skein-sim reads it itself, sim_config.cpp.)
 }
 
 TEST_CASE("wrong types are reported at the value") {

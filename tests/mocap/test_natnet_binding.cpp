@@ -19,7 +19,7 @@
 #include <vector>
 
 #include "natnet_pump.hpp"
-#include "skein/config/config.hpp"
+#include "skein/config/to_parts.hpp"
 #include "skein/mocap/natnet.hpp"
 #include "skein/mocap/natnet_client.hpp"
 #include "skein/mocap/source.hpp"
@@ -33,8 +33,8 @@ using skein::mocap::PoseBuffer;
 
 namespace {
 
-skein::config::MocapConfig lab(const char* ip, int command_port) {
-  skein::config::MocapConfig cfg;
+skein::mocap::SourceOptions lab(const char* ip, int command_port) {
+  skein::mocap::SourceOptions cfg;
   cfg.server_ip = ip;
   cfg.local_ip = ip;
   cfg.command_port = command_port;
@@ -149,7 +149,7 @@ TEST_CASE("natnet client: streaming ids unlike list positions bind by name", "[n
   const auto ds = drones({"uav1", "uav2", "uav3"});
   PoseBuffer buf(3);
   auto src = skein::mocap::make_natnet_source(
-      cfg, skein::mocap::bindings_for(ds, skein::config::MocapProtocol::natnet), buf);
+      cfg, skein::config::bindings_for(ds, skein::config::MocapProtocol::natnet), buf);
   CHECK(buf.read_binding(0).state == core::BindState::waiting);
   src->start();
   const bool ok = pump(
@@ -239,7 +239,7 @@ TEST_CASE("natnet client: definitions that change mid-session are re-requested a
   const auto ds = drones({"uav1", "uav2", "uav3"});
   PoseBuffer buf(3);
   auto src = skein::mocap::make_natnet_source(
-      cfg, skein::mocap::bindings_for(ds, skein::config::MocapProtocol::natnet), buf);
+      cfg, skein::config::bindings_for(ds, skein::config::MocapProtocol::natnet), buf);
   src->start();
   std::vector<int> ids{11, 12, 13};
   auto frames = [&](int n) { return frame_of(ids, n); };
@@ -275,7 +275,7 @@ TEST_CASE("natnet client: after a models-changed frame no name is trusted until 
   ds[1].body_id = 13;
   PoseBuffer buf(2);
   auto src = skein::mocap::make_natnet_source(
-      cfg, skein::mocap::bindings_for(ds, skein::config::MocapProtocol::natnet), buf);
+      cfg, skein::config::bindings_for(ds, skein::config::MocapProtocol::natnet), buf);
   src->start();
   const std::vector<int> ids{12, 13};
   REQUIRE(pump(
@@ -319,7 +319,7 @@ TEST_CASE("natnet client: two bindings on one streaming id are both unbound (sha
   ds[0].body_id = 2;
   PoseBuffer buf(3);
   auto src = skein::mocap::make_natnet_source(
-      cfg, skein::mocap::bindings_for(ds, skein::config::MocapProtocol::natnet), buf);
+      cfg, skein::config::bindings_for(ds, skein::config::MocapProtocol::natnet), buf);
   src->start();
   const std::vector<int> ids{1, 2, 3};
   // uav3 has poses: the definitions were read, frames flow. Then 50 more frames of uav3.
@@ -354,7 +354,7 @@ TEST_CASE("natnet client: two definitions with one id unbind both bodies named b
   const auto ds = drones({"uav1", "uav2", "uav3"});
   PoseBuffer buf(3);
   auto src = skein::mocap::make_natnet_source(
-      cfg, skein::mocap::bindings_for(ds, skein::config::MocapProtocol::natnet), buf);
+      cfg, skein::config::bindings_for(ds, skein::config::MocapProtocol::natnet), buf);
   src->start();
   const std::vector<int> ids{5, 7};
   REQUIRE(pump(

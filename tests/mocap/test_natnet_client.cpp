@@ -30,8 +30,8 @@ using skein::mocap::PoseBuffer;
 
 namespace {
 
-skein::config::MocapConfig lab(int command_port) {
-  skein::config::MocapConfig cfg;
+skein::mocap::SourceOptions lab(int command_port) {
+  skein::mocap::SourceOptions cfg;
   cfg.server_ip = "127.0.0.60";
   cfg.local_ip = "127.0.0.60";
   cfg.command_port = command_port;

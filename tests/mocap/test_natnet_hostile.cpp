@@ -28,8 +28,8 @@ namespace {
 constexpr int kCommandPort = 41610;
 constexpr int kDataPort = 41611;
 
-skein::config::MocapConfig lab() {
-  skein::config::MocapConfig cfg;
+skein::mocap::SourceOptions lab() {
+  skein::mocap::SourceOptions cfg;
   cfg.server_ip = "127.0.9.60";
   cfg.local_ip = "127.0.9.60";
   cfg.command_port = kCommandPort;

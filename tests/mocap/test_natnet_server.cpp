@@ -284,7 +284,7 @@ struct RawClient {
 }  // namespace
 
 TEST_CASE("natnet server: command socket answers and serves unicast clients", "[natnet][server]") {
-  skein::config::MocapConfig cfg;
+  skein::mocap::SourceOptions cfg;
   cfg.server_ip = "127.0.0.61";
   cfg.command_port = 41610;
   cfg.data_port = 41611;
@@ -359,7 +359,7 @@ TEST_CASE("natnet server: command socket answers and serves unicast clients", "[
 
 TEST_CASE("natnet server: changed definitions flag frames until MODELDEF is asked again",
           "[natnet][server]") {
-  skein::config::MocapConfig cfg;
+  skein::mocap::SourceOptions cfg;
   cfg.server_ip = "127.0.0.61";
   cfg.command_port = 41630;
   cfg.data_port = 41631;

@@ -153,9 +153,9 @@ TEST_CASE("vrpn encoder (sim): bytes equal the hand-written vectors") {
 }
 
 namespace {
-config::MocapConfig test_cfg() {
-  config::MocapConfig c;
-  c.protocol = config::MocapProtocol::vrpn;
+mocap::SourceOptions test_cfg() {
+  mocap::SourceOptions c;
+  c.protocol = mocap::Protocol::vrpn;
   c.server_ip = "127.0.0.61";
   c.vrpn_port = 43883;
   c.local_ip = "127.0.0.1";

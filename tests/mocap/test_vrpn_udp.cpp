@@ -322,9 +322,9 @@ TEST_CASE("vrpn server: a TCP-only client gets no UDP description, pings get pon
 }
 
 namespace {
-config::MocapConfig client_cfg(const char* server, int port) {
-  config::MocapConfig c;
-  c.protocol = config::MocapProtocol::vrpn;
+mocap::SourceOptions client_cfg(const char* server, int port) {
+  mocap::SourceOptions c;
+  c.protocol = mocap::Protocol::vrpn;
   c.server_ip = server;
   c.vrpn_port = port;
   c.local_ip = "127.0.44.1";

@@ -1,11 +1,15 @@
 // Fault lines, scenario files and the `sim:` section: accepted forms and errors that name the
 // problem (and file:line:col where there is a file).
+#include <unistd.h>
+
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cstdio>
 #include <fstream>
 #include <string>
 
+#include "../config/test_loader_helpers.hpp"
 #include "skein/sim/faults.hpp"
 #include "skein/sim/sim_config.hpp"
 
@@ -186,4 +190,25 @@ TEST_CASE("config/sim.yaml loads, --drones N regenerates the lab") {
   CHECK(c.lab.drones[199].body_id == 200);
   CHECK_THROWS_AS(skein::sim::set_drone_count(c.lab, 0), std::invalid_argument);
   CHECK_THROWS_AS(skein::sim::set_drone_count(c.lab, 241), std::invalid_argument);
+}
+
+TEST_CASE("load_sim_config reads the sim: section from the lab file itself") {
+  // The lab loader keeps no YAML (config.hpp has no raw `sim:` node): skein-sim reads its section
+  // from the same file, errors placed at file:line:col of that file.
+  const std::string path = "/tmp/skein-sim-config-test-" + std::to_string(::getpid()) + ".yaml";
+  const std::string lab = skein::config::test::kBase;
+  {
+    std::ofstream(path) << lab << "sim:\n  physics_hz: 400\n";
+  }
+  const auto c = skein::sim::load_sim_config(path);
+  CHECK(c.sim.physics_hz == 400);
+  CHECK(c.lab.drones.size() == 3);
+  {
+    std::ofstream(path) << lab << "sim:\n  physics_hz: 400\n  phyiscs_hz: 1\n";
+  }
+  const int line = 1 + static_cast<int>(std::count(lab.begin(), lab.end(), '\n')) + 2;
+  CHECK_THROWS_WITH(skein::sim::load_sim_config(path),
+                    Catch::Contains(path + ":" + std::to_string(line) + ":") &&
+                        Catch::Contains("phyiscs_hz"));
+  std::remove(path.c_str());
 }

@@ -1,5 +1,5 @@
-// Shared by the FleetIo tests: their fixed test ports, a bounded poll, and the Tello config that
-// points FleetIo at a test's own local address.
+// Shared by the FleetIo tests: their fixed test ports, a bounded poll, and the Tello options that
+// point FleetIo at a test's own local address.
 #pragma once
 
 #include <chrono>
@@ -7,7 +7,7 @@
 #include <string>
 #include <thread>
 
-#include "skein/config/config.hpp"
+#include "skein/tello/options.hpp"
 
 namespace skein::test {
 
@@ -26,8 +26,8 @@ inline bool wait_for(const std::function<bool()>& cond) {
 }
 
 /// FleetIo's side on `local_ip` (48900 commands, 48890 state), drones on 48889, 1 s timeouts.
-inline config::TelloConfig fleet_test_config(const std::string& local_ip) {
-  config::TelloConfig c;
+inline tello::FleetOptions fleet_test_config(const std::string& local_ip) {
+  tello::FleetOptions c;
   c.local_ip = local_ip;
   c.command_local_port = kCmdLocalPort;
   c.state_port = kStatePort;

@@ -69,12 +69,12 @@ struct FakeDrone {
   }
 };
 
-config::TelloConfig test_config() {
+tello::FleetOptions test_config() {
   return test::fleet_test_config("127.0.0.1");
 }
 
-std::vector<config::DroneConfig> two_drones() {
-  return {{"uav1", "127.0.0.71", 1, "uav1"}, {"uav2", "127.0.0.72", 2, "uav2"}};
+std::vector<tello::DroneAddress> two_drones() {
+  return {{"uav1", "127.0.0.71"}, {"uav2", "127.0.0.72"}};
 }
 
 }  // namespace
@@ -95,11 +95,11 @@ TEST_CASE("fleet_io: handshake, rc after notify, replies and state dispatched by
   REQUIRE(wait_for([&] { return fleet.telemetry(1).sdk_mode; }));
 
   // rc: published by the "loop" (this thread), sent after notify(), only to the drone asked.
-  fleet.set_rc(1, tello::RcCommand{10, -20, 30, -40, true});
+  fleet.set_rc(1, tello::RcCommand{{10, -20, 30, -40}, true});
   fleet.notify();
   REQUIRE(d2.expect("rc 10 -20 30 -40"));
-  fleet.set_rc(0, tello::RcCommand{0, 0, 0, 0, false});  // stream off: nothing goes out
-  fleet.set_rc(0, tello::RcCommand{5, 5, 5, 5, true});
+  fleet.set_rc(0, tello::RcCommand{{0, 0, 0, 0}, false});  // stream off: nothing goes out
+  fleet.set_rc(0, tello::RcCommand{{5, 5, 5, 5}, true});
   fleet.notify();
   REQUIRE(d1.expect("rc 5 5 5 5"));
 
@@ -160,10 +160,10 @@ TEST_CASE("fleet_io: bad input is refused with clear errors") {
   auto cfg = test_config();  // own ports (48901, 48891): may run beside the test above
   cfg.command_local_port = 48901;
   cfg.state_port = 48891;
-  CHECK_THROWS_WITH((tello::FleetIo({{"uav1", "not-an-ip", 1, "uav1"}}, cfg)),
+  CHECK_THROWS_WITH((tello::FleetIo({{"uav1", "not-an-ip"}}, cfg)),
                     Catch::Contains("uav1") && Catch::Contains("not-an-ip"));
   CHECK_THROWS_WITH(
-      (tello::FleetIo({{"uav1", "127.0.0.71", 1, "a"}, {"uav2", "127.0.0.71", 2, "b"}}, cfg)),
+      (tello::FleetIo({{"uav1", "127.0.0.71"}, {"uav2", "127.0.0.71"}}, cfg)),
       Catch::Contains("uav2") && Catch::Contains("another drone"));
   auto bad_port = cfg;
   bad_port.state_port = 70000;
@@ -172,7 +172,7 @@ TEST_CASE("fleet_io: bad input is refused with clear errors") {
   tello::FleetIo fleet(two_drones(), cfg);
   CHECK_FALSE(fleet.request(5, tello::Action::land, 1));  // no such drone
   CHECK_FALSE(fleet.request(0, tello::Action::none, 1));
-  fleet.set_rc(9, tello::RcCommand{1, 1, 1, 1, true});  // ignored
+  fleet.set_rc(9, tello::RcCommand{{1, 1, 1, 1}, true});  // ignored
   CHECK(fleet.telemetry(9).link == tello::LinkState::connecting);
   CHECK(fleet.telemetry(0).battery == -1);
 

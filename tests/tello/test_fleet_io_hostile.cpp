@@ -74,12 +74,12 @@ struct Sender {
   }
 };
 
-config::TelloConfig test_config() {
+tello::FleetOptions test_config() {
   return test::fleet_test_config(kLocal);
 }
 
-std::vector<config::DroneConfig> two_drones() {
-  return {{"uav1", "127.0.9.1", 1, "uav1"}, {"uav2", "127.0.9.2", 2, "uav2"}};
+std::vector<tello::DroneAddress> two_drones() {
+  return {{"uav1", "127.0.9.1"}, {"uav2", "127.0.9.2"}};
 }
 
 }  // namespace
@@ -146,7 +146,7 @@ TEST_CASE(
 TEST_CASE(
     "fleet_io hostile: oversize, empty and junk datagrams from a drone are dropped by reason") {
   Sender d1(kDrone2, kDronePort, kLocal2);
-  tello::FleetIo fleet({{"uav1", kDrone2, 1, "uav1"}}, test::fleet_test_config(kLocal2));
+  tello::FleetIo fleet({{"uav1", kDrone2}}, test::fleet_test_config(kLocal2));
   fleet.start();
   REQUIRE(d1.expect("command"));
 

@@ -201,7 +201,7 @@ TEST_CASE("link: keepalive keeps traffic inside the 15 s auto-land window") {
   b.rec.sent.clear();
   for (int i = 0; i < 500; ++i) {  // 10 s at 50 Hz
     b.now += 20 * kMs;
-    b.link.set_rc(0, 0, 0, 0);
+    b.link.set_rc({0, 0, 0, 0});
     b.link.tick(b.now);
     if (i % 5 == 0) b.link.on_state("h:0;tof:10;", b.now);
   }
@@ -211,12 +211,12 @@ TEST_CASE("link: keepalive keeps traffic inside the 15 s auto-land window") {
 
 TEST_CASE("link: rc expects no reply and only the latest value goes out") {
   Bench b;
-  b.link.set_rc(10, 10, 10, 10);
+  b.link.set_rc({10, 10, 10, 10});
   b.link.tick(0);
   CHECK(b.rec.count("rc 10 10 10 10") == 0);  // not before SDK mode
   b.connect();
-  b.link.set_rc(1, 2, 3, 4);
-  b.link.set_rc(5, -6, 7, -8);
+  b.link.set_rc({1, 2, 3, 4});
+  b.link.set_rc({5, -6, 7, -8});
   b.link.tick(b.now);
   CHECK(b.rec.last() == "rc 5 -6 7 -8");
   CHECK(b.rec.count("rc 1 2 3 4") == 0);
@@ -224,12 +224,12 @@ TEST_CASE("link: rc expects no reply and only the latest value goes out") {
   const std::size_t n = b.rec.sent.size();
   b.link.tick(b.now + 20 * kMs);  // no new value: nothing sent
   CHECK(b.rec.sent.size() == n);
-  b.link.set_rc(300, -300, 0, 0);
+  b.link.set_rc({300, -300, 0, 0});
   b.link.tick(b.now + 40 * kMs);
   CHECK(b.rec.last() == "rc 100 -100 0 0");
   // A command still goes out while rc streams, and the rc stream does not wait for its reply.
   REQUIRE(b.link.request(Action::stop, 1, b.now + 50 * kMs));
-  b.link.set_rc(1, 1, 1, 1);
+  b.link.set_rc({1, 1, 1, 1});
   b.link.tick(b.now + 200 * kMs);
   CHECK(b.rec.count("stop") == 1);
   CHECK(b.rec.last() == "rc 1 1 1 1");
@@ -252,7 +252,7 @@ TEST_CASE("link: emergency and land preempt an outstanding command after the com
   CHECK(b.rec.count("emergency") == 0);  // 1 ms after `stop`: the firmware would drop it
   CHECK(b.link.action_status().action == Action::emergency);
   // rc is suppressed while the emergency waits for the gap.
-  b.link.set_rc(0, 50, 0, 0);
+  b.link.set_rc({0, 50, 0, 0});
   b.link.tick(b.now + 20 * kMs);
   CHECK(b.rec.count("rc 0 50 0 0") == 0);
   b.now = stop_at + 119 * kMs;
@@ -412,7 +412,7 @@ TEST_CASE("link: every non-rc command keeps the command gap") {
     if (step % 5 == 0) b.link.on_state(state(rnd(2) ? 80 : 0, rnd(2) ? 90 : 10), b.now);
     if (rnd(40) == 0) b.link.request(actions[rnd(4)], ++seq, b.now);
     if (rnd(8) == 0) b.link.on_reply(replies[rnd(6)], b.now);
-    b.link.set_rc(1, 2, 3, 4);
+    b.link.set_rc({1, 2, 3, 4});
     b.link.tick(b.now);
   }
   std::int64_t prev = -kS;
@@ -576,7 +576,7 @@ TEST_CASE("link: a drone found flying is reported flying, then landed by land") 
   CHECK(b.link.found_flying());
   REQUIRE(b.link.request(Action::land, 4, b.now));
   CHECK(b.rec.last() == "land");
-  b.link.set_rc(0, 0, 0, 0);
+  b.link.set_rc({0, 0, 0, 0});
   b.link.tick(b.now);
   CHECK(b.rec.count("rc 0 0 0 0") == 0);  // no rc while landing
   b.feed_state(30, 40, 3);                // descending, no reply yet
@@ -678,7 +678,7 @@ TEST_CASE("link: a land during the takeoff waits for the takeoff reply and keeps
   const std::int64_t t0 = b.now;
   b.now += 500 * kMs;
   REQUIRE(b.link.request(Action::land, 2, b.now));
-  b.link.set_rc(0, 30, 0, 0);
+  b.link.set_rc({0, 30, 0, 0});
   while (b.now < t0 + 6 * kS) b.feed_state(80, 90);  // climbing, then hovering
   CHECK(b.rec.count("land") == 0);
   CHECK(b.rec.count("rc 0 30 0 0") == 0);  // no rc while a land waits

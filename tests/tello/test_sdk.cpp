@@ -15,10 +15,10 @@ const std::string kRealState =
 }  // namespace
 
 TEST_CASE("rc is encoded with four clamped integers") {
-  CHECK(encode_rc(10, -20, 30, -40).view() == "rc 10 -20 30 -40");
-  CHECK(encode_rc(0, 0, 0, 0).view() == "rc 0 0 0 0");
-  CHECK(encode_rc(250, -101, 100, -100).view() == "rc 100 -100 100 -100");
-  CHECK(encode_rc(-2147483647 - 1, 2147483647, 0, 0).view() == "rc -100 100 0 0");
+  CHECK(encode_rc({10, -20, 30, -40}).view() == "rc 10 -20 30 -40");
+  CHECK(encode_rc({0, 0, 0, 0}).view() == "rc 0 0 0 0");
+  CHECK(encode_rc({250, -101, 100, -100}).view() == "rc 100 -100 100 -100");
+  CHECK(encode_rc({-2147483647 - 1, 2147483647, 0, 0}).view() == "rc -100 100 0 0");
 }
 
 TEST_CASE("plain commands and argument commands have the SDK's text") {

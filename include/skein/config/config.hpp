@@ -1,11 +1,12 @@
 // The configuration of a Skein lab, read from YAML (config/skein.yaml, config/sim.yaml).
 // Both skeind and skein-sim read the same file: the lab (drones, mocap) is shared; the `sim:`
-// section is only read by skein-sim (kept here as a raw node, parsed by the sim).
+// section is only read by skein-sim (sim/sim_config.cpp reads it from the file itself).
 // Value types only; loading and validation live in loader.hpp. Never used from the loop except
 // as plain values copied in before the loop starts (or swapped in at a reload).
+// The arrow: config depends on the parts, never the reverse. A section that is exactly one
+// part's options is an alias of that part's struct (mocap:, loop:); the others map onto the
+// parts' options in config/to_parts.hpp. No yaml-cpp here (loader.hpp is the reader).
 #pragma once
-
-#include <yaml-cpp/yaml.h>
 
 #include <cstdint>
 #include <string>
@@ -15,6 +16,8 @@
 #include "skein/core/geometry.hpp"
 #include "skein/core/pid.hpp"
 #include "skein/core/trajectory.hpp"
+#include "skein/daemon/loop_options.hpp"
+#include "skein/mocap/options.hpp"
 
 namespace skein::config {
 
@@ -28,22 +31,11 @@ struct DroneConfig {
   std::string body_name;  // NatNet model name / VRPN tracker name; "" = not configured
 };
 
-enum class MocapProtocol { natnet, vrpn };
+/// The `mocap:` section is the mocap part's options.
+using MocapProtocol = mocap::Protocol;
+using MocapConfig = mocap::SourceOptions;
 
-struct MocapConfig {
-  MocapProtocol protocol = MocapProtocol::natnet;
-  std::string server_ip = "127.0.0.2";
-  std::string local_ip = "0.0.0.0";  // local address the client binds
-  int command_port = 1510;           // NatNet command port on the server
-  int data_port = 1511;              // NatNet data port
-  int vrpn_port = 3883;              // VRPN TCP port
-  bool multicast = false;            // NatNet multicast (else unicast)
-  std::string multicast_group = "239.255.42.99";
-  std::string multicast_interface;         // local interface address for the group join
-  double rate_hz = 120.0;                  // expected stream rate (server rate in the sim)
-  core::UpAxis up_axis = core::UpAxis::Z;  // world convention of the mocap system
-};
-
+/// The `tello:` section (FleetIo's tello::FleetOptions with safety.link_timeout_s: to_parts.hpp).
 struct TelloConfig {
   std::string local_ip = "0.0.0.0";  // local address for the command and state sockets
   int command_local_port = 8889;     // ONE fixed local port for all drones' commands
@@ -55,12 +47,8 @@ struct TelloConfig {
   double keepalive_s = 5.0;          // max silence before a keepalive (auto-land is at 15 s)
 };
 
-struct LoopConfig {
-  double rate_hz = 50.0;
-  bool align_to_mocap = false;  // start each tick right after a mocap frame arrives
-  bool sched_fifo = false;      // SCHED_FIFO (needs CAP_SYS_NICE / LimitRTPRIO)
-  int priority = 50;
-};
+/// The `loop:` section is the control loop's options.
+using LoopConfig = daemon::LoopOptions;
 
 /// Gains per axis. x/y act in the follower's body frame (eq. 7-9), z on altitude, yaw on the
 /// yaw error to the leader's yaw plus the slot offset. Outputs are Tello rc units (-100..100).
@@ -130,7 +118,6 @@ struct Config {
   SafetyConfig safety;
   ControlSocketConfig control_socket;
   FlightLogConfig flight_log;
-  YAML::Node sim;  // the raw `sim:` section (skein-sim only); null when absent
 
   /// Index of the named drone, or -1. Cheap (linear over a handful of drones).
   int drone_index(const std::string& name) const noexcept {

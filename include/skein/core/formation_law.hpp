@@ -22,6 +22,7 @@
 #include "skein/core/formation.hpp"
 #include "skein/core/geometry.hpp"
 #include "skein/core/pid.hpp"
+#include "skein/core/rc.hpp"
 
 namespace skein::core {
 
@@ -39,13 +40,7 @@ struct LawState {
   PidState x, y, z, yaw;
 };
 
-/// Tello rc channels, each in -100..100.
-struct Rc {
-  int a = 0;  // right (+) / left (-)
-  int b = 0;  // forward (+) / back (-)
-  int c = 0;  // up (+) / down (-)
-  int d = 0;  // clockwise (+) / counter-clockwise (-), seen from above
-};
+// Rc (the Tello rc channels, each in -100..100): core/rc.hpp.
 
 /// Optional motion of the leader (world frame), for feed-forward.
 struct LeaderMotion {

@@ -39,6 +39,7 @@
 #include <string>
 #include <vector>
 
+#include "skein/core/action.hpp"
 #include "skein/core/body_binding.hpp"
 #include "skein/core/drone_link.hpp"
 #include "skein/core/geometry.hpp"
@@ -82,8 +83,7 @@ enum class Reason : std::uint8_t {
   stray,  // airborne while the fleet is idle (found flying at start)
   takeoff_failed,
 };
-/// An action the supervisor wants sent to a drone (edge-triggered through DroneStatus::action_seq).
-enum class Action : std::uint8_t { none, takeoff, land, emergency };
+// Action (none, takeoff, land, emergency, stop; the supervisor never emits stop): core/action.hpp.
 
 const char* to_string(FleetState s) noexcept;
 const char* to_string(DroneMode m) noexcept;

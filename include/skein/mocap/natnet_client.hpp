@@ -7,7 +7,7 @@
 #include <memory>
 #include <vector>
 
-#include "skein/config/config.hpp"
+#include "skein/mocap/options.hpp"
 #include "skein/mocap/pose_buffer.hpp"
 #include "skein/mocap/source.hpp"
 
@@ -16,7 +16,7 @@ namespace skein::mocap {
 /// A NatNet client for `cfg` (server_ip, command_port, data_port, local_ip, multicast,
 /// multicast_group, multicast_interface, up_axis). Bindings with id < 0 are resolved by name
 /// from MODELDEF. Sockets are opened by start(). Not control-loop safe.
-std::unique_ptr<Source> make_natnet_source(const config::MocapConfig& cfg,
+std::unique_ptr<Source> make_natnet_source(const SourceOptions& cfg,
                                            std::vector<BodyBinding> bindings, PoseBuffer& buffer);
 
 }  // namespace skein::mocap

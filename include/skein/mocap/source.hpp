@@ -9,26 +9,13 @@
 #include <string>
 #include <vector>
 
-#include "skein/config/config.hpp"
+#include "skein/mocap/options.hpp"
 #include "skein/mocap/pose_buffer.hpp"
 
 namespace skein::mocap {
 
-/// Which rigid body feeds which pose-buffer slot. NatNet: `name` binds through the server's model
-/// definitions, `id` (>= 0) by streaming id, both must agree with the definitions; VRPN matches
-/// the tracker by `name`.
-struct BodyBinding {
-  std::string name;  // "" = bind by id alone (NatNet)
-  int id = -1;       // -1 = not configured
-  std::size_t slot = 0;
-};
-
-/// One binding per drone, slot = the drone's index: name = body_name, id = body_id (the config
-/// loader already defaulted body_name to the drone's name when neither was given); for VRPN an
-/// id-only drone is tracked under its drone name. The one place the daemon and skein-bench build
-/// bindings. Not control-loop safe (allocates).
-std::vector<BodyBinding> bindings_for(const std::vector<config::DroneConfig>& drones,
-                                      config::MocapProtocol protocol);
+// BodyBinding and SourceOptions: mocap/options.hpp (the config's drones -> bindings:
+// config::bindings_for in config/to_parts.hpp).
 
 struct BodyStats {
   std::string name;
@@ -86,7 +73,7 @@ class Source {
 };
 
 /// The backend named by `cfg.protocol`. Not control-loop safe.
-std::unique_ptr<Source> make_source(const config::MocapConfig& cfg,
+std::unique_ptr<Source> make_source(const SourceOptions& cfg,
                                     std::vector<BodyBinding> bindings, PoseBuffer& buffer);
 
 }  // namespace skein::mocap

@@ -17,7 +17,7 @@
 namespace skein::mocap {
 
 /// Not control-loop safe (allocates; the returned Source owns a thread once started).
-std::unique_ptr<Source> make_vrpn_source(const config::MocapConfig& cfg,
+std::unique_ptr<Source> make_vrpn_source(const SourceOptions& cfg,
                                          std::vector<BodyBinding> bindings, PoseBuffer& buffer);
 
 }  // namespace skein::mocap

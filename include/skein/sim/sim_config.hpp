@@ -3,6 +3,8 @@
 // never in a control loop.
 #pragma once
 
+#include <yaml-cpp/yaml.h>
+
 #include <cstdint>
 #include <string>
 #include <vector>

@@ -1,5 +1,5 @@
-// The fleet's Tello I/O: ONE UDP command socket (tello.local_ip:command_local_port) and ONE state
-// socket (tello.local_ip:state_port) for all drones, every datagram dispatched by SOURCE IP to
+// The fleet's Tello I/O: ONE UDP command socket (local_ip:command_local_port) and ONE state
+// socket (local_ip:state_port) for all drones, every datagram dispatched by SOURCE IP to
 // that drone's Link; unknown sources dropped and counted. A REPLY counts for a drone only from
 // its configured address ip:drone_port (the drone answers from the socket it was sent to); from
 // the drone's IP on another port it is dropped as wrong_port. STATE is told apart by source IP
@@ -23,16 +23,17 @@
 #include <thread>
 #include <vector>
 
-#include "skein/config/config.hpp"
+#include "skein/core/rc.hpp"
 #include "skein/rt/seqlock.hpp"
 #include "skein/rt/spsc_ring.hpp"
 #include "skein/tello/link.hpp"
+#include "skein/tello/options.hpp"
 
 namespace skein::tello {
 
-/// One rc stick command; stream=false sends nothing (e.g. while landed).
-struct RcCommand {
-  std::int8_t a = 0, b = 0, c = 0, d = 0;  // right+, forward+, up+, clockwise+ (-100..100)
+/// One rc stick command: the house's core::Rc (a right+, b forward+, c up+, d clockwise+,
+/// -100..100) and whether to stream it; stream=false sends nothing (e.g. while landed).
+struct RcCommand : core::Rc {
   bool stream = false;
 };
 
@@ -77,10 +78,8 @@ struct Counters {
 class FleetIo {
  public:
   /// `drones[i].ip` must be an IPv4 address (throws std::invalid_argument naming the drone
-  /// otherwise, or for a duplicate address). link_timeout_s: config::SafetyConfig::link_timeout_s.
-  /// Allocates; not control-loop code.
-  FleetIo(const std::vector<config::DroneConfig>& drones, const config::TelloConfig& tello,
-          double link_timeout_s = 3.0);
+  /// otherwise, or for a duplicate address). Allocates; not control-loop code.
+  FleetIo(std::vector<DroneAddress> drones, const FleetOptions& options);
   ~FleetIo();
   FleetIo(const FleetIo&) = delete;
   FleetIo& operator=(const FleetIo&) = delete;
@@ -117,9 +116,8 @@ class FleetIo {
     rt::Seqlock<Telemetry> telemetry;
   };
 
-  std::vector<config::DroneConfig> drones_;
-  config::TelloConfig cfg_;
-  double link_timeout_s_;
+  std::vector<DroneAddress> drones_;
+  FleetOptions cfg_;
   std::unique_ptr<Slot[]> slots_;
   rt::SpscRing<Request> requests_;
   rt::Seqlock<Counters> counters_;

@@ -64,15 +64,17 @@
 #include <cstdint>
 #include <string_view>
 
-#include "skein/config/config.hpp"
+#include "skein/core/action.hpp"
 #include "skein/core/drone_link.hpp"
+#include "skein/core/rc.hpp"
+#include "skein/tello/options.hpp"
 #include "skein/tello/sdk.hpp"
 
 namespace skein::tello {
 
 using core::FlightStatus;  // the link decides them; the supervisor acts on them
 using core::LinkState;
-enum class Action : std::uint8_t { none, takeoff, land, emergency, stop };
+using core::Action;  // the one action enum (core/action.hpp)
 enum class ActionResult : std::uint8_t { none, pending, ok, error, timeout };
 
 std::string_view action_name(Action a) noexcept;
@@ -139,8 +141,8 @@ struct LinkParams {
   // sent again (within retries). Motors spin from the first second of a takeoff.
   std::int64_t takeoff_check_ns = 3'000'000'000;
 
-  /// From the config (link_timeout_s lives in config::SafetyConfig). Not control-loop code.
-  static LinkParams from(const config::TelloConfig& t, double link_timeout_s);
+  /// From FleetIo's options (seconds -> ns; retries clamped to 0..100). Not control-loop code.
+  static LinkParams from(const FleetOptions& o);
 };
 
 struct LinkCounters {
@@ -155,7 +157,7 @@ class Link {
   /// Drives timeouts, retries, handshake, the next queued command, a pending rc, keepalive.
   void tick(std::int64_t now_ns) noexcept;
   /// Latest-value rc; sent by the next tick() (no reply expected, never waits).
-  void set_rc(int a, int b, int c, int d) noexcept;
+  void set_rc(const core::Rc& rc) noexcept;
   /// Drops a pending, unsent rc (stream off).
   void clear_rc() noexcept { rc_pending_ = false; }
   /// Requests an action; land and emergency are sent at once (preempting what is outstanding;
@@ -275,7 +277,7 @@ class Link {
   bool probe_due_ = false;  // out of SDK mode with a land/emergency queued: `command` goes next
   Recent recent_;
   bool rc_pending_ = false;
-  int rc_[4] = {0, 0, 0, 0};
+  core::Rc rc_;
   ActionStatus status_;
   LinkCounters counters_;
 };

@@ -8,6 +8,8 @@
 #include <cstdint>
 #include <string_view>
 
+#include "skein/core/rc.hpp"
+
 namespace skein::tello {
 
 // ---- commands ---------------------------------------------------------------------------------
@@ -42,7 +44,7 @@ struct CommandText {
 };
 
 /// "rc a b c d", each value clamped to -100..100 (a right+, b forward+, c up+, d clockwise+).
-CommandText encode_rc(int a, int b, int c, int d) noexcept;
+CommandText encode_rc(const core::Rc& rc) noexcept;
 /// "speed x", x clamped to the SDK's 10..100 cm/s.
 CommandText encode_speed(int cm_per_s) noexcept;
 

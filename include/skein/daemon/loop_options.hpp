@@ -1,0 +1,14 @@
+// The control loop's own options (rate, mocap alignment, scheduling). Plain values, no YAML:
+// the config's `loop:` section IS these options (config::LoopConfig is an alias).
+#pragma once
+
+namespace skein::daemon {
+
+struct LoopOptions {
+  double rate_hz = 50.0;
+  bool align_to_mocap = false;  // start each tick right after a mocap frame arrives
+  bool sched_fifo = false;      // SCHED_FIFO (needs CAP_SYS_NICE / LimitRTPRIO)
+  int priority = 50;
+};
+
+}  // namespace skein::daemon

@@ -1,0 +1,44 @@
+// The adapters config -> parts' options (see to_parts.hpp).
+#include "skein/config/to_parts.hpp"
+
+#include <utility>
+
+namespace skein::config {
+
+tello::FleetOptions fleet_options(const Config& c) {
+  const TelloConfig& t = c.tello;
+  tello::FleetOptions o;
+  o.local_ip = t.local_ip;
+  o.command_local_port = t.command_local_port;
+  o.state_port = t.state_port;
+  o.drone_port = t.drone_port;
+  o.command_timeout_s = t.command_timeout_s;
+  o.takeoff_timeout_s = t.takeoff_timeout_s;
+  o.retries = t.retries;
+  o.keepalive_s = t.keepalive_s;
+  o.link_timeout_s = c.safety.link_timeout_s;
+  return o;
+}
+
+std::vector<tello::DroneAddress> drone_addresses(const std::vector<DroneConfig>& drones) {
+  std::vector<tello::DroneAddress> out;
+  out.reserve(drones.size());
+  for (const DroneConfig& d : drones) out.push_back(tello::DroneAddress{d.name, d.ip});
+  return out;
+}
+
+std::vector<mocap::BodyBinding> bindings_for(const std::vector<DroneConfig>& drones,
+                                             MocapProtocol protocol) {
+  std::vector<mocap::BodyBinding> out;
+  out.reserve(drones.size());
+  for (std::size_t i = 0; i < drones.size(); ++i) {
+    const DroneConfig& d = drones[i];
+    mocap::BodyBinding b{d.body_name, d.body_id, i};
+    // VRPN addresses trackers by name only: an id-only drone is its drone name.
+    if (protocol == MocapProtocol::vrpn && b.name.empty()) b.name = d.name;
+    out.push_back(std::move(b));
+  }
+  return out;
+}
+
+}  // namespace skein::config
