@@ -5,8 +5,8 @@
 
 namespace skein::mocap {
 
-std::unique_ptr<Source> make_source(const SourceOptions& cfg,
-                                    std::vector<BodyBinding> bindings, PoseBuffer& buffer) {
+std::unique_ptr<Source> make_source(const SourceOptions& cfg, std::vector<BodyBinding> bindings,
+                                    PoseBuffer& buffer) {
   switch (cfg.protocol) {
     case Protocol::natnet:
       return make_natnet_source(cfg, std::move(bindings), buffer);

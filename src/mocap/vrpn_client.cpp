@@ -62,9 +62,8 @@ class VrpnSource final : public Source {
     s.ping_rtt_ms = static_cast<double>(rtt_ns_.load()) / 1e6;
     s.ping_rtt_max_ms = static_cast<double>(rtt_max_ns_.load()) / 1e6;
     const std::int64_t oldest = oldest_unanswered_ns_.load();
-    s.pong_overdue =
-        connected_.load() && oldest > 0 &&
-        rt::mono_ns() - oldest >= static_cast<std::int64_t>(vrpn::kPongWarnS * 1e9);
+    s.pong_overdue = connected_.load() && oldest > 0 &&
+                     rt::mono_ns() - oldest >= static_cast<std::int64_t>(vrpn::kPongWarnS * 1e9);
     for (std::size_t i = 0; i < bindings_.size(); ++i) {
       s.bodies.push_back(stats_[i].snapshot(bindings_[i].name));
       const core::BindingState st = buffer_.read_binding(bindings_[i].slot);  // lock-free

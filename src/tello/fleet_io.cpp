@@ -2,7 +2,6 @@
 #include "skein/tello/fleet_io.hpp"
 
 #include <sys/eventfd.h>
-#include <time.h>
 #include <unistd.h>
 
 #include <algorithm>

@@ -197,18 +197,14 @@ TEST_CASE("load_sim_config reads the sim: section from the lab file itself") {
   // from the same file, errors placed at file:line:col of that file.
   const std::string path = "/tmp/skein-sim-config-test-" + std::to_string(::getpid()) + ".yaml";
   const std::string lab = skein::config::test::kBase;
-  {
-    std::ofstream(path) << lab << "sim:\n  physics_hz: 400\n";
-  }
+  { std::ofstream(path) << lab << "sim:\n  physics_hz: 400\n"; }
   const auto c = skein::sim::load_sim_config(path);
   CHECK(c.sim.physics_hz == 400);
   CHECK(c.lab.drones.size() == 3);
-  {
-    std::ofstream(path) << lab << "sim:\n  physics_hz: 400\n  phyiscs_hz: 1\n";
-  }
+  { std::ofstream(path) << lab << "sim:\n  physics_hz: 400\n  phyiscs_hz: 1\n"; }
   const int line = 1 + static_cast<int>(std::count(lab.begin(), lab.end(), '\n')) + 2;
-  CHECK_THROWS_WITH(skein::sim::load_sim_config(path),
-                    Catch::Contains(path + ":" + std::to_string(line) + ":") &&
-                        Catch::Contains("phyiscs_hz"));
+  CHECK_THROWS_WITH(
+      skein::sim::load_sim_config(path),
+      Catch::Contains(path + ":" + std::to_string(line) + ":") && Catch::Contains("phyiscs_hz"));
   std::remove(path.c_str());
 }

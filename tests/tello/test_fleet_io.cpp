@@ -162,9 +162,8 @@ TEST_CASE("fleet_io: bad input is refused with clear errors") {
   cfg.state_port = 48891;
   CHECK_THROWS_WITH((tello::FleetIo({{"uav1", "not-an-ip"}}, cfg)),
                     Catch::Contains("uav1") && Catch::Contains("not-an-ip"));
-  CHECK_THROWS_WITH(
-      (tello::FleetIo({{"uav1", "127.0.0.71"}, {"uav2", "127.0.0.71"}}, cfg)),
-      Catch::Contains("uav2") && Catch::Contains("another drone"));
+  CHECK_THROWS_WITH((tello::FleetIo({{"uav1", "127.0.0.71"}, {"uav2", "127.0.0.71"}}, cfg)),
+                    Catch::Contains("uav2") && Catch::Contains("another drone"));
   auto bad_port = cfg;
   bad_port.state_port = 70000;
   CHECK_THROWS_WITH((tello::FleetIo(two_drones(), bad_port)), Catch::Contains("70000"));

@@ -73,7 +73,7 @@ class Source {
 };
 
 /// The backend named by `cfg.protocol`. Not control-loop safe.
-std::unique_ptr<Source> make_source(const SourceOptions& cfg,
-                                    std::vector<BodyBinding> bindings, PoseBuffer& buffer);
+std::unique_ptr<Source> make_source(const SourceOptions& cfg, std::vector<BodyBinding> bindings,
+                                    PoseBuffer& buffer);
 
 }  // namespace skein::mocap

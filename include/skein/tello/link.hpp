@@ -72,9 +72,9 @@
 
 namespace skein::tello {
 
+using core::Action;        // the one action enum (core/action.hpp)
 using core::FlightStatus;  // the link decides them; the supervisor acts on them
 using core::LinkState;
-using core::Action;  // the one action enum (core/action.hpp)
 enum class ActionResult : std::uint8_t { none, pending, ok, error, timeout };
 
 std::string_view action_name(Action a) noexcept;
