@@ -10,17 +10,13 @@
 #include <filesystem>
 #include <system_error>
 
+#include "skein/rt/clock.hpp"
+
 namespace skein::daemon {
 
 namespace fs = std::filesystem;
 
 namespace {
-
-std::int64_t monotonic_ns() noexcept {
-  timespec ts{};
-  ::clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1000000000LL + ts.tv_nsec;
-}
 
 // A fixed char field as a string_view, bounded even without a NUL.
 template <std::size_t N>
@@ -102,7 +98,7 @@ std::optional<std::string> FlightLogger::begin_flight(std::optional<std::int64_t
   if (!opt_.enabled) return std::nullopt;
   open_ = true;
   failed_ = false;
-  t0_ns_ = t0_ns ? *t0_ns : monotonic_ns();
+  t0_ns_ = t0_ns ? *t0_ns : rt::mono_ns();
   ++st_.flights;
   ++flight_no_;
   std::error_code ec;
@@ -247,16 +243,19 @@ void FlightLogger::write_record_locked(const LogRecord& r) {
   const double t = static_cast<double>(r.t_ns - t0_ns_) * 1e-9;
   int n = 0;
   switch (r.type) {
-    case LogRecord::Type::tick:
+    case LogRecord::Type::tick: {
+      const DroneRecord& d = r.record;
       n = std::fprintf(
           files_.ticks,
           "%.6f,%u,%s,%s,%s,%d,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%d,%d,%d,%d\n", t,
           r.tick, csv(drone_name(r.drone)).c_str(),
-          csv(enum_name(names_.fleet_state, r.fleet_state)).c_str(),
-          csv(enum_name(names_.drone_mode, r.drone_mode)).c_str(), r.mocap_valid ? 1 : 0, r.pos[0],
-          r.pos[1], r.pos[2], r.yaw, r.setpoint[0], r.setpoint[1], r.setpoint[2], r.setpoint_yaw,
-          r.formation_error, r.rc[0], r.rc[1], r.rc[2], r.rc[3]);
+          csv(enum_name(names_.fleet_state, static_cast<std::uint8_t>(r.fleet_state))).c_str(),
+          csv(enum_name(names_.drone_mode, static_cast<std::uint8_t>(d.mode))).c_str(),
+          d.pose_ok ? 1 : 0, d.position[0], d.position[1], d.position[2], d.yaw, d.setpoint[0],
+          d.setpoint[1], d.setpoint[2], d.setpoint_yaw, d.formation_error, d.rc[0], d.rc[1],
+          d.rc[2], d.rc[3]);
       break;
+    }
     case LogRecord::Type::event:
       n = std::fprintf(files_.events, "%.6f,%s,%s,%s\n", t, csv(drone_name(r.drone)).c_str(),
                        csv(field(r.kind)).c_str(), csv(field(r.text)).c_str());

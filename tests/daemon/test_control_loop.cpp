@@ -56,7 +56,7 @@ TEST_CASE("control step: start -> takeoff actions -> forming -> rc towards the s
   // than the minimum separation to anyone (this fake lab tracks almost perfectly)
   double before[3] = {0, 0, 0};
   for (std::size_t i = 1; i < 3; ++i) {
-    CHECK(lab.out().views[i].mode == static_cast<std::uint8_t>(DroneMode::form));
+    CHECK(lab.out().views[i].mode == DroneMode::form);
     before[i] = (lab.slot_world(i) - lab.drone(i).p).norm();
   }
   double min_sep = 1e9;
@@ -165,8 +165,7 @@ TEST_CASE("control step: trajectory change, hold, land one, stop -> all landed -
   CHECK(lab.step().supervisor().state() == FleetState::flying);
   REQUIRE(lab.request(OpKind::hold).accepted);
   lab.tick();
-  for (std::size_t i = 0; i < 3; ++i)
-    CHECK(lab.out().views[i].mode == static_cast<std::uint8_t>(DroneMode::hold));
+  for (std::size_t i = 0; i < 3; ++i) CHECK(lab.out().views[i].mode == DroneMode::hold);
   REQUIRE(lab.request(OpKind::land, "uav3").accepted);
   lab.run(2.0);
   CHECK(lab.drone(2).flight == core::FlightStatus::landed);

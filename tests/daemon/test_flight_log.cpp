@@ -50,22 +50,23 @@ LogRecord tick_record(std::int64_t t_ns, std::uint32_t tick, std::uint16_t drone
   r.t_ns = t_ns;
   r.tick = tick;
   r.drone = drone;
-  r.fleet_state = 2;
-  r.drone_mode = 1;
-  r.mocap_valid = true;
-  r.pos[0] = 1.25;
-  r.pos[1] = -0.5;
-  r.pos[2] = 1.0;
-  r.yaw = 0.125;
-  r.setpoint[0] = 1.5;
-  r.setpoint[1] = -0.75;
-  r.setpoint[2] = 1.0;
-  r.setpoint_yaw = 0.25;
-  r.formation_error = 0.0625;
-  r.rc[0] = 10;
-  r.rc[1] = -20;
-  r.rc[2] = 0;
-  r.rc[3] = 100;
+  r.fleet_state = static_cast<skein::core::FleetState>(2);
+  DroneRecord& d = r.record;
+  d.mode = static_cast<skein::core::DroneMode>(1);
+  d.pose_ok = true;
+  d.position[0] = 1.25;
+  d.position[1] = -0.5;
+  d.position[2] = 1.0;
+  d.yaw = 0.125;
+  d.setpoint[0] = 1.5;
+  d.setpoint[1] = -0.75;
+  d.setpoint[2] = 1.0;
+  d.setpoint_yaw = 0.25;
+  d.formation_error = 0.0625;
+  d.rc[0] = 10;
+  d.rc[1] = -20;
+  d.rc[2] = 0;
+  d.rc[3] = 100;
   return r;
 }
 
@@ -92,9 +93,9 @@ TEST_CASE("flight log: records become ticks/events/timing CSV rows in a per-flig
 
   CHECK(log.push(tick_record(t0 + 20'000'000, 7, 1)));
   LogRecord unknown_drone = tick_record(t0 + 40'000'000, 8, 9);
-  unknown_drone.fleet_state = 5;  // no name: the number
-  unknown_drone.drone_mode = 0;
-  unknown_drone.mocap_valid = false;
+  unknown_drone.fleet_state = static_cast<skein::core::FleetState>(5);  // no name: the number
+  unknown_drone.record.mode = static_cast<skein::core::DroneMode>(0);
+  unknown_drone.record.pose_ok = false;
   CHECK(log.push(unknown_drone));
 
   LogRecord ev;

@@ -12,32 +12,15 @@
 #include <string>
 #include <vector>
 
+#include "skein/daemon/drone_record.hpp"
+#include "skein/mocap/source.hpp"
 #include "skein/rt/seqlock.hpp"
 #include "skein/tello/link.hpp"
 
 namespace skein::daemon {
 
-/// One drone as the loop saw it in its last tick. Enum fields hold core:: enum values
-/// (DroneMode, Reason, LinkState, FlightStatus). Trivially copyable.
-struct DroneView {
-  std::uint8_t mode = 0;
-  std::uint8_t reason = 0;
-  std::uint8_t link = 0;
-  std::uint8_t flight = 0;
-  bool leader = false;
-  bool retired = false;
-  bool pose_ok = false;
-  int battery = -1;         // percent, -1 unknown
-  double mocap_age_s = -1;  // -1: never seen
-  double position[3] = {0, 0, 0};
-  double yaw = 0;
-  double setpoint[3] = {0, 0, 0};
-  double formation_error = 0;  // m (eq. 5), 0 for the leader
-  std::int8_t rc[4] = {0, 0, 0, 0};
-  std::uint64_t rejected_poses = 0;
-  tello::LinkQuality quality;  // the drone's link quality (tello::Link::quality)
-  tello::ActionStatus action;  // its last action and how it ended (error kind and text)
-};
+/// One drone as the loop saw it in its last tick: its DroneRecord (daemon/drone_record.hpp).
+using DroneView = DroneRecord;
 
 /// The fleet header. Trivially copyable.
 struct FleetView {
@@ -79,9 +62,26 @@ class FleetStatus {
   rt::Seqlock<FleetView> fleet_;
 };
 
-/// The `status` JSON (schema in status.hpp) from the published views. `names[i]` is drone i's
-/// name; `counters` are merged in. Not control-loop safe (allocates).
+/// A drone's record as its object in the status JSON: role (from `leader`), link, flight,
+/// battery, mocap_age_ms, position, yaw, formation_error_m, mode, reason, retired, setpoint, rc,
+/// link_quality {...}, action {...} (the caller adds "name"). Not control-loop safe (allocates).
+void to_json(nlohmann::json& j, const DroneRecord& r);
+
+/// The loop's alignment figures (ControlLoop::aligned_ticks / unaligned_ticks).
+struct LoopTicks {
+  std::uint64_t aligned = 0;
+  std::uint64_t unaligned = 0;
+};
+
+/// The whole `status` JSON (schema in status.hpp, plus the fields beyond it: tick,
+/// trajectory_time_s, loop figures, each drone's mode/reason/setpoint/rc/link_quality/action)
+/// from the published views. `names[i]` is drone i's name; `counters` are merged in. With
+/// `mocap`: "mocap" {protocol, connected, frames, ping (VRPN)} and each drone's "mocap_body"
+/// (and "mocap_body_problem"); with `ticks`: loop.aligned_ticks / unaligned_ticks.
+/// Not control-loop safe (allocates).
 nlohmann::json status_json(const FleetStatus& status, const std::vector<std::string>& names,
-                           const std::vector<std::pair<std::string, std::uint64_t>>& counters);
+                           const std::vector<std::pair<std::string, std::uint64_t>>& counters,
+                           const mocap::SourceStats* mocap = nullptr,
+                           const LoopTicks* ticks = nullptr);
 
 }  // namespace skein::daemon

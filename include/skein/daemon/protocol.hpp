@@ -1,11 +1,15 @@
 // Plain records that cross thread boundaries inside skeind: operator requests into the control
 // loop, its replies, and flight-log records out of it. All trivially copyable, fixed size, so
-// they travel through rt::SpscRing without allocating.
+// they travel through rt::SpscRing without allocating. A tick record carries the drone's
+// DroneRecord (daemon/drone_record.hpp), the one definition of a drone's output of a tick.
 #pragma once
 
 #include <cstdint>
 #include <cstring>
 #include <string_view>
+
+#include "skein/core/supervisor.hpp"
+#include "skein/daemon/drone_record.hpp"
 
 namespace skein::config {
 struct Config;
@@ -45,26 +49,20 @@ struct OpRequest {
 struct OpReply {
   std::uint64_t id = 0;
   bool accepted = false;
-  char reason[160] = {};                       // why refused, or a short note when accepted
-  const config::Config* release = nullptr;     // a config for the receiver to delete
+  char reason[160] = {};                    // why refused, or a short note when accepted
+  const config::Config* release = nullptr;  // a config for the receiver to delete
 };
 
 /// One flight-log record. `type` says which fields are meaningful.
 struct LogRecord {
   enum class Type : std::uint8_t { tick, event, timing } type = Type::tick;
-  std::int64_t t_ns = 0;       // CLOCK_MONOTONIC
+  std::int64_t t_ns = 0;  // CLOCK_MONOTONIC
   std::uint32_t tick = 0;
-  // tick: one drone's state this tick
-  std::uint16_t drone = 0;
-  std::uint8_t fleet_state = 0;   // supervisor fleet state (enum value)
-  std::uint8_t drone_mode = 0;    // supervisor per-drone mode (enum value)
-  bool mocap_valid = false;
-  double pos[3] = {0, 0, 0};
-  double yaw = 0;
-  double setpoint[3] = {0, 0, 0};
-  double setpoint_yaw = 0;
-  double formation_error = 0;  // |e| in the leader frame (eq. 5), m; 0 for the leader
-  std::int8_t rc[4] = {0, 0, 0, 0};
+  std::uint16_t drone = 0;         // tick, event: the drone (event: kFleetEvent = the fleet)
+  core::FleetState fleet_state{};  // tick, event: the supervisor's fleet state
+  // tick: the drone's record this tick (ticks.csv: mocap_valid = pose_ok, x/y/z = position,
+  // sp_* = setpoint, setpoint_yaw, formation_error = |e| of eq. 5 in the leader frame, rc)
+  DroneRecord record;
   // event: a state change, fault or operator command
   char kind[24] = {};
   char text[104] = {};

@@ -1,0 +1,126 @@
+// skeind's pure per-tick step: ControlStep turns a Snapshot (poses, telemetry, operator
+// requests) into Outputs (rc per drone, wanted actions, replies, log records, status views).
+// It orchestrates the rooms of the flight path:
+//   core::Supervisor          what each drone does (core/supervisor.hpp)
+//   operator_commands         requests -> commands, refusals, reload checks
+//   FormationSwitch           form-up and formation switches (planned off the loop by a Planner)
+//   core::setpoint            each drone's set-point by mode (core/setpoint.hpp)
+//   the law                   the formation law (eq. 1-9, core/formation_law.hpp) and the PIDs
+//                             (eq. 10-12)
+//   tick_record               each drone's DroneRecord, the log records and event texts
+// step() is deterministic (time injected, no threads, no clocks) and never allocates, locks,
+// logs or blocks: every buffer is sized at construction. Reloads arrive as a Config built and
+// normalised (resolve_generated_formations) outside the loop; the loop only copies numbers out
+// of it and swaps the pointer.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <vector>
+
+#include "skein/config/config.hpp"
+#include "skein/core/formation_law.hpp"
+#include "skein/core/limits.hpp"
+#include "skein/core/supervisor.hpp"
+#include "skein/daemon/formation_switch.hpp"
+#include "skein/daemon/planner.hpp"
+#include "skein/daemon/protocol.hpp"
+#include "skein/daemon/tick_record.hpp"
+#include "skein/mocap/pose_buffer.hpp"
+#include "skein/tello/fleet_io.hpp"
+
+namespace skein::daemon {
+
+using core::kMaxDrones;      // fixed capacity of plan records (core/limits.hpp)
+using core::kMaxFormations;  // fixed capacity of the slot table (core/limits.hpp)
+inline constexpr std::size_t kMaxOpsPerTick = 8;  // operator requests taken per tick
+
+/// One drone's inputs for a tick (poses already Z-up, telemetry already mapped to core enums).
+struct DroneSnapshot {
+  mocap::BodySample pose;
+  core::BindingState binding;  // mocap::PoseBuffer::read_binding (start refused unless bound)
+  core::LinkState link = core::LinkState::connecting;
+  core::FlightStatus flight = core::FlightStatus::landed;
+  int battery = -1;  // percent; -1 unknown (the battery rule is then not applied)
+  // Link quality and the last action: carried to the status and (once a second) the flight log.
+  tello::LinkQuality quality;
+  tello::ActionStatus action;
+};
+
+struct Snapshot {
+  std::int64_t now_ns = 0;  // CLOCK_MONOTONIC, for the log records
+  std::span<const DroneSnapshot> drones;
+  std::span<const OpRequest> requests;
+};
+
+class ControlStep {
+ public:
+  /// Takes ownership of the config (generated formations are resolved here). Throws
+  /// std::invalid_argument for a config the loop cannot run (too many drones or formations,
+  /// unknown leader). Not control-loop safe.
+  ControlStep(std::unique_ptr<config::Config> cfg, Planner& planner);
+  ~ControlStep();
+  ControlStep(const ControlStep&) = delete;
+  ControlStep& operator=(const ControlStep&) = delete;
+
+  /// Buffers for step(). Not control-loop safe.
+  Outputs make_outputs() const;
+
+  /// One tick at time t (seconds, the clock of the pose capture times: CLOCK_MONOTONIC ns * 1e-9).
+  /// Control-loop safe.
+  void step(const Snapshot& s, double t, Outputs& out) noexcept;
+
+  std::size_t size() const noexcept { return n_; }
+  const core::Supervisor& supervisor() const noexcept { return sup_; }
+  /// The running config (replaced by reloads). Read it only from the loop's thread or while the
+  /// loop is not running.
+  const config::Config& config() const noexcept { return *cfg_; }
+  /// Index of the active formation / trajectory in config().
+  int formation() const noexcept { return formation_; }
+  int trajectory() const noexcept { return trajectory_; }
+  /// The slot drone i is commanded to now (followers), leader frame.
+  const core::Slot& slot(std::size_t i) const noexcept { return cur_slot_[i]; }
+  /// The form-up / switch phase.
+  FormationSwitch::Phase switch_phase() const noexcept { return fs_.phase(); }
+
+ private:
+  void take_inputs(const Snapshot& s, Outputs& out) noexcept;
+  void handle(const OpRequest& r, double t, Outputs& out) noexcept;
+  void request_switch(const OpRequest& r, int f, Outputs& out) noexcept;
+  void handle_reload(const OpRequest& r, Outputs& out) noexcept;
+  void poll_plan(double t, Outputs& out) noexcept;
+  void control(std::size_t i, double t, double dt, Outputs& out) noexcept;
+  void log_events(const Snapshot& s, double t, Outputs& out) noexcept;
+  void fill_fleet(Outputs& out) const noexcept;
+  void reply(Outputs& out, std::uint64_t id, bool ok, const char* text,
+             const config::Config* release = nullptr) noexcept;
+  void event(Outputs& out, int drone, const char* kind, const char* text) noexcept;
+  void load_table(const config::Config& c) noexcept;
+  void command_slots() noexcept;  // every drone to the active formation's slot
+  PlanLimits plan_limits() const noexcept;
+
+  std::unique_ptr<const config::Config> cfg_;
+  Planner& planner_;
+  std::size_t n_;
+  std::size_t leader_;
+  core::Supervisor sup_;
+  core::LawGains gains_;
+  std::vector<core::Slot> table_;     // kMaxFormations * n_: formation f's slot of drone i
+  std::vector<core::Slot> cur_slot_;  // per drone
+  std::vector<core::LawState> law_;   // per drone
+  std::vector<core::DroneMode> prev_mode_;
+  std::vector<core::DroneInput> inputs_;
+  FormationSwitch fs_;
+  int formation_ = 0;
+  int trajectory_ = 0;
+  std::int64_t now_ns_ = 0;
+  double last_t_ = 0;
+  double last_link_log_ = -1e9;  // the last "link" quality events (once a second)
+  bool stepped_ = false;
+  core::FleetState prev_state_ = core::FleetState::idle;
+  std::uint32_t tick_ = 0;
+};
+
+}  // namespace skein::daemon

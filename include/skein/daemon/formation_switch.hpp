@@ -1,0 +1,126 @@
+// Form-up and formation switching as one phase with explicit state.
+//
+//   idle ──(taking_off -> forming)──> formup_planning ──(plan back, forming/flying)──>
+//   formup_flying
+//     ^                                   │ (plan infeasible / fleet left forming+flying)  │
+//     │<──────────────────────────────────┘<──── (paths done / fleet left forming+flying) ─┘
+//     │
+//     └──(operator `formation`)──> switch_planning ──(plan back, supervisor agrees)──>
+//     switch_flying
+//            ^ (plan infeasible / refused: idle)                (fleet left switching: idle,
+//                                                                the followers keep the ends)
+//
+// Form-up: from taking_off to forming, the followers fly planned paths (leader frame) from where
+// they took off to their slots, so they never cross the leader or each other; while the plan is
+// being made they stay put (leader frame). A switch: the followers fly planned paths from their
+// commanded slots to the assigned slots of the new formation (core/switch_plan.hpp).
+// The plans are made off the loop by a Planner (daemon/planner.hpp); this class holds the
+// request and result buffers (sized at construction) and the state. Control-loop safe except the
+// constructor.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <vector>
+
+#include "skein/core/supervisor.hpp"
+#include "skein/daemon/planner.hpp"
+
+namespace skein::daemon {
+
+/// The planner's limits from the config (control.transition_s, transition_max_speed_mps,
+/// safety.min_separation_m).
+struct PlanLimits {
+  double duration_s = 3.0;
+  double max_speed_mps = 0.0;
+  double min_separation_m = 0.5;
+};
+
+class FormationSwitch {
+ public:
+  enum class Phase : std::uint8_t {
+    idle,
+    formup_planning,
+    formup_flying,
+    switch_planning,
+    switch_flying
+  };
+  /// What poll() took from the planner.
+  enum class Polled : std::uint8_t {
+    nothing,           // no result, or a stale one (discarded)
+    formup_started,    // the form-up paths are flown from now
+    formup_unplanned,  // no form-up plan (reason()): straight to the slots
+    switch_ready,      // the switch plan is back, feasible: the caller asks the supervisor
+    switch_infeasible  // the switch plan failed (reason()): the caller refuses the request
+  };
+
+  /// Buffers for n drones. Not control-loop safe.
+  explicit FormationSwitch(std::size_t n);
+
+  Phase phase() const noexcept { return phase_; }
+  /// The refusal of an operator `formation` request in this phase, or nullptr.
+  const char* switch_refusal() const noexcept;
+  /// A reload must wait while a plan is being made or a switch is flown.
+  bool blocks_reload() const noexcept;
+  bool switch_flying() const noexcept { return phase_ == Phase::switch_flying; }
+
+  /// Back to idle, plans dropped (a new mission).
+  void reset() noexcept { phase_ = Phase::idle; }
+
+  /// The fleet went taking_off -> forming: plans the followers' paths from where they are to
+  /// `cur_slot` (the formation's slots). A busy planner (a stale switch plan queued) only loses
+  /// the form-up plan: straight to the slots.
+  void request_formup(const core::Supervisor& sup, std::size_t leader,
+                      std::span<const core::Slot> cur_slot, int formation, const PlanLimits& lim,
+                      Planner& planner) noexcept;
+  /// Plans a switch of the active followers from `cur_slot` to formation `f`'s `target` slots.
+  /// A switch being flown ends first (its followers keep their path ends). False: the planner
+  /// was busy (nothing changed).
+  bool request_switch(std::uint64_t op, int f, std::span<const core::Slot> target,
+                      const core::Supervisor& sup, std::size_t leader,
+                      std::span<core::Slot> cur_slot, int& formation, const PlanLimits& lim,
+                      Planner& planner) noexcept;
+
+  /// Takes a planner result, if one is back (call every tick: a form-up being planned is
+  /// dropped here when the fleet state `st` is neither forming nor flying).
+  Polled poll(Planner& planner, core::FleetState st, double t) noexcept;
+  /// After switch_ready: the switch is flown from t (the supervisor agreed) ...
+  void begin_switch(double t) noexcept;
+  /// ... or not (the supervisor refused): idle.
+  void abandon_switch() noexcept { phase_ = Phase::idle; }
+  /// The last result poll() took (switch_ready, switch_infeasible, formup_unplanned: its
+  /// reason), valid until begin_switch().
+  const PlanResult& result() const noexcept { return *in_; }
+  /// The paths being flown (after formup_started / begin_switch()).
+  const PlanResult& plan() const noexcept { return *plan_; }
+
+  /// The end of a phase in fleet state `st`: the form-up when its paths are done or the fleet
+  /// left forming/flying; a switch when the fleet left switching (each follower's commanded slot
+  /// becomes its path's end, `formation` the new one).
+  void advance(core::FleetState st, double t, std::span<core::Slot> cur_slot,
+               int& formation) noexcept;
+
+  /// The slot follower i flies to at t: on its path while one is flown, where it took off while
+  /// the form-up plan is made, else `commanded`.
+  core::Slot slot(std::size_t i, double t, const core::Slot& commanded) const noexcept;
+
+ private:
+  void fill_followers(const core::Supervisor& sup, std::size_t leader,
+                      std::span<const core::Slot> cur_slot, bool formup) noexcept;
+  void finish_switch(std::span<core::Slot> cur_slot, int& formation) noexcept;
+  void index_plan() noexcept;
+
+  std::size_t n_;
+  Phase phase_ = Phase::idle;
+  std::uint64_t pending_op_ = 0;
+  double start_t_ = 0;                  // when the paths being flown started
+  std::vector<core::Slot> start_slot_;  // per drone: where it was (leader frame) at form-up
+  std::vector<int> plan_index_;         // per drone: its path in plan_, or -1
+  std::unique_ptr<PlanRequest> req_;
+  std::unique_ptr<PlanResult> plan_;  // the paths being flown
+  std::unique_ptr<PlanResult> in_;    // the last result taken from the planner
+};
+
+}  // namespace skein::daemon

@@ -1,0 +1,60 @@
+// Operator requests (daemon/protocol.hpp OpRequest, from the control socket or the daemon's
+// signals) checked against the running config: names resolved to indices, core::Command built,
+// the refusal and acceptance texts (byte for byte what `skeinctl` prints), and the checks a
+// reloaded config must pass before the loop swaps it in. The supervisor's own checks
+// (core::Supervisor::check) and the effects stay with the caller (daemon/control_step.hpp).
+// Control-loop safe (no allocation: the texts go to fixed fields), except where marked.
+#pragma once
+
+#include <cstddef>
+
+#include "skein/config/config.hpp"
+#include "skein/core/supervisor.hpp"
+#include "skein/daemon/protocol.hpp"
+
+namespace skein::daemon {
+
+/// Formation / trajectory / drone index by name ("" = the config's default formation or
+/// trajectory), -1 if none. Control-loop safe.
+int find_formation(const config::Config& c, const char* name) noexcept;
+int find_trajectory(const config::Config& c, const char* name) noexcept;
+int find_drone(const config::Config& c, const char* name) noexcept;
+
+/// True if both configs fly the same drones (names, addresses, mocap bodies) and leader.
+/// Control-loop safe.
+bool same_drones(const config::Config& a, const config::Config& b) noexcept;
+
+/// The loop can run c's formations: at most kMaxFormations, each resolved to listed slots
+/// (resolve_generated_formations) naming known drones. Else false with the reason in why.
+/// Control-loop safe.
+bool check_formations(const config::Config& c, char* why, std::size_t n) noexcept;
+
+/// An operator request resolved against the running config.
+struct Resolved {
+  bool ok = false;  // false: refuse with `text`
+  core::Command cmd;
+  int formation = -1;   // start, formation
+  int trajectory = -1;  // start, trajectory
+  char text[160] = {};  // the refusal, or the acceptance text (not for `formation`: planned)
+};
+
+/// Names -> indices and the command for every kind but reload (refused "unknown request").
+/// Control-loop safe.
+Resolved resolve(const OpRequest& r, const config::Config& cfg) noexcept;
+
+/// What a reload changes if it is accepted.
+struct ReloadCheck {
+  const char* refusal = nullptr;  // why not (a literal or `why`); nullptr: accepted
+  bool running = false;           // the fleet is neither idle nor landed
+  int formation = -1;             // the active formation / trajectory in the new config
+  int trajectory = -1;
+};
+
+/// The checks on a reloaded config `next` against the running `cur` (active `formation`,
+/// `trajectory`) in fleet state `st`; `switch_busy`: a switch or form-up is being planned or
+/// flown. `why` holds a formation check's reason. Control-loop safe.
+ReloadCheck check_reload(const config::Config& cur, const config::Config& next, bool switch_busy,
+                         core::FleetState st, int formation, int trajectory, char* why,
+                         std::size_t n) noexcept;
+
+}  // namespace skein::daemon

@@ -1,0 +1,26 @@
+// Real-time setup of a thread: memory locking, SCHED_FIFO, timer slack, CPU affinity. Each
+// returns what the OS said (0 or an errno value) and logs nothing: the caller reports.
+// Not control-loop safe (syscalls that may block; call them before the loop's first tick),
+// except set_timer_slack, which the loop's thread calls on itself at its start.
+#pragma once
+
+#include <pthread.h>
+
+namespace skein::rt {
+
+/// mlockall(MCL_CURRENT | MCL_FUTURE): no page faults later. 0 or errno.
+int lock_memory() noexcept;
+
+/// SCHED_FIFO at `priority` for thread `t` (needs CAP_SYS_NICE / LimitRTPRIO). 0 or the error
+/// number pthread_setschedparam returned.
+int set_fifo(pthread_t t, int priority) noexcept;
+
+/// The calling thread's timer slack (prctl PR_SET_TIMERSLACK), ns: how late the kernel may
+/// wake it to batch timers. 0 or errno.
+int set_timer_slack(unsigned long ns) noexcept;
+
+/// Pins thread `t` to CPU `cpu` (pthread_setaffinity_np). 0 or the error number. Nobody calls
+/// it yet: for an isolated core (isolcpus=) when the lab's machine has one to give the loop.
+int pin_to_cpu(pthread_t t, int cpu) noexcept;
+
+}  // namespace skein::rt

@@ -1,0 +1,344 @@
+// The per-tick step: the orchestrator of the flight path's rooms (see control_step.hpp).
+#include "skein/daemon/control_step.hpp"
+
+#include <algorithm>
+#include <cstdio>
+#include <stdexcept>
+#include <string>
+
+#include "skein/core/frames.hpp"
+#include "skein/core/setpoint.hpp"
+#include "skein/daemon/loop_config.hpp"
+#include "skein/daemon/operator_commands.hpp"
+
+namespace skein::daemon {
+
+using core::DroneMode;
+using core::FleetState;
+
+namespace {
+std::vector<std::string> names_of(const config::Config& c) {
+  std::vector<std::string> v;
+  for (const auto& d : c.drones) v.push_back(d.name);
+  return v;
+}
+std::size_t leader_of(const config::Config& c) {
+  const int i = c.drone_index(c.leader);
+  if (i < 0) throw std::invalid_argument("leader '" + c.leader + "' is not a drone");
+  return static_cast<std::size_t>(i);
+}
+}  // namespace
+
+ControlStep::ControlStep(std::unique_ptr<config::Config> cfg, Planner& planner)
+    : planner_(planner),
+      n_(cfg ? cfg->drones.size() : 0),
+      leader_(cfg ? leader_of(*cfg) : 0),
+      sup_(cfg ? supervisor_params(*cfg) : core::SupervisorParams{},
+           cfg ? names_of(*cfg) : std::vector<std::string>{}, leader_),
+      fs_(n_) {
+  if (!cfg) throw std::invalid_argument("ControlStep: no config");
+  if (n_ == 0 || n_ > kMaxDrones)
+    throw std::invalid_argument("ControlStep: drone count must be 1.." +
+                                std::to_string(kMaxDrones));
+  if (cfg->formations.size() > kMaxFormations)
+    throw std::invalid_argument("ControlStep: at most " + std::to_string(kMaxFormations) +
+                                " formations");
+  resolve_generated_formations(*cfg);
+  cfg_ = std::move(cfg);
+  gains_ = law_gains(cfg_->control);
+  table_.assign(kMaxFormations * n_, core::Slot{});
+  cur_slot_.assign(n_, core::Slot{});
+  law_.assign(n_, core::LawState{});
+  prev_mode_.assign(n_, DroneMode::off);
+  inputs_.assign(n_, core::DroneInput{});
+  char why[160];
+  if (!check_formations(*cfg_, why, sizeof why)) throw std::invalid_argument(why);
+  load_table(*cfg_);
+  formation_ = std::max(0, find_formation(*cfg_, ""));
+  trajectory_ = std::max(0, find_trajectory(*cfg_, ""));
+  if (!cfg_->formations.empty()) command_slots();
+}
+
+ControlStep::~ControlStep() = default;
+
+Outputs ControlStep::make_outputs() const {
+  Outputs o;
+  o.rc.assign(n_, tello::RcCommand{});
+  o.actions.assign(n_, ActionOut{});
+  o.views.assign(n_, DroneView{});
+  o.replies.assign(kMaxOpsPerTick + 4, OpReply{});
+  // Per drone: its tick record and, once a second, its "link" quality event.
+  o.logs.assign(2 * n_ + core::Supervisor::kMaxEvents + 2 * kMaxOpsPerTick + 8, LogRecord{});
+  return o;
+}
+
+// The slot table of a config that passed check_formations().
+void ControlStep::load_table(const config::Config& c) noexcept {
+  std::fill(table_.begin(), table_.end(), core::Slot{});
+  for (std::size_t f = 0; f < c.formations.size(); ++f) {
+    const auto& spec = c.formations[f];
+    for (std::size_t k = 0; k < spec.drones.size(); ++k)
+      table_[f * n_ + static_cast<std::size_t>(c.drone_index(spec.drones[k]))] = spec.slots[k];
+  }
+}
+
+void ControlStep::command_slots() noexcept {
+  for (std::size_t i = 0; i < n_; ++i)
+    cur_slot_[i] = table_[static_cast<std::size_t>(formation_) * n_ + i];
+}
+
+PlanLimits ControlStep::plan_limits() const noexcept {
+  PlanLimits l;
+  l.duration_s = cfg_->control.transition_s;
+  l.max_speed_mps = cfg_->control.transition_max_speed_mps;
+  l.min_separation_m = cfg_->safety.min_separation_m;
+  return l;
+}
+
+void ControlStep::event(Outputs& out, int drone, const char* kind, const char* text) noexcept {
+  push_event(out, now_ns_, tick_, sup_.state(), drone, kind, text);
+}
+
+void ControlStep::reply(Outputs& out, std::uint64_t id, bool ok, const char* text,
+                        const config::Config* release) noexcept {
+  char buf[160];
+  std::snprintf(buf, sizeof buf, "%s %s", ok ? "accepted:" : "refused:", text);
+  event(out, -1, "command", buf);
+  if (out.n_replies >= out.replies.size()) return;  // cannot happen: sized for kMaxOpsPerTick
+  OpReply& r = out.replies[out.n_replies++];
+  r = OpReply{};
+  r.id = id;
+  r.accepted = ok;
+  set_field(r.reason, text);
+  r.release = release;
+}
+
+void ControlStep::handle(const OpRequest& r, double t, Outputs& out) noexcept {
+  if (r.kind == OpKind::reload) return handle_reload(r, out);
+  const Resolved q = resolve(r, *cfg_);
+  if (!q.ok) return reply(out, r.id, false, q.text);
+  if (r.kind == OpKind::formation) return request_switch(r, q.formation, out);
+  char why[160] = {};
+  if (!sup_.check(q.cmd, why)) return reply(out, r.id, false, why);
+  sup_.apply(q.cmd, t);
+  reply(out, r.id, true, q.text);
+  if (r.kind == OpKind::start) {
+    formation_ = q.formation;
+    trajectory_ = q.trajectory;
+    command_slots();
+    std::fill(law_.begin(), law_.end(), core::LawState{});
+    fs_.reset();
+  } else if (r.kind == OpKind::trajectory) {
+    trajectory_ = q.trajectory;
+  }
+}
+
+// An operator `formation`: checked here, planned off the loop, replied when the plan is back.
+void ControlStep::request_switch(const OpRequest& r, int f, Outputs& out) noexcept {
+  if (const char* no = fs_.switch_refusal()) return reply(out, r.id, false, no);
+  char why[160] = {};
+  if (f == formation_ && !fs_.switch_flying()) {
+    std::snprintf(why, sizeof why, "already in formation %s", r.arg);
+    return reply(out, r.id, false, why);
+  }
+  core::Command c;
+  c.kind = core::CommandKind::formation;
+  if (!sup_.check(c, why)) return reply(out, r.id, false, why);
+  const auto& spec = cfg_->formations[static_cast<std::size_t>(f)];
+  if (!fs_.request_switch(r.id, f, spec.slots, sup_, leader_, cur_slot_, formation_, plan_limits(),
+                          planner_))
+    reply(out, r.id, false, "the switch planner is busy");
+}
+
+void ControlStep::handle_reload(const OpRequest& r, Outputs& out) noexcept {
+  const config::Config* nc = r.new_config;
+  if (!nc) return reply(out, r.id, false, "reload: no config");
+  char why[160] = {};
+  const ReloadCheck c = check_reload(*cfg_, *nc, fs_.blocks_reload(), sup_.state(), formation_,
+                                     trajectory_, why, sizeof why);
+  if (c.refusal) return reply(out, r.id, false, c.refusal, nc);
+  load_table(*nc);
+  gains_ = law_gains(nc->control);
+  sup_.set_params(supervisor_params(*nc));
+  formation_ = c.formation >= 0 ? c.formation : std::max(0, find_formation(*nc, ""));
+  trajectory_ = c.trajectory >= 0 ? c.trajectory : std::max(0, find_trajectory(*nc, ""));
+  if (!c.running && !nc->formations.empty()) command_slots();
+  const config::Config* old = cfg_.release();
+  cfg_.reset(nc);
+  reply(out, r.id, true, "reloaded: gains, formations, trajectories and limits swapped", old);
+}
+
+void ControlStep::poll_plan(double t, Outputs& out) noexcept {
+  switch (fs_.poll(planner_, sup_.state(), t)) {
+    case FormationSwitch::Polled::nothing:
+    case FormationSwitch::Polled::formup_started:
+      return;
+    case FormationSwitch::Polled::formup_unplanned: {
+      char text[104];
+      std::snprintf(text, sizeof text, "form-up unplanned (%.60s): straight to the slots",
+                    fs_.result().reason);
+      event(out, -1, "formup", text);
+      return;
+    }
+    case FormationSwitch::Polled::switch_infeasible:
+      return reply(out, fs_.result().op_id, false, fs_.result().reason);
+    case FormationSwitch::Polled::switch_ready:
+      break;
+  }
+  core::Command c;
+  c.kind = core::CommandKind::formation;
+  c.switch_duration_s = fs_.result().total_duration_s;
+  char why[160];
+  if (!sup_.check(c, why)) {
+    fs_.abandon_switch();
+    return reply(out, fs_.result().op_id, false, why);
+  }
+  sup_.apply(c, t);
+  fs_.begin_switch(t);
+  const PlanResult& p = fs_.plan();
+  char msg[160];
+  std::snprintf(msg, sizeof msg, "switching to %s: %d ms, min separation %d mm",
+                cfg_->formations[static_cast<std::size_t>(p.formation)].name.c_str(),
+                static_cast<int>(p.total_duration_s * 1000),
+                static_cast<int>(p.min_separation_m * 1000));
+  reply(out, p.op_id, true, msg);
+}
+
+// Drone i's set-point (core/setpoint.hpp), the law that flies it (track_point, or follow():
+// eq. 1-9 with the PIDs of eq. 10-12), its rc and action, and its record of the tick.
+void ControlStep::control(std::size_t i, double t, double dt, Outputs& out) noexcept {
+  const auto& st = sup_.drone(i);
+  if (st.mode != prev_mode_[i]) {
+    law_[i] = core::LawState{};  // bumpless enough: a fresh PID for every new controlled mode
+    prev_mode_[i] = st.mode;
+  }
+  core::SetpointContext ctx;
+  if (trajectory_ >= 0 && static_cast<std::size_t>(trajectory_) < cfg_->trajectories.size())
+    ctx.trajectory = &cfg_->trajectories[static_cast<std::size_t>(trajectory_)];
+  ctx.trajectory_time = sup_.trajectory_time();
+  ctx.min_separation_m = cfg_->safety.min_separation_m;
+  if (st.mode == DroneMode::form) ctx.slot = fs_.slot(i, t, cur_slot_[i]);
+  const core::Setpoint sp = core::setpoint(st, ctx);
+
+  const core::Pose self{st.position, core::quat_from_yaw(st.yaw), st.yaw};
+  LawTick law;
+  tello::RcCommand rc;
+  switch (sp.kind) {
+    case core::SetpointKind::point:
+      law.out = core::track_point(sp.target, self, gains_, law_[i], dt);
+      law.law = true;
+      break;
+    case core::SetpointKind::follow: {
+      const auto& L = sup_.drone(leader_);
+      const core::Pose leader{L.position, core::quat_from_yaw(L.yaw), L.yaw};
+      core::LeaderMotion motion;
+      motion.velocity = L.velocity;
+      law.out = core::follow(leader, &motion, self, sp.slot, gains_, law_[i], dt);
+      law.law = true;
+      break;
+    }
+    case core::SetpointKind::hover:
+      rc.stream = true;
+      break;
+    case core::SetpointKind::none:
+      break;
+  }
+  if (law.law) {
+    rc.a = static_cast<std::int8_t>(law.out.rc.a);
+    rc.b = static_cast<std::int8_t>(law.out.rc.b);
+    rc.c = static_cast<std::int8_t>(law.out.rc.c);
+    rc.d = static_cast<std::int8_t>(law.out.rc.d);
+    rc.stream = true;
+  }
+  out.rc[i] = rc;
+  out.actions[i] = ActionOut{st.action, st.action_seq};
+  record_drone(out, i, drone_record(st, inputs_[i], i == leader_, law, rc), now_ns_, tick_,
+               sup_.state());
+}
+
+void ControlStep::take_inputs(const Snapshot& s, Outputs& out) noexcept {
+  for (std::size_t i = 0; i < n_ && i < s.drones.size(); ++i) {
+    const DroneSnapshot& d = s.drones[i];
+    core::DroneInput& in = inputs_[i];
+    in.link = d.link;
+    in.flight = d.flight;
+    in.battery_pct = d.battery < 0 ? 100.0 : static_cast<double>(d.battery);
+    const std::int64_t ts = d.pose.capture_ns != 0 ? d.pose.capture_ns : d.pose.receive_ns;
+    in.has_sample = ts != 0;
+    in.sample_time_s = static_cast<double>(ts) * 1e-9;
+    in.sample_valid = d.pose.valid;
+    in.position = core::Vec3(d.pose.x, d.pose.y, d.pose.z);
+    in.orientation = core::Quat(d.pose.qw, d.pose.qx, d.pose.qy, d.pose.qz);
+    // A changed binding goes to the flight log (events.csv, kind "binding") from here, beside
+    // the receiver thread's spdlog line: "uav2 mocap body 'uav2' is not in the server's ...".
+    if (!d.binding.same_as(in.binding)) {
+      char text[264];
+      binding_text(text, sizeof text, cfg_->drones[i].name.c_str(), d.binding);
+      event(out, static_cast<int>(i), "binding", text);  // cut to the record's text field
+    }
+    in.binding = d.binding;
+    out.views[i].battery = d.battery;
+    out.views[i].quality = d.quality;
+    out.views[i].action = d.action;
+  }
+}
+
+void ControlStep::log_events(const Snapshot& s, double t, Outputs& out) noexcept {
+  char text[104];
+  // Once a second each drone's link quality goes to the flight log (events.csv, kind "link").
+  if (t - last_link_log_ >= 1.0) {
+    last_link_log_ = t;
+    for (std::size_t i = 0; i < n_ && i < s.drones.size(); ++i) {
+      link_text(text, sizeof text, s.drones[i].quality);
+      event(out, static_cast<int>(i), "link", text);
+    }
+  }
+  for (const auto& e : sup_.events()) {
+    const char* name =
+        e.drone >= 0 ? cfg_->drones[static_cast<std::size_t>(e.drone)].name.c_str() : "";
+    supervisor_event_text(text, sizeof text, e, name);
+    event(out, e.kind == core::SupervisorEvent::Kind::fleet_state ? -1 : e.drone,
+          supervisor_event_kind(e), text);
+  }
+}
+
+void ControlStep::fill_fleet(Outputs& out) const noexcept {
+  FleetView& f = out.fleet;
+  f.state = static_cast<std::uint8_t>(sup_.state());
+  set_field(f.formation, cfg_->formations.empty()
+                             ? ""
+                             : cfg_->formations[static_cast<std::size_t>(formation_)].name);
+  set_field(f.trajectory, cfg_->trajectories.empty()
+                              ? ""
+                              : cfg_->trajectories[static_cast<std::size_t>(trajectory_)].name);
+  f.trajectory_time = sup_.trajectory_time();
+  std::uint64_t rej = 0;
+  for (std::size_t i = 0; i < n_; ++i) rej += sup_.drone(i).rejected_poses;
+  f.rejected_poses = rej;
+}
+
+void ControlStep::step(const Snapshot& s, double t, Outputs& out) noexcept {
+  now_ns_ = s.now_ns;
+  ++tick_;
+  const double dt = stepped_ ? std::clamp(t - last_t_, 0.0, 0.2) : 0.0;
+  last_t_ = t;
+  stepped_ = true;
+  out.n_replies = 0;
+  out.n_logs = 0;
+  out.dropped_logs = 0;
+
+  take_inputs(s, out);
+  sup_.clear_events();
+  sup_.step(inputs_, t);
+  for (const OpRequest& r : s.requests) handle(r, t, out);
+  if (prev_state_ == FleetState::taking_off && sup_.state() == FleetState::forming)
+    fs_.request_formup(sup_, leader_, cur_slot_, formation_, plan_limits(), planner_);
+  prev_state_ = sup_.state();
+  poll_plan(t, out);
+  fs_.advance(sup_.state(), t, cur_slot_, formation_);
+  for (std::size_t i = 0; i < n_; ++i) control(i, t, dt, out);
+  log_events(s, t, out);
+  fill_fleet(out);
+}
+
+}  // namespace skein::daemon

@@ -1,0 +1,163 @@
+// Operator requests -> core commands, refusals and reload checks (see operator_commands.hpp).
+#include "skein/daemon/operator_commands.hpp"
+
+#include <cstdio>
+
+#include "skein/core/limits.hpp"
+
+namespace skein::daemon {
+
+int find_formation(const config::Config& c, const char* name) noexcept {
+  const char* want = (name && *name) ? name : c.default_formation.c_str();
+  for (std::size_t f = 0; f < c.formations.size(); ++f)
+    if (c.formations[f].name == want) return static_cast<int>(f);
+  return -1;
+}
+
+int find_trajectory(const config::Config& c, const char* name) noexcept {
+  const char* want = (name && *name) ? name : c.default_trajectory.c_str();
+  for (std::size_t f = 0; f < c.trajectories.size(); ++f)
+    if (c.trajectories[f].name == want) return static_cast<int>(f);
+  return -1;
+}
+
+int find_drone(const config::Config& c, const char* name) noexcept {
+  for (std::size_t i = 0; i < c.drones.size(); ++i)
+    if (c.drones[i].name == name) return static_cast<int>(i);
+  return -1;
+}
+
+bool same_drones(const config::Config& a, const config::Config& b) noexcept {
+  if (a.drones.size() != b.drones.size() || a.leader != b.leader) return false;
+  for (std::size_t i = 0; i < a.drones.size(); ++i) {
+    const auto &x = a.drones[i], &y = b.drones[i];
+    if (x.name != y.name || x.ip != y.ip || x.body_id != y.body_id || x.body_name != y.body_name)
+      return false;
+  }
+  return true;
+}
+
+bool check_formations(const config::Config& c, char* why, std::size_t n) noexcept {
+  if (c.formations.size() > core::kMaxFormations) {
+    std::snprintf(why, n, "more than %zu formations", core::kMaxFormations);
+    return false;
+  }
+  for (const auto& spec : c.formations) {
+    if (spec.shape != config::FormationShape::listed || spec.drones.size() != spec.slots.size()) {
+      std::snprintf(why, n, "formation '%s' is not resolved to listed slots", spec.name.c_str());
+      return false;
+    }
+    for (const auto& d : spec.drones)
+      if (c.drone_index(d) < 0) {
+        std::snprintf(why, n, "formation '%s' names unknown drone '%s'", spec.name.c_str(),
+                      d.c_str());
+        return false;
+      }
+  }
+  return true;
+}
+
+namespace {
+
+Resolved refused(const char* format, const char* arg) noexcept {
+  Resolved q;
+  std::snprintf(q.text, sizeof q.text, format, arg);
+  return q;
+}
+
+Resolved accepted(core::CommandKind kind, const char* text) noexcept {
+  Resolved q;
+  q.ok = true;
+  q.cmd.kind = kind;
+  std::snprintf(q.text, sizeof q.text, "%s", text);
+  return q;
+}
+
+Resolved resolve_start(const OpRequest& r, const config::Config& cfg) noexcept {
+  const int f = find_formation(cfg, r.arg);
+  const int tr = find_trajectory(cfg, r.arg2);
+  if (f < 0) return refused("unknown formation '%s'", r.arg);
+  if (tr < 0) return refused("unknown trajectory '%s'", r.arg2);
+  Resolved q = accepted(core::CommandKind::start, "");
+  q.formation = f;
+  q.trajectory = tr;
+  std::snprintf(q.text, sizeof q.text, "starting: formation %s, trajectory %s",
+                cfg.formations[static_cast<std::size_t>(f)].name.c_str(),
+                cfg.trajectories[static_cast<std::size_t>(tr)].name.c_str());
+  return q;
+}
+
+Resolved resolve_land(const OpRequest& r, const config::Config& cfg) noexcept {
+  if (r.arg[0] == '\0') return accepted(core::CommandKind::land, "landing all");
+  const int d = find_drone(cfg, r.arg);
+  if (d < 0) return refused("unknown drone '%s'", r.arg);
+  Resolved q = accepted(core::CommandKind::land, "");
+  q.cmd.drone = d;
+  std::snprintf(q.text, sizeof q.text, "landing %s", r.arg);
+  return q;
+}
+
+}  // namespace
+
+Resolved resolve(const OpRequest& r, const config::Config& cfg) noexcept {
+  switch (r.kind) {
+    case OpKind::start:
+      return resolve_start(r, cfg);
+    case OpKind::stop:
+      return accepted(core::CommandKind::stop, "landing all, then idle");
+    case OpKind::hold:
+      return accepted(core::CommandKind::hold, "holding");
+    case OpKind::emergency:
+      return accepted(core::CommandKind::emergency, "EMERGENCY: motors off");
+    case OpKind::land:
+      return resolve_land(r, cfg);
+    case OpKind::trajectory: {
+      const int tr = r.arg[0] ? find_trajectory(cfg, r.arg) : -1;
+      if (tr < 0) return refused("unknown trajectory '%s'", r.arg);
+      Resolved q = accepted(core::CommandKind::trajectory, "");
+      q.trajectory = tr;
+      std::snprintf(q.text, sizeof q.text, "trajectory %s (forming up at its start first)", r.arg);
+      return q;
+    }
+    case OpKind::formation: {
+      const int f = r.arg[0] ? find_formation(cfg, r.arg) : -1;
+      if (f < 0) return refused("unknown formation '%s'", r.arg);
+      Resolved q = accepted(core::CommandKind::formation, "");
+      q.formation = f;
+      return q;
+    }
+    case OpKind::reload:
+      break;
+  }
+  return refused("%s", "unknown request");
+}
+
+ReloadCheck check_reload(const config::Config& cur, const config::Config& next, bool switch_busy,
+                         core::FleetState st, int formation, int trajectory, char* why,
+                         std::size_t n) noexcept {
+  ReloadCheck c;
+  if (!same_drones(cur, next)) {
+    c.refusal = "reload cannot change the drones or the leader";
+    return c;
+  }
+  if (switch_busy) {
+    c.refusal = "reload refused during a formation switch or form-up";
+    return c;
+  }
+  if (!check_formations(next, why, n)) {
+    c.refusal = why;
+    return c;
+  }
+  c.running = st != core::FleetState::idle && st != core::FleetState::landed;
+  if (!cur.formations.empty())
+    c.formation =
+        find_formation(next, cur.formations[static_cast<std::size_t>(formation)].name.c_str());
+  if (!cur.trajectories.empty())
+    c.trajectory =
+        find_trajectory(next, cur.trajectories[static_cast<std::size_t>(trajectory)].name.c_str());
+  if (c.running && (c.formation < 0 || c.trajectory < 0))
+    c.refusal = "reload would remove the formation or trajectory in use";
+  return c;
+}
+
+}  // namespace skein::daemon

@@ -1,0 +1,34 @@
+// Real-time thread setup (see realtime.hpp).
+#include "skein/rt/realtime.hpp"
+
+#include <sched.h>
+#include <sys/mman.h>
+#include <sys/prctl.h>
+
+#include <cerrno>
+
+namespace skein::rt {
+
+int lock_memory() noexcept {
+  return mlockall(MCL_CURRENT | MCL_FUTURE) == 0 ? 0 : errno;
+}
+
+int set_fifo(pthread_t t, int priority) noexcept {
+  sched_param sp{};
+  sp.sched_priority = priority;
+  return pthread_setschedparam(t, SCHED_FIFO, &sp);
+}
+
+int set_timer_slack(unsigned long ns) noexcept {
+  return prctl(PR_SET_TIMERSLACK, ns, 0, 0, 0) == 0 ? 0 : errno;
+}
+
+int pin_to_cpu(pthread_t t, int cpu) noexcept {
+  if (cpu < 0 || cpu >= CPU_SETSIZE) return EINVAL;
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  CPU_SET(cpu, &set);
+  return pthread_setaffinity_np(t, sizeof set, &set);
+}
+
+}  // namespace skein::rt
