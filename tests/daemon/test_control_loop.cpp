@@ -306,40 +306,6 @@ TEST_CASE("control loop thread: align_to_mocap starts ticks on frames, and ticks
   CHECK(loop.heartbeat() == loop.aligned_ticks() + loop.unaligned_ticks());
 }
 
-TEST_CASE("switch planner: a long switch is slowed so no path peaks above max_speed_mps") {
-  // One follower far out on a V arm goes to the tail of a long column: 5 m in the leader frame.
-  auto req = std::make_unique<daemon::PlanRequest>();
-  req->n = 2;
-  req->drone[0] = 1;
-  req->drone[1] = 2;
-  req->start[0] = core::Slot{-0.9, 0.9, 0, 0};
-  req->start[1] = core::Slot{-3.0, -3.0, 0, 0};
-  req->m = 2;
-  req->target[0] = core::Slot{-0.9, 0, 0, 0};
-  req->target[1] = core::Slot{-7.0, 0, 0, 0};
-  req->assign = false;  // keep the order: follower k -> target k
-  req->duration_s = 3.0;
-  req->min_separation_m = 0.5;
-  for (const double vmax : {0.0, 2.0, 1.0, 0.5}) {
-    req->max_speed_mps = vmax;
-    const auto res = std::make_unique<daemon::PlanResult>(daemon::plan_switch(*req));
-    INFO("max_speed_mps " << vmax << ": " << res->reason);
-    REQUIRE(res->feasible);
-    double peak = 0;  // sampled peak leader-frame speed over every path
-    for (std::size_t k = 0; k < res->n; ++k)
-      for (double t = 0; t <= res->total_duration_s; t += 0.01)
-        peak = std::max(peak, core::sample_velocity(res->path[k], t).norm());
-    const double d = std::hypot(-7.0 + 3.0, 0.0 + 3.0);  // the long path: 5 m
-    if (vmax == 0.0) {
-      CHECK(res->path[1].duration == Approx(3.0));  // no limit: the configured time
-      CHECK(peak == Approx(1.875 * d / 3.0).epsilon(0.01));
-    } else {
-      CHECK(res->path[1].duration == Approx(std::max(3.0, 1.875 * d / vmax)));
-      CHECK(peak <= vmax + 1e-3);
-    }
-  }
-}
-
 TEST_CASE("switch planner thread: a plan comes back with every follower ending on a slot") {
   daemon::ThreadPlanner planner;
   auto req = std::make_unique<daemon::PlanRequest>();

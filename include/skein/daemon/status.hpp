@@ -1,7 +1,9 @@
 // The status the daemon publishes to `skeinctl status`: a JSON object the control socket sends
 // as {"ok":true,"status":{...}}. The daemon builds it (from the loop's published snapshot, never
-// by blocking the loop) with the structs below and to_json(); skeinctl prints it with
-// format_status_table(), which tolerates missing or extra fields (it reads the wire).
+// by blocking the loop) with status_json() (daemon/fleet_status.hpp: each drone's object is its
+// DroneRecord's to_json); skeinctl prints it with format_status_table(), which tolerates missing
+// or extra fields (it reads the wire). The structs below and their to_json() build the schema's
+// base fields only: the control socket's tests use them for a canned status.
 //
 // Schema (units in the names; every field always present when built from these structs):
 //   {
