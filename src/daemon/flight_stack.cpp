@@ -137,25 +137,10 @@ nlohmann::json FlightStack::status_json() const {
       {"log_dropped_full", fl.dropped_full},
       {"log_dropped_io", fl.dropped_io},
   };
-  auto j = daemon::status_json(status_, names_, counters);
-  j["mocap"] = {{"protocol", ms.protocol}, {"connected", ms.connected}, {"frames", ms.frames}};
-  if (ms.pings > 0)  // VRPN: the server's liveness, from the client's pings and its pongs
-    j["mocap"]["ping"] = {{"pings", ms.pings},
-                          {"pongs", ms.pongs},
-                          {"rtt_ms", ms.ping_rtt_ms},
-                          {"rtt_max_ms", ms.ping_rtt_max_ms},
-                          {"pong_overdue", ms.pong_overdue}};
-  // Figures, not drops: beside the loop's own, never on the counters' "drops:" line.
-  j["loop"]["aligned_ticks"] = loop_.aligned_ticks();
-  j["loop"]["unaligned_ticks"] = loop_.unaligned_ticks();
-  // Each drone's body binding (bodies are in binding order = drone order).
-  if (j["drones"].is_array())
-    for (std::size_t i = 0; i < ms.bodies.size() && i < j["drones"].size(); ++i) {
-      j["drones"][i]["mocap_body"] = ms.bodies[i].binding;
-      if (!ms.bodies[i].binding_detail.empty())
-        j["drones"][i]["mocap_body_problem"] = ms.bodies[i].binding_detail;
-    }
-  return j;
+  // The whole object in one go: the views, the counters, the mocap source's figures and
+  // bindings, and the loop's alignment figures (fleet_status.hpp: the schema's one builder).
+  const LoopTicks ticks{loop_.aligned_ticks(), loop_.unaligned_ticks()};
+  return daemon::status_json(status_, names_, counters, &ms, &ticks);
 }
 
 }  // namespace skein::daemon
