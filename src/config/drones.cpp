@@ -15,6 +15,43 @@ std::string drone_names(const Config& c) {
 
 }  // namespace
 
+const Fields<DroneConfig>& drone_fields() {
+  using D = DroneConfig;
+  static const Fields<D> fields = {
+      text("name", &D::name, true)
+          .with_rule([](Reader& r, const YAML::Node& d, const std::string& dp, D& drone,
+                        const Reads& got) {
+            if (got("name") && !is_plain_name(drone.name)) {
+              r.error(Reader::child(d, "name"), join_path(dp, "name"),
+                      "must be 1..64 letters, digits, '_' or '-' (got '" + drone.name + "')");
+              drone.name.clear();
+            }
+          }),
+      ipv4("ip", &D::ip, true)
+          .with_rule([](Reader& r, const YAML::Node& d, const std::string& dp, D& drone,
+                        const Reads& got) {
+            if (got("ip") && !is_unicast_ipv4(drone.ip)) {
+              r.error(Reader::child(d, "ip"), join_path(dp, "ip"),
+                      "must be the drone's unicast address (got " + drone.ip + ")");
+              drone.ip.clear();
+            }
+          }),
+      // Bodies bind by name unless told otherwise: body_id no longer defaults to the position in
+      // the list (with streaming ids unlike list positions that flew a drone on another's pose).
+      integer("body_id", &D::body_id, Range::non_negative())
+          .with_rule(
+              [](Reader&, const YAML::Node&, const std::string&, D& drone, const Reads& got) {
+                if (!got("body_id")) drone.body_id = -1;
+              }),
+      text("body_name", &D::body_name)
+          .with_rule(
+              [](Reader&, const YAML::Node&, const std::string&, D& drone, const Reads& got) {
+                if (!got("body_name") && !got("body_id")) drone.body_name = drone.name;
+              }),
+  };
+  return fields;
+}
+
 void read_drones(Reader& r, const YAML::Node& n, Config& c) {
   const std::string p = "drones";
   if (!r.check_sequence(n, p, kMaxDrones, true)) return;
@@ -25,24 +62,11 @@ void read_drones(Reader& r, const YAML::Node& n, Config& c) {
   for (std::size_t i = 0; i < n.size(); ++i) {
     const YAML::Node d = n[i];
     const std::string dp = index_path(p, i);
-    if (!r.check_map(d, dp, {"name", "ip", "body_id", "body_name"}, true)) continue;
     DroneConfig drone;
-    if (r.get_string(d, dp, "name", drone.name, true) && !is_plain_name(drone.name)) {
-      r.error(Reader::child(d, "name"), join_path(dp, "name"),
-              "must be 1..64 letters, digits, '_' or '-' (got '" + drone.name + "')");
-      drone.name.clear();
-    }
-    if (r.get_ipv4(d, dp, "ip", drone.ip, true) && !is_unicast_ipv4(drone.ip)) {
-      r.error(Reader::child(d, "ip"), join_path(dp, "ip"),
-              "must be the drone's unicast address (got " + drone.ip + ")");
-      drone.ip.clear();
-    }
-    // Bodies bind by name unless told otherwise: body_id no longer defaults to the position in
-    // the list (with streaming ids unlike list positions that flew a drone on another's pose).
-    const bool has_id = r.get_int(d, dp, "body_id", drone.body_id, Range::non_negative());
-    if (!has_id) drone.body_id = -1;
-    const bool has_body = r.get_string(d, dp, "body_name", drone.body_name);
-    if (!has_body && !has_id) drone.body_name = drone.name;
+    const std::optional<Reads> got = read_fields(r, d, dp, drone_fields(), drone, true);
+    if (!got) continue;
+    const bool has_id = (*got)("body_id");
+    const bool has_body = (*got)("body_name");
 
     // Uniqueness against the drones before this one: report at this one, naming the other.
     for (std::size_t j = 0; j < c.drones.size(); ++j) {

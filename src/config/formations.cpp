@@ -9,6 +9,7 @@
 #include <string>
 
 #include "sections.hpp"
+#include "skein/config/names.hpp"
 #include "skein/core/formation.hpp"
 
 namespace skein::config::detail {
@@ -19,10 +20,29 @@ std::string key_text(const YAML::Node& k) {
   return k.IsScalar() ? k.Scalar() : std::string();
 }
 
+// A slot's ranges: metres and degrees (as written in the file).
+const Range kSlotDegrees = Range::closed(-180, 180);
+const Range kSlotLength = Range::closed(-100, 100);
+
+}  // namespace
+
+const Fields<core::Slot>& slot_fields() {
+  using S = core::Slot;
+  static const Fields<S> fields = {
+      number("lx", &S::lx, kSlotLength, true),
+      number("ly", &S::ly, kSlotLength, true),
+      number("dz", &S::dz, kSlotLength),
+      degrees("dyaw_deg", &S::dyaw, kSlotDegrees),
+  };
+  return fields;
+}
+
+namespace {
+
 // A slot: [lx, ly(, dz(, dyaw_deg))] or {lx, ly, dz, dyaw_deg}. Metres, degrees in the file.
 bool read_slot(Reader& r, const YAML::Node& v, const std::string& p, core::Slot& s) {
-  const Range deg = Range::closed(-180, 180);
-  const Range len = Range::closed(-100, 100);
+  const Range deg = kSlotDegrees;
+  const Range len = kSlotLength;
   if (v.IsSequence()) {
     if (v.size() < 2 || v.size() > 4) {
       r.error(v, p,
@@ -41,12 +61,10 @@ bool read_slot(Reader& r, const YAML::Node& v, const std::string& p, core::Slot&
     return ok;
   }
   if (v.IsMap()) {
-    if (!r.check_map(v, p, {"lx", "ly", "dz", "dyaw_deg"})) return false;
+    const Fields<core::Slot>& fields = slot_fields();
+    if (!check_fields(r, v, p, fields)) return false;
     const std::size_t before = r.errors().size();
-    r.get_double(v, p, "lx", s.lx, len, true);
-    r.get_double(v, p, "ly", s.ly, len, true);
-    r.get_double(v, p, "dz", s.dz, len);
-    r.get_degrees(v, p, "dyaw_deg", s.dyaw, deg);
+    read_checked_fields(r, v, p, fields, s);
     return r.errors().size() == before;
   }
   r.error(v, p, "a slot is [lx, ly(, dz(, dyaw_deg))] or a map; got " + describe_node(v));
@@ -125,14 +143,7 @@ void read_generated(Reader& r, const YAML::Node& n, const std::string& p, const 
                     FormationSpec& f) {
   if (!r.check_map(n, p, {"shape", "spacing", "radius"}, true)) return;
   FormationShape shape = FormationShape::listed;
-  if (!r.get_enum(n, p, "shape", shape,
-                  {{"v", FormationShape::v},
-                   {"column", FormationShape::column},
-                   {"line", FormationShape::line},
-                   {"circle", FormationShape::circle},
-                   {"triangle", FormationShape::triangle}},
-                  true))
-    return;
+  if (!r.get_enum(n, p, "shape", shape, kGeneratedShapeNames, true)) return;
   f.shape = shape;
   const double min_sep = c.safety.min_separation_m;
   const bool circle = shape == FormationShape::circle;
@@ -254,13 +265,7 @@ void read_trajectory(Reader& r, const YAML::Node& v, const std::string& p, const
           {"kind", "center", "radius", "speed", "waypoints", "yaw_along_path", "yaw_deg", "ramp_s"},
           true))
     return;
-  if (!r.get_enum(v, p, "kind", t.kind,
-                  {{"hover", core::TrajectoryKind::hover},
-                   {"waypoints", core::TrajectoryKind::waypoints},
-                   {"circle", core::TrajectoryKind::circle},
-                   {"figure8", core::TrajectoryKind::figure8}},
-                  true))
-    return;
+  if (!r.get_enum(v, p, "kind", t.kind, kTrajectoryKindNames, true)) return;
   const std::size_t before = r.errors().size();
   const bool round =
       t.kind == core::TrajectoryKind::circle || t.kind == core::TrajectoryKind::figure8;

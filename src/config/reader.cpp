@@ -74,7 +74,7 @@ std::size_t edit_distance(std::string_view a, std::string_view b) {
   return row[b.size()];
 }
 
-std::string suggestion(std::string_view key, std::initializer_list<std::string_view> allowed) {
+std::string suggestion(std::string_view key, std::span<const std::string_view> allowed) {
   std::string_view best;
   std::size_t best_d = 3;  // suggest only close matches
   for (std::string_view a : allowed) {
@@ -87,7 +87,7 @@ std::string suggestion(std::string_view key, std::initializer_list<std::string_v
   return best.empty() ? std::string() : " (did you mean '" + std::string(best) + "'?)";
 }
 
-std::string allowed_list(std::initializer_list<std::string_view> allowed) {
+std::string allowed_list(std::span<const std::string_view> allowed) {
   std::string s;
   for (std::string_view a : allowed) s += (s.empty() ? "" : ", ") + std::string(a);
   return s;
@@ -161,7 +161,7 @@ bool Reader::has(const YAML::Node& map, std::string_view key) {
 }
 
 bool Reader::check_map(const YAML::Node& node, const std::string& path,
-                       std::initializer_list<std::string_view> allowed, bool required) {
+                       std::span<const std::string_view> allowed, bool required) {
   if (!node.IsDefined() || node.IsNull()) {
     if (required) error(node, path, "required section is missing or empty");
     return !required;

@@ -6,6 +6,7 @@
 
 #include <cmath>
 
+#include "skein/config/names.hpp"
 #include "skein/core/pid.hpp"
 
 namespace skein::config::detail {
@@ -45,52 +46,76 @@ bool is_multicast_ipv4(const std::string& s) noexcept {
   return ipv4_bytes(s, b) && b[0] >= 224 && b[0] <= 239;
 }
 
+// ---- mocap ----------------------------------------------------------------------------------
+
+const Fields<MocapConfig>& mocap_fields() {
+  using M = MocapConfig;
+  static const Fields<M> fields = {
+      choice("protocol", &M::protocol, kMocapProtocolNames),
+      ipv4("server_ip", &M::server_ip)
+          .with_rule(
+              [](Reader& r, const YAML::Node& n, const std::string& p, M& m, const Reads& got) {
+                if (got("server_ip") && !is_unicast_ipv4(m.server_ip))
+                  r.error(Reader::child(n, "server_ip"), join_path(p, "server_ip"),
+                          "must be the server's unicast address (got " + m.server_ip + ")");
+              }),
+      ipv4("local_ip", &M::local_ip),
+      port("command_port", &M::command_port),
+      port("data_port", &M::data_port),
+      port("vrpn_port", &M::vrpn_port),
+      flag("multicast", &M::multicast),
+      ipv4("multicast_group", &M::multicast_group)
+          .with_rule(
+              [](Reader& r, const YAML::Node& n, const std::string& p, M& m, const Reads& got) {
+                if (got("multicast_group") && !is_multicast_ipv4(m.multicast_group))
+                  r.error(Reader::child(n, "multicast_group"), join_path(p, "multicast_group"),
+                          "must be an IPv4 multicast address in 224.0.0.0/4 (got " +
+                              m.multicast_group + ")");
+              }),
+      custom<M>("multicast_interface",
+                [](Reader& r, const YAML::Node& n, const std::string& p, M& m) {
+                  std::string iface;
+                  if (!r.get_string(n, p, "multicast_interface", iface, false, false)) return false;
+                  if (!iface.empty() && !is_ipv4(iface)) {
+                    r.error(Reader::child(n, "multicast_interface"),
+                            join_path(p, "multicast_interface"),
+                            "must be empty or the IPv4 address of a local interface (got '" +
+                                iface + "')");
+                    return false;
+                  }
+                  m.multicast_interface = iface;
+                  return true;
+                }),
+      number("rate_hz", &M::rate_hz, Range::open_closed(0, 10000)),
+      choice("up_axis", &M::up_axis, kUpAxisNames),
+  };
+  return fields;
+}
+
 void read_mocap(Reader& r, const YAML::Node& n, MocapConfig& m) {
-  const std::string p = "mocap";
-  if (!r.check_map(n, p,
-                   {"protocol", "server_ip", "local_ip", "command_port", "data_port", "vrpn_port",
-                    "multicast", "multicast_group", "multicast_interface", "rate_hz", "up_axis"}))
-    return;
-  r.get_enum(n, p, "protocol", m.protocol,
-             {{"natnet", MocapProtocol::natnet}, {"vrpn", MocapProtocol::vrpn}});
-  if (r.get_ipv4(n, p, "server_ip", m.server_ip) && !is_unicast_ipv4(m.server_ip))
-    r.error(Reader::child(n, "server_ip"), join_path(p, "server_ip"),
-            "must be the server's unicast address (got " + m.server_ip + ")");
-  r.get_ipv4(n, p, "local_ip", m.local_ip);
-  r.get_port(n, p, "command_port", m.command_port);
-  r.get_port(n, p, "data_port", m.data_port);
-  r.get_port(n, p, "vrpn_port", m.vrpn_port);
-  r.get_bool(n, p, "multicast", m.multicast);
-  if (r.get_ipv4(n, p, "multicast_group", m.multicast_group) &&
-      !is_multicast_ipv4(m.multicast_group))
-    r.error(Reader::child(n, "multicast_group"), join_path(p, "multicast_group"),
-            "must be an IPv4 multicast address in 224.0.0.0/4 (got " + m.multicast_group + ")");
-  std::string iface;
-  if (r.get_string(n, p, "multicast_interface", iface, false, false)) {
-    if (!iface.empty() && !is_ipv4(iface))
-      r.error(Reader::child(n, "multicast_interface"), join_path(p, "multicast_interface"),
-              "must be empty or the IPv4 address of a local interface (got '" + iface + "')");
-    else
-      m.multicast_interface = iface;
-  }
-  r.get_double(n, p, "rate_hz", m.rate_hz, Range::open_closed(0, 10000));
-  r.get_enum(n, p, "up_axis", m.up_axis, {{"z", core::UpAxis::Z}, {"y", core::UpAxis::Y}});
+  read_fields(r, n, "mocap", mocap_fields(), m);
+}
+
+// ---- tello ----------------------------------------------------------------------------------
+
+const Fields<TelloConfig>& tello_fields() {
+  using T = TelloConfig;
+  static const Fields<T> fields = {
+      ipv4("local_ip", &T::local_ip),
+      port("command_local_port", &T::command_local_port),
+      port("state_port", &T::state_port),
+      port("drone_port", &T::drone_port),
+      number("command_timeout_s", &T::command_timeout_s, Range::open_closed(0, 60)),
+      number("takeoff_timeout_s", &T::takeoff_timeout_s, Range::open_closed(0, 120)),
+      integer("retries", &T::retries, Range::closed(0, 10)),
+      number("keepalive_s", &T::keepalive_s, Range::open(0, 15)),
+  };
+  return fields;
 }
 
 void read_tello(Reader& r, const YAML::Node& n, TelloConfig& t) {
   const std::string p = "tello";
-  if (!r.check_map(n, p,
-                   {"local_ip", "command_local_port", "state_port", "drone_port",
-                    "command_timeout_s", "takeoff_timeout_s", "retries", "keepalive_s"}))
-    return;
-  r.get_ipv4(n, p, "local_ip", t.local_ip);
-  r.get_port(n, p, "command_local_port", t.command_local_port);
-  r.get_port(n, p, "state_port", t.state_port);
-  r.get_port(n, p, "drone_port", t.drone_port);
-  r.get_double(n, p, "command_timeout_s", t.command_timeout_s, Range::open_closed(0, 60));
-  r.get_double(n, p, "takeoff_timeout_s", t.takeoff_timeout_s, Range::open_closed(0, 120));
-  r.get_int(n, p, "retries", t.retries, Range::closed(0, 10));
-  r.get_double(n, p, "keepalive_s", t.keepalive_s, Range::open(0, 15));
+  if (!read_fields(r, n, p, tello_fields(), t)) return;
   if (t.command_local_port == t.state_port)
     r.error(Reader::has(n, "state_port") ? Reader::child(n, "state_port") : n,
             join_path(p, "state_port"),
@@ -98,17 +123,66 @@ void read_tello(Reader& r, const YAML::Node& n, TelloConfig& t) {
                 std::to_string(t.state_port) + " for both)");
 }
 
+// ---- loop -----------------------------------------------------------------------------------
+
+const Fields<LoopConfig>& loop_fields() {
+  using L = LoopConfig;
+  static const Fields<L> fields = {
+      number("rate_hz", &L::rate_hz, Range::open_closed(0, 1000)),
+      flag("align_to_mocap", &L::align_to_mocap),
+      flag("sched_fifo", &L::sched_fifo),
+      integer("priority", &L::priority, Range::closed(1, 99)),
+  };
+  return fields;
+}
+
 void read_loop(Reader& r, const YAML::Node& n, const MocapConfig& mocap, LoopConfig& l) {
   const std::string p = "loop";
-  if (!r.check_map(n, p, {"rate_hz", "align_to_mocap", "sched_fifo", "priority"})) return;
-  r.get_double(n, p, "rate_hz", l.rate_hz, Range::open_closed(0, 1000));
-  r.get_bool(n, p, "align_to_mocap", l.align_to_mocap);
-  r.get_bool(n, p, "sched_fifo", l.sched_fifo);
-  r.get_int(n, p, "priority", l.priority, Range::closed(1, 99));
+  if (!read_fields(r, n, p, loop_fields(), l)) return;
   if (l.align_to_mocap && l.rate_hz > mocap.rate_hz)
     r.error(Reader::has(n, "rate_hz") ? Reader::child(n, "rate_hz") : n, join_path(p, "rate_hz"),
             "must not exceed mocap.rate_hz (" + format_number(mocap.rate_hz) +
                 ") when align_to_mocap is on (got " + format_number(l.rate_hz) + ")");
+}
+
+// ---- control --------------------------------------------------------------------------------
+
+Fields<core::PidGains> gains_fields(const LoopConfig& loop) {
+  using G = core::PidGains;
+  return {
+      number("kp", &G::kp, Range::non_negative(), true),
+      number("ki", &G::ki, Range::non_negative()),
+      number("kd", &G::kd, Range::non_negative()),
+      number("u_max", &G::u_max, Range::open_closed(0, 100)),
+      number("nu", &G::nu, Range::open(0, 1)),
+      number("e_max", &G::e_max, Range::non_negative()),
+      number("i_max", &G::i_max, Range::non_negative()),
+      number("kb", &G::kb, Range::non_negative()),
+      number("d_cutoff_hz", &G::d_cutoff_hz, Range::non_negative())
+          .with_rule([rate_hz = loop.rate_hz](Reader& r, const YAML::Node& n, const std::string& p,
+                                              G& g, const Reads& got) {
+            if (got("d_cutoff_hz") && g.d_cutoff_hz >= rate_hz / 2)
+              r.error(Reader::child(n, "d_cutoff_hz"), join_path(p, "d_cutoff_hz"),
+                      "must be below half the loop rate (" + format_number(rate_hz / 2) +
+                          " Hz; got " + format_number(g.d_cutoff_hz) + ")");
+          }),
+      // core/pid.hpp owns these names (anti_windup_from_string / kAllAntiWindup).
+      custom<G>("anti_windup",
+                [](Reader& r, const YAML::Node& n, const std::string& p, G& g) {
+                  std::string aw;
+                  if (!r.get_string(n, p, "anti_windup", aw)) return false;
+                  if (auto a = core::anti_windup_from_string(aw)) {
+                    g.anti_windup = *a;
+                    return true;
+                  }
+                  std::string names;
+                  for (core::AntiWindup k : core::kAllAntiWindup)
+                    names += (names.empty() ? "" : "|") + std::string(core::to_string(k));
+                  r.error(Reader::child(n, "anti_windup"), join_path(p, "anti_windup"),
+                          "must be one of " + names + " (got '" + aw + "')");
+                  return false;
+                }),
+  };
 }
 
 namespace {
@@ -121,37 +195,10 @@ void read_gains(Reader& r, const YAML::Node& parent, const std::string& parent_p
     r.error(parent, p, "required key '" + std::string(axis) + "' is missing (gains per axis)");
     return;
   }
-  if (!r.check_map(
-          n, p,
-          {"kp", "ki", "kd", "u_max", "nu", "e_max", "i_max", "kb", "d_cutoff_hz", "anti_windup"},
-          true))
-    return;
+  const Fields<core::PidGains> fields = gains_fields(loop);
+  if (!check_fields(r, n, p, fields, true)) return;
   const std::size_t before = r.errors().size();
-  r.get_double(n, p, "kp", g.kp, Range::non_negative(), true);
-  r.get_double(n, p, "ki", g.ki, Range::non_negative());
-  r.get_double(n, p, "kd", g.kd, Range::non_negative());
-  r.get_double(n, p, "u_max", g.u_max, Range::open_closed(0, 100));
-  r.get_double(n, p, "nu", g.nu, Range::open(0, 1));
-  r.get_double(n, p, "e_max", g.e_max, Range::non_negative());
-  r.get_double(n, p, "i_max", g.i_max, Range::non_negative());
-  r.get_double(n, p, "kb", g.kb, Range::non_negative());
-  if (r.get_double(n, p, "d_cutoff_hz", g.d_cutoff_hz, Range::non_negative()) &&
-      g.d_cutoff_hz >= loop.rate_hz / 2)
-    r.error(Reader::child(n, "d_cutoff_hz"), join_path(p, "d_cutoff_hz"),
-            "must be below half the loop rate (" + format_number(loop.rate_hz / 2) + " Hz; got " +
-                format_number(g.d_cutoff_hz) + ")");
-  std::string aw;
-  if (r.get_string(n, p, "anti_windup", aw)) {
-    if (auto a = core::anti_windup_from_string(aw)) {
-      g.anti_windup = *a;
-    } else {
-      std::string names;
-      for (core::AntiWindup k : core::kAllAntiWindup)
-        names += (names.empty() ? "" : "|") + std::string(core::to_string(k));
-      r.error(Reader::child(n, "anti_windup"), join_path(p, "anti_windup"),
-              "must be one of " + names + " (got '" + aw + "')");
-    }
-  }
+  read_checked_fields(r, n, p, fields, g);
   // core's own rule set, in case it knows a rule the per-key checks above do not.
   if (r.errors().size() == before) {
     const std::string bad = core::check_gains(g);
@@ -159,101 +206,159 @@ void read_gains(Reader& r, const YAML::Node& parent, const std::string& parent_p
   }
 }
 
+/// The gains of one axis, a sub-map of control.
+Field<ControlConfig> gains(std::string_view axis, core::PidGains ControlConfig::*m,
+                           const LoopConfig& loop) {
+  return custom<ControlConfig>(axis, [axis, m, &loop](Reader& r, const YAML::Node& n,
+                                                      const std::string& p, ControlConfig& c) {
+    const std::size_t before = r.errors().size();
+    read_gains(r, n, p, axis, loop, c.*m);
+    return r.errors().size() == before;
+  });
+}
+
 }  // namespace
 
+Fields<ControlConfig> control_fields(const LoopConfig& loop) {
+  using C = ControlConfig;
+  return {
+      gains("xy", &C::xy, loop),
+      gains("z", &C::z, loop),
+      gains("yaw", &C::yaw, loop),
+      flag("leader_feedforward", &C::leader_feedforward),
+      number("feedforward_gain", &C::feedforward_gain, Range::non_negative()),
+      number("takeoff_altitude_m", &C::takeoff_altitude_m, Range::open_closed(0, 10)),
+      number("transition_s", &C::transition_s, Range::open_closed(0, 600)),
+      number("transition_max_speed_mps", &C::transition_max_speed_mps, Range::open_closed(0, 10)),
+      number("form_up_s", &C::form_up_s, Range::closed(0, 600)),
+  };
+}
+
 void read_control(Reader& r, const YAML::Node& n, const LoopConfig& loop, ControlConfig& c) {
-  const std::string p = "control";
-  if (!r.check_map(n, p,
-                   {"xy", "z", "yaw", "leader_feedforward", "feedforward_gain",
-                    "takeoff_altitude_m", "transition_s", "transition_max_speed_mps", "form_up_s"},
-                   true))
-    return;
-  read_gains(r, n, p, "xy", loop, c.xy);
-  read_gains(r, n, p, "z", loop, c.z);
-  read_gains(r, n, p, "yaw", loop, c.yaw);
-  r.get_bool(n, p, "leader_feedforward", c.leader_feedforward);
-  r.get_double(n, p, "feedforward_gain", c.feedforward_gain, Range::non_negative());
-  r.get_double(n, p, "takeoff_altitude_m", c.takeoff_altitude_m, Range::open_closed(0, 10));
-  r.get_double(n, p, "transition_s", c.transition_s, Range::open_closed(0, 600));
-  r.get_double(n, p, "transition_max_speed_mps", c.transition_max_speed_mps,
-               Range::open_closed(0, 10));
-  r.get_double(n, p, "form_up_s", c.form_up_s, Range::closed(0, 600));
+  read_fields(r, n, "control", control_fields(loop), c, true);
+}
+
+// ---- safety ---------------------------------------------------------------------------------
+
+namespace {
+
+/// The rule "`lo` must be less than `hi`" between two timeouts, reported at `hi` when it was
+/// read, else at `lo` (run after both reads).
+Field<SafetyConfig>::ThenFn less_than(std::string_view lo, double SafetyConfig::*lo_m,
+                                      std::string_view hi, double SafetyConfig::*hi_m) {
+  return
+      [=](Reader& r, const YAML::Node& n, const std::string& p, SafetyConfig& s, const Reads& got) {
+        const bool has_lo = got(lo), has_hi = got(hi);
+        if ((has_lo || has_hi) && s.*lo_m >= s.*hi_m) {
+          const std::string_view at = has_hi ? hi : lo;
+          r.error(Reader::child(n, at), join_path(p, at),
+                  std::string(lo) + " (" + format_number(s.*lo_m) + ") must be less than " +
+                      std::string(hi) + " (" + format_number(s.*hi_m) + ")");
+        }
+      };
+}
+
+void geofence_rule(Reader& r, const YAML::Node& n, const std::string& p, SafetyConfig& s,
+                   const Reads& got) {
+  const bool gmin = got("geofence_min"), gmax = got("geofence_max");
+  if (!gmin && !gmax) return;
+  static const char* axes[] = {"x", "y", "z"};
+  for (int i = 0; i < 3; ++i)
+    if (!(s.geofence_min[i] < s.geofence_max[i]))
+      r.error(Reader::child(n, gmax ? "geofence_max" : "geofence_min"),
+              join_path(p, gmax ? "geofence_max" : "geofence_min"),
+              std::string("geofence_min.") + axes[i] + " (" + format_number(s.geofence_min[i]) +
+                  ") must be less than geofence_max." + axes[i] + " (" +
+                  format_number(s.geofence_max[i]) + ")");
+}
+
+}  // namespace
+
+const Fields<SafetyConfig>& safety_fields() {
+  using S = SafetyConfig;
+  const Range t = Range::open_closed(0, 60);
+  const Range g = Range::closed(-1000, 1000);
+  static const Fields<S> fields = {
+      number("mocap_hover_timeout_s", &S::mocap_hover_timeout_s, t),
+      number("mocap_land_timeout_s", &S::mocap_land_timeout_s, t)
+          .with_rule(less_than("mocap_hover_timeout_s", &S::mocap_hover_timeout_s,
+                               "mocap_land_timeout_s", &S::mocap_land_timeout_s)),
+      number("leader_hold_timeout_s", &S::leader_hold_timeout_s, t),
+      number("leader_land_timeout_s", &S::leader_land_timeout_s, t)
+          .with_rule(less_than("leader_hold_timeout_s", &S::leader_hold_timeout_s,
+                               "leader_land_timeout_s", &S::leader_land_timeout_s)),
+      vec3("geofence_min", &S::geofence_min, g),
+      vec3("geofence_max", &S::geofence_max, g).with_rule(geofence_rule),
+      number("geofence_lookahead_s", &S::geofence_lookahead_s, Range::closed(0, 10)),
+      number("min_separation_m", &S::min_separation_m, Range::open_closed(0, 10)),
+      number("battery_floor_pct", &S::battery_floor_pct, Range::closed(0, 100)),
+      number("max_speed_mps", &S::max_speed_mps, Range::open_closed(0, 50)),
+      degrees("max_tilt_deg", &S::max_tilt_rad, Range::open_closed(0, 90)),
+      number("link_timeout_s", &S::link_timeout_s, t),
+  };
+  return fields;
 }
 
 void read_safety(Reader& r, const YAML::Node& n, SafetyConfig& s) {
-  const std::string p = "safety";
-  if (!r.check_map(n, p,
-                   {"mocap_hover_timeout_s", "mocap_land_timeout_s", "leader_hold_timeout_s",
-                    "leader_land_timeout_s", "geofence_min", "geofence_max", "geofence_lookahead_s",
-                    "min_separation_m", "battery_floor_pct", "max_speed_mps", "max_tilt_deg",
-                    "link_timeout_s"}))
-    return;
-  const Range t = Range::open_closed(0, 60);
-  const bool hover = r.get_double(n, p, "mocap_hover_timeout_s", s.mocap_hover_timeout_s, t);
-  const bool land = r.get_double(n, p, "mocap_land_timeout_s", s.mocap_land_timeout_s, t);
-  if ((hover || land) && s.mocap_hover_timeout_s >= s.mocap_land_timeout_s)
-    r.error(Reader::child(n, land ? "mocap_land_timeout_s" : "mocap_hover_timeout_s"),
-            join_path(p, land ? "mocap_land_timeout_s" : "mocap_hover_timeout_s"),
-            "mocap_hover_timeout_s (" + format_number(s.mocap_hover_timeout_s) +
-                ") must be less than mocap_land_timeout_s (" +
-                format_number(s.mocap_land_timeout_s) + ")");
-  const bool hold = r.get_double(n, p, "leader_hold_timeout_s", s.leader_hold_timeout_s, t);
-  const bool lland = r.get_double(n, p, "leader_land_timeout_s", s.leader_land_timeout_s, t);
-  if ((hold || lland) && s.leader_hold_timeout_s >= s.leader_land_timeout_s)
-    r.error(Reader::child(n, lland ? "leader_land_timeout_s" : "leader_hold_timeout_s"),
-            join_path(p, lland ? "leader_land_timeout_s" : "leader_hold_timeout_s"),
-            "leader_hold_timeout_s (" + format_number(s.leader_hold_timeout_s) +
-                ") must be less than leader_land_timeout_s (" +
-                format_number(s.leader_land_timeout_s) + ")");
-  const bool gmin = r.get_vec3(n, p, "geofence_min", s.geofence_min, Range::closed(-1000, 1000));
-  const bool gmax = r.get_vec3(n, p, "geofence_max", s.geofence_max, Range::closed(-1000, 1000));
-  if (gmin || gmax) {
-    static const char* axes[] = {"x", "y", "z"};
-    for (int i = 0; i < 3; ++i)
-      if (!(s.geofence_min[i] < s.geofence_max[i]))
-        r.error(Reader::child(n, gmax ? "geofence_max" : "geofence_min"),
-                join_path(p, gmax ? "geofence_max" : "geofence_min"),
-                std::string("geofence_min.") + axes[i] + " (" + format_number(s.geofence_min[i]) +
-                    ") must be less than geofence_max." + axes[i] + " (" +
-                    format_number(s.geofence_max[i]) + ")");
-  }
-  r.get_double(n, p, "geofence_lookahead_s", s.geofence_lookahead_s, Range::closed(0, 10));
-  r.get_double(n, p, "min_separation_m", s.min_separation_m, Range::open_closed(0, 10));
-  r.get_double(n, p, "battery_floor_pct", s.battery_floor_pct, Range::closed(0, 100));
-  r.get_double(n, p, "max_speed_mps", s.max_speed_mps, Range::open_closed(0, 50));
-  r.get_degrees(n, p, "max_tilt_deg", s.max_tilt_rad, Range::open_closed(0, 90));
-  r.get_double(n, p, "link_timeout_s", s.link_timeout_s, t);
+  read_fields(r, n, "safety", safety_fields(), s);
+}
+
+// ---- control socket, flight log -------------------------------------------------------------
+
+const Fields<ControlSocketConfig>& control_socket_fields() {
+  using C = ControlSocketConfig;
+  static const Fields<C> fields = {
+      custom<C>("path",
+                [](Reader& r, const YAML::Node& n, const std::string& p, C& s) {
+                  std::string path;
+                  if (!r.get_string(n, p, "path", path)) return false;
+                  const YAML::Node v = Reader::child(n, "path");
+                  if (path.front() != '/') {
+                    r.error(v, join_path(p, "path"),
+                            "must be an absolute path (got '" + path + "')");
+                    return false;
+                  }
+                  if (path.size() > 107) {  // sockaddr_un::sun_path: 108 bytes with the NUL
+                    r.error(v, join_path(p, "path"),
+                            "is " + std::to_string(path.size()) +
+                                " bytes; a Unix socket path holds at most 107");
+                    return false;
+                  }
+                  s.path = path;
+                  return true;
+                }),
+      custom<C>("group",
+                [](Reader& r, const YAML::Node& n, const std::string& p, C& s) {
+                  std::string group;
+                  if (!r.get_string(n, p, "group", group, false, false)) return false;
+                  if (!group.empty() && !is_plain_name(group)) {
+                    r.error(
+                        Reader::child(n, "group"), join_path(p, "group"),
+                        "must be a group name (letters, digits, '_', '-'; got '" + group + "')");
+                    return false;
+                  }
+                  s.group = group;
+                  return true;
+                }),
+  };
+  return fields;
 }
 
 void read_control_socket(Reader& r, const YAML::Node& n, ControlSocketConfig& s) {
-  const std::string p = "control_socket";
-  if (!r.check_map(n, p, {"path", "group"})) return;
-  std::string path;
-  if (r.get_string(n, p, "path", path)) {
-    const YAML::Node v = Reader::child(n, "path");
-    if (path.front() != '/')
-      r.error(v, join_path(p, "path"), "must be an absolute path (got '" + path + "')");
-    else if (path.size() > 107)  // sockaddr_un::sun_path is 108 bytes with the terminator
-      r.error(v, join_path(p, "path"),
-              "is " + std::to_string(path.size()) + " bytes; a Unix socket path holds at most 107");
-    else
-      s.path = path;
-  }
-  std::string group;
-  if (r.get_string(n, p, "group", group, false, false)) {
-    if (!group.empty() && !is_plain_name(group))
-      r.error(Reader::child(n, "group"), join_path(p, "group"),
-              "must be a group name (letters, digits, '_', '-'; got '" + group + "')");
-    else
-      s.group = group;
-  }
+  read_fields(r, n, "control_socket", control_socket_fields(), s);
+}
+
+const Fields<FlightLogConfig>& flight_log_fields() {
+  using F = FlightLogConfig;
+  static const Fields<F> fields = {
+      flag("enabled", &F::enabled),
+      text("directory", &F::directory),
+  };
+  return fields;
 }
 
 void read_flight_log(Reader& r, const YAML::Node& n, FlightLogConfig& f) {
-  const std::string p = "flight_log";
-  if (!r.check_map(n, p, {"enabled", "directory"})) return;
-  r.get_bool(n, p, "enabled", f.enabled);
-  r.get_string(n, p, "directory", f.directory);
+  read_fields(r, n, "flight_log", flight_log_fields(), f);
 }
 
 }  // namespace skein::config::detail

@@ -6,6 +6,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include "fields.hpp"
 #include "skein/config/config.hpp"
 #include "skein/config/loader.hpp"
 
@@ -17,6 +18,20 @@ bool is_plain_name(const std::string& s) noexcept;
 bool is_unicast_ipv4(const std::string& s) noexcept;
 /// Whether s is an IPv4 multicast address (224.0.0.0/4).
 bool is_multicast_ipv4(const std::string& s) noexcept;
+
+// The field tables (fields.hpp) of the sections: their keys are the sections' known keys.
+const Fields<MocapConfig>& mocap_fields();
+const Fields<TelloConfig>& tello_fields();
+const Fields<LoopConfig>& loop_fields();
+/// The gains of one axis (control.xy, ...); `loop` for the d_cutoff_hz rule.
+Fields<core::PidGains> gains_fields(const LoopConfig& loop);
+Fields<ControlConfig> control_fields(const LoopConfig& loop);
+const Fields<SafetyConfig>& safety_fields();
+const Fields<ControlSocketConfig>& control_socket_fields();
+const Fields<FlightLogConfig>& flight_log_fields();
+const Fields<DroneConfig>& drone_fields();
+/// A slot written as a map ({lx, ly, dz, dyaw_deg}) in a formation's `slots:`.
+const Fields<core::Slot>& slot_fields();
 
 void read_drones(Reader& r, const YAML::Node& node, Config& c);
 void read_leader(Reader& r, const YAML::Node& root, Config& c);  // after read_drones

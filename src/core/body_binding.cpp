@@ -1,27 +1,13 @@
 #include "skein/core/body_binding.hpp"
 
+#include "skein/core/names.hpp"
+
 #include <cstdio>
 
 namespace skein::core {
 
 const char* to_string(BindState s) noexcept {
-  switch (s) {
-    case BindState::bound_by_name:
-      return "bound by name";
-    case BindState::bound_by_id:
-      return "bound by id";
-    case BindState::waiting:
-      return "waiting for definitions";
-    case BindState::name_missing:
-      return "name not in definitions";
-    case BindState::id_missing:
-      return "id not in definitions";
-    case BindState::disagree:
-      return "id and name disagree";
-    case BindState::shared_id:
-      return "streaming id shared";
-  }
-  return "?";
+  return name_of(kBindStateNames, s).data();  // core/names.hpp
 }
 
 void describe(const BindingState& b, char* out, std::size_t size) noexcept {

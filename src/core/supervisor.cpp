@@ -4,121 +4,28 @@
 #include <cmath>
 #include <cstdio>
 
+#include "skein/core/names.hpp"
+
 namespace skein::core {
 
+// The names live in core/names.hpp (one table per enum, also used for parsing).
 const char* to_string(FleetState s) noexcept {
-  switch (s) {
-    case FleetState::idle:
-      return "idle";
-    case FleetState::taking_off:
-      return "taking_off";
-    case FleetState::forming:
-      return "forming";
-    case FleetState::flying:
-      return "flying";
-    case FleetState::switching:
-      return "switching";
-    case FleetState::holding:
-      return "holding";
-    case FleetState::landing:
-      return "landing";
-    case FleetState::landed:
-      return "landed";
-    case FleetState::emergency:
-      return "emergency";
-  }
-  return "?";
+  return name_of(kFleetStateNames, s).data();
 }
 const char* to_string(LinkState s) noexcept {
-  switch (s) {
-    case LinkState::connecting:
-      return "connecting";
-    case LinkState::ok:
-      return "ok";
-    case LinkState::lost:
-      return "lost";
-  }
-  return "?";
+  return name_of(kLinkStateNames, s).data();
 }
 const char* to_string(FlightStatus s) noexcept {
-  switch (s) {
-    case FlightStatus::landed:
-      return "landed";
-    case FlightStatus::taking_off:
-      return "taking_off";
-    case FlightStatus::flying:
-      return "flying";
-    case FlightStatus::landing:
-      return "landing";
-  }
-  return "?";
+  return name_of(kFlightStatusNames, s).data();
 }
 const char* to_string(DroneMode m) noexcept {
-  switch (m) {
-    case DroneMode::off:
-      return "off";
-    case DroneMode::takeoff:
-      return "takeoff";
-    case DroneMode::track:
-      return "track";
-    case DroneMode::form:
-      return "form";
-    case DroneMode::hover:
-      return "hover";
-    case DroneMode::hold:
-      return "hold";
-    case DroneMode::keep_clear:
-      return "keep_clear";
-    case DroneMode::land:
-      return "land";
-    case DroneMode::emergency:
-      return "emergency";
-  }
-  return "?";
+  return name_of(kDroneModeNames, m).data();
 }
 const char* to_string(Reason r) noexcept {
-  switch (r) {
-    case Reason::none:
-      return "none";
-    case Reason::fleet:
-      return "fleet";
-    case Reason::operator_land:
-      return "operator_land";
-    case Reason::battery:
-      return "battery";
-    case Reason::geofence:
-      return "geofence";
-    case Reason::mocap_lost:
-      return "mocap_lost";
-    case Reason::link_lost:
-      return "link_lost";
-    case Reason::link_back:
-      return "link_back";
-    case Reason::leader_lost:
-      return "leader_lost";
-    case Reason::separation:
-      return "separation";
-    case Reason::stray:
-      return "stray";
-    case Reason::takeoff_failed:
-      return "takeoff_failed";
-  }
-  return "?";
+  return name_of(kReasonNames, r).data();
 }
 const char* to_string(Action a) noexcept {
-  switch (a) {
-    case Action::none:
-      return "none";
-    case Action::takeoff:
-      return "takeoff";
-    case Action::land:
-      return "land";
-    case Action::emergency:
-      return "emergency";
-    case Action::stop:
-      return "stop";
-  }
-  return "?";
+  return name_of(kActionNames, a).data();
 }
 
 namespace {

@@ -53,28 +53,28 @@ struct FieldSpec {
 };
 
 struct CmdSpec {
-  const char* cmd;
   ParsedRequest::Kind kind;
-  OpKind op;
+  OpKind op;  // for status: unused
   std::vector<FieldSpec> fields;
+  /// The command's name: "status", else the OpKind's (kOpKindNames).
+  std::string_view cmd() const noexcept {
+    return kind == ParsedRequest::Kind::status ? "status" : core::name_of(kOpKindNames, op);
+  }
 };
 
 const std::vector<CmdSpec>& commands() {
   using T = FieldSpec::Type;
   using K = ParsedRequest::Kind;
   static const std::vector<CmdSpec> specs = {
-      {"status", K::status, OpKind::stop, {}},
-      {"reload", K::reload, OpKind::reload, {}},
-      {"start",
-       K::op,
-       OpKind::start,
-       {{"formation", T::string, false}, {"trajectory", T::string, false}}},
-      {"stop", K::op, OpKind::stop, {}},
-      {"formation", K::op, OpKind::formation, {{"name", T::string, true}}},
-      {"trajectory", K::op, OpKind::trajectory, {{"name", T::string, true}}},
-      {"hold", K::op, OpKind::hold, {}},
-      {"land", K::op, OpKind::land, {{"drone", T::string, false}}},
-      {"emergency", K::op, OpKind::emergency, {{"confirm", T::boolean, true}}},
+      {K::status, OpKind::stop, {}},
+      {K::reload, OpKind::reload, {}},
+      {K::op, OpKind::start, {{"formation", T::string, false}, {"trajectory", T::string, false}}},
+      {K::op, OpKind::stop, {}},
+      {K::op, OpKind::formation, {{"name", T::string, true}}},
+      {K::op, OpKind::trajectory, {{"name", T::string, true}}},
+      {K::op, OpKind::hold, {}},
+      {K::op, OpKind::land, {{"drone", T::string, false}}},
+      {K::op, OpKind::emergency, {{"confirm", T::boolean, true}}},
   };
   return specs;
 }
@@ -83,7 +83,7 @@ std::string command_list() {
   std::string s;
   for (const CmdSpec& c : commands()) {
     if (!s.empty()) s += ", ";
-    s += c.cmd;
+    s += c.cmd();
   }
   return s;
 }
@@ -112,7 +112,7 @@ std::variant<ParsedRequest, std::string> parse_request(std::string_view line, Re
   const std::string cmd = cmd_it->get<std::string>();
   const CmdSpec* spec = nullptr;
   for (const CmdSpec& c : commands())
-    if (cmd == c.cmd) spec = &c;
+    if (cmd == c.cmd()) spec = &c;
   if (spec == nullptr) {
     kind = RequestError::unknown_cmd;
     return "unknown cmd " + dump(json(cmd)) + " (known: " + command_list() + ")";
@@ -203,15 +203,11 @@ std::vector<gid_t> groups_of(uid_t uid, gid_t primary_gid) {
 }
 
 std::vector<std::pair<std::string, std::uint64_t>> counter_list(const ControlCounters& c) {
-  return {{"control_malformed_json", c.malformed_json},
-          {"control_unknown_cmd", c.unknown_cmd},
-          {"control_bad_request", c.bad_request},
-          {"control_line_too_long", c.line_too_long},
-          {"control_too_many_clients", c.too_many_clients},
-          {"control_evicted_idle", c.evicted_idle},
-          {"control_permission_denied", c.permission_denied},
-          {"control_busy", c.busy},
-          {"control_loop_timeouts", c.loop_timeouts}};
+  std::vector<std::pair<std::string, std::uint64_t>> out;
+  for (const auto& [counter, name] : kControlCounterNames)
+    if (counter != ControlCounter::requests)
+      out.emplace_back("control_" + std::string(name), c[counter]);
+  return out;
 }
 
 std::string ok_reply(std::string_view message) {
@@ -236,29 +232,15 @@ std::optional<gid_t> lookup_group(const std::string& name) {
 }
 
 const char* op_name(OpKind k) {
-  switch (k) {
-    case OpKind::start:
-      return "start";
-    case OpKind::stop:
-      return "stop";
-    case OpKind::formation:
-      return "formation";
-    case OpKind::trajectory:
-      return "trajectory";
-    case OpKind::hold:
-      return "hold";
-    case OpKind::land:
-      return "land";
-    case OpKind::emergency:
-      return "emergency";
-    case OpKind::reload:
-      return "reload";
-  }
-  return "?";
+  return core::name_of(kOpKindNames, k).data();
 }
 
 }  // namespace
 
+// Clocks: the socket's deadlines (idle eviction, reply timeouts) stay on std::chrono::
+// steady_clock, because they are compared with and armed on asio::steady_timer, whose clock it
+// is (CLOCK_MONOTONIC on Linux, the same clock as rt::mono_ns). Converting each to and from
+// rt::mono_ns would add casts and no shared meaning: no other thread reads these times.
 struct ControlSocket::Impl {
   struct Session : std::enable_shared_from_this<Session> {
     explicit Session(asio::io_context& io, std::size_t max_line) : sock(io), buf(max_line) {}
@@ -269,14 +251,10 @@ struct ControlSocket::Impl {
     bool busy = false;  // a request in flight to the loop: never evicted (a stuck write is)
     std::chrono::steady_clock::time_point last_active = std::chrono::steady_clock::now();
   };
-  // Socket-thread writers, any-thread readers (counters()).
-  struct AtomicCounters {
-    std::atomic<std::uint64_t> requests{0}, malformed_json{0}, unknown_cmd{0}, bad_request{0},
-        line_too_long{0}, too_many_clients{0}, evicted_idle{0}, permission_denied{0}, busy{0},
-        loop_timeouts{0};
-  };
-  static void bump(std::atomic<std::uint64_t>& c) noexcept {
-    c.fetch_add(1, std::memory_order_relaxed);
+  // Socket-thread writers, any-thread readers (counters()); one per ControlCounter.
+  using AtomicCounters = std::array<std::atomic<std::uint64_t>, kControlCounterCount>;
+  void bump(ControlCounter c) noexcept {
+    count[static_cast<std::size_t>(c)].fetch_add(1, std::memory_order_relaxed);
   }
   struct Pending {
     std::shared_ptr<Session> session;  // keeps the connection open while the loop decides
@@ -310,23 +288,12 @@ struct ControlSocket::Impl {
   std::uint64_t timer_gen = 0;
   std::map<std::uint64_t, Pending> pending;
   std::list<std::weak_ptr<Session>> sessions;
-  AtomicCounters count;
+  AtomicCounters count{};
 
   ControlCounters counters() const noexcept {
-    const auto r = [](const std::atomic<std::uint64_t>& a) {
-      return a.load(std::memory_order_relaxed);
-    };
     ControlCounters c;
-    c.requests = r(count.requests);
-    c.malformed_json = r(count.malformed_json);
-    c.unknown_cmd = r(count.unknown_cmd);
-    c.bad_request = r(count.bad_request);
-    c.line_too_long = r(count.line_too_long);
-    c.too_many_clients = r(count.too_many_clients);
-    c.evicted_idle = r(count.evicted_idle);
-    c.permission_denied = r(count.permission_denied);
-    c.busy = r(count.busy);
-    c.loop_timeouts = r(count.loop_timeouts);
+    for (std::size_t i = 0; i < kControlCounterCount; ++i)
+      c.value[i] = count[i].load(std::memory_order_relaxed);
     return c;
   }
   bool evict_one_idle();
@@ -458,13 +425,13 @@ void ControlSocket::Impl::on_accept(const std::shared_ptr<Session>& s) {
         group_gid ? "root or in group " + opt.group
                   : "root or the daemon's user (uid " + std::to_string(self_uid) + ")";
     spdlog::warn("control socket: refused uid {} pid {}", cred.uid, cred.pid);
-    bump(count.permission_denied);
+    bump(ControlCounter::permission_denied);
     send(s, error_reply("permission denied: uid " + std::to_string(cred.uid) + " is not " + who),
          true);
     return;
   }
   if (sessions.size() >= opt.max_clients && !evict_one_idle()) {
-    bump(count.too_many_clients);
+    bump(ControlCounter::too_many_clients);
     send(s, error_reply("too many clients (max " + std::to_string(opt.max_clients) + ")"), true);
     return;
   }
@@ -492,7 +459,7 @@ bool ControlSocket::Impl::evict_one_idle() {
     s->sock.close(ignored);
   }
   sessions.erase(victim);
-  bump(count.evicted_idle);
+  bump(ControlCounter::evicted_idle);
   return true;
 }
 
@@ -500,7 +467,7 @@ void ControlSocket::Impl::do_read(const std::shared_ptr<Session>& s) {
   asio::async_read_until(
       s->sock, s->buf, '\n', [this, s](const boost::system::error_code& ec, std::size_t n) {
         if (ec == asio::error::not_found) {
-          bump(count.line_too_long);
+          bump(ControlCounter::line_too_long);
           send(
               s,
               error_reply("request line too long (max " + std::to_string(opt.max_line) + " bytes)"),
@@ -512,7 +479,7 @@ void ControlSocket::Impl::do_read(const std::shared_ptr<Session>& s) {
                          asio::buffers_begin(s->buf.data()) + static_cast<std::ptrdiff_t>(n));
         s->buf.consume(n);
         s->last_active = std::chrono::steady_clock::now();
-        bump(count.requests);
+        bump(ControlCounter::requests);
         while (!line.empty() && (line.back() == '\n' || line.back() == '\r')) line.pop_back();
         handle_line(s, std::move(line));
       });
@@ -520,16 +487,16 @@ void ControlSocket::Impl::do_read(const std::shared_ptr<Session>& s) {
 
 void ControlSocket::Impl::handle_line(const std::shared_ptr<Session>& s, std::string line) {
   if (line.find_first_not_of(" \t") == std::string::npos) {
-    bump(count.bad_request);
+    bump(ControlCounter::bad_request);
     send(s, error_reply("empty request"), false);
     return;
   }
   RequestError why = RequestError::none;
   auto parsed = parse_request(line, &why);
   if (auto* err = std::get_if<std::string>(&parsed)) {
-    bump(why == RequestError::malformed_json ? count.malformed_json
-         : why == RequestError::unknown_cmd  ? count.unknown_cmd
-                                             : count.bad_request);
+    bump(why == RequestError::malformed_json ? ControlCounter::malformed_json
+         : why == RequestError::unknown_cmd  ? ControlCounter::unknown_cmd
+                                             : ControlCounter::bad_request);
     send(s, error_reply(*err), false);
     return;
   }
@@ -579,7 +546,7 @@ void ControlSocket::Impl::handle_line(const std::shared_ptr<Session>& s, std::st
   }
   req.op.id = next_id++;
   if (!to_loop.push(req.op)) {
-    bump(count.busy);
+    bump(ControlCounter::busy);
     send(s, error_reply("busy: the control loop's request queue is full"), false);
     return;  // a reloaded config is still ours: `owned` frees it
   }
@@ -646,7 +613,7 @@ void ControlSocket::Impl::poll() {
       ++it;
       continue;
     }
-    bump(count.loop_timeouts);
+    bump(ControlCounter::loop_timeouts);
     if (const auto& s = it->second.session; s->sock.is_open())
       send(s,
            error_reply("control loop did not answer within " +

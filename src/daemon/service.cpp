@@ -1,6 +1,8 @@
 // sd_notify without libsystemd, the watchdog decision and the logging setup (see service.hpp).
 #include "skein/daemon/service.hpp"
 
+#include "skein/rt/clock.hpp"
+
 #include <spdlog/pattern_formatter.h>
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/sinks/stdout_sinks.h>
@@ -78,10 +80,7 @@ bool stopping() noexcept {
 }
 
 bool reloading() noexcept {
-  timespec ts{};
-  ::clock_gettime(CLOCK_MONOTONIC, &ts);
-  const std::uint64_t usec = static_cast<std::uint64_t>(ts.tv_sec) * 1000000u +
-                             static_cast<std::uint64_t>(ts.tv_nsec) / 1000u;
+  const std::uint64_t usec = static_cast<std::uint64_t>(rt::mono_ns()) / 1000u;
   char buf[64] = "RELOADING=1\nMONOTONIC_USEC=";
   const std::size_t head = std::strlen(buf);
   auto [p, ec] = std::to_chars(buf + head, buf + sizeof(buf), usec);

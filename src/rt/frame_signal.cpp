@@ -8,14 +8,10 @@
 #include <cerrno>
 #include <climits>
 
+#include "skein/rt/clock.hpp"
+
 namespace skein::rt {
 namespace {
-
-std::int64_t now_ns() noexcept {
-  timespec ts;
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
-}
 
 // The futex word is the atomic's object representation (std::atomic<uint32_t> is lock-free and
 // has the size of uint32_t on every Linux target).
@@ -35,12 +31,10 @@ void FrameSignal::notify(std::int64_t rx_ns) noexcept {
 }
 
 bool FrameSignal::wait_newer(std::uint32_t seen, std::int64_t deadline_ns) const noexcept {
-  timespec dl;
-  dl.tv_sec = static_cast<time_t>(deadline_ns / 1'000'000'000);
-  dl.tv_nsec = static_cast<long>(deadline_ns % 1'000'000'000);
+  const timespec dl = to_timespec(deadline_ns);
   for (;;) {
     if (seq_.load(std::memory_order_acquire) != seen) return true;
-    if (now_ns() >= deadline_ns) return false;
+    if (mono_ns() >= deadline_ns) return false;
     // FUTEX_WAIT_BITSET takes an ABSOLUTE CLOCK_MONOTONIC timeout; it returns at once (EAGAIN)
     // if the word no longer equals `seen`, so a notify between the load and the wait is not lost.
     const long rc = syscall(SYS_futex, word(seq_), FUTEX_WAIT_BITSET_PRIVATE, seen, &dl, nullptr,

@@ -187,6 +187,29 @@ TEST_CASE("control socket: parse_request names what is wrong") {
   CHECK(err("{\"cmd\":\"\xff\"}").rfind("malformed JSON: ", 0) == 0);
 }
 
+TEST_CASE("control socket: one name table per enum: commands, op names and counters") {
+  // The whole known-command list, in its order (the unknown-cmd message names it).
+  CHECK(err(R"({"cmd":"fly"})") ==
+        "unknown cmd \"fly\" (known: status, reload, start, stop, formation, trajectory, hold, "
+        "land, emergency)");
+  for (const auto& [kind, name] : kOpKindNames) {
+    CHECK(skein::core::parse(kOpKindNames, name) == kind);
+    CHECK(skein::core::name_of(kOpKindNames, kind) == name);
+  }
+  ControlCounters c;
+  for (std::size_t i = 0; i < kControlCounterCount; ++i) c.value[i] = 100 + i;
+  CHECK(c[ControlCounter::requests] == 100);
+  CHECK(c[ControlCounter::loop_timeouts] == 109);
+  const auto list = counter_list(c);
+  const std::vector<std::pair<std::string, std::uint64_t>> want = {
+      {"control_malformed_json", 101},    {"control_unknown_cmd", 102},
+      {"control_bad_request", 103},       {"control_line_too_long", 104},
+      {"control_too_many_clients", 105},  {"control_evicted_idle", 106},
+      {"control_permission_denied", 107}, {"control_busy", 108},
+      {"control_loop_timeouts", 109}};
+  CHECK(list == want);
+}
+
 TEST_CASE("control socket: peer_allowed admits root, the daemon's uid and group members") {
   const gid_t sup[] = {27, 1001};
   CHECK(peer_allowed(0, 0, {}, 500, std::nullopt));

@@ -62,10 +62,10 @@ TEST_CASE("control socket hostile: junk lines are counted by reason and listed i
     CHECK(c.ask(R"({"cmd":"land","drone":5})")["ok"] == false);
     CHECK(c.ask("   ")["ok"] == false);
     const ControlCounters k = cs.counters();
-    CHECK(k.malformed_json == 2);
-    CHECK(k.unknown_cmd == 1);
-    CHECK(k.bad_request == 3);
-    CHECK(k.requests == 6);
+    CHECK(k[ControlCounter::malformed_json] == 2);
+    CHECK(k[ControlCounter::unknown_cmd] == 1);
+    CHECK(k[ControlCounter::bad_request] == 3);
+    CHECK(k[ControlCounter::requests] == 6);
   }
   {
     Client c(fx.path);
@@ -82,7 +82,7 @@ TEST_CASE("control socket hostile: junk lines are counted by reason and listed i
   CHECK(k["control_bad_request"] == 3);
   CHECK(k["control_line_too_long"] == 1);
   CHECK(k["control_too_many_clients"] == 0);
-  CHECK(cs.counters().requests == 7);
+  CHECK(cs.counters()[ControlCounter::requests] == 7);
   cs.stop();
 }
 
@@ -100,8 +100,8 @@ TEST_CASE("control socket hostile: idle connections are evicted for a new client
     CHECK(flood[0]->ask(R"({"cmd":"status"})")["ok"] == true);  // all 4 are admitted
     Client extra(fx.path);
     CHECK(extra.line().find("too many clients (max 4)") != std::string::npos);
-    CHECK(cs.counters().too_many_clients == 1);
-    CHECK(cs.counters().evicted_idle == 0);
+    CHECK(cs.counters()[ControlCounter::too_many_clients] == 1);
+    CHECK(cs.counters()[ControlCounter::evicted_idle] == 0);
     cs.stop();
   }
   SECTION("idle connections make room, oldest first; one with a request in flight stays") {
@@ -122,8 +122,8 @@ TEST_CASE("control socket hostile: idle connections are evicted for a new client
       CHECK(ops.back()->ask(R"({"cmd":"status"})")["ok"] == true);
     }
     for (auto& f : flood) CHECK(f->line().empty());  // evicted: EOF
-    CHECK(cs.counters().evicted_idle == 3);
-    CHECK(cs.counters().too_many_clients == 0);
+    CHECK(cs.counters()[ControlCounter::evicted_idle] == 3);
+    CHECK(cs.counters()[ControlCounter::too_many_clients] == 0);
     // `waiting` is still connected: its request times out later with a reply, not an EOF.
     pollfd p{waiting.fd, POLLIN, 0};
     CHECK(::poll(&p, 1, 0) == 0);

@@ -15,12 +15,14 @@
 #include <initializer_list>
 #include <limits>
 #include <optional>
+#include <span>
 #include <string>
 #include <string_view>
 #include <utility>
 #include <vector>
 
 #include "skein/config/config.hpp"
+#include "skein/core/enum_names.hpp"
 #include "skein/core/geometry.hpp"
 #include "skein/core/limits.hpp"
 
@@ -125,7 +127,12 @@ class Reader {
   /// that all its keys are scalars, appear in `allowed` and appear once. An absent or null node
   /// counts as an empty map (returns true) unless `required`.
   bool check_map(const YAML::Node& node, const std::string& path,
-                 std::initializer_list<std::string_view> allowed, bool required = false);
+                 std::span<const std::string_view> allowed, bool required = false);
+  bool check_map(const YAML::Node& node, const std::string& path,
+                 std::initializer_list<std::string_view> allowed, bool required = false) {
+    return check_map(node, path, std::span<const std::string_view>(allowed.begin(), allowed.size()),
+                     required);
+  }
   /// Checks that `node` is a sequence of at most `max_items` items (absent: true unless required).
   bool check_sequence(const YAML::Node& node, const std::string& path, std::size_t max_items,
                       bool required = false);
@@ -172,6 +179,23 @@ class Reader {
       }
     std::string list;
     for (const auto& nv : names) list += (list.empty() ? "" : "|") + std::string(nv.first);
+    error(n, join_path(path, key), "must be one of " + list + " (got '" + text + "')");
+    return false;
+  }
+
+  /// One of the names of an enum's name table (core/enum_names.hpp), listed in its order.
+  template <typename E, std::size_t N>
+  bool get_enum(const YAML::Node& map, const std::string& path, std::string_view key, E& out,
+                const core::EnumNames<E, N>& names, bool required = false) {
+    std::string text;
+    YAML::Node n = child(map, key);
+    if (!get_string(map, path, key, text, required, false)) return false;
+    if (const auto e = core::parse(names, text)) {
+      out = *e;
+      return true;
+    }
+    std::string list;
+    for (const auto& nv : names) list += (list.empty() ? "" : "|") + std::string(nv.second);
     error(n, join_path(path, key), "must be one of " + list + " (got '" + text + "')");
     return false;
   }

@@ -34,6 +34,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <array>
 #include <chrono>
 #include <cstdint>
 #include <functional>
@@ -45,6 +46,7 @@
 #include <variant>
 #include <vector>
 
+#include "skein/core/enum_names.hpp"
 #include "skein/daemon/protocol.hpp"
 #include "skein/rt/spsc_ring.hpp"
 
@@ -77,19 +79,60 @@ struct ControlSocketOptions {
   std::chrono::milliseconds evict_idle_after{100};
 };
 
+/// The names of the loop's request kinds (in replies "start accepted" and the log). The
+/// request parser reads the command names from here too. Control-loop safe (constexpr data).
+inline constexpr core::EnumNames<OpKind, 8> kOpKindNames{{
+    {OpKind::start, "start"},
+    {OpKind::stop, "stop"},
+    {OpKind::formation, "formation"},
+    {OpKind::trajectory, "trajectory"},
+    {OpKind::hold, "hold"},
+    {OpKind::land, "land"},
+    {OpKind::emergency, "emergency"},
+    {OpKind::reload, "reload"},
+}};
+static_assert(core::covers(kOpKindNames, OpKind::reload) && core::names_unique(kOpKindNames));
+
 /// Why requests and connections were refused (each event counted once). Any thread may read
 /// them (ControlSocket::counters()); the `status` reply carries them as control_<name>.
+enum class ControlCounter : std::uint8_t {
+  requests,           // complete lines received (all kinds)
+  malformed_json,     // the line is not JSON (random bytes, a cut-off object)
+  unknown_cmd,        // a JSON object whose "cmd" is no known command
+  bad_request,        // empty line, not an object, missing/extra/wrong field
+  line_too_long,      // longer than max_line: refused, connection closed
+  too_many_clients,   // refused at max_clients with nobody to evict
+  evicted_idle,       // idle connections closed to admit a new one
+  permission_denied,  // SO_PEERCRED check failed
+  busy,               // the loop's request ring was full
+  loop_timeouts,      // the loop did not answer within reply_timeout
+};
+inline constexpr std::size_t kControlCounterCount = 10;
+/// The counters' names, in the order the status reply lists them (pinned by the tests).
+inline constexpr core::EnumNames<ControlCounter, kControlCounterCount> kControlCounterNames{{
+    {ControlCounter::requests, "requests"},
+    {ControlCounter::malformed_json, "malformed_json"},
+    {ControlCounter::unknown_cmd, "unknown_cmd"},
+    {ControlCounter::bad_request, "bad_request"},
+    {ControlCounter::line_too_long, "line_too_long"},
+    {ControlCounter::too_many_clients, "too_many_clients"},
+    {ControlCounter::evicted_idle, "evicted_idle"},
+    {ControlCounter::permission_denied, "permission_denied"},
+    {ControlCounter::busy, "busy"},
+    {ControlCounter::loop_timeouts, "loop_timeouts"},
+}};
+static_assert(core::covers(kControlCounterNames, ControlCounter::loop_timeouts) &&
+              core::names_unique(kControlCounterNames));
+
+/// A snapshot of the counters, indexed by ControlCounter. Control-loop safe (plain array).
 struct ControlCounters {
-  std::uint64_t requests = 0;           // complete lines received (all kinds)
-  std::uint64_t malformed_json = 0;     // the line is not JSON (random bytes, a cut-off object)
-  std::uint64_t unknown_cmd = 0;        // a JSON object whose "cmd" is no known command
-  std::uint64_t bad_request = 0;        // empty line, not an object, missing/extra/wrong field
-  std::uint64_t line_too_long = 0;      // longer than max_line: refused, connection closed
-  std::uint64_t too_many_clients = 0;   // refused at max_clients with nobody to evict
-  std::uint64_t evicted_idle = 0;       // idle connections closed to admit a new one
-  std::uint64_t permission_denied = 0;  // SO_PEERCRED check failed
-  std::uint64_t busy = 0;               // the loop's request ring was full
-  std::uint64_t loop_timeouts = 0;      // the loop did not answer within reply_timeout
+  std::array<std::uint64_t, kControlCounterCount> value{};
+  std::uint64_t operator[](ControlCounter c) const noexcept {
+    return value[static_cast<std::size_t>(c)];
+  }
+  std::uint64_t& operator[](ControlCounter c) noexcept {
+    return value[static_cast<std::size_t>(c)];
+  }
 };
 
 /// (name, value) pairs of `c` as the status reply lists them ("control_malformed_json", ...),

@@ -1,0 +1,88 @@
+// The field tables (src/config/fields.hpp): each section's known keys are its table's keys (the
+// lists below are the ones the readers named before the tables), the config's enum name tables
+// round-trip, and get_enum over a table lists the names in the table's order.
+#include <catch2/catch.hpp>
+
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "../../src/config/sections.hpp"
+#include "skein/config/names.hpp"
+#include "test_loader_helpers.hpp"
+
+using namespace skein::config;
+using namespace skein::config::detail;
+using Keys = std::vector<std::string_view>;
+
+TEST_CASE("config fields: each section's table has exactly the section's keys, in order") {
+  CHECK(keys_of(mocap_fields()) == Keys{"protocol", "server_ip", "local_ip", "command_port",
+                                        "data_port", "vrpn_port", "multicast", "multicast_group",
+                                        "multicast_interface", "rate_hz", "up_axis"});
+  CHECK(keys_of(tello_fields()) == Keys{"local_ip", "command_local_port", "state_port",
+                                        "drone_port", "command_timeout_s", "takeoff_timeout_s",
+                                        "retries", "keepalive_s"});
+  CHECK(keys_of(loop_fields()) == Keys{"rate_hz", "align_to_mocap", "sched_fifo", "priority"});
+  const LoopConfig loop;
+  CHECK(keys_of(gains_fields(loop)) == Keys{"kp", "ki", "kd", "u_max", "nu", "e_max", "i_max", "kb",
+                                            "d_cutoff_hz", "anti_windup"});
+  CHECK(keys_of(control_fields(loop)) ==
+        Keys{"xy", "z", "yaw", "leader_feedforward", "feedforward_gain", "takeoff_altitude_m",
+             "transition_s", "transition_max_speed_mps", "form_up_s"});
+  CHECK(keys_of(safety_fields()) == Keys{"mocap_hover_timeout_s", "mocap_land_timeout_s",
+                                         "leader_hold_timeout_s", "leader_land_timeout_s",
+                                         "geofence_min", "geofence_max", "geofence_lookahead_s",
+                                         "min_separation_m", "battery_floor_pct", "max_speed_mps",
+                                         "max_tilt_deg", "link_timeout_s"});
+  CHECK(keys_of(control_socket_fields()) == Keys{"path", "group"});
+  CHECK(keys_of(flight_log_fields()) == Keys{"enabled", "directory"});
+  CHECK(keys_of(drone_fields()) == Keys{"name", "ip", "body_id", "body_name"});
+  CHECK(keys_of(slot_fields()) == Keys{"lx", "ly", "dz", "dyaw_deg"});
+}
+
+TEST_CASE("config fields: an unknown key is refused with the table's keys as the allowed list") {
+  const auto r = load_config_string(test::kBase + "flight_log: {enabled: true, directroy: /x}\n");
+  REQUIRE_FALSE(r.ok());
+  const std::string all = format_errors(r.errors);
+  INFO(all);
+  CHECK(all.find("flight_log.directroy: unknown key 'directroy' (did you mean 'directory'?); "
+                 "allowed: enabled, directory") != std::string::npos);
+}
+
+TEST_CASE("config fields: read_fields reads every key of a table and reports which were read") {
+  Reader r("<t>");
+  const YAML::Node n = YAML::Load("{enabled: false}");
+  FlightLogConfig f;
+  const auto got = read_fields(r, n, "flight_log", flight_log_fields(), f);
+  REQUIRE(got.has_value());
+  CHECK((*got)("enabled"));
+  CHECK_FALSE((*got)("directory"));
+  CHECK_FALSE(f.enabled);
+  CHECK(f.directory == FlightLogConfig{}.directory);
+  CHECK(r.ok());
+  CHECK_FALSE(read_fields(r, YAML::Load("[1, 2]"), "flight_log", flight_log_fields(), f));
+}
+
+TEST_CASE("config names: every table round-trips; get_enum lists a table's names in order") {
+  const auto trip = [](const auto& table) {
+    for (const auto& [value, name] : table) {
+      CHECK(skein::core::name_of(table, value) == name);
+      CHECK(skein::core::parse(table, name) == value);
+    }
+    CHECK_FALSE(skein::core::parse(table, "nope").has_value());
+  };
+  trip(kMocapProtocolNames);
+  trip(kUpAxisNames);
+  trip(kGeneratedShapeNames);
+  trip(kTrajectoryKindNames);
+  CHECK(skein::core::name_of(kGeneratedShapeNames, FormationShape::listed) == "?");
+
+  Reader r("<t>");
+  MocapProtocol m = MocapProtocol::natnet;
+  CHECK_FALSE(
+      r.get_enum(YAML::Load("{protocol: dds}"), "mocap", "protocol", m, kMocapProtocolNames));
+  REQUIRE(r.errors().size() == 1);
+  CHECK(r.errors()[0].message == "must be one of natnet|vrpn (got 'dds')");
+  CHECK(r.get_enum(YAML::Load("{protocol: vrpn}"), "mocap", "protocol", m, kMocapProtocolNames));
+  CHECK(m == MocapProtocol::vrpn);
+}
