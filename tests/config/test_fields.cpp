@@ -9,7 +9,6 @@
 
 #include "../../src/config/sections.hpp"
 #include "skein/config/names.hpp"
-#include "test_loader_helpers.hpp"
 
 using namespace skein::config;
 using namespace skein::config::detail;
@@ -41,12 +40,14 @@ TEST_CASE("config fields: each section's table has exactly the section's keys, i
 }
 
 TEST_CASE("config fields: an unknown key is refused with the table's keys as the allowed list") {
-  const auto r = load_config_string(test::kBase + "flight_log: {enabled: true, directroy: /x}\n");
-  REQUIRE_FALSE(r.ok());
-  const std::string all = format_errors(r.errors);
-  INFO(all);
-  CHECK(all.find("flight_log.directroy: unknown key 'directroy' (did you mean 'directory'?); "
-                 "allowed: enabled, directory") != std::string::npos);
+  Reader r("<t>");
+  FlightLogConfig f;
+  REQUIRE(read_fields(r, YAML::Load("{enabled: true, directroy: /x}"), "flight_log",
+                      flight_log_fields(), f));
+  REQUIRE(r.errors().size() == 1);
+  CHECK(r.errors()[0].path == "flight_log.directroy");
+  CHECK(r.errors()[0].message ==
+        "unknown key 'directroy' (did you mean 'directory'?); allowed: enabled, directory");
 }
 
 TEST_CASE("config fields: read_fields reads every key of a table and reports which were read") {
@@ -63,7 +64,7 @@ TEST_CASE("config fields: read_fields reads every key of a table and reports whi
   CHECK_FALSE(read_fields(r, YAML::Load("[1, 2]"), "flight_log", flight_log_fields(), f));
 }
 
-TEST_CASE("config names: every table round-trips; get_enum lists a table's names in order") {
+TEST_CASE("config names: every table round-trips, get_enum lists a table's names in order") {
   const auto trip = [](const auto& table) {
     for (const auto& [value, name] : table) {
       CHECK(skein::core::name_of(table, value) == name);
