@@ -2,6 +2,9 @@
 // blocks; all run on FleetIo's I/O thread (or a test's fake clock).
 #include "skein/tello/link.hpp"
 
+#include "skein/core/enum_names.hpp"
+#include "skein/core/names.hpp"
+
 #include <algorithm>
 #include <bit>
 #include <climits>
@@ -37,36 +40,24 @@ Command command_of(Action a) noexcept {
 
 }  // namespace
 
+namespace {
+constexpr core::EnumNames<ActionResult, 5> kActionResultNames{{
+    {ActionResult::none, "none"},
+    {ActionResult::pending, "pending"},
+    {ActionResult::ok, "ok"},
+    {ActionResult::error, "error"},
+    {ActionResult::timeout, "timeout"},
+}};
+static_assert(core::covers(kActionResultNames, ActionResult::timeout));
+}  // namespace
+
+// One Action since #16: its names are core's table (core/names.hpp).
 std::string_view action_name(Action a) noexcept {
-  switch (a) {
-    case Action::none:
-      return "none";
-    case Action::takeoff:
-      return "takeoff";
-    case Action::land:
-      return "land";
-    case Action::emergency:
-      return "emergency";
-    case Action::stop:
-      return "stop";
-  }
-  return "?";
+  return core::name_of(core::kActionNames, a);
 }
 
 std::string_view action_result_name(ActionResult r) noexcept {
-  switch (r) {
-    case ActionResult::none:
-      return "none";
-    case ActionResult::pending:
-      return "pending";
-    case ActionResult::ok:
-      return "ok";
-    case ActionResult::error:
-      return "error";
-    case ActionResult::timeout:
-      return "timeout";
-  }
-  return "?";
+  return core::name_of(kActionResultNames, r);
 }
 
 LinkParams LinkParams::from(const FleetOptions& t) {

@@ -1,6 +1,8 @@
 // Tello SDK text encoding and parsing (see sdk.hpp). Everything here is control-loop safe.
 #include "skein/tello/sdk.hpp"
 
+#include "skein/core/enum_names.hpp"
+
 #include <algorithm>
 #include <charconv>
 #include <cmath>
@@ -246,30 +248,25 @@ Reply parse_reply(std::string_view bytes) noexcept {
   return r;
 }
 
+namespace {
+constexpr core::EnumNames<ErrorKind, 10> kErrorKindNames{{
+    {ErrorKind::none, "none"},
+    {ErrorKind::bare, "error"},
+    {ErrorKind::motor_stop, "motor_stop"},
+    {ErrorKind::not_joystick, "not_joystick"},
+    {ErrorKind::no_valid_imu, "no_valid_imu"},
+    {ErrorKind::auto_land, "auto_land"},
+    {ErrorKind::run_timeout, "run_timeout"},
+    {ErrorKind::out_of_range, "out_of_range"},
+    {ErrorKind::unknown_command, "unknown_command"},
+    {ErrorKind::other, "other"},
+}};
+static_assert(core::covers(kErrorKindNames, ErrorKind::other) &&
+              core::names_unique(kErrorKindNames));
+}  // namespace
+
 std::string_view error_kind_name(ErrorKind k) noexcept {
-  switch (k) {
-    case ErrorKind::none:
-      return "none";
-    case ErrorKind::bare:
-      return "error";
-    case ErrorKind::motor_stop:
-      return "motor_stop";
-    case ErrorKind::not_joystick:
-      return "not_joystick";
-    case ErrorKind::no_valid_imu:
-      return "no_valid_imu";
-    case ErrorKind::auto_land:
-      return "auto_land";
-    case ErrorKind::run_timeout:
-      return "run_timeout";
-    case ErrorKind::out_of_range:
-      return "out_of_range";
-    case ErrorKind::unknown_command:
-      return "unknown_command";
-    case ErrorKind::other:
-      return "other";
-  }
-  return "other";
+  return core::name_of(kErrorKindNames, k, "other");
 }
 
 bool length_cm(const Reply& r, double& cm) noexcept {
