@@ -58,7 +58,7 @@ TEST_CASE("enum names: core's tables round-trip and cover every enumerator") {
   CHECK(covers(kFleetStateNames, FleetState::emergency));
   CHECK(covers(kDroneModeNames, DroneMode::emergency));
   CHECK(covers(kReasonNames, Reason::takeoff_failed));
-  CHECK(covers(kActionNames, Action::emergency));
+  CHECK(covers(kActionNames, Action::stop));
   CHECK(covers(kLinkStateNames, LinkState::lost));
   CHECK(covers(kFlightStatusNames, FlightStatus::landing));
   CHECK(covers(kBindStateNames, BindState::shared_id));
