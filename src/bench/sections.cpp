@@ -90,7 +90,7 @@ void per_drone_targets(json& out, std::vector<Target>& targets) {
 }
 
 void run_latency(const RunContext& c, json& out, std::vector<Target>& targets) {
-  for (int nd : {3, 64, 200}) {
+  for (int nd : c.latency_sizes) {
     const json r = run_child_process(c.self, {nd, 50, false, c.seconds, true, c.sim, true});
     json l;
     l["drones"] = nd;
@@ -112,7 +112,7 @@ void run_latency(const RunContext& c, json& out, std::vector<Target>& targets) {
       l["unaligned_ticks"] = r["unaligned_ticks"];
     }
     const double limit = nd <= 3 ? 500 : 2000;
-    if (nd == 3 || nd == 200) {
+    if (nd == c.latency_sizes.front() || nd == c.latency_sizes.back()) {  // the smallest, largest
       const bool ok = !l.contains("error");
       targets.push_back({"mocap->rc latency p99, " + std::to_string(nd) + " drones (us)",
                          ok ? l["p99"].get<double>() : NAN,

@@ -12,6 +12,7 @@
 // process on loopback (own ports). Nothing here runs in the control loop; the loop is the
 // daemon's own code. This main parses the command line and runs the sections (src/bench/).
 #include <spdlog/spdlog.h>
+#include <algorithm>
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
@@ -44,6 +45,7 @@ struct Cli {
   int drones = 3;
   std::string json_path, only = "parse,scale,latency,loop", sim;
   std::vector<int> fleet_sizes = {1, 3, 10, 50, 64, 200};
+  std::vector<int> latency_sizes = {3, 64, 200};
 };
 
 void add_options(CLI::App& app, Cli& o) {
@@ -54,6 +56,10 @@ void add_options(CLI::App& app, Cli& o) {
   app.add_option("--only", o.only, "sections to run: parse,scale,latency,loop");
   app.add_option("--sim", o.sim, "skein-sim binary (default: next to skein-bench)");
   app.add_option("--fleet-sizes", o.fleet_sizes, "drone counts of the scale section")
+      ->delimiter(',')
+      ->check(CLI::Range(1, 240));
+  app.add_option("--latency-sizes", o.latency_sizes,
+                 "drone counts of the latency section, smallest first (default 3,64,200)")
       ->delimiter(',')
       ->check(CLI::Range(1, 240));
   auto* ch = app.add_flag("--child", o.child, "internal: one fleet run, JSON line on stdout");
@@ -102,6 +108,7 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
 
   if (o.seconds <= 0) o.seconds = o.quick ? 3 : 10;
+  std::sort(o.latency_sizes.begin(), o.latency_sizes.end());  // the targets take the ends
   std::string self = fs::read_symlink("/proc/self/exe").string();
   if (o.sim.empty()) o.sim = (fs::path(self).parent_path() / "skein-sim").string();
   if (!fs::exists(o.sim)) {
@@ -117,7 +124,7 @@ int main(int argc, char** argv) {
   }
 
   std::vector<bench::Target> targets;
-  json out = run_sections(o, {self, o.sim, o.seconds}, targets);
+  json out = run_sections(o, {self, o.sim, o.seconds, o.latency_sizes}, targets);
   const std::string table = bench::report(out, targets);
   (o.json_path == "-" ? std::cerr : std::cout) << table;
   if (o.json_path.empty()) return 0;

@@ -6,16 +6,8 @@
 namespace skein::config {
 
 tello::FleetOptions fleet_options(const Config& c) {
-  const TelloConfig& t = c.tello;
   tello::FleetOptions o;
-  o.local_ip = t.local_ip;
-  o.command_local_port = t.command_local_port;
-  o.state_port = t.state_port;
-  o.drone_port = t.drone_port;
-  o.command_timeout_s = t.command_timeout_s;
-  o.takeoff_timeout_s = t.takeoff_timeout_s;
-  o.retries = t.retries;
-  o.keepalive_s = t.keepalive_s;
+  static_cast<tello::TelloOptions&>(o) = c.tello;
   o.link_timeout_s = c.safety.link_timeout_s;
   return o;
 }

@@ -1,3 +1,5 @@
+// Over 500 lines on purpose: the fleet state machine and its per-drone safety rules (mocap loss,
+// geofence, separation, battery, link) are one decision per tick and are tested as one.
 #include "skein/core/supervisor.hpp"
 
 #include <algorithm>

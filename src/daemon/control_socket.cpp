@@ -1,3 +1,5 @@
+// Over 500 lines on purpose: the request parser, the per-session limits and the asio accept/read
+// loop share one Impl; the parser is pure and tested alone (parse_request).
 // The control socket: JSON-lines requests from skeinctl, checked and forwarded to the loop
 // (see control_socket.hpp). Runs on its own thread; never called from the loop.
 #include "skein/daemon/control_socket.hpp"

@@ -1,3 +1,5 @@
+// Over 500 lines on purpose: the simulated lab's one asio loop (drones' sockets, mocap servers,
+// physics and mocap timers, fault script); each piece is a short handler over the same state.
 #include "skein/sim/lab.hpp"
 
 #include <sys/resource.h>

@@ -1,3 +1,6 @@
+// Over 500 lines on purpose: one state machine (queue, outstanding command, reply matching,
+// takeoff/land/emergency rules, quality windows) whose rules read each other's state; split, each
+// half would need the other's private members.
 // One drone's SDK link (see link.hpp for the decisions). No method allocates, locks, logs or
 // blocks; all run on FleetIo's I/O thread (or a test's fake clock).
 #include "skein/tello/link.hpp"

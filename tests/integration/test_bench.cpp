@@ -35,8 +35,9 @@ TEST_CASE("bench: --quick --json has every key of the schema") {
   REQUIRE(std::filesystem::exists(bin));  // build the skein-bench target first
   skein::itest::TempDir dir;
   const std::string out = dir / "bench.json";
-  const std::string cmd = "'" + bin + "' --quick --seconds 1 --fleet-sizes 1,3 --json '" + out +
-                          "' > '" + (dir / "table.txt") + "' 2> '" + (dir / "err.txt") + "'";
+  const std::string cmd =
+      "'" + bin + "' --quick --seconds 1 --fleet-sizes 1,3 --latency-sizes 3,5,10 --json '" + out +
+      "' > '" + (dir / "table.txt") + "' 2> '" + (dir / "err.txt") + "'";
   const int rc = std::system(cmd.c_str());
   INFO(skein::itest::slurp(dir / "err.txt"));
   REQUIRE(rc == 0);
@@ -59,7 +60,9 @@ TEST_CASE("bench: --quick --json has every key of the schema") {
   CHECK(j["scale"][1]["drones"] == 3);
   CHECK_FALSE(j["scale"][1].contains("error"));  // 3 drones always fit
 
-  REQUIRE(j["latency_us"].size() == 3);  // 3, the largest runnable fleet, 200
+  // Three small fleets: the smoke run checks the schema, not the figures (the default sizes
+  // 3,64,200 take the realistic firmware's takeoff each, minutes in all).
+  REQUIRE(j["latency_us"].size() == 3);
   for (const auto& l : j["latency_us"]) {
     REQUIRE(l.contains("drones"));
     for (const char* k : {"p50", "p99", "max", "pose_age_p99_us"}) require_number_or_error(l, k);

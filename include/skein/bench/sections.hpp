@@ -27,6 +27,7 @@ struct RunContext {
   std::string self;
   std::string sim;
   double seconds = 10;
+  std::vector<int> latency_sizes = {3, 64, 200};  // fleets of the latency section
 };
 
 /// Fills out["scale"] (one entry per fleet size).

@@ -18,6 +18,7 @@
 #include "skein/core/trajectory.hpp"
 #include "skein/daemon/loop_options.hpp"
 #include "skein/mocap/options.hpp"
+#include "skein/tello/options.hpp"
 
 namespace skein::config {
 
@@ -35,17 +36,9 @@ struct DroneConfig {
 using MocapProtocol = mocap::Protocol;
 using MocapConfig = mocap::SourceOptions;
 
-/// The `tello:` section (FleetIo's tello::FleetOptions with safety.link_timeout_s: to_parts.hpp).
-struct TelloConfig {
-  std::string local_ip = "0.0.0.0";  // local address for the command and state sockets
-  int command_local_port = 8889;     // ONE fixed local port for all drones' commands
-  int state_port = 8890;             // where drones send state (fixed by the firmware)
-  int drone_port = 8889;             // the drones' command port
-  double command_timeout_s = 1.0;    // reply timeout for ordinary commands
-  double takeoff_timeout_s = 20.0;   // takeoff/land may take several seconds before "ok"
-  int retries = 3;                   // retries of commands whose repetition is harmless
-  double keepalive_s = 5.0;          // max silence before a keepalive (auto-land is at 15 s)
-};
+/// The `tello:` section is the Tello part's options (FleetIo adds safety.link_timeout_s to
+/// them: config/to_parts.hpp).
+using TelloConfig = tello::TelloOptions;
 
 /// The `loop:` section is the control loop's options.
 using LoopConfig = daemon::LoopOptions;

@@ -1,14 +1,12 @@
-// Form-up and formation switching as one phase with explicit state.
-//
-//   idle ──(taking_off -> forming)──> formup_planning ──(plan back, forming/flying)──>
-//   formup_flying
-//     ^                                   │ (plan infeasible / fleet left forming+flying)  │
-//     │<──────────────────────────────────┘<──── (paths done / fleet left forming+flying) ─┘
-//     │
-//     └──(operator `formation`)──> switch_planning ──(plan back, supervisor agrees)──>
-//     switch_flying
-//            ^ (plan infeasible / refused: idle)                (fleet left switching: idle,
-//                                                                the followers keep the ends)
+// Form-up and formation switching as one phase with explicit state. The transitions:
+//   idle            -> formup_planning  the fleet goes taking_off -> forming (a plan is asked)
+//   formup_planning -> formup_flying    the plan is back and the fleet is forming or flying
+//   formup_planning -> idle             the plan is infeasible, or the fleet left forming/flying
+//   formup_flying   -> idle             the paths are done, or the fleet left forming/flying
+//   idle            -> switch_planning  the operator's `formation` (a plan is asked)
+//   switch_planning -> switch_flying    the plan is back and the supervisor agrees
+//   switch_planning -> idle             the plan is infeasible or the supervisor refuses
+//   switch_flying   -> idle             the fleet left switching (the followers keep the ends)
 //
 // Form-up: from taking_off to forming, the followers fly planned paths (leader frame) from where
 // they took off to their slots, so they never cross the leader or each other; while the plan is

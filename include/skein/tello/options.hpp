@@ -14,8 +14,9 @@ struct DroneAddress {
   std::string ip;    // "192.168.1.11"
 };
 
-/// FleetIo's sockets and each Link's timing (LinkParams::from maps the seconds to ns).
-struct FleetOptions {
+/// FleetIo's sockets and each Link's timing: the config's `tello:` section is exactly this
+/// (config::TelloConfig is an alias). LinkParams::from maps the seconds to ns.
+struct TelloOptions {
   std::string local_ip = "0.0.0.0";  // local address for the command and state sockets
   int command_local_port = 8889;     // ONE fixed local port for all drones' commands
   int state_port = 8890;             // where drones send state (fixed by the firmware)
@@ -24,7 +25,12 @@ struct FleetOptions {
   double takeoff_timeout_s = 20.0;   // takeoff/land may take several seconds before "ok"
   int retries = 3;                   // retries of commands whose repetition is harmless
   double keepalive_s = 5.0;          // max silence before a keepalive (auto-land is at 15 s)
-  double link_timeout_s = 3.0;       // no state/reply for this long -> link lost
+};
+
+/// What FleetIo takes: the `tello:` options plus the link timeout (the config keeps it under
+/// `safety:`, config/to_parts.hpp joins them).
+struct FleetOptions : TelloOptions {
+  double link_timeout_s = 3.0;  // no state/reply for this long -> link lost
 };
 
 }  // namespace skein::tello
