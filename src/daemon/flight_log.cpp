@@ -258,11 +258,12 @@ void FlightLogger::write_record_locked(const LogRecord& r) {
     }
     case LogRecord::Type::event:
       n = std::fprintf(files_.events, "%.6f,%s,%s,%s\n", t, csv(drone_name(r.drone)).c_str(),
-                       csv(field(r.kind)).c_str(), csv(field(r.text)).c_str());
+                       csv(field(r.event.kind)).c_str(), csv(field(r.event.text)).c_str());
       break;
     case LogRecord::Type::timing:
-      n = std::fprintf(files_.timing, "%.6f,%u,%.3f,%.3f,%d\n", t, r.tick, r.lateness_ns * 1e-3,
-                       r.compute_ns * 1e-3, r.overrun ? 1 : 0);
+      n = std::fprintf(files_.timing, "%.6f,%u,%.3f,%.3f,%d\n", t, r.tick,
+                       r.timing.lateness_ns * 1e-3, r.timing.compute_ns * 1e-3,
+                       r.timing.overrun ? 1 : 0);
       break;
     default:
       ++st_.dropped_io;  // an unknown type: nothing to write

@@ -26,8 +26,9 @@ void push_event(Outputs& out, std::int64_t now_ns, std::uint32_t tick, core::Fle
   r->type = LogRecord::Type::event;
   r->drone = drone < 0 ? kFleetEvent : static_cast<std::uint16_t>(drone);
   r->fleet_state = st;
-  set_field(r->kind, kind);
-  set_field(r->text, text);
+  r->event = LogRecord::Event{};
+  set_field(r->event.kind, kind);
+  set_field(r->event.text, text);
 }
 
 void binding_text(char* out, std::size_t n, const char* name,

@@ -360,8 +360,8 @@ TEST_CASE("control step: a changed mocap binding is a flight-log event, once per
     std::vector<std::pair<int, std::string>> got;
     for (std::size_t k = 0; k < lab.out().n_logs; ++k) {
       const auto& r = lab.out().logs[k];
-      if (r.type == daemon::LogRecord::Type::event && std::string(r.kind) == "binding")
-        got.emplace_back(static_cast<int>(r.drone), std::string(r.text));
+      if (r.type == daemon::LogRecord::Type::event && std::string(r.event.kind) == "binding")
+        got.emplace_back(static_cast<int>(r.drone), std::string(r.event.text));
     }
     return got;
   };

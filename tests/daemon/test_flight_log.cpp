@@ -102,24 +102,24 @@ TEST_CASE("flight log: records become ticks/events/timing CSV rows in a per-flig
   ev.type = LogRecord::Type::event;
   ev.t_ns = t0 + 500'000'000;
   ev.drone = 0;
-  set_field(ev.kind, "mocap_lost");
-  set_field(ev.text, "no pose for 0.31 s, \"hover\"");
+  ev.event = LogRecord::Event{};
+  set_field(ev.event.kind, "mocap_lost");
+  set_field(ev.event.text, "no pose for 0.31 s, \"hover\"");
   CHECK(log.push(ev));
   LogRecord fleet_ev;
   fleet_ev.type = LogRecord::Type::event;
   fleet_ev.t_ns = t0;
   fleet_ev.drone = kFleetEvent;
-  set_field(fleet_ev.kind, "start");
-  set_field(fleet_ev.text, "formation v");
+  fleet_ev.event = LogRecord::Event{};
+  set_field(fleet_ev.event.kind, "start");
+  set_field(fleet_ev.event.text, "formation v");
   CHECK(log.push(fleet_ev));
 
   LogRecord tm;
   tm.type = LogRecord::Type::timing;
   tm.t_ns = t0 + 20'000'000;
   tm.tick = 7;
-  tm.lateness_ns = 12'345;
-  tm.compute_ns = 800;
-  tm.overrun = true;
+  tm.timing = LogRecord::Timing{12'345, 800, true};
   CHECK(log.push(tm));
 
   log.end_flight();

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <cstring>
 #include <string_view>
+#include <type_traits>
 
 #include "skein/core/supervisor.hpp"
 #include "skein/daemon/drone_record.hpp"
@@ -53,23 +54,35 @@ struct OpReply {
   const config::Config* release = nullptr;  // a config for the receiver to delete
 };
 
-/// One flight-log record. `type` says which fields are meaningful.
+/// One flight-log record: a header and, by `type`, one of three bodies. The bodies share their
+/// storage (a union), so a record is the size of its largest body (the tick's DroneRecord), not
+/// of all three: the loop zeroes, fills and copies one per drone per tick into the logger's ring.
+/// A body is made active by assigning it whole (`r.event = {}`), then filled.
 struct LogRecord {
   enum class Type : std::uint8_t { tick, event, timing } type = Type::tick;
   std::int64_t t_ns = 0;  // CLOCK_MONOTONIC
   std::uint32_t tick = 0;
   std::uint16_t drone = 0;         // tick, event: the drone (event: kFleetEvent = the fleet)
   core::FleetState fleet_state{};  // tick, event: the supervisor's fleet state
-  // tick: the drone's record this tick (ticks.csv: mocap_valid = pose_ok, x/y/z = position,
-  // sp_* = setpoint, setpoint_yaw, formation_error = |e| of eq. 5 in the leader frame, rc)
-  DroneRecord record;
-  // event: a state change, fault or operator command
-  char kind[24] = {};
-  char text[104] = {};
-  // timing: the loop's own figures for this tick
-  std::int32_t lateness_ns = 0;
-  std::int32_t compute_ns = 0;
-  bool overrun = false;
+  /// event: a state change, fault or operator command
+  struct Event {
+    char kind[24];
+    char text[104];
+  };
+  /// timing: the loop's own figures for this tick
+  struct Timing {
+    std::int32_t lateness_ns;
+    std::int32_t compute_ns;
+    bool overrun;
+  };
+  union {
+    // tick: the drone's record this tick (ticks.csv: mocap_valid = pose_ok, x/y/z = position,
+    // sp_* = setpoint, setpoint_yaw, formation_error = |e| of eq. 5 in the leader frame, rc)
+    DroneRecord record{};
+    Event event;
+    Timing timing;
+  };
 };
+static_assert(std::is_trivially_copyable_v<LogRecord>);
 
 }  // namespace skein::daemon
