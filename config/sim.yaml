@@ -60,17 +60,34 @@ loop:
 # multi_type band nu*u_max; e_max >= 0: the error clamp f of eq. 12; i_max >= 0: clamp's limit on
 # |Ki*I| (0: u_max); kb >= 0: back_calculation tracking gain (0: Ki/Kp); d_cutoff_hz >= 0:
 # derivative low-pass (0: off; below loop.rate_hz / 2).
-# Tuning rationale (sim dynamics below: 1.5 m/s full stick, tau 0.4 s, 0.1 s delay): kp 120 rc/m
-# = 1.8 m/s per m of error, the highest that stays well damped with the 0.5 s of lag; kd 60 damps
-# it (filtered at 5 Hz against mocap noise); a small ki (5) removes the residual lag on the circle;
-# u_max 80 leaves headroom over the feed-forward. Measured by tools/demo: formation rms 0.08 m,
-# leader 0.07 m, gust recovery 2.2 s. (kp 60 / kd 30 gave 0.18 m and a 9 s gust recovery.)
+# Tuning: `tuning: auto` derives kp, ki, kd per drone and axis from its model by SIMC
+# (core/tuning.hpp: Kc = 1/(k (tau_c + theta)), tau_I = 4 (tau_c + theta), tau_D = tau; theta = the
+# delay the feedback still sees, tau_c = max(theta, auto_tuning.closed_loop_s)); the other keys
+# (u_max, nu, e_max, anti_windup, d_cutoff_hz) stay as written. `tuning: manual` flies the gains as
+# written: kp 120 rc/m = 1.8 m/s per m of error, kd 60 (filtered at 5 Hz), ki 5, u_max 80 (the
+# manual tuning against this sim's nominal dynamics, without the predictor).
 control:
   xy:  {kp: 120, ki: 5, kd: 60, u_max: 80, nu: 0.7, e_max: 0.3, anti_windup: multi_type, d_cutoff_hz: 5}
   z:   {kp: 80, ki: 10, kd: 10, u_max: 60, nu: 0.7, e_max: 0.2, anti_windup: multi_type, d_cutoff_hz: 5}
   yaw: {kp: 80, ki: 5, kd: 0, u_max: 50, nu: 0.7, e_max: 0.3, anti_windup: multi_type}
-  leader_feedforward: true    # add the leader's (slot's) velocity; false = the paper's law as written
-  feedforward_gain: 66.7      # rc units per m/s: 100 / sim.dynamics.full_stick_xy_mps (1.5 m/s)
+  # The law. leader_feedforward: the slot's (or the trajectory's) velocity and acceleration through
+  # each drone's inverse model, rc = (v + tau a)/k per axis; predictor: the feedback acts on the
+  # state predicted one delay ahead (core/predictor.hpp). Both false: the paper's law as written.
+  leader_feedforward: true
+  predictor: true
+  tuning: auto                # manual | auto
+  auto_tuning: {closed_loop_s: 0.3, residual_delay_s: 0.02}
+  # The nominal model (core/axis_model.hpp): per axis k (m/s per rc unit; rad/s for yaw), k_neg
+  # (for negative sticks; 0 = k), tau_s, delay_s. A drone without a calibration flies on it.
+  # These are this sim's nominal dynamics (sim.dynamics below: 1.5 m/s at full stick = 0.015).
+  model:
+    x: {k: 0.015, tau_s: 0.4, delay_s: 0.1}
+    y: {k: 0.015, tau_s: 0.4, delay_s: 0.1}
+    z: {k: 0.010, tau_s: 0.4, delay_s: 0.1}
+    yaw: {k: 0.0155, tau_s: 0.15, delay_s: 0.1}
+  # Per-drone models measured by `skeinctl identify` (it writes this file); a drone not in it,
+  # or no file yet, flies the nominal model. Relative paths: to this file's folder.
+  calibration: /tmp/skein-sim/calibration.yaml
   takeoff_altitude_m: 1.0     # formation altitude after takeoff (inside the geofence's z range)
   transition_s: 3.0           # formation-switch transition time (the shortest; s)
   transition_max_speed_mps: 1.0  # longer switches keep every path under this peak speed

@@ -65,8 +65,21 @@ control:
   xy:  {kp: 60, ki: 8, kd: 30, u_max: 60, nu: 0.7, e_max: 0.3, anti_windup: multi_type, d_cutoff_hz: 5}
   z:   {kp: 80, ki: 10, kd: 10, u_max: 60, nu: 0.7, e_max: 0.2, anti_windup: multi_type, d_cutoff_hz: 5}
   yaw: {kp: 80, ki: 5, kd: 0, u_max: 50, nu: 0.7, e_max: 0.3, anti_windup: multi_type}
-  leader_feedforward: false   # add the leader's velocity (off: the paper's law as written)
-  feedforward_gain: 1.0       # rc units per m/s when feed-forward is on
+  # The law. leader_feedforward: the slot's velocity and acceleration through each drone's inverse
+  # model, rc = (v + tau a)/k per axis; predictor: the feedback acts on the state predicted one
+  # delay ahead (core/predictor.hpp). Both false: the paper's law as written. Turn them on after
+  # `skeinctl identify` has measured the drones (the nominal model below is a guess for a real
+  # Tello: nobody publishes what an rc unit is in m/s).
+  leader_feedforward: false
+  predictor: false
+  tuning: manual              # manual: the gains above | auto: SIMC from each drone's model
+  auto_tuning: {closed_loop_s: 0.3, residual_delay_s: 0.02}  # tau_c floor; theta with predictor
+  model:                      # the nominal model: k per rc unit (m/s; rad/s yaw), tau_s, delay_s
+    x: {k: 0.015, tau_s: 0.4, delay_s: 0.1}
+    y: {k: 0.015, tau_s: 0.4, delay_s: 0.1}
+    z: {k: 0.010, tau_s: 0.4, delay_s: 0.1}
+    yaw: {k: 0.0155, tau_s: 0.15, delay_s: 0.1}
+  calibration: /var/lib/skein/calibration.yaml  # skeinctl identify writes it; absent: nominal
   takeoff_altitude_m: 1.0     # formation altitude after takeoff (inside the geofence's z range)
   transition_s: 3.0           # formation-switch transition time (the shortest; s)
   transition_max_speed_mps: 1.0  # longer switches keep every path under this peak speed

@@ -98,6 +98,7 @@ void read_root(Reader& r, const YAML::Node& root, Config& c) {
             "takeoff altitude " + format_number(c.control.takeoff_altitude_m) +
                 " m is outside the geofence's z range [" + format_number(s.geofence_min.z()) +
                 ", " + format_number(s.geofence_max.z()) + "]");
+  if (control.IsDefined()) detail::read_calibration(r, control, c);
   detail::read_formations(r, root, c);
   detail::read_trajectories(r, root, c);
   detail::read_control_socket(r, Reader::child(root, "control_socket"), c.control_socket);
@@ -149,27 +150,34 @@ LoadResult load_config_string(const std::string& yaml, const std::string& name) 
   return out;
 }
 
-LoadResult load_config_file(const std::string& path) {
-  auto fail = [&](std::string message) {
-    LoadResult out;
-    out.errors.push_back(ConfigError{path, 0, 0, "", std::move(message)});
-    return out;
-  };
+namespace detail {
+std::string read_text_file(const std::string& path, std::string& text) {
   try {
     std::ifstream in(path, std::ios::binary);
-    if (!in) return fail(std::string("cannot open the config file: ") + std::strerror(errno));
-    std::string text;
+    if (!in) return std::string("cannot open: ") + std::strerror(errno);
     char buf[65536];
     while (in.read(buf, sizeof buf) || in.gcount() > 0) {
       text.append(buf, static_cast<std::size_t>(in.gcount()));
       if (text.size() > kMaxFileBytes)
-        return fail("the config file is larger than " + std::to_string(kMaxFileBytes) + " bytes");
+        return "larger than " + std::to_string(kMaxFileBytes) + " bytes";
     }
-    if (in.bad()) return fail(std::string("cannot read the config file: ") + std::strerror(errno));
-    return load_config_string(text, path);
+    if (in.bad()) return std::string("cannot read: ") + std::strerror(errno);
+    return {};
   } catch (const std::exception& e) {
-    return fail(std::string("cannot read the config file: ") + e.what());
+    return std::string("cannot read: ") + e.what();
   }
+}
+}  // namespace detail
+
+LoadResult load_config_file(const std::string& path) {
+  std::string text;
+  const std::string bad = detail::read_text_file(path, text);
+  if (!bad.empty()) {
+    LoadResult out;
+    out.errors.push_back(ConfigError{path, 0, 0, "", "the config file: " + bad});
+    return out;
+  }
+  return load_config_string(text, path);
 }
 
 std::string format_errors(const std::vector<ConfigError>& errors) {

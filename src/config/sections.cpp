@@ -219,6 +219,41 @@ Field<ControlConfig> gains(std::string_view axis, core::PidGains ControlConfig::
 
 }  // namespace
 
+const Fields<core::AxisModel>& axis_model_fields() {
+  using A = core::AxisModel;
+  static const Fields<A> f = {
+      number("k", &A::k, Range::open_closed(0, 1), true),
+      number("k_neg", &A::k_neg, Range::closed(0, 1)),
+      number("tau_s", &A::tau_s, Range::closed(0, 5)),
+      number("delay_s", &A::delay_s, Range::closed(0, 1)),
+  };
+  return f;
+}
+
+const Fields<core::TuningRule>& auto_tuning_fields() {
+  using T = core::TuningRule;
+  static const Fields<T> f = {
+      number("closed_loop_s", &T::closed_loop_s, Range::open_closed(0, 10)),
+      number("residual_delay_s", &T::residual_delay_s, Range::closed(0, 1)),
+  };
+  return f;
+}
+
+bool read_drone_model(Reader& r, const YAML::Node& n, const std::string& p, core::DroneModel& m) {
+  if (!r.check_map(n, p, {"x", "y", "z", "yaw"})) return false;
+  return read_model_axes(r, n, p, m);
+}
+
+bool read_model_axes(Reader& r, const YAML::Node& n, const std::string& p, core::DroneModel& m) {
+  const std::size_t before = r.errors().size();
+  for (core::Axis a : core::kAllAxes) {
+    const std::string_view name = core::name_of(core::kAxisNames, a);
+    const YAML::Node axis = Reader::child(n, name);
+    if (axis.IsDefined()) read_fields(r, axis, join_path(p, name), axis_model_fields(), m.axis(a));
+  }
+  return r.errors().size() == before;
+}
+
 Fields<ControlConfig> control_fields(const LoopConfig& loop) {
   using C = ControlConfig;
   return {
@@ -226,7 +261,21 @@ Fields<ControlConfig> control_fields(const LoopConfig& loop) {
       gains("z", &C::z, loop),
       gains("yaw", &C::yaw, loop),
       flag("leader_feedforward", &C::leader_feedforward),
-      number("feedforward_gain", &C::feedforward_gain, Range::non_negative()),
+      flag("predictor", &C::predictor),
+      choice("tuning", &C::tuning, kTuningModeNames),
+      custom<C>("auto_tuning",
+                [](Reader& r, const YAML::Node& n, const std::string& p, C& c) {
+                  const std::size_t before = r.errors().size();
+                  read_fields(r, Reader::child(n, "auto_tuning"), join_path(p, "auto_tuning"),
+                              auto_tuning_fields(), c.auto_tuning);
+                  return r.errors().size() == before;
+                }),
+      custom<C>("model",
+                [](Reader& r, const YAML::Node& n, const std::string& p, C& c) {
+                  return read_drone_model(r, Reader::child(n, "model"), join_path(p, "model"),
+                                          c.model);
+                }),
+      text("calibration", &C::calibration),
       number("takeoff_altitude_m", &C::takeoff_altitude_m, Range::open_closed(0, 10)),
       number("transition_s", &C::transition_s, Range::open_closed(0, 600)),
       number("transition_max_speed_mps", &C::transition_max_speed_mps, Range::open_closed(0, 10)),

@@ -26,6 +26,20 @@ const Fields<LoopConfig>& loop_fields();
 /// The gains of one axis (control.xy, ...); `loop` for the d_cutoff_hz rule.
 Fields<core::PidGains> gains_fields(const LoopConfig& loop);
 Fields<ControlConfig> control_fields(const LoopConfig& loop);
+/// A model axis ({k, k_neg, tau_s, delay_s}) and control.auto_tuning.
+const Fields<core::AxisModel>& axis_model_fields();
+const Fields<core::TuningRule>& auto_tuning_fields();
+/// A drone model: a map of axes x, y, z, yaw, each optional (absent: the value kept). True when
+/// no error was reported.
+bool read_drone_model(Reader& r, const YAML::Node& n, const std::string& p, core::DroneModel& m);
+/// The axes x, y, z, yaw of a map that was checked for unknown keys already.
+bool read_model_axes(Reader& r, const YAML::Node& n, const std::string& p, core::DroneModel& m);
+/// control.calibration: after drones and control. Fills every drone's model (its calibration
+/// entry, else control.model) and control.calibration_path/_status. Errors in the calibration
+/// file are reported with its own name and positions.
+void read_calibration(Reader& r, const YAML::Node& control, Config& c);
+/// A whole file as text; "" on success, else what went wrong ("cannot open: No such file").
+std::string read_text_file(const std::string& path, std::string& text);
 const Fields<SafetyConfig>& safety_fields();
 const Fields<ControlSocketConfig>& control_socket_fields();
 const Fields<FlightLogConfig>& flight_log_fields();

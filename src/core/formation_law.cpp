@@ -35,12 +35,15 @@ LawOutput drive(const Target& t, const Pose& self, const LawGains& g, LawState& 
   double uz = pid_update(g.z, st.z, out.body_error.z(), dt);
   double uyaw = pid_update(g.yaw, st.yaw, out.yaw_error, dt);
 
-  if (g.leader_feedforward && finite(t.velocity) && std::isfinite(t.yaw_rate)) {
+  if (g.leader_feedforward && finite(t.velocity) && finite(t.acceleration) &&
+      std::isfinite(t.yaw_rate)) {
     const Vec3 vb = world_to_body(t.velocity, self.yaw);
-    ux += g.ff_rc_per_mps * vb.x();
-    uy += g.ff_rc_per_mps * vb.y();
-    uz += g.ff_rc_per_mps * vb.z();
-    uyaw += g.ff_rc_per_radps * t.yaw_rate;
+    const Vec3 ab = world_to_body(t.acceleration, self.yaw);
+    const DroneModel& m = g.model;
+    ux += inverse_gain(m.x, vb.x() + m.x.tau_s * ab.x());
+    uy += inverse_gain(m.y, vb.y() + m.y.tau_s * ab.y());
+    uz += inverse_gain(m.z, vb.z() + m.z.tau_s * ab.z());
+    uyaw += inverse_gain(m.yaw, t.yaw_rate);
   }
   out.rc = Rc{to_rc(-uy), to_rc(ux), to_rc(uz), to_rc(-uyaw)};
   return out;
@@ -61,9 +64,10 @@ LawOutput follow(const Pose& leader, const LeaderMotion* motion, const Pose& fol
                     leader.position.z() + slot.dz);
   t.yaw = leader.yaw + slot.dyaw;
   if (motion != nullptr) {
-    // Velocity of the slot point: v_L + w_L x (R l^d).
-    t.velocity = motion->velocity +
-                 Vec3(-motion->yaw_rate * offset_world.y(), motion->yaw_rate * offset_world.x(), 0);
+    // Velocity of the slot point: v_L + w_L x (R l^d); acceleration a_L - w_L^2 R l^d.
+    const double w = motion->yaw_rate;
+    t.velocity = motion->velocity + Vec3(-w * offset_world.y(), w * offset_world.x(), 0);
+    t.acceleration = motion->acceleration - Vec3(offset_world.x(), offset_world.y(), 0) * (w * w);
     t.yaw_rate = motion->yaw_rate;
   }
   LawOutput out = drive(t, follower, gains, state, dt);

@@ -12,6 +12,7 @@ Target track_target(const DroneStatus& d, const TrajectorySpec* trajectory, doub
     target.position = p.position;
     target.yaw = p.yaw;
     target.velocity = p.velocity;
+    target.acceleration = p.acceleration;
     target.yaw_rate = p.yaw_rate;
   } else {
     target = hold_target(d);

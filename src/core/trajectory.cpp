@@ -27,13 +27,13 @@ struct Phase {
 Phase ramped_phase(double rate, double ramp, double t) noexcept {
   if (t >= ramp) return {rate * (ramp / 2.0 + (t - ramp)), rate, 0.0};
   const double u = t / ramp;
-  return {rate * ramp * min_jerk_integral(u), rate * min_jerk(u), rate * min_jerk_accel(u) / ramp};
+  return {rate * ramp * min_jerk_integral(u), rate * min_jerk(u), rate * min_jerk_rate(u) / ramp};
 }
 
 // Distance along a rest-to-rest segment of length L at time t, speed limit v, ramp r:
 // speed = v_peak * s(t/r) up, cruise, mirrored down.
 struct Progress {
-  double distance, speed, total_time;
+  double distance, speed, total_time, accel = 0.0;
 };
 Progress segment(double L, double v, double r, double t) noexcept {
   double vp = v, tc = L / v - r;  // cruise time at full speed
@@ -44,10 +44,13 @@ Progress segment(double L, double v, double r, double t) noexcept {
   const double total = 2.0 * r + tc;
   if (t <= 0.0) return {0.0, 0.0, total};
   if (t >= total) return {L, 0.0, total};
-  if (t < r) return {vp * r * min_jerk_integral(t / r), vp * min_jerk(t / r), total};
+  if (t < r)
+    return {vp * r * min_jerk_integral(t / r), vp * min_jerk(t / r), total,
+            vp * min_jerk_rate(t / r) / r};
   if (t <= r + tc) return {vp * r / 2.0 + vp * (t - r), vp, total};
   const double td = total - t;  // time left, mirrored
-  return {L - vp * r * min_jerk_integral(td / r), vp * min_jerk(td / r), total};
+  return {L - vp * r * min_jerk_integral(td / r), vp * min_jerk(td / r), total,
+          -vp * min_jerk_rate(td / r) / r};
 }
 
 bool usable(const Vec3& v) noexcept {
@@ -82,6 +85,7 @@ TrajectoryPoint waypoints(const TrajectorySpec& s, double t) noexcept {
       TrajectoryPoint out;
       out.position = a + dir * p.distance;
       out.velocity = dir * p.speed;
+      out.acceleration = dir * p.accel;
       out.yaw = wrap_angle(s.yaw_along_path ? heading : s.yaw);
       return out;
     }
@@ -100,6 +104,8 @@ TrajectoryPoint circle(const TrajectorySpec& s, double t) noexcept {
   TrajectoryPoint out;
   out.position = s.center + Vec3(R * c, R * sn, 0.0);
   out.velocity = Vec3(-R * sn, R * c, 0.0) * ph.rate;
+  out.acceleration =
+      Vec3(-R * sn, R * c, 0.0) * ph.accel - Vec3(R * c, R * sn, 0.0) * (ph.rate * ph.rate);
   if (s.yaw_along_path) {
     out.yaw = wrap_angle(ph.value + (s.speed > 0 ? M_PI / 2 : -M_PI / 2));
     out.yaw_rate = ph.rate;
@@ -123,6 +129,7 @@ TrajectoryPoint figure8(const TrajectorySpec& s, double t) noexcept {
   TrajectoryPoint out;
   out.position = s.center + Vec3(a * sn, a * s2 / 2.0, 0.0);
   out.velocity = dp * ph.rate;
+  out.acceleration = dp * ph.accel + ddp * (ph.rate * ph.rate);
   if (s.yaw_along_path) {
     const double sign = s.speed > 0 ? 1.0 : -1.0;  // travel direction along the tangent
     out.yaw = std::atan2(sign * dp.y(), sign * dp.x());

@@ -45,7 +45,10 @@ ControlStep::ControlStep(std::unique_ptr<config::Config> cfg, Planner& planner)
                                 " formations");
   resolve_generated_formations(*cfg);
   cfg_ = std::move(cfg);
-  gains_ = law_gains(cfg_->control);
+  gains_.assign(n_, core::LawGains{});
+  history_.assign(n_, core::CommandHistory{});
+  pred_.assign(n_, core::KinematicState{});
+  load_gains(*cfg_);
   table_.assign(kMaxFormations * n_, core::Slot{});
   cur_slot_.assign(n_, core::Slot{});
   law_.assign(n_, core::LawState{});
@@ -80,6 +83,51 @@ void ControlStep::load_table(const config::Config& c) noexcept {
     for (std::size_t k = 0; k < spec.drones.size(); ++k)
       table_[f * n_ + static_cast<std::size_t>(c.drone_index(spec.drones[k]))] = spec.slots[k];
   }
+}
+
+void ControlStep::load_gains(const config::Config& c) noexcept {
+  for (std::size_t i = 0; i < n_ && i < c.drones.size(); ++i)
+    gains_[i] = law_gains(c.control, c.drones[i].model);
+}
+
+// With control.predictor: every drone's state at the time the rc computed now will act (now +
+// its delay), from its last accepted pose and the rc already sent (core/predictor.hpp).
+// Without: the measured state.
+void ControlStep::predict_all(double t) noexcept {
+  const bool on = cfg_->control.predictor;
+  for (std::size_t i = 0; i < n_; ++i) {
+    const auto& st = sup_.drone(i);
+    core::KinematicState x;
+    x.position = st.position;
+    x.velocity = st.velocity;
+    x.yaw = st.yaw;
+    const double h = gains_[i].model.x.delay_s;
+    pred_[i] = on && st.tracked
+                   ? core::predict(gains_[i].model, history_[i], x, t - st.mocap_age_s, t + h)
+                   : x;
+  }
+  horizon_ = on ? gains_[leader_].model.x.delay_s : 0.0;
+}
+
+// The leader's reference acceleration when it flies a trajectory (the followers' feed-forward:
+// its measured acceleration would be the second difference of mocap noise). Control-loop safe.
+core::Vec3 ControlStep::leader_acceleration() const noexcept {
+  if (sup_.drone(leader_).mode != DroneMode::track || trajectory_ < 0 ||
+      static_cast<std::size_t>(trajectory_) >= cfg_->trajectories.size())
+    return core::Vec3::Zero();
+  return core::sample(cfg_->trajectories[static_cast<std::size_t>(trajectory_)],
+                      sup_.trajectory_time() + horizon_)
+      .acceleration;
+}
+
+// The rc just sent to drone i, in the law's axes, for the predictor. Control-loop safe.
+void ControlStep::remember(std::size_t i, double t, const tello::RcCommand& rc) noexcept {
+  if (!rc.stream) {
+    history_[i].clear();  // not flying under the law: nothing of ours is in flight
+    return;
+  }
+  history_[i].push(t, core::AxisInputs{static_cast<double>(rc.b), -static_cast<double>(rc.a),
+                                       static_cast<double>(rc.c), -static_cast<double>(rc.d)});
 }
 
 void ControlStep::command_slots() noexcept {
@@ -158,7 +206,7 @@ void ControlStep::handle_reload(const OpRequest& r, Outputs& out) noexcept {
                                      trajectory_, why, sizeof why);
   if (c.refusal) return reply(out, r.id, false, c.refusal, nc);
   load_table(*nc);
-  gains_ = law_gains(nc->control);
+  load_gains(*nc);
   sup_.set_params(supervisor_params(*nc));
   formation_ = c.formation >= 0 ? c.formation : std::max(0, find_formation(*nc, ""));
   trajectory_ = c.trajectory >= 0 ? c.trajectory : std::max(0, find_trajectory(*nc, ""));
@@ -215,25 +263,27 @@ void ControlStep::control(std::size_t i, double t, double dt, Outputs& out) noex
   core::SetpointContext ctx;
   if (trajectory_ >= 0 && static_cast<std::size_t>(trajectory_) < cfg_->trajectories.size())
     ctx.trajectory = &cfg_->trajectories[static_cast<std::size_t>(trajectory_)];
-  ctx.trajectory_time = sup_.trajectory_time();
+  ctx.trajectory_time = sup_.trajectory_time() + horizon_;  // the reference when the rc acts
   ctx.min_separation_m = cfg_->safety.min_separation_m;
   if (st.mode == DroneMode::form) ctx.slot = fs_.slot(i, t, cur_slot_[i]);
   const core::Setpoint sp = core::setpoint(st, ctx);
 
-  const core::Pose self{st.position, core::quat_from_yaw(st.yaw), st.yaw};
+  const core::KinematicState& me = pred_[i];
+  const core::Pose self{me.position, core::quat_from_yaw(me.yaw), me.yaw};
   LawTick law;
   tello::RcCommand rc;
   switch (sp.kind) {
     case core::SetpointKind::point:
-      law.out = core::track_point(sp.target, self, gains_, law_[i], dt);
+      law.out = core::track_point(sp.target, self, gains_[i], law_[i], dt);
       law.law = true;
       break;
     case core::SetpointKind::follow: {
-      const auto& L = sup_.drone(leader_);
+      const core::KinematicState& L = pred_[leader_];
       const core::Pose leader{L.position, core::quat_from_yaw(L.yaw), L.yaw};
       core::LeaderMotion motion;
       motion.velocity = L.velocity;
-      law.out = core::follow(leader, &motion, self, sp.slot, gains_, law_[i], dt);
+      motion.acceleration = leader_acceleration();
+      law.out = core::follow(leader, &motion, self, sp.slot, gains_[i], law_[i], dt);
       law.law = true;
       break;
     }
@@ -251,6 +301,7 @@ void ControlStep::control(std::size_t i, double t, double dt, Outputs& out) noex
     rc.stream = true;
   }
   out.rc[i] = rc;
+  remember(i, t, rc);
   out.actions[i] = ActionOut{st.action, st.action_seq};
   record_drone(out, i, drone_record(st, inputs_[i], i == leader_, law, rc), now_ns_, tick_,
                sup_.state());
@@ -336,6 +387,7 @@ void ControlStep::step(const Snapshot& s, double t, Outputs& out) noexcept {
   prev_state_ = sup_.state();
   poll_plan(t, out);
   fs_.advance(sup_.state(), t, cur_slot_, formation_);
+  predict_all(t);
   for (std::size_t i = 0; i < n_; ++i) control(i, t, dt, out);
   log_events(s, t, out);
   fill_fleet(out);

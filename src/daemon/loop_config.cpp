@@ -52,13 +52,31 @@ core::SupervisorParams supervisor_params(const config::Config& cfg) {
   return p;
 }
 
-core::LawGains law_gains(const config::ControlConfig& c) {
+core::DroneModel xy_tuning_model(const core::DroneModel& m) noexcept {
+  core::DroneModel t = m;
+  const double kx = m.x.k_neg > 0 ? 0.5 * (m.x.k + m.x.k_neg) : m.x.k;
+  const double ky = m.y.k_neg > 0 ? 0.5 * (m.y.k + m.y.k_neg) : m.y.k;
+  t.x.k = 0.5 * (kx + ky);
+  t.x.k_neg = 0.0;
+  t.x.tau_s = std::max(m.x.tau_s, m.y.tau_s);
+  t.x.delay_s = std::max(m.x.delay_s, m.y.delay_s);
+  return t;
+}
+
+core::LawGains law_gains(const config::ControlConfig& c, const core::DroneModel& m) {
   core::LawGains g;
   g.xy = c.xy;
   g.z = c.z;
   g.yaw = c.yaw;
   g.leader_feedforward = c.leader_feedforward;
-  g.ff_rc_per_mps = c.feedforward_gain;
+  g.model = m;
+  if (c.tuning == config::TuningMode::auto_) {
+    core::TuningRule rule = c.auto_tuning;
+    rule.predictor = c.predictor;
+    g.xy = core::simc_gains(xy_tuning_model(m).x, rule, c.xy);
+    g.z = core::simc_gains(m.z, rule, c.z);
+    g.yaw = core::simc_gains(m.yaw, rule, c.yaw);
+  }
   return g;
 }
 }  // namespace skein::daemon

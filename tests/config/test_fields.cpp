@@ -25,9 +25,10 @@ TEST_CASE("config fields: each section's table has exactly the section's keys, i
   const LoopConfig loop;
   CHECK(keys_of(gains_fields(loop)) == Keys{"kp", "ki", "kd", "u_max", "nu", "e_max", "i_max", "kb",
                                             "d_cutoff_hz", "anti_windup"});
-  CHECK(keys_of(control_fields(loop)) ==
-        Keys{"xy", "z", "yaw", "leader_feedforward", "feedforward_gain", "takeoff_altitude_m",
-             "transition_s", "transition_max_speed_mps", "form_up_s"});
+  CHECK(keys_of(control_fields(loop)) == Keys{"xy", "z", "yaw", "leader_feedforward", "predictor",
+                                              "tuning", "auto_tuning", "model", "calibration",
+                                              "takeoff_altitude_m", "transition_s",
+                                              "transition_max_speed_mps", "form_up_s"});
   CHECK(keys_of(safety_fields()) == Keys{"mocap_hover_timeout_s", "mocap_land_timeout_s",
                                          "leader_hold_timeout_s", "leader_land_timeout_s",
                                          "geofence_min", "geofence_max", "geofence_lookahead_s",

@@ -65,9 +65,17 @@ TEST_CASE("to_parts: drones: map onto tello::DroneAddress in config order") {
 }
 
 TEST_CASE("to_parts: drones: map onto mocap bindings (slot = index, VRPN names id-only drones)") {
-  std::vector<config::DroneConfig> ds{{"uav1", "127.0.0.11", 7, "body7"},
-                                      {"uav2", "127.0.0.12", 9, ""},
-                                      {"uav3", "127.0.0.13", -1, "uav3"}};
+  auto drone = [](const char* name, const char* ip, int id, const char* body) {
+    config::DroneConfig d;
+    d.name = name;
+    d.ip = ip;
+    d.body_id = id;
+    d.body_name = body;
+    return d;
+  };
+  std::vector<config::DroneConfig> ds{drone("uav1", "127.0.0.11", 7, "body7"),
+                                      drone("uav2", "127.0.0.12", 9, ""),
+                                      drone("uav3", "127.0.0.13", -1, "uav3")};
   const auto n = config::bindings_for(ds, config::MocapProtocol::natnet);
   REQUIRE(n.size() == 3);
   CHECK((n[0].name == "body7" && n[0].id == 7 && n[0].slot == 0));

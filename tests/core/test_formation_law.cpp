@@ -159,8 +159,10 @@ TEST_CASE("rc saturates at +-100", "[formation_law]") {
 TEST_CASE("feed-forward adds the leader velocity rotated into the follower frame",
           "[formation_law]") {
   LawGains g = p_only(40.0);
-  g.ff_rc_per_mps = 50.0;
-  g.ff_rc_per_radps = 60.0;
+  // The inverse model: 1/k = 50 rc per m/s on x, y, z; 60 rc per rad/s on yaw; no lag here
+  // (tau = 0), so u_ff = v / k (the acceleration term has its own test).
+  for (Axis a : {Axis::x, Axis::y, Axis::z}) g.model.axis(a) = AxisModel{0.02, 0.0, 0.0, 0.1};
+  g.model.yaw = AxisModel{1.0 / 60.0, 0.0, 0.0, 0.1};
   const Pose leader = pose(0, 0, 1.0, 0.5);
   Slot slot;
   slot.lx = -1.0;
@@ -210,6 +212,54 @@ TEST_CASE("feed-forward adds the leader velocity rotated into the follower frame
   const Vec3 vb3 = world_to_body(t.velocity, fyaw);
   CHECK(tp.rc.b == to_rc(50.0 * vb3.x()));
   CHECK(tp.rc.a == to_rc(-50.0 * vb3.y()));
+}
+
+TEST_CASE("feed-forward through the inverse model: (v + tau a) / k per body axis, per sign",
+          "[formation_law]") {
+  LawGains g = p_only(0.0);  // no feedback: rc is the feed-forward alone
+  g.leader_feedforward = true;
+  g.model.x = AxisModel{0.015, 0.0, 0.4, 0.1};
+  g.model.y = AxisModel{0.010, 0.020, 0.3, 0.1};  // asymmetric: k_neg for leftward... negative u
+  g.model.z = AxisModel{0.012, 0.0, 0.5, 0.1};
+  const double yaw = 0.7;
+  const Pose self = pose(1.0, 2.0, 1.0, yaw);
+  for (double sx : {-1.0, 1.0})
+    for (double sy : {-1.0, 1.0}) {
+      Target t;
+      t.position = self.position;
+      t.yaw = yaw;
+      // Body-frame velocity and acceleration, put in the world frame.
+      const Vec3 vb(0.3 * sx, 0.2 * sy, 0.1), ab(0.5 * sx, -0.4 * sy, 0.2);
+      t.velocity = body_to_world(vb, yaw);
+      t.acceleration = body_to_world(ab, yaw);
+      LawState st;
+      const LawOutput out = track_point(t, self, g, st, 0.02);
+      INFO("sx " << sx << " sy " << sy);
+      CHECK(out.rc.b == to_rc((vb.x() + 0.4 * ab.x()) / 0.015));
+      const double uy_v = vb.y() + 0.3 * ab.y();
+      CHECK(out.rc.a == to_rc(-uy_v / (uy_v < 0 ? 0.020 : 0.010)));  // a = -u_y (rc a: right)
+      CHECK(out.rc.c == to_rc((vb.z() + 0.5 * ab.z()) / 0.012));
+      // Signs per axis: forward motion -> b > 0, leftward (body +y) -> a < 0, up -> c > 0.
+      CHECK((out.rc.b > 0) == (vb.x() + 0.4 * ab.x() > 0));
+      CHECK((out.rc.a < 0) == (uy_v > 0));
+      CHECK(out.rc.c > 0);
+    }
+  // A turning leader's slot point accelerates towards the turn centre: -w^2 R l^d.
+  const Pose leader = pose(0, 0, 1.0, 0.0);
+  Slot slot;
+  slot.lx = -1.0;  // behind: the slot point is at (-1, 0); w^2 r points to +x (forward)
+  LeaderMotion m;
+  m.yaw_rate = 0.5;
+  const Pose f = pose(-1.0, 0.0, 1.0, 0.0);
+  LawGains gy = g;
+  gy.model.y = AxisModel{0.015, 0.0, 0.0, 0.1};
+  gy.model.yaw = AxisModel{0.0155, 0.0, 0.0, 0.1};
+  LawState st;
+  const LawOutput turn = follow(leader, &m, f, slot, gy, st, 0.02);
+  // v = w x r = (0, -0.5, 0) (body y negative: rightward), a = -w^2 r = (0.25, 0, 0).
+  CHECK(turn.rc.b == to_rc(0.4 * 0.25 / 0.015));
+  CHECK(turn.rc.a == to_rc(0.5 / 0.015));
+  CHECK(turn.rc.d == to_rc(-0.5 / 0.0155));
 }
 
 TEST_CASE("a sweep of forward error gives a monotone, saturating forward command",

@@ -1,4 +1,5 @@
-// Tests of core/trajectory: continuity, velocity = d/dt position, speed limit, circle geometry.
+// Tests of core/trajectory: continuity, velocity = d/dt position, acceleration = d/dt velocity,
+// speed limit, circle geometry.
 #include <catch2/catch.hpp>
 
 #include <cmath>
@@ -40,6 +41,8 @@ void check_smooth(const TrajectorySpec& s, double t_end) {
     CHECK(p.velocity.norm() <= vmax * (1 + 1e-9));
     const Vec3 fd = (sample(s, t + h).position - sample(s, t - h).position) / (2 * h);
     CHECK((fd - p.velocity).norm() < 1e-6);
+    const Vec3 afd = (sample(s, t + h).velocity - sample(s, t - h).velocity) / (2 * h);
+    CHECK((afd - p.acceleration).norm() < 1e-4);  // acceleration = d/dt velocity
     const double yaw_fd = wrap_angle(sample(s, t + h).yaw - sample(s, t - h).yaw) / (2 * h);
     if (s.kind != TrajectoryKind::waypoints) {
       CHECK(p.yaw_rate == Approx(yaw_fd).margin(1e-5));

@@ -12,10 +12,12 @@
 #include <string>
 #include <vector>
 
+#include "skein/core/axis_model.hpp"
 #include "skein/core/formation.hpp"
 #include "skein/core/geometry.hpp"
 #include "skein/core/pid.hpp"
 #include "skein/core/trajectory.hpp"
+#include "skein/core/tuning.hpp"
 #include "skein/daemon/loop_options.hpp"
 #include "skein/mocap/options.hpp"
 #include "skein/tello/options.hpp"
@@ -30,6 +32,10 @@ struct DroneConfig {
   // position in the list). body_id alone: bound by id, body_name empty (VRPN: the drone's name).
   int body_id = -1;       // NatNet streaming id; -1 = not configured
   std::string body_name;  // NatNet model name / VRPN tracker name; "" = not configured
+  // The drone's dynamics (core/axis_model.hpp): its entry in control.calibration, else
+  // control.model (the loader fills it).
+  core::DroneModel model;
+  bool calibrated = false;  // the model came from the calibration file
 };
 
 /// The `mocap:` section is the mocap part's options.
@@ -43,14 +49,25 @@ using TelloConfig = tello::TelloOptions;
 /// The `loop:` section is the control loop's options.
 using LoopConfig = daemon::LoopOptions;
 
+/// control.tuning.
+enum class TuningMode { manual, auto_ };
+
 /// Gains per axis. x/y act in the follower's body frame (eq. 7-9), z on altitude, yaw on the
 /// yaw error to the leader's yaw plus the slot offset. Outputs are Tello rc units (-100..100).
 struct ControlConfig {
   core::PidGains xy;
   core::PidGains z;
   core::PidGains yaw;
-  bool leader_feedforward = false;  // add the leader's velocity (off: the paper's law as written)
-  double feedforward_gain = 1.0;  // rc units per (m/s) when feed-forward is on... see formation_law
+  bool leader_feedforward = false;  // the slot's motion through the inverse model (off: the paper's
+                                    // law as written)
+  bool predictor = false;  // delay compensation: the law acts on the state predicted d ahead
+  TuningMode tuning = TuningMode::manual;  // auto: kp, ki, kd from each drone's model (SIMC)
+  core::TuningRule auto_tuning;            // closed_loop_s, residual_delay_s (predictor: copied)
+  core::DroneModel model;          // the nominal model: a drone without a calibration flies on it
+  std::string calibration;         // the calibration file (skeinctl identify writes it); "" = none.
+                                   // Relative paths: to the config file's folder.
+  std::string calibration_path;    // loader: the resolved path ("" = none configured)
+  std::string calibration_status;  // loader: "3 drones from F", "F not found: nominal model", ""
   double takeoff_altitude_m = 1.0;        // formation altitude after takeoff
   double transition_s = 3.0;              // formation-switch transition time (the shortest)
   double transition_max_speed_mps = 1.0;  // a longer switch keeps every path under this peak

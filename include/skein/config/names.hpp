@@ -41,4 +41,10 @@ inline constexpr core::EnumNames<core::TrajectoryKind, 4> kTrajectoryKindNames{{
 }};
 static_assert(core::covers(kTrajectoryKindNames, core::TrajectoryKind::figure8));
 
+inline constexpr core::EnumNames<TuningMode, 2> kTuningModeNames{{
+    {TuningMode::manual, "manual"},
+    {TuningMode::auto_, "auto"},
+}};
+static_assert(core::covers(kTuningModeNames, TuningMode::auto_));
+
 }  // namespace skein::config

@@ -10,15 +10,19 @@
 // Tello rc mapping (a right+, b forward+, c up+, d clockwise+; Skein's body y is LEFT and yaw
 // is counter-clockwise): a = -u_y, b = u_x, c = u_z, d = -u_yaw, each rounded and saturated to
 // -100..100.
-// Optional feed-forward (LawGains::leader_feedforward; off by default = the paper's law as
-// written): the world velocity of the slot point, v_L + w_L x R(psi_L) l^d (with w_L = 0 simply
-// the leader's velocity), rotated into the follower body frame, times ff_rc_per_mps, plus
-// -ff_rc_per_radps * w_L on d, is added before saturation.
+// Optional feed-forward (LawGains::leader_feedforward; off = the paper's law as written): the
+// slot's motion through the inverse of the drone's model (core/axis_model.hpp), per axis in the
+// follower's body frame,
+//     u_ff = (v_ref + tau a_ref) / k        (the FOPDT model v' = (k u - v)/tau solved for u)
+// with v_ref, a_ref the world velocity and acceleration of the slot point,
+// v_L + w_L x R(psi_L) l^d and a_L - w_L^2 R(psi_L) l^d (w_L = 0: the leader's own motion),
+// rotated into the body frame; on yaw u_ff = w_L / k_yaw. Added before saturation.
 //
 // track_point(): the same PID path towards a world target (the leader tracking its reference
 // trajectory, hover, hold), with the target's velocity/yaw rate as feed-forward when enabled.
 #pragma once
 
+#include "skein/core/axis_model.hpp"
 #include "skein/core/formation.hpp"
 #include "skein/core/geometry.hpp"
 #include "skein/core/pid.hpp"
@@ -31,8 +35,7 @@ struct LawGains {
   PidGains z;    // altitude
   PidGains yaw;  // yaw (rc units per rad)
   bool leader_feedforward = false;
-  double ff_rc_per_mps = 50.0;    // rc per m/s (a slow-mode Tello: ~2 m/s at full stick)
-  double ff_rc_per_radps = 64.0;  // rc per rad/s (~1.55 rad/s at full stick)
+  DroneModel model;  // the feed-forward's inverse model (nominal: a slow-mode Tello)
 };
 
 /// PID state per axis; reset it (LawState{}) when a drone starts being controlled.
@@ -45,6 +48,7 @@ struct LawState {
 /// Optional motion of the leader (world frame), for feed-forward.
 struct LeaderMotion {
   Vec3 velocity = Vec3::Zero();
+  Vec3 acceleration = Vec3::Zero();
   double yaw_rate = 0.0;  // rad/s, counter-clockwise
 };
 
@@ -52,8 +56,9 @@ struct LeaderMotion {
 struct Target {
   Vec3 position = Vec3::Zero();
   double yaw = 0.0;
-  Vec3 velocity = Vec3::Zero();  // feed-forward only
-  double yaw_rate = 0.0;         // feed-forward only
+  Vec3 velocity = Vec3::Zero();      // feed-forward only
+  Vec3 acceleration = Vec3::Zero();  // feed-forward only
+  double yaw_rate = 0.0;             // feed-forward only
 };
 
 struct LawOutput {

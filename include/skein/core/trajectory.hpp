@@ -44,6 +44,7 @@ struct TrajectorySpec {
 struct TrajectoryPoint {
   Vec3 position = Vec3::Zero();
   Vec3 velocity = Vec3::Zero();
+  Vec3 acceleration = Vec3::Zero();  // for the model's feed-forward (core/formation_law.hpp)
   double yaw = 0.0;
   double yaw_rate = 0.0;
 };

@@ -23,6 +23,7 @@
 #include "skein/config/config.hpp"
 #include "skein/core/formation_law.hpp"
 #include "skein/core/limits.hpp"
+#include "skein/core/predictor.hpp"
 #include "skein/core/supervisor.hpp"
 #include "skein/daemon/formation_switch.hpp"
 #include "skein/daemon/planner.hpp"
@@ -106,10 +107,18 @@ class ControlStep {
   std::size_t n_;
   std::size_t leader_;
   core::Supervisor sup_;
-  core::LawGains gains_;
-  std::vector<core::Slot> table_;     // kMaxFormations * n_: formation f's slot of drone i
-  std::vector<core::Slot> cur_slot_;  // per drone
-  std::vector<core::LawState> law_;   // per drone
+  void load_gains(const config::Config& c) noexcept;  // gains_ per drone (manual or auto)
+  void predict_all(double t) noexcept;                // pred_ (control.predictor)
+  void remember(std::size_t i, double t, const tello::RcCommand& rc) noexcept;
+  core::Vec3 leader_acceleration() const noexcept;
+
+  std::vector<core::LawGains> gains_;          // per drone (its model; auto-tuned or manual)
+  std::vector<core::CommandHistory> history_;  // per drone: rc sent, for the predictor
+  std::vector<core::KinematicState> pred_;     // per drone: the state when the rc acts
+  double horizon_ = 0.0;                       // this tick: how far ahead pred_ is (leader's)
+  std::vector<core::Slot> table_;              // kMaxFormations * n_: formation f's slot of drone i
+  std::vector<core::Slot> cur_slot_;           // per drone
+  std::vector<core::LawState> law_;            // per drone
   std::vector<core::DroneMode> prev_mode_;
   std::vector<core::DroneInput> inputs_;
   FormationSwitch fs_;

@@ -7,6 +7,7 @@
 #include "skein/config/config.hpp"
 #include "skein/core/formation_law.hpp"
 #include "skein/core/supervisor.hpp"
+#include "skein/core/tuning.hpp"
 
 namespace skein::daemon {
 
@@ -17,8 +18,12 @@ void resolve_generated_formations(config::Config& cfg);
 
 /// The supervisor thresholds from a config's safety and control sections. Not control-loop safe.
 core::SupervisorParams supervisor_params(const config::Config& cfg);
-/// The law gains (the PIDs of eq. 10-12, the optional feed-forward) from a config's control
-/// section. Not control-loop safe.
-core::LawGains law_gains(const config::ControlConfig& c);
+/// Drone i's law gains (the PIDs of eq. 10-12, the optional feed-forward): control's manual gains,
+/// or with control.tuning auto SIMC's (core/tuning.hpp) from its model `m` (x and y share one PID:
+/// tuned on xy_tuning_model(m).x); the model also drives the feed-forward. Not control-loop safe in
+/// spirit (called at construction and reload; it does not allocate).
+core::LawGains law_gains(const config::ControlConfig& c, const core::DroneModel& m);
+/// The one axis x and y are tuned on: the mean of their gains, the larger tau and delay.
+core::DroneModel xy_tuning_model(const core::DroneModel& m) noexcept;
 
 }  // namespace skein::daemon
