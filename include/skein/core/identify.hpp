@@ -8,14 +8,23 @@
 // (v0: the velocity at the first measurement t0, decaying with the lag). The fit is a separable
 // least squares (variable projection, Golub & Pereyra 1973): for each (tau, d) on a grid, the
 // linear parameters (p0, v0, k, k_neg) by linear least squares, and the (tau, d) of the least
-// residual, refined on a finer grid around it. Uncertainties are the square roots of the
-// diagonal of sigma^2 (J^T J)^-1 at the optimum (J: the Jacobian of the model's positions in all
-// six parameters, by finite differences; sigma^2: the residual variance), i.e. the usual
-// linearised standard errors, which assume white measurement noise.
+// residual, refined on successively finer grids around it (windows of +-2 steps, each step a
+// quarter of the last, re-centred while the best sits on a window's inner edge) down to steps of
+// at most 1 ms in d and 1 % in tau, then polished by Levenberg-Marquardt steps (Marquardt 1963)
+// over all the parameters, J by central differences: tau and d trade against each other along a
+// narrow valley that a grid samples unevenly (a grid alone misses its floor by ~0.3 % in tau).
+// The responses are integrated exactly with advance(), segment by segment between the delayed
+// command changes and the measurement times. With one gain (asymmetric off, or the commands of
+// one sign only) the u+ and u- columns are one, y[u], and k_neg is 0.
+// Uncertainties are the square roots of the diagonal of sigma^2 (J^T J)^-1 at the optimum (J: the
+// Jacobian of the model's positions in all six parameters, five with one gain, by central
+// differences; sigma^2 = SSE / (n - parameters)), i.e. the usual linearised standard errors,
+// which assume white measurement noise (infinite when J^T J is singular).
 //
 // Pure and deterministic. Allocates (it is given whole records): never in the control loop.
 #pragma once
 
+#include <cstddef>
 #include <span>
 #include <string>
 
@@ -38,7 +47,8 @@ struct PositionSample {
 struct FitOptions {
   double tau_min_s = 0.05, tau_max_s = 1.5;     // search range of tau
   double delay_min_s = 0.0, delay_max_s = 0.4;  // search range of d
-  bool asymmetric = true;  // fit k_neg apart from k (needs both signs in the commands)
+  bool asymmetric = true;        // fit k_neg apart from k (needs both signs in the commands)
+  std::size_t min_samples = 20;  // fewer measurements than this: not ok
 };
 
 struct AxisFit {
