@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
+#include <string>
 
 namespace skein::sim {
 
@@ -43,8 +45,12 @@ const char* motor_name(Motor m) noexcept {
   return "unknown";
 }
 
-World::World(std::size_t n, const Dynamics& dyn, const std::vector<core::Vec3>& start)
-    : dyn_(dyn), bodies_(n) {
+World::World(std::size_t n, const Dynamics& dyn, const std::vector<core::Vec3>& start,
+             std::vector<Dynamics> per_body)
+    : dyn_(dyn), per_body_(std::move(per_body)), bodies_(n) {
+  if (!per_body_.empty() && per_body_.size() != n)
+    throw std::invalid_argument("World: per-body dynamics for " + std::to_string(per_body_.size()) +
+                                " bodies, the world has " + std::to_string(n));
   for (std::size_t i = 0; i < n && i < start.size(); ++i) {
     bodies_[i].pos = start[i];
     bodies_[i].pos.z() = std::max(0.0, start[i].z());
@@ -61,7 +67,7 @@ void World::set_rc(std::size_t i, const Rc& rc, double now) noexcept {
     --b.rc_count;
   }
   const std::size_t tail = (b.rc_head + b.rc_count) % Body::kDelaySlots;
-  b.rc_due[tail] = now + dyn_.delay_s;
+  b.rc_due[tail] = now + dynamics(i).delay_s;
   b.rc_queue[tail] = c;
   ++b.rc_count;
 }
@@ -160,6 +166,7 @@ void World::step(double dt, double now) noexcept {
 
 void World::step_body(std::size_t i, double dt, double now) noexcept {
   Body& b = bodies_[i];
+  const Dynamics& dyn = dynamics(i);
   // rc that has cleared the transport delay comes into effect (latched).
   while (b.rc_count > 0 && b.rc_due[b.rc_head] <= now + 1e-9) {
     b.rc = b.rc_queue[b.rc_head];
@@ -181,11 +188,11 @@ void World::step_body(std::size_t i, double dt, double now) noexcept {
       break;
     case Motor::taking_off: {
       b.vel = core::Vec3::Zero();
-      if (b.phase_t > dyn_.takeoff_spinup_s) {
-        b.vel.z() = dyn_.takeoff_climb_mps;
-        b.pos.z() += dyn_.takeoff_climb_mps * dt;
-        if (b.pos.z() >= dyn_.takeoff_alt_m) {
-          b.pos.z() = dyn_.takeoff_alt_m;
+      if (b.phase_t > dyn.takeoff_spinup_s) {
+        b.vel.z() = dyn.takeoff_climb_mps;
+        b.pos.z() += dyn.takeoff_climb_mps * dt;
+        if (b.pos.z() >= dyn.takeoff_alt_m) {
+          b.pos.z() = dyn.takeoff_alt_m;
           b.vel.setZero();
           b.motor = Motor::flying;
         }
@@ -193,8 +200,8 @@ void World::step_body(std::size_t i, double dt, double now) noexcept {
       break;
     }
     case Motor::landing: {
-      b.vel = core::Vec3(0, 0, -dyn_.land_mps);
-      b.pos.z() -= dyn_.land_mps * dt;
+      b.vel = core::Vec3(0, 0, -dyn.land_mps);
+      b.pos.z() -= dyn.land_mps * dt;
       if (b.pos.z() <= 0.0) {
         reset_landed(i);
         return;
@@ -202,7 +209,7 @@ void World::step_body(std::size_t i, double dt, double now) noexcept {
       break;
     }
     case Motor::falling: {
-      b.vel.z() -= dyn_.gravity * dt;
+      b.vel.z() -= dyn.gravity * dt;
       b.pos += b.vel * dt;
       if (b.pos.z() <= 0.0) {
         reset_landed(i);
@@ -219,7 +226,7 @@ void World::step_body(std::size_t i, double dt, double now) noexcept {
       } else {
         b.pos = b.move_target;
         b.vel.setZero();
-        const double turn = dyn_.full_stick_yaw_rps * dt;
+        const double turn = dyn.full_stick_yaw_rps * dt;
         if (std::abs(b.move_yaw_left) > turn) {
           const double s = b.move_yaw_left > 0 ? turn : -turn;
           b.yaw = core::wrap_angle(b.yaw + s);
@@ -237,21 +244,28 @@ void World::step_body(std::size_t i, double dt, double now) noexcept {
     case Motor::flying: {
       // Body-frame sticks -> desired world velocity; first-order response with limits.
       const core::Vec2 f = forward_of(b.yaw), r = right_of(b.yaw);
-      const double vf = dyn_.full_stick_xy_mps * b.rc.b / 100.0;
-      const double vr = dyn_.full_stick_xy_mps * b.rc.a / 100.0;
-      const core::Vec2 vdes = f * vf + r * vr;
-      core::Vec2 axy = (vdes - b.vel.head<2>()) / dyn_.tau_xy_s;
+      const double k_lat = lateral_full_stick_mps(dyn), tau_lat = lateral_tau_s(dyn);
+      const double vf = dyn.full_stick_xy_mps * b.rc.b / 100.0;
+      const double vr = k_lat * b.rc.a / 100.0;
+      core::Vec2 axy;
+      if (k_lat == dyn.full_stick_xy_mps && tau_lat == dyn.tau_xy_s) {
+        const core::Vec2 vdes = f * vf + r * vr;
+        axy = (vdes - b.vel.head<2>()) / dyn.tau_xy_s;
+      } else {  // per body axis: forward and lateral each with its own gain and tau
+        const core::Vec2 v = b.vel.head<2>();
+        axy = f * ((vf - v.dot(f)) / dyn.tau_xy_s) + r * ((vr - v.dot(r)) / tau_lat);
+      }
       const double an = axy.norm();
-      if (an > dyn_.max_acc_xy) axy *= dyn_.max_acc_xy / an;
-      double az = (dyn_.full_stick_z_mps * b.rc.c / 100.0 - b.vel.z()) / dyn_.tau_z_s;
-      az = std::clamp(az, -dyn_.max_acc_z, dyn_.max_acc_z);
+      if (an > dyn.max_acc_xy) axy *= dyn.max_acc_xy / an;
+      double az = (dyn.full_stick_z_mps * b.rc.c / 100.0 - b.vel.z()) / dyn.tau_z_s;
+      az = std::clamp(az, -dyn.max_acc_z, dyn.max_acc_z);
       core::Vec3 a(axy.x(), axy.y(), az);
       if (now <= b.gust_until) a += b.gust;
       a.z() -= downwash(i);
       b.vel += a * dt;
       b.pos += b.vel * dt;
-      const double rate_des = -dyn_.full_stick_yaw_rps * b.rc.d / 100.0;  // d>0: clockwise
-      b.yaw_rate += (rate_des - b.yaw_rate) / dyn_.tau_yaw_s * dt;
+      const double rate_des = -dyn.full_stick_yaw_rps * b.rc.d / 100.0;  // d>0: clockwise
+      b.yaw_rate += (rate_des - b.yaw_rate) / dyn.tau_yaw_s * dt;
       b.yaw = core::wrap_angle(b.yaw + b.yaw_rate * dt);
       if (b.pos.z() < 0.0) {  // ground contact while flying
         b.pos.z() = 0.0;

@@ -3,6 +3,12 @@
 // fall, scripted moves, wind gusts and a crude downwash penalty. Pure: no sockets, clocks or
 // logging; `dt` and `now` are injected. step() never allocates (fixed capacity per drone).
 //
+// Each body may have its own Dynamics (sim/spread.hpp draws them). The horizontal response is
+//   a_xy = (v_des - v_xy) / tau_xy                                  (forward and lateral alike)
+// or, when a body's lateral gain or tau differs from its forward one, per body axis:
+//   a_f = (k_f rc_b/100 - v.f) / tau_f,  a_r = (k_r rc_a/100 - v.r) / tau_r,  a_xy = a_f f + a_r r
+// and in both cases |a_xy| <= max_acc_xy. z and yaw: v' = (k rc/100 - v) / tau per axis.
+//
 // Frames: Skein's world is Z-up, yaw counter-clockwise positive. rc axes are body-frame sticks:
 // a = right(+), b = forward(+), c = up(+), d = clockwise(+) seen from above, so
 // body forward = (cos psi, sin psi), body right = (sin psi, -cos psi), and d>0 makes psi fall.
@@ -20,10 +26,12 @@ namespace skein::sim {
 /// not document the rc scale; tello_gazebo's 8 m/s is fast mode, so we take 1.5 m/s xy, 1.0 m/s z
 /// and drone_arena's calibrated 1.55 rad/s yaw at full stick, tau 0.4 s, 100 ms transport delay.
 struct Dynamics {
-  double full_stick_xy_mps = 1.5;    // horizontal speed at |rc| = 100
-  double full_stick_z_mps = 1.0;     // vertical speed at |rc| = 100
-  double full_stick_yaw_rps = 1.55;  // yaw rate at |rc| = 100 (rad/s)
-  double tau_xy_s = 0.4;             // first-order time constants: v' = (k rc/100 - v)/tau
+  double full_stick_xy_mps = 1.5;       // horizontal speed at |rc| = 100 (forward; lateral too ...)
+  double full_stick_lateral_mps = 0.0;  // ... unless this is > 0: body-lateral speed (rc a)
+  double full_stick_z_mps = 1.0;        // vertical speed at |rc| = 100
+  double full_stick_yaw_rps = 1.55;     // yaw rate at |rc| = 100 (rad/s)
+  double tau_xy_s = 0.4;                // first-order time constants: v' = (k rc/100 - v)/tau
+  double tau_lateral_s = 0.0;           // body-lateral tau when > 0 (else tau_xy_s)
   double tau_z_s = 0.4;
   double tau_yaw_s = 0.15;
   double max_acc_xy = 2.5;        // m/s^2 (norm of the horizontal acceleration)
@@ -38,6 +46,15 @@ struct Dynamics {
   double downwash_acc = 1.5;       // ... is pushed down by up to this acceleration (m/s^2)
   double gravity = 9.81;
 };
+
+/// The body-lateral full-stick speed and tau in effect (the forward ones unless set > 0).
+/// Control-loop safe.
+inline double lateral_full_stick_mps(const Dynamics& d) noexcept {
+  return d.full_stick_lateral_mps > 0.0 ? d.full_stick_lateral_mps : d.full_stick_xy_mps;
+}
+inline double lateral_tau_s(const Dynamics& d) noexcept {
+  return d.tau_lateral_s > 0.0 ? d.tau_lateral_s : d.tau_xy_s;
+}
 
 /// What the motors are doing. Landed drones do not move.
 enum class Motor { landed, taking_off, flying, moving, landing, falling };
@@ -79,14 +96,23 @@ struct Body {
 class World {
  public:
   /// `n` drones on the ground at `start` positions (size n; missing ones at the origin).
+  /// `per_body`: each body's own dynamics (size n), or empty: every body flies `dyn`.
+  /// Throws std::invalid_argument if per_body is neither empty nor of size n.
   /// Not control-loop safe (allocates).
-  World(std::size_t n, const Dynamics& dyn, const std::vector<core::Vec3>& start = {});
+  World(std::size_t n, const Dynamics& dyn, const std::vector<core::Vec3>& start = {},
+        std::vector<Dynamics> per_body = {});
 
   std::size_t size() const noexcept { return bodies_.size(); }
   const Body& body(std::size_t i) const { return bodies_.at(i); }
   Body& body(std::size_t i) { return bodies_.at(i); }
+  /// The shared dynamics (gravity, takeoff, downwash; every body's when there is no per_body).
   const Dynamics& dynamics() const noexcept { return dyn_; }
   Dynamics& dynamics() noexcept { return dyn_; }
+  /// Body i's dynamics: its own if the world has per-body dynamics, else dynamics().
+  /// Control-loop safe.
+  const Dynamics& dynamics(std::size_t i) const noexcept {
+    return per_body_.empty() ? dyn_ : per_body_[i];
+  }
 
   /// Latches an rc command received at `now`; it takes effect at now + delay. Values are clamped
   /// to -100..100. No allocation.
@@ -122,6 +148,7 @@ class World {
   double downwash(std::size_t i) const noexcept;
 
   Dynamics dyn_;
+  std::vector<Dynamics> per_body_;  // empty: every body flies dyn_
   std::vector<Body> bodies_;
 };
 
