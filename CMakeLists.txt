@@ -82,7 +82,8 @@ skein_library(rt     DEPS Threads::Threads)
 skein_library(mocap  DEPS skein_core skein_rt Boost::boost)
 skein_library(tello  DEPS skein_core skein_rt Boost::boost)
 skein_library(config DEPS skein_core skein_mocap skein_tello yaml-cpp)
-skein_library(sim    DEPS skein_core skein_config skein_mocap skein_tello Boost::boost yaml-cpp)
+skein_library(sim    DEPS skein_core skein_config skein_mocap skein_tello Boost::boost yaml-cpp
+                          nlohmann_json::nlohmann_json)
 skein_library(daemon DEPS skein_core skein_rt skein_config skein_mocap skein_tello
                           spdlog::spdlog fmt::fmt nlohmann_json::nlohmann_json Boost::boost)
 skein_library(bench  DEPS skein_daemon skein_sim nlohmann_json::nlohmann_json)

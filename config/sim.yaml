@@ -182,6 +182,11 @@ sim:
       auto_land: 0.0          # ... with `error Auto land`
   control: 127.0.0.1:9900     # fault endpoint (UDP, one line per datagram, answers ok / error ...)
   ground_truth: ""            # CSV of every physics step ("" = none; --ground-truth FILE)
+  truth_file: ""              # JSON of every drone's true dynamics, written at start ("" = none;
+                              # --truth FILE): {"spread", "seed", "drones": [{"name", "ip", "x":
+                              # {"k", "tau_s", "delay_s"}, "y", "z", "yaw"}]} in core/axis_model.hpp's
+                              # units (k per rc unit: m/s, rad/s for yaw; x = rc b, y = -rc a,
+                              # z = rc c, yaw = -rc d)
   scenario: ""                # timed fault events, YAML ("" = none; --scenario FILE)
   # Body-frame rc -> first-order velocity response per axis: v' = (k rc/100 - v) / tau.
   # Defaults: a Tello in slow mode (tello_gazebo's 8 m/s full stick is fast mode).
@@ -202,3 +207,11 @@ sim:
     downwash_radius_m: 0.3    # a drone below another within this horizontal distance ...
     downwash_height_m: 1.0    # ... and this height difference ...
     downwash_acc: 1.5         # ... is pushed down by up to this much (m/s^2)
+    # spread: per-drone true dynamics, drawn from (seed, drone index) (absent = off: every drone
+    # flies exactly the values above). Every key is optional; shown are the defaults. Per drone:
+    # each axis's gain (x forward, y lateral, z, yaw) = its full-stick value above x
+    # U(1 - k_pct/100, 1 + k_pct/100); tau of x, y, z ~ U(tau_s), yaw's ~ U(tau_s) x
+    # tau_yaw_s / tau_xy_s; one delay ~ U(delay_s) for all rc channels. Logged at start.
+    # spread: {seed: 1, k_pct: 30, tau_s: [0.25, 0.6], delay_s: [0.06, 0.16]}
+    #                         # seed: default sim.seed; k_pct in [0, 90]; tau_s: [min, max] > 0;
+    #                         # delay_s: [min, max] in [0, 1]

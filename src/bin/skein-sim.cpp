@@ -10,7 +10,8 @@
 
 int main(int argc, char** argv) {
   CLI::App app{"skein-sim: simulated Tello drones and motion capture on loopback"};
-  std::string config_path = "config/sim.yaml", mocap, ground_truth, scenario, control, firmware;
+  std::string config_path = "config/sim.yaml", mocap, ground_truth, truth, scenario, control,
+              firmware;
   int drones = 0;
   double auto_land_s = 0, rt_factor = 1.0, bench_s = 0, battery_drain = -1;
   app.add_option("--config", config_path, "lab description (YAML)")->check(CLI::ExistingFile);
@@ -23,6 +24,8 @@ int main(int argc, char** argv) {
                  "instant replies)")
       ->check(CLI::IsMember({"realistic", "ideal"}));
   app.add_option("--ground-truth", ground_truth, "CSV file for the ground truth");
+  app.add_option("--truth", truth,
+                 "JSON file for every drone's true dynamics (k, tau, delay per axis), at start");
   app.add_option("--scenario", scenario, "fault scenario YAML")->check(CLI::ExistingFile);
   app.add_option("--control", control, "fault endpoint IPV4:PORT (UDP)");
   app.add_option("--auto-land-s", auto_land_s, "auto-land after this many seconds of silence")
@@ -45,6 +48,7 @@ int main(int argc, char** argv) {
     if (firmware == "realistic") c.sim.tello.firmware = skein::sim::Firmware::realistic;
     if (firmware == "ideal") c.sim.tello.firmware = skein::sim::Firmware::ideal;
     if (!ground_truth.empty()) c.sim.ground_truth = ground_truth;
+    if (!truth.empty()) c.sim.truth_file = truth;
     if (!scenario.empty()) c.sim.scenario = scenario;
     if (!control.empty()) skein::sim::parse_endpoint(control, c.sim.control_ip, c.sim.control_port);
     if (auto_land_s > 0) c.sim.tello.auto_land_s = auto_land_s;

@@ -14,6 +14,7 @@
 
 #include "skein/sim/ground_truth.hpp"
 #include "skein/sim/natnet_server.hpp"
+#include "skein/sim/spread.hpp"
 #include "skein/sim/tello_drone.hpp"
 #include "skein/sim/vrpn_server.hpp"
 #include "skein/sim/world.hpp"
@@ -64,7 +65,8 @@ struct Lab::Impl {
       : opt(std::move(o)),
         cfg(opt.config),
         world(cfg.lab.drones.size(), cfg.sim.dynamics,
-              start_grid(cfg.lab.drones.size(), cfg.sim.start_spacing_m)),
+              start_grid(cfg.lab.drones.size(), cfg.sim.start_spacing_m),
+              fleet_dynamics(cfg.sim.dynamics, cfg.sim.spread, cfg.lab.drones.size())),
         physics_timer(io),
         mocap_timer(io),
         signals(io, SIGINT, SIGTERM),
@@ -467,6 +469,14 @@ void Lab::run() {
       std::fclose(f);
     }
   }
+  // The drones' true dynamics: written (and, with a spread, logged) before the ready line, so a
+  // tool that waits for it finds the file complete.
+  if (!m.cfg.sim.truth_file.empty())
+    write_truth_file(m.cfg.sim.truth_file, m.cfg.lab.drones, m.world, m.cfg.sim.spread);
+  if (m.cfg.sim.spread.enabled)
+    for (std::size_t i = 0; i < m.drones.size(); ++i)
+      std::printf("skein-sim: %s\n",
+                  truth_line(m.cfg.lab.drones[i].name, axis_truth(m.world.dynamics(i))).c_str());
   m.arm_physics();
   m.arm_mocap();
   const char* proto = m.cfg.lab.mocap.protocol == config::MocapProtocol::vrpn ? "vrpn" : "natnet";

@@ -77,6 +77,56 @@ void parse_tello(Reader& r, const YAML::Node& t, TelloParams& p) {
   }
 }
 
+/// `key: [min, max]` of two numbers, each in `range`, min <= max. Absent: out unchanged.
+void get_interval(Reader& r, const YAML::Node& map, const std::string& path, std::string_view key,
+                  double& lo, double& hi, Range range) {
+  if (!Reader::has(map, key)) return;
+  const YAML::Node n = Reader::child(map, key);
+  const std::string kp = config::join_path(path, key);
+  if (!n.IsSequence() || n.size() != 2) {
+    r.error(n, kp, "expected [min, max]");
+    return;
+  }
+  double v[2] = {0, 0};
+  for (std::size_t i = 0; i < 2; ++i) {
+    bool ok = n[i].IsScalar();
+    try {
+      if (ok) v[i] = n[i].as<double>();
+    } catch (const YAML::Exception&) {
+      ok = false;
+    }
+    if (!ok || !range.contains(v[i])) {
+      r.error(n[i], config::index_path(kp, i), "must be a number " + range.describe());
+      return;
+    }
+  }
+  if (v[0] > v[1]) {
+    r.error(n, kp,
+            "min must be <= max (got [" + config::format_number(v[0]) + ", " +
+                config::format_number(v[1]) + "])");
+    return;
+  }
+  lo = v[0];
+  hi = v[1];
+}
+
+// sim.dynamics.spread: {seed, k_pct, tau_s: [min, max], delay_s: [min, max]}; present = on.
+void parse_spread(Reader& r, const YAML::Node& dyn, SimSettings& s) {
+  DynamicsSpread& sp = s.spread;
+  sp.seed = s.seed;
+  if (!Reader::has(dyn, "spread")) return;
+  const YAML::Node n = Reader::child(dyn, "spread");
+  const std::string p = "sim.dynamics.spread";
+  if (!r.check_map(n, p, {"seed", "k_pct", "tau_s", "delay_s"})) return;
+  sp.enabled = true;
+  int seed = static_cast<int>(s.seed);
+  if (r.get_int(n, p, "seed", seed, Range::non_negative()))
+    sp.seed = static_cast<std::uint64_t>(seed);
+  r.get_double(n, p, "k_pct", sp.k_pct, Range::closed(0, 90));
+  get_interval(r, n, p, "tau_s", sp.tau_min_s, sp.tau_max_s, Range::positive());
+  get_interval(r, n, p, "delay_s", sp.delay_min_s, sp.delay_max_s, Range::closed(0, 1));
+}
+
 }  // namespace
 
 void parse_endpoint(const std::string& text, std::string& ip, int& port) {
@@ -106,11 +156,16 @@ SimSettings parse_sim_settings(const YAML::Node& sim, const std::string& file,
   if (!sim || sim.IsNull()) return s;
   Reader r(file);
   const std::string p = "sim";
-  if (!r.check_map(
-          sim, p,
-          {"physics_hz", "state_hz", "auto_land_s", "up_axis", "natnet_version", "ground_truth",
-           "scenario", "control", "reboot_silent_s", "start_spacing_m", "seed", "mocap_latency_s",
-           "noise", "battery", "dynamics", "firmware", "vrpn", "natnet", "tello"})) {
+  if (!r.check_map(sim, p, {"physics_hz",      "state_hz",
+                            "auto_land_s",     "up_axis",
+                            "natnet_version",  "ground_truth",
+                            "truth_file",      "scenario",
+                            "control",         "reboot_silent_s",
+                            "start_spacing_m", "seed",
+                            "mocap_latency_s", "noise",
+                            "battery",         "dynamics",
+                            "firmware",        "vrpn",
+                            "natnet",          "tello"})) {
     fail_if_errors(r);
   }
   r.get_double(sim, p, "physics_hz", s.physics_hz, Range::closed(10, 2000));
@@ -128,6 +183,7 @@ SimSettings parse_sim_settings(const YAML::Node& sim, const std::string& file,
     }
   }
   r.get_string(sim, p, "ground_truth", s.ground_truth, false, false);
+  r.get_string(sim, p, "truth_file", s.truth_file, false, false);
   r.get_string(sim, p, "scenario", s.scenario, false, false);
   if (Reader::has(sim, "control")) {
     std::string ep;
@@ -175,7 +231,7 @@ SimSettings parse_sim_settings(const YAML::Node& sim, const std::string& file,
                   {"full_stick_xy_mps", "full_stick_z_mps", "full_stick_yaw_rps", "tau_xy_s",
                    "tau_z_s", "tau_yaw_s", "max_acc_xy", "max_acc_z", "delay_s", "takeoff_alt_m",
                    "takeoff_spinup_s", "takeoff_climb_mps", "land_mps", "downwash_radius_m",
-                   "downwash_height_m", "downwash_acc"})) {
+                   "downwash_height_m", "downwash_acc", "spread"})) {
     r.get_double(dyn, dp, "full_stick_xy_mps", d.full_stick_xy_mps, Range::positive());
     r.get_double(dyn, dp, "full_stick_z_mps", d.full_stick_z_mps, Range::positive());
     r.get_double(dyn, dp, "full_stick_yaw_rps", d.full_stick_yaw_rps, Range::positive());
@@ -192,6 +248,7 @@ SimSettings parse_sim_settings(const YAML::Node& sim, const std::string& file,
     r.get_double(dyn, dp, "downwash_radius_m", d.downwash_radius_m, Range::non_negative());
     r.get_double(dyn, dp, "downwash_height_m", d.downwash_height_m, Range::non_negative());
     r.get_double(dyn, dp, "downwash_acc", d.downwash_acc, Range::non_negative());
+    parse_spread(r, dyn, s);
   }
   if (s.tello.battery_floor_pct >= s.tello.battery_start_pct && s.tello.battery_start_pct > 0 &&
       Reader::has(sim, "battery"))

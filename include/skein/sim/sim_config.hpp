@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "skein/config/config.hpp"
+#include "skein/sim/spread.hpp"
 #include "skein/sim/tello_drone.hpp"
 #include "skein/sim/world.hpp"
 
@@ -18,6 +19,7 @@ namespace skein::sim {
 /// The `sim:` section (every key optional; see config/sim.yaml for the documented defaults).
 struct SimSettings {
   Dynamics dynamics;          // sim.dynamics.*
+  DynamicsSpread spread;      // sim.dynamics.spread (absent: off)
   TelloParams tello;          // sim.firmware, sim.tello.*, sim.auto_land_s, sim.battery.*, sim.seed
   double physics_hz = 200.0;  // sim.physics_hz
   double state_hz = 10.0;     // sim.state_hz (Tello telemetry rate)
@@ -32,6 +34,7 @@ struct SimSettings {
   std::vector<int> natnet_ids;
   bool natnet_shuffle = false;
   std::string ground_truth;              // sim.ground_truth: CSV path ("" = none)
+  std::string truth_file;                // sim.truth_file: dynamics truth JSON path ("" = none)
   std::string scenario;                  // sim.scenario: fault scenario YAML ("" = none)
   std::string control_ip = "127.0.0.1";  // sim.control: "ip:port" of the fault endpoint (UDP)
   int control_port = 9900;
