@@ -45,16 +45,29 @@ double inverse_gain(const AxisModel& m, double v) noexcept {
   return k > 0.0 ? v / k : 0.0;
 }
 
-std::string check_model(const AxisModel& m) {
-  auto bad = [](const char* what, double v) {
-    return std::string(what) + ", got " + std::to_string(v);
-  };
-  if (!std::isfinite(m.k) || !(m.k > 0.0)) return bad("k must be > 0", m.k);
-  if (!std::isfinite(m.k_neg) || m.k_neg < 0.0) return bad("k_neg must be >= 0", m.k_neg);
-  if (!std::isfinite(m.tau_s) || m.tau_s < 0.0) return bad("tau_s must be >= 0", m.tau_s);
+namespace {
+// The first field that makes the model unusable, as check_model()'s rule text (its value in
+// `got`); nullptr when the model is usable.
+const char* first_fault(const AxisModel& m, double& got) noexcept {
+  if (!std::isfinite(m.k) || !(m.k > 0.0)) return got = m.k, "k must be > 0";
+  if (!std::isfinite(m.k_neg) || m.k_neg < 0.0) return got = m.k_neg, "k_neg must be >= 0";
+  if (!std::isfinite(m.tau_s) || m.tau_s < 0.0) return got = m.tau_s, "tau_s must be >= 0";
   if (!std::isfinite(m.delay_s) || m.delay_s < 0.0 || m.delay_s > 1.0)
-    return bad("delay_s must be in [0, 1]", m.delay_s);
-  return {};
+    return got = m.delay_s, "delay_s must be in [0, 1]";
+  return nullptr;
+}
+}  // namespace
+
+bool model_usable(const AxisModel& m) noexcept {
+  double got = 0.0;
+  return first_fault(m, got) == nullptr;
+}
+
+std::string check_model(const AxisModel& m) {
+  double got = 0.0;
+  const char* fault = first_fault(m, got);
+  if (fault == nullptr) return {};
+  return std::string(fault) + ", got " + std::to_string(got);
 }
 
 }  // namespace skein::core

@@ -5,13 +5,6 @@
 #include <cmath>
 
 namespace skein::core {
-namespace {
-bool usable(const AxisModel& m) noexcept {
-  return std::isfinite(m.k) && m.k > 0.0 && std::isfinite(m.tau_s) && m.tau_s >= 0.0 &&
-         std::isfinite(m.delay_s) && m.delay_s >= 0.0;
-}
-}  // namespace
-
 double simc_theta(const AxisModel& m, const TuningRule& r) noexcept {
   return r.predictor ? std::max(0.0, r.residual_delay_s) : m.delay_s;
 }
@@ -21,7 +14,7 @@ double simc_tau_c(const AxisModel& m, const TuningRule& r) noexcept {
 }
 
 PidGains simc_gains(const AxisModel& m, const TuningRule& r, const PidGains& base) noexcept {
-  if (!usable(m)) return base;
+  if (!model_usable(m)) return base;
   const double theta = simc_theta(m, r), tau_c = simc_tau_c(m, r);
   if (!(tau_c + theta > 0.0)) return base;
   // Asymmetric gains: tune on the mean gain (both directions share one PID).

@@ -67,4 +67,7 @@ double inverse_gain(const AxisModel& m, double v) noexcept;
 /// otherwise a message naming the field ("k must be > 0, got -1"). Allocates: not for the loop.
 std::string check_model(const AxisModel& m);
 
+/// Whether check_model() accepts the model (same rules, no message). Control-loop safe.
+bool model_usable(const AxisModel& m) noexcept;
+
 }  // namespace skein::core
