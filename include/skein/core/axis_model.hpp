@@ -55,8 +55,8 @@ struct AxisState {
 };
 
 /// Advances `s` by h seconds with the effective (already delayed) input u held constant, exactly
-/// (formula in the header comment). h <= 0 or a non-positive tau leaves p and sets v to v_inf
-/// for tau <= 0 (no lag). Control-loop safe.
+/// (formula in the header comment). h <= 0 (or not finite) leaves the state; a non-positive tau
+/// means no lag: v = v_inf, p += v_inf h. Control-loop safe.
 void advance(const AxisModel& m, AxisState& s, double u, double h) noexcept;
 
 /// The rc input whose steady velocity is v (the model's inverse at DC): v / k(sign v).
