@@ -7,6 +7,7 @@
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 
 #include "skein/daemon/ctl_client.hpp"
 
@@ -51,6 +52,17 @@ int main(int argc, char** argv) {
   auto* emergency = app.add_subcommand("emergency", "MOTORS OFF on every drone (they fall)");
   emergency->add_flag("--yes", yes, "confirm: cut the motors now");
   auto* reload = app.add_subcommand("reload", "re-read and validate the config file");
+  std::vector<std::string> ident_drones;
+  std::string axes;
+  double ident_timeout = 600.0;
+  auto* ident = app.add_subcommand(
+      "identify",
+      "identification flight: rc steps on each axis of each drone (one at a time, every "
+      "supervisor rule on), then fit k, tau and delay per axis and write control.calibration");
+  ident->add_option("DRONE", ident_drones, "drones to identify (default: all, up to 16)");
+  ident->add_option("--axes", axes, "comma-separated axes of x,y,z,yaw (default: all)");
+  ident->add_option("--timeout", ident_timeout, "seconds to wait for the result")
+      ->check(CLI::Range(1.0, 7200.0));
 
   try {
     app.parse(argc, argv);
@@ -91,6 +103,12 @@ int main(int argc, char** argv) {
     req = {{"cmd", "emergency"}, {"confirm", true}};
   } else if (app.got_subcommand(reload)) {
     req = {{"cmd", "reload"}};
+  } else if (app.got_subcommand(ident)) {
+    std::string list;
+    for (const std::string& d : ident_drones) list += (list.empty() ? "" : ",") + d;
+    req = {{"cmd", "identify"}};
+    if (!list.empty()) req["drones"] = list;
+    if (!axes.empty()) req["axes"] = axes;
   } else {
     std::cerr << app.help();
     return kUsage;
@@ -100,6 +118,7 @@ int main(int argc, char** argv) {
     const std::string path = socket_path(socket, config_file);
     Connection c(path);
     if (app.got_subcommand(st) && watch_flag) return watch(c, raw, interval);
+    if (app.got_subcommand(ident)) return identify(c, req, raw, ident_timeout);
     return run_one(c, req, raw);
   } catch (const Failure& f) {
     std::cerr << "skeinctl: " << f.message << "\n";

@@ -77,6 +77,7 @@ const std::vector<CmdSpec>& commands() {
       {K::op, OpKind::hold, {}},
       {K::op, OpKind::land, {{"drone", T::string, false}}},
       {K::op, OpKind::emergency, {{"confirm", T::boolean, true}}},
+      {K::op, OpKind::identify, {{"drones", T::string, false}, {"axes", T::string, false}}},
   };
   return specs;
 }
@@ -166,6 +167,10 @@ std::variant<ParsedRequest, std::string> parse_request(std::string_view line, Re
       break;
     case OpKind::emergency:
       if (!j["confirm"].get<bool>()) return std::string("emergency needs \"confirm\": true");
+      break;
+    case OpKind::identify:
+      if (auto it = j.find("drones"); it != j.end()) set_field(out.op.arg, it->get<std::string>());
+      if (auto it = j.find("axes"); it != j.end()) set_field(out.op.arg2, it->get<std::string>());
       break;
     default:
       break;

@@ -29,12 +29,13 @@ std::size_t leader_of(const config::Config& c) {
 }
 }  // namespace
 
-ControlStep::ControlStep(std::unique_ptr<config::Config> cfg, Planner& planner)
+ControlStep::ControlStep(std::unique_ptr<config::Config> cfg, Planner& planner, IdentSink* ident)
     : planner_(planner),
       n_(cfg ? cfg->drones.size() : 0),
       leader_(cfg ? leader_of(*cfg) : 0),
       sup_(cfg ? supervisor_params(*cfg) : core::SupervisorParams{},
            cfg ? names_of(*cfg) : std::vector<std::string>{}, leader_),
+      ident_sink_(ident),
       fs_(n_) {
   if (!cfg) throw std::invalid_argument("ControlStep: no config");
   if (n_ == 0 || n_ > kMaxDrones)
@@ -47,7 +48,6 @@ ControlStep::ControlStep(std::unique_ptr<config::Config> cfg, Planner& planner)
   cfg_ = std::move(cfg);
   gains_.assign(n_, core::LawGains{});
   history_.assign(n_, core::CommandHistory{});
-  pred_.assign(n_, core::KinematicState{});
   load_gains(*cfg_);
   table_.assign(kMaxFormations * n_, core::Slot{});
   cur_slot_.assign(n_, core::Slot{});
@@ -90,33 +90,31 @@ void ControlStep::load_gains(const config::Config& c) noexcept {
     gains_[i] = law_gains(c.control, c.drones[i].model);
 }
 
-// With control.predictor: every drone's state at the time the rc computed now will act (now +
-// its delay), from its last accepted pose and the rc already sent (core/predictor.hpp).
-// Without: the measured state.
-void ControlStep::predict_all(double t) noexcept {
-  const bool on = cfg_->control.predictor;
-  for (std::size_t i = 0; i < n_; ++i) {
-    const auto& st = sup_.drone(i);
-    core::KinematicState x;
-    x.position = st.position;
-    x.velocity = st.velocity;
-    x.yaw = st.yaw;
-    const double h = gains_[i].model.x.delay_s;
-    pred_[i] = on && st.tracked
-                   ? core::predict(gains_[i].model, history_[i], x, t - st.mocap_age_s, t + h)
-                   : x;
-  }
-  horizon_ = on ? gains_[leader_].model.x.delay_s : 0.0;
+// Drone j's state at t_to: with control.predictor, predicted from its last accepted pose and
+// the rc already sent (core/predictor.hpp); without, the measured state. Control-loop safe.
+core::KinematicState ControlStep::state_at(std::size_t j, double t, double t_to) const noexcept {
+  const auto& st = sup_.drone(j);
+  core::KinematicState x;
+  x.position = st.position;
+  x.velocity = st.velocity;
+  x.yaw = st.yaw;
+  if (!cfg_->control.predictor || !st.tracked) return x;
+  return core::predict(gains_[j].model, history_[j], x, t - st.mocap_age_s, t_to);
+}
+
+// How far ahead drone i's law looks: its delay with the predictor, else 0.
+double ControlStep::horizon(std::size_t i) const noexcept {
+  return cfg_->control.predictor ? gains_[i].model.x.delay_s : 0.0;
 }
 
 // The leader's reference acceleration when it flies a trajectory (the followers' feed-forward:
 // its measured acceleration would be the second difference of mocap noise). Control-loop safe.
-core::Vec3 ControlStep::leader_acceleration() const noexcept {
+core::Vec3 ControlStep::leader_acceleration(double ahead_s) const noexcept {
   if (sup_.drone(leader_).mode != DroneMode::track || trajectory_ < 0 ||
       static_cast<std::size_t>(trajectory_) >= cfg_->trajectories.size())
     return core::Vec3::Zero();
   return core::sample(cfg_->trajectories[static_cast<std::size_t>(trajectory_)],
-                      sup_.trajectory_time() + horizon_)
+                      sup_.trajectory_time() + ahead_s)
       .acceleration;
 }
 
@@ -163,6 +161,7 @@ void ControlStep::reply(Outputs& out, std::uint64_t id, bool ok, const char* tex
 
 void ControlStep::handle(const OpRequest& r, double t, Outputs& out) noexcept {
   if (r.kind == OpKind::reload) return handle_reload(r, out);
+  if (r.kind == OpKind::identify) return handle_identify(r, t, out);
   const Resolved q = resolve(r, *cfg_);
   if (!q.ok) return reply(out, r.id, false, q.text);
   if (r.kind == OpKind::formation) return request_switch(r, q.formation, out);
@@ -201,6 +200,8 @@ void ControlStep::request_switch(const OpRequest& r, int f, Outputs& out) noexce
 void ControlStep::handle_reload(const OpRequest& r, Outputs& out) noexcept {
   const config::Config* nc = r.new_config;
   if (!nc) return reply(out, r.id, false, "reload: no config");
+  if (ident_.flying() || ident_.fitting())
+    return reply(out, r.id, false, "an identification is running: reload after it", nc);
   char why[160] = {};
   const ReloadCheck c = check_reload(*cfg_, *nc, fs_.blocks_reload(), sup_.state(), formation_,
                                      trajectory_, why, sizeof why);
@@ -214,6 +215,81 @@ void ControlStep::handle_reload(const OpRequest& r, Outputs& out) noexcept {
   const config::Config* old = cfg_.release();
   cfg_.reset(nc);
   reply(out, r.id, true, "reloaded: gains, formations, trajectories and limits swapped", old);
+}
+
+// `identify [drones] [axes]`: an identification flight (core/ident_plan.hpp) while the fleet
+// flies or holds (not during a switch); the reply comes at once, the fit later (IdentWorker).
+void ControlStep::handle_identify(const OpRequest& r, double t, Outputs& out) noexcept {
+  const FleetState s = sup_.state();
+  if (s != FleetState::flying && s != FleetState::holding)
+    return reply(out, r.id, false, "identify: the fleet must be flying or holding (start first)");
+  std::uint32_t drones = 0;
+  std::uint8_t axes = 0;
+  char bad[120] = {};
+  auto each = [](const char* list, auto&& fn) {  // comma-separated items, no allocation
+    const char* p = list;
+    while (*p != '\0') {
+      const char* e = p;
+      while (*e != '\0' && *e != ',') ++e;
+      if (e > p) fn(p, static_cast<std::size_t>(e - p));
+      p = *e == ',' ? e + 1 : e;
+    }
+  };
+  each(r.arg, [&](const char* p, std::size_t len) {
+    for (std::size_t i = 0; i < n_; ++i) {
+      const std::string& name = cfg_->drones[i].name;
+      if (name.size() == len && name.compare(0, len, p, len) == 0) {
+        if (i >= core::kMaxIdentDrones)
+          std::snprintf(bad, sizeof bad, "identify: %.*s is beyond the first %zu drones",
+                        static_cast<int>(len), p, core::kMaxIdentDrones);
+        else
+          drones |= 1u << i;
+        return;
+      }
+    }
+    std::snprintf(bad, sizeof bad, "identify: no drone '%.*s'", static_cast<int>(len), p);
+  });
+  each(r.arg2, [&](const char* p, std::size_t len) {
+    for (std::size_t k = 0; k < 4; ++k) {
+      const std::string_view name = core::name_of(core::kAxisNames, core::kAllAxes[k]);
+      if (name == std::string_view(p, len)) {
+        axes |= static_cast<std::uint8_t>(1u << k);
+        return;
+      }
+    }
+    std::snprintf(bad, sizeof bad, "identify: no axis '%.*s' (x, y, z, yaw)", static_cast<int>(len),
+                  p);
+  });
+  if (bad[0] != '\0') return reply(out, r.id, false, bad);
+  if (r.arg[0] == '\0')
+    for (std::size_t i = 0; i < n_ && i < core::kMaxIdentDrones; ++i) drones |= 1u << i;
+  if (r.arg2[0] == '\0') axes = 0x0f;
+  for (std::size_t i = 0; i < n_; ++i)
+    if ((drones & (1u << i)) != 0 && sup_.drone(i).mode != DroneMode::track &&
+        sup_.drone(i).mode != DroneMode::form && sup_.drone(i).mode != DroneMode::hold) {
+      std::snprintf(bad, sizeof bad, "identify: %s is not under the law (mode %s)",
+                    cfg_->drones[i].name.c_str(), core::to_string(sup_.drone(i).mode));
+      return reply(out, r.id, false, bad);
+    }
+  const core::IdentPlan plan = core::make_ident_plan(drones, axes);
+  const char* why = "";
+  if (!ident_.begin(plan, t, &why)) return reply(out, r.id, false, why);
+  char msg[120];
+  std::snprintf(msg, sizeof msg, "identifying: %zu segments, %.0f s; then the fit", plan.count,
+                plan.duration_s());
+  reply(out, r.id, true, msg);
+}
+
+// The identification flight's schedule; it stops when the fleet leaves flying/holding.
+void ControlStep::advance_identify(double t, Outputs& out) noexcept {
+  if (!ident_.flying()) return;
+  const FleetState s = sup_.state();
+  if (s != FleetState::flying && s != FleetState::holding) {
+    ident_.abort();
+    event(out, -1, "identify", "aborted: the fleet left flying/holding");
+    return;
+  }
+  if (ident_.advance(t, ident_sink_)) event(out, -1, "identify", "flight done: fitting");
 }
 
 void ControlStep::poll_plan(double t, Outputs& out) noexcept {
@@ -263,12 +339,20 @@ void ControlStep::control(std::size_t i, double t, double dt, Outputs& out) noex
   core::SetpointContext ctx;
   if (trajectory_ >= 0 && static_cast<std::size_t>(trajectory_) < cfg_->trajectories.size())
     ctx.trajectory = &cfg_->trajectories[static_cast<std::size_t>(trajectory_)];
-  ctx.trajectory_time = sup_.trajectory_time() + horizon_;  // the reference when the rc acts
+  const double ahead = horizon(i);
+  ctx.trajectory_time = sup_.trajectory_time() + ahead;  // the reference when the rc acts
   ctx.min_separation_m = cfg_->safety.min_separation_m;
   if (st.mode == DroneMode::form) ctx.slot = fs_.slot(i, t, cur_slot_[i]);
-  const core::Setpoint sp = core::setpoint(st, ctx);
+  core::Setpoint sp = core::setpoint(st, ctx);
+  const bool testing =
+      ident_.testing(i) &&
+      (st.mode == DroneMode::track || st.mode == DroneMode::form || st.mode == DroneMode::hold);
+  if (testing) {  // identification: hold where the segment began, one axis open-loop
+    sp.kind = core::SetpointKind::point;
+    sp.target = ident_.target(st);
+  }
 
-  const core::KinematicState& me = pred_[i];
+  const core::KinematicState me = state_at(i, t, t + ahead);
   const core::Pose self{me.position, core::quat_from_yaw(me.yaw), me.yaw};
   LawTick law;
   tello::RcCommand rc;
@@ -278,11 +362,11 @@ void ControlStep::control(std::size_t i, double t, double dt, Outputs& out) noex
       law.law = true;
       break;
     case core::SetpointKind::follow: {
-      const core::KinematicState& L = pred_[leader_];
+      const core::KinematicState L = state_at(leader_, t, t + ahead);
       const core::Pose leader{L.position, core::quat_from_yaw(L.yaw), L.yaw};
       core::LeaderMotion motion;
       motion.velocity = L.velocity;
-      motion.acceleration = leader_acceleration();
+      motion.acceleration = leader_acceleration(ahead);
       law.out = core::follow(leader, &motion, self, sp.slot, gains_[i], law_[i], dt);
       law.law = true;
       break;
@@ -294,11 +378,16 @@ void ControlStep::control(std::size_t i, double t, double dt, Outputs& out) noex
       break;
   }
   if (law.law) {
+    law.ahead_s = ahead;
     rc.a = static_cast<std::int8_t>(law.out.rc.a);
     rc.b = static_cast<std::int8_t>(law.out.rc.b);
     rc.c = static_cast<std::int8_t>(law.out.rc.c);
     rc.d = static_cast<std::int8_t>(law.out.rc.d);
     rc.stream = true;
+  }
+  if (testing && law.law) {
+    ident_.override(rc, law_[i]);
+    ident_.record(st, t, rc);
   }
   out.rc[i] = rc;
   remember(i, t, rc);
@@ -366,6 +455,9 @@ void ControlStep::fill_fleet(Outputs& out) const noexcept {
   std::uint64_t rej = 0;
   for (std::size_t i = 0; i < n_; ++i) rej += sup_.drone(i).rejected_poses;
   f.rejected_poses = rej;
+  f.identifying = ident_.flying();
+  f.ident_segment = static_cast<std::uint16_t>(ident_.segment());
+  f.ident_segments = static_cast<std::uint16_t>(ident_.plan().count);
 }
 
 void ControlStep::step(const Snapshot& s, double t, Outputs& out) noexcept {
@@ -387,7 +479,7 @@ void ControlStep::step(const Snapshot& s, double t, Outputs& out) noexcept {
   prev_state_ = sup_.state();
   poll_plan(t, out);
   fs_.advance(sup_.state(), t, cur_slot_, formation_);
-  predict_all(t);
+  advance_identify(t, out);
   for (std::size_t i = 0; i < n_; ++i) control(i, t, dt, out);
   log_events(s, t, out);
   fill_fleet(out);

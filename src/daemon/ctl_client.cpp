@@ -1,5 +1,7 @@
 #include "skein/daemon/ctl_client.hpp"
 
+#include <cstdio>
+
 #include <poll.h>
 #include <sys/socket.h>
 #include <sys/un.h>
@@ -140,6 +142,76 @@ int watch(Connection& c, bool raw, double interval_s) {
               << body << std::flush;
     std::this_thread::sleep_for(period);
   }
+}
+
+namespace {
+void print_fits(const json& id) {
+  std::printf("%-10s %-4s %10s %10s %8s %8s %8s %7s\n", "drone", "axis", "k", "k_neg", "tau_s",
+              "delay_s", "rms", "samples");
+  for (const json& f : id.value("results", json::array())) {
+    if (!f.value("ok", false)) {
+      std::printf("%-10s %-4s  failed: %s\n", f.value("drone", "").c_str(),
+                  f.value("axis", "").c_str(), f.value("error", "").c_str());
+      continue;
+    }
+    std::printf("%-10s %-4s %10.5f %10.5f %8.3f %8.4f %8.4f %7d\n", f.value("drone", "").c_str(),
+                f.value("axis", "").c_str(), f.value("k", 0.0), f.value("k_neg", 0.0),
+                f.value("tau_s", 0.0), f.value("delay_s", 0.0), f.value("rms", 0.0),
+                f.value("samples", 0));
+    std::printf("%-10s %-4s %10.5f %10.5f %8.3f %8.4f   (standard errors)\n", "", "",
+                f.value("k_sd", 0.0), f.value("k_neg_sd", 0.0), f.value("tau_sd", 0.0),
+                f.value("delay_sd", 0.0));
+  }
+  if (auto w = id.find("written"); w != id.end() && w->is_string())
+    std::printf("written: %s (skeinctl reload flies with it)\n", w->get<std::string>().c_str());
+  if (auto e = id.find("error"); e != id.end() && e->is_string())
+    std::printf("note: %s\n", e->get<std::string>().c_str());
+}
+}  // namespace
+
+int identify(Connection& c, const json& req, bool raw, double timeout_s) {
+  const json first = parse_reply(c.request(req));
+  if (!first["ok"].get<bool>()) {
+    std::cerr << "skeinctl: refused: " << reply_error(first) << "\n";
+    return kRefused;
+  }
+  if (!raw && first.contains("message")) std::cout << first["message"].get<std::string>() << "\n";
+  const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  bool seen_flying = false;
+  int last_segment = -1;
+  while (std::chrono::steady_clock::now() < until) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(250));
+    const json r = parse_reply(c.request({{"cmd", "status"}}));
+    if (!r["ok"].get<bool>()) continue;
+    const json st = r.value("status", json::object());
+    const json flight = st.value("identify_flight", json::object());
+    const json id = st.value("identify", json::object());
+    const std::string state = id.value("state", "idle");
+    if (flight.value("flying", false)) {
+      seen_flying = true;
+      const int seg = flight.value("segment", 0);
+      if (!raw && seg != last_segment)
+        std::cout << "segment " << seg + 1 << " of " << flight.value("segments", 0) << "\n"
+                  << std::flush;
+      last_segment = seg;
+      continue;
+    }
+    if (state == "fitting" || (!seen_flying && state == "idle")) continue;
+    if (state == "done" || state == "failed") {
+      if (raw)
+        std::cout << id.dump() << "\n";
+      else
+        print_fits(id);
+      return state == "done" ? kAccepted : kRefused;
+    }
+    if (seen_flying && state == "idle") {
+      std::cerr << "skeinctl: the identification flight stopped before it ended (see the "
+                   "flight log's events)\n";
+      return kRefused;
+    }
+  }
+  std::cerr << "skeinctl: no identification result within " << timeout_s << " s\n";
+  return kNoConnect;
 }
 
 }  // namespace skein::daemon::ctl

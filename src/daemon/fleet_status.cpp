@@ -93,14 +93,17 @@ json status_json(const FleetStatus& status, const std::vector<std::string>& name
     }
     drones.push_back(std::move(d));
   }
-  json j = {{"state", core::to_string(static_cast<core::FleetState>(f.state))},
-            {"formation", std::string(f.formation)},
-            {"trajectory", std::string(f.trajectory)},
-            {"loop", loop_json(f, ticks)},
-            {"counters", c},
-            {"drones", drones},
-            {"tick", f.tick},
-            {"trajectory_time_s", f.trajectory_time}};
+  json j = {
+      {"state", core::to_string(static_cast<core::FleetState>(f.state))},
+      {"formation", std::string(f.formation)},
+      {"trajectory", std::string(f.trajectory)},
+      {"loop", loop_json(f, ticks)},
+      {"counters", c},
+      {"drones", drones},
+      {"tick", f.tick},
+      {"trajectory_time_s", f.trajectory_time},
+      {"identify_flight",
+       {{"flying", f.identifying}, {"segment", f.ident_segment}, {"segments", f.ident_segments}}}};
   if (mocap) j["mocap"] = mocap_json(*mocap);
   return j;
 }

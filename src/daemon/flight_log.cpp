@@ -128,7 +128,7 @@ std::optional<std::string> FlightLogger::begin_flight(std::optional<std::int64_t
   const Want want[] = {
       {&files_.ticks, "ticks.csv",
        "time,tick,drone,fleet_state,drone_mode,mocap_valid,x,y,z,yaw,sp_x,sp_y,sp_z,sp_yaw,"
-       "formation_error,rc_a,rc_b,rc_c,rc_d\n"},
+       "formation_error,rc_a,rc_b,rc_c,rc_d,sp_ahead_s\n"},
       {&files_.events, "events.csv", "time,drone,kind,text\n"},
       {&files_.timing, "timing.csv", "time,tick,lateness_us,compute_us,overrun\n"},
   };
@@ -247,13 +247,13 @@ void FlightLogger::write_record_locked(const LogRecord& r) {
       const DroneRecord& d = r.record;
       n = std::fprintf(
           files_.ticks,
-          "%.6f,%u,%s,%s,%s,%d,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%d,%d,%d,%d\n", t,
+          "%.6f,%u,%s,%s,%s,%d,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%d,%d,%d,%d,%.3f\n", t,
           r.tick, csv(drone_name(r.drone)).c_str(),
           csv(enum_name(names_.fleet_state, static_cast<std::uint8_t>(r.fleet_state))).c_str(),
           csv(enum_name(names_.drone_mode, static_cast<std::uint8_t>(d.mode))).c_str(),
           d.pose_ok ? 1 : 0, d.position[0], d.position[1], d.position[2], d.yaw, d.setpoint[0],
           d.setpoint[1], d.setpoint[2], d.setpoint_yaw, d.formation_error, d.rc[0], d.rc[1],
-          d.rc[2], d.rc[3]);
+          d.rc[2], d.rc[3], d.setpoint_ahead_s);
       break;
     }
     case LogRecord::Type::event:

@@ -64,7 +64,8 @@ FlightStack::FlightStack(config::Config cfg, FlightStackOptions options)
       logger_(log_options(cfg_), log_names(names_)),
       status_(cfg_.drones.size()),
       planner_(make_planner(options.planner)),
-      step_(std::make_unique<config::Config>(cfg_), *planner_),
+      ident_(cfg_),
+      step_(std::make_unique<config::Config>(cfg_), *planner_, &ident_),
       loop_(step_, loop_io(), cfg_.loop, cfg_.mocap.rate_hz) {
   // Each binding change (bound, missing from the definitions, id/name disagreement) is logged
   // from the receiver thread; the loop reads the state lock-free from the PoseBuffer.
@@ -140,7 +141,9 @@ nlohmann::json FlightStack::status_json() const {
   // The whole object in one go: the views, the counters, the mocap source's figures and
   // bindings, and the loop's alignment figures (fleet_status.hpp: the schema's one builder).
   const LoopTicks ticks{loop_.aligned_ticks(), loop_.unaligned_ticks()};
-  return daemon::status_json(status_, names_, counters, &ms, &ticks);
+  nlohmann::json j = daemon::status_json(status_, names_, counters, &ms, &ticks);
+  j["identify"] = ident_.status();
+  return j;
 }
 
 }  // namespace skein::daemon

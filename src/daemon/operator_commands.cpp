@@ -126,7 +126,8 @@ Resolved resolve(const OpRequest& r, const config::Config& cfg) noexcept {
       q.formation = f;
       return q;
     }
-    case OpKind::reload:
+    case OpKind::reload:    // ControlStep::handle_reload
+    case OpKind::identify:  // ControlStep::handle_identify
       break;
   }
   return refused("%s", "unknown request");

@@ -104,6 +104,7 @@ DroneRecord drone_record(const core::DroneStatus& st, const core::DroneInput& in
   }
   v.yaw = st.yaw;
   v.setpoint_yaw = law.law ? law.out.desired_yaw : st.yaw;
+  v.setpoint_ahead_s = law.law ? law.ahead_s : 0.0;
   // |e| of eq. 5 (leader frame) for a follower in formation, else 0.
   v.formation_error =
       law.law && st.mode == core::DroneMode::form ? law.out.formation_error.norm() : 0.0;

@@ -191,7 +191,7 @@ TEST_CASE("control socket: one name table per enum: commands, op names and count
   // The whole known-command list, in its order (the unknown-cmd message names it).
   CHECK(err(R"({"cmd":"fly"})") ==
         "unknown cmd \"fly\" (known: status, reload, start, stop, formation, trajectory, hold, "
-        "land, emergency)");
+        "land, emergency, identify)");
   for (const auto& [kind, name] : kOpKindNames) {
     CHECK(skein::core::parse(kOpKindNames, name) == kind);
     CHECK(skein::core::name_of(kOpKindNames, kind) == name);

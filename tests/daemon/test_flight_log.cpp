@@ -129,10 +129,10 @@ TEST_CASE("flight log: records become ticks/events/timing CSV rows in a per-flig
   REQUIRE(ticks.size() == 3);
   CHECK(ticks[0] ==
         "time,tick,drone,fleet_state,drone_mode,mocap_valid,x,y,z,yaw,sp_x,sp_y,sp_z,sp_yaw,"
-        "formation_error,rc_a,rc_b,rc_c,rc_d");
+        "formation_error,rc_a,rc_b,rc_c,rc_d,sp_ahead_s");
   CHECK(ticks[1] ==
         "0.020000,7,uav2,flying,follow,1,1.2500,-0.5000,1.0000,0.1250,1.5000,-0.7500,1.0000,"
-        "0.2500,0.0625,10,-20,0,100");
+        "0.2500,0.0625,10,-20,0,100,0.000");
   CHECK(ticks[2].rfind("0.040000,8,9,5,0,0,", 0) == 0);
 
   const auto events = lines_of(fs::path(*dir) / "events.csv");

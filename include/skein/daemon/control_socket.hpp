@@ -81,7 +81,7 @@ struct ControlSocketOptions {
 
 /// The names of the loop's request kinds (in replies "start accepted" and the log). The
 /// request parser reads the command names from here too. Control-loop safe (constexpr data).
-inline constexpr core::EnumNames<OpKind, 8> kOpKindNames{{
+inline constexpr core::EnumNames<OpKind, 9> kOpKindNames{{
     {OpKind::start, "start"},
     {OpKind::stop, "stop"},
     {OpKind::formation, "formation"},
@@ -90,8 +90,9 @@ inline constexpr core::EnumNames<OpKind, 8> kOpKindNames{{
     {OpKind::land, "land"},
     {OpKind::emergency, "emergency"},
     {OpKind::reload, "reload"},
+    {OpKind::identify, "identify"},
 }};
-static_assert(core::covers(kOpKindNames, OpKind::reload) && core::names_unique(kOpKindNames));
+static_assert(core::covers(kOpKindNames, OpKind::identify) && core::names_unique(kOpKindNames));
 
 /// Why requests and connections were refused (each event counted once). Any thread may read
 /// them (ControlSocket::counters()); the `status` reply carries them as control_<name>.

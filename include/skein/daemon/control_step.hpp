@@ -26,6 +26,7 @@
 #include "skein/core/predictor.hpp"
 #include "skein/core/supervisor.hpp"
 #include "skein/daemon/formation_switch.hpp"
+#include "skein/daemon/ident_flight.hpp"
 #include "skein/daemon/planner.hpp"
 #include "skein/daemon/protocol.hpp"
 #include "skein/daemon/tick_record.hpp"
@@ -61,7 +62,9 @@ class ControlStep {
   /// Takes ownership of the config (generated formations are resolved here). Throws
   /// std::invalid_argument for a config the loop cannot run (too many drones or formations,
   /// unknown leader). Not control-loop safe.
-  ControlStep(std::unique_ptr<config::Config> cfg, Planner& planner);
+  /// `ident`: where a finished identification flight's record goes (null: nowhere, the flight
+  /// still flies).
+  ControlStep(std::unique_ptr<config::Config> cfg, Planner& planner, IdentSink* ident = nullptr);
   ~ControlStep();
   ControlStep(const ControlStep&) = delete;
   ControlStep& operator=(const ControlStep&) = delete;
@@ -91,6 +94,8 @@ class ControlStep {
   void handle(const OpRequest& r, double t, Outputs& out) noexcept;
   void request_switch(const OpRequest& r, int f, Outputs& out) noexcept;
   void handle_reload(const OpRequest& r, Outputs& out) noexcept;
+  void handle_identify(const OpRequest& r, double t, Outputs& out) noexcept;
+  void advance_identify(double t, Outputs& out) noexcept;
   void poll_plan(double t, Outputs& out) noexcept;
   void control(std::size_t i, double t, double dt, Outputs& out) noexcept;
   void log_events(const Snapshot& s, double t, Outputs& out) noexcept;
@@ -108,14 +113,15 @@ class ControlStep {
   std::size_t leader_;
   core::Supervisor sup_;
   void load_gains(const config::Config& c) noexcept;  // gains_ per drone (manual or auto)
-  void predict_all(double t) noexcept;                // pred_ (control.predictor)
+  core::KinematicState state_at(std::size_t j, double t, double t_to) const noexcept;
+  double horizon(std::size_t i) const noexcept;
   void remember(std::size_t i, double t, const tello::RcCommand& rc) noexcept;
-  core::Vec3 leader_acceleration() const noexcept;
+  core::Vec3 leader_acceleration(double ahead_s) const noexcept;
 
+  IdentSink* ident_sink_;
+  IdentFlight ident_;
   std::vector<core::LawGains> gains_;          // per drone (its model; auto-tuned or manual)
   std::vector<core::CommandHistory> history_;  // per drone: rc sent, for the predictor
-  std::vector<core::KinematicState> pred_;     // per drone: the state when the rc acts
-  double horizon_ = 0.0;                       // this tick: how far ahead pred_ is (leader's)
   std::vector<core::Slot> table_;              // kMaxFormations * n_: formation f's slot of drone i
   std::vector<core::Slot> cur_slot_;           // per drone
   std::vector<core::LawState> law_;            // per drone

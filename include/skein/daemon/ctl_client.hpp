@@ -47,4 +47,10 @@ int run_one(Connection& c, const nlohmann::json& req, bool raw);
 /// `status --watch`: redraws the status every interval_s until interrupted.
 int watch(Connection& c, bool raw, double interval_s);
 
+/// `skeinctl identify`: sends `req` (cmd identify), then follows the status until the flight is
+/// flown and fitted (or `timeout_s` passes), and prints the fits (k, tau, d with standard
+/// errors per drone and axis) and where the calibration was written. Exit: 0 every fit ok,
+/// 1 refused or a fit failed, 3 no reply / timeout.
+int identify(Connection& c, const nlohmann::json& req, bool raw, double timeout_s);
+
 }  // namespace skein::daemon::ctl

@@ -28,6 +28,7 @@ struct DroneRecord {
   double yaw = 0;
   double setpoint[3] = {0, 0, 0};  // the law's desired position; the position when no law runs
   double setpoint_yaw = 0;         // the law's desired yaw; the yaw when no law runs
+  double setpoint_ahead_s = 0;     // the set-point is for this long after the tick (predictor)
   double formation_error = 0;      // m (eq. 5), 0 for the leader
   std::int8_t rc[4] = {0, 0, 0, 0};
   std::uint64_t rejected_poses = 0;

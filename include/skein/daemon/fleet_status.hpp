@@ -38,6 +38,9 @@ struct FleetView {
   std::uint64_t dropped_logs = 0;     // log records not pushed (ring full / tick overflow)
   std::uint64_t dropped_replies = 0;  // replies that could not be delivered
   std::uint64_t rejected_poses = 0;   // over all drones
+  bool identifying = false;           // an identification flight is running ...
+  std::uint16_t ident_segment = 0;    // ... in this segment ...
+  std::uint16_t ident_segments = 0;   // ... of these
 };
 
 class FleetStatus {

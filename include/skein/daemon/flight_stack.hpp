@@ -21,6 +21,7 @@
 #include "skein/daemon/control_loop.hpp"
 #include "skein/daemon/fleet_status.hpp"
 #include "skein/daemon/flight_log.hpp"
+#include "skein/daemon/ident_worker.hpp"
 #include "skein/daemon/protocol.hpp"
 #include "skein/mocap/pose_buffer.hpp"
 #include "skein/mocap/source.hpp"
@@ -110,6 +111,7 @@ class FlightStack {
   FlightLogger logger_;
   FleetStatus status_;
   std::unique_ptr<Planner> planner_;
+  IdentWorker ident_;  // before step_: the loop hands it finished identification records
   ControlStep step_;
   ControlLoop loop_;
 };

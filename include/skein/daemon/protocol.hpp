@@ -27,6 +27,7 @@ enum class OpKind : std::uint8_t {
   land,        // arg: drone name, "" = all
   emergency,   // motors off, all drones
   reload,      // new_config: a validated config built outside the loop
+  identify,    // arg: drones (comma-separated, "" = all), arg2: axes ("x,y,z,yaw", "" = all)
 };
 
 /// Copies a string into a fixed char field, truncating and NUL-terminating.

@@ -63,6 +63,7 @@ void supervisor_event_text(char* out, std::size_t n, const core::SupervisorEvent
 struct LawTick {
   bool law = false;
   core::LawOutput out;
+  double ahead_s = 0.0;  // the set-point is for this long after the tick (the predictor's horizon)
 };
 
 /// Drone i's record this tick from its supervisor status, its inputs and the law's output.

@@ -1,0 +1,117 @@
+// The identification flight, loop side (see ident_flight.hpp).
+#include "skein/daemon/ident_flight.hpp"
+
+#include <cmath>
+
+namespace skein::daemon {
+
+bool IdentFlight::begin(const core::IdentPlan& plan, double t, const char** why) noexcept {
+  if (state_ == State::flying) {
+    *why = "an identification flight is running";
+    return false;
+  }
+  if (fitting()) {
+    *why = "the last identification is still being fitted";
+    return false;
+  }
+  if (plan.count == 0) {
+    *why = "nothing to identify";
+    return false;
+  }
+  record_.plan = plan;
+  record_.count.fill(0);
+  state_ = State::flying;
+  t0_ = t;
+  now_ = core::ident_at(plan, 0.0);
+  started_segment_ = SIZE_MAX;
+  return true;
+}
+
+bool IdentFlight::advance(double t, IdentSink* sink) noexcept {
+  if (state_ != State::flying) return false;
+  now_ = core::ident_at(record_.plan, t - t0_);
+  if (!now_.done) return false;
+  state_ = State::idle;
+  record_.busy.store(true, std::memory_order_release);
+  if (sink != nullptr)
+    sink->submit(record_);
+  else
+    record_.busy.store(false, std::memory_order_release);
+  return true;
+}
+
+bool IdentFlight::testing(std::size_t i) const noexcept {
+  return state_ == State::flying && !now_.done && record_.plan.segments[now_.segment].drone == i;
+}
+
+core::Target IdentFlight::target(const core::DroneStatus& st) noexcept {
+  if (started_segment_ != now_.segment) {
+    started_segment_ = now_.segment;
+    start_pos_ = st.position;
+    start_yaw_ = st.yaw;
+    last_yaw_ = st.yaw;
+    unwrapped_yaw_ = 0.0;
+  }
+  core::Target t;
+  t.position = start_pos_;
+  t.yaw = start_yaw_;
+  return t;
+}
+
+void IdentFlight::override(tello::RcCommand& rc, core::LawState& law) const noexcept {
+  if (!now_.open_loop) return;
+  const double u = now_.u;
+  const auto stick = static_cast<std::int8_t>(core::to_rc(u));
+  switch (record_.plan.segments[now_.segment].axis) {
+    case core::Axis::x:  // u_x = rc b
+      rc.b = stick;
+      law.x = core::PidState{};
+      break;
+    case core::Axis::y:  // u_y = -rc a
+      rc.a = static_cast<std::int8_t>(-stick);
+      law.y = core::PidState{};
+      break;
+    case core::Axis::z:  // u_z = rc c
+      rc.c = stick;
+      law.z = core::PidState{};
+      break;
+    case core::Axis::yaw:  // u_yaw = -rc d
+      rc.d = static_cast<std::int8_t>(-stick);
+      law.yaw = core::PidState{};
+      break;
+  }
+}
+
+void IdentFlight::record(const core::DroneStatus& st, double t,
+                         const tello::RcCommand& rc) noexcept {
+  const std::size_t s = now_.segment;
+  std::size_t& n = record_.count[s];
+  if (n >= IdentRecord::kPerSegment) return;
+  IdentSample& x = record_.segment(s)[n++];
+  x.t_cmd = t;
+  x.t_meas = t - st.mocap_age_s;
+  const core::Vec3 d = st.position - start_pos_;
+  const double c = std::cos(start_yaw_), sn = std::sin(start_yaw_);
+  unwrapped_yaw_ += core::wrap_angle(st.yaw - last_yaw_);
+  last_yaw_ = st.yaw;
+  switch (record_.plan.segments[s].axis) {
+    case core::Axis::x:
+      x.u = rc.b;
+      x.p = c * d.x() + sn * d.y();
+      break;
+    case core::Axis::y:
+      x.u = -rc.a;
+      x.p = -sn * d.x() + c * d.y();
+      break;
+    case core::Axis::z:
+      x.u = rc.c;
+      x.p = st.position.z();
+      break;
+    case core::Axis::yaw:
+      x.u = -rc.d;
+      x.p = unwrapped_yaw_;
+      break;
+  }
+}
+
+}  // namespace skein::daemon
