@@ -66,7 +66,10 @@ LawOutput follow(const Pose& leader, const LeaderMotion* motion, const Pose& fol
   if (motion != nullptr) {
     // Velocity of the slot point: v_L + w_L x (R l^d); acceleration a_L - w_L^2 R l^d.
     const double w = motion->yaw_rate;
-    t.velocity = motion->velocity + Vec3(-w * offset_world.y(), w * offset_world.x(), 0);
+    const Vec2 slot_rate =
+        body_to_world(Vec2(motion->slot_velocity.x(), motion->slot_velocity.y()), leader.yaw);
+    t.velocity = motion->velocity + Vec3(-w * offset_world.y(), w * offset_world.x(), 0) +
+                 Vec3(slot_rate.x(), slot_rate.y(), motion->slot_velocity.z());
     t.acceleration = motion->acceleration - Vec3(offset_world.x(), offset_world.y(), 0) * (w * w);
     t.yaw_rate = motion->yaw_rate;
   }

@@ -342,7 +342,7 @@ void ControlStep::control(std::size_t i, double t, double dt, Outputs& out) noex
   const double ahead = horizon(i);
   ctx.trajectory_time = sup_.trajectory_time() + ahead;  // the reference when the rc acts
   ctx.min_separation_m = cfg_->safety.min_separation_m;
-  if (st.mode == DroneMode::form) ctx.slot = fs_.slot(i, t, cur_slot_[i]);
+  if (st.mode == DroneMode::form) ctx.slot = fs_.slot(i, t + ahead, cur_slot_[i]);
   core::Setpoint sp = core::setpoint(st, ctx);
   const bool testing =
       ident_.testing(i) &&
@@ -367,6 +367,7 @@ void ControlStep::control(std::size_t i, double t, double dt, Outputs& out) noex
       core::LeaderMotion motion;
       motion.velocity = L.velocity;
       motion.acceleration = leader_acceleration(ahead);
+      motion.slot_velocity = fs_.slot_velocity(i, t + ahead);
       law.out = core::follow(leader, &motion, self, sp.slot, gains_[i], law_[i], dt);
       law.law = true;
       break;

@@ -166,6 +166,14 @@ core::Slot FormationSwitch::slot(std::size_t i, double t,
   return commanded;
 }
 
+core::Vec3 FormationSwitch::slot_velocity(std::size_t i, double t) const noexcept {
+  const bool flying = phase_ == Phase::formup_flying || phase_ == Phase::switch_flying;
+  if (flying && plan_index_[i] >= 0)
+    return core::sample_velocity(plan_->path[static_cast<std::size_t>(plan_index_[i])],
+                                 t - start_t_);
+  return core::Vec3::Zero();
+}
+
 void FormationSwitch::index_plan() noexcept {
   std::fill(plan_index_.begin(), plan_index_.end(), -1);
   for (std::size_t k = 0; k < plan_->n; ++k) {

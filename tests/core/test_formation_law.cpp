@@ -262,6 +262,29 @@ TEST_CASE("feed-forward through the inverse model: (v + tau a) / k per body axis
   CHECK(turn.rc.d == to_rc(-0.5 / 0.0155));
 }
 
+TEST_CASE("feed-forward of a moving slot: R(psi_L) dl^d/dt joins the slot point's velocity",
+          "[formation_law]") {
+  LawGains g = p_only(0.0);
+  g.leader_feedforward = true;
+  for (Axis a : {Axis::x, Axis::y, Axis::z}) g.model.axis(a) = AxisModel{0.02, 0.0, 0.0, 0.1};
+  const double lyaw = M_PI / 2;  // leader faces +y: its forward is the world's +y
+  const Pose leader = pose(0, 0, 1.0, lyaw);
+  Slot slot;
+  slot.lx = -1.0;
+  const Vec2 off = body_to_world(Vec2(slot.lx, slot.ly), lyaw);
+  const Pose f = pose(off.x(), off.y(), 1.0, 0.0);  // follower faces +x, on its slot
+  Slot s2 = slot;
+  s2.dyaw = -lyaw;
+  LeaderMotion m;
+  m.slot_velocity = Vec3(0.2, 0.0, 0.1);  // the slot moves forward (leader frame) and up
+  LawState st;
+  const LawOutput out = follow(leader, &m, f, s2, g, st, 0.02);
+  // Leader-forward is world +y, i.e. the follower's body left (+y): rc a = -u_y.
+  CHECK(out.rc.a == to_rc(-0.2 / 0.02));
+  CHECK(out.rc.b == 0);
+  CHECK(out.rc.c == to_rc(0.1 / 0.02));
+}
+
 TEST_CASE("a sweep of forward error gives a monotone, saturating forward command",
           "[formation_law]") {
   const LawGains g = p_only(40.0);

@@ -15,7 +15,8 @@
 // follower's body frame,
 //     u_ff = (v_ref + tau a_ref) / k        (the FOPDT model v' = (k u - v)/tau solved for u)
 // with v_ref, a_ref the world velocity and acceleration of the slot point,
-// v_L + w_L x R(psi_L) l^d and a_L - w_L^2 R(psi_L) l^d (w_L = 0: the leader's own motion),
+// v_L + w_L x R(psi_L) l^d + R(psi_L) dl^d/dt and a_L - w_L^2 R(psi_L) l^d (w_L = 0: the
+// leader's own motion; dl^d/dt: a slot moving along a switch's path),
 // rotated into the body frame; on yaw u_ff = w_L / k_yaw. Added before saturation.
 //
 // track_point(): the same PID path towards a world target (the leader tracking its reference
@@ -49,7 +50,8 @@ struct LawState {
 struct LeaderMotion {
   Vec3 velocity = Vec3::Zero();
   Vec3 acceleration = Vec3::Zero();
-  double yaw_rate = 0.0;  // rad/s, counter-clockwise
+  Vec3 slot_velocity = Vec3::Zero();  // the slot's own motion (a switch): d/dt (lx, ly, dz)
+  double yaw_rate = 0.0;              // rad/s, counter-clockwise
 };
 
 /// A world target for track_point().

@@ -103,6 +103,9 @@ class FormationSwitch {
   /// The slot follower i flies to at t: on its path while one is flown, where it took off while
   /// the form-up plan is made, else `commanded`.
   core::Slot slot(std::size_t i, double t, const core::Slot& commanded) const noexcept;
+  /// The rate of slot(): leader-frame d/dt of (lx, ly, dz) on a planned path, else zero (for the
+  /// feed-forward). Control-loop safe.
+  core::Vec3 slot_velocity(std::size_t i, double t) const noexcept;
 
  private:
   void fill_followers(const core::Supervisor& sup, std::size_t leader,
