@@ -5,24 +5,6 @@
 
 namespace skein::core {
 
-const AxisModel& DroneModel::axis(Axis a) const noexcept {
-  switch (a) {
-    case Axis::x:
-      return x;
-    case Axis::y:
-      return y;
-    case Axis::z:
-      return z;
-    case Axis::yaw:
-      break;
-  }
-  return yaw;
-}
-
-AxisModel& DroneModel::axis(Axis a) noexcept {
-  return const_cast<AxisModel&>(static_cast<const DroneModel&>(*this).axis(a));
-}
-
 double gain_for(const AxisModel& m, double u) noexcept {
   return (u < 0.0 && m.k_neg > 0.0) ? m.k_neg : m.k;
 }

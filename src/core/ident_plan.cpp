@@ -5,19 +5,6 @@
 
 namespace skein::core {
 
-double IdentParams::amplitude(Axis a) const noexcept {
-  switch (a) {
-    case Axis::x:
-    case Axis::y:
-      return amplitude_xy;
-    case Axis::z:
-      return amplitude_z;
-    case Axis::yaw:
-      break;
-  }
-  return amplitude_yaw;
-}
-
 IdentPlan make_ident_plan(std::uint32_t drone_mask, std::uint8_t axis_mask,
                           const IdentParams& params) noexcept {
   IdentPlan p;

@@ -7,20 +7,6 @@
 
 namespace skein::core {
 
-double AxisInputs::of(Axis a) const noexcept {
-  switch (a) {
-    case Axis::x:
-      return x;
-    case Axis::y:
-      return y;
-    case Axis::z:
-      return z;
-    case Axis::yaw:
-      break;
-  }
-  return yaw;
-}
-
 void CommandHistory::push(double t, const AxisInputs& u) noexcept {
   if (count_ == kCapacity) {
     head_ = (head_ + 1) % kCapacity;

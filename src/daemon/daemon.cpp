@@ -38,6 +38,8 @@ std::optional<config::Config> load(const DaemonOptions& o, std::string& errors) 
     return std::nullopt;
   }
   config::Config cfg = std::move(*lr.config);
+  if (!cfg.control.calibration_status.empty())
+    spdlog::info("calibration: {}", cfg.control.calibration_status);
   if (!o.socket_path.empty()) cfg.control_socket.path = o.socket_path;
   if (!o.log_dir.empty()) cfg.flight_log.directory = o.log_dir;
   try {

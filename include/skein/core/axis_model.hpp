@@ -33,6 +33,23 @@ inline constexpr EnumNames<Axis, 4> kAxisNames{
     {{Axis::x, "x"}, {Axis::y, "y"}, {Axis::z, "z"}, {Axis::yaw, "yaw"}}};
 static_assert(covers(kAxisNames, Axis::yaw) && names_unique(kAxisNames));
 
+/// The one of four per-axis things that belongs to `a` (one dispatch for every per-axis
+/// struct). Control-loop safe.
+template <typename T>
+constexpr T& by_axis(Axis a, T& x, T& y, T& z, T& yaw) noexcept {
+  switch (a) {
+    case Axis::x:
+      return x;
+    case Axis::y:
+      return y;
+    case Axis::z:
+      return z;
+    case Axis::yaw:
+      break;
+  }
+  return yaw;
+}
+
 /// One drone: the four axes. nominal() is a Tello in slow mode as skein-sim models it by default
 /// (1.5 m/s, 1.0 m/s and 1.55 rad/s at full stick; tau 0.4, 0.4, 0.15 s; 0.1 s delay).
 struct DroneModel {
@@ -41,8 +58,8 @@ struct DroneModel {
   AxisModel z{0.010, 0.0, 0.4, 0.1};
   AxisModel yaw{0.0155, 0.0, 0.15, 0.1};
 
-  const AxisModel& axis(Axis a) const noexcept;
-  AxisModel& axis(Axis a) noexcept;
+  const AxisModel& axis(Axis a) const noexcept { return by_axis(a, x, y, z, yaw); }
+  AxisModel& axis(Axis a) noexcept { return by_axis(a, x, y, z, yaw); }
 };
 
 /// The gain that applies to input u (k, or k_neg for u < 0 when set). Control-loop safe.

@@ -32,7 +32,9 @@ struct IdentParams {
   double amplitude_yaw = 25.0;
 
   double segment_s() const noexcept { return lead_s + 2.0 * step_s + settle_s; }
-  double amplitude(Axis a) const noexcept;
+  double amplitude(Axis a) const noexcept {
+    return by_axis(a, amplitude_xy, amplitude_xy, amplitude_z, amplitude_yaw);
+  }
 };
 
 struct IdentSegment {

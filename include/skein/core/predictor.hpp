@@ -30,7 +30,7 @@ namespace skein::core {
 /// u_yaw = -rc d).
 struct AxisInputs {
   double x = 0.0, y = 0.0, z = 0.0, yaw = 0.0;
-  double of(Axis a) const noexcept;
+  double of(Axis a) const noexcept { return by_axis(a, x, y, z, yaw); }
 };
 
 /// The commands sent to one drone, oldest first; a fixed ring (the oldest is overwritten).
