@@ -80,8 +80,10 @@ struct FakeDrone {
 class FakeLab {
  public:
   static constexpr double kDt = 0.02;
-  explicit FakeLab(int n = 3, std::unique_ptr<config::Config> cfg = nullptr)
-      : step_(cfg ? std::move(cfg) : make_config(n), planner_),
+  /// `sink`: where a finished identification flight's record goes (ControlStep's `ident`).
+  explicit FakeLab(int n = 3, std::unique_ptr<config::Config> cfg = nullptr,
+                   daemon::IdentSink* sink = nullptr)
+      : step_(cfg ? std::move(cfg) : make_config(n), planner_, sink),
         out_(step_.make_outputs()),
         drones_(static_cast<std::size_t>(n)),
         snap_(static_cast<std::size_t>(n)) {
