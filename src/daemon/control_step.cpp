@@ -27,6 +27,10 @@ std::size_t leader_of(const config::Config& c) {
   if (i < 0) throw std::invalid_argument("leader '" + c.leader + "' is not a drone");
   return static_cast<std::size_t>(i);
 }
+// The modes an identification flies in (ident_flight.hpp): the law holds the drone under test.
+bool under_law(DroneMode m) noexcept {
+  return m == DroneMode::track || m == DroneMode::form || m == DroneMode::hold;
+}
 }  // namespace
 
 ControlStep::ControlStep(std::unique_ptr<config::Config> cfg, Planner& planner, IdentSink* ident)
@@ -265,8 +269,7 @@ void ControlStep::handle_identify(const OpRequest& r, double t, Outputs& out) no
     for (std::size_t i = 0; i < n_ && i < core::kMaxIdentDrones; ++i) drones |= 1u << i;
   if (r.arg2[0] == '\0') axes = 0x0f;
   for (std::size_t i = 0; i < n_; ++i)
-    if ((drones & (1u << i)) != 0 && sup_.drone(i).mode != DroneMode::track &&
-        sup_.drone(i).mode != DroneMode::form && sup_.drone(i).mode != DroneMode::hold) {
+    if ((drones & (1u << i)) != 0 && !under_law(sup_.drone(i).mode)) {
       std::snprintf(bad, sizeof bad, "identify: %s is not under the law (mode %s)",
                     cfg_->drones[i].name.c_str(), core::to_string(sup_.drone(i).mode));
       return reply(out, r.id, false, bad);
@@ -280,7 +283,8 @@ void ControlStep::handle_identify(const OpRequest& r, double t, Outputs& out) no
   reply(out, r.id, true, msg);
 }
 
-// The identification flight's schedule; it stops when the fleet leaves flying/holding.
+// The identification flight's schedule; it stops when the fleet leaves flying/holding or the
+// drone under test leaves the law (its segment would have a gap the fit cannot see).
 void ControlStep::advance_identify(double t, Outputs& out) noexcept {
   if (!ident_.flying()) return;
   const FleetState s = sup_.state();
@@ -289,7 +293,15 @@ void ControlStep::advance_identify(double t, Outputs& out) noexcept {
     event(out, -1, "identify", "aborted: the fleet left flying/holding");
     return;
   }
-  if (ident_.advance(t, ident_sink_)) event(out, -1, "identify", "flight done: fitting");
+  if (ident_.advance(t, ident_sink_)) return event(out, -1, "identify", "flight done: fitting");
+  const std::size_t i = ident_.plan().segments[ident_.segment()].drone;
+  if (i < n_ && !under_law(sup_.drone(i).mode)) {
+    ident_.abort();
+    char text[104];
+    std::snprintf(text, sizeof text, "aborted: %.40s left the law (mode %s)",
+                  cfg_->drones[i].name.c_str(), core::to_string(sup_.drone(i).mode));
+    event(out, static_cast<int>(i), "identify", text);
+  }
 }
 
 void ControlStep::poll_plan(double t, Outputs& out) noexcept {
@@ -344,9 +356,7 @@ void ControlStep::control(std::size_t i, double t, double dt, Outputs& out) noex
   ctx.min_separation_m = cfg_->safety.min_separation_m;
   if (st.mode == DroneMode::form) ctx.slot = fs_.slot(i, t + ahead, cur_slot_[i]);
   core::Setpoint sp = core::setpoint(st, ctx);
-  const bool testing =
-      ident_.testing(i) &&
-      (st.mode == DroneMode::track || st.mode == DroneMode::form || st.mode == DroneMode::hold);
+  const bool testing = ident_.testing(i) && under_law(st.mode);
   if (testing) {  // identification: hold where the segment began, one axis open-loop
     sp.kind = core::SetpointKind::point;
     sp.target = ident_.target(st);
