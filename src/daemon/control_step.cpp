@@ -111,6 +111,23 @@ double ControlStep::horizon(std::size_t i) const noexcept {
   return cfg_->control.predictor ? gains_[i].model.x.delay_s : 0.0;
 }
 
+// The position of the closest other tracked, airborne drone to drone i (null: none).
+// Control-loop safe (O(drones)).
+const core::Vec3* ControlStep::nearest_other(std::size_t i) const noexcept {
+  const core::Vec3* best = nullptr;
+  double d2 = 0.0;
+  for (std::size_t j = 0; j < n_; ++j) {
+    const auto& o = sup_.drone(j);
+    if (j == i || !o.tracked || !o.airborne) continue;
+    const double e = (o.position - sup_.drone(i).position).squaredNorm();
+    if (best == nullptr || e < d2) {
+      best = &o.position;
+      d2 = e;
+    }
+  }
+  return best;
+}
+
 // The leader's reference acceleration when it flies a trajectory (the followers' feed-forward:
 // its measured acceleration would be the second difference of mocap noise). Control-loop safe.
 core::Vec3 ControlStep::leader_acceleration(double ahead_s) const noexcept {
@@ -295,11 +312,11 @@ void ControlStep::advance_identify(double t, Outputs& out) noexcept {
   }
   if (ident_.advance(t, ident_sink_)) return event(out, -1, "identify", "flight done: fitting");
   const std::size_t i = ident_.plan().segments[ident_.segment()].drone;
-  if (i < n_ && !under_law(sup_.drone(i).mode)) {
-    ident_.abort();
+  if (i < n_ && !under_law(sup_.drone(i).mode) && ident_.disturb()) {
     char text[104];
-    std::snprintf(text, sizeof text, "aborted: %.40s left the law (mode %s)",
-                  cfg_->drones[i].name.c_str(), core::to_string(sup_.drone(i).mode));
+    std::snprintf(text, sizeof text, "segment %zu: %.40s left the law (mode %s): not fitted",
+                  ident_.segment() + 1, cfg_->drones[i].name.c_str(),
+                  core::to_string(sup_.drone(i).mode));
     event(out, static_cast<int>(i), "identify", text);
   }
 }
@@ -359,7 +376,7 @@ void ControlStep::control(std::size_t i, double t, double dt, Outputs& out) noex
   const bool testing = ident_.testing(i) && under_law(st.mode);
   if (testing) {  // identification: hold where the segment began, one axis open-loop
     sp.kind = core::SetpointKind::point;
-    sp.target = ident_.target(st);
+    sp.target = ident_.target(st, nearest_other(i));
   }
 
   const core::KinematicState me = state_at(i, t, t + ahead);

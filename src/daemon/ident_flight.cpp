@@ -20,6 +20,7 @@ bool IdentFlight::begin(const core::IdentPlan& plan, double t, const char** why)
   }
   record_.plan = plan;
   record_.count.fill(0);
+  record_.disturbed.fill(false);
   state_ = State::flying;
   t0_ = t;
   now_ = core::ident_at(plan, 0.0);
@@ -40,17 +41,31 @@ bool IdentFlight::advance(double t, IdentSink* sink) noexcept {
   return true;
 }
 
+bool IdentFlight::disturb() noexcept {
+  if (state_ != State::flying || now_.done || record_.disturbed[now_.segment]) return false;
+  record_.disturbed[now_.segment] = true;
+  return true;
+}
+
 bool IdentFlight::testing(std::size_t i) const noexcept {
   return state_ == State::flying && !now_.done && record_.plan.segments[now_.segment].drone == i;
 }
 
-core::Target IdentFlight::target(const core::DroneStatus& st) noexcept {
+core::Target IdentFlight::target(const core::DroneStatus& st, const core::Vec3* nearest) noexcept {
   if (started_segment_ != now_.segment) {
     started_segment_ = now_.segment;
     start_pos_ = st.position;
     start_yaw_ = st.yaw;
     last_yaw_ = st.yaw;
     unwrapped_yaw_ = 0.0;
+    sign_ = 1.0;
+    const core::Axis axis = record_.plan.segments[now_.segment].axis;
+    if (nearest != nullptr && (axis == core::Axis::x || axis == core::Axis::y)) {
+      const double c = std::cos(start_yaw_), s = std::sin(start_yaw_);
+      const core::Vec2 dir = axis == core::Axis::x ? core::Vec2(c, s) : core::Vec2(-s, c);
+      const core::Vec2 rel = (*nearest - start_pos_).head<2>();
+      if (dir.dot(rel) > 0.0) sign_ = -1.0;  // the neighbour is ahead on this axis: go back first
+    }
   }
   core::Target t;
   t.position = start_pos_;
@@ -60,7 +75,7 @@ core::Target IdentFlight::target(const core::DroneStatus& st) noexcept {
 
 void IdentFlight::override(tello::RcCommand& rc, core::LawState& law) const noexcept {
   if (!now_.open_loop) return;
-  const double u = now_.u;
+  const double u = sign_ * now_.u;
   const auto stick = static_cast<std::int8_t>(core::to_rc(u));
   switch (record_.plan.segments[now_.segment].axis) {
     case core::Axis::x:  // u_x = rc b

@@ -86,8 +86,14 @@ std::vector<IdentResult> fit_record(const IdentRecord& record,
     IdentResult r;
     r.drone = seg.drone < names.size() ? names[seg.drone] : std::to_string(seg.drone);
     r.axis = seg.axis;
-    series(record.segment(s), record.count[s], cmd, pos);
-    r.fit = core::fit_axis(cmd, pos);
+    if (record.disturbed[s]) {
+      r.fit.error =
+          "disturbed: a supervisor rule took the drone off the law during the segment (not "
+          "fitted; identify it again)";
+    } else {
+      series(record.segment(s), record.count[s], cmd, pos);
+      r.fit = core::fit_axis(cmd, pos);
+    }
     out.push_back(std::move(r));
   }
   return out;

@@ -108,7 +108,7 @@ inline int fly_identification(daemon::IdentFlight& flight, const core::IdentPlan
       tello::RcCommand rc;
       if (flight.testing(i)) {
         const core::DroneStatus st = drones[i].status();
-        const core::Target target = flight.target(st);
+        const core::Target target = flight.target(st, nullptr);
         const core::Pose self{st.position, core::quat_from_yaw(st.yaw), st.yaw};
         const core::LawOutput out = core::track_point(target, self, gains, law[i], dt);
         rc.a = out.rc.a;

@@ -118,32 +118,32 @@ TEST_CASE("ident flight: record measures along the start yaw's body axes, unwrap
   // x: the start pose is the segment's hold target; then forward 0.3, left -0.2, up 0.05
   const core::Vec3 p0(1.0, 2.0, 1.0);
   f.advance(0.0, &sink);
-  const core::Target t0 = f.target(at(p0, yaw0));
+  const core::Target t0 = f.target(at(p0, yaw0), nullptr);
   CHECK((t0.position - p0).norm() == 0.0);
   CHECK(t0.yaw == yaw0);
   f.record(at(p0, yaw0), 0.0, rc);
   f.advance(0.1, &sink);
   const core::DroneStatus moved = at(body_offset(p0, yaw0, 0.3, -0.2, 0.05), yaw0, 0.03);
-  CHECK((f.target(moved).position - p0).norm() == 0.0);  // the target stays the start
+  CHECK((f.target(moved, nullptr).position - p0).norm() == 0.0);  // the target stays the start
   f.record(moved, 0.1, rc);
 
   // y: a new segment captures a new start pose
   const core::Vec3 p1(2.0, 0.0, 1.5);
   f.advance(seg + 0.01, &sink);
-  CHECK((f.target(at(p1, yaw0)).position - p1).norm() == 0.0);
+  CHECK((f.target(at(p1, yaw0), nullptr).position - p1).norm() == 0.0);
   f.record(at(p1, yaw0), seg, rc);
   f.record(at(body_offset(p1, yaw0, 0.3, -0.2, 0.0), yaw0), seg + 0.02, rc);
 
   // z: the height
   const core::Vec3 p2(2.0, 0.0, 1.2);
   f.advance(2 * seg + 0.01, &sink);
-  f.target(at(p2, yaw0));
+  f.target(at(p2, yaw0), nullptr);
   f.record(at(p2 + core::Vec3(0.1, 0.1, 0.3), yaw0), 2 * seg, rc);
 
   // yaw: from 3.0 rad counter-clockwise across +pi
   const double yaw3 = 3.0;
   f.advance(3 * seg + 0.01, &sink);
-  f.target(at(p2, yaw3));
+  f.target(at(p2, yaw3), nullptr);
   const int n_yaw = 12;
   for (int k = 0; k < n_yaw; ++k)
     f.record(at(p2, core::wrap_angle(yaw3 + 0.05 * k)), 3 * seg + 0.02 * k, rc);
@@ -255,4 +255,34 @@ TEST_CASE("ident flight: a whole flight on FOPDT plants, the fit recovers k, k_n
     CHECK(fit.model.delay_s == Approx(truth.delay_s).margin(0.010));
   }
   f.abort();
+}
+
+TEST_CASE("ident flight: the first step points away from the nearest drone on x and y") {
+  const core::IdentParams q;
+  const double yaw0 = 0.8;
+  const core::Vec3 p0(1.0, 2.0, 1.0);
+  for (const Axis axis : {Axis::x, Axis::y}) {
+    for (const double side : {+1.0, -1.0}) {
+      // The neighbour 0.9 m ahead (side +1) or behind (side -1) on the axis under test.
+      const core::Vec3 nb = axis == Axis::x ? body_offset(p0, yaw0, 0.9 * side, 0.0, 0.0)
+                                            : body_offset(p0, yaw0, 0.0, 0.9 * side, 0.0);
+      const std::uint8_t mask = axis == Axis::x ? 1u : 2u;
+      IdentFlight f;
+      const char* why = "";
+      REQUIRE(f.begin(core::make_ident_plan(1u, mask, q), 0.0, &why));
+      REQUIRE_FALSE(f.advance(0.01, nullptr));
+      f.target(at(p0, yaw0), &nb);
+      REQUIRE_FALSE(f.advance(q.lead_s + 0.1, nullptr));  // the first step
+      tello::RcCommand rc;
+      core::LawState law;
+      f.override(rc, law);
+      const int u = axis == Axis::x ? rc.b : -rc.a;  // the law's axis input
+      INFO("axis " << core::name_of(core::kAxisNames, axis) << " side " << side << " u " << u);
+      CHECK(u * side < 0);  // away from the neighbour first
+      REQUIRE_FALSE(f.advance(q.lead_s + q.step_s + 0.1, nullptr));  // then back
+      f.override(rc, law);
+      const int u2 = axis == Axis::x ? rc.b : -rc.a;
+      CHECK(u2 * side > 0);
+    }
+  }
 }

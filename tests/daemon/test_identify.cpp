@@ -309,7 +309,7 @@ TEST_CASE("identify: accepted while holding, aborted when the fleet lands, nothi
   CHECK(sink.calls == 0);
 }
 
-TEST_CASE("identify: aborted when the drone under test leaves the law (landed alone)") {
+TEST_CASE("identify: a segment whose drone leaves the law (landed alone) is marked, not fitted") {
   RecordingSink sink;
   test::FakeLab lab(3, nullptr, &sink);
   fly(lab);
@@ -317,14 +317,18 @@ TEST_CASE("identify: aborted when the drone under test leaves the law (landed al
   lab.run(1.5);
   REQUIRE(lab.out().fleet.identifying);
   REQUIRE(lab.request(OpKind::land, "uav2").accepted);
-  bool aborted = event_now(lab, "aborted");
-  for (int k = 0; k < 5 && !aborted; ++k) {
+  bool marked = event_now(lab, "not fitted");
+  for (int k = 0; k < 5 && !marked; ++k) {
     lab.tick();
-    aborted = event_now(lab, "aborted");
+    marked = event_now(lab, "not fitted");
   }
-  CHECK(aborted);
+  CHECK(marked);
   CHECK(lab.step().supervisor().state() == FleetState::flying);  // the others fly on
-  CHECK_FALSE(lab.out().fleet.identifying);
   lab.run(6.0);
-  CHECK(sink.calls == 0);  // a record with a gap is not fitted
+  REQUIRE(sink.calls == 1);          // the flight ends as planned ...
+  CHECK(sink.record->disturbed[0]);  // ... with the segment marked: the worker will not fit it
+  const auto results = daemon::fit_record(*sink.record, {"uav1", "uav2", "uav3"});
+  REQUIRE(results.size() == 1);
+  CHECK_FALSE(results[0].fit.ok);
+  CHECK(results[0].fit.error.find("disturbed") != std::string::npos);
 }

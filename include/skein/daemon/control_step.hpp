@@ -117,6 +117,7 @@ class ControlStep {
   double horizon(std::size_t i) const noexcept;
   void remember(std::size_t i, double t, const tello::RcCommand& rc) noexcept;
   core::Vec3 leader_acceleration(double ahead_s) const noexcept;
+  const core::Vec3* nearest_other(std::size_t i) const noexcept;
 
   IdentSink* ident_sink_;
   IdentFlight ident_;

@@ -44,6 +44,9 @@ struct IdentRecord {
   core::IdentPlan plan;
   std::vector<IdentSample> samples;  // kMaxIdentSegments * kPerSegment, allocated once
   std::array<std::size_t, core::kMaxIdentSegments> count{};
+  // A segment during which its drone left the law (a supervisor rule: keep-clear, mocap lost,
+  // landing): its record has a gap and is not fitted.
+  std::array<bool, core::kMaxIdentSegments> disturbed{};
   std::atomic<bool> busy{false};  // true from hand-off until the worker is done with it
   IdentRecord() : samples(core::kMaxIdentSegments * kPerSegment) {}
   IdentSample* segment(std::size_t s) noexcept { return samples.data() + s * kPerSegment; }
@@ -81,8 +84,13 @@ class IdentFlight {
   /// Whether drone i is under test this tick. Control-loop safe.
   bool testing(std::size_t i) const noexcept;
   /// The segment's hold target for the drone under test (its start pose, captured from `st` on
-  /// the segment's first tick). Control-loop safe.
-  core::Target target(const core::DroneStatus& st) noexcept;
+  /// the segment's first tick). On that tick the step's first sign is chosen so that the drone
+  /// moves away from `nearest` (the closest other drone, null: none) along a horizontal axis: it
+  /// goes out and comes back, so its excursion never points at its neighbour. Control-loop safe.
+  core::Target target(const core::DroneStatus& st, const core::Vec3* nearest) noexcept;
+  /// Marks the running segment disturbed (its drone left the law); true the first time.
+  /// Control-loop safe.
+  bool disturb() noexcept;
   /// Applies the open-loop stick to `rc` and clears the axis's PID state. Control-loop safe.
   void override(tello::RcCommand& rc, core::LawState& law) const noexcept;
   /// Records the tick (command in `rc`, measurement from `st`). Control-loop safe.
@@ -100,6 +108,7 @@ class IdentFlight {
   std::size_t started_segment_ = SIZE_MAX;  // the segment whose start pose is captured
   core::Vec3 start_pos_ = core::Vec3::Zero();
   double start_yaw_ = 0.0;
+  double sign_ = 1.0;  // the step's first direction this segment (+1 or -1)
   double last_yaw_ = 0.0, unwrapped_yaw_ = 0.0;
 };
 
