@@ -116,8 +116,6 @@ function(skein_unit_tests part)
   if(srcs)
     add_executable(test_${part} ${srcs})
     target_link_libraries(test_${part} PRIVATE skein_catch_main ${ARGN})
-    # Catch2 v2 is one 17k-line header in every test file: parsed once per binary (CI time).
-    target_precompile_headers(test_${part} PRIVATE <catch2/catch.hpp>)
     # One label per test ("unit-<part>[-threaded]"): catch_discover_tests splits lists, and
     # ctest -L takes a regex, so -L threaded / -L unit select by substring.
     set(label unit-${part})

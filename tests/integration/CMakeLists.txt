@@ -6,7 +6,6 @@ if(srcs)
   add_executable(test_integration ${srcs})
   target_link_libraries(test_integration PRIVATE skein_catch_main skein_config skein_tello
                         skein_mocap nlohmann_json::nlohmann_json Threads::Threads)
-  target_precompile_headers(test_integration PRIVATE <catch2/catch.hpp>)
   foreach(t skeind skeinctl skein-sim skein-bench)
     if(TARGET ${t})
       add_dependencies(test_integration ${t})

@@ -56,7 +56,7 @@ TEST_CASE("identify: a follower's x and yaw on the spread sim, within 10 % / 15 
     const std::string axis = f["axis"];
     INFO("axis " << axis << " fit " << f.dump() << " truth " << t2[axis].dump());
     REQUIRE(f["ok"] == true);
-    CHECK(f["samples"].get<int>() > 200);
+    CHECK(f["samples"].size() > 200);  // [t_cmd, u, t_meas, p] rows
     const double k = 0.5 * (f["k"].get<double>() + f["k_neg"].get<double>());
     CHECK(std::abs(k / t2[axis]["k"].get<double>() - 1.0) < 0.10);
     CHECK(std::abs(f["tau_s"].get<double>() / t2[axis]["tau_s"].get<double>() - 1.0) < 0.10);
