@@ -28,8 +28,7 @@ TEST_CASE("identify: a follower's x and yaw on the spread sim, within 10 % / 15 
   TempDir files;
   const std::string cal = files / "calibration.yaml", truth = files / "truth.json";
   Lab lab("natnet", {}, false, true, [&](std::string& yaml) {
-    replace_once(yaml, "  calibration: /tmp/skein-sim/calibration.yaml",
-                 "  calibration: " + cal);
+    replace_once(yaml, "  calibration: /tmp/skein-sim/calibration.yaml", "  calibration: " + cal);
     replace_once(yaml, "  truth_file: \"\"", "  truth_file: " + truth);
     replace_once(yaml, "  dynamics:\n", "  dynamics:\n    spread: {seed: 2}\n");
   });
@@ -65,8 +64,8 @@ TEST_CASE("identify: a follower's x and yaw on the spread sim, within 10 % / 15 
 
   // Flown with the calibration: the reload reads it (uav2 calibrated), the formation holds.
   REQUIRE(lab.ctl("reload") == 0);
-  CHECK(wait_until([&] { return lab.daemon->err().find("1 of 3 drones from") != std::string::npos; },
-                   10s));
+  CHECK(wait_until(
+      [&] { return lab.daemon->err().find("1 of 3 drones from") != std::string::npos; }, 10s));
   REQUIRE(lab.ctl("trajectory circle") == 0);
   REQUIRE(lab.wait_state("flying", 30s));
   std::this_thread::sleep_for(8s);
