@@ -67,6 +67,11 @@ void read_calibration(Reader& r, const YAML::Node& control, Config& c) {
                             "writes it)";
     return;
   }
+  if (!std::filesystem::is_regular_file(cc.calibration_path, ec)) {  // never a FIFO or a device
+    r.error(Reader::child(control, "calibration"), "control.calibration",
+            cc.calibration_path + ": not a regular file");
+    return;
+  }
   std::string text;
   const std::string bad = read_text_file(cc.calibration_path, text);
   if (!bad.empty()) {

@@ -333,6 +333,8 @@ AxisFit fit_axis(std::span<const CommandSample> commands, std::span<const Positi
   fit.k_neg_sd = sd(1);
   fit.tau_sd = sd(2);
   fit.delay_sd = sd(3);
+  const Eigen::VectorXd model = s.predict(theta);
+  fit.model_p.assign(model.data(), model.data() + model.size());
   fit.ok = true;
   return fit;
 }

@@ -244,54 +244,16 @@ void ControlStep::handle_identify(const OpRequest& r, double t, Outputs& out) no
   const FleetState s = sup_.state();
   if (s != FleetState::flying && s != FleetState::holding)
     return reply(out, r.id, false, "identify: the fleet must be flying or holding (start first)");
-  std::uint32_t drones = 0;
-  std::uint8_t axes = 0;
+  const IdentRequest q = resolve_identify(r, *cfg_);
+  if (!q.ok) return reply(out, r.id, false, q.text);
   char bad[120] = {};
-  auto each = [](const char* list, auto&& fn) {  // comma-separated items, no allocation
-    const char* p = list;
-    while (*p != '\0') {
-      const char* e = p;
-      while (*e != '\0' && *e != ',') ++e;
-      if (e > p) fn(p, static_cast<std::size_t>(e - p));
-      p = *e == ',' ? e + 1 : e;
-    }
-  };
-  each(r.arg, [&](const char* p, std::size_t len) {
-    for (std::size_t i = 0; i < n_; ++i) {
-      const std::string& name = cfg_->drones[i].name;
-      if (name.size() == len && name.compare(0, len, p, len) == 0) {
-        if (i >= core::kMaxIdentDrones)
-          std::snprintf(bad, sizeof bad, "identify: %.*s is beyond the first %zu drones",
-                        static_cast<int>(len), p, core::kMaxIdentDrones);
-        else
-          drones |= 1u << i;
-        return;
-      }
-    }
-    std::snprintf(bad, sizeof bad, "identify: no drone '%.*s'", static_cast<int>(len), p);
-  });
-  each(r.arg2, [&](const char* p, std::size_t len) {
-    for (std::size_t k = 0; k < 4; ++k) {
-      const std::string_view name = core::name_of(core::kAxisNames, core::kAllAxes[k]);
-      if (name == std::string_view(p, len)) {
-        axes |= static_cast<std::uint8_t>(1u << k);
-        return;
-      }
-    }
-    std::snprintf(bad, sizeof bad, "identify: no axis '%.*s' (x, y, z, yaw)", static_cast<int>(len),
-                  p);
-  });
-  if (bad[0] != '\0') return reply(out, r.id, false, bad);
-  if (r.arg[0] == '\0')
-    for (std::size_t i = 0; i < n_ && i < core::kMaxIdentDrones; ++i) drones |= 1u << i;
-  if (r.arg2[0] == '\0') axes = 0x0f;
   for (std::size_t i = 0; i < n_; ++i)
-    if ((drones & (1u << i)) != 0 && !under_law(sup_.drone(i).mode)) {
+    if ((q.drones & (1u << i)) != 0 && !under_law(sup_.drone(i).mode)) {
       std::snprintf(bad, sizeof bad, "identify: %s is not under the law (mode %s)",
                     cfg_->drones[i].name.c_str(), core::to_string(sup_.drone(i).mode));
       return reply(out, r.id, false, bad);
     }
-  const core::IdentPlan plan = core::make_ident_plan(drones, axes);
+  const core::IdentPlan plan = core::make_ident_plan(q.drones, q.axes);
   const char* why = "";
   if (!ident_.begin(plan, t, &why)) return reply(out, r.id, false, why);
   char msg[120];

@@ -190,6 +190,14 @@ void IdentWorker::fit_and_write(IdentRecord& record) {
       for (std::size_t k = 0; k < record.count[s]; ++k)
         samples.push_back({x[k].t_cmd, x[k].u, x[k].t_meas, x[k].p});
       j["samples"] = std::move(samples);  // [t_cmd, u, t_meas, p]
+      // The fitted model at the fit's measurement times (the samples with a new capture time).
+      std::vector<core::CommandSample> cmd;
+      std::vector<core::PositionSample> pos;
+      series(x, record.count[s], cmd, pos);
+      nlohmann::json model = nlohmann::json::array();
+      for (std::size_t k = 0; k < pos.size() && k < results[s].fit.model_p.size(); ++k)
+        model.push_back({pos[k].t, results[s].fit.model_p[k]});
+      j["model"] = std::move(model);  // [t_meas, p_model]
       detail["fits"].push_back(std::move(j));
     }
     if (!all_ok) st["state"] = "failed";

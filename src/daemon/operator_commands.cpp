@@ -2,6 +2,7 @@
 #include "skein/daemon/operator_commands.hpp"
 
 #include <cstdio>
+#include <string_view>
 
 #include "skein/core/limits.hpp"
 
@@ -131,6 +132,50 @@ Resolved resolve(const OpRequest& r, const config::Config& cfg) noexcept {
       break;
   }
   return refused("%s", "unknown request");
+}
+
+IdentRequest resolve_identify(const OpRequest& r, const config::Config& cfg) noexcept {
+  IdentRequest q;
+  const std::size_t n = cfg.drones.size();
+  auto each = [](const char* list, auto&& fn) {  // comma-separated items, no allocation
+    const char* p = list;
+    while (*p != '\0') {
+      const char* e = p;
+      while (*e != '\0' && *e != ',') ++e;
+      if (e > p) fn(p, static_cast<std::size_t>(e - p));
+      p = *e == ',' ? e + 1 : e;
+    }
+  };
+  each(r.arg, [&](const char* p, std::size_t len) {
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::string& name = cfg.drones[i].name;
+      if (name.size() == len && name.compare(0, len, p, len) == 0) {
+        if (i >= core::kMaxIdentDrones)
+          std::snprintf(q.text, sizeof q.text, "identify: %.*s is beyond the first %zu drones",
+                        static_cast<int>(len), p, core::kMaxIdentDrones);
+        else
+          q.drones |= 1u << i;
+        return;
+      }
+    }
+    std::snprintf(q.text, sizeof q.text, "identify: no drone '%.*s'", static_cast<int>(len), p);
+  });
+  each(r.arg2, [&](const char* p, std::size_t len) {
+    for (std::size_t k = 0; k < 4; ++k) {
+      if (core::name_of(core::kAxisNames, core::kAllAxes[k]) == std::string_view(p, len)) {
+        q.axes |= static_cast<std::uint8_t>(1u << k);
+        return;
+      }
+    }
+    std::snprintf(q.text, sizeof q.text, "identify: no axis '%.*s' (x, y, z, yaw)",
+                  static_cast<int>(len), p);
+  });
+  if (q.text[0] != '\0') return q;
+  if (r.arg[0] == '\0')
+    for (std::size_t i = 0; i < n && i < core::kMaxIdentDrones; ++i) q.drones |= 1u << i;
+  if (r.arg2[0] == '\0') q.axes = 0x0f;
+  q.ok = true;
+  return q;
 }
 
 ReloadCheck check_reload(const config::Config& cur, const config::Config& next, bool switch_busy,

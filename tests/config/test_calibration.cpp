@@ -208,6 +208,16 @@ TEST_CASE("an absolute calibration path is taken as it is") {
   CHECK(r.config->drones[1].calibrated);
 }
 
+TEST_CASE("a calibration path that is no regular file (a device, a folder) is an error") {
+  const TempDir dir;
+  for (const std::string& path : {std::string("/dev/null"), dir.path.string()}) {
+    const LoadResult r = load_config_file(write_config(dir, path));
+    INFO(path << ": " << format_errors(r.errors));
+    CHECK_FALSE(r.ok());
+    CHECK(format_errors(r.errors).find("not a regular file") != std::string::npos);
+  }
+}
+
 TEST_CASE("a missing calibration file is no error: control.model and a status") {
   const TempDir dir;
   const LoadResult r = load_config_file(write_config(dir, "cal/none.yaml"));

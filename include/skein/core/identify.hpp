@@ -27,6 +27,7 @@
 #include <cstddef>
 #include <span>
 #include <string>
+#include <vector>
 
 #include "skein/core/axis_model.hpp"
 
@@ -58,6 +59,9 @@ struct AxisFit {
   double k_sd = 0.0, k_neg_sd = 0.0, tau_sd = 0.0, delay_sd = 0.0;  // standard errors
   double rms_m = 0.0;  // residual RMS (the axis's units)
   std::size_t samples = 0;
+  // The fitted model's positions at the measurement times (with the fitted p0 and v0), for a
+  // plot of the fit against the measurement; empty when not ok.
+  std::vector<double> model_p;
 };
 
 /// Fits the axis from the commands (sorted by t; the first must be at or before the first

@@ -7,8 +7,10 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 
 #include "skein/config/config.hpp"
+#include "skein/core/ident_plan.hpp"
 #include "skein/core/supervisor.hpp"
 #include "skein/daemon/protocol.hpp"
 
@@ -41,6 +43,19 @@ struct Resolved {
 /// Names -> indices and the command for every kind but reload (refused "unknown request").
 /// Control-loop safe.
 Resolved resolve(const OpRequest& r, const config::Config& cfg) noexcept;
+
+/// An `identify` request's drones and axes: masks for core::make_ident_plan.
+struct IdentRequest {
+  bool ok = false;           // false: refuse with `text`
+  std::uint32_t drones = 0;  // bit i: drone i (only the first core::kMaxIdentDrones)
+  std::uint8_t axes = 0;     // bit k: core::kAllAxes[k]
+  char text[120] = {};
+};
+
+/// r.arg: comma-separated drone names ("" = every drone, up to kMaxIdentDrones); r.arg2: axes
+/// of x, y, z, yaw ("" = all). Unknown names, or a drone beyond the first kMaxIdentDrones, are
+/// refused with a message naming them. Control-loop safe.
+IdentRequest resolve_identify(const OpRequest& r, const config::Config& cfg) noexcept;
 
 /// What a reload changes if it is accepted.
 struct ReloadCheck {
