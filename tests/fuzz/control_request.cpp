@@ -54,6 +54,9 @@ std::string rebuild(const d::ParsedRequest& p) {
     case d::OpKind::emergency:
       j = {{"cmd", "emergency"}, {"confirm", true}};
       break;
+    case d::OpKind::identify:
+      j = {{"cmd", "identify"}, {"drones", arg}, {"axes", arg2}};
+      break;
     case d::OpKind::reload:
       FUZZ_CHECK(false && "a reload op outside Kind::reload");
   }
