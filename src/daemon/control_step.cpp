@@ -145,8 +145,7 @@ void ControlStep::remember(std::size_t i, double t, const tello::RcCommand& rc) 
     history_[i].clear();  // not flying under the law: nothing of ours is in flight
     return;
   }
-  history_[i].push(t, core::AxisInputs{static_cast<double>(rc.b), -static_cast<double>(rc.a),
-                                       static_cast<double>(rc.c), -static_cast<double>(rc.d)});
+  history_[i].push(t, core::law_inputs(rc));
 }
 
 void ControlStep::command_slots() noexcept {
@@ -262,8 +261,8 @@ void ControlStep::handle_identify(const OpRequest& r, double t, Outputs& out) no
   reply(out, r.id, true, msg);
 }
 
-// The identification flight's schedule; it stops when the fleet leaves flying/holding or the
-// drone under test leaves the law (its segment would have a gap the fit cannot see).
+// The identification flight's schedule; it stops when the fleet leaves flying/holding, and a
+// segment whose drone leaves the law is marked disturbed (its record has a gap: not fitted).
 void ControlStep::advance_identify(double t, Outputs& out) noexcept {
   if (!ident_.flying()) return;
   const FleetState s = sup_.state();

@@ -3,6 +3,8 @@
 
 #include <cmath>
 
+#include "skein/core/predictor.hpp"
+
 namespace skein::daemon {
 
 bool IdentFlight::begin(const core::IdentPlan& plan, double t, const char** why) noexcept {
@@ -109,24 +111,11 @@ void IdentFlight::record(const core::DroneStatus& st, double t,
   const double c = std::cos(start_yaw_), sn = std::sin(start_yaw_);
   unwrapped_yaw_ += core::wrap_angle(st.yaw - last_yaw_);
   last_yaw_ = st.yaw;
-  switch (record_.plan.segments[s].axis) {
-    case core::Axis::x:
-      x.u = rc.b;
-      x.p = c * d.x() + sn * d.y();
-      break;
-    case core::Axis::y:
-      x.u = -rc.a;
-      x.p = -sn * d.x() + c * d.y();
-      break;
-    case core::Axis::z:
-      x.u = rc.c;
-      x.p = st.position.z();
-      break;
-    case core::Axis::yaw:
-      x.u = -rc.d;
-      x.p = unwrapped_yaw_;
-      break;
-  }
+  const core::Axis axis = record_.plan.segments[s].axis;
+  x.u = core::law_inputs(rc).of(axis);
+  double along_x = c * d.x() + sn * d.y(), along_y = -sn * d.x() + c * d.y();
+  double z = st.position.z();
+  x.p = core::by_axis(axis, along_x, along_y, z, unwrapped_yaw_);
 }
 
 }  // namespace skein::daemon

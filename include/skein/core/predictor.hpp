@@ -23,6 +23,7 @@
 
 #include "skein/core/axis_model.hpp"
 #include "skein/core/geometry.hpp"
+#include "skein/core/rc.hpp"
 
 namespace skein::core {
 
@@ -32,6 +33,13 @@ struct AxisInputs {
   double x = 0.0, y = 0.0, z = 0.0, yaw = 0.0;
   double of(Axis a) const noexcept { return by_axis(a, x, y, z, yaw); }
 };
+
+/// The law's axis inputs that an rc command stands for (the inverse of formation_law.hpp's
+/// mapping a = -u_y, b = u_x, c = u_z, d = -u_yaw). Control-loop safe.
+inline AxisInputs law_inputs(const Rc& rc) noexcept {
+  return {static_cast<double>(rc.b), -static_cast<double>(rc.a), static_cast<double>(rc.c),
+          -static_cast<double>(rc.d)};
+}
 
 /// The commands sent to one drone, oldest first; a fixed ring (the oldest is overwritten).
 /// At 50 Hz it holds 2.5 s, far more than any delay.
