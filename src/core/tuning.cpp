@@ -18,7 +18,7 @@ PidGains simc_gains(const AxisModel& m, const TuningRule& r, const PidGains& bas
   const double theta = simc_theta(m, r), tau_c = simc_tau_c(m, r);
   if (!(tau_c + theta > 0.0)) return base;
   // Asymmetric gains: tune on the mean gain (both directions share one PID).
-  const double k = m.k_neg > 0.0 ? 0.5 * (m.k + m.k_neg) : m.k;
+  const double k = mean_gain(m);
   const double kc = 1.0 / (k * (tau_c + theta));
   const double tau_i = 4.0 * (tau_c + theta);
   const double tau_d = m.tau_s;

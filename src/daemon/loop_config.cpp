@@ -54,9 +54,7 @@ core::SupervisorParams supervisor_params(const config::Config& cfg) {
 
 core::DroneModel xy_tuning_model(const core::DroneModel& m) noexcept {
   core::DroneModel t = m;
-  const double kx = m.x.k_neg > 0 ? 0.5 * (m.x.k + m.x.k_neg) : m.x.k;
-  const double ky = m.y.k_neg > 0 ? 0.5 * (m.y.k + m.y.k_neg) : m.y.k;
-  t.x.k = 0.5 * (kx + ky);
+  t.x.k = 0.5 * (core::mean_gain(m.x) + core::mean_gain(m.y));
   t.x.k_neg = 0.0;
   t.x.tau_s = std::max(m.x.tau_s, m.y.tau_s);
   t.x.delay_s = std::max(m.x.delay_s, m.y.delay_s);

@@ -65,6 +65,12 @@ struct DroneModel {
 /// The gain that applies to input u (k, or k_neg for u < 0 when set). Control-loop safe.
 double gain_for(const AxisModel& m, double u) noexcept;
 
+/// The mean of the two directions' gains (k when k_neg is unset): what one PID is tuned on.
+/// Control-loop safe.
+inline double mean_gain(const AxisModel& m) noexcept {
+  return m.k_neg > 0.0 ? 0.5 * (m.k + m.k_neg) : m.k;
+}
+
 /// Position and velocity along one axis.
 struct AxisState {
   double p = 0.0;
