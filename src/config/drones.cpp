@@ -7,6 +7,14 @@ namespace skein::config::detail {
 
 namespace {
 
+bool is_serial(const std::string& s) noexcept {
+  if (s.empty() || s.size() > 32) return false;
+  for (const char ch : s)
+    if (!((ch >= '0' && ch <= '9') || (ch >= 'A' && ch <= 'Z') || (ch >= 'a' && ch <= 'z')))
+      return false;
+  return true;
+}
+
 std::string drone_names(const Config& c) {
   std::string s;
   for (const auto& d : c.drones) s += (s.empty() ? "" : ", ") + d.name;
@@ -27,13 +35,23 @@ const Fields<DroneConfig>& drone_fields() {
               drone.name.clear();
             }
           }),
-      ipv4("ip", &D::ip, true)
+      ipv4("ip", &D::ip)
           .with_rule([](Reader& r, const YAML::Node& d, const std::string& dp, D& drone,
                         const Reads& got) {
             if (got("ip") && !is_unicast_ipv4(drone.ip)) {
               r.error(Reader::child(d, "ip"), join_path(dp, "ip"),
                       "must be the drone's unicast address (got " + drone.ip + ")");
               drone.ip.clear();
+            }
+          }),
+      text("serial", &D::serial)
+          .with_rule([](Reader& r, const YAML::Node& d, const std::string& dp, D& drone,
+                        const Reads& got) {
+            if (got("serial") && !is_serial(drone.serial)) {
+              r.error(Reader::child(d, "serial"), join_path(dp, "serial"),
+                      "must be the drone's `sn?` reply: 1..32 letters and digits (got '" +
+                          drone.serial + "')");
+              drone.serial.clear();
             }
           }),
       // Bodies bind by name unless told otherwise: body_id no longer defaults to the position in
@@ -65,6 +83,8 @@ void read_drones(Reader& r, const YAML::Node& n, Config& c) {
     DroneConfig drone;
     const std::optional<Reads> got = read_fields(r, d, dp, drone_fields(), drone, true);
     if (!got) continue;
+    if (!Reader::has(d, "ip") && !Reader::has(d, "serial"))
+      r.error(d, dp, "needs its ip, or its serial (found by tello.discovery), or both");
     const bool has_id = (*got)("body_id");
     const bool has_body = (*got)("body_name");
 
@@ -78,6 +98,9 @@ void read_drones(Reader& r, const YAML::Node& n, Config& c) {
       if (!drone.ip.empty() && drone.ip == o.ip)
         r.error(Reader::child(d, "ip"), join_path(dp, "ip"),
                 "two drones on one IP: " + drone.ip + " is also " + other);
+      if (!drone.serial.empty() && drone.serial == o.serial)
+        r.error(Reader::child(d, "serial"), join_path(dp, "serial"),
+                "two drones with one serial: " + drone.serial + " is also " + other);
       if (has_id && drone.body_id == o.body_id)
         r.error(Reader::child(d, "body_id"), join_path(dp, "body_id"),
                 "two drones on one rigid-body id: " + std::to_string(drone.body_id) + " is also " +
@@ -89,6 +112,16 @@ void read_drones(Reader& r, const YAML::Node& n, Config& c) {
     }
     c.drones.push_back(std::move(drone));
   }
+}
+
+void check_discovery(Reader& r, const YAML::Node& root, const Config& c) {
+  if (!c.tello.discovery.empty()) return;
+  const YAML::Node drones = Reader::child(root, "drones");
+  for (std::size_t i = 0; i < c.drones.size() && i < drones.size(); ++i)
+    if (c.drones[i].ip.empty() && !c.drones[i].serial.empty())
+      r.error(drones[i], index_path("drones", i),
+              "drone " + c.drones[i].name + " has a serial and no ip: tello.discovery must list " +
+                  "the subnets to find it in (e.g. [192.168.10.0/24])");
 }
 
 void read_leader(Reader& r, const YAML::Node& root, Config& c) {

@@ -81,6 +81,7 @@ void read_root(Reader& r, const YAML::Node& root, Config& c) {
   detail::read_leader(r, root, c);
   detail::read_mocap(r, Reader::child(root, "mocap"), c.mocap);
   detail::read_tello(r, Reader::child(root, "tello"), c.tello);
+  detail::check_discovery(r, root, c);
   detail::read_loop(r, Reader::child(root, "loop"), c.mocap, c.loop);
   detail::read_safety(r, Reader::child(root, "safety"), c.safety);
   const YAML::Node control = Reader::child(root, "control");

@@ -1,6 +1,7 @@
 // The single-section readers: mocap, tello, loop, control (PID gains), safety, control socket,
 // flight log. Not control-loop safe (allocates).
 #include "sections.hpp"
+#include "skein/tello/cidr.hpp"
 
 #include <arpa/inet.h>
 
@@ -109,6 +110,31 @@ const Fields<TelloConfig>& tello_fields() {
       number("takeoff_timeout_s", &T::takeoff_timeout_s, Range::open_closed(0, 120)),
       integer("retries", &T::retries, Range::closed(0, 10)),
       number("keepalive_s", &T::keepalive_s, Range::open(0, 15)),
+      custom<T>("discovery",
+                [](Reader& r, const YAML::Node& n, const std::string& p, T& t) {
+                  const YAML::Node list = Reader::child(n, "discovery");
+                  const std::string lp = join_path(p, "discovery");
+                  if (!r.check_sequence(list, lp, 64)) return false;
+                  bool ok = true;
+                  for (std::size_t i = 0; i < list.size(); ++i) {
+                    std::string error;
+                    const bool scalar = list[i].IsScalar();
+                    const std::string text = scalar ? list[i].Scalar() : std::string();
+                    if (!scalar || !tello::parse_cidr(text, error)) {
+                      r.error(list[i], index_path(lp, i),
+                              scalar ? error : "expected a subnet such as 192.168.10.0/24");
+                      ok = false;
+                      continue;
+                    }
+                    for (const std::string& before : t.discovery)
+                      if (before == text) {
+                        r.error(list[i], index_path(lp, i), "subnet " + text + " listed twice");
+                        ok = false;
+                      }
+                    t.discovery.push_back(text);
+                  }
+                  return ok;
+                }),
   };
   return fields;
 }

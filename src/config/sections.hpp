@@ -49,6 +49,8 @@ const Fields<core::Slot>& slot_fields();
 
 void read_drones(Reader& r, const YAML::Node& node, Config& c);
 void read_leader(Reader& r, const YAML::Node& root, Config& c);  // after read_drones
+/// A drone named by serial alone needs tello.discovery (after read_drones and read_tello).
+void check_discovery(Reader& r, const YAML::Node& root, const Config& c);
 void read_mocap(Reader& r, const YAML::Node& node, MocapConfig& m);
 void read_tello(Reader& r, const YAML::Node& node, TelloConfig& t);
 void read_loop(Reader& r, const YAML::Node& node, const MocapConfig& mocap, LoopConfig& l);

@@ -15,7 +15,7 @@ tello::FleetOptions fleet_options(const Config& c) {
 std::vector<tello::DroneAddress> drone_addresses(const std::vector<DroneConfig>& drones) {
   std::vector<tello::DroneAddress> out;
   out.reserve(drones.size());
-  for (const DroneConfig& d : drones) out.push_back(tello::DroneAddress{d.name, d.ip});
+  for (const DroneConfig& d : drones) out.push_back(tello::DroneAddress{d.name, d.ip, d.serial});
   return out;
 }
 

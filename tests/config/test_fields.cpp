@@ -20,7 +20,7 @@ TEST_CASE("config fields: each section's table has exactly the section's keys, i
                                         "multicast_interface", "rate_hz", "up_axis"});
   CHECK(keys_of(tello_fields()) == Keys{"local_ip", "command_local_port", "state_port",
                                         "drone_port", "command_timeout_s", "takeoff_timeout_s",
-                                        "retries", "keepalive_s"});
+                                        "retries", "keepalive_s", "discovery"});
   CHECK(keys_of(loop_fields()) == Keys{"rate_hz", "align_to_mocap", "sched_fifo", "priority"});
   const LoopConfig loop;
   CHECK(keys_of(gains_fields(loop)) == Keys{"kp", "ki", "kd", "u_max", "nu", "e_max", "i_max", "kb",
@@ -36,7 +36,7 @@ TEST_CASE("config fields: each section's table has exactly the section's keys, i
                                          "max_tilt_deg", "link_timeout_s"});
   CHECK(keys_of(control_socket_fields()) == Keys{"path", "group"});
   CHECK(keys_of(flight_log_fields()) == Keys{"enabled", "directory"});
-  CHECK(keys_of(drone_fields()) == Keys{"name", "ip", "body_id", "body_name"});
+  CHECK(keys_of(drone_fields()) == Keys{"name", "ip", "serial", "body_id", "body_name"});
   CHECK(keys_of(slot_fields()) == Keys{"lx", "ly", "dz", "dyaw_deg"});
 }
 

@@ -201,7 +201,7 @@ TEST_CASE("required keys missing are reported at their map") {
       {"kp per axis", "yaw: {kp: 70}", "yaw: {ki: 1}", "control.yaw.kp", "yaw: {ki", "{ki",
        "required key 'kp' is missing"},
       {"drone ip", "{name: uav2, ip: 127.0.0.12, body_id: 2}", "{name: uav2, body_id: 2}",
-       "drones[1].ip", "{name: uav2, body_id: 2}", "{name: uav2", "required key 'ip' is missing"},
+       "drones[1]", "{name: uav2, body_id: 2}", "{name: uav2", "needs its ip, or its serial"},
       {"leader", "leader: uav1\n", "", "leader", "drones:", "drones:", "required key 'leader'"},
       {"control axis", "  yaw: {kp: 70}\n", "", "control.yaw", "  xy: {kp: 60", "xy",
        "required key 'yaw' is missing"},

@@ -74,7 +74,7 @@ tello::FleetOptions test_config() {
 }
 
 std::vector<tello::DroneAddress> two_drones() {
-  return {{"uav1", "127.0.0.71"}, {"uav2", "127.0.0.72"}};
+  return {{"uav1", "127.0.0.71", ""}, {"uav2", "127.0.0.72", ""}};
 }
 
 }  // namespace
@@ -160,9 +160,9 @@ TEST_CASE("fleet_io: bad input is refused with clear errors") {
   auto cfg = test_config();  // own ports (48901, 48891): may run beside the test above
   cfg.command_local_port = 48901;
   cfg.state_port = 48891;
-  CHECK_THROWS_WITH((tello::FleetIo({{"uav1", "not-an-ip"}}, cfg)),
+  CHECK_THROWS_WITH((tello::FleetIo({{"uav1", "not-an-ip", ""}}, cfg)),
                     Catch::Contains("uav1") && Catch::Contains("not-an-ip"));
-  CHECK_THROWS_WITH((tello::FleetIo({{"uav1", "127.0.0.71"}, {"uav2", "127.0.0.71"}}, cfg)),
+  CHECK_THROWS_WITH((tello::FleetIo({{"uav1", "127.0.0.71", ""}, {"uav2", "127.0.0.71", ""}}, cfg)),
                     Catch::Contains("uav2") && Catch::Contains("another drone"));
   auto bad_port = cfg;
   bad_port.state_port = 70000;

@@ -79,7 +79,7 @@ tello::FleetOptions test_config() {
 }
 
 std::vector<tello::DroneAddress> two_drones() {
-  return {{"uav1", "127.0.9.1"}, {"uav2", "127.0.9.2"}};
+  return {{"uav1", "127.0.9.1", ""}, {"uav2", "127.0.9.2", ""}};
 }
 
 }  // namespace
@@ -146,7 +146,7 @@ TEST_CASE(
 TEST_CASE(
     "fleet_io hostile: oversize, empty and junk datagrams from a drone are dropped by reason") {
   Sender d1(kDrone2, kDronePort, kLocal2);
-  tello::FleetIo fleet({{"uav1", kDrone2}}, test::fleet_test_config(kLocal2));
+  tello::FleetIo fleet({{"uav1", kDrone2, ""}}, test::fleet_test_config(kLocal2));
   fleet.start();
   REQUIRE(d1.expect("command"));
 

@@ -4,14 +4,17 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 namespace skein::tello {
 
-/// One drone as FleetIo sees it: a name (for error texts) and its IPv4 address (station mode;
-/// it listens on UDP drone_port).
+/// One drone as FleetIo sees it: a name (for error texts), its IPv4 address (station mode; it
+/// listens on UDP drone_port) and/or its serial number (its `sn?` reply). A drone named by serial
+/// alone ("" ip) is found by the discovery sweep over TelloOptions::discovery.
 struct DroneAddress {
-  std::string name;  // "uav1"
-  std::string ip;    // "192.168.1.11"
+  std::string name;    // "uav1"
+  std::string ip;      // "192.168.1.11"; "" = resolve the serial by discovery
+  std::string serial;  // "0TQZH79ED00W3D"; "" = not checked
 };
 
 /// FleetIo's sockets and each Link's timing: the config's `tello:` section is exactly this
@@ -25,6 +28,9 @@ struct TelloOptions {
   double takeoff_timeout_s = 20.0;   // takeoff/land may take several seconds before "ok"
   int retries = 3;                   // retries of commands whose repetition is harmless
   double keepalive_s = 5.0;          // max silence before a keepalive (auto-land is at 15 s)
+  // Subnets (CIDR, tello/cidr.hpp) swept with `command` + `sn?` to find drones named by serial.
+  // No default: without it every drone needs its ip.
+  std::vector<std::string> discovery;
 };
 
 /// What FleetIo takes: the `tello:` options plus the link timeout (the config keeps it under
