@@ -165,6 +165,15 @@ sim:
                               # Fault lines `natnet_rename <drone> <name>` / `natnet_ids <drone>
                               # <id>` change the definitions mid-session (models-changed bit).
   mocap_latency_s: 0.0        # poses are this old when sent, [0, 1]
+  # Lab bring-up (README "Lab bring-up: serials, access-point mode, plain Tellos"). Every drone
+  # answers `sn?` with its `serial` above, else 0TQZKSIM000001.. by position; the sim needs every
+  # drone's `ip` (a serial-only drone belongs in the daemon's config).
+  # access_point: {uav2: 127.0.0.60}  # these drones start on their own access point at that
+                              # address (loopback 127.x, no drone's ip): silent at their ip until
+                              # `ap <ssid> <password>` (-> "OK,drone will reboot in 3s") reboots
+                              # them into station mode there
+  # plain_tello: [uav3]       # plain Tellos (SDK 1.3): no sdk?/sn?/SDK 3.0 commands (unknown
+                              # command), `ap` ignored, no mission-pad state fields
   vrpn:                       # the VRPN server (served on TCP and UDP mocap.vrpn_port)
     answer_pings: true        # pong each client ping, as VRPN servers do; false reproduces a server
                               # that does not (real clients warn "No response from server")

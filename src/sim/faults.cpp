@@ -7,6 +7,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "skein/config/loader.hpp"
+
 namespace skein::sim {
 
 namespace {
@@ -147,13 +149,59 @@ std::optional<FaultEvent> parse_fault(std::string_view line, std::string& error)
       error = "natnet_ids: streaming id must be a whole number >= 0";
       return std::nullopt;
     }
+  } else if (verb == "dhcp") {
+    if (!want(2, 2, "<drone> <ip>")) return std::nullopt;
+    e.kind = FaultKind::dhcp;
+    e.text = std::string(w[2]);
+    if (!is_loopback_ipv4(e.text)) {
+      error = "dhcp: '" + e.text + "' is not a loopback IPv4 address (127.x.y.z)";
+      return std::nullopt;
+    }
+  } else if (verb == "swap") {
+    if (!want(2, 2, "<droneA> <droneB>")) return std::nullopt;
+    e.kind = FaultKind::swap;
+    e.other = std::string(w[2]);
+    if (e.other == w[1]) {
+      error = "swap: a drone cannot swap with itself ('" + e.other + "')";
+      return std::nullopt;
+    }
+  } else if (verb == "hide" || verb == "show") {
+    if (!want(1, 1, "<drone>")) return std::nullopt;
+    e.kind = verb == "hide" ? FaultKind::hide : FaultKind::show;
+  } else if (verb == "place") {
+    if (!want(4, 5, "<drone> <x> <y> <z> [yaw_deg]")) return std::nullopt;
+    e.kind = FaultKind::place;
+    for (int k = 0; k < 3; ++k)
+      if (!num(2 + static_cast<std::size_t>(k), "coordinate", e.position[k])) return std::nullopt;
+    if (w.size() == 6) {
+      double yaw = 0;
+      if (!num(5, "yaw", yaw)) return std::nullopt;
+      e.yaw_deg = yaw;
+    }
+  } else if (verb == "up_axis") {
+    if (!want(1, 1, "y|z")) return std::nullopt;
+    e.kind = FaultKind::up_axis;
+    if (w[1] == "y")
+      e.up_axis = core::UpAxis::Y;
+    else if (w[1] == "z")
+      e.up_axis = core::UpAxis::Z;
+    else {
+      error = "up_axis: '" + std::string(w[1]) + "' is not y or z";
+      return std::nullopt;
+    }
+    return e;
   } else {
     error = "unknown fault '" + verb +
-            "' (gust, loss, reboot, occlude, stall, battery, reply, natnet_rename, natnet_ids)";
+            "' (gust, loss, reboot, occlude, stall, battery, reply, natnet_rename, natnet_ids, "
+            "dhcp, swap, hide, show, place, up_axis)";
     return std::nullopt;
   }
   e.drone = std::string(w[1]);
   return e;
+}
+
+bool is_loopback_ipv4(const std::string& ip) noexcept {
+  return config::is_ipv4(ip) && ip.rfind("127.", 0) == 0;
 }
 
 std::vector<FaultEvent> load_scenario(const std::string& path) {

@@ -9,8 +9,10 @@
 #include <cmath>
 #include <cstdio>
 #include <deque>
+#include <numbers>
 #include <random>
 #include <stdexcept>
+#include <utility>
 
 #include "skein/sim/ground_truth.hpp"
 #include "skein/sim/natnet_server.hpp"
@@ -58,6 +60,13 @@ struct DroneLink {
   bool has_state_to = false;
   double loss[3] = {0, 0, 0};  // commands, replies, state
   double occluded_until = -1.0;
+  bool hidden = false;      // `hide`: missing from the mocap stream
+  unsigned generation = 0;  // bumped at each rebind: a stale receive handler stops
+  std::string bound_ip;     // where the socket listens now ("" before bind_all)
+  std::string station_ip;   // the station-mode address (the config's ip; `dhcp` moves it)
+  std::string ap_ip;        // the access-point address ("" = starts in station mode)
+  std::string dhcp_ip;      // `dhcp`: the station address from the next reboot on ("" = none)
+  int seen_reboots = 0;     // TelloDrone::reboots() when last looked at
 };
 
 struct Lab::Impl {
@@ -73,13 +82,30 @@ struct Lab::Impl {
         control(io),
         rng(cfg.sim.seed) {
     for (std::size_t i = 0; i < cfg.lab.drones.size(); ++i) {
+      const auto& dc = cfg.lab.drones[i];
+      if (dc.ip.empty())
+        throw std::runtime_error("drone " + dc.name + " has no ip (skein-sim binds every drone)");
       TelloParams p = cfg.sim.tello;
       char sn[32];
       std::snprintf(sn, sizeof sn, "0TQZKSIM%06zu", i + 1);
-      p.serial = sn;
+      p.serial = dc.serial.empty() ? std::string(sn) : dc.serial;
+      auto link = std::make_unique<DroneLink>(io);
+      link->station_ip = dc.ip;
+      for (const auto& a : cfg.sim.access_point)
+        if (a.drone == dc.name) link->ap_ip = a.ip;
+      p.access_point = !link->ap_ip.empty();
+      for (const auto& pl : cfg.sim.plain_tello)
+        if (pl.drone == dc.name) p.model = TelloModel::plain;
       drones.emplace_back(world, i, p);
-      links.push_back(std::make_unique<DroneLink>(io));
+      links.push_back(std::move(link));
+      pose_of.push_back(i);
     }
+    // --drones N replaces the configured drones: a name in the sim section may be gone.
+    for (const auto* list : {&cfg.sim.access_point, &cfg.sim.plain_tello})
+      for (const auto& n : *list)
+        if (drone_of(n.drone) < 0)
+          throw std::runtime_error("the sim section names drone '" + n.drone +
+                                   "', which is not in the lab");
     if (!cfg.sim.scenario.empty()) scenario = load_scenario(cfg.sim.scenario);
     if (!cfg.sim.ground_truth.empty())
       ground_truth = std::make_unique<GroundTruthWriter>(cfg.sim.ground_truth);
@@ -91,6 +117,7 @@ struct Lab::Impl {
   World world;
   std::deque<TelloDrone> drones;  // stable addresses (they hold a World&)
   std::vector<std::unique_ptr<DroneLink>> links;
+  std::vector<std::size_t> pose_of;  // body i's mocap pose is world body pose_of[i] (`swap`)
   asio::steady_timer physics_timer, mocap_timer;
   asio::signal_set signals;
   udp::socket control;
@@ -173,18 +200,58 @@ struct Lab::Impl {
   bool lose(double p) { return p > 0.0 && uni(rng) < p; }
   int drone_of(const std::string& name) const { return cfg.lab.drone_index(name); }
 
+  // Where drone i listens: its access point while it is in access-point mode, else its station
+  // address.
+  const std::string& address_of(std::size_t i) const {
+    return drones[i].access_point() && !links[i]->ap_ip.empty() ? links[i]->ap_ip
+                                                                : links[i]->station_ip;
+  }
+
+  // (Re)binds drone i's socket at address_of(i). Returns "" or the reason it failed.
+  std::string bind_drone(std::size_t i) {
+    DroneLink& l = *links[i];
+    const std::string& ip = address_of(i);
+    boost::system::error_code ec;
+    if (l.socket.is_open()) l.socket.close(ec);
+    ++l.generation;
+    l.has_sender = l.has_state_to = false;
+    l.bound_ip = ip;
+    udp::endpoint ep(asio::ip::make_address_v4(ip),
+                     static_cast<unsigned short>(cfg.lab.tello.drone_port));
+    l.socket.open(udp::v4(), ec);
+    if (!ec) l.socket.bind(ep, ec);
+    if (ec)
+      return "cannot bind drone " + cfg.lab.drones[i].name + " to " + ip + ":" +
+             std::to_string(cfg.lab.tello.drone_port) + ": " + ec.message();
+    receive(i);
+    return "";
+  }
+
+  // After a reboot (the `reboot` fault or command, `ap`): a pending `dhcp` address takes effect
+  // and the socket moves if the drone's address changed.
+  void after_reboot(std::size_t i) {
+    DroneLink& l = *links[i];
+    l.seen_reboots = drones[i].reboots();
+    if (!l.dhcp_ip.empty()) l.station_ip = std::exchange(l.dhcp_ip, std::string());
+    if (address_of(i) == l.bound_ip) return;
+    const std::string err = bind_drone(i);
+    if (!err.empty()) std::fprintf(stderr, "skein-sim: %s\n", err.c_str());
+  }
+
+  // The drone that listens at `ip` now or will after its next reboot, other than `self`, or -1.
+  int drone_at(const std::string& ip, std::size_t self) const {
+    for (std::size_t j = 0; j < links.size(); ++j)
+      if (j != self && (links[j]->bound_ip == ip || links[j]->station_ip == ip ||
+                        links[j]->dhcp_ip == ip || links[j]->ap_ip == ip))
+        return static_cast<int>(j);
+    return -1;
+  }
+
   void bind_all() {
     for (std::size_t i = 0; i < links.size(); ++i) {
-      const auto& d = cfg.lab.drones[i];
-      udp::endpoint ep(asio::ip::make_address_v4(d.ip),
-                       static_cast<unsigned short>(cfg.lab.tello.drone_port));
-      boost::system::error_code ec;
-      links[i]->socket.open(udp::v4(), ec);
-      if (!ec) links[i]->socket.bind(ep, ec);
-      if (ec)
-        throw std::runtime_error("cannot bind drone " + d.name + " to " + d.ip + ":" +
-                                 std::to_string(cfg.lab.tello.drone_port) + ": " + ec.message());
-      receive(i);
+      const std::string err = bind_drone(i);
+      if (!err.empty()) throw std::runtime_error(err);
+      links[i]->seen_reboots = drones[i].reboots();
     }
     udp::endpoint cep(asio::ip::make_address_v4(cfg.sim.control_ip),
                       static_cast<unsigned short>(cfg.sim.control_port));
@@ -205,9 +272,11 @@ struct Lab::Impl {
 
   void receive(std::size_t i) {
     DroneLink& l = *links[i];
+    const unsigned gen = l.generation;
     l.socket.async_receive_from(asio::buffer(l.buf), l.from,
-                                [this, i](const boost::system::error_code& ec, std::size_t n) {
+                                [this, i, gen](const boost::system::error_code& ec, std::size_t n) {
                                   if (ec == asio::error::operation_aborted) return;
+                                  if (gen != links[i]->generation) return;  // socket rebound
                                   if (!ec) on_datagram(i, n);
                                   receive(i);
                                 });
@@ -275,6 +344,10 @@ struct Lab::Impl {
       stall_until = now + e.duration_s;
       return "ok";
     }
+    if (e.kind == FaultKind::up_axis) {
+      cfg.sim.up_axis = e.up_axis;  // what sim.up_axis sets at start (mocap_snapshot reads it)
+      return "ok";
+    }
     const int k = drone_of(e.drone);
     if (k < 0) return "error unknown drone '" + e.drone + "'";
     const auto i = static_cast<std::size_t>(k);
@@ -307,7 +380,36 @@ struct Lab::Impl {
           natnet_models[i].id = static_cast<int>(e.value);
         natnet->set_models(natnet_models);
         break;
+      case FaultKind::dhcp: {
+        const int j = drone_at(e.text, i);
+        if (j >= 0)
+          return "error " + e.text + " is drone " +
+                 cfg.lab.drones[static_cast<std::size_t>(j)].name + "'s address";
+        if (e.text == cfg.lab.mocap.server_ip || e.text == cfg.sim.control_ip)
+          return "error " + e.text + " is the sim's mocap or fault-endpoint address";
+        links[i]->dhcp_ip = e.text;
+        break;
+      }
+      case FaultKind::swap: {
+        const int j = drone_of(e.other);
+        if (j < 0) return "error unknown drone '" + e.other + "'";
+        std::swap(pose_of[i], pose_of[static_cast<std::size_t>(j)]);
+        break;
+      }
+      case FaultKind::hide:
+      case FaultKind::show:
+        links[i]->hidden = e.kind == FaultKind::hide;
+        break;
+      case FaultKind::place: {
+        const Body& b = world.body(i);
+        const double yaw = e.yaw_deg ? *e.yaw_deg * std::numbers::pi / 180.0 : b.yaw;
+        if (!world.place(i, e.position, yaw))
+          return std::string("error place: ") + cfg.lab.drones[i].name + " is " +
+                 motor_name(b.motor) + ", not landed";
+        break;
+      }
       case FaultKind::stall:
+      case FaultKind::up_axis:
         break;
     }
     return "ok";
@@ -332,6 +434,7 @@ struct Lab::Impl {
       TelloDrone& d = drones[i];
       DroneLink& l = *links[i];
       auto done = d.update(now, dt);
+      if (d.reboots() != l.seen_reboots) after_reboot(i);
       if (done && l.has_sender && !d.silent(now) && !lose(l.loss[1]))
         reply(i, *done, l.last_sender);
       if (state_now && d.sdk_mode() && l.has_state_to && !d.silent(now) && !lose(l.loss[2]))
@@ -347,12 +450,13 @@ struct Lab::Impl {
     out.reserve(drones.size());
     const double pn = cfg.sim.noise_position_m, rn = cfg.sim.noise_orientation_rad;
     for (std::size_t i = 0; i < drones.size(); ++i) {
-      const Body& b = world.body(i);
+      const std::size_t src = pose_of[i];  // `swap`: another body's pose under this one's name
+      const Body& b = world.body(src);
       core::Pose pose;
       pose.position = b.pos + core::Vec3(gauss(rng), gauss(rng), gauss(rng)) * pn;
       const core::Quat noise(1.0, 0.5 * rn * gauss(rng), 0.5 * rn * gauss(rng),
                              0.5 * rn * gauss(rng));
-      pose.orientation = (world.orientation(i) * noise.normalized()).normalized();
+      pose.orientation = (world.orientation(src) * noise.normalized()).normalized();
       MocapBody m;
       if (i < natnet_models.size()) {
         m.id = natnet_models[i].id;
@@ -364,6 +468,7 @@ struct Lab::Impl {
       }
       core::pose_to_mocap(pose, cfg.sim.up_axis, m.position, m.orientation);
       m.valid = now >= links[i]->occluded_until;
+      m.present = !links[i]->hidden;
       out.push_back(std::move(m));
     }
     return out;
@@ -393,6 +498,7 @@ struct Lab::Impl {
       f.timestamp = now - lag_s;
       f.bodies.reserve(bodies.size());
       for (const auto& b : bodies) {
+        if (!b.present) continue;  // `hide`: not in the frame at all
         NatNetFrameBody nb;
         nb.id = b.id;
         nb.position = b.position;
@@ -412,7 +518,8 @@ struct Lab::Impl {
       std::vector<VrpnServer::Body> vb;
       vb.reserve(bodies.size());
       for (std::size_t i = 0; i < bodies.size(); ++i)
-        if (bodies[i].valid) vb.push_back({i, bodies[i].position, bodies[i].orientation});
+        if (bodies[i].valid && bodies[i].present)
+          vb.push_back({i, bodies[i].position, bodies[i].orientation});
       const auto wall = std::chrono::duration_cast<std::chrono::nanoseconds>(
                             std::chrono::system_clock::now().time_since_epoch())
                             .count();

@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include "skein/config/loader.hpp"
+#include "skein/sim/faults.hpp"
 
 namespace skein::sim {
 
@@ -127,6 +128,69 @@ void parse_spread(Reader& r, const YAML::Node& dyn, SimSettings& s) {
   get_interval(r, n, p, "delay_s", sp.delay_min_s, sp.delay_max_s, Range::closed(0, 1));
 }
 
+// sim.access_point: {drone: ip}, sim.plain_tello: [drone]. Names are checked against the drones by
+// load_sim_config (check_drone_names).
+void parse_drone_lists(Reader& r, const YAML::Node& sim, SimSettings& s) {
+  if (Reader::has(sim, "access_point")) {
+    const YAML::Node ap = Reader::child(sim, "access_point");
+    const std::string p = "sim.access_point";
+    if (!ap.IsMap()) {
+      r.error(ap, p, "must be a map {drone: ip} (e.g. {uav2: 127.0.0.60})");
+    } else {
+      for (const auto& kv : ap) {
+        const std::string name = kv.first.as<std::string>();
+        const std::string kp = p + "." + name;
+        std::string ip;
+        if (!r.as_string(kv.second, kp, ip)) continue;
+        if (!is_loopback_ipv4(ip)) {
+          r.error(kv.second, kp, "'" + ip + "' is not a loopback IPv4 address (127.x.y.z)");
+          continue;
+        }
+        for (const auto& o : s.access_point)
+          if (o.ip == ip) r.error(kv.second, kp, "address " + ip + " is also " + o.drone + "'s");
+        s.access_point.push_back({name, ip, kv.first.Mark()});
+      }
+    }
+  }
+  if (Reader::has(sim, "plain_tello")) {
+    const YAML::Node pl = Reader::child(sim, "plain_tello");
+    const std::string p = "sim.plain_tello";
+    if (!r.check_sequence(pl, p, 240)) return;
+    for (std::size_t i = 0; i < pl.size(); ++i) {
+      std::string name;
+      if (r.as_string(pl[i], config::index_path(p, i), name))
+        s.plain_tello.push_back({name, "", pl[i].Mark()});
+    }
+  }
+}
+
+// Every drone has an ip (the sim binds it); names in the sim section are drones of the lab; an
+// access-point address is no drone's station address.
+void check_drones(Reader& r, const YAML::Node& root, const SimConfig& c) {
+  const YAML::Node drones = Reader::child(root, "drones");
+  for (std::size_t i = 0; i < c.lab.drones.size(); ++i) {
+    const auto& d = c.lab.drones[i];
+    if (!d.ip.empty()) continue;
+    const YAML::Node at = drones && drones.IsSequence() && i < drones.size() ? drones[i] : root;
+    r.error(at, config::index_path("drones", i) + ".ip",
+            "skein-sim needs every drone's address (" + d.name +
+                " has only a serial: name drones by serial in the daemon's config, not the sim's)");
+  }
+  auto known = [&](const NamedDrone& n, const char* key) {
+    if (c.lab.drone_index(n.drone) >= 0) return true;
+    r.error(n.mark, std::string("sim.") + key + "." + n.drone, "no drone named '" + n.drone + "'");
+    return false;
+  };
+  for (const auto& n : c.sim.access_point) {
+    if (!known(n, "access_point")) continue;
+    for (const auto& d : c.lab.drones)
+      if (d.ip == n.ip)
+        r.error(n.mark, "sim.access_point." + n.drone,
+                "address " + n.ip + " is drone " + d.name + "'s station address");
+  }
+  for (const auto& n : c.sim.plain_tello) known(n, "plain_tello");
+}
+
 }  // namespace
 
 void parse_endpoint(const std::string& text, std::string& ip, int& port) {
@@ -156,16 +220,14 @@ SimSettings parse_sim_settings(const YAML::Node& sim, const std::string& file,
   if (!sim || sim.IsNull()) return s;
   Reader r(file);
   const std::string p = "sim";
-  if (!r.check_map(sim, p, {"physics_hz",      "state_hz",
-                            "auto_land_s",     "up_axis",
-                            "natnet_version",  "ground_truth",
-                            "truth_file",      "scenario",
-                            "control",         "reboot_silent_s",
-                            "start_spacing_m", "seed",
-                            "mocap_latency_s", "noise",
-                            "battery",         "dynamics",
-                            "firmware",        "vrpn",
-                            "natnet",          "tello"})) {
+  if (!r.check_map(sim, p, {"physics_hz",      "state_hz",        "auto_land_s",
+                            "up_axis",         "natnet_version",  "ground_truth",
+                            "truth_file",      "scenario",        "control",
+                            "reboot_silent_s", "start_spacing_m", "seed",
+                            "mocap_latency_s", "noise",           "battery",
+                            "dynamics",        "firmware",        "vrpn",
+                            "natnet",          "tello",           "access_point",
+                            "plain_tello"})) {
     fail_if_errors(r);
   }
   r.get_double(sim, p, "physics_hz", s.physics_hz, Range::closed(10, 2000));
@@ -203,6 +265,7 @@ SimSettings parse_sim_settings(const YAML::Node& sim, const std::string& file,
   r.get_double(sim, p, "mocap_latency_s", s.mocap_latency_s, Range::closed(0, 1));
 
   parse_natnet(r, Reader::child(sim, "natnet"), s);
+  parse_drone_lists(r, sim, s);
   const YAML::Node vrpn = Reader::child(sim, "vrpn");
   if (r.check_map(vrpn, "sim.vrpn", {"answer_pings"}))
     r.get_bool(vrpn, "sim.vrpn", "answer_pings", s.vrpn_answer_pings);
@@ -264,8 +327,11 @@ SimConfig load_sim_config(const std::string& path) {
   c.lab = std::move(*res.config);
   // The lab loader accepted the file (one document, valid YAML, within its size limit) and keeps
   // no YAML; the `sim:` section is read here, from the same file.
-  const YAML::Node sim = Reader::child(YAML::LoadFile(path), "sim");
-  c.sim = parse_sim_settings(sim, path, c.lab.mocap.up_axis);
+  const YAML::Node root = YAML::LoadFile(path);
+  c.sim = parse_sim_settings(Reader::child(root, "sim"), path, c.lab.mocap.up_axis);
+  Reader r(path);
+  check_drones(r, root, c);
+  fail_if_errors(r);
   return c;
 }
 

@@ -21,7 +21,8 @@ TelloDrone::TelloDrone(World& world, std::size_t index, TelloParams params)
     : world_(world),
       index_(index),
       params_(std::move(params)),
-      battery_(params_.battery_start_pct) {
+      battery_(params_.battery_start_pct),
+      access_point_(params_.access_point) {
   std::seed_seq seq{params_.seed, static_cast<std::uint32_t>(index)};
   rng_.seed(seq);
   if (realistic()) {
@@ -44,6 +45,8 @@ void TelloDrone::reboot(double now, double silent_s) noexcept {
   auto_landing_ = false;
   motors_idle_ = false;
   state_port_ = 0;
+  ap_reboot_at_ = -1.0;
+  ++reboots_;
   silent_until_ = now + std::max(0.0, silent_s);
 }
 
@@ -68,12 +71,28 @@ std::optional<std::string> TelloDrone::handle(std::string_view raw, double now) 
   return dirty(execute(cmd, now));
 }
 
+bool TelloDrone::sdk13(std::string_view verb) {
+  // The SDK 1.3 guide's commands (a plain Tello's latest firmware): everything else was added by
+  // SDK 2.0 (EDU) or 3.0.
+  static constexpr std::string_view kSdk13[] = {
+      "command",  "takeoff", "land",    "streamon", "streamoff", "emergency", "up",
+      "down",     "left",    "right",   "forward",  "back",      "cw",        "ccw",
+      "flip",     "go",      "curve",   "speed",    "rc",        "wifi",      "speed?",
+      "battery?", "time?",   "height?", "temp?",    "attitude?", "baro?",     "acceleration?",
+      "tof?",     "wifi?"};
+  return std::find(std::begin(kSdk13), std::end(kSdk13), verb) != std::end(kSdk13);
+}
+
 std::optional<std::string> TelloDrone::execute(std::string_view cmd, double now) {
   const std::vector<std::string_view> tok = split(cmd);
   if (tok.empty()) return "error";
   const std::string_view verb = tok[0];
   const Body& body = world_.body(index_);
   const bool busy = pending_ != Pending::none;
+  if (plain() && !sdk13(verb)) {
+    if (verb == "ap") return std::nullopt;  // a plain Tello ignores `ap`: no reply, no reboot
+    return "unknown command: " + printable(cmd);
+  }
 
   if (verb == "rc") {
     if (tok.size() != 5) return "error";
@@ -104,6 +123,11 @@ std::optional<std::string> TelloDrone::execute(std::string_view cmd, double now)
     return "ok";
   }
   if (busy) return "error";  // one non-rc command at a time
+  if (verb == "ap") {        // ap <ssid> <password>: join that network, reboot into station mode
+    if (tok.size() != 3) return "error";
+    ap_reboot_at_ = now + params_.ap_reboot_s;
+    return "OK,drone will reboot in 3s";
+  }
   if (realistic()) {
     if (verb.back() != '?' && verb != "command")
       if (auto r = refused()) return r;
@@ -214,6 +238,11 @@ bool TelloDrone::start_world_move(const core::Vec3& delta, double turn_cw, doubl
 }
 
 std::optional<std::string> TelloDrone::update(double now, double dt) {
+  if (ap_reboot_at_ >= 0.0 && now >= ap_reboot_at_) {  // `ap`: back in station mode
+    reboot(now, params_.reboot_silent_s);
+    access_point_ = false;
+    return std::nullopt;
+  }
   const Body& b = world_.body(index_);
   std::optional<std::string> reply;
   if (b.motor != Motor::landed && b.motor != Motor::falling)
@@ -280,7 +309,7 @@ std::string TelloDrone::state_string(double /*now*/) {
   const int vgx = iround(b.vel.dot(f) * 10), vgy = iround(b.vel.dot(r) * 10),
             vgz = iround(-b.vel.z() * 10);  // dm/s
   int templ = 60 + std::min(25, iround(b.motor_time_s / 30.0));
-  int h = iround(b.pos.z() * 100);
+  int h = iround((b.pos.z() - b.ground_z) * 100);  // above where it took off (World::place)
   int tof = std::max(10, h);
   double baro = params_.baro_base_m + b.pos.z();
   core::Vec3 ag(sf.dot(f) / g * 1000.0, sf.dot(r) / g * 1000.0, -sf.z() / g * 1000.0);  // mg
@@ -297,14 +326,17 @@ std::string TelloDrone::state_string(double /*now*/) {
     tof = tof_cm();
     if (n(rng_) > 1.5) templ += 1;  // a degree of flicker on the drift over motor time
   }
+  // Mission-pad fields (none in sight) on SDK 2.0/3.0 only: a plain Tello (SDK 1.3) starts at
+  // pitch (tello-sdk.md).
+  const char* pads = plain() ? "" : "mid:-1;x:-100;y:-100;z:-100;mpry:0,0,0;";
   char buf[320];
   std::snprintf(buf, sizeof buf,
-                "mid:-1;x:-100;y:-100;z:-100;mpry:0,0,0;pitch:%d;roll:%d;yaw:%d;vgx:%d;vgy:%d;"
+                "%spitch:%d;roll:%d;yaw:%d;vgx:%d;vgy:%d;"
                 "vgz:%d;templ:%d;temph:%d;tof:%d;h:%d;bat:%d;baro:%.2f;time:%d;agx:%.2f;"
                 "agy:%.2f;agz:%.2f;\r\n",
-                iround(pitch * deg), iround(roll * deg), yaw, vgx, vgy, vgz, templ, templ + 3, tof,
-                h, iround(std::floor(battery_)), baro, iround(std::floor(b.motor_time_s)), ag.x(),
-                ag.y(), ag.z());
+                pads, iround(pitch * deg), iround(roll * deg), yaw, vgx, vgy, vgz, templ, templ + 3,
+                tof, h, iround(std::floor(battery_)), baro, iround(std::floor(b.motor_time_s)),
+                ag.x(), ag.y(), ag.z());
   return buf;
 }
 

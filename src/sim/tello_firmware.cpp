@@ -78,12 +78,14 @@ std::optional<std::string> TelloDrone::refused() {
 }
 
 int TelloDrone::height_dm() const {
-  return std::max(0, iround(world_.body(index_).pos.z() * 10.0));
+  const Body& b = world_.body(index_);  // relative to where it took off (World::place)
+  return std::max(0, iround((b.pos.z() - b.ground_z) * 10.0));
 }
 
 int TelloDrone::tof_cm() const {
   // Whole cm, a floor of 10 on the ground (the reference's resting packet: tof:10).
-  return std::max(10, iround(world_.body(index_).pos.z() * 100.0));
+  const Body& b = world_.body(index_);
+  return std::max(10, iround((b.pos.z() - b.ground_z) * 100.0));
 }
 
 std::optional<std::string> TelloDrone::read(std::string_view verb) {

@@ -128,10 +128,19 @@ void World::gust(std::size_t i, const core::Vec3& acc, double duration, double n
   bodies_[i].gust_until = now + std::max(0.0, duration);
 }
 
+bool World::place(std::size_t i, const core::Vec3& pos, double yaw) noexcept {
+  if (i >= bodies_.size() || bodies_[i].motor != Motor::landed) return false;
+  Body& b = bodies_[i];
+  b.pos = pos;
+  b.ground_z = pos.z();
+  b.yaw = core::wrap_angle(yaw);
+  return true;
+}
+
 void World::reset_landed(std::size_t i) noexcept {
   if (i >= bodies_.size()) return;
   Body& b = bodies_[i];
-  b.pos.z() = 0.0;
+  b.pos.z() = b.ground_z;
   b.vel.setZero();
   b.acc.setZero();
   b.yaw_rate = 0.0;
@@ -177,7 +186,7 @@ void World::step_body(std::size_t i, double dt, double now) noexcept {
     b.vel.setZero();
     b.acc.setZero();
     b.yaw_rate = 0.0;
-    b.pos.z() = 0.0;
+    b.pos.z() = b.ground_z;
     return;
   }
   const core::Vec3 v0 = b.vel;
@@ -191,8 +200,8 @@ void World::step_body(std::size_t i, double dt, double now) noexcept {
       if (b.phase_t > dyn.takeoff_spinup_s) {
         b.vel.z() = dyn.takeoff_climb_mps;
         b.pos.z() += dyn.takeoff_climb_mps * dt;
-        if (b.pos.z() >= dyn.takeoff_alt_m) {
-          b.pos.z() = dyn.takeoff_alt_m;
+        if (b.pos.z() >= b.ground_z + dyn.takeoff_alt_m) {
+          b.pos.z() = b.ground_z + dyn.takeoff_alt_m;
           b.vel.setZero();
           b.motor = Motor::flying;
         }
@@ -203,6 +212,7 @@ void World::step_body(std::size_t i, double dt, double now) noexcept {
       b.vel = core::Vec3(0, 0, -dyn.land_mps);
       b.pos.z() -= dyn.land_mps * dt;
       if (b.pos.z() <= 0.0) {
+        b.ground_z = 0.0;
         reset_landed(i);
         return;
       }
@@ -212,6 +222,7 @@ void World::step_body(std::size_t i, double dt, double now) noexcept {
       b.vel.z() -= dyn.gravity * dt;
       b.pos += b.vel * dt;
       if (b.pos.z() <= 0.0) {
+        b.ground_z = 0.0;
         reset_landed(i);
         return;
       }

@@ -208,3 +208,113 @@ TEST_CASE("load_sim_config reads the sim: section from the lab file itself") {
       Catch::Contains(path + ":" + std::to_string(line) + ":") && Catch::Contains("phyiscs_hz"));
   std::remove(path.c_str());
 }
+
+TEST_CASE("the lab bring-up faults: dhcp, swap, hide/show, place, up_axis") {
+  std::string err;
+  auto d = parse_fault("dhcp uav2 127.0.0.42", err);
+  REQUIRE(d);
+  CHECK(d->kind == FaultKind::dhcp);
+  CHECK(d->drone == "uav2");
+  CHECK(d->text == "127.0.0.42");
+  auto s = parse_fault("swap uav2 uav3", err);
+  REQUIRE(s);
+  CHECK(s->kind == FaultKind::swap);
+  CHECK(s->drone == "uav2");
+  CHECK(s->other == "uav3");
+  auto h = parse_fault("hide uav1", err);
+  REQUIRE(h);
+  CHECK(h->kind == FaultKind::hide);
+  CHECK(h->drone == "uav1");
+  auto sh = parse_fault("show uav1", err);
+  REQUIRE(sh);
+  CHECK(sh->kind == FaultKind::show);
+  auto p = parse_fault("place uav3 5.5 -1 0.4 90", err);
+  REQUIRE(p);
+  CHECK(p->kind == FaultKind::place);
+  CHECK(p->position.x() == 5.5);
+  CHECK(p->position.y() == -1.0);
+  CHECK(p->position.z() == 0.4);
+  REQUIRE(p->yaw_deg);
+  CHECK(*p->yaw_deg == 90.0);
+  auto p2 = parse_fault("place uav3 0 0 0", err);
+  REQUIRE(p2);
+  CHECK_FALSE(p2->yaw_deg);
+  auto u = parse_fault("up_axis y", err);
+  REQUIRE(u);
+  CHECK(u->kind == FaultKind::up_axis);
+  CHECK(u->up_axis == skein::core::UpAxis::Y);
+  CHECK(u->drone.empty());
+  auto uz = parse_fault("up_axis z", err);
+  REQUIRE(uz);
+  CHECK(uz->up_axis == skein::core::UpAxis::Z);
+}
+
+TEST_CASE("the lab bring-up faults: bad arguments name what is wrong") {
+  std::string err;
+  CHECK_FALSE(parse_fault("dhcp uav2 192.168.10.1", err));  // never a non-loopback address
+  CHECK(err.find("'192.168.10.1' is not a loopback") != std::string::npos);
+  CHECK_FALSE(parse_fault("dhcp uav2 127.0.0", err));
+  CHECK(err.find("not a loopback IPv4") != std::string::npos);
+  CHECK_FALSE(parse_fault("dhcp uav2", err));
+  CHECK(err.find("dhcp: expected <drone> <ip>") != std::string::npos);
+  CHECK_FALSE(parse_fault("swap uav2", err));
+  CHECK(err.find("<droneA> <droneB>") != std::string::npos);
+  CHECK_FALSE(parse_fault("swap uav2 uav2", err));
+  CHECK(err.find("itself") != std::string::npos);
+  CHECK_FALSE(parse_fault("hide", err));
+  CHECK(err.find("hide: expected <drone>") != std::string::npos);
+  CHECK_FALSE(parse_fault("show uav1 uav2", err));
+  CHECK(err.find("show: expected <drone>") != std::string::npos);
+  CHECK_FALSE(parse_fault("place uav1 1 2", err));
+  CHECK(err.find("[yaw_deg]") != std::string::npos);
+  CHECK_FALSE(parse_fault("place uav1 1 two 0", err));
+  CHECK(err.find("'two' is not a number") != std::string::npos);
+  CHECK_FALSE(parse_fault("place uav1 1 2 0 north", err));
+  CHECK(err.find("'north' is not a number") != std::string::npos);
+  CHECK_FALSE(parse_fault("up_axis x", err));
+  CHECK(err.find("'x' is not y or z") != std::string::npos);
+  CHECK_FALSE(parse_fault("up_axis", err));
+  CHECK(err.find("up_axis: expected y|z") != std::string::npos);
+  CHECK(skein::sim::is_loopback_ipv4("127.1.2.3"));
+  CHECK_FALSE(skein::sim::is_loopback_ipv4("128.0.0.1"));
+  CHECK_FALSE(skein::sim::is_loopback_ipv4("127.0.0.256"));
+}
+
+TEST_CASE("sim.access_point and sim.plain_tello: values, names checked, positioned errors") {
+  const std::string path = "/tmp/skein-sim-ap-test-" + std::to_string(::getpid()) + ".yaml";
+  const std::string lab = skein::config::test::kBase;
+  const int sim_line = 1 + static_cast<int>(std::count(lab.begin(), lab.end(), '\n'));
+  {
+    std::ofstream(path) << lab
+                        << "sim:\n  access_point: {uav2: 127.0.0.60}\n  plain_tello: [uav3]\n";
+  }
+  const auto c = skein::sim::load_sim_config(path);
+  REQUIRE(c.sim.access_point.size() == 1);
+  CHECK(c.sim.access_point[0].drone == "uav2");
+  CHECK(c.sim.access_point[0].ip == "127.0.0.60");
+  REQUIRE(c.sim.plain_tello.size() == 1);
+  CHECK(c.sim.plain_tello[0].drone == "uav3");
+  auto fails = [&](const std::string& sim, int line, const std::string& words) {
+    { std::ofstream(path) << lab << "sim:\n" << sim; }
+    CHECK_THROWS_WITH(skein::sim::load_sim_config(path),
+                      Catch::Contains(path + ":" + std::to_string(sim_line + line) + ":") &&
+                          Catch::Contains(words));
+  };
+  fails("  access_point: {uav9: 127.0.0.60}\n", 1, "sim.access_point.uav9: no drone named 'uav9'");
+  fails("  access_point: {uav2: 192.168.10.1}\n", 1, "not a loopback IPv4 address");
+  fails("  access_point: {uav2: 127.0.0.13}\n", 1, "is drone uav3's station address");
+  fails("  access_point:\n    uav1: 127.0.0.60\n    uav2: 127.0.0.60\n", 3, "also uav1's");
+  fails("  access_point: [uav2]\n", 1, "must be a map {drone: ip}");
+  fails("  plain_tello: [uav1, uav7]\n", 1, "sim.plain_tello.uav7: no drone named 'uav7'");
+  fails("  plain_tello: uav1\n", 1, "sim.plain_tello");
+  // A serial-only drone is for the daemon's config: the sim binds every drone at its ip.
+  std::string serial_only = lab;
+  serial_only.replace(serial_only.find("{name: uav2, ip: 127.0.0.12,"),
+                      std::string("{name: uav2, ip: 127.0.0.12,").size(),
+                      "{name: uav2, serial: 0TQZKSIM000002,");
+  serial_only.replace(serial_only.find("tello:\n"), 7, "tello:\n  discovery: [127.0.0.0/24]\n");
+  { std::ofstream(path) << serial_only; }
+  CHECK_THROWS_WITH(skein::sim::load_sim_config(path),
+                    Catch::Contains("drones[1].ip") && Catch::Contains("every drone's address"));
+  std::remove(path.c_str());
+}

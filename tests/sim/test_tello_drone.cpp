@@ -2,6 +2,7 @@
 // refusal, auto-land, battery drain to the floor, reboot, and the state string.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <optional>
@@ -267,4 +268,96 @@ TEST_CASE("state string: every SDK 2.0 field, in order, with units from the flig
   CHECK(std::stoi(f["pitch"]) < 0);   // nose down while accelerating forward
   CHECK(std::stod(f["agx"]) > 50.0);  // forward specific force, mg
   CHECK(std::stoi(f["time"]) >= 2);   // motor seconds since takeoff
+}
+
+TEST_CASE("access-point mode: the SDK as usual, `ap` answers, reboots later into station mode") {
+  TelloParams p = ideal_params();
+  p.access_point = true;
+  p.serial = "0TQZK123456";
+  p.reboot_silent_s = 1.0;
+  Rig r(p);
+  CHECK(r.drone.access_point());
+  CHECK_FALSE(r.send("sn?").has_value());  // not in SDK mode yet
+  REQUIRE(r.send("command") == R("ok"));
+  CHECK(r.send("sn?") == R("0TQZK123456"));
+  CHECK(r.send("sdk?") == R("30"));
+  CHECK(r.send("battery?") == R("100"));
+  CHECK(r.send("wifi?") == R("90"));
+  CHECK(r.send("ap lab") == R("error"));  // wrong argument count: nothing happens
+  CHECK(r.send("ap lab secret extra") == R("error"));
+  r.run(4.0);
+  CHECK(r.drone.reboots() == 0);
+  CHECK(r.send("ap lab-wifi secret") == R("OK,drone will reboot in 3s"));
+  r.run(2.9);  // "in 3s": still up, still on its access point
+  CHECK(r.drone.access_point());
+  CHECK(r.drone.reboots() == 0);
+  r.run(0.2);
+  CHECK(r.drone.reboots() == 1);
+  CHECK_FALSE(r.drone.access_point());
+  CHECK(r.drone.silent(r.t));
+  CHECK_FALSE(r.send("command").has_value());
+  r.run(1.0);
+  CHECK_FALSE(r.drone.silent(r.t));
+  CHECK_FALSE(r.drone.sdk_mode());  // back out of SDK mode, landed
+  CHECK(r.world.body(0).motor == Motor::landed);
+  CHECK(r.send("command") == R("ok"));
+  CHECK(r.send("sn?") == R("0TQZK123456"));
+}
+
+TEST_CASE("a plain Tello (SDK 1.3): no SDK 2.0/3.0 commands, ignores `ap`, no mission-pad fields") {
+  for (auto fw : {skein::sim::Firmware::ideal, skein::sim::Firmware::realistic}) {
+    TelloParams p = ideal_params();
+    p.firmware = fw;
+    p.faults.garbage = 0.0;
+    p.rapid_drop_p = 0.0;
+    p.model = skein::sim::TelloModel::plain;
+    Rig r(p);
+    r.spacing = 0.2;
+    CHECK(r.drone.plain());
+    REQUIRE(r.send("command") == R("ok"));
+    CHECK(r.send("sdk?") == R("unknown command: sdk?"));
+    CHECK(r.send("sn?") == R("unknown command: sn?"));
+    CHECK(r.send("motoron") == R("unknown command: motoron"));
+    CHECK(r.send("mon") == R("unknown command: mon"));
+    CHECK(r.send("stop") == R("unknown command: stop"));
+    CHECK(r.send("reboot") == R("unknown command: reboot"));
+    CHECK_FALSE(r.send("ap lab-wifi secret").has_value());
+    CHECK_FALSE(r.send("ap").has_value());
+    r.run(5.0);
+    CHECK(r.drone.reboots() == 0);
+    CHECK_FALSE(r.drone.silent(r.t));
+    CHECK(r.send("battery?") == R("100"));  // SDK 1.3 reads still answer
+    CHECK(r.send("wifi?") == R("90"));
+    std::vector<std::string> keys;
+    const std::string st = r.drone.state_string(r.t);
+    parse_state(st, keys);
+    REQUIRE_FALSE(keys.empty());
+    CHECK(keys.front() == "pitch");
+    CHECK(std::find(keys.begin(), keys.end(), "mid") == keys.end());
+    CHECK(std::find(keys.begin(), keys.end(), "mpry") == keys.end());
+    CHECK(std::find(keys.begin(), keys.end(), "agz") != keys.end());
+  }
+  // An EDU's state string starts with the mission-pad fields.
+  Rig edu;
+  std::vector<std::string> keys;
+  parse_state(edu.drone.state_string(0.0), keys);
+  REQUIRE_FALSE(keys.empty());
+  CHECK(keys.front() == "mid");
+}
+
+TEST_CASE("a placed body rests where it was put; takeoff climbs from there, h counts from there") {
+  Rig r;
+  REQUIRE(r.world.place(0, Vec3(1.0, -2.0, 0.5), 0.3));
+  r.run(0.5);
+  CHECK(r.world.body(0).pos.isApprox(Vec3(1.0, -2.0, 0.5)));
+  CHECK(r.world.body(0).yaw == Approx(0.3));
+  std::vector<std::string> keys;
+  CHECK(parse_state(r.drone.state_string(r.t), keys)["h"] == "0");  // landed: the Tello says 0
+  r.take_off();
+  CHECK(r.world.body(0).pos.z() == Approx(0.5 + r.world.dynamics().takeoff_alt_m));
+  CHECK_FALSE(r.world.place(0, Vec3::Zero(), 0.0));  // airborne: refused, unchanged
+  CHECK(r.world.body(0).pos.x() == Approx(1.0));
+  CHECK(r.send("land").has_value() == false);
+  CHECK(r.wait_reply() == "ok");
+  CHECK(r.world.body(0).pos.z() == 0.0);  // landing ends on the floor
 }

@@ -1,11 +1,16 @@
 // The simulated lab at run time: one process, one boost::asio::io_context on one thread.
 //  - per drone a UDP socket on <drone ip>:<tello.drone_port> (8889) speaking the Tello SDK; replies
 //    go to the sender's IP:port; `command` starts ~10 Hz state datagrams to the sender's
-//    IP:<tello.state_port> (8890), sent from the drone's own socket;
+//    IP:<tello.state_port> (8890), sent from the drone's own socket. A drone in sim.access_point
+//    listens at its access-point address instead until `ap` reboots it into station mode; after
+//    every reboot the socket is rebound if the address changed (`ap`, a pending `dhcp` fault), the
+//    old address then silent. Serials: drones[].serial, else 0TQZKSIM%06zu by position;
+//    sim.plain_tello drones run TelloModel::plain;
 //  - a physics timer (sim.physics_hz, absolute deadlines) stepping the World, the drones' timers,
 //    the ground-truth CSV and the scenario's timed faults;
 //  - a mocap timer (mocap.rate_hz) building noisy, optionally delayed, optionally Y-up frames with
-//    per-body occlusion and stream stalls, handed to the mocap servers;
+//    per-body occlusion and stream stalls, handed to the mocap servers; `swap` exchanges two
+//    bodies' poses, `hide` leaves a body out, `up_axis` changes the convention mid-run;
 //  - a fault endpoint (UDP on sim.control, loopback) taking fault lines (faults.hpp) and answering
 //    `ok` / `error <why>`; also `pose <drone>` -> `ok x y z yaw motor` (m, rad) for tests/tools.
 // Nothing here is a control loop; the lab is the daemon's outside world.
@@ -27,7 +32,8 @@ struct MocapBody {
   std::string name;
   core::Vec3 position = core::Vec3::Zero();
   core::Quat orientation = core::Quat::Identity();
-  bool valid = true;
+  bool valid = true;    // tracking valid (`occlude` clears it)
+  bool present = true;  // in the stream at all (`hide` clears it)
 };
 
 struct LabOptions {

@@ -16,6 +16,14 @@
 
 namespace skein::sim {
 
+/// A drone named in the `sim:` section (sim.access_point, sim.plain_tello), with where it was
+/// written: the names are checked against the lab's drones once those are known.
+struct NamedDrone {
+  std::string drone;
+  std::string ip;  // sim.access_point: the access-point address; "" otherwise
+  YAML::Mark mark;
+};
+
 /// The `sim:` section (every key optional; see config/sim.yaml for the documented defaults).
 struct SimSettings {
   Dynamics dynamics;          // sim.dynamics.*
@@ -42,6 +50,10 @@ struct SimSettings {
   double start_spacing_m = 1.0;   // sim.start_spacing_m: drones start on a grid this far apart
   std::uint32_t seed = 1;         // sim.seed: noise and packet-loss random seed
   bool vrpn_answer_pings = true;  // sim.vrpn.answer_pings: pong each VRPN ping (servers do)
+  // sim.access_point: {drone: ip}: these drones start in access-point mode at ip (loopback 127.x,
+  // no drone's station address) until `ap` reboots them into station mode at their `ip`.
+  std::vector<NamedDrone> access_point;
+  std::vector<NamedDrone> plain_tello;  // sim.plain_tello: [drone]: plain Tellos (SDK 1.3)
 };
 
 struct SimConfig {
@@ -54,7 +66,9 @@ struct SimConfig {
 SimSettings parse_sim_settings(const YAML::Node& sim, const std::string& file,
                                core::UpAxis lab_up_axis);
 
-/// Loads the lab file (shared sections + `sim:`). Throws std::runtime_error with all errors.
+/// Loads the lab file (shared sections + `sim:`). Throws std::runtime_error with all errors,
+/// among them every drone without an `ip` (the sim binds each one there) and a name in
+/// sim.access_point / sim.plain_tello that is no drone of the lab.
 SimConfig load_sim_config(const std::string& path);
 
 /// Replaces the drones with n generated ones: uav1..uavN at 127.0.0.11 upwards, body ids 1..N.

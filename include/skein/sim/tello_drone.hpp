@@ -31,6 +31,21 @@
 // replies (garbage bytes, error replies) under knobs; a noisy state string with quantised h/tof.
 // All randomness comes from a generator seeded with TelloParams::seed and the drone's index.
 // Scripted reply faults (script_reply) apply in both modes. Firmware::ideal is the old behaviour.
+//
+// Models (TelloParams::model, either firmware):
+// - TelloModel::edu (the default): SDK 2.0/3.0. `ap <ssid> <password>` answers
+//   `OK,drone will reboot in 3s` (tello-sdk.md), `ap_reboot_s` later the drone reboots (silent for
+//   reboot_silent_s) and comes back in station mode: access_point() turns false and the lab moves
+//   its socket to the station address. A wrong argument count -> `error`.
+// - TelloModel::plain: a plain Tello on SDK 1.3. What SDK 2.0/3.0 added is unknown to it
+//   (`unknown command: X`): `sdk?`, `sn?`, `stop`, `keepalive`, the SDK 3.0 commands and reads
+//   (`motoron`, `reboot`, `port`, `setfps`, ..., `active?`) and the mission-pad ones (`mon`,
+//   `moff`, `mdirection`, `jump`); `ap` gets no reply at all and does nothing; the state string has
+//   no mission-pad fields (mid..mpry). `sn?` is an SDK 2.0 read (the SDK 1.3 guide lists no
+//   serial read), hence unknown: a plain Tello cannot be named by serial.
+// - Access-point mode (TelloParams::access_point): the drone starts on its own network; it speaks
+//   the SDK there as in station mode (`command` first). The lab binds its socket at the
+//   access-point address until `ap` moves it.
 #pragma once
 
 #include <cstddef>
@@ -47,6 +62,7 @@
 namespace skein::sim {
 
 enum class Firmware { ideal, realistic };
+enum class TelloModel { edu, plain };
 
 /// Probabilities (each in [0, 1], per reply or command) of dirty replies (realistic only).
 struct FirmwareFaults {
@@ -69,12 +85,15 @@ struct TelloParams {
   double rapid_drop_p = 0.5;       // ... is dropped with this probability
   double move_error_m = 0.03;      // a move ends off its target by up to this per axis
   double reboot_silent_s = 3.0;    // the `reboot` command keeps the drone silent this long
+  double ap_reboot_s = 3.0;        // `ap`: the reboot starts this long after the reply ("in 3s")
   FirmwareFaults faults;
   double auto_land_s = 15.0;  // land after this long without any command
   double battery_start_pct = 100.0;
   double battery_drain_pct_per_s = 0.13;  // while motors run (~12 min from full to the floor)
   double battery_floor_pct = 10.0;        // at or below: lands, motors refuse to start
   std::string serial = "0TQZKSIM000001";
+  TelloModel model = TelloModel::edu;
+  bool access_point = false;   // starts in access-point mode (its own network)
   int sdk_version = 30;        // `sdk?` reply
   int wifi_snr = 90;           // `wifi?` reply
   double baro_base_m = 100.0;  // baro at ground level (m); relative use only
@@ -115,6 +134,11 @@ class TelloDrone {
   /// Reboot: motors stop (an airborne drone falls), silent for `silent_s`, then back out of SDK
   /// mode.
   void reboot(double now, double silent_s) noexcept;
+  /// How many reboots so far (the `reboot` fault or command, `ap`): the lab rebinds on a change.
+  int reboots() const noexcept { return reboots_; }
+  /// True while on its own access point (TelloParams::access_point, until `ap` reboots it).
+  bool access_point() const noexcept { return access_point_; }
+  bool plain() const noexcept { return params_.model == TelloModel::plain; }
   std::size_t index() const noexcept { return index_; }
   const TelloParams& params() const noexcept { return params_; }
   TelloParams& params() noexcept { return params_; }
@@ -122,6 +146,7 @@ class TelloDrone {
  private:
   enum class Pending { none, takeoff, land, move };
   std::optional<std::string> execute(std::string_view cmd, double now);
+  static bool sdk13(std::string_view verb);  // a command a plain Tello (SDK 1.3) knows
   std::optional<std::string> start_move(std::string_view verb, std::string_view args);
   bool start_world_move(const core::Vec3& delta, double turn_cw, double speed);
   // Realistic firmware (tello_firmware.cpp).
@@ -152,6 +177,9 @@ class TelloDrone {
   int state_port_ = 0;                        // `port <state> <video>`
   core::Vec3 acc_bias_ = core::Vec3::Zero();  // realistic IMU bias (mg)
   std::deque<std::string> scripted_;          // script_reply()
+  int reboots_ = 0;
+  bool access_point_ = false;
+  double ap_reboot_at_ = -1.0;  // `ap` answered: reboot into station mode at this time (< 0: no)
 };
 
 }  // namespace skein::sim

@@ -91,6 +91,7 @@ struct Body {
   core::Vec3 gust = core::Vec3::Zero();
   double gust_until = -1.0;
   double motor_time_s = 0.0;  // seconds the motors have run (state `time:`)
+  double ground_z = 0.0;      // where a landed body rests (World::place; the floor otherwise)
 };
 
 class World {
@@ -131,6 +132,10 @@ class World {
   bool move(std::size_t i, const core::Vec3& delta_body, double turn_cw, double speed) noexcept;
   /// A wind gust: acceleration `acc` (world, m/s^2) for `duration` s from `now`.
   void gust(std::size_t i, const core::Vec3& acc, double duration, double now) noexcept;
+  /// Puts a LANDED drone at `pos` (world, m; z above 0: resting on something, e.g. a table)
+  /// with yaw `yaw` (rad). Returns false (nothing changed) if it is not landed. A takeoff from
+  /// there climbs to takeoff_alt_m above it; landing or falling ends on the floor (z 0).
+  bool place(std::size_t i, const core::Vec3& pos, double yaw) noexcept;
   /// Puts a drone back on the ground at its current xy, motors off, everything zeroed.
   void reset_landed(std::size_t i) noexcept;
 
