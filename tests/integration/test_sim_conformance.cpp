@@ -413,7 +413,8 @@ TEST_CASE("skein-sim: access-point mode, `ap` into station mode, a dhcp fault mo
   CHECK(c.ask("sdk?", "127.0.0.13") == std::optional<std::string>("unknown command: sdk?"));
   CHECK_FALSE(c.ask("ap lab-wifi secret", "127.0.0.13", 0.5).has_value());
   from.clear();
-  for (int k = 0; k < 30 && from != "127.0.0.13"; ++k) s = state.recv(1.0, &from);
+  state.drain();  // uav1's and uav2's streams queued meanwhile
+  for (int k = 0; k < 100 && from != "127.0.0.13"; ++k) s = state.recv(1.0, &from);
   REQUIRE(from == "127.0.0.13");
   CHECK(s->rfind("pitch:", 0) == 0);
   CHECK(s->find("mid:") == std::string::npos);
