@@ -352,6 +352,32 @@ void read_safety(Reader& r, const YAML::Node& n, SafetyConfig& s) {
   read_fields(r, n, "safety", safety_fields(), s);
 }
 
+// ---- flight checks (core/flight_checks.hpp) -------------------------------------------------
+
+const Fields<core::FlightCheckParams>& flight_checks_fields() {
+  using F = core::FlightCheckParams;
+  const Range len = Range::open_closed(0, 5);  // m
+  const Range t = Range::open_closed(0, 60);   // s
+  static const Fields<F> fields = {
+      flag("staggered_takeoff", &F::staggered_takeoff),
+      number("takeoff_rise_m", &F::takeoff_rise_m, len),
+      number("identity_timeout_s", &F::identity_timeout_s, t),
+      flag("telemetry_check", &F::telemetry_check),
+      number("telemetry_window_s", &F::telemetry_window_s, t),
+      number("telemetry_max_age_s", &F::telemetry_max_age_s, t),
+      number("height_tolerance_m", &F::height_tolerance_m, len),
+      number("velocity_tolerance_mps", &F::velocity_tolerance_mps, Range::open_closed(0, 20)),
+      number("vg_unit_mps", &F::vg_unit_mps, Range::open_closed(0, 1)),
+      number("yaw_rate_tolerance_rad_s", &F::yaw_rate_tolerance_rad_s, Range::open_closed(0, 20)),
+      number("yaw_rate_baseline_s", &F::yaw_rate_baseline_s, Range::open_closed(0, 10)),
+  };
+  return fields;
+}
+
+void read_flight_checks(Reader& r, const YAML::Node& n, core::FlightCheckParams& f) {
+  read_fields(r, n, "flight_checks", flight_checks_fields(), f);
+}
+
 // ---- control socket, flight log -------------------------------------------------------------
 
 const Fields<ControlSocketConfig>& control_socket_fields() {

@@ -59,6 +59,9 @@ Supervisor::Supervisor(const SupervisorParams& params, std::vector<std::string> 
       drones_(names_.size()),
       events_(kMaxEvents) {
   if (leader_ >= drones_.size()) leader_ = 0;
+  if (!drones_.empty()) order_.push_back(leader_);
+  for (std::size_t i = 0; i < drones_.size(); ++i)
+    if (i != leader_) order_.push_back(i);
 }
 
 bool Supervisor::airborne_state() const noexcept {
@@ -82,13 +85,13 @@ void Supervisor::push_event(const SupervisorEvent& e) noexcept {
     ++dropped_events_;
 }
 
-void Supervisor::set_state(FleetState s, double t) noexcept {
+void Supervisor::set_state(FleetState s, double t, Reason why) noexcept {
   if (s == state_) return;
   SupervisorEvent e;
   e.kind = SupervisorEvent::Kind::fleet_state;
   e.from_state = state_;
   e.to_state = s;
-  e.reason = s == FleetState::holding ? hold_reason_ : Reason::none;
+  e.reason = s == FleetState::holding ? hold_reason_ : why;
   push_event(e);
   state_ = s;
   state_since_ = t;
@@ -259,7 +262,7 @@ void Supervisor::fleet_rules(double t) noexcept {
         if (!d.out.retired && d.in.flight != FlightStatus::flying) all_up = false;
       if (all_up) {
         set_state(FleetState::forming, t);
-      } else if (in_state > params_.takeoff_timeout_s) {
+      } else if (t - last_launch_t_ > params_.takeoff_timeout_s) {
         for (std::size_t i = 0; i < drones_.size(); ++i)
           if (drones_[i].in.flight != FlightStatus::flying) retire(i, Reason::takeoff_failed);
         set_state(FleetState::landing, t);
@@ -320,7 +323,7 @@ void Supervisor::decide(std::size_t i, double t) noexcept {
   if (!o.airborne) {
     d.stray_since = -1.0;
     if (state_ == FleetState::taking_off && !o.retired)
-      propose(i, DroneMode::takeoff, Reason::fleet, t);
+      propose(i, d.launched ? DroneMode::takeoff : DroneMode::off, Reason::fleet, t);
     else
       propose(i, DroneMode::off, o.retired ? d.retire_reason : Reason::none, t);
     return;
@@ -338,6 +341,10 @@ void Supervisor::decide(std::size_t i, double t) noexcept {
     propose(i, DroneMode::land, o.retired ? d.retire_reason : Reason::fleet, t);
     if (d.in.flight != FlightStatus::landing && t - d.action_time > params_.land_retry_s)
       want(i, Action::land, t);
+    return;
+  }
+  if (d.mismatch) {
+    propose(i, DroneMode::hover, Reason::telemetry_mismatch, t);
     return;
   }
   if (state_ == FleetState::taking_off && d.in.flight == FlightStatus::taking_off) {
@@ -407,6 +414,8 @@ void Supervisor::step(std::span<const DroneInput> in, double t) noexcept {
     ingest(i, d.in, t);
   }
   for (std::size_t i = 0; i < drones_.size(); ++i) drone_rules(i, t);
+  takeoff_rules(t);
+  telemetry_rules(t);
   fleet_rules(t);
   for (std::size_t i = 0; i < drones_.size(); ++i) decide(i, t);
   separation();
@@ -545,6 +554,7 @@ void Supervisor::apply(const Command& cmd, double t) noexcept {
       }
       hold_reason_ = Reason::none;
       set_state(FleetState::taking_off, t);
+      begin_takeoff(t);
       break;
     case CommandKind::stop:
       if (state_ == FleetState::idle || state_ == FleetState::landed ||

@@ -81,6 +81,14 @@ void ControlLoop::read_inputs() noexcept {
       d.battery = tel.battery;
       d.quality = tel.quality;
       d.action = tel.action;
+      d.tello.has = tel.has_state;
+      d.tello.time_s = static_cast<double>(tel.last_state_ns) * 1e-9;
+      d.tello.tof_cm = tel.tof_cm;
+      d.tello.h_cm = tel.h_cm;
+      d.tello.vgx = tel.vgx;
+      d.tello.vgy = tel.vgy;
+      d.tello.vgz = tel.vgz;
+      d.tello.yaw_deg = tel.yaw_deg;
     }
   }
 }

@@ -195,6 +195,7 @@ void ControlStep::handle(const OpRequest& r, double t, Outputs& out) noexcept {
     command_slots();
     std::fill(law_.begin(), law_.end(), core::LawState{});
     fs_.reset();
+    alert_[0] = '\0';
   } else if (r.kind == OpKind::trajectory) {
     trajectory_ = q.trajectory;
   }
@@ -406,6 +407,7 @@ void ControlStep::take_inputs(const Snapshot& s, Outputs& out) noexcept {
       event(out, static_cast<int>(i), "binding", text);  // cut to the record's text field
     }
     in.binding = d.binding;
+    in.tello = d.tello;
     out.views[i].battery = d.battery;
     out.views[i].quality = d.quality;
     out.views[i].action = d.action;
@@ -425,7 +427,10 @@ void ControlStep::log_events(const Snapshot& s, double t, Outputs& out) noexcept
   for (const auto& e : sup_.events()) {
     const char* name =
         e.drone >= 0 ? cfg_->drones[static_cast<std::size_t>(e.drone)].name.c_str() : "";
-    supervisor_event_text(text, sizeof text, e, name);
+    const bool alert = e.kind == core::SupervisorEvent::Kind::alert && e.drone >= 0;
+    const char* note = alert ? sup_.note(static_cast<std::size_t>(e.drone)) : "";
+    if (alert) set_field(alert_, note);  // the status's "alert" until the next start
+    supervisor_event_text(text, sizeof text, e, name, note);
     event(out, e.kind == core::SupervisorEvent::Kind::fleet_state ? -1 : e.drone,
           supervisor_event_kind(e), text);
   }
@@ -444,6 +449,7 @@ void ControlStep::fill_fleet(Outputs& out) const noexcept {
   std::uint64_t rej = 0;
   for (std::size_t i = 0; i < n_; ++i) rej += sup_.drone(i).rejected_poses;
   f.rejected_poses = rej;
+  set_field(f.alert, alert_);
   f.identifying = ident_.flying();
   f.ident_segment = static_cast<std::uint16_t>(ident_.segment());
   f.ident_segments = static_cast<std::uint16_t>(ident_.plan().count);

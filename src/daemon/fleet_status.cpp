@@ -104,6 +104,7 @@ json status_json(const FleetStatus& status, const std::vector<std::string>& name
       {"trajectory_time_s", f.trajectory_time},
       {"identify_flight",
        {{"flying", f.identifying}, {"segment", f.ident_segment}, {"segments", f.ident_segments}}}};
+  if (f.alert[0] != '\0') j["alert"] = std::string(f.alert);
   if (mocap) j["mocap"] = mocap_json(*mocap);
   return j;
 }

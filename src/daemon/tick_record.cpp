@@ -62,12 +62,14 @@ const char* supervisor_event_kind(const core::SupervisorEvent& e) noexcept {
       return "pose_rejected";
     case core::SupervisorEvent::Kind::reseeded:
       return "reseeded";
+    case core::SupervisorEvent::Kind::alert:
+      return e.reason == core::Reason::identity ? "identity" : "telemetry";
   }
   return "";
 }
 
 void supervisor_event_text(char* out, std::size_t n, const core::SupervisorEvent& e,
-                           const char* name) noexcept {
+                           const char* name, const char* note) noexcept {
   switch (e.kind) {
     case core::SupervisorEvent::Kind::fleet_state:
       std::snprintf(out, n, "%s -> %s%s%s", core::to_string(e.from_state),
@@ -82,6 +84,9 @@ void supervisor_event_text(char* out, std::size_t n, const core::SupervisorEvent
       return;
     case core::SupervisorEvent::Kind::reseeded:
       std::snprintf(out, n, "%s track re-seeded", name);
+      return;
+    case core::SupervisorEvent::Kind::alert:
+      std::snprintf(out, n, "%s", note);
       return;
   }
   if (n > 0) out[0] = '\0';

@@ -158,6 +158,9 @@ void FleetIo::start() {
       t.pitch_deg = s.pitch;
       t.roll_deg = s.roll;
       t.yaw_deg = s.yaw;
+      t.vgx = s.vgx;
+      t.vgy = s.vgy;
+      t.vgz = s.vgz;
       t.templ_c = s.templ;
       t.temph_c = s.temph;
       t.last_state_ns = l.last_state_ns();

@@ -57,7 +57,7 @@ TEST_CASE("enum names: core's tables round-trip and cover every enumerator") {
   round_trips(kBindStateNames);
   CHECK(covers(kFleetStateNames, FleetState::emergency));
   CHECK(covers(kDroneModeNames, DroneMode::emergency));
-  CHECK(covers(kReasonNames, Reason::takeoff_failed));
+  CHECK(covers(kReasonNames, Reason::telemetry_mismatch));
   CHECK(covers(kActionNames, Action::stop));
   CHECK(covers(kLinkStateNames, LinkState::lost));
   CHECK(covers(kFlightStatusNames, FlightStatus::landing));

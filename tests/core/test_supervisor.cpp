@@ -20,7 +20,13 @@ struct Lab {
   double t = 0.0;
   static constexpr double dt = 0.02;
 
-  explicit Lab(SupervisorParams params = {}) : p(params), sup(p, {"uav1", "uav2", "uav3"}, 0) {
+  // These rules' tests take off all at once (staggered takeoff: test_takeoff_identity.cpp).
+  static SupervisorParams all_at_once(SupervisorParams q) {
+    q.checks.staggered_takeoff = false;
+    return q;
+  }
+  explicit Lab(SupervisorParams params = {})
+      : p(all_at_once(params)), sup(p, {"uav1", "uav2", "uav3"}, 0) {
     for (std::size_t i = 0; i < 3; ++i) {
       in[i].link = LinkState::ok;
       in[i].flight = FlightStatus::landed;

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "skein/core/axis_model.hpp"
+#include "skein/core/flight_checks.hpp"
 #include "skein/core/formation.hpp"
 #include "skein/core/geometry.hpp"
 #include "skein/core/pid.hpp"
@@ -126,6 +127,7 @@ struct Config {
   std::string default_formation;
   std::string default_trajectory;
   SafetyConfig safety;
+  core::FlightCheckParams flight_checks;  // `flight_checks:` (staggered takeoff, telemetry)
   ControlSocketConfig control_socket;
   FlightLogConfig flight_log;
 

@@ -37,7 +37,7 @@ inline constexpr EnumNames<DroneMode, 9> kDroneModeNames{{
 }};
 static_assert(covers(kDroneModeNames, DroneMode::emergency) && names_unique(kDroneModeNames));
 
-inline constexpr EnumNames<Reason, 12> kReasonNames{{
+inline constexpr EnumNames<Reason, 14> kReasonNames{{
     {Reason::none, "none"},
     {Reason::fleet, "fleet"},
     {Reason::operator_land, "operator_land"},
@@ -50,8 +50,10 @@ inline constexpr EnumNames<Reason, 12> kReasonNames{{
     {Reason::separation, "separation"},
     {Reason::stray, "stray"},
     {Reason::takeoff_failed, "takeoff_failed"},
+    {Reason::identity, "identity"},
+    {Reason::telemetry_mismatch, "telemetry_mismatch"},
 }};
-static_assert(covers(kReasonNames, Reason::takeoff_failed) && names_unique(kReasonNames));
+static_assert(covers(kReasonNames, Reason::telemetry_mismatch) && names_unique(kReasonNames));
 
 // `stop` is the link's (tello::Link); the supervisor never emits it.
 inline constexpr EnumNames<Action, 5> kActionNames{{

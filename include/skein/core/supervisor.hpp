@@ -27,6 +27,21 @@
 //      and backs off along the line between them (DroneStatus::avoid_point is the other drone;
 //      the daemon steers to 2 x min_separation_m from it, holding altitude and yaw)
 //   8. the fleet state's mode: takeoff / track (leader) / form (followers) / land / emergency.
+//   A telemetry mismatch (below) makes a drone hover (rc 0 0 0 0) from rule 4 on, latched until
+//   the operator lands it or stops the flight.
+// Staggered takeoff (params.checks.staggered_takeoff, on by default): in taking_off the drones
+// take off one at a time, the leader first, then config order. Drone k's takeoff is requested
+// once drone k-1's BODY has risen takeoff_rise_m above where it sat at start (not when its
+// takeoff `ok` comes: a real Tello answers after 5-7 s, its body rises within ~2 s). The identity
+// check: a not-yet-launched drone's body that rises while the launched one's has not names the
+// pair (swapped addresses, swapped rigid bodies, a wrong serial); no body risen within
+// identity_timeout_s while the launched drone's telemetry says it is up (flying, or its tof rose)
+// is a failure too. Either lands that drone (Reason::identity) and refuses the flight: every
+// airborne drone lands (landing -> landed). note(i) says what was found.
+// In flight (forming, flying, switching, holding), each airborne drone's mocap is compared with
+// its own telemetry (core/flight_checks.hpp): height against tof, body-frame velocity against
+// vgx/vgy, yaw rate against the Tello's; a disagreement held for telemetry_window_s latches
+// Reason::telemetry_mismatch (hover) and note(i) says which quantity and by how much.
 // Pose plausibility: a new sample farther than max_speed_mps * dt + jump_tolerance_m from the last
 // accepted one, or a tilt above max_tilt_rad, or is not tracking-valid, is rejected (counted) and
 // treated as a dropout. After reseed_count consecutive rejected samples that agree with each other
@@ -42,6 +57,7 @@
 #include "skein/core/action.hpp"
 #include "skein/core/body_binding.hpp"
 #include "skein/core/drone_link.hpp"
+#include "skein/core/flight_checks.hpp"
 #include "skein/core/geometry.hpp"
 
 namespace skein::core {
@@ -82,6 +98,8 @@ enum class Reason : std::uint8_t {
   separation,
   stray,  // airborne while the fleet is idle (found flying at start)
   takeoff_failed,
+  identity,            // staggered takeoff: the body that rose is not this drone's (note(i))
+  telemetry_mismatch,  // in flight: mocap disagrees with the drone's own telemetry (note(i))
 };
 // Action (none, takeoff, land, emergency, stop; the supervisor never emits stop): core/action.hpp.
 
@@ -111,6 +129,7 @@ struct SupervisorParams {
   double landed_dwell_s = 1.0;      // landed -> idle after this long
   int reseed_count = 5;             // consecutive agreeing rejected samples that re-seed a track
   double velocity_alpha = 0.3;      // low-pass weight of a new finite-difference velocity
+  FlightCheckParams checks;         // staggered takeoff, identity and telemetry checks
 };
 
 /// One drone's inputs for one tick.
@@ -126,6 +145,8 @@ struct DroneInput {
   /// The mocap body binding (mocap::PoseBuffer::read_binding); `start` is refused unless bound.
   /// A binding that breaks in flight stops the poses, so the mocap-loss rules act.
   BindingState binding;
+  /// The Tello's own state datagram (tof, h, vgx/vgy/vgz, yaw and when it came).
+  TelloState tello;
 };
 
 /// One drone's decision and tracked state after a tick.
@@ -146,6 +167,8 @@ struct DroneStatus {
   Action action = Action::none;     // the latest wanted action...
   std::uint32_t action_seq = 0;     // ...and its sequence (incremented for each new request)
   std::uint64_t rejected_poses = 0;
+  int suspect = -1;   // identity: the drone whose body rose instead of this one's (-1: none)
+  Mismatch mismatch;  // telemetry_mismatch: what disagreed
 };
 
 enum class CommandKind : std::uint8_t { start, stop, formation, trajectory, hold, land, emergency };
@@ -159,7 +182,8 @@ struct Command {
 
 /// Something worth a log line (collected per tick in fixed storage).
 struct SupervisorEvent {
-  enum class Kind : std::uint8_t { fleet_state, drone_mode, pose_rejected, reseeded } kind{};
+  // alert: an identity or telemetry check failed (reason says which; Supervisor::note says why)
+  enum class Kind : std::uint8_t { fleet_state, drone_mode, pose_rejected, reseeded, alert } kind{};
   int drone = -1;
   FleetState from_state{}, to_state{};
   DroneMode mode{};
@@ -202,6 +226,11 @@ class Supervisor {
   std::span<const SupervisorEvent> events() const noexcept { return {events_.data(), n_events_}; }
   void clear_events() noexcept { n_events_ = 0; }
   std::uint64_t dropped_events() const noexcept { return dropped_events_; }
+  /// What the identity or telemetry check found for drone i ("" if nothing), e.g. "uav1's
+  /// takeoff raised uav2's body: swapped addresses or rigid bodies". Valid until the next start.
+  const char* note(std::size_t i) const noexcept { return drones_[i].note; }
+  /// Staggered takeoff: how many drones have been launched in this takeoff.
+  std::size_t launched() const noexcept { return next_launch_; }
 
  private:
   struct Track {
@@ -219,6 +248,15 @@ class Supervisor {
     Reason retire_reason = Reason::none;
     DroneMode next_mode = DroneMode::off;  // decided this tick, committed after separation
     Reason next_reason = Reason::none;
+    // Staggered takeoff and the identity check (supervisor_checks.cpp).
+    double ground_z = 0.0;  // where the body sat at start
+    int ground_tof_cm = 0;  // its tof then
+    bool launched = false;  // its takeoff has been requested
+    bool verified = false;  // its own body rose
+    double launch_time = 0.0;
+    bool mismatch = false;  // telemetry mismatch latched (hover until land/stop)
+    TelemetryCheck check;
+    char note[104] = {};
   };
 
   void ingest(std::size_t i, const DroneInput& in, double t) noexcept;
@@ -227,17 +265,29 @@ class Supervisor {
   void fleet_rules(double t) noexcept;
   void decide(std::size_t i, double t) noexcept;
   void separation() noexcept;
-  void set_state(FleetState s, double t) noexcept;
+  void set_state(FleetState s, double t, Reason why = Reason::none) noexcept;
   void set_mode(std::size_t i, DroneMode m, Reason r, double t) noexcept;
   void want(std::size_t i, Action a, double t) noexcept;
   void retire(std::size_t i, Reason r) noexcept;
   void push_event(const SupervisorEvent& e) noexcept;
   bool airborne_state() const noexcept;
+  // supervisor_checks.cpp
+  void begin_takeoff(double t) noexcept;
+  void launch_next(double t) noexcept;
+  bool risen(std::size_t i) const noexcept;
+  bool telemetry_up(std::size_t i) const noexcept;
+  void identity_failed(std::size_t i, int other, double t) noexcept;
+  void takeoff_rules(double t) noexcept;
+  void telemetry_rules(double t) noexcept;
+  void alert(std::size_t i, Reason r) noexcept;
 
   SupervisorParams params_;
   std::vector<std::string> names_;
   std::size_t leader_;
   std::vector<Track> drones_;
+  std::vector<std::size_t> order_;  // the takeoff order: the leader, then config order
+  std::size_t next_launch_ = 0;     // order_[0..next_launch_) are launched
+  double last_launch_t_ = 0.0;      // the takeoff timeout counts from the latest launch
   FleetState state_ = FleetState::idle;
   FleetState resume_state_ = FleetState::flying;  // where a leader-lost hold returns to
   Reason hold_reason_ = Reason::none;

@@ -49,6 +49,7 @@ struct DroneSnapshot {
   // Link quality and the last action: carried to the status and (once a second) the flight log.
   tello::LinkQuality quality;
   tello::ActionStatus action;
+  core::TelloState tello;  // tof, h, vgx/vgy/vgz, yaw of the last state datagram
 };
 
 struct Snapshot {
@@ -136,6 +137,7 @@ class ControlStep {
   double last_link_log_ = -1e9;  // the last "link" quality events (once a second)
   bool stepped_ = false;
   core::FleetState prev_state_ = core::FleetState::idle;
+  char alert_[104] = {};  // the latest identity/telemetry check failure (status "alert")
   std::uint32_t tick_ = 0;
 };
 

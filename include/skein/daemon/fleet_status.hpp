@@ -41,6 +41,7 @@ struct FleetView {
   bool identifying = false;           // an identification flight is running ...
   std::uint16_t ident_segment = 0;    // ... in this segment ...
   std::uint16_t ident_segments = 0;   // ... of these
+  char alert[104] = {};  // the latest identity/telemetry check failure (core::Supervisor::note)
 };
 
 class FleetStatus {

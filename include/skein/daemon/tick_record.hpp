@@ -53,11 +53,12 @@ void push_event(Outputs& out, std::int64_t now_ns, std::uint32_t tick, core::Fle
 void binding_text(char* out, std::size_t n, const char* name, const core::BindingState& b) noexcept;
 /// "link": lost % is over the last `window` commands that expect a reply (tello::LinkQuality).
 void link_text(char* out, std::size_t n, const tello::LinkQuality& q) noexcept;
-/// A supervisor event's kind ("state", "mode", "pose_rejected", "reseeded") and text;
-/// `name` is its drone's name ("" for the fleet).
+/// A supervisor event's kind ("state", "mode", "pose_rejected", "reseeded", "identity",
+/// "telemetry") and text; `name` is its drone's name ("" for the fleet), `note` an alert's text
+/// (core::Supervisor::note).
 const char* supervisor_event_kind(const core::SupervisorEvent& e) noexcept;
 void supervisor_event_text(char* out, std::size_t n, const core::SupervisorEvent& e,
-                           const char* name) noexcept;
+                           const char* name, const char* note = "") noexcept;
 
 /// The law's output for a drone this tick (law = false: no law ran).
 struct LawTick {

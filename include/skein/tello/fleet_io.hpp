@@ -47,6 +47,7 @@ struct Telemetry {
   int battery = -1;           // percent, -1 unknown
   int h_cm = 0, tof_cm = 0;
   int pitch_deg = 0, roll_deg = 0, yaw_deg = 0;
+  int vgx = 0, vgy = 0, vgz = 0;  // raw state fields (undocumented unit; the sim sends dm/s)
   int templ_c = 0, temph_c = 0;
   std::int64_t last_state_ns = 0, last_reply_ns = 0;
   ActionStatus action;  // the last requested action: seq, what, result, error text
