@@ -132,6 +132,38 @@ safety:
   max_tilt_deg: 80            # plausibility: a tilt no Tello can fly, (0, 90]
   link_timeout_s: 3.0         # no state/reply this long -> link lost
 
+# Identity and telemetry checks (core/flight_checks.hpp, the supervisor).
+# Staggered takeoff: one drone at a time (the leader, then this file's order); the next takes off
+# once the previous one's BODY rose takeoff_rise_m (the sim climbs at 0.5 m/s after 1 s of
+# spin-up: ~1.6 s per drone). The body that rose must be the launched drone's: another drone's
+# rising (swapped ip or body names, a wrong serial) lands it and refuses the flight, naming the
+# pair; so does no body rising in identity_timeout_s while its telemetry (flying, or tof up by
+# takeoff_rise_m) says it is up.
+# In flight, each drone's mocap against its own state datagram; a disagreement held for
+# telemetry_window_s makes it hover (reason telemetry_mismatch) until `land DRONE` or `stop`.
+# The tolerances (measured against skein-sim's noise, see config/sim.yaml; a real lab's tof
+# reads ~10 cm on the ground and its body's z sits a few cm off the floor: well inside them): 1 mm mocap noise gives the low-passed (0.3) velocity
+# at 120 Hz ~0.07 m/s rms per axis; vgx/vgy are whole dm/s (+-0.05 m/s) at 10 Hz, so up to 0.1 s
+# stale, which at the sim's 2.5 m/s^2 limit is 0.25 m/s during a gust or a switch's start:
+# together under 0.35 m/s -> 0.5. tof is whole cm, h 10 cm steps (not used); the state is up to
+# 0.1 s behind the mocap, 0.1 m at a 1 m/s climb -> 0.3 m. The Tello's yaw is whole degrees:
+# over a 0.5 s baseline +-0.07 rad/s; a full-stick yaw (1.55 rad/s, tau 0.4 s) changes the rate
+# by < 0.4 rad/s within one 0.1 s state period -> 0.5 rad/s. A transient lasts well under the
+# 1 s window; a swapped body (two drones' heights, velocities or headings apart) does not.
+flight_checks:
+  staggered_takeoff: true         # false: every drone takes off at once, no identity check
+  takeoff_rise_m: 0.3             # a body has risen this far above where it sat, (0, 5]
+  identity_timeout_s: 4.0         # launched, up by its telemetry, no body risen by then, (0, 60]
+  telemetry_check: true           # the in-flight comparison
+  telemetry_window_s: 1.0         # a disagreement must last this long, (0, 60]
+  telemetry_max_age_s: 0.5        # older state is not compared (the stream's 10 Hz: 0.1 s)
+  height_tolerance_m: 0.3         # |mocap z - z at start - tof|
+  velocity_tolerance_mps: 0.5     # |mocap body-frame xy velocity - (vgx, vgy) * vg_unit_mps|
+  vg_unit_mps: 0.1                # one vgx/vgy count: undocumented (drivers read cm/s or dm/s);
+                                  # the firmware and skein-sim send dm/s (src/sim/tello_drone.cpp)
+  yaw_rate_tolerance_rad_s: 0.5   # |mocap yaw rate - the Tello's own yaw rate|
+  yaw_rate_baseline_s: 0.5        # both rates over this long (whole-degree yaw)
+
 # The operator socket (skeinctl). path: absolute, at most 107 bytes. group: may use it besides
 # root (empty: root and the daemon's own user only).
 control_socket:

@@ -65,8 +65,7 @@ std::string format_status_table(const json& st) {
   out += fmt::format("state: {}   formation: {}   trajectory: {}\n", text(st, "state"),
                      text(st, "formation"), text(st, "trajectory"));
   if (const json* a = member(st, "alert"); a != nullptr && a->is_string())
-    out += fmt::format("alert: {}
-", a->get<std::string>());
+    out += fmt::format("alert: {}\n", a->get<std::string>());
   const json* loop = member(st, "loop");
   const json empty = json::object();
   const json& l = loop != nullptr ? *loop : empty;

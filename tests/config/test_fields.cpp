@@ -34,6 +34,11 @@ TEST_CASE("config fields: each section's table has exactly the section's keys, i
                                          "geofence_min", "geofence_max", "geofence_lookahead_s",
                                          "min_separation_m", "battery_floor_pct", "max_speed_mps",
                                          "max_tilt_deg", "link_timeout_s"});
+  CHECK(keys_of(flight_checks_fields()) ==
+        Keys{"staggered_takeoff", "takeoff_rise_m", "identity_timeout_s", "telemetry_check",
+             "telemetry_window_s", "telemetry_max_age_s", "height_tolerance_m",
+             "velocity_tolerance_mps", "vg_unit_mps", "yaw_rate_tolerance_rad_s",
+             "yaw_rate_baseline_s"});
   CHECK(keys_of(control_socket_fields()) == Keys{"path", "group"});
   CHECK(keys_of(flight_log_fields()) == Keys{"enabled", "directory"});
   CHECK(keys_of(drone_fields()) == Keys{"name", "ip", "body_id", "body_name"});

@@ -15,6 +15,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <functional>
 #include <map>
@@ -91,10 +92,13 @@ inline std::string fault(const std::string& line) {
 
 class Lab {
  public:
-  /// `edit_yaml` may change config/sim.yaml's text before both processes read it.
+  /// `edit_yaml` may change config/sim.yaml's text before both processes read it;
+  /// `edit_daemon_yaml` then changes skeind's copy only (a lab the config does not describe:
+  /// swapped addresses or bodies). `cfg` is the sim's config.
   explicit Lab(const std::string& protocol,
                std::vector<std::pair<std::string, std::string>> env = {}, bool debug_stall = false,
-               bool with_sim = true, const std::function<void(std::string&)>& edit_yaml = {}) {
+               bool with_sim = true, const std::function<void(std::string&)>& edit_yaml = {},
+               const std::function<void(std::string&)>& edit_daemon_yaml = {}) {
     std::string yaml = skein::itest::slurp(std::string(SKEIN_SOURCE_DIR) + "/config/sim.yaml");
     if (edit_yaml) edit_yaml(yaml);
     if (protocol == "vrpn") {
@@ -108,6 +112,12 @@ class Lab {
     INFO(skein::config::format_errors(loaded.errors));
     REQUIRE(loaded.ok());
     cfg = *loaded.config;
+    std::string daemon_cfg = cfg_path;
+    if (edit_daemon_yaml) {
+      edit_daemon_yaml(yaml);
+      daemon_cfg = dir / "skeind.yaml";
+      std::ofstream(daemon_cfg) << yaml;
+    }
     if (with_sim) {
       sim = std::make_unique<Process>(
           std::vector<std::string>{kBin + "/skein-sim", "--config", cfg_path, "--mocap", protocol,
@@ -117,7 +127,7 @@ class Lab {
       INFO("skein-sim: " << sim->out() << sim->err());
       REQUIRE(ready);
     }
-    std::vector<std::string> args{kBin + "/skeind", "--config",  cfg_path,       "--socket",
+    std::vector<std::string> args{kBin + "/skeind", "--config",  daemon_cfg,     "--socket",
                                   sock(),           "--log-dir", dir / "flights"};
     if (debug_stall) args.push_back("--debug-allow-stall");
     daemon = std::make_unique<Process>(args, dir / "skeind.out", dir / "skeind.err", env);
@@ -152,6 +162,13 @@ class Lab {
   }
 
   std::string sock() const { return dir / "skeind.sock"; }
+  /// The newest flight's log directory under the daemon's log dir ("" if none).
+  std::string flight_dir() const {
+    std::string newest;
+    for (const auto& e : std::filesystem::directory_iterator(dir / "flights"))
+      if (e.is_directory() && e.path().string() > newest) newest = e.path().string();
+    return newest;
+  }
   std::string gt() const { return dir / "gt.csv"; }
   std::string ctl_cmd(const std::string& args) const {
     return kBin + "/skeinctl --socket '" + sock() + "' " + args + " 2>&1";

@@ -16,14 +16,6 @@ using skein::itest::wait_until;
 
 namespace {
 
-std::string flight_dir(const Lab& lab) {
-  namespace fs = std::filesystem;
-  std::string newest;
-  for (const auto& e : fs::directory_iterator(lab.dir / "flights"))
-    if (e.is_directory() && e.path().string() > newest) newest = e.path().string();
-  return newest;
-}
-
 std::string drone_flight(Lab& lab, const std::string& name) {
   const nlohmann::json s = lab.status();  // keep it alive across the loop
   if (!s.contains("drones")) return "";
@@ -95,7 +87,7 @@ TEST_CASE("operate: every skeinctl command against a running daemon, accepted an
   CHECK(wait_until([&] { return lab.all_landed_in_gt(); }, 15s));
 
   // ---- the flight log of that flight
-  const std::string fd = flight_dir(lab);
+  const std::string fd = lab.flight_dir();
   REQUIRE_FALSE(fd.empty());
   const std::string ticks = slurp(fd + "/ticks.csv");
   const std::string events = slurp(fd + "/events.csv");
