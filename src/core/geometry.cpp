@@ -1,5 +1,6 @@
 #include "skein/core/geometry.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace skein::core {
@@ -47,6 +48,11 @@ void pose_to_mocap(const Pose& pose, UpAxis up, Vec3& position, Quat& orientatio
   const Quat& r = y_up_to_z_up();
   position = r.conjugate() * pose.position;
   orientation = r.conjugate() * pose.orientation * r;
+}
+
+double tilt_of(const Quat& q) noexcept {
+  const double c = 1.0 - 2.0 * (q.x() * q.x() + q.y() * q.y());
+  return std::acos(std::clamp(c, -1.0, 1.0));
 }
 
 Quat quat_from_yaw(double yaw) noexcept {

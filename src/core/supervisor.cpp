@@ -37,11 +37,6 @@ bool finite(const Vec3& v) noexcept {
 bool inside(const Vec3& p, const Vec3& lo, const Vec3& hi) noexcept {
   return (p.array() >= lo.array()).all() && (p.array() <= hi.array()).all();
 }
-/// Tilt (angle between body z and world z) of a unit quaternion.
-double tilt_of(const Quat& q) noexcept {
-  const double c = 1.0 - 2.0 * (q.x() * q.x() + q.y() * q.y());
-  return std::acos(std::clamp(c, -1.0, 1.0));
-}
 bool movable(DroneMode m) noexcept {
   return m == DroneMode::track || m == DroneMode::form || m == DroneMode::hold;
 }

@@ -39,6 +39,10 @@ Pose pose_from_mocap(const Vec3& position, const Quat& orientation, UpAxis up) n
 /// The inverse of pose_from_mocap's conversion (used by the simulated mocap to emit Y-up).
 void pose_to_mocap(const Pose& pose, UpAxis up, Vec3& position, Quat& orientation) noexcept;
 
+/// The tilt of a unit quaternion: the angle between its body z axis and the world's +z (rad,
+/// [0, pi]). Control-loop safe.
+double tilt_of(const Quat& q) noexcept;
+
 /// A Z-up orientation with the given yaw and zero roll/pitch.
 Quat quat_from_yaw(double yaw) noexcept;
 
