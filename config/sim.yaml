@@ -140,6 +140,26 @@ safety:
   max_tilt_deg: 80            # plausibility: a tilt no Tello can fly, (0, 90]
   link_timeout_s: 3.0         # no state/reply this long -> link lost
 
+# Preflight: the lab checked before every takeoff (`skeinctl preflight`; every `start` runs the
+# same checks and is refused while one fails). Every key is optional; shown are the defaults.
+preflight:
+  battery_margin_pct: 5       # take off at >= safety.battery_floor_pct + this: a Tello drains ~0.1 %/s
+                              # in flight, so 5 % is most of a minute before the floor lands it
+  floor_tolerance_m: 0.15     # a body on the ground is this close to safety.geofence_min.z: a Tello's
+                              # marker set sits 5-10 cm up; more says a table, a hand or the wrong axis
+  max_tilt_deg: 10            # level on the floor: a Tello stands within ~3 deg; more is a marker
+                              # set knocked askew or a drone on its side, (0, 90]
+  min_state_hz: 5             # the firmware sends state at ~10 Hz; half of it lost is a Wi-Fi problem
+  max_state_age_s: 1.0        # the last state datagram at most this old (10 periods)
+  max_body_age_s: 0.2         # the latest mocap sample at most this old (below
+                              # safety.mocap_hover_timeout_s, which would hover it at once)
+  mocap_min_rate_ratio: 0.5   # each body at >= this x mocap.rate_hz: half the frames lost is a
+                              # network or mocap-software problem, not jitter
+  mocap_max_latency_ms: 50    # receive - capture per body: a wired mocap is a few ms; 50 ms is half
+                              # the delay the predictor is built for
+  settle_s: 3.0               # `start` waits up to this for checks still measuring (a state stream
+                              # that just started) before it refuses
+
 # The operator socket (skeinctl). path: absolute, at most 107 bytes. group: may use it besides
 # root (empty: root and the daemon's own user only).
 control_socket:

@@ -34,6 +34,12 @@ int main(int argc, char** argv) {
   st->add_option("--interval", interval, "seconds between redraws (--watch)")
       ->check(CLI::Range(0.05, 3600.0));
 
+  auto* pre = app.add_subcommand(
+      "preflight",
+      "check the lab before takeoff (every `start` runs the same checks); exit 0 all pass, 1 any "
+      "fails");
+  pre->add_flag("--json", raw, "print the daemon's raw JSON reply");
+
   std::string formation, trajectory;
   auto* start = app.add_subcommand("start", "take off and fly the mission");
   start->add_option("--formation", formation, "formation name (default from the config)");
@@ -79,6 +85,8 @@ int main(int argc, char** argv) {
   json req;
   if (app.got_subcommand(st)) {
     req = {{"cmd", "status"}};
+  } else if (app.got_subcommand(pre)) {
+    req = {{"cmd", "preflight"}};
   } else if (app.got_subcommand(start)) {
     req = {{"cmd", "start"}};
     if (!formation.empty()) req["formation"] = formation;

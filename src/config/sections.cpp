@@ -1,5 +1,5 @@
-// The single-section readers: mocap, tello, loop, control (PID gains), safety, control socket,
-// flight log. Not control-loop safe (allocates).
+// The single-section readers: mocap, tello, loop, control (PID gains), safety, preflight,
+// control socket, flight log. Not control-loop safe (allocates).
 #include "sections.hpp"
 
 #include <arpa/inet.h>
@@ -350,6 +350,28 @@ const Fields<SafetyConfig>& safety_fields() {
 
 void read_safety(Reader& r, const YAML::Node& n, SafetyConfig& s) {
   read_fields(r, n, "safety", safety_fields(), s);
+}
+
+// ---- preflight ------------------------------------------------------------------------------
+
+const Fields<PreflightConfig>& preflight_fields() {
+  using P = PreflightConfig;
+  static const Fields<P> fields = {
+      number("battery_margin_pct", &P::battery_margin_pct, Range::closed(0, 100)),
+      number("floor_tolerance_m", &P::floor_tolerance_m, Range::open_closed(0, 2)),
+      degrees("max_tilt_deg", &P::max_tilt_rad, Range::open_closed(0, 90)),
+      number("min_state_hz", &P::min_state_hz, Range::closed(0, 100)),
+      number("max_state_age_s", &P::max_state_age_s, Range::open_closed(0, 60)),
+      number("max_body_age_s", &P::max_body_age_s, Range::open_closed(0, 60)),
+      number("mocap_min_rate_ratio", &P::mocap_min_rate_ratio, Range::closed(0, 1)),
+      number("mocap_max_latency_ms", &P::mocap_max_latency_ms, Range::open_closed(0, 10000)),
+      number("settle_s", &P::settle_s, Range::closed(0, 30)),
+  };
+  return fields;
+}
+
+void read_preflight(Reader& r, const YAML::Node& n, PreflightConfig& p) {
+  read_fields(r, n, "preflight", preflight_fields(), p);
 }
 
 // ---- control socket, flight log -------------------------------------------------------------

@@ -41,6 +41,7 @@ void read_calibration(Reader& r, const YAML::Node& control, Config& c);
 /// A whole file as text; "" on success, else what went wrong ("cannot open: No such file").
 std::string read_text_file(const std::string& path, std::string& text);
 const Fields<SafetyConfig>& safety_fields();
+const Fields<PreflightConfig>& preflight_fields();
 const Fields<ControlSocketConfig>& control_socket_fields();
 const Fields<FlightLogConfig>& flight_log_fields();
 const Fields<DroneConfig>& drone_fields();
@@ -54,6 +55,7 @@ void read_tello(Reader& r, const YAML::Node& node, TelloConfig& t);
 void read_loop(Reader& r, const YAML::Node& node, const MocapConfig& mocap, LoopConfig& l);
 void read_control(Reader& r, const YAML::Node& node, const LoopConfig& loop, ControlConfig& c);
 void read_safety(Reader& r, const YAML::Node& node, SafetyConfig& s);
+void read_preflight(Reader& r, const YAML::Node& node, PreflightConfig& p);
 void read_control_socket(Reader& r, const YAML::Node& node, ControlSocketConfig& s);
 void read_flight_log(Reader& r, const YAML::Node& node, FlightLogConfig& f);
 /// After drones, leader and safety.

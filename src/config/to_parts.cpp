@@ -3,6 +3,8 @@
 
 #include <utility>
 
+#include "skein/tello/link.hpp"
+
 namespace skein::config {
 
 tello::FleetOptions fleet_options(const Config& c) {
@@ -10,6 +12,19 @@ tello::FleetOptions fleet_options(const Config& c) {
   static_cast<tello::TelloOptions&>(o) = c.tello;
   o.link_timeout_s = c.safety.link_timeout_s;
   return o;
+}
+
+core::PreflightLimits preflight_limits(const Config& c) {
+  core::PreflightLimits l;
+  l.geofence_min = c.safety.geofence_min;
+  l.geofence_max = c.safety.geofence_max;
+  l.min_separation_m = c.safety.min_separation_m;
+  l.battery_floor_pct = c.safety.battery_floor_pct;
+  l.mocap_rate_hz = c.mocap.rate_hz;
+  l.up_axis = c.mocap.up_axis;
+  l.airborne_tof_cm = tello::LinkParams::from(fleet_options(c)).airborne_tof_cm;
+  l.state_window_s = static_cast<double>(tello::LinkQuality::kStateWindowNs) * 1e-9;
+  return l;
 }
 
 std::vector<tello::DroneAddress> drone_addresses(const std::vector<DroneConfig>& drones) {

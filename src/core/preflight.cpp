@@ -69,8 +69,7 @@ void tello_checks(Builder& b, const PreflightDrone& d, const PreflightParams& p,
   // window is rated over the time it has run (else every start right after skeind came up
   // would fail), and one younger than kMinStateSpanS is not rated yet.
   const double span = std::min(d.state_stream_s, lim.state_window_s);
-  const double rate =
-      span >= kMinStateSpanS ? d.state_hz * lim.state_window_s / span : 0.0;
+  const double rate = span >= kMinStateSpanS ? d.state_hz * lim.state_window_s / span : 0.0;
   const char* state_advice =
       "state datagrams do not reach this host: let UDP tello.state_port (8890) through the "
       "host's firewall and check the drone sends to this host";
@@ -78,11 +77,10 @@ void tello_checks(Builder& b, const PreflightDrone& d, const PreflightParams& p,
     b.add("state_stream", d.name, false, "no state datagram yet", state_advice, !connecting);
   } else if (d.state_age_s > p.max_state_age_s) {
     b.add("state_stream", d.name, false,
-          format("last state %.1f s ago > %.1f s", d.state_age_s, p.max_state_age_s),
-          state_advice);
+          format("last state %.1f s ago > %.1f s", d.state_age_s, p.max_state_age_s), state_advice);
   } else if (span < kMinStateSpanS) {
-    b.add("state_stream", d.name, false,
-          format("stream %.2f s old: rating it", d.state_stream_s), state_advice, true);
+    b.add("state_stream", d.name, false, format("stream %.2f s old: rating it", d.state_stream_s),
+          state_advice, true);
   } else {
     b.add("state_stream", d.name, rate >= p.min_state_hz,
           format("%.1f Hz %s %.1f Hz", rate, rate >= p.min_state_hz ? ">=" : "<", p.min_state_hz),
@@ -99,8 +97,8 @@ void tello_checks(Builder& b, const PreflightDrone& d, const PreflightParams& p,
           "charge or swap the battery");
 
   if (!d.has_state) {
-    b.add("tello_on_ground", d.name, false, "no state", "no height figure yet: check the state stream",
-          !connecting);
+    b.add("tello_on_ground", d.name, false, "no state",
+          "no height figure yet: check the state stream", !connecting);
   } else {
     const bool down = d.h_cm <= 0 && d.tof_cm <= lim.airborne_tof_cm;
     b.add("tello_on_ground", d.name, down, format("h %d cm, tof %d cm", d.h_cm, d.tof_cm),
@@ -136,8 +134,8 @@ void mocap_figures(Builder& b, const PreflightDrone& d, const PreflightParams& p
                    const PreflightLimits& lim) {
   const double need = p.mocap_min_rate_ratio * lim.mocap_rate_hz;
   if (d.mocap_samples < 2)
-    b.add("mocap_rate", d.name, false, format("%llu samples: not rated yet",
-                                              static_cast<unsigned long long>(d.mocap_samples)),
+    b.add("mocap_rate", d.name, false,
+          format("%llu samples: not rated yet", static_cast<unsigned long long>(d.mocap_samples)),
           "no samples of this body: see body_bound and body_fresh", d.bound);
   else
     b.add("mocap_rate", d.name, d.mocap_rate_hz >= need,
@@ -146,10 +144,9 @@ void mocap_figures(Builder& b, const PreflightDrone& d, const PreflightParams& p
           "the network");
   const bool lat_ok = d.mocap_samples >= 1 && d.mocap_latency_ms <= p.mocap_max_latency_ms;
   b.add("mocap_latency", d.name, lat_ok,
-        d.mocap_samples == 0
-            ? std::string("no samples")
-            : format("%.1f ms %s %.0f ms", d.mocap_latency_ms, lat_ok ? "<=" : ">",
-                     p.mocap_max_latency_ms),
+        d.mocap_samples == 0 ? std::string("no samples")
+                             : format("%.1f ms %s %.0f ms", d.mocap_latency_ms, lat_ok ? "<=" : ">",
+                                      p.mocap_max_latency_ms),
         "the samples arrive late: check the network path and the mocap host's load");
 }
 

@@ -58,9 +58,11 @@ struct CmdSpec {
   ParsedRequest::Kind kind;
   OpKind op;  // for status: unused
   std::vector<FieldSpec> fields;
-  /// The command's name: "status", else the OpKind's (kOpKindNames).
+  /// The command's name: "status", "preflight", else the OpKind's (kOpKindNames).
   std::string_view cmd() const noexcept {
-    return kind == ParsedRequest::Kind::status ? "status" : core::name_of(kOpKindNames, op);
+    if (kind == ParsedRequest::Kind::status) return "status";
+    if (kind == ParsedRequest::Kind::preflight) return "preflight";
+    return core::name_of(kOpKindNames, op);
   }
 };
 
@@ -69,6 +71,7 @@ const std::vector<CmdSpec>& commands() {
   using K = ParsedRequest::Kind;
   static const std::vector<CmdSpec> specs = {
       {K::status, OpKind::stop, {}},
+      {K::preflight, OpKind::stop, {}},
       {K::reload, OpKind::reload, {}},
       {K::op, OpKind::start, {{"formation", T::string, false}, {"trajectory", T::string, false}}},
       {K::op, OpKind::stop, {}},
@@ -270,12 +273,13 @@ struct ControlSocket::Impl {
   };
 
   Impl(ControlSocketOptions o, rt::SpscRing<OpRequest>& tl, rt::SpscRing<OpReply>& fl,
-       StatusProvider s, Reloader r)
+       StatusProvider s, Reloader r, PreflightProvider pf)
       : opt(std::move(o)),
         to_loop(tl),
         from_loop(fl),
         status(std::move(s)),
         reloader(std::move(r)),
+        preflight(std::move(pf)),
         acceptor(io),
         timer(io) {}
 
@@ -284,6 +288,7 @@ struct ControlSocket::Impl {
   rt::SpscRing<OpReply>& from_loop;
   StatusProvider status;
   Reloader reloader;
+  PreflightProvider preflight;
   asio::io_context io;
   local_stream::acceptor acceptor;
   asio::steady_timer timer;
@@ -527,6 +532,38 @@ void ControlSocket::Impl::handle_line(const std::shared_ptr<Session>& s, std::st
     }
     return;
   }
+  if (req.kind == ParsedRequest::Kind::preflight) {
+    if (!preflight) {
+      send(s, error_reply("preflight is not available"), false);
+      return;
+    }
+    try {
+      send(s, dump(json{{"ok", true}, {"preflight", preflight(false)}}), false);
+    } catch (const std::exception& e) {
+      send(s, error_reply(std::string("preflight failed to run: ") + e.what()), false);
+    }
+    return;
+  }
+  if (req.kind == ParsedRequest::Kind::op && req.op.kind == OpKind::start && preflight) {
+    json pf;
+    try {
+      pf = preflight(true);
+    } catch (const std::exception& e) {
+      send(s, error_reply(std::string("start refused: preflight failed to run: ") + e.what()),
+           false);
+      return;
+    }
+    if (pf.is_object() && !pf.value("pass", false)) {
+      const std::string failures = pf.value("failures", std::string("?"));
+      spdlog::warn("control socket: uid {} start refused: preflight failed: {}", s->uid, failures);
+      send(s,
+           dump(json{{"ok", false},
+                     {"error", "preflight failed: " + failures},
+                     {"preflight", std::move(pf)}}),
+           false);
+      return;
+    }
+  }
   if (req.kind == ParsedRequest::Kind::reload) {
     if (!reloader) {
       send(s, error_reply("reload is not available"), false);
@@ -632,9 +669,9 @@ void ControlSocket::Impl::poll() {
 
 ControlSocket::ControlSocket(ControlSocketOptions options, rt::SpscRing<OpRequest>& to_loop,
                              rt::SpscRing<OpReply>& from_loop, StatusProvider status,
-                             Reloader reloader)
+                             Reloader reloader, PreflightProvider preflight)
     : impl_(std::make_unique<Impl>(std::move(options), to_loop, from_loop, std::move(status),
-                                   std::move(reloader))) {}
+                                   std::move(reloader), std::move(preflight))) {}
 
 ControlSocket::~ControlSocket() {
   stop();

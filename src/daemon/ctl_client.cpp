@@ -16,6 +16,7 @@
 #include <thread>
 
 #include "skein/config/loader.hpp"
+#include "skein/daemon/preflight_report.hpp"
 #include "skein/daemon/status.hpp"
 
 namespace skein::daemon::ctl {
@@ -106,13 +107,21 @@ std::string reply_error(const json& r) {
 int run_one(Connection& c, const json& req, bool raw) {
   const std::string line = c.request(req);
   const json r = parse_reply(line);
+  // A preflight reply is accepted, but its exit code is its verdict.
+  const auto pf = r.find("preflight");
+  const bool failed_preflight = pf != r.end() && pf->is_object() && !pf->value("pass", false);
   if (raw) {
     std::cout << line << "\n";
-    return r["ok"].get<bool>() ? kAccepted : kRefused;
+    return r["ok"].get<bool>() && !failed_preflight ? kAccepted : kRefused;
   }
   if (!r["ok"].get<bool>()) {
     std::cerr << "skeinctl: refused: " << reply_error(r) << "\n";
+    if (failed_preflight) std::cerr << format_preflight_table(*pf, true);
     return kRefused;
+  }
+  if (pf != r.end()) {
+    std::cout << format_preflight_table(*pf);
+    return failed_preflight ? kRefused : kAccepted;
   }
   if (auto st = r.find("status"); st != r.end()) {
     std::cout << skein::daemon::format_status_table(*st);

@@ -22,6 +22,7 @@
 #include "skein/daemon/fleet_status.hpp"
 #include "skein/daemon/flight_log.hpp"
 #include "skein/daemon/flight_stack.hpp"
+#include "skein/daemon/preflight_report.hpp"
 #include "skein/daemon/service.hpp"
 #include "skein/rt/clock.hpp"
 
@@ -236,7 +237,16 @@ int run_daemon(const DaemonOptions& options) {
     ControlSocketOptions so;
     so.path = cfg.control_socket.path;
     so.group = cfg.control_socket.group;
-    ControlSocket sock(so, stack.requests(), stack.replies(), provider, reloader);
+    // Preflight runs on the control socket's thread, on the settled checks (a state stream
+    // that just started is given preflight.settle_s); before a `start` only while the fleet is
+    // on the ground (else the loop decides).
+    PreflightProvider preflight = [&stack](bool for_start) -> nlohmann::json {
+      if (!for_start) return preflight_json(stack.preflight_settled());
+      const auto st = static_cast<core::FleetState>(stack.status().fleet().state);
+      if (st != core::FleetState::idle && st != core::FleetState::landed) return nullptr;
+      return preflight_json(stack.preflight_settled());
+    };
+    ControlSocket sock(so, stack.requests(), stack.replies(), provider, reloader, preflight);
 
     stack.start_io();
     sock.start();

@@ -2,11 +2,15 @@
 
 #include <spdlog/spdlog.h>
 
+#include <chrono>
 #include <stdexcept>
+#include <thread>
 #include <utility>
 
 #include "skein/config/to_parts.hpp"
+#include "skein/core/body_binding.hpp"
 #include "skein/core/supervisor.hpp"
+#include "skein/rt/clock.hpp"
 
 namespace skein::daemon {
 
@@ -144,6 +148,57 @@ nlohmann::json FlightStack::status_json() const {
   nlohmann::json j = daemon::status_json(status_, names_, counters, &ms, &ticks);
   j["identify"] = ident_.status();
   return j;
+}
+
+std::vector<core::PreflightCheck> FlightStack::preflight() const {
+  const mocap::SourceStats ms = source_->stats();
+  const std::int64_t now = rt::mono_ns();
+  const auto age_s = [now](std::int64_t t) { return t > 0 ? (now - t) * 1e-9 : -1.0; };
+  std::vector<core::PreflightDrone> drones(names_.size());
+  for (std::size_t i = 0; i < names_.size(); ++i) {
+    core::PreflightDrone& d = drones[i];
+    d.name = names_[i];
+    const tello::Telemetry t = fleet_.telemetry(i);
+    d.link = t.link;
+    d.sdk_mode = t.sdk_mode;
+    d.has_state = t.has_state;
+    d.state_hz = t.quality.state_hz;
+    d.state_stream_s = t.has_state ? std::max(0.0, age_s(t.state_since_ns)) : 0.0;
+    d.state_age_s = t.has_state ? age_s(t.last_state_ns) : -1.0;
+    d.battery_pct = t.battery;
+    d.tof_cm = t.tof_cm;
+    d.h_cm = t.h_cm;
+    const core::BindingState b = poses_.read_binding(i);
+    d.bound = b.bound();
+    if (!d.bound) {
+      char why[192];
+      core::describe(b, why, sizeof why);
+      d.binding_problem = why;
+    }
+    const mocap::BodySample s = poses_.read(i);
+    d.has_sample = s.receive_ns > 0;
+    d.tracking_valid = s.valid;
+    d.sample_age_s = age_s(s.receive_ns);
+    d.position = core::Vec3(s.x, s.y, s.z);
+    d.orientation = core::Quat(s.qw, s.qx, s.qy, s.qz);
+    if (i < ms.bodies.size()) {
+      d.mocap_rate_hz = ms.bodies[i].rate_hz;
+      d.mocap_latency_ms = ms.bodies[i].latency_ms;
+      d.mocap_samples = ms.bodies[i].samples;
+    }
+  }
+  return core::run_preflight(drones, cfg_.preflight, config::preflight_limits(cfg_));
+}
+
+std::vector<core::PreflightCheck> FlightStack::preflight_settled() const {
+  const auto until =
+      std::chrono::steady_clock::now() + std::chrono::duration<double>(cfg_.preflight.settle_s);
+  std::vector<core::PreflightCheck> checks = preflight();
+  while (core::preflight_settling(checks) && std::chrono::steady_clock::now() < until) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    checks = preflight();
+  }
+  return checks;
 }
 
 }  // namespace skein::daemon

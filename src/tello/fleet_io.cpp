@@ -161,6 +161,7 @@ void FleetIo::start() {
       t.templ_c = s.templ;
       t.temph_c = s.temph;
       t.last_state_ns = l.last_state_ns();
+      t.state_since_ns = l.state_since_ns();
       t.last_reply_ns = l.last_reply_ns();
       t.action = l.action_status();
       t.quality = l.quality(rt::mono_ns());

@@ -524,6 +524,8 @@ void Link::on_state(std::string_view bytes, std::int64_t now) noexcept {
     return;
   }
   state_ = s;
+  // A stream after a gap as long as the rate window: none of its predecessor is in the window.
+  if (!has_state_ || now - last_state_ns_ >= LinkQuality::kStateWindowNs) state_since_ns_ = now;
   has_state_ = true;
   last_state_ns_ = now;
   state_times_[state_head_] = now;

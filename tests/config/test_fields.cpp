@@ -34,6 +34,10 @@ TEST_CASE("config fields: each section's table has exactly the section's keys, i
                                          "geofence_min", "geofence_max", "geofence_lookahead_s",
                                          "min_separation_m", "battery_floor_pct", "max_speed_mps",
                                          "max_tilt_deg", "link_timeout_s"});
+  CHECK(keys_of(preflight_fields()) == Keys{"battery_margin_pct", "floor_tolerance_m",
+                                            "max_tilt_deg", "min_state_hz", "max_state_age_s",
+                                            "max_body_age_s", "mocap_min_rate_ratio",
+                                            "mocap_max_latency_ms", "settle_s"});
   CHECK(keys_of(control_socket_fields()) == Keys{"path", "group"});
   CHECK(keys_of(flight_log_fields()) == Keys{"enabled", "directory"});
   CHECK(keys_of(drone_fields()) == Keys{"name", "ip", "body_id", "body_name"});

@@ -100,9 +100,9 @@ TEST_CASE("preflight: a clean lab passes every check, each named once per drone"
   CHECK_FALSE(preflight_settling(checks));
   CHECK(preflight_failures(checks).empty());
   const std::vector<std::string> per_drone = {
-      "link",       "sdk_mode",      "state_stream", "battery",  "tello_on_ground",
-      "identity",   "body_bound",    "body_fresh",   "mocap_rate", "mocap_latency",
-      "on_floor",   "level",         "in_geofence",  "separation"};
+      "link",     "sdk_mode",   "state_stream", "battery",    "tello_on_ground",
+      "identity", "body_bound", "body_fresh",   "mocap_rate", "mocap_latency",
+      "on_floor", "level",      "in_geofence",  "separation"};
   for (const std::string d : {"uav1", "uav2", "uav3"})
     for (const auto& name : per_drone) {
       const auto& c = find(checks, name, d);
@@ -126,7 +126,8 @@ TEST_CASE("preflight: each fault fails its own check and no other", "[preflight]
       {"state at 2 Hz", [](auto& v) { v[1].state_hz = 2; }, {"state_stream uav2"}},
       {"state stopped 3 s ago", [](auto& v) { v[1].state_age_s = 3; }, {"state_stream uav2"}},
       {"battery 12 %", [](auto& v) { v[1].battery_pct = 12; }, {"battery uav2"}},
-      {"battery 19 % (floor 15 + margin 5)", [](auto& v) { v[2].battery_pct = 19; },
+      {"battery 19 % (floor 15 + margin 5)",
+       [](auto& v) { v[2].battery_pct = 19; },
        {"battery uav3"}},
       {"Tello says airborne (h)", [](auto& v) { v[0].h_cm = 80; }, {"tello_on_ground uav1"}},
       {"Tello says airborne (tof)", [](auto& v) { v[0].tof_cm = 95; }, {"tello_on_ground uav1"}},
@@ -148,7 +149,8 @@ TEST_CASE("preflight: each fault fails its own check and no other", "[preflight]
        [](auto& v) { v[1].orientation = Quat(Eigen::AngleAxisd(0.52, Vec3::UnitX())); },
        {"level uav2"}},
       {"outside the geofence", [](auto& v) { v[0].position.x() = 5.0; }, {"in_geofence uav1"}},
-      {"two drones 0.3 m apart", [](auto& v) { v[2].position = v[1].position + Vec3(0.3, 0, 0); },
+      {"two drones 0.3 m apart",
+       [](auto& v) { v[2].position = v[1].position + Vec3(0.3, 0, 0); },
        {"separation uav2", "separation uav3"}},
   };
   for (const Fault& f : faults) {
@@ -203,7 +205,8 @@ TEST_CASE("preflight: one body off the floor is on_floor's, not up_axis's", "[pr
   for (auto& d : lab) d.position.z() = 0.8;  // all on tables
   const auto checks = run(lab);
   CHECK(find(checks, "up_axis", "").pass);
-  CHECK(failing(checks) == std::set<std::string>{"on_floor uav1", "on_floor uav2", "on_floor uav3"});
+  CHECK(failing(checks) ==
+        std::set<std::string>{"on_floor uav1", "on_floor uav2", "on_floor uav3"});
 }
 
 TEST_CASE("preflight: a state stream younger than the rate window is rated over its age",
@@ -255,8 +258,7 @@ TEST_CASE("preflight: measurements too young to judge fail as settling", "[prefl
   }
 }
 
-TEST_CASE("preflight: no pose fails the placement checks, pointing at body_fresh",
-          "[preflight]") {
+TEST_CASE("preflight: no pose fails the placement checks, pointing at body_fresh", "[preflight]") {
   auto lab = clean_lab();
   lab[2].tracking_valid = false;
   const auto checks = run(lab);
@@ -271,6 +273,6 @@ TEST_CASE("preflight: the failures line names check, drone, value and advice", "
   lab[1].battery_pct = 12;
   lab[2].link = LinkState::lost;
   const std::string line = preflight_failures(run(lab));
-  CHECK(line.rfind("battery uav2: 12 % < 20 % (charge or swap the battery); link uav3: lost (", 0) ==
-        0);
+  CHECK(line.rfind("battery uav2: 12 % < 20 % (charge or swap the battery); link uav3: lost (",
+                   0) == 0);
 }

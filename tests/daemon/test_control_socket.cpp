@@ -21,6 +21,7 @@
 
 #include "skein/config/config.hpp"
 #include "skein/daemon/control_socket.hpp"
+#include "skein/daemon/preflight_report.hpp"
 #include "skein/daemon/status.hpp"
 #include "socket_client.hpp"
 
@@ -168,8 +169,9 @@ TEST_CASE("control socket: parse_request names what is wrong") {
   CHECK(err("[1,2]") == "request must be a JSON object, got array");
   CHECK(err("{}") == "missing field 'cmd'");
   CHECK(err(R"({"cmd":5})") == "field 'cmd' must be a string, got number");
-  CHECK(err(R"({"cmd":"fly"})").rfind("unknown cmd \"fly\" (known: status, reload, start,", 0) ==
-        0);
+  CHECK(
+      err(R"({"cmd":"fly"})").rfind("unknown cmd \"fly\" (known: status, preflight, reload,", 0) ==
+      0);
   CHECK(err(R"({"cmd":"stop","now":true})") == "unexpected field \"now\" for cmd 'stop'");
   CHECK(err(R"({"cmd":"start","formation":3})") ==
         "field 'formation' must be a string, got number");
@@ -190,8 +192,8 @@ TEST_CASE("control socket: parse_request names what is wrong") {
 TEST_CASE("control socket: one name table per enum: commands, op names and counters") {
   // The whole known-command list, in its order (the unknown-cmd message names it).
   CHECK(err(R"({"cmd":"fly"})") ==
-        "unknown cmd \"fly\" (known: status, reload, start, stop, formation, trajectory, hold, "
-        "land, emergency, identify)");
+        "unknown cmd \"fly\" (known: status, preflight, reload, start, stop, formation, "
+        "trajectory, hold, land, emergency, identify)");
   for (const auto& [kind, name] : kOpKindNames) {
     CHECK(skein::core::parse(kOpKindNames, name) == kind);
     CHECK(skein::core::name_of(kOpKindNames, kind) == name);
@@ -268,6 +270,73 @@ TEST_CASE("control socket: flight commands travel to the loop and its replies co
   loop.join();
   CHECK(loop.last_kind == OpKind::hold);
   CHECK_FALSE(fs::exists(fx.path));
+}
+
+TEST_CASE("control socket: preflight is answered here; a failing one refuses start") {
+  Fixture fx;
+  FakeLoop loop(fx.to_loop, fx.from_loop);
+  // The provider's verdict, switched by the test; `on_ground` false: the fleet is flying.
+  std::atomic<bool> battery_ok{false}, on_ground{true};
+  std::atomic<int> for_start_calls{0};
+  PreflightProvider preflight = [&](bool for_start) -> json {
+    if (for_start) {
+      for_start_calls.fetch_add(1);
+      if (!on_ground) return nullptr;
+    }
+    skein::core::PreflightCheck c;
+    c.name = "battery";
+    c.drone = "uav2";
+    c.pass = battery_ok;
+    c.measured = battery_ok ? "87 % >= 20 %" : "12 % < 20 %";
+    c.advice = battery_ok ? "" : "charge or swap the battery";
+    return preflight_json(std::vector<skein::core::PreflightCheck>{c});
+  };
+  ControlSocket cs(fx.opts(), fx.to_loop, fx.from_loop, fx.status, fx.reloader, preflight);
+  cs.start();
+  Client c(fx.path);
+  json r = c.ask(R"({"cmd":"preflight"})");
+  REQUIRE(r["ok"] == true);
+  CHECK(r["preflight"]["pass"] == false);
+  CHECK(r["preflight"]["checks"][0]["name"] == "battery");
+  CHECK(r["preflight"]["checks"][0]["drone"] == "uav2");
+  CHECK(for_start_calls == 0);
+  CHECK(err(R"({"cmd":"preflight","now":1})") == "unexpected field \"now\" for cmd 'preflight'");
+
+  r = c.ask(R"({"cmd":"start"})");
+  CHECK(r["ok"] == false);
+  CHECK(r["error"] == "preflight failed: battery uav2: 12 % < 20 % (charge or swap the battery)");
+  CHECK(r["preflight"]["pass"] == false);
+  CHECK(for_start_calls == 1);
+  CHECK(loop.seen == 0);  // refused here: the loop never saw it
+
+  battery_ok = true;
+  r = c.ask(R"({"cmd":"start"})");
+  CHECK(r["ok"] == true);
+  CHECK(r["message"] == "start accepted");
+  on_ground = false;  // flying: no preflight, the loop decides
+  battery_ok = false;
+  r = c.ask(R"({"cmd":"start"})");
+  CHECK(r["ok"] == true);
+  CHECK(loop.seen == 2);
+  // Other commands never run preflight.
+  r = c.ask(R"({"cmd":"hold"})");
+  CHECK(r["ok"] == true);
+  CHECK(for_start_calls == 3);
+  cs.stop();
+}
+
+TEST_CASE("control socket: without a preflight provider, preflight is refused, start goes on") {
+  Fixture fx;
+  FakeLoop loop(fx.to_loop, fx.from_loop);
+  ControlSocket cs(fx.opts(), fx.to_loop, fx.from_loop, fx.status, fx.reloader);
+  cs.start();
+  Client c(fx.path);
+  json r = c.ask(R"({"cmd":"preflight"})");
+  CHECK(r["ok"] == false);
+  CHECK(r["error"] == "preflight is not available");
+  r = c.ask(R"({"cmd":"start"})");
+  CHECK(r["ok"] == true);
+  cs.stop();
 }
 
 TEST_CASE("control socket: reload validates outside the loop and frees the released config") {

@@ -30,6 +30,7 @@ std::string_view field(const char (&f)[N]) {
 std::string rebuild(const d::ParsedRequest& p) {
   json j;
   if (p.kind == d::ParsedRequest::Kind::status) return R"({"cmd":"status"})";
+  if (p.kind == d::ParsedRequest::Kind::preflight) return R"({"cmd":"preflight"})";
   if (p.kind == d::ParsedRequest::Kind::reload) return R"({"cmd":"reload"})";
   const std::string arg(field(p.op.arg)), arg2(field(p.op.arg2));
   switch (p.op.kind) {

@@ -1,7 +1,8 @@
 // Bodies bind by name against the real skein-sim streaming ids unlike the list positions
 // (sim.natnet.ids: shuffle, drones without body_id), with the real skeind and skeinctl: a body
 // renamed away in the sim's definitions (fault `natnet_rename`) refuses `skeinctl start` with the
-// reason; named back, the fleet flies the formation on the right poses (ground truth).
+// reason (preflight's body_bound check); named back, the fleet flies the formation on the right
+// poses (ground truth).
 #include <catch2/catch.hpp>
 
 #include <string>
@@ -52,8 +53,9 @@ TEST_CASE("natnet binding: shuffled streaming ids fly by name, a missing body re
   INFO(lab.status().dump());
   REQUIRE(reported);
   CHECK(lab.ctl("start") != 0);
+  // Refused by preflight (the loop's own refusal is behind it, core/supervisor.hpp).
   CHECK(lab.last_ctl.find(
-            "cannot start: uav3 mocap body 'uav3' is not in the server's model definitions") !=
+            "body_bound uav3: mocap body 'uav3' is not in the server's model definitions") !=
         std::string::npos);
   CHECK(lab.state() == "idle");
   CHECK(lab.daemon->err().find("'uav3' is not in the server's model definitions") !=

@@ -432,6 +432,27 @@ TEST_CASE("link: every non-rc command keeps the command gap") {
   CHECK(command > 0);
 }
 
+TEST_CASE("link: state_since_ns marks where the current state stream began") {
+  Bench b;
+  CHECK(b.link.state_since_ns() == 0);
+  b.connect();
+  const std::int64_t first = b.now + 100 * kMs;
+  for (int i = 0; i < 10; ++i) {
+    b.now += 100 * kMs;
+    b.link.on_state(state(0, 10), b.now);
+  }
+  CHECK(b.link.state_since_ns() == first);  // 1 s of stream: state_hz reads 5 over its 2 s window
+  CHECK(b.link.quality(b.now).state_hz == Approx(5.0));
+  // A gap shorter than the rate window is part of the same stream ...
+  b.now += 1500 * kMs;
+  b.link.on_state(state(0, 10), b.now);
+  CHECK(b.link.state_since_ns() == first);
+  // ... one as long as the window starts a new one.
+  b.now += LinkQuality::kStateWindowNs;
+  b.link.on_state(state(0, 10), b.now);
+  CHECK(b.link.state_since_ns() == b.now);
+}
+
 TEST_CASE("link: quality shows state rate, lost replies and the round trip") {
   Bench b;
   LinkQuality q = b.link.quality(0);

@@ -16,6 +16,7 @@
 #include "skein/core/formation.hpp"
 #include "skein/core/geometry.hpp"
 #include "skein/core/pid.hpp"
+#include "skein/core/preflight.hpp"
 #include "skein/core/trajectory.hpp"
 #include "skein/core/tuning.hpp"
 #include "skein/daemon/loop_options.hpp"
@@ -103,6 +104,10 @@ struct SafetyConfig {
   double link_timeout_s = 3.0;  // no state/reply for this long -> link lost
 };
 
+/// The `preflight:` section is core's preflight thresholds (the limits it also needs come from
+/// safety: and mocap: through config::preflight_limits).
+using PreflightConfig = core::PreflightParams;
+
 struct ControlSocketConfig {
   std::string path = "/run/skein/skeind.sock";
   std::string group;  // group allowed besides root; empty: root and the daemon's own user
@@ -126,6 +131,7 @@ struct Config {
   std::string default_formation;
   std::string default_trajectory;
   SafetyConfig safety;
+  PreflightConfig preflight;
   ControlSocketConfig control_socket;
   FlightLogConfig flight_log;
 

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "skein/config/config.hpp"
+#include "skein/core/preflight.hpp"
 #include "skein/mocap/options.hpp"
 #include "skein/tello/options.hpp"
 
@@ -26,5 +27,10 @@ std::vector<tello::DroneAddress> drone_addresses(const std::vector<DroneConfig>&
 /// bindings. Not control-loop safe (allocates).
 std::vector<mocap::BodyBinding> bindings_for(const std::vector<DroneConfig>& drones,
                                              MocapProtocol protocol);
+
+/// What preflight takes from the config besides its own section: the geofence, the minimum
+/// separation and battery floor (safety:), the expected mocap rate and up axis (mocap:), and the
+/// Tello link's own airborne rule and state-rate window. Not control-loop safe.
+core::PreflightLimits preflight_limits(const Config& c);
 
 }  // namespace skein::config

@@ -41,22 +41,22 @@ struct PreflightDrone {
   // The Tello link (tello::Telemetry).
   LinkState link = LinkState::connecting;
   bool sdk_mode = false;
-  bool has_state = false;     // at least one state datagram parsed
-  double state_hz = 0;        // tello::LinkQuality::state_hz: datagrams over the last window / window
+  bool has_state = false;  // at least one state datagram parsed
+  double state_hz = 0;     // tello::LinkQuality::state_hz: datagrams over the last window / window
   double state_stream_s = 0;  // how long the current state stream has run (0: none)
   double state_age_s = -1;    // since the last state datagram (-1: never)
   int battery_pct = -1;       // -1: unknown
   int tof_cm = 0, h_cm = 0;
   // The mocap body.
   bool bound = false;
-  std::string binding_problem;  // core::describe() of an unbound binding ("" when bound)
-  bool has_sample = false;      // a sample was ever written
-  bool tracking_valid = false;  // the latest sample is tracking-valid
-  double sample_age_s = -1;     // since the latest sample was received
+  std::string binding_problem;   // core::describe() of an unbound binding ("" when bound)
+  bool has_sample = false;       // a sample was ever written
+  bool tracking_valid = false;   // the latest sample is tracking-valid
+  double sample_age_s = -1;      // since the latest sample was received
   Vec3 position = Vec3::Zero();  // the latest sample, Skein's Z-up world as configured
   Quat orientation = Quat::Identity();
-  double mocap_rate_hz = 0;     // mocap::BodyStats::rate_hz
-  double mocap_latency_ms = 0;  // mocap::BodyStats::latency_ms
+  double mocap_rate_hz = 0;         // mocap::BodyStats::rate_hz
+  double mocap_latency_ms = 0;      // mocap::BodyStats::latency_ms
   std::uint64_t mocap_samples = 0;  // mocap::BodyStats::samples (0: no rate measured yet)
   // Who the drone is: a problem another part found (a serial mismatch, ...); nullptr = fine.
   const char* identity_problem = nullptr;
@@ -64,13 +64,13 @@ struct PreflightDrone {
 
 /// The `preflight:` config section: the thresholds.
 struct PreflightParams {
-  double battery_margin_pct = 5;      // above safety.battery_floor_pct
-  double floor_tolerance_m = 0.15;    // |z - geofence_min.z| on the ground
+  double battery_margin_pct = 5;              // above safety.battery_floor_pct
+  double floor_tolerance_m = 0.15;            // |z - geofence_min.z| on the ground
   double max_tilt_rad = 0.17453292519943295;  // 10 deg
-  double min_state_hz = 5;            // the firmware sends ~10 Hz
-  double max_state_age_s = 1.0;       // the last state datagram at most this old
-  double max_body_age_s = 0.2;        // the latest mocap sample at most this old
-  double mocap_min_rate_ratio = 0.5;  // of mocap.rate_hz
+  double min_state_hz = 5;                    // the firmware sends ~10 Hz
+  double max_state_age_s = 1.0;               // the last state datagram at most this old
+  double max_body_age_s = 0.2;                // the latest mocap sample at most this old
+  double mocap_min_rate_ratio = 0.5;          // of mocap.rate_hz
   double mocap_max_latency_ms = 50;
   // How long `start` waits for checks that fail only because a measurement is too young
   // (PreflightCheck::settling) before it refuses.
@@ -83,9 +83,9 @@ struct PreflightLimits {
   Vec3 geofence_max = Vec3(3, 3, 2.5);
   double min_separation_m = 0.5;
   double battery_floor_pct = 15;
-  double mocap_rate_hz = 120;  // mocap.rate_hz, the expected stream rate
-  UpAxis up_axis = UpAxis::Z;  // mocap.up_axis, how the poses were converted
-  int airborne_tof_cm = 30;    // the Tello link's own rule (tello::LinkParams::airborne_tof_cm)
+  double mocap_rate_hz = 120;   // mocap.rate_hz, the expected stream rate
+  UpAxis up_axis = UpAxis::Z;   // mocap.up_axis, how the poses were converted
+  int airborne_tof_cm = 30;     // the Tello link's own rule (tello::LinkParams::airborne_tof_cm)
   double state_window_s = 2.0;  // tello::LinkQuality::kStateWindowNs
 };
 

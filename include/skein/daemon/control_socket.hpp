@@ -7,13 +7,19 @@
 //
 // Requests (extra or wrong-typed fields are refused, naming the field):
 //   {"cmd":"status"}                                        answered here from the provider
+//   {"cmd":"preflight"}                                     answered here from the preflight
+//                                                           provider (daemon/preflight_report.hpp)
 //   {"cmd":"start","formation":"v","trajectory":"circle"}   both optional (default from config)
 //   {"cmd":"stop"}  {"cmd":"hold"}  {"cmd":"reload"}
 //   {"cmd":"formation","name":"line"}  {"cmd":"trajectory","name":"figure8"}
 //   {"cmd":"land"}  {"cmd":"land","drone":"uav2"}
 //   {"cmd":"emergency","confirm":true}
 // Replies: {"ok":true,"message":"..."} / {"ok":true,"status":{...}} (status.hpp) /
-//          {"ok":false,"error":"..."}.
+//          {"ok":true,"preflight":{...}} / {"ok":false,"error":"..."}.
+// Every `start` is checked here first, when a preflight provider is given: a failing preflight
+// refuses it before it reaches the loop, {"ok":false,"error":"preflight failed: <failures>",
+// "preflight":{...}}; a null answer from the provider (the fleet is not on the ground) lets the
+// loop decide.
 // Flight commands become OpRequests on `to_loop` (full -> "busy"); the reply is sent when the
 // OpReply with the same id comes back on `from_loop` (polled every poll_interval), or after
 // reply_timeout an error "control loop did not answer". `reload` first calls the reloader here
@@ -141,14 +147,18 @@ struct ControlCounters {
 std::vector<std::pair<std::string, std::uint64_t>> counter_list(const ControlCounters& c);
 
 using StatusProvider = std::function<nlohmann::json()>;
+/// The preflight object (daemon/preflight_report.hpp). `for_start`: what a start decides on
+/// (FlightStack::preflight_settled; may block up to preflight.settle_s), or null when no
+/// preflight applies now (the fleet is not on the ground: the loop refuses or accepts).
+using PreflightProvider = std::function<nlohmann::json(bool for_start)>;
 using Reloader = std::function<ReloadOutcome()>;
 
 // ---- pure parts (tested without sockets) ------------------------------------------------
 
-/// A request line, checked. `status` and `reload` are handled by the socket side; the others
-/// carry the OpRequest for the loop (id not yet set).
+/// A request line, checked. `status`, `preflight` and `reload` are handled by the socket side; the
+/// others carry the OpRequest for the loop (id not yet set).
 struct ParsedRequest {
-  enum class Kind { status, reload, op } kind = Kind::op;
+  enum class Kind { status, preflight, reload, op } kind = Kind::op;
   OpRequest op;
 };
 /// Why parse_request refused a line (for the counters above).
@@ -173,9 +183,11 @@ std::string error_reply(std::string_view error);
 
 class ControlSocket {
  public:
-  /// Nothing is opened until start(). The rings must outlive the socket.
+  /// Nothing is opened until start(). The rings must outlive the socket. Without a preflight
+  /// provider `preflight` is refused and `start` goes to the loop unchecked.
   ControlSocket(ControlSocketOptions options, rt::SpscRing<OpRequest>& to_loop,
-                rt::SpscRing<OpReply>& from_loop, StatusProvider status, Reloader reloader);
+                rt::SpscRing<OpReply>& from_loop, StatusProvider status, Reloader reloader,
+                PreflightProvider preflight = {});
   ~ControlSocket();  // stop()
   ControlSocket(const ControlSocket&) = delete;
   ControlSocket& operator=(const ControlSocket&) = delete;

@@ -41,7 +41,8 @@ class Connection {
 };
 
 /// One request: prints the outcome (stdout; a refusal on stderr) and returns the exit code.
-/// `raw`: the daemon's JSON reply as it came.
+/// `raw`: the daemon's JSON reply as it came. A preflight reply prints its table and exits 1
+/// when a check fails; a start refused by preflight also prints the failed checks' table.
 int run_one(Connection& c, const nlohmann::json& req, bool raw);
 
 /// `status --watch`: redraws the status every interval_s until interrupted.

@@ -18,6 +18,7 @@
 #include <nlohmann/json.hpp>
 
 #include "skein/config/config.hpp"
+#include "skein/core/preflight.hpp"
 #include "skein/daemon/control_loop.hpp"
 #include "skein/daemon/fleet_status.hpp"
 #include "skein/daemon/flight_log.hpp"
@@ -81,6 +82,16 @@ class FlightStack {
   /// counters of every part, the mocap source's state and each drone's body binding. Called from
   /// the control socket's thread.
   nlohmann::json status_json() const;
+
+  /// The preflight checks (core/preflight.hpp) on the lab as it is now: every drone's Tello
+  /// telemetry, its body binding, its latest mocap sample and the source's figures for its body,
+  /// against the config's preflight: thresholds and limits. Called from the control socket's
+  /// thread (`preflight`, and before each `start`); never from the loop.
+  std::vector<core::PreflightCheck> preflight() const;
+  /// preflight(), repeated every 100 ms for up to preflight.settle_s while every failing check
+  /// is only settling (a state stream that just started): what `start` decides on. Blocks the
+  /// calling thread for at most settle_s.
+  std::vector<core::PreflightCheck> preflight_settled() const;
 
   const config::Config& config() const noexcept { return cfg_; }  // as built (reloads not seen)
   const std::vector<std::string>& names() const noexcept { return names_; }

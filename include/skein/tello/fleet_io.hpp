@@ -49,6 +49,9 @@ struct Telemetry {
   int pitch_deg = 0, roll_deg = 0, yaw_deg = 0;
   int templ_c = 0, temph_c = 0;
   std::int64_t last_state_ns = 0, last_reply_ns = 0;
+  // When the current state stream began (Link::state_since_ns): quality.state_hz counts over
+  // its window, a younger stream only over this much of it.
+  std::int64_t state_since_ns = 0;
   ActionStatus action;  // the last requested action: seq, what, result, error text
   LinkQuality quality;  // state rate, replies lost, round trip (Link::quality at publish time)
 };

@@ -179,6 +179,10 @@ class Link {
   const StateSample& last_state() const noexcept { return state_; }
   int battery() const noexcept { return battery_; }  // -1 until known
   std::int64_t last_state_ns() const noexcept { return last_state_ns_; }
+  /// When the current state stream began: the first datagram after none, or after a gap of at
+  /// least LinkQuality::kStateWindowNs (0: never). state_hz counts over the window; a younger
+  /// stream has only existed this long of it.
+  std::int64_t state_since_ns() const noexcept { return state_since_ns_; }
   std::int64_t last_reply_ns() const noexcept { return last_reply_ns_; }
   const ActionStatus& action_status() const noexcept { return status_; }
   const LinkCounters& counters() const noexcept { return counters_; }
@@ -241,6 +245,7 @@ class Link {
   bool found_flying_ = false;
   bool ever_heard_ = false;
   bool has_state_ = false;
+  std::int64_t state_since_ns_ = 0;
   bool land_acked_ = false;  // "ok" to land seen; waiting for telemetry to show the ground
   StateSample state_;
   int battery_ = -1;
