@@ -42,6 +42,7 @@ void read_calibration(Reader& r, const YAML::Node& control, Config& c);
 std::string read_text_file(const std::string& path, std::string& text);
 const Fields<SafetyConfig>& safety_fields();
 const Fields<core::FlightCheckParams>& flight_checks_fields();
+const Fields<PreflightConfig>& preflight_fields();
 const Fields<ControlSocketConfig>& control_socket_fields();
 const Fields<FlightLogConfig>& flight_log_fields();
 const Fields<DroneConfig>& drone_fields();
@@ -58,6 +59,7 @@ void read_loop(Reader& r, const YAML::Node& node, const MocapConfig& mocap, Loop
 void read_control(Reader& r, const YAML::Node& node, const LoopConfig& loop, ControlConfig& c);
 void read_safety(Reader& r, const YAML::Node& node, SafetyConfig& s);
 void read_flight_checks(Reader& r, const YAML::Node& node, core::FlightCheckParams& f);
+void read_preflight(Reader& r, const YAML::Node& node, PreflightConfig& p);
 void read_control_socket(Reader& r, const YAML::Node& node, ControlSocketConfig& s);
 void read_flight_log(Reader& r, const YAML::Node& node, FlightLogConfig& f);
 /// After drones, leader and safety.

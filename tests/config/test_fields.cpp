@@ -39,6 +39,10 @@ TEST_CASE("config fields: each section's table has exactly the section's keys, i
              "telemetry_window_s", "telemetry_max_age_s", "height_tolerance_m",
              "velocity_tolerance_mps", "vg_unit_mps", "yaw_rate_tolerance_rad_s",
              "yaw_rate_baseline_s"});
+  CHECK(keys_of(preflight_fields()) == Keys{"battery_margin_pct", "floor_tolerance_m",
+                                            "max_tilt_deg", "min_state_hz", "max_state_age_s",
+                                            "max_body_age_s", "mocap_min_rate_ratio",
+                                            "mocap_max_latency_ms", "settle_s"});
   CHECK(keys_of(control_socket_fields()) == Keys{"path", "group"});
   CHECK(keys_of(flight_log_fields()) == Keys{"enabled", "directory"});
   CHECK(keys_of(drone_fields()) == Keys{"name", "ip", "serial", "body_id", "body_name"});
