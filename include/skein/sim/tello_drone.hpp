@@ -3,14 +3,13 @@
 // (handle() and state_string() allocate their reply strings).
 //
 // Behaviour (what the lab shows a client; see README "skein-sim"):
-// - Before `command` the drone is not in SDK mode: every other command is ignored (no reply), like
-// a
-//   real Tello. `command` replies `ok` and the lab starts the ~10 Hz state stream.
+// - Before `command` the drone is not in SDK mode: every other command is ignored (no reply),
+//   like a real Tello. `command` replies `ok` and the lab starts the ~10 Hz state stream.
 // - `takeoff`, `land` and moves reply `ok` when done (deferred: update() hands the reply back).
 //   While one executes, every command except `rc`, `stop` (moves only) and `emergency` gets
 //   `error`.
-// - `rc a b c d`: latched, no reply; malformed -> `error`, a value outside -100..100 -> `out of
-// range`.
+// - `rc a b c d`: latched, no reply; malformed -> `error`, a value outside -100..100 ->
+//   `out of range`.
 // - Reads: `battery?` `sdk?` `sn?` `speed?` `time?` `wifi?` reply bare integers (sn: the serial).
 // - Moves: distance 20..500 cm, cw/ccw 1..360 deg, `go x y z s` with |x|,|y|,|z| <= 500, s 10..100
 //   and not all of |x|,|y|,|z| <= 20; `speed x` 10..100. Outside -> `out of range`; non-numbers or
