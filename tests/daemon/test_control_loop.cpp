@@ -35,11 +35,14 @@ TEST_CASE("control step: start -> takeoff actions -> forming -> rc towards the s
   REQUIRE(rep.accepted);
   CHECK(has(rep, "formation tri, trajectory hover"));
   lab.tick();
-  for (std::size_t i = 0; i < 3; ++i) {
-    CHECK(lab.out().actions[i].action == core::Action::takeoff);
-    CHECK(lab.out().actions[i].seq >= 1);
-  }
-  lab.run(1.5);  // the fake takeoff takes 1 s
+  CHECK(lab.out().actions[0].action == core::Action::takeoff);  // staggered: the leader first
+  CHECK(lab.out().actions[0].seq >= 1);
+  for (std::size_t i = 1; i < 3; ++i) CHECK(lab.out().actions[i].action == core::Action::none);
+  lab.run(0.6);  // the leader's body rose 0.3 m (0.8 m/s): uav2's takeoff
+  CHECK(lab.out().actions[1].action == core::Action::takeoff);
+  CHECK(lab.out().actions[2].action == core::Action::none);
+  lab.run(1.6);  // uav3's after uav2's body rose; the fake takeoff takes 1 s
+  CHECK(lab.out().actions[2].action == core::Action::takeoff);
   REQUIRE(lab.step().supervisor().state() == FleetState::forming);
 
   // the leader's first rc points at its trajectory's start (hover centre), in its body frame
