@@ -50,6 +50,9 @@ std::string lab_yaml(int n, double rate_hz, bool fifo, bool align, const std::st
     << ", 1.0], radius: 0.5, speed: 0.3, yaw_deg: 0, ramp_s: 1.0}\n"
     << "default_trajectory: circle\n"
     << "safety: {geofence_min: [-20, -20, 0], geofence_max: [20, 20, 3]}\n"
+    // All at once: a staggered takeoff (~1.7 s per drone in the sim) would keep a 50-drone fleet
+    // on the ground for minutes; the loop's per-tick checks (telemetry) stay on.
+    << "flight_checks: {staggered_takeoff: false}\n"
     << "control_socket: {path: " << dir << "/skeind.sock}\n"
     << "flight_log: {enabled: true, directory: " << dir << "/flights}\n"
     << "sim: {seed: 1, control: 127.0.0.1:" << kFaultPort << "}\n";
