@@ -6,6 +6,7 @@
 #include <catch2/catch.hpp>
 
 #include <string>
+#include <thread>
 
 #include "lab.hpp"
 
@@ -69,4 +70,43 @@ TEST_CASE("takeoff: staggered takeoff catches swapped rigid bodies and swapped a
   CHECK(events.find(pair + ": swapped addresses or rigid bodies") != std::string::npos);
   CHECK(events.find("landing identity") != std::string::npos);
   CHECK(events.find("forming") == std::string::npos);
+}
+
+// In flight, the mocap swaps two followers' bodies (the sim's `swap` fault: a body swap in the
+// mocap software). Each follower is then flown on the other's pose, so its mocap motion
+// disagrees with its own telemetry: both hover (reason telemetry_mismatch), latched, and the
+// status and the flight log say which quantity disagreed. `stop` still lands them.
+TEST_CASE("takeoff: an in-flight body swap makes both drones hover, and status and log say why") {
+  using skein::itest::fault;
+  Lab lab("natnet");
+  REQUIRE(lab.ctl("start") == 0);
+  REQUIRE(lab.wait_state("flying", 60s));
+  std::this_thread::sleep_for(2s);
+  REQUIRE(fault("swap uav2 uav3") == "ok");
+  auto mode_reason = [&](const nlohmann::json& st, const std::string& name) {
+    for (const auto& d : st["drones"])
+      if (d.value("name", "") == name) return d.value("mode", "") + "/" + d.value("reason", "");
+    return std::string();
+  };
+  const std::string hover = "hover/telemetry_mismatch";
+  nlohmann::json st;
+  const bool both = wait_until(
+      [&] {
+        st = lab.status();
+        return mode_reason(st, "uav2") == hover && mode_reason(st, "uav3") == hover;
+      },
+      15s);
+  INFO(st.dump());
+  REQUIRE(both);
+  CHECK(mode_reason(st, "uav1") != hover);  // the leader's mocap and telemetry still agree
+  CHECK(st.value("alert", "").find("uav") == 0);
+  std::this_thread::sleep_for(1s);  // latched: still hovering
+  st = lab.status();
+  CHECK(mode_reason(st, "uav2") == hover);
+  CHECK(mode_reason(st, "uav3") == hover);
+  REQUIRE(fault("swap uav2 uav3") == "ok");  // the mocap put right; the operator lands
+  REQUIRE(lab.ctl("stop") == 0);
+  REQUIRE(lab.wait_state("idle", 60s));
+  const std::string events = slurp(lab.flight_dir() + "/events.csv");
+  CHECK(events.find(",telemetry,") != std::string::npos);
 }
