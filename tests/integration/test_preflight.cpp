@@ -57,7 +57,7 @@ void start_refused_with(Lab& lab, const std::string& check) {
 
 }  // namespace
 
-TEST_CASE("preflight: a clean lab passes; a low battery and a lost state stream refuse start") {
+TEST_CASE("preflight: a clean lab passes, a low battery and a lost state stream refuse start") {
   Lab lab("natnet");
   INFO("skeind log:\n" << lab.daemon->err());
 
