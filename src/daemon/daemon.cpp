@@ -237,13 +237,15 @@ int run_daemon(const DaemonOptions& options) {
     ControlSocketOptions so;
     so.path = cfg.control_socket.path;
     so.group = cfg.control_socket.group;
-    // Preflight runs on the control socket's thread, on the settled checks (a state stream
-    // that just started is given preflight.settle_s); before a `start` only while the fleet is
-    // on the ground (else the loop decides).
+    // Preflight runs on the control socket's thread. With the fleet on the ground it runs on
+    // the settled checks (a state stream that just started is given up to preflight.settle_s,
+    // the socket's other clients waiting meanwhile: nothing flies); before a `start` only then
+    // (else the loop decides). With the fleet airborne `preflight` answers at once, never
+    // holding up a `land` or `emergency` behind it.
     PreflightProvider preflight = [&stack](bool for_start) -> nlohmann::json {
-      if (!for_start) return preflight_json(stack.preflight_settled());
       const auto st = static_cast<core::FleetState>(stack.status().fleet().state);
-      if (st != core::FleetState::idle && st != core::FleetState::landed) return nullptr;
+      const bool on_ground = st == core::FleetState::idle || st == core::FleetState::landed;
+      if (!on_ground) return for_start ? nullptr : preflight_json(stack.preflight());
       return preflight_json(stack.preflight_settled());
     };
     ControlSocket sock(so, stack.requests(), stack.replies(), provider, reloader, preflight);
