@@ -2,18 +2,11 @@
 #include <string>
 
 #include "sections.hpp"
+#include "skein/tello/sdk.hpp"
 
 namespace skein::config::detail {
 
 namespace {
-
-bool is_serial(const std::string& s) noexcept {
-  if (s.empty() || s.size() > 32) return false;
-  for (const char ch : s)
-    if (!((ch >= '0' && ch <= '9') || (ch >= 'A' && ch <= 'Z') || (ch >= 'a' && ch <= 'z')))
-      return false;
-  return true;
-}
 
 std::string drone_names(const Config& c) {
   std::string s;
@@ -47,7 +40,7 @@ const Fields<DroneConfig>& drone_fields() {
       text("serial", &D::serial)
           .with_rule([](Reader& r, const YAML::Node& d, const std::string& dp, D& drone,
                         const Reads& got) {
-            if (got("serial") && !is_serial(drone.serial)) {
+            if (got("serial") && !tello::is_serial(drone.serial)) {
               r.error(Reader::child(d, "serial"), join_path(dp, "serial"),
                       "must be the drone's `sn?` reply: 1..32 letters and digits (got '" +
                           drone.serial + "')");

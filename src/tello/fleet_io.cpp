@@ -50,6 +50,53 @@ class UdpTransport final : public Transport {
 
 }  // namespace
 
+std::string_view identity_name(Identity i) noexcept {
+  switch (i) {
+    case Identity::unchecked:
+      return "unchecked";
+    case Identity::pending:
+      return "pending";
+    case Identity::ok:
+      return "ok";
+    case Identity::mismatch:
+      return "mismatch";
+    case Identity::unresolved:
+      return "unresolved";
+    case Identity::duplicate:
+      return "duplicate";
+  }
+  return "?";
+}
+
+const char* identity_problem(const Telemetry& t) noexcept {
+  switch (t.identity) {
+    case Identity::unchecked:
+    case Identity::ok:
+      return nullptr;
+    case Identity::pending:
+      return "identity not yet known: the drone has not answered sn? (wait, or check its link)";
+    case Identity::mismatch:
+      return t.serial[0] != '\0'
+                 ? "the drone at this address reports another serial: fix drones[].ip/serial "
+                   "(skeinctl lab scan lists who is where)"
+                 : "the drone at this address reports no serial (a plain Tello?): remove "
+                   "drones[].serial or fix the ip";
+    case Identity::unresolved:
+      return "serial not found by the discovery sweep: is the drone on, in station mode and "
+             "inside tello.discovery? (skeinctl lab scan)";
+    case Identity::duplicate:
+      return "two addresses answered this serial: power one off or give drones[].ip";
+  }
+  return nullptr;
+}
+
+Identity identity_verdict(std::string_view configured, std::string_view reported,
+                          bool queries_done) noexcept {
+  if (configured.empty()) return Identity::unchecked;
+  if (!reported.empty()) return reported == configured ? Identity::ok : Identity::mismatch;
+  return queries_done ? Identity::mismatch : Identity::pending;
+}
+
 struct FleetIo::Impl {
   asio::io_context io;
   udp::socket cmd_sock{io};
@@ -164,6 +211,12 @@ void FleetIo::start() {
       t.last_reply_ns = l.last_reply_ns();
       t.action = l.action_status();
       t.quality = l.quality(rt::mono_ns());
+      const std::string& ip = f.drones_[i].ip;
+      std::memcpy(t.address, ip.data(), std::min(ip.size(), sizeof t.address - 1));
+      std::memcpy(t.serial, l.serial(), std::strlen(l.serial()));
+      t.sdk_version = l.sdk_version();
+      t.wifi_snr = l.wifi_snr();
+      t.identity = identity_verdict(f.drones_[i].serial, l.serial(), l.identity_done());
       f.slots_[i].telemetry.store(t);
     }
     void publish_counters() const noexcept {

@@ -71,6 +71,7 @@ LinkParams LinkParams::from(const FleetOptions& t) {
   p.keepalive_ns = seconds_to_ns(t.keepalive_s, p.keepalive_ns);
   p.link_timeout_ns = seconds_to_ns(t.link_timeout_s, p.link_timeout_ns);
   p.slow_retry_ns = std::max(p.slow_retry_ns, p.command_timeout_ns);
+  p.identify = true;
   return p;
 }
 
@@ -275,6 +276,8 @@ void Link::tick(std::int64_t now) noexcept {
       }
     } else if (!sdk_mode_) {
       if (now >= next_handshake_) send_command(Command::command, Action::none, 0, 0, now);
+    } else if (send_identity_query(now)) {
+      // an identity query went out (it also counts as traffic for the keepalive)
     } else if (now - last_tx_ >= p_.keepalive_ns) {
       send_command(Command::battery, Action::none, 0, 0, now);
     }
@@ -294,6 +297,50 @@ void Link::tick(std::int64_t now) noexcept {
   // A long takeoff is outstanding: keep the 15 s auto-land at bay without a second command.
   if (out_.active && out_.cmd == Command::takeoff && sdk_mode_ && now - last_tx_ >= p_.keepalive_ns)
     send_raw(encode_rc(core::Rc{}).view(), now);
+}
+
+// ---- identity -------------------------------------------------------------------------------
+
+namespace {
+constexpr Command kIdentityQueries[3] = {Command::sn, Command::sdk, Command::wifi};
+
+bool is_identity_query(Command c) noexcept {
+  return c == Command::sn || c == Command::sdk || c == Command::wifi;
+}
+}  // namespace
+
+void Link::start_identity() noexcept {
+  if (!p_.identify) return;
+  ident_next_ = 0;
+  ident_attempts_ = 0;
+  serial_[0] = '\0';
+  sdk_version_ = -1;
+  wifi_snr_ = -1;
+}
+
+// Called by tick() only when nothing is outstanding, queued or urgent and the gap allows.
+bool Link::send_identity_query(std::int64_t now) noexcept {
+  if (!p_.identify || ident_next_ >= 3 || urgent_.active) return false;
+  if (flight_ == FlightStatus::taking_off || flight_ == FlightStatus::landing) return false;
+  send_command(kIdentityQueries[ident_next_], Action::none, 0, ident_attempts_, now);
+  return true;
+}
+
+void Link::on_identity_reply(Command c, const Reply& r) noexcept {
+  if (c == Command::sn && r.kind == ReplyKind::value && is_serial(r.text)) {
+    std::memcpy(serial_, r.text.data(), r.text.size());
+    serial_[r.text.size()] = '\0';
+  } else if (c == Command::sdk) {
+    if (r.kind == ReplyKind::value && r.has_number && r.number > 0 && r.number < 1000)
+      sdk_version_ = static_cast<int>(std::lround(r.number));
+    else if (r.kind == ReplyKind::unknown_command)
+      sdk_version_ = 13;  // SDK 1.3 (plain Tello) has no sdk?
+  } else if (c == Command::wifi && r.kind == ReplyKind::value && r.has_number && r.number >= 0 &&
+             r.number < 1000) {
+    wifi_snr_ = static_cast<int>(std::lround(r.number));
+  }
+  ++ident_next_;  // answered (a value, an error or unknown command): the next query
+  ident_attempts_ = 0;
 }
 
 // ---- actions ----------------------------------------------------------------------------------
@@ -384,6 +431,11 @@ void Link::on_timeout(std::int64_t now) noexcept {
     return;
   }
   recent_ = Recent{true, o.cmd, now + p_.command_timeout_ns, now + p_.command_timeout_ns};
+  if (is_identity_query(o.cmd) && sdk_mode_ && ident_next_ < 3 &&
+      kIdentityQueries[ident_next_] == o.cmd && ++ident_attempts_ > p_.retries) {
+    ++ident_next_;  // never answered: give up on this one
+    ident_attempts_ = 0;
+  }
   if (o.action == Action::none) return;  // a keepalive probe: the next one comes anyway
 
   const bool fresh = state_fresh(now);
@@ -443,6 +495,7 @@ void Link::complete(const Reply& r, std::int64_t now) noexcept {
         }
         sdk_mode_ = true;
         handshake_failures_ = 0;
+        start_identity();
       } else {
         next_handshake_ = now + p_.command_timeout_ns;
       }
@@ -471,6 +524,8 @@ void Link::complete(const Reply& r, std::int64_t now) noexcept {
       break;
     default:
       if (is_query(o.cmd)) {
+        if (is_identity_query(o.cmd) && ident_next_ < 3 && kIdentityQueries[ident_next_] == o.cmd)
+          on_identity_reply(o.cmd, r);
         if (o.cmd == Command::battery && r.has_number && r.number >= 0 && r.number <= 100)
           battery_ = static_cast<int>(std::lround(r.number));
         return;
@@ -507,6 +562,7 @@ void Link::on_reply(std::string_view bytes, std::int64_t now) noexcept {
           !out_.active) {
         sdk_mode_ = true;
         handshake_failures_ = 0;
+        start_identity();
       }
     }
   }

@@ -178,6 +178,14 @@ std::string_view command_text(Command c) noexcept {
   return "command";
 }
 
+bool is_serial(std::string_view s) noexcept {
+  if (s.empty() || s.size() > kMaxSerial) return false;
+  for (const char ch : s)
+    if (!((ch >= '0' && ch <= '9') || (ch >= 'A' && ch <= 'Z') || (ch >= 'a' && ch <= 'z')))
+      return false;
+  return true;
+}
+
 bool is_query(Command c) noexcept {
   const std::string_view t = command_text(c);
   return !t.empty() && t.back() == '?';

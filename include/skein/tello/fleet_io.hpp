@@ -37,6 +37,17 @@ struct RcCommand : core::Rc {
   bool stream = false;
 };
 
+/// Whether the drone at a drone's address is the one the config names by serial (issue 13).
+enum class Identity : std::uint8_t {
+  unchecked,   // no serial configured: nothing to check
+  pending,     // a serial is configured; not yet known (sweep running, sn? not yet answered)
+  ok,          // the drone reported the configured serial
+  mismatch,    // the drone at the address reported another serial (or none): an error
+  unresolved,  // a serial-only drone the discovery sweep did not find: it cannot take off
+  duplicate,   // two addresses answered the configured serial: an error
+};
+std::string_view identity_name(Identity i) noexcept;
+
 /// What the loop sees of one drone. Times are CLOCK_MONOTONIC ns (0: never).
 struct Telemetry {
   LinkState link = LinkState::connecting;
@@ -51,7 +62,24 @@ struct Telemetry {
   std::int64_t last_state_ns = 0, last_reply_ns = 0;
   ActionStatus action;  // the last requested action: seq, what, result, error text
   LinkQuality quality;  // state rate, replies lost, round trip (Link::quality at publish time)
+  // Identity: the address the drone is reached at ("" while a serial-only drone is unresolved),
+  // the serial it reported to sn? ("" unknown), sdk? (20, 30; 13 plain Tello; -1 unknown),
+  // wifi? SNR (-1 unknown) and the verdict against the configured serial.
+  char address[16] = {};
+  char serial[kMaxSerial + 1] = {};
+  int sdk_version = -1;
+  int wifi_snr = -1;
+  Identity identity = Identity::unchecked;
 };
+
+/// One line saying what is wrong with a drone's identity and what to do, or nullptr when there is
+/// nothing wrong (unchecked, ok; pending says it is not yet known). Static text. Control-loop safe.
+const char* identity_problem(const Telemetry& t) noexcept;
+
+/// The verdict for a drone whose link is at `address` ("" none), from the configured serial, the
+/// serial the link reported and whether its identity queries are done. Control-loop safe.
+Identity identity_verdict(std::string_view configured, std::string_view reported,
+                          bool queries_done) noexcept;
 
 /// The longest datagram FleetIo accepts (a state string is ~160 B, a reply a few bytes); the
 /// receive buffers are one byte larger, so a longer datagram is seen (truncated) and dropped.

@@ -58,6 +58,13 @@
 //   it is sent with the ordinary command timeout (a drone out of SDK mode answers nothing but
 //   `command`) and alternates with `command` probes, so a rebooted drone is re-linked at once
 //   instead of after the long land timeout and its retries.
+// - Identity (issue 13): with LinkParams::identify, after each successful handshake the link asks
+//   `sn?`, `sdk?` and `wifi?` once each (up to `retries` times each when unanswered), through the
+//   same one-outstanding-command machinery and spacing. A query goes only when nothing is queued
+//   or urgent and the drone is not taking off or landing: an action request always wins, a query
+//   waits (land/emergency preempt it like any command). `sn?` answers a bare alphanumeric serial;
+//   `sdk?` "20"/"30" (sdk_version 20/30), a plain Tello answers `unknown command: sdk?` (13: SDK
+//   1.3); `wifi?` the SNR. identity_done() once every query was answered or gave up.
 #pragma once
 
 #include <cstddef>
@@ -140,6 +147,9 @@ struct LinkParams {
   // motors stopped (motor time unchanged) and the drone on the ground never reached the drone:
   // sent again (within retries). Motors spin from the first second of a takeoff.
   std::int64_t takeoff_check_ns = 3'000'000'000;
+  // Ask sn?/sdk?/wifi? after each handshake (see the header). Off by default so the tests of the
+  // other rules see only their own datagrams; LinkParams::from (FleetIo) turns it on.
+  bool identify = false;
 
   /// From FleetIo's options (seconds -> ns; retries clamped to 0..100). Not control-loop code.
   static LinkParams from(const FleetOptions& o);
@@ -184,6 +194,16 @@ class Link {
   const LinkCounters& counters() const noexcept { return counters_; }
   /// The link-quality figures at `now` (state rate window ends at now). No allocation.
   LinkQuality quality(std::int64_t now_ns) const noexcept;
+  /// The serial the drone reported to `sn?` since the last handshake ("" until then; NUL-
+  /// terminated, 1..32 letters/digits).
+  const char* serial() const noexcept { return serial_; }
+  /// sdk? as a number: 20, 30; 13 for a plain Tello (unknown command); -1 unknown.
+  int sdk_version() const noexcept { return sdk_version_; }
+  /// wifi? (SNR); -1 unknown.
+  int wifi_snr() const noexcept { return wifi_snr_; }
+  /// Every identity query since the last handshake answered or given up (false without
+  /// LinkParams::identify or before the handshake).
+  bool identity_done() const noexcept { return sdk_mode_ && p_.identify && ident_next_ >= 3; }
   /// True while a non-rc command awaits its reply.
   bool busy() const noexcept { return out_.active; }
 
@@ -212,6 +232,9 @@ class Link {
 
   void send_command(Command c, Action a, std::uint32_t seq, int attempt, std::int64_t now) noexcept;
   void send_urgent(std::int64_t now) noexcept;
+  bool send_identity_query(std::int64_t now) noexcept;
+  void start_identity() noexcept;
+  void on_identity_reply(Command c, const Reply& r) noexcept;
   void check_emergency(std::int64_t now) noexcept;
   void check_land(std::int64_t now) noexcept;
   void check_takeoff(std::int64_t now) noexcept;
@@ -274,6 +297,12 @@ class Link {
   std::uint64_t lost_ = 0, answered_ = 0;
   std::int32_t rtt_us_[LinkQuality::kRttSamples] = {};
   std::size_t rtt_head_ = 0, rtt_count_ = 0;
+  // Identity queries: index of the next one (0 sn?, 1 sdk?, 2 wifi?, 3 done) and its attempts.
+  int ident_next_ = 3;
+  int ident_attempts_ = 0;
+  char serial_[kMaxSerial + 1] = {};
+  int sdk_version_ = -1;
+  int wifi_snr_ = -1;
   bool probe_due_ = false;  // out of SDK mode with a land/emergency queued: `command` goes next
   Recent recent_;
   bool rc_pending_ = false;

@@ -95,6 +95,12 @@ struct Reply {
 Reply parse_reply(std::string_view bytes) noexcept;
 
 std::string_view reply_kind_name(ReplyKind k) noexcept;
+
+/// The longest serial number Skein accepts (a Tello's `sn?` answers 14 characters).
+inline constexpr std::size_t kMaxSerial = 32;
+/// A serial number as `sn?` answers it and drones[].serial names it: 1..kMaxSerial ASCII letters
+/// and digits. Control-loop safe.
+bool is_serial(std::string_view s) noexcept;
 std::string_view error_kind_name(ErrorKind k) noexcept;
 
 /// A length value reply in cm: tof? answers "100mm", height? "10dm" (TelloSwift's DroneTello.swift
