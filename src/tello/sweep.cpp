@@ -86,6 +86,7 @@ void Sweep::tick(std::int64_t now, SweepTransport& tx) noexcept {
   for (Host& h : hosts_) {
     if (h.outstanding && now - h.sent >= p_.reply_timeout_ns) {
       ++counters_.timeouts;
+      h.outstanding = false;
       if (h.step == Step::command)
         h.step = Step::finished;  // no drone there
       else
