@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "skein/daemon/ctl_client.hpp"
+#include "skein/daemon/lab_tools.hpp"
 
 using nlohmann::json;
 using namespace skein::daemon::ctl;
@@ -64,6 +65,33 @@ int main(int argc, char** argv) {
   ident->add_option("--timeout", ident_timeout, "seconds to wait for the result")
       ->check(CLI::Range(1.0, 7200.0));
 
+  auto* lab = app.add_subcommand("lab", "lab bring-up: find the drones, station mode");
+  lab->require_subcommand(1);
+  ScanOptions scan_opt;
+  bool scan_json = false, scan_yaml_flag = false;
+  auto* scan = lab->add_subcommand(
+      "scan", "every Tello that answers on the subnets: address, serial, battery, SDK, SNR");
+  scan->add_option("--subnet", scan_opt.subnets,
+                   "CIDR to sweep, repeatable (default: the --config's tello.discovery)");
+  scan->add_flag("--json", scan_json, "print JSON");
+  scan->add_flag("--yaml", scan_yaml_flag, "print a drones: section to paste into the config");
+  scan->add_option("--rate", scan_opt.rate_hz, "datagrams per second (default 200)")
+      ->check(CLI::Range(1.0, 10000.0));
+  scan->add_option("--timeout", scan_opt.timeout_s, "seconds the sweep takes at most (default 10)")
+      ->check(CLI::Range(0.1, 600.0));
+  scan->add_option("--bind", scan_opt.bind_ip, "local IPv4 address of the own socket (0.0.0.0)");
+  StationOptions station_opt;
+  auto* station_cmd = lab->add_subcommand(
+      "station", "put one Tello EDU, reached on its own Wi-Fi, into station mode (ap)");
+  station_cmd->add_option("--ssid", station_opt.ssid, "the lab router's 2.4 GHz network")
+      ->required();
+  station_cmd->add_option("--password", station_opt.password, "its password")->required();
+  station_cmd->add_option("--drone-ip", station_opt.drone_ip,
+                          "the drone's address (default 192.168.10.1, its own access point)");
+  station_cmd->add_option("--timeout", station_opt.timeout_s, "seconds to wait for each reply")
+      ->check(CLI::Range(0.1, 60.0));
+  station_cmd->add_option("--bind", station_opt.bind_ip, "local IPv4 address (0.0.0.0)");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -75,6 +103,25 @@ int main(int argc, char** argv) {
     return kUsage;
   }
   if (!std::isfinite(interval)) return kUsage;
+
+  if (lab->got_subcommand(scan)) {
+    if (scan_json && scan_yaml_flag) {
+      std::cerr << "skeinctl: lab scan takes --json or --yaml, not both\n";
+      return kUsage;
+    }
+    const ScanFormat f = scan_yaml_flag       ? ScanFormat::yaml
+                         : (scan_json || raw) ? ScanFormat::json
+                                              : ScanFormat::table;
+    return lab_scan(scan_opt, socket, config_file, f, std::cout, std::cerr);
+  }
+  if (lab->got_subcommand(station_cmd)) {
+    try {
+      return station(station_opt, std::cout, std::cerr);
+    } catch (const Failure& f) {
+      std::cerr << "skeinctl: " << f.message << "\n";
+      return f.code;
+    }
+  }
 
   json req;
   if (app.got_subcommand(st)) {
