@@ -110,6 +110,7 @@ const Fields<TelloConfig>& tello_fields() {
       number("takeoff_timeout_s", &T::takeoff_timeout_s, Range::open_closed(0, 120)),
       integer("retries", &T::retries, Range::closed(0, 10)),
       number("keepalive_s", &T::keepalive_s, Range::open(0, 15)),
+      number("discovery_interval_s", &T::discovery_interval_s, Range::closed(1, 3600)),
       custom<T>("discovery",
                 [](Reader& r, const YAML::Node& n, const std::string& p, T& t) {
                   const YAML::Node list = Reader::child(n, "discovery");

@@ -8,6 +8,8 @@
 #include <array>
 #include <cerrno>
 #include <chrono>
+#include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <stdexcept>
 #include <string>
@@ -17,6 +19,7 @@
 #include <boost/asio.hpp>
 
 #include "skein/rt/clock.hpp"
+#include "skein/tello/cidr.hpp"
 
 namespace skein::tello {
 namespace asio = boost::asio;
@@ -41,10 +44,29 @@ class UdpTransport final : public Transport {
     sock_.send_to(asio::buffer(d.data(), d.size()), ep_, 0, ec);  // non-blocking socket
     if (ec) ++errors_;
   }
+  void set_endpoint(const udp::endpoint& ep) { ep_ = ep; }
 
  private:
   udp::socket& sock_;
   udp::endpoint ep_;
+  std::uint64_t& errors_;
+};
+
+/// The discovery sweep's datagrams through the same command socket. I/O thread only.
+class SweepUdp final : public SweepTransport {
+ public:
+  SweepUdp(udp::socket& sock, unsigned short port, std::uint64_t& errors)
+      : sock_(sock), port_(port), errors_(errors) {}
+  void send_to(std::uint32_t address, std::string_view d) override {
+    boost::system::error_code ec;
+    sock_.send_to(asio::buffer(d.data(), d.size()),
+                  udp::endpoint(asio::ip::address_v4(address), port_), 0, ec);
+    if (ec) ++errors_;
+  }
+
+ private:
+  udp::socket& sock_;
+  unsigned short port_;
   std::uint64_t& errors_;
 };
 
@@ -114,6 +136,30 @@ struct FleetIo::Impl {
                 send_errors = 0;
   unsigned short drone_port = 0;
   std::chrono::steady_clock::time_point next_tick;
+  // Discovery: each drone's current address (0: none yet), the resolution verdict of a drone
+  // named by serial alone (unchecked: its Link's sn? decides), the active sweep.
+  std::vector<std::uint32_t> addr;
+  std::vector<Identity> resolved;
+  std::vector<std::uint32_t> discovery_hosts;
+  std::unique_ptr<SweepUdp> sweep_tx;
+  std::unique_ptr<Sweep> sweep;
+  bool sweep_is_scan = false;
+  std::vector<std::uint32_t> scan_hosts;
+  std::function<void(std::vector<SweptDrone>)> scan_done;
+  std::vector<std::pair<std::vector<std::uint32_t>, std::function<void(std::vector<SweptDrone>)>>>
+      pending_scans;
+  bool want_discovery = false;
+  std::int64_t next_discovery_ns = 0;
+  std::int64_t discovery_interval_ns = 10'000'000'000;
+  std::uint64_t sweep_replies = 0, sweeps = 0;
+  LinkParams link_params;
+
+  void rebuild_by_ip() {
+    by_ip.clear();
+    for (std::size_t i = 0; i < addr.size(); ++i)
+      if (addr[i] != 0) by_ip.emplace_back(addr[i], static_cast<std::uint32_t>(i));
+    std::sort(by_ip.begin(), by_ip.end());
+  }
 
   int find(const udp::endpoint& from) const noexcept {
     if (!from.address().is_v4()) return -1;
@@ -131,6 +177,7 @@ FleetIo::FleetIo(std::vector<DroneAddress> drones, const FleetOptions& options)
       requests_(std::max<std::size_t>(64, drones_.size() * 4)) {
   std::vector<std::uint32_t> seen;
   for (const auto& d : drones_) {
+    if (d.ip.empty() && !d.serial.empty()) continue;  // resolved by the discovery sweep
     const std::uint32_t ip = parse_v4(d.ip, "tello: drone '" + d.name + "' ip").to_uint();
     if (std::find(seen.begin(), seen.end(), ip) != seen.end())
       throw std::invalid_argument("tello: drone '" + d.name + "' ip " + d.ip +
@@ -174,15 +221,33 @@ void FleetIo::start() {
   m.drone_port = static_cast<unsigned short>(cfg_.drone_port);
 
   const LinkParams lp = LinkParams::from(cfg_);
+  m.link_params = lp;
+  bool any_serial_only = false;
   for (std::size_t i = 0; i < drones_.size(); ++i) {
-    const udp::endpoint ep(asio::ip::make_address_v4(drones_[i].ip),
-                           static_cast<unsigned short>(cfg_.drone_port));
+    const bool by_serial = drones_[i].ip.empty();
+    any_serial_only = any_serial_only || by_serial;
+    const udp::endpoint ep(
+        by_serial ? asio::ip::address_v4() : asio::ip::make_address_v4(drones_[i].ip),
+        static_cast<unsigned short>(cfg_.drone_port));
     m.transports.push_back(std::make_unique<UdpTransport>(m.cmd_sock, ep, m.send_errors));
     m.links.push_back(std::make_unique<Link>(*m.transports.back(), lp));
     m.rc_version.push_back(slots_[i].rc.version());
-    m.by_ip.emplace_back(ep.address().to_v4().to_uint(), static_cast<std::uint32_t>(i));
+    m.addr.push_back(by_serial ? 0 : ep.address().to_v4().to_uint());
+    m.resolved.push_back(by_serial ? Identity::pending : Identity::unchecked);
   }
-  std::sort(m.by_ip.begin(), m.by_ip.end());
+  m.rebuild_by_ip();
+  for (const std::string& c : cfg_.discovery) {
+    std::string why;
+    if (const auto subnet = parse_cidr(c, why)) {
+      for (const std::uint32_t h : subnet_hosts(*subnet))  // drones with an ip: never swept
+        if (std::find(m.addr.begin(), m.addr.end(), h) == m.addr.end())
+          m.discovery_hosts.push_back(h);
+    }
+  }
+  m.sweep_tx = std::make_unique<SweepUdp>(m.cmd_sock, m.drone_port, m.send_errors);
+  m.want_discovery = any_serial_only;
+  if (std::isfinite(cfg_.discovery_interval_s) && cfg_.discovery_interval_s > 0)
+    m.discovery_interval_ns = static_cast<std::int64_t>(cfg_.discovery_interval_s * 1e9);
   impl_ = std::move(impl);
 
   // Everything below runs on the I/O thread only; none of it allocates per datagram.
@@ -211,12 +276,16 @@ void FleetIo::start() {
       t.last_reply_ns = l.last_reply_ns();
       t.action = l.action_status();
       t.quality = l.quality(rt::mono_ns());
-      const std::string& ip = f.drones_[i].ip;
-      std::memcpy(t.address, ip.data(), std::min(ip.size(), sizeof t.address - 1));
+      if (m.addr[i] != 0) {
+        const auto a = asio::ip::address_v4(m.addr[i]).to_bytes();
+        std::snprintf(t.address, sizeof t.address, "%u.%u.%u.%u", a[0], a[1], a[2], a[3]);
+      }
       std::memcpy(t.serial, l.serial(), std::strlen(l.serial()));
       t.sdk_version = l.sdk_version();
       t.wifi_snr = l.wifi_snr();
-      t.identity = identity_verdict(f.drones_[i].serial, l.serial(), l.identity_done());
+      t.identity = m.resolved[i] != Identity::unchecked
+                       ? m.resolved[i]
+                       : identity_verdict(f.drones_[i].serial, l.serial(), l.identity_done());
       f.slots_[i].telemetry.store(t);
     }
     void publish_counters() const noexcept {
@@ -227,6 +296,8 @@ void FleetIo::start() {
       c.empty = m.empty;
       c.rx = m.rx;
       c.send_errors = m.send_errors;
+      c.sweep_replies = m.sweep_replies;
+      c.sweeps = m.sweeps;
       c.dropped_requests = f.dropped_requests_.load(std::memory_order_relaxed);
       for (const auto& l : m.links) {
         const LinkCounters& lc = l->counters();
@@ -245,7 +316,8 @@ void FleetIo::start() {
       while (f.requests_.pop(r)) {
         if (r.drone < m.links.size()) {
           m.links[r.drone]->request(r.action, r.seq, now);
-          if (!tick_all) {  // send a queued action now, not at the next timer tick
+          if (!tick_all &&
+              m.addr[r.drone] != 0) {  // send a queued action now, not at the next timer tick
             m.links[r.drone]->tick(now);
             publish(r.drone);
           }
@@ -263,10 +335,125 @@ void FleetIo::start() {
             m.links[i]->clear_rc();
         }
         if (changed || tick_all) {
-          m.links[i]->tick(now);
+          if (m.addr[i] != 0) m.links[i]->tick(now);  // an unresolved drone sends nothing
           publish(i);
         }
       }
+    }
+    bool linked(std::size_t i) const noexcept {
+      return m.addr[i] != 0 && m.links[i]->link_state() == LinkState::ok;
+    }
+    /// A serial-only drone that is unresolved, or lost while on the ground (it may have moved).
+    bool needs_discovery() const noexcept {
+      for (std::size_t i = 0; i < m.links.size(); ++i) {
+        if (!f.drones_[i].ip.empty()) continue;
+        if (m.addr[i] == 0) return true;
+        const Link& l = *m.links[i];
+        if (l.link_state() == LinkState::lost && l.flight() == FlightStatus::landed) return true;
+      }
+      return false;
+    }
+    void start_sweep(std::vector<std::uint32_t> hosts, std::int64_t now) const {
+      std::vector<std::uint32_t> swept;
+      for (const std::uint32_t h : hosts) {
+        bool skip = false;
+        for (std::size_t i = 0; i < m.addr.size(); ++i)
+          skip = skip || (m.addr[i] == h && linked(i));
+        if (!skip) swept.push_back(h);
+      }
+      SweepParams p;
+      p.min_gap_ns = m.link_params.min_command_gap_ns;
+      p.reply_timeout_ns = m.link_params.command_timeout_ns;
+      m.sweep = std::make_unique<Sweep>(swept, p);
+      ++m.sweeps;
+      m.sweep->tick(now, *m.sweep_tx);
+    }
+    /// Requests, the periodic re-sweep, the active sweep's tick and its end. I/O thread.
+    void discover(std::int64_t now) const {
+      {
+        std::lock_guard<std::mutex> lock(f.discover_mu_);
+        if (f.rediscover_) m.want_discovery = true;
+        f.rediscover_ = false;
+        for (auto& s : f.scans_) m.pending_scans.push_back(std::move(s));
+        f.scans_.clear();
+      }
+      if (!m.sweep) {
+        if (!m.pending_scans.empty()) {
+          m.sweep_is_scan = true;
+          m.scan_hosts = std::move(m.pending_scans.front().first);
+          m.scan_done = std::move(m.pending_scans.front().second);
+          m.pending_scans.erase(m.pending_scans.begin());
+          start_sweep(m.scan_hosts, now);
+        } else if (m.want_discovery || (now >= m.next_discovery_ns && needs_discovery())) {
+          m.want_discovery = false;
+          m.sweep_is_scan = false;
+          for (std::size_t i = 0; i < m.addr.size(); ++i)
+            if (f.drones_[i].ip.empty() && m.addr[i] == 0) m.resolved[i] = Identity::pending;
+          start_sweep(m.discovery_hosts, now);
+        } else {
+          return;
+        }
+      }
+      m.sweep->tick(now, *m.sweep_tx);
+      if (!m.sweep->done()) return;
+      std::vector<SweptDrone> found = m.sweep->found();
+      m.sweep.reset();
+      if (m.sweep_is_scan)
+        finish_scan(std::move(found));
+      else
+        finish_discovery(found, now);
+    }
+    void finish_discovery(const std::vector<SweptDrone>& found, std::int64_t now) const {
+      m.next_discovery_ns = now + m.discovery_interval_ns;
+      bool moved = false;
+      for (std::size_t i = 0; i < m.addr.size(); ++i) {
+        const DroneAddress& d = f.drones_[i];
+        if (!d.ip.empty() || linked(i)) continue;  // a linked drone was not swept: it stays
+        std::uint32_t at = 0;
+        int matches = 0;
+        for (const SweptDrone& s : found) {
+          if (d.serial != s.serial) continue;
+          ++matches;
+          at = s.address;
+        }
+        for (std::size_t k = 0; k < m.addr.size() && matches == 1; ++k)
+          if (k != i && m.addr[k] == at) matches = 2;  // another drone's address: not this one
+        if (matches != 1) {
+          m.resolved[i] = matches == 0 ? Identity::unresolved : Identity::duplicate;
+          moved = moved || m.addr[i] != 0;
+          m.addr[i] = 0;
+          continue;
+        }
+        m.resolved[i] = Identity::unchecked;  // its Link's sn? answer decides from now on
+        if (m.addr[i] == at) continue;
+        m.addr[i] = at;  // found, or found at a new address (DHCP): a fresh Link there
+        m.transports[i]->set_endpoint(udp::endpoint(asio::ip::address_v4(at), m.drone_port));
+        m.links[i] = std::make_unique<Link>(*m.transports[i], m.link_params);
+        moved = true;
+      }
+      if (moved) m.rebuild_by_ip();
+    }
+    void finish_scan(std::vector<SweptDrone> found) const {
+      const std::int64_t now = rt::mono_ns();
+      for (std::size_t i = 0; i < m.addr.size(); ++i) {  // the linked drones were not swept
+        if (!linked(i) ||
+            std::find(m.scan_hosts.begin(), m.scan_hosts.end(), m.addr[i]) == m.scan_hosts.end())
+          continue;
+        const Link& l = *m.links[i];
+        SweptDrone s;
+        s.address = m.addr[i];
+        std::memcpy(s.serial, l.serial(), std::strlen(l.serial()));
+        s.battery = l.battery();
+        s.sdk = l.sdk_version();
+        s.snr = l.wifi_snr();
+        s.reply_ms = l.quality(now).rtt_p50_ms;
+        found.push_back(s);
+      }
+      std::sort(found.begin(), found.end(),
+                [](const SweptDrone& a, const SweptDrone& b) { return a.address < b.address; });
+      auto done = std::move(m.scan_done);
+      m.scan_done = nullptr;
+      if (done) done(std::move(found));
     }
     void arm_timer() const {
       m.next_tick += std::chrono::milliseconds(20);
@@ -275,7 +462,9 @@ void FleetIo::start() {
       m.timer.expires_at(m.next_tick);
       m.timer.async_wait([*this](const boost::system::error_code& ec) {
         if (ec) return;
-        service(rt::mono_ns(), true);
+        const std::int64_t now = rt::mono_ns();
+        discover(now);
+        service(now, true);
         publish_counters();
         arm_timer();
       });
@@ -314,7 +503,14 @@ void FleetIo::start() {
       const udp::endpoint& from = state ? m.state_from : m.cmd_from;
       const int i = m.find(from);
       if (i < 0) {
-        ++m.dropped_unknown;
+        const bool to_sweep = !state && m.sweep && from.address().is_v4() &&
+                              from.port() == m.drone_port &&
+                              m.sweep->on_reply(from.address().to_v4().to_uint(),
+                                                {m.cmd_buf.data(), n}, rt::mono_ns());
+        if (to_sweep)
+          ++m.sweep_replies;
+        else
+          ++m.dropped_unknown;
         return;
       }
       if (!state && from.port() != m.drone_port) {
@@ -376,6 +572,19 @@ void FleetIo::notify() noexcept {
   if (::write(event_fd_, &one, sizeof one) < 0) {
     // EAGAIN only if the counter would overflow: the I/O thread is awake anyway.
   }
+}
+
+void FleetIo::rediscover() {
+  std::lock_guard<std::mutex> lock(discover_mu_);
+  rediscover_ = true;
+}
+
+bool FleetIo::scan(std::vector<std::uint32_t> hosts,
+                   std::function<void(std::vector<SweptDrone>)> done) {
+  if (!impl_) return false;
+  std::lock_guard<std::mutex> lock(discover_mu_);
+  scans_.emplace_back(std::move(hosts), std::move(done));
+  return true;
 }
 
 Counters FleetIo::counters() const noexcept {

@@ -25,6 +25,22 @@ TEST_CASE("a drone named by serial alone loads when tello.discovery lists its su
   CHECK(c.drones[1].serial == "0TQZH79ED00W3D");
   CHECK(c.drones[0].serial.empty());
   CHECK(c.tello.discovery == std::vector<std::string>{"127.0.0.0/24", "127.0.1.0/24"});
+  CHECK(c.tello.discovery_interval_s == 10.0);  // the default
+}
+
+TEST_CASE("tello.discovery_interval_s: read, and out of range named where") {
+  const std::string key = "  state_port: 8890\n";
+  const LoadResult r = load_config_string(
+      edit(kBase, key, key + "  discovery_interval_s: 30\n"), "interval.yaml");
+  INFO(format_errors(r.errors));
+  REQUIRE(r.ok());
+  CHECK(r.config->tello.discovery_interval_s == 30.0);
+  const LoadResult bad = load_config_string(
+      edit(kBase, key, key + "  discovery_interval_s: 0\n"), "interval.yaml");
+  REQUIRE_FALSE(bad.ok());
+  const std::string e = format_errors(bad.errors);
+  CHECK(e.find("interval.yaml:") != std::string::npos);
+  CHECK(e.find("tello.discovery_interval_s") != std::string::npos);
 }
 
 TEST_CASE("serial and discovery rules name what is wrong, where") {

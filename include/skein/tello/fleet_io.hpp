@@ -19,7 +19,11 @@
 #include <atomic>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <memory>
+#include <mutex>
+#include <string>
+#include <string_view>
 #include <thread>
 #include <vector>
 
@@ -28,6 +32,7 @@
 #include "skein/rt/spsc_ring.hpp"
 #include "skein/tello/link.hpp"
 #include "skein/tello/options.hpp"
+#include "skein/tello/sweep.hpp"
 
 namespace skein::tello {
 
@@ -101,12 +106,26 @@ struct Counters {
   std::uint64_t rx = 0;
   std::uint64_t dropped_requests = 0;  // request() refused: ring full or bad drone index
   std::uint64_t send_errors = 0;
+  // Replies from non-drone sources that went to the active discovery sweep (not in
+  // dropped_unknown_source), and the sweeps run.
+  std::uint64_t sweep_replies = 0;
+  std::uint64_t sweeps = 0;
 };
 
+/// Discovery (issue 13): a drone with a serial and no ip starts unresolved (Identity::pending
+/// while a sweep runs, then unresolved / duplicate / its address). At start() FleetIo sweeps
+/// tello.discovery (tello/sweep.hpp) from its own command socket; replies from non-drone sources
+/// go to the active sweep. Addresses of drones whose Link is linked are never swept (their
+/// replies belong to their Link). A serial found at one address gives that drone the address
+/// (a new one after a DHCP move: its Link starts afresh there); at two: duplicate; at none:
+/// unresolved (it cannot take off). Again on rediscover(), and every discovery_interval_s while a
+/// serial-only drone is unresolved or lost on the ground. Drones with an ip keep it; their Link's
+/// sn? answer decides ok / mismatch.
 class FleetIo {
  public:
-  /// `drones[i].ip` must be an IPv4 address (throws std::invalid_argument naming the drone
-  /// otherwise, or for a duplicate address). Allocates; not control-loop code.
+  /// `drones[i].ip` must be an IPv4 address, or "" with a serial (resolved by discovery; throws
+  /// std::invalid_argument naming the drone otherwise, or for a duplicate address). Allocates;
+  /// not control-loop code.
   FleetIo(std::vector<DroneAddress> drones, const FleetOptions& options);
   ~FleetIo();
   FleetIo(const FleetIo&) = delete;
@@ -132,6 +151,14 @@ class FleetIo {
   /// Control-loop safe (published by the I/O thread every tick, ~20 ms).
   Counters counters() const noexcept;
 
+  /// Sweeps tello.discovery again soon (skeind's reload). Thread-safe; never the control loop.
+  void rediscover();
+  /// `skeinctl lab scan` through skeind: sweeps `hosts` (skipping linked drones' addresses) and
+  /// calls `done` ON THE I/O THREAD with what answered merged with the linked drones in `hosts`
+  /// (their own serial, battery, sdk, snr, round trip). One at a time after any running sweep.
+  /// Thread-safe; never the control loop. False when FleetIo is not started.
+  bool scan(std::vector<std::uint32_t> hosts, std::function<void(std::vector<SweptDrone>)> done);
+
  private:
   struct Impl;
   struct Request {
@@ -153,6 +180,11 @@ class FleetIo {
   int event_fd_ = -1;
   std::unique_ptr<Impl> impl_;
   std::thread thread_;
+  // rediscover()/scan() -> I/O thread (rare; a mutex, never touched by the control loop).
+  std::mutex discover_mu_;
+  bool rediscover_ = false;
+  std::vector<std::pair<std::vector<std::uint32_t>, std::function<void(std::vector<SweptDrone>)>>>
+      scans_;
 };
 
 }  // namespace skein::tello

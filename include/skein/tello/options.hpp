@@ -31,6 +31,9 @@ struct TelloOptions {
   // Subnets (CIDR, tello/cidr.hpp) swept with `command` + `sn?` to find drones named by serial.
   // No default: without it every drone needs its ip.
   std::vector<std::string> discovery;
+  // While a drone named by serial alone is unresolved, or its link is lost while it is on the
+  // ground, the sweep runs again this often (a rebooted drone may have a new DHCP address).
+  double discovery_interval_s = 10.0;
 };
 
 /// What FleetIo takes: the `tello:` options plus the link timeout (the config keeps it under
