@@ -188,7 +188,12 @@ FleetIo::FleetIo(std::vector<DroneAddress> drones, const FleetOptions& options)
   for (int port : {cfg_.command_local_port, cfg_.state_port, cfg_.drone_port})
     if (port < 1 || port > 65535)
       throw std::invalid_argument("tello: port " + std::to_string(port) + " is not 1..65535");
-  for (std::size_t i = 0; i < drones_.size(); ++i) slots_[i].telemetry.store(Telemetry{});
+  for (std::size_t i = 0; i < drones_.size(); ++i) {
+    Telemetry t;
+    t.identity = drones_[i].serial.empty() ? Identity::unchecked : Identity::pending;
+    std::snprintf(t.address, sizeof t.address, "%s", drones_[i].ip.c_str());
+    slots_[i].telemetry.store(t);
+  }
   event_fd_ = ::eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC);
   if (event_fd_ < 0)
     throw std::runtime_error(std::string("tello: eventfd: ") + std::strerror(errno));
