@@ -81,6 +81,9 @@ void ControlLoop::read_inputs() noexcept {
       d.battery = tel.battery;
       d.quality = tel.quality;
       d.action = tel.action;
+      std::memcpy(d.address, tel.address, sizeof d.address);
+      std::memcpy(d.serial, tel.serial, sizeof d.serial);
+      d.identity = tel.identity;
     }
   }
 }

@@ -20,10 +20,12 @@
 #include <filesystem>
 #include <list>
 #include <map>
+#include <mutex>
 #include <stdexcept>
 #include <thread>
 
 #include "skein/config/config.hpp"
+#include "skein/tello/cidr.hpp"
 
 namespace skein::daemon {
 
@@ -294,6 +296,15 @@ struct ControlSocket::Impl {
   std::uint64_t next_id = 1;
   std::uint64_t timer_gen = 0;
   std::map<std::uint64_t, Pending> pending;
+  // lab_scan requests whose sweep runs on FleetIo's thread; the reply is picked up by poll().
+  struct ScanWait {
+    std::mutex mu;
+    bool ready = false;
+    json reply;
+  };
+  LabScanner lab_scanner;
+  std::list<std::pair<std::shared_ptr<Session>, std::shared_ptr<ScanWait>>> scans;
+  bool handle_lab_scan(const std::shared_ptr<Session>& s, const std::string& line);
   std::list<std::weak_ptr<Session>> sessions;
   AtomicCounters count{};
 
@@ -492,12 +503,51 @@ void ControlSocket::Impl::do_read(const std::shared_ptr<Session>& s) {
       });
 }
 
+// lab_scan is answered by FleetIo's sweep (seconds), not by the loop: outside parse_request's
+// table. True when `line` was a lab_scan request (answered now or later).
+bool ControlSocket::Impl::handle_lab_scan(const std::shared_ptr<Session>& s,
+                                          const std::string& line) {
+  const json j = json::parse(line, nullptr, false);
+  if (!j.is_object() || !j.contains("cmd") || j["cmd"] != "lab_scan") return false;
+  if (!lab_scanner) {
+    send(s, error_reply("lab_scan is not available"), false);
+    return true;
+  }
+  std::vector<std::string> subnets;
+  const json list = j.value("subnets", json());
+  if (!list.is_array() || list.empty() || list.size() > 64) {
+    bump(ControlCounter::bad_request);
+    send(s, error_reply("lab_scan: 'subnets' must be a list of 1..64 CIDR strings"), false);
+    return true;
+  }
+  for (const json& e : list) {
+    std::string why;
+    if (!e.is_string() || !tello::parse_cidr(e.get<std::string>(), why)) {
+      bump(ControlCounter::bad_request);
+      send(s, error_reply("lab_scan: " + (why.empty() ? "a subnet is not a string" : why)), false);
+      return true;
+    }
+    subnets.push_back(e.get<std::string>());
+  }
+  auto wait = std::make_shared<ScanWait>();
+  s->busy = true;  // until the sweep answers
+  scans.emplace_back(s, wait);
+  lab_scanner(std::move(subnets), [wait](json reply) {
+    std::lock_guard<std::mutex> lock(wait->mu);
+    wait->reply = std::move(reply);
+    wait->ready = true;
+  });
+  arm_timer(opt.poll_interval);
+  return true;
+}
+
 void ControlSocket::Impl::handle_line(const std::shared_ptr<Session>& s, std::string line) {
   if (line.find_first_not_of(" \t") == std::string::npos) {
     bump(ControlCounter::bad_request);
     send(s, error_reply("empty request"), false);
     return;
   }
+  if (handle_lab_scan(s, line)) return;
   RequestError why = RequestError::none;
   auto parsed = parse_request(line, &why);
   if (auto* err = std::get_if<std::string>(&parsed)) {
@@ -592,11 +642,24 @@ void ControlSocket::Impl::arm_timer(std::chrono::milliseconds after) {
     if (ec == asio::error::operation_aborted || gen != timer_gen) return;
     poll();
     // Idle: poll slowly (late replies only need their release freed).
-    arm_timer(pending.empty() ? std::chrono::milliseconds(50) : opt.poll_interval);
+    arm_timer(pending.empty() && scans.empty() ? std::chrono::milliseconds(50) : opt.poll_interval);
   });
 }
 
 void ControlSocket::Impl::poll() {
+  for (auto it = scans.begin(); it != scans.end();) {
+    json reply;
+    {
+      std::lock_guard<std::mutex> lock(it->second->mu);
+      if (!it->second->ready) {
+        ++it;
+        continue;
+      }
+      reply = std::move(it->second->reply);
+    }
+    if (it->first->sock.is_open()) send(it->first, dump(reply), false);
+    it = scans.erase(it);
+  }
   OpReply rep;
   while (from_loop.pop(rep)) {
     delete rep.release;  // a config the loop is done with (ours to free)
@@ -646,6 +709,10 @@ void ControlSocket::start() {
 void ControlSocket::stop() {
   impl_->stop();
 }
+void ControlSocket::set_lab_scanner(LabScanner scanner) {
+  impl_->lab_scanner = std::move(scanner);
+}
+
 ControlCounters ControlSocket::counters() const noexcept {
   return impl_->counters();
 }

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <cstring>
 #include <stdexcept>
 #include <string>
 
@@ -409,6 +410,9 @@ void ControlStep::take_inputs(const Snapshot& s, Outputs& out) noexcept {
     out.views[i].battery = d.battery;
     out.views[i].quality = d.quality;
     out.views[i].action = d.action;
+    std::memcpy(out.views[i].address, d.address, sizeof d.address);
+    std::memcpy(out.views[i].serial, d.serial, sizeof d.serial);
+    out.views[i].identity = d.identity;
   }
 }
 

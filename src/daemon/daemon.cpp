@@ -1,4 +1,6 @@
 #include "skein/daemon/daemon.hpp"
+#include "skein/daemon/lab_tools.hpp"
+#include "skein/tello/cidr.hpp"
 
 #include <poll.h>
 #include <pthread.h>
@@ -223,20 +225,38 @@ int run_daemon(const DaemonOptions& options) {
   try {
     FlightStack stack(cfg);
     StatusProvider provider = [&stack] { return stack.status_json(); };
-    Reloader reloader = [options] {
+    Reloader reloader = [options, &stack] {
       ReloadOutcome out;
       std::string errs;
       auto c = load(options, errs);
-      if (!c)
+      if (!c) {
         out.errors = errs;
-      else
+      } else {
         out.config = std::make_unique<config::Config>(std::move(*c));
+        stack.fleet().rediscover();  // drones named by serial: sweep again (they may have moved)
+      }
       return out;
     };
     ControlSocketOptions so;
     so.path = cfg.control_socket.path;
     so.group = cfg.control_socket.group;
     ControlSocket sock(so, stack.requests(), stack.replies(), provider, reloader);
+    sock.set_lab_scanner(
+        [&stack](std::vector<std::string> subnets, std::function<void(nlohmann::json)> done) {
+          std::vector<std::uint32_t> hosts;
+          for (const std::string& c : subnets) {
+            std::string why;
+            if (const auto s = tello::parse_cidr(c, why)) {
+              const auto h = tello::subnet_hosts(*s);
+              hosts.insert(hosts.end(), h.begin(), h.end());
+            }
+          }
+          const bool started =
+              stack.fleet().scan(std::move(hosts), [done](std::vector<tello::SweptDrone> found) {
+                done({{"ok", true}, {"drones", ctl::scan_to_json(found)}});
+              });
+          if (!started) done({{"ok", false}, {"error", "the Tello I/O is not running"}});
+        });
 
     stack.start_io();
     sock.start();

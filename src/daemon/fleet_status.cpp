@@ -21,6 +21,9 @@ void to_json(json& j, const DroneRecord& v) {
        {"mode", core::to_string(v.mode)},
        {"reason", core::to_string(v.reason)},
        {"retired", v.retired},
+       {"ip", std::string(v.address)},
+       {"serial", std::string(v.serial)},
+       {"identity", std::string(tello::identity_name(v.identity))},
        {"setpoint", {v.setpoint[0], v.setpoint[1], v.setpoint[2]}},
        {"rc", {v.rc[0], v.rc[1], v.rc[2], v.rc[3]}},
        // lost_pct: of the last lost_window commands that expect a reply; lost/answered since

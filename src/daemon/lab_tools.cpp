@@ -215,10 +215,10 @@ int lab_scan(ScanOptions o, const std::string& socket, const std::string& config
              ScanFormat format, std::ostream& out, std::ostream& err) {
   try {
     if (!config_file.empty()) {
-      auto loaded = config::load_config_file(config_file);
+      auto loaded = skein::config::load_config_file(config_file);
       if (!loaded.ok())
-        throw Failure{kUsage,
-                      "cannot read " + config_file + ":\n" + config::format_errors(loaded.errors)};
+        throw Failure{kUsage, "cannot read " + config_file + ":\n" +
+                                  skein::config::format_errors(loaded.errors)};
       if (o.subnets.empty()) o.subnets = loaded.config->tello.discovery;
       o.drone_port = loaded.config->tello.drone_port;
     }

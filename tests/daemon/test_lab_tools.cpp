@@ -23,6 +23,7 @@ using namespace skein::daemon::ctl;
 
 namespace {
 
+using Script = std::map<std::string, std::string>;
 constexpr int kPort = 48991;
 
 /// A drone on 127.0.0.71:48991 answering from a script (datagram -> reply; none: silence).
@@ -67,11 +68,10 @@ class FakeDrone {
         ::sendto(fd_, it->second.data(), it->second.size(), 0, reinterpret_cast<sockaddr*>(&from),
                  len);
     }
-    done_ = true;
   }
   std::map<std::string, std::string> script_;
   int fd_ = -1;
-  std::atomic<bool> stop_{false}, done_{false};
+  std::atomic<bool> stop_{false};
   std::vector<std::string> got_;
   std::thread thread_;
 };
@@ -114,19 +114,19 @@ TEST_CASE("lab station: a Tello EDU takes ap and says it reboots") {
 TEST_CASE("lab station: a plain Tello is silent to ap; an error reply; no reply at all") {
   {
     std::ostringstream out, err;
-    FakeDrone d({{"command", "ok"}, {"sn?", "PLAIN01"}});
+    FakeDrone d(Script{{"command", "ok"}, {"sn?", "PLAIN01"}});
     CHECK(station(options(), out, err) == kRefused);
     CHECK(err.str().find("plain Tello") != std::string::npos);
   }
   {
     std::ostringstream out, err;
-    FakeDrone d({{"command", "ok"}, {"sn?", "EDU01"}, {"ap", "error"}});
+    FakeDrone d(Script{{"command", "ok"}, {"sn?", "EDU01"}, {"ap", "error"}});
     CHECK(station(options(), out, err) == kRefused);
     CHECK(err.str().find("refused `ap`") != std::string::npos);
   }
   {
     std::ostringstream out, err;
-    FakeDrone d({});
+    FakeDrone d(Script{});
     CHECK(station(options(), out, err) == kNoConnect);
     CHECK(err.str().find("drone's own Wi-Fi") != std::string::npos);
     CHECK(d.received() == std::vector<std::string>{"command"});
@@ -141,7 +141,7 @@ TEST_CASE("lab station: credentials with spaces or out of bounds are refused bef
   CHECK_FALSE(station_credentials_error(std::string(33, 'a'), "x").empty());
   CHECK_FALSE(station_credentials_error("a", std::string(64, 'b')).empty());
   CHECK_FALSE(station_credentials_error("a\n", "b").empty());
-  FakeDrone d({{"command", "ok"}});
+  FakeDrone d(Script{{"command", "ok"}});
   StationOptions o = options();
   o.ssid = "my lab";
   std::ostringstream out, err;

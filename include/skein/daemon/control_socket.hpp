@@ -142,6 +142,12 @@ std::vector<std::pair<std::string, std::uint64_t>> counter_list(const ControlCou
 
 using StatusProvider = std::function<nlohmann::json()>;
 using Reloader = std::function<ReloadOutcome()>;
+/// `{"cmd":"lab_scan","subnets":[CIDR...]}` (skeinctl lab scan while skeind holds the command
+/// port): starts a sweep and returns at once; `done` is called later, on any thread, with the
+/// reply object ({"ok":true,"drones":[...]} or an error reply's fields). The socket answers the
+/// client then, without blocking its other clients meanwhile.
+using LabScanner =
+    std::function<void(std::vector<std::string> subnets, std::function<void(nlohmann::json)> done)>;
 
 // ---- pure parts (tested without sockets) ------------------------------------------------
 
@@ -180,6 +186,8 @@ class ControlSocket {
   ControlSocket(const ControlSocket&) = delete;
   ControlSocket& operator=(const ControlSocket&) = delete;
 
+  /// Enables lab_scan (before start()).
+  void set_lab_scanner(LabScanner scanner);
   /// Creates the parent directory if missing, removes a stale socket file (refuses if another
   /// process still listens there), binds, chmod 0660, chgrp to the group, starts the thread.
   /// Throws std::runtime_error naming the path/group and the reason. Not control-loop safe.

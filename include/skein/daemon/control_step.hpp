@@ -49,6 +49,10 @@ struct DroneSnapshot {
   // Link quality and the last action: carried to the status and (once a second) the flight log.
   tello::LinkQuality quality;
   tello::ActionStatus action;
+  // Identity (issue 13): the current address, the serial the drone reported, the verdict.
+  char address[16] = {};
+  char serial[tello::kMaxSerial + 1] = {};
+  tello::Identity identity = tello::Identity::unchecked;
 };
 
 struct Snapshot {

@@ -10,6 +10,7 @@
 
 #include "skein/core/drone_link.hpp"
 #include "skein/core/supervisor.hpp"
+#include "skein/tello/fleet_io.hpp"
 #include "skein/tello/link.hpp"
 
 namespace skein::daemon {
@@ -34,6 +35,10 @@ struct DroneRecord {
   std::uint64_t rejected_poses = 0;
   tello::LinkQuality quality;  // the drone's link quality (tello::Link::quality)
   tello::ActionStatus action;  // its last action and how it ended (error kind and text)
+  // Identity (issue 13): address ("" unresolved), reported serial, verdict (fleet_io.hpp).
+  char address[16] = {};
+  char serial[tello::kMaxSerial + 1] = {};
+  tello::Identity identity = tello::Identity::unchecked;
 };
 static_assert(std::is_trivially_copyable_v<DroneRecord>);
 
