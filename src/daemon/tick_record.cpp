@@ -1,6 +1,8 @@
 // A tick's records and event texts (see tick_record.hpp).
 #include "skein/daemon/tick_record.hpp"
 
+#include <cstring>
+
 #include <cstdio>
 
 #include "skein/daemon/flight_log.hpp"
@@ -122,10 +124,17 @@ void record_drone(Outputs& out, std::size_t i, const DroneRecord& r, std::int64_
   const int battery = v.battery;  // from the snapshot (step() sets them before the laws run)
   const tello::LinkQuality quality = v.quality;
   const tello::ActionStatus action = v.action;
+  DroneRecord identity;  // address, serial, verdict: also from the snapshot
+  std::memcpy(identity.address, v.address, sizeof v.address);
+  std::memcpy(identity.serial, v.serial, sizeof v.serial);
+  identity.identity = v.identity;
   v = r;
   v.battery = battery;
   v.quality = quality;
   v.action = action;
+  std::memcpy(v.address, identity.address, sizeof v.address);
+  std::memcpy(v.serial, identity.serial, sizeof v.serial);
+  v.identity = identity.identity;
   if (LogRecord* l = next_log(out, now_ns, tick)) {
     l->type = LogRecord::Type::tick;
     l->drone = static_cast<std::uint16_t>(i);
