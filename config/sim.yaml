@@ -45,6 +45,9 @@ tello:
   takeoff_timeout_s: 20.0     # takeoff/land reply "ok" only when done, (0, 120]
   retries: 3                  # retries of harmless-to-repeat commands, 0..10
   keepalive_s: 5.0            # max silence before a keepalive; < 15 (Tellos auto-land at 15 s)
+  # discovery: [127.0.0.0/24]   # sweep for drones named by serial alone (skeinctl lab scan
+  #                             # --subnet 127.0.0.0/24 lists the sim's: 0TQZKSIM000001..)
+  # discovery_interval_s: 10.0  # re-sweep while one is unresolved or lost on the ground
 
 # The control loop (absolute deadlines).
 loop:

@@ -46,6 +46,14 @@ tello:
   takeoff_timeout_s: 20.0     # takeoff/land reply "ok" only when done, (0, 120]
   retries: 3                  # retries of harmless-to-repeat commands, 0..10
   keepalive_s: 5.0            # max silence before a keepalive; < 15 (Tellos auto-land at 15 s)
+  # Drones named by serial (drones[].serial, the `sn?` reply) instead of ip are found by sweeping
+  # these subnets (CIDR, at most /22 each) with `command` + `sn?` from the command port; no
+  # default: without it every drone needs its ip. `skeinctl lab scan` lists who is where, e.g.
+  #   drones:
+  #     - {name: uav1, serial: 0TQZH79ED00W3D, body_name: uav1}        # found by the sweep
+  #     - {name: uav2, ip: 192.168.1.12, serial: 0TQZH79ED00W3E}       # checked by its sn?
+  # discovery: [192.168.1.0/24]
+  # discovery_interval_s: 10.0  # re-sweep while a serial-only drone is unresolved/lost, [1, 3600]
 
 # The control loop (absolute deadlines).
 loop:
