@@ -39,14 +39,13 @@ class FakeDrone {
     thread_ = std::thread([this] { run(); });
   }
   ~FakeDrone() {
-    stop_ = true;
-    thread_.join();
+    received();
     ::close(fd_);
   }
+  /// Stops the drone and returns what it received.
   std::vector<std::string> received() {
-    std::vector<std::string> r;
-    for (int i = 0; i < 100 && !done_; ++i)
-      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    stop_ = true;
+    if (thread_.joinable()) thread_.join();
     return got_;
   }
 
