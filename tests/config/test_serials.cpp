@@ -30,13 +30,13 @@ TEST_CASE("a drone named by serial alone loads when tello.discovery lists its su
 
 TEST_CASE("tello.discovery_interval_s: read, and out of range named where") {
   const std::string key = "  state_port: 8890\n";
-  const LoadResult r = load_config_string(
-      edit(kBase, key, key + "  discovery_interval_s: 30\n"), "interval.yaml");
+  const LoadResult r =
+      load_config_string(edit(kBase, key, key + "  discovery_interval_s: 30\n"), "interval.yaml");
   INFO(format_errors(r.errors));
   REQUIRE(r.ok());
   CHECK(r.config->tello.discovery_interval_s == 30.0);
-  const LoadResult bad = load_config_string(
-      edit(kBase, key, key + "  discovery_interval_s: 0\n"), "interval.yaml");
+  const LoadResult bad =
+      load_config_string(edit(kBase, key, key + "  discovery_interval_s: 0\n"), "interval.yaml");
   REQUIRE_FALSE(bad.ok());
   const std::string e = format_errors(bad.errors);
   CHECK(e.find("interval.yaml:") != std::string::npos);
