@@ -109,7 +109,8 @@ void tello_checks(Builder& b, const PreflightDrone& d, const PreflightParams& p,
   b.add("identity", d.name, d.identity_problem == nullptr,
         d.identity_problem != nullptr ? d.identity_problem : "ok",
         "the drone at this address is not the one configured: check drones[].serial and ip "
-        "(skeinctl lab scan)");
+        "(skeinctl lab scan)",
+        d.identity_pending);
 }
 
 void mocap_checks(Builder& b, const PreflightDrone& d, const PreflightParams& p) {

@@ -89,6 +89,9 @@ void ControlLoop::read_inputs() noexcept {
       d.tello.vgy = tel.vgy;
       d.tello.vgz = tel.vgz;
       d.tello.yaw_deg = tel.yaw_deg;
+      std::memcpy(d.address, tel.address, sizeof d.address);
+      std::memcpy(d.serial, tel.serial, sizeof d.serial);
+      d.identity = tel.identity;
     }
   }
 }

@@ -168,6 +168,8 @@ std::vector<core::PreflightCheck> FlightStack::preflight() const {
     d.battery_pct = t.battery;
     d.tof_cm = t.tof_cm;
     d.h_cm = t.h_cm;
+    d.identity_problem = tello::identity_problem(t);  // a serial not found, moved or wrong
+    d.identity_pending = t.identity == tello::Identity::pending;
     const core::BindingState b = poses_.read_binding(i);
     d.bound = b.bound();
     if (!d.bound) {

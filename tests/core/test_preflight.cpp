@@ -250,6 +250,17 @@ TEST_CASE("preflight: measurements too young to judge fail as settling", "[prefl
           std::set<std::string>{"state_stream uav1", "battery uav1", "tello_on_ground uav1"});
     CHECK(preflight_settling(checks));
   }
+  SECTION("a serial still being asked for: identity waits; a wrong one does not") {
+    auto lab = clean_lab();
+    lab[1].identity_problem = "pending: sn? not answered yet";
+    lab[1].identity_pending = true;
+    auto checks = run(lab);
+    CHECK(failing(checks) == std::set<std::string>{"identity uav2"});
+    CHECK(preflight_settling(checks));
+    lab[1].identity_pending = false;
+    checks = run(lab);
+    CHECK_FALSE(preflight_settling(checks));
+  }
   SECTION("a settling failure next to a real one: waiting cannot help") {
     auto lab = clean_lab();
     lab[0].state_stream_s = 0.2;

@@ -60,6 +60,7 @@ struct PreflightDrone {
   std::uint64_t mocap_samples = 0;  // mocap::BodyStats::samples (0: no rate measured yet)
   // Who the drone is: a problem another part found (a serial mismatch, ...); nullptr = fine.
   const char* identity_problem = nullptr;
+  bool identity_pending = false;  // the serial is still being asked or swept for (settling)
 };
 
 /// The `preflight:` config section: the thresholds.

@@ -50,6 +50,10 @@ struct DroneSnapshot {
   tello::LinkQuality quality;
   tello::ActionStatus action;
   core::TelloState tello;  // tof, h, vgx/vgy/vgz, yaw of the last state datagram
+  // Identity (issue 13): the current address, the serial the drone reported, the verdict.
+  char address[16] = {};
+  char serial[tello::kMaxSerial + 1] = {};
+  tello::Identity identity = tello::Identity::unchecked;
 };
 
 struct Snapshot {
