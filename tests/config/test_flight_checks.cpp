@@ -5,7 +5,7 @@
 using namespace skein::config;
 using namespace skein::config::test;
 
-TEST_CASE("flight_checks: absent keeps the core's defaults; written values are read") {
+TEST_CASE("flight_checks: absent keeps the core's defaults, written values are read") {
   const LoadResult base = load_config_string(kBase, "base.yaml");
   REQUIRE(base.ok());
   const skein::core::FlightCheckParams def;

@@ -341,7 +341,7 @@ TEST_CASE("telemetry check: each quantity's sustained disagreement fires, naming
   }
 }
 
-TEST_CASE("telemetry check: short disagreements restart the window; stale telemetry pauses") {
+TEST_CASE("telemetry check: short disagreements restart the window, stale telemetry pauses") {
   Probe pr;
   for (int k = 0; k < 5; ++k) {
     pr.run(0.6, Vec3(0, 0, 1.5), Vec3::Zero(), 0, 0, 1.0, 0, 0, 0);  // 0.6 s off

@@ -272,7 +272,7 @@ TEST_CASE("control socket: flight commands travel to the loop and its replies co
   CHECK_FALSE(fs::exists(fx.path));
 }
 
-TEST_CASE("control socket: preflight is answered here; a failing one refuses start") {
+TEST_CASE("control socket: preflight is answered here, a failing one refuses start") {
   Fixture fx;
   FakeLoop loop(fx.to_loop, fx.from_loop);
   // The provider's verdict, switched by the test; `on_ground` false: the fleet is flying.

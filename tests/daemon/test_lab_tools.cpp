@@ -26,7 +26,7 @@ namespace {
 using Script = std::map<std::string, std::string>;
 constexpr int kPort = 48991;
 
-/// A drone on 127.0.0.71:48991 answering from a script (datagram -> reply; none: silence).
+/// A drone on 127.0.3.71:48991 answering from a script (datagram -> reply; none: silence).
 class FakeDrone {
  public:
   explicit FakeDrone(std::map<std::string, std::string> script) : script_(std::move(script)) {
@@ -34,7 +34,7 @@ class FakeDrone {
     sockaddr_in a{};
     a.sin_family = AF_INET;
     a.sin_port = htons(kPort);
-    a.sin_addr.s_addr = htonl(*skein::tello::parse_ipv4("127.0.0.71"));
+    a.sin_addr.s_addr = htonl(*skein::tello::parse_ipv4("127.0.3.71"));
     REQUIRE(::bind(fd_, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0);
     thread_ = std::thread([this] { run(); });
   }
@@ -79,7 +79,7 @@ StationOptions options() {
   StationOptions o;
   o.ssid = "LabNet";
   o.password = "secret123";
-  o.drone_ip = "127.0.0.71";
+  o.drone_ip = "127.0.3.71";
   o.drone_port = kPort;
   o.bind_ip = "127.0.0.1";
   o.timeout_s = 0.3;
@@ -110,7 +110,7 @@ TEST_CASE("lab station: a Tello EDU takes ap and says it reboots") {
   CHECK(err.str().empty());
 }
 
-TEST_CASE("lab station: a plain Tello is silent to ap; an error reply; no reply at all") {
+TEST_CASE("lab station: a plain Tello is silent to ap, an error reply, no reply at all") {
   {
     std::ostringstream out, err;
     FakeDrone d(Script{{"command", "ok"}, {"sn?", "PLAIN01"}});

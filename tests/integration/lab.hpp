@@ -98,7 +98,8 @@ class Lab {
   explicit Lab(const std::string& protocol,
                std::vector<std::pair<std::string, std::string>> env = {}, bool debug_stall = false,
                bool with_sim = true, const std::function<void(std::string&)>& edit_yaml = {},
-               const std::function<void(std::string&)>& edit_daemon_yaml = {}) {
+               const std::function<void(std::string&)>& edit_daemon_yaml = {},
+               bool wait_linked = true) {
     std::string yaml = skein::itest::slurp(std::string(SKEIN_SOURCE_DIR) + "/config/sim.yaml");
     if (edit_yaml) edit_yaml(yaml);
     if (protocol == "vrpn") {
@@ -134,7 +135,9 @@ class Lab {
     const bool up = wait_until([&] { return status().contains("state"); }, 30s);
     INFO(daemon->err());
     REQUIRE(up);
-    if (with_sim) {  // every drone linked and seen by the mocap before a test commands anything
+    // Every drone linked and seen by the mocap before a test commands anything (`wait_linked`
+    // false: a test of a lab that is not right yet, e.g. a drone still on its own access point).
+    if (with_sim && wait_linked) {
       const bool ready = wait_until(
           [&] {
             const auto s = status();

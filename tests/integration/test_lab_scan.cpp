@@ -34,7 +34,7 @@ std::string with_drones(std::string yaml, const std::string& drones) {
 
 }  // namespace
 
-TEST_CASE("lab scan: finds the sim's drones by serial; a serial-only config flies") {
+TEST_CASE("lab scan: finds the sim's drones by serial, a serial-only config flies") {
   TempDir tmp;
   const std::string sim_yaml = std::string(SKEIN_SOURCE_DIR) + "/config/sim.yaml";
   Process sim({kBin + "/skein-sim", "--config", sim_yaml, "--ground-truth", tmp.path + "/gt.csv"},

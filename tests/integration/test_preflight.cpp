@@ -1,8 +1,9 @@
 // Preflight against the real skein-sim and skeind (core/preflight.hpp, `skeinctl preflight`, the
 // checks inside every `start`): a clean lab passes; each fault the sim can produce here refuses
-// `skeinctl start` naming its check, and nothing takes off. Faults needing simulator features
-// not here yet (a missing body beyond natnet_rename, swapped bodies, a drone outside the
-// geofence, two too close) are unit-tested in tests/core/test_preflight.cpp. Nothing flies in
+// `skeinctl start` naming its check, and nothing takes off: a low battery, no state stream, a
+// body missing from the stream, a drone outside the geofence, two drones too close, a Y-up
+// stream. Swapped bodies on the ground look like a clean lab to every check (both bodies sit
+// level on the floor); staggered takeoff catches them (test_takeoff.cpp). Nothing flies in
 // this file: every start is refused (each TEST_CASE is one lab start-up, ~10-20 s).
 #include <catch2/catch.hpp>
 
@@ -96,6 +97,29 @@ TEST_CASE("preflight: a clean lab passes, a low battery and a lost state stream 
   const bool back = wait_until([&] { return preflight(lab).rc == 0; }, 20s, 250ms);
   INFO(lab.last_ctl);
   CHECK(back);
+
+  // uav3's body missing from the stream altogether (the sim's `hide`).
+  REQUIRE(fault("hide uav3") == "ok");
+  REQUIRE(wait_until([&] { return preflight(lab).failed().count("body_fresh uav3") == 1; }, 15s,
+                     250ms));
+  start_refused_with(lab, "body_fresh uav3");
+  REQUIRE(fault("show uav3") == "ok");
+  REQUIRE(wait_until([&] { return preflight(lab).rc == 0; }, 15s, 250ms));
+
+  // uav3 set down outside the geofence (x 5 m; the fence is +-3 m), then 0.3 m from uav2 (the
+  // sim's start grid: uav2 at y 0, uav3 at y -1; min separation 0.5 m).
+  REQUIRE(fault("place uav3 5 -1 0") == "ok");
+  REQUIRE(wait_until([&] { return preflight(lab).failed().count("in_geofence uav3") == 1; }, 15s,
+                     250ms));
+  start_refused_with(lab, "in_geofence uav3");
+  REQUIRE(fault("place uav3 0 -0.3 0") == "ok");
+  REQUIRE(wait_until([&] { return preflight(lab).failed().count("separation uav3") == 1; }, 15s,
+                     250ms));
+  start_refused_with(lab, "separation uav3");
+  REQUIRE(fault("place uav3 0 -1 0") == "ok");
+  const bool clean = wait_until([&] { return preflight(lab).rc == 0; }, 15s, 250ms);
+  INFO(lab.last_ctl);
+  CHECK(clean);
 }
 
 TEST_CASE("preflight: a Y-up mocap stream read as Z-up refuses start with up_axis") {

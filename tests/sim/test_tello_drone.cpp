@@ -345,7 +345,7 @@ TEST_CASE("a plain Tello (SDK 1.3): no SDK 2.0/3.0 commands, ignores `ap`, no mi
   CHECK(keys.front() == "mid");
 }
 
-TEST_CASE("a placed body rests where it was put; takeoff climbs from there, h counts from there") {
+TEST_CASE("a placed body rests where it was put, takeoff climbs from there, h counts from there") {
   Rig r;
   REQUIRE(r.world.place(0, Vec3(1.0, -2.0, 0.5), 0.3));
   r.run(0.5);

@@ -96,7 +96,7 @@ tello::FleetOptions options() {
 
 }  // namespace
 
-TEST_CASE("fleet discovery: found, duplicate, unresolved; a moved drone is found again") {
+TEST_CASE("fleet discovery: found, duplicate, unresolved, a moved drone is found again") {
   Tellos tellos;
   tellos.add("127.0.0.81", "SERIALA");
   tellos.add("127.0.0.83", "SERIALB");

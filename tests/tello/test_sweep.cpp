@@ -173,7 +173,7 @@ TEST_CASE("sweep: a value where ok was expected and ok where a value was expecte
   CHECK(std::string(b.sweep.found()[0].serial) == "SN42");
 }
 
-TEST_CASE("sweep: the total timeout ends it; an empty sweep is done at once") {
+TEST_CASE("sweep: the total timeout ends it, an empty sweep is done at once") {
   std::string err;
   SweepParams p;
   p.total_timeout_ns = 300 * kMs;
