@@ -32,7 +32,8 @@ bool same_drones(const config::Config& a, const config::Config& b) noexcept {
   if (a.drones.size() != b.drones.size() || a.leader != b.leader) return false;
   for (std::size_t i = 0; i < a.drones.size(); ++i) {
     const auto &x = a.drones[i], &y = b.drones[i];
-    if (x.name != y.name || x.ip != y.ip || x.serial != y.serial || x.body_id != y.body_id || x.body_name != y.body_name)
+    if (x.name != y.name || x.ip != y.ip || x.serial != y.serial || x.body_id != y.body_id ||
+        x.body_name != y.body_name)
       return false;
   }
   return true;

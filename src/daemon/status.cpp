@@ -76,77 +76,77 @@ std::string format_status_table(const json& st) {
                        number(l, "unaligned_ticks", 0));
   out += "\n";
   if (const json* m = member(st, "mocap"); m != nullptr && m->is_object()) {
-      out += fmt::format("mocap: {}   connected {}   frames {}", text(*m, "protocol"),
-                         text(*m, "connected"), number(*m, "frames", 0));
-      if (const json* p = member(*m, "ping"); p != nullptr && p->is_object())
-        out += fmt::format(
-            "   ping rtt {} ms (max {}){}", number(*p, "rtt_ms", 1), number(*p, "rtt_max_ms", 1),
-            member(*p, "pong_overdue") != nullptr && *member(*p, "pong_overdue") == true
-                ? "   NO PONG for >= 3 s"
-                : "");
-      out += "\n";
+    out += fmt::format("mocap: {}   connected {}   frames {}", text(*m, "protocol"),
+                       text(*m, "connected"), number(*m, "frames", 0));
+    if (const json* p = member(*m, "ping"); p != nullptr && p->is_object())
+      out += fmt::format(
+          "   ping rtt {} ms (max {}){}", number(*p, "rtt_ms", 1), number(*p, "rtt_max_ms", 1),
+          member(*p, "pong_overdue") != nullptr && *member(*p, "pong_overdue") == true
+              ? "   NO PONG for >= 3 s"
+              : "");
+    out += "\n";
   }
   // Counters: only the non-zero ones (a flood shows as the reasons that grew), "none" if all 0.
   if (const json* c = member(st, "counters"); c != nullptr && c->is_object() && !c->empty()) {
-      std::string line;
-      for (auto it = c->begin(); it != c->end(); ++it) {
-        const json& v = it.value();
-        if (v.is_number() && v.get<double>() == 0) continue;
-        line +=
-            fmt::format(" {}={}", it.key(), v.dump(-1, ' ', false, json::error_handler_t::replace));
-      }
-      out += "drops:" + (line.empty() ? std::string(" none") : line) + "\n";
+    std::string line;
+    for (auto it = c->begin(); it != c->end(); ++it) {
+      const json& v = it.value();
+      if (v.is_number() && v.get<double>() == 0) continue;
+      line +=
+          fmt::format(" {}={}", it.key(), v.dump(-1, ' ', false, json::error_handler_t::replace));
+    }
+    out += "drops:" + (line.empty() ? std::string(" none") : line) + "\n";
   }
   out += fmt::format("{:<10} {:<8} {:<10} {:<10} {:>5} {:>8} {:>22} {:>7} {:>8}\n", "DRONE", "ROLE",
                      "LINK", "FLIGHT", "BATT", "MOCAP", "POSITION (m)", "YAW", "FORM ERR");
   const json* drones = member(st, "drones");
   if (drones == nullptr || !drones->is_array() || drones->empty()) {
-      out += "(no drones)\n";
-      return out;
+    out += "(no drones)\n";
+    return out;
   }
   for (const json& d : *drones) {
-      std::string pos = "?";
-      if (const json* p = member(d, "position"); p != nullptr && p->is_array() && p->size() == 3 &&
-                                                 (*p)[0].is_number() && (*p)[1].is_number() &&
-                                                 (*p)[2].is_number()) {
-        pos = fmt::format("{:.2f} {:.2f} {:.2f}", (*p)[0].get<double>(), (*p)[1].get<double>(),
-                          (*p)[2].get<double>());
-      }
-      // Negative battery / mocap age mean "unknown" / "never seen" (status.hpp).
-      const std::string batt = number(d, "battery", 0);
-      std::string age = number(d, "mocap_age_ms", 0);
-      const bool neg_batt = !batt.empty() && batt[0] == '-';
-      if (!age.empty() && age[0] == '-') age = "never";
-      out += fmt::format("{:<10} {:<8} {:<10} {:<10} {:>5} {:>8} {:>22} {:>7} {:>8}\n",
-                         text(d, "name"), text(d, "role"), text(d, "link"), text(d, "flight"),
-                         batt == "?" || neg_batt ? std::string("?") : batt + "%",
-                         age == "?" || age == "never" ? age : age + "ms", pos, number(d, "yaw", 2),
-                         number(d, "formation_error_m", 3));
-      // An unbound mocap body (missing from the definitions, id/name disagreement): say why.
-      if (const json* why = member(d, "mocap_body_problem"); why != nullptr && why->is_string())
-        out += fmt::format("  {}: {}\n", text(d, "name"), why->get<std::string>());
+    std::string pos = "?";
+    if (const json* p = member(d, "position"); p != nullptr && p->is_array() && p->size() == 3 &&
+                                               (*p)[0].is_number() && (*p)[1].is_number() &&
+                                               (*p)[2].is_number()) {
+      pos = fmt::format("{:.2f} {:.2f} {:.2f}", (*p)[0].get<double>(), (*p)[1].get<double>(),
+                        (*p)[2].get<double>());
+    }
+    // Negative battery / mocap age mean "unknown" / "never seen" (status.hpp).
+    const std::string batt = number(d, "battery", 0);
+    std::string age = number(d, "mocap_age_ms", 0);
+    const bool neg_batt = !batt.empty() && batt[0] == '-';
+    if (!age.empty() && age[0] == '-') age = "never";
+    out += fmt::format("{:<10} {:<8} {:<10} {:<10} {:>5} {:>8} {:>22} {:>7} {:>8}\n",
+                       text(d, "name"), text(d, "role"), text(d, "link"), text(d, "flight"),
+                       batt == "?" || neg_batt ? std::string("?") : batt + "%",
+                       age == "?" || age == "never" ? age : age + "ms", pos, number(d, "yaw", 2),
+                       number(d, "formation_error_m", 3));
+    // An unbound mocap body (missing from the definitions, id/name disagreement): say why.
+    if (const json* why = member(d, "mocap_body_problem"); why != nullptr && why->is_string())
+      out += fmt::format("  {}: {}\n", text(d, "name"), why->get<std::string>());
   }
   // Link quality (tello::LinkQuality): state datagrams/s (the firmware sends 10), replies lost in
   // % of the last N commands that expect one, round trip p50/p99, and the last action's outcome.
   out += fmt::format("{:<10} {:>8} {:>14} {:>16} {:>8}  {}\n", "LINK", "STATE/S", "LOST % (N)",
                      "RTT p50/p99 ms", "GARBAGE", "LAST ACTION");
   for (const json& d : *drones) {
-      const json* q = member(d, "link_quality");
-      const json* a = member(d, "action");
-      if (q == nullptr && a == nullptr) continue;
-      const json& lq = q != nullptr ? *q : empty;
-      std::string rtt = "-";
-      if (const json* p = member(lq, "rtt_p50_ms"); p != nullptr && p->is_number() && *p >= 0)
-        rtt = number(lq, "rtt_p50_ms", 0) + "/" + number(lq, "rtt_p99_ms", 0);
-      std::string act = "-";
-      if (a != nullptr && text(*a, "action") != "none") {
-        act = text(*a, "action") + " " + text(*a, "result");
-        if (const std::string e = text(*a, "error"); !e.empty() && e != "?") act += " (" + e + ")";
-      }
-      out += fmt::format("{:<10} {:>8} {:>14} {:>16} {:>8}  {}\n", text(d, "name"),
-                         number(lq, "state_hz", 1),
-                         number(lq, "lost_pct", 1) + " (" + number(lq, "lost_window", 0) + ")", rtt,
-                         number(lq, "garbage", 0), act);
+    const json* q = member(d, "link_quality");
+    const json* a = member(d, "action");
+    if (q == nullptr && a == nullptr) continue;
+    const json& lq = q != nullptr ? *q : empty;
+    std::string rtt = "-";
+    if (const json* p = member(lq, "rtt_p50_ms"); p != nullptr && p->is_number() && *p >= 0)
+      rtt = number(lq, "rtt_p50_ms", 0) + "/" + number(lq, "rtt_p99_ms", 0);
+    std::string act = "-";
+    if (a != nullptr && text(*a, "action") != "none") {
+      act = text(*a, "action") + " " + text(*a, "result");
+      if (const std::string e = text(*a, "error"); !e.empty() && e != "?") act += " (" + e + ")";
+    }
+    out += fmt::format("{:<10} {:>8} {:>14} {:>16} {:>8}  {}\n", text(d, "name"),
+                       number(lq, "state_hz", 1),
+                       number(lq, "lost_pct", 1) + " (" + number(lq, "lost_window", 0) + ")", rtt,
+                       number(lq, "garbage", 0), act);
   }
   return out;
 }

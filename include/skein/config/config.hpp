@@ -27,9 +27,9 @@
 namespace skein::config {
 
 struct DroneConfig {
-  std::string name;  // "uav1"
-  std::string ip;    // the drone's IPv4 address (station mode); it listens on UDP 8889.
-                     // "" = found by its serial (tello.discovery sweeps for it)
+  std::string name;    // "uav1"
+  std::string ip;      // the drone's IPv4 address (station mode); it listens on UDP 8889.
+                       // "" = found by its serial (tello.discovery sweeps for it)
   std::string serial;  // its `sn?` reply; "" = not checked. With ip: the drone there must be it
   // The mocap body. NatNet binds body_name through the server's model definitions and body_id
   // by id; both given: they must agree. Neither: body_name is the drone's name (never the
