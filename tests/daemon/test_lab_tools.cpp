@@ -24,24 +24,27 @@ using namespace skein::daemon::ctl;
 namespace {
 
 using Script = std::map<std::string, std::string>;
-constexpr int kPort = 48991;
-
-/// A drone on 127.0.3.71:48991 answering from a script (datagram -> reply; none: silence).
+/// A drone on 127.0.3.71 at a port of its own (ephemeral: the test cases of this file run in
+/// parallel under ctest -j) answering from a script (datagram -> reply; none: silence).
 class FakeDrone {
  public:
   explicit FakeDrone(std::map<std::string, std::string> script) : script_(std::move(script)) {
     fd_ = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
     sockaddr_in a{};
     a.sin_family = AF_INET;
-    a.sin_port = htons(kPort);
+    a.sin_port = 0;
     a.sin_addr.s_addr = htonl(*skein::tello::parse_ipv4("127.0.3.71"));
     REQUIRE(::bind(fd_, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0);
+    socklen_t len = sizeof a;
+    REQUIRE(::getsockname(fd_, reinterpret_cast<sockaddr*>(&a), &len) == 0);
+    port_ = ntohs(a.sin_port);
     thread_ = std::thread([this] { run(); });
   }
   ~FakeDrone() {
     received();
     ::close(fd_);
   }
+  int port() const noexcept { return port_; }
   /// Stops the drone and returns what it received.
   std::vector<std::string> received() {
     stop_ = true;
@@ -70,17 +73,18 @@ class FakeDrone {
   }
   std::map<std::string, std::string> script_;
   int fd_ = -1;
+  int port_ = 0;
   std::atomic<bool> stop_{false};
   std::vector<std::string> got_;
   std::thread thread_;
 };
 
-StationOptions options() {
+StationOptions options(const FakeDrone& d) {
   StationOptions o;
   o.ssid = "LabNet";
   o.password = "secret123";
   o.drone_ip = "127.0.3.71";
-  o.drone_port = kPort;
+  o.drone_port = d.port();
   o.bind_ip = "127.0.0.1";
   o.timeout_s = 0.3;
   return o;
@@ -95,7 +99,7 @@ TEST_CASE("lab station: a Tello EDU takes ap and says it reboots") {
   {
     FakeDrone d(
         {{"command", "ok"}, {"sn?", "0TQZH79ED00W3D"}, {"ap", "OK,drone will reboot in 3s"}});
-    rc = station(options(), out, err);
+    rc = station(options(d), out, err);
     got = d.received();
   }
   CHECK(rc == kAccepted);
@@ -114,19 +118,19 @@ TEST_CASE("lab station: a plain Tello is silent to ap, an error reply, no reply 
   {
     std::ostringstream out, err;
     FakeDrone d(Script{{"command", "ok"}, {"sn?", "PLAIN01"}});
-    CHECK(station(options(), out, err) == kRefused);
+    CHECK(station(options(d), out, err) == kRefused);
     CHECK(err.str().find("plain Tello") != std::string::npos);
   }
   {
     std::ostringstream out, err;
     FakeDrone d(Script{{"command", "ok"}, {"sn?", "EDU01"}, {"ap", "error"}});
-    CHECK(station(options(), out, err) == kRefused);
+    CHECK(station(options(d), out, err) == kRefused);
     CHECK(err.str().find("refused `ap`") != std::string::npos);
   }
   {
     std::ostringstream out, err;
     FakeDrone d(Script{});
-    CHECK(station(options(), out, err) == kNoConnect);
+    CHECK(station(options(d), out, err) == kNoConnect);
     CHECK(err.str().find("drone's own Wi-Fi") != std::string::npos);
     CHECK(d.received() == std::vector<std::string>{"command"});
   }
@@ -141,7 +145,7 @@ TEST_CASE("lab station: credentials with spaces or out of bounds are refused bef
   CHECK_FALSE(station_credentials_error("a", std::string(64, 'b')).empty());
   CHECK_FALSE(station_credentials_error("a\n", "b").empty());
   FakeDrone d(Script{{"command", "ok"}});
-  StationOptions o = options();
+  StationOptions o = options(d);
   o.ssid = "my lab";
   std::ostringstream out, err;
   CHECK(station(o, out, err) == kUsage);

@@ -1,8 +1,9 @@
 // Drones by serial number (issue 13) against the real skein-sim: `skeinctl lab scan` with skeind
-// stopped finds the sim's three drones and their serials, its --yaml output is a valid drones:
-// section, a config naming the drones by serial only (tello.discovery 127.0.0.0/24) flies, and
-// `lab scan` through the running skeind lists them. Loopback only. The sim reads config/sim.yaml
-// (drones at 127.0.0.11..13); only skeind reads the serial-only config.
+// stopped finds the sim's three drones and their serials; its --yaml output, pasted over the
+// config's drones: section, flies (each drone's serial checked at its ip); and `lab scan`
+// through the running skeind lists them. Loopback only. The sim reads config/sim.yaml (drones
+// at 127.0.0.11..13); only skeind reads the pasted config. A config naming the drones by serial
+// alone flies in test_bringup.cpp (after a DHCP move).
 #include <catch2/catch.hpp>
 
 #include <chrono>
@@ -34,7 +35,7 @@ std::string with_drones(std::string yaml, const std::string& drones) {
 
 }  // namespace
 
-TEST_CASE("lab scan: finds the sim's drones by serial, a serial-only config flies") {
+TEST_CASE("lab scan: finds the sim's drones by serial, and its --yaml output flies") {
   TempDir tmp;
   const std::string sim_yaml = std::string(SKEIN_SOURCE_DIR) + "/config/sim.yaml";
   Process sim({kBin + "/skein-sim", "--config", sim_yaml, "--ground-truth", tmp.path + "/gt.csv"},
@@ -61,18 +62,8 @@ TEST_CASE("lab scan: finds the sim's drones by serial, a serial-only config flie
   CHECK(pasted.config->drones[2].ip == "127.0.0.13");
   CHECK(pasted.config->drones[2].serial == kSerials[2]);
 
-  // A config naming the drones by serial alone: skeind sweeps tello.discovery and flies them.
-  const std::string serial_only =
-      "drones:\n"
-      "  - {name: uav1, serial: 0TQZKSIM000001, body_id: 1, body_name: uav1}\n"
-      "  - {name: uav2, serial: 0TQZKSIM000002, body_id: 2, body_name: uav2}\n"
-      "  - {name: uav3, serial: 0TQZKSIM000003, body_id: 3, body_name: uav3}\n";
-  Lab lab("natnet", {}, false, false, [&](std::string& y) {
-    y = with_drones(y, serial_only);
-    const auto p = y.find("  drone_port: 8889");
-    REQUIRE(p != std::string::npos);
-    y.insert(y.find('\n', p) + 1, "  discovery: [127.0.0.0/24]\n");
-  });
+  // That pasted config flies: skeind checks each drone's serial at its ip (identity ok).
+  Lab lab("natnet", {}, false, false, [&](std::string& y) { y = with_drones(y, drones); });
   INFO("skeind log:\n" << lab.daemon->err());
   const bool linked = wait_until(
       [&] {
