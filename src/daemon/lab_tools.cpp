@@ -335,7 +335,8 @@ int station(const StationOptions& o, std::ostream& out, std::ostream& err) {
     return kRefused;
   }
   gap();
-  const tello::Reply sn = tello::parse_reply(ask("sn?"));
+  const std::string sn_reply = ask("sn?");  // the Reply views into it: keep it alive
+  const tello::Reply sn = tello::parse_reply(sn_reply);
   const bool has_sn = sn.kind == tello::ReplyKind::value && tello::is_serial(sn.text);
   out << "drone at " << where << ", serial " << (has_sn ? std::string(sn.text) : "(none)") << "\n";
   gap();
