@@ -33,6 +33,13 @@ if(NOT SKEIN_SANITIZE STREQUAL "" AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
     add_compile_options(-Wno-tsan)
   endif()
 endif()
+# Sanitizer builds compile at -O1 with line tables only (-g1) when the build type is the default:
+# -O1 is the sanitizers' own advice, and their reports need file:line, not variables. Measured on
+# tests/daemon/test_control_socket.cpp with ASan+UBSan: 58 s of CPU at -O2 -g, 25 s at -O1 -g1.
+if(NOT SKEIN_SANITIZE STREQUAL "" AND CMAKE_BUILD_TYPE STREQUAL "RelWithDebInfo")
+  set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "-O1 -g1 -DNDEBUG")
+  set(CMAKE_C_FLAGS_RELWITHDEBINFO "-O1 -g1 -DNDEBUG")
+endif()
 if(SKEIN_SANITIZE STREQUAL "address")
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
