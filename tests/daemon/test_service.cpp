@@ -213,7 +213,7 @@ fs::path unit_copy() {
   std::string text = ss.str();
   const fs::path built = fs::path(SKEIN_BIN_DIR) / "skeind";
   const std::string exe = fs::exists(built) ? built.string() : std::string("/bin/true");
-  const std::string from = "/usr/local/bin/skeind";
+  const std::string from = "/usr/bin/skeind";
   const auto pos = text.find("ExecStart=" + from);
   REQUIRE(pos != std::string::npos);
   text.replace(pos + 10, from.size(), exe);
