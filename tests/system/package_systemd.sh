@@ -18,7 +18,9 @@
 #   - the control socket in the RuntimeDirectory, group skein; `skeinctl status` works for a
 #     non-root member of group skein and is refused for a user outside it;
 #   - the drones link and the mocap streams through IPAddressDeny=any + IPAddressAllow (lab on
-#     127.0.0.0/8), and the journal never says "does not support BPF/cgroup firewalling";
+#     127.0.0.0/8), the IP firewall is on (a loopback probe: a unit denied everything cannot
+#     send, one allowed localhost can), and the journal never says "does not support BPF/cgroup
+#     firewalling";
 #   - `systemctl reload` re-reads the config (a trajectory added becomes flyable), a broken one is
 #     refused with file:line:col in the journal while the fleet keeps flying on the old one;
 #   - the loop thread runs SCHED_FIFO with CAP_SYS_NICE the only capability;
@@ -291,6 +293,14 @@ rc=$?
 [ $rc -ne 0 ] || fail "skeinctl status as outsider was not refused: $out"
 echo "outsider: exit $rc: $out"
 [ -n "$(prop IPAddressDeny)" ] || fail "IPAddressDeny not in effect"
+# The IP allow-list is a cgroup BPF program: without nspawn's --system-call-filter=bpf it is
+# silently off, and here (systemd 252) nothing says so in the journal. So probe it on loopback:
+# a unit denied everything cannot send to 127.0.0.1, one allowed localhost can.
+probe='exec 3>/dev/udp/127.0.0.1/9 && echo probe >&3'
+run systemd-run -q --wait --pipe -p IPAddressDeny=any bash -c "$probe" 2>/dev/null &&
+  fail "a unit with IPAddressDeny=any sent to 127.0.0.1: the BPF IP firewall is off"
+run systemd-run -q --wait --pipe -p IPAddressDeny=any -p IPAddressAllow=localhost \
+  bash -c "$probe" || fail "a unit allowed localhost could not send to 127.0.0.1"
 caps=$(run awk '/^CapEff|^CapBnd/ {print $2}' "/proc/$pid1/status" | sort -u | tr '\n' ' ')
 [ "$caps" = "0000000000800000 " ] || fail "capabilities (CapEff, CapBnd) are $caps, not CAP_SYS_NICE alone"
 timing "socket, operator and outsider, allow-list"
@@ -346,6 +356,7 @@ for l in sys.stdin:
 }
 exit_us=$(first_line_us skeind "[skeind] skeind: stopped")
 ready_us=$(first_line_us skein-sim "skein-sim ready")
+[ -n "$exit_us" ] || { fail "no 'skeind: stopped' line: killed before it finished"; exit_us=0; }
 landed_at_exit=$(run cat /root/gt.csv | python3 -c 'import sys
 exit_t = (int(sys.argv[1]) - int(sys.argv[2])) * 1e-6
 down = {}
