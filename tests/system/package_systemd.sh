@@ -232,7 +232,7 @@ print(eval(sys.argv[1]))' "$1"
 wait_for() {  # seconds, then a shell condition
   local until=$(($(date +%s) + $1)); shift
   while [ "$(date +%s)" -lt "$until" ]; do
-    if eval "$@"; then return 0; fi
+    if eval "$*"; then return 0; fi
     sleep 0.25
   done
   return 1
