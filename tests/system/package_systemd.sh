@@ -391,6 +391,7 @@ wait_for 30 '[ "$(linked)" = True ]' || fail "not linked after restart"
 run runuser -u op -- skeinctl start >/dev/null 2>&1 || fail "start (watchdog flight)"
 wait_for 60 '[ "$(state)" = flying ]' || fail "watchdog flight not flying: $(state)"
 pid2=$(prop MainPID)
+# shellcheck disable=SC2034  # read inside wait_for's condition
 restarts=$(prop NRestarts)
 timing "takeoff to flying (stall drop-in)"
 run systemctl kill -s SIGUSR1 --kill-who=main skeind
