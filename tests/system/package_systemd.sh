@@ -134,6 +134,8 @@ cleanup() {
     wait "$nspawn_pid" 2>/dev/null
   fi
   rm -rf "/run/systemd/nspawn/propagate/$name"
+  # A passed run's tree goes (200 MB); a failed one's stays for a look, until the next run.
+  [ "${passed:-0}" = 1 ] && rm -rf "$tree"
 }
 trap cleanup EXIT
 rm -rf "$tree"
@@ -441,4 +443,5 @@ if [ $failed -ne 0 ]; then
   journal -u skeind -o short-monotonic | tail -40
   exit 1
 fi
+passed=1
 echo "PASS"
