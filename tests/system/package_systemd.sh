@@ -189,9 +189,10 @@ out=$(in_tree skeind --check-config /etc/skein/skein.yaml 2>&1) || { echo "$out"
 timing "copy tree, install, check-config"
 
 # ---- boot ----------------------------------------------------------------------------------
-# --rlimit=RLIMIT_MEMLOCK=infinity: nspawn drops CAP_SYS_RESOURCE, so the container's PID 1 could
-# not raise the host's 8 MiB hard limit and systemd clamps the unit's LimitMEMLOCK=infinity to it
-# (mlockall then fails); a real PID 1 raises it. The unit's own limits are what it ships with.
+# --rlimit=RLIMIT_MEMLOCK=infinity: the container's PID 1 has no CAP_SYS_RESOURCE (nspawn drops
+# it), so it cannot raise the 8 MiB hard limit it inherits, and systemd clamps the unit's
+# LimitMEMLOCK=infinity to it (mlockall then fails); a real PID 1 raises it. nspawn can lift it
+# only where this machine has CAP_SYS_RESOURCE itself (the mlockall check below says which).
 systemd-nspawn -q -D "$tree" -b -M "$name" --register=no --keep-unit --console=pipe \
   --system-call-filter=bpf --private-network --rlimit=RLIMIT_MEMLOCK=infinity \
   >"$sysdir/boot.log" 2>&1 </dev/null &
