@@ -129,6 +129,7 @@ nlohmann::json FlightStack::status_json() const {
       {"tello_timeouts", c.timeouts},
       {"tello_dropped_requests", c.dropped_requests},
       {"tello_send_errors", c.send_errors},
+      {"tello_send_syscalls", c.send_syscalls},
       {"tello_wrong_port", c.wrong_port},
       {"tello_oversize", c.oversize},
       {"tello_empty", c.empty},

@@ -20,6 +20,7 @@
 
 #include "skein/rt/clock.hpp"
 #include "skein/tello/cidr.hpp"
+#include "skein/tello/send_batch.hpp"
 
 namespace skein::tello {
 namespace asio = boost::asio;
@@ -34,40 +35,36 @@ asio::ip::address_v4 parse_v4(const std::string& text, const std::string& what) 
   return a;
 }
 
-/// Sends one drone's datagrams through the shared command socket. I/O thread only.
+/// The longest datagram FleetIo sends (the SDK's commands are a few dozen bytes; a longer one is
+/// refused and counted in send_errors). Sizes the send batch: 2 x 512 bytes per drone.
+constexpr std::size_t kMaxSend = 512;
+
+/// Queues one drone's datagrams on the command socket's send batch (sent when the I/O event that
+/// made them ends: Ops::flush). I/O thread only.
 class UdpTransport final : public Transport {
  public:
-  UdpTransport(udp::socket& sock, udp::endpoint ep, std::uint64_t& errors)
-      : sock_(sock), ep_(std::move(ep)), errors_(errors) {}
-  void send(std::string_view d) override {
-    boost::system::error_code ec;
-    sock_.send_to(asio::buffer(d.data(), d.size()), ep_, 0, ec);  // non-blocking socket
-    if (ec) ++errors_;
-  }
-  void set_endpoint(const udp::endpoint& ep) { ep_ = ep; }
+  UdpTransport(SendBatch& batch, std::uint32_t address, unsigned short port)
+      : batch_(batch), address_(address), port_(port) {}
+  void send(std::string_view d) override { batch_.add(address_, port_, d); }
+  void set_address(std::uint32_t address) { address_ = address; }
 
  private:
-  udp::socket& sock_;
-  udp::endpoint ep_;
-  std::uint64_t& errors_;
+  SendBatch& batch_;
+  std::uint32_t address_;
+  unsigned short port_;
 };
 
-/// The discovery sweep's datagrams through the same command socket. I/O thread only.
+/// The discovery sweep's datagrams, on the same batch. I/O thread only.
 class SweepUdp final : public SweepTransport {
  public:
-  SweepUdp(udp::socket& sock, unsigned short port, std::uint64_t& errors)
-      : sock_(sock), port_(port), errors_(errors) {}
+  SweepUdp(SendBatch& batch, unsigned short port) : batch_(batch), port_(port) {}
   void send_to(std::uint32_t address, std::string_view d) override {
-    boost::system::error_code ec;
-    sock_.send_to(asio::buffer(d.data(), d.size()),
-                  udp::endpoint(asio::ip::address_v4(address), port_), 0, ec);
-    if (ec) ++errors_;
+    batch_.add(address, port_, d);
   }
 
  private:
-  udp::socket& sock_;
+  SendBatch& batch_;
   unsigned short port_;
-  std::uint64_t& errors_;
 };
 
 }  // namespace
@@ -125,6 +122,7 @@ struct FleetIo::Impl {
   udp::socket state_sock{io};
   asio::steady_timer timer{io};
   asio::posix::stream_descriptor wake{io};
+  std::unique_ptr<SendBatch> batch;  // every datagram of the command socket goes out through it
   std::vector<std::unique_ptr<UdpTransport>> transports;
   std::vector<std::unique_ptr<Link>> links;
   std::vector<std::uint64_t> rc_version;
@@ -132,8 +130,7 @@ struct FleetIo::Impl {
   std::array<char, kMaxDatagram + 1> cmd_buf{}, state_buf{};   // +1: longer ones are seen
   udp::endpoint cmd_from, state_from;
   std::uint64_t wake_value = 0;
-  std::uint64_t dropped_unknown = 0, wrong_port = 0, oversize = 0, empty = 0, rx = 0,
-                send_errors = 0;
+  std::uint64_t dropped_unknown = 0, wrong_port = 0, oversize = 0, empty = 0, rx = 0;
   unsigned short drone_port = 0;
   std::chrono::steady_clock::time_point next_tick;
   // Discovery: each drone's current address (0: none yet), the resolution verdict of a drone
@@ -224,6 +221,10 @@ void FleetIo::start() {
   if (wake_fd < 0) throw std::runtime_error(std::string("tello: dup: ") + std::strerror(errno));
   m.wake.assign(wake_fd);
   m.drone_port = static_cast<unsigned short>(cfg_.drone_port);
+  // Room for what one I/O event can make every Link send (an rc and a command each), plus the
+  // sweep's; more only costs one more sendmmsg.
+  m.batch =
+      std::make_unique<SendBatch>(m.cmd_sock.native_handle(), 2 * drones_.size() + 16, kMaxSend);
 
   const LinkParams lp = LinkParams::from(cfg_);
   m.link_params = lp;
@@ -231,13 +232,12 @@ void FleetIo::start() {
   for (std::size_t i = 0; i < drones_.size(); ++i) {
     const bool by_serial = drones_[i].ip.empty();
     any_serial_only = any_serial_only || by_serial;
-    const udp::endpoint ep(
-        by_serial ? asio::ip::address_v4() : asio::ip::make_address_v4(drones_[i].ip),
-        static_cast<unsigned short>(cfg_.drone_port));
-    m.transports.push_back(std::make_unique<UdpTransport>(m.cmd_sock, ep, m.send_errors));
+    const std::uint32_t address =
+        by_serial ? 0 : asio::ip::make_address_v4(drones_[i].ip).to_uint();
+    m.transports.push_back(std::make_unique<UdpTransport>(*m.batch, address, m.drone_port));
     m.links.push_back(std::make_unique<Link>(*m.transports.back(), lp));
     m.rc_version.push_back(slots_[i].rc.version());
-    m.addr.push_back(by_serial ? 0 : ep.address().to_v4().to_uint());
+    m.addr.push_back(address);
     m.resolved.push_back(by_serial ? Identity::pending : Identity::unchecked);
   }
   m.rebuild_by_ip();
@@ -249,7 +249,7 @@ void FleetIo::start() {
           m.discovery_hosts.push_back(h);
     }
   }
-  m.sweep_tx = std::make_unique<SweepUdp>(m.cmd_sock, m.drone_port, m.send_errors);
+  m.sweep_tx = std::make_unique<SweepUdp>(*m.batch, m.drone_port);
   m.want_discovery = any_serial_only;
   if (std::isfinite(cfg_.discovery_interval_s) && cfg_.discovery_interval_s > 0)
     m.discovery_interval_ns = static_cast<std::int64_t>(cfg_.discovery_interval_s * 1e9);
@@ -304,7 +304,9 @@ void FleetIo::start() {
       c.oversize = m.oversize;
       c.empty = m.empty;
       c.rx = m.rx;
-      c.send_errors = m.send_errors;
+      const SendBatch::Stats& b = m.batch->stats();
+      c.send_errors = b.errors;
+      c.send_syscalls = b.syscalls;
       c.sweep_replies = m.sweep_replies;
       c.sweeps = m.sweeps;
       c.dropped_requests = f.dropped_requests_.load(std::memory_order_relaxed);
@@ -436,7 +438,7 @@ void FleetIo::start() {
         m.resolved[i] = Identity::unchecked;  // its Link's sn? answer decides from now on
         if (m.addr[i] == at) continue;
         m.addr[i] = at;  // found, or found at a new address (DHCP): a fresh Link there
-        m.transports[i]->set_endpoint(udp::endpoint(asio::ip::address_v4(at), m.drone_port));
+        m.transports[i]->set_address(at);
         m.links[i] = std::make_unique<Link>(*m.transports[i], m.link_params);
         moved = true;
       }
@@ -474,6 +476,7 @@ void FleetIo::start() {
         const std::int64_t now = rt::mono_ns();
         discover(now);
         service(now, true);
+        m.batch->flush();
         publish_counters();
         arm_timer();
       });
@@ -487,6 +490,7 @@ void FleetIo::start() {
                             // EAGAIN: a spurious wake-up; nothing to drain.
                           }
                           service(rt::mono_ns(), false);
+                          m.batch->flush();  // the tick's rc: one sendmmsg per kChunk drones
                           arm_wake();
                         });
     }
@@ -498,6 +502,7 @@ void FleetIo::start() {
                            [*this, state](const boost::system::error_code& ec, std::size_t n) {
                              if (ec == asio::error::operation_aborted) return;
                              if (!ec) on_datagram(state, n);
+                             m.batch->flush();  // e.g. the next queued command after an ok
                              arm_recv(state);
                            });
     }

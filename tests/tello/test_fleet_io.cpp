@@ -8,9 +8,11 @@
 #include <boost/asio.hpp>
 #include <chrono>
 #include <functional>
+#include <memory>
 #include <optional>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "fleet_io_test.hpp"
 #include "skein/tello/fleet_io.hpp"
@@ -181,4 +183,46 @@ TEST_CASE("fleet_io: bad input is refused with clear errors") {
   squatter.open(udp::v4());
   squatter.bind(udp::endpoint(boost::asio::ip::make_address_v4("127.0.0.1"), 48891));
   CHECK_THROWS_WITH(fleet.start(), Catch::Contains("127.0.0.1:48891"));
+}
+
+// Issue #18: the datagrams one I/O event makes the Links send go out together (tello/send_batch):
+// with eight drones streaming rc, the sendmmsg calls are a fraction of the datagrams. Sent one by
+// one, the two counts would be equal. Own addresses: FleetIo on 127.0.45.1, drones .11-.18.
+TEST_CASE("fleet_io: one wake-up sends every drone's rc in one sendmmsg") {
+  constexpr int kDrones = 8;
+  std::vector<std::unique_ptr<FakeDrone>> drones;
+  std::vector<tello::DroneAddress> addresses;
+  for (int i = 0; i < kDrones; ++i) {
+    const std::string ip = "127.0.45." + std::to_string(11 + i);
+    drones.push_back(std::make_unique<FakeDrone>(ip));
+    addresses.push_back({"uav" + std::to_string(i + 1), ip, ""});
+  }
+  tello::FleetIo fleet(addresses, test::fleet_test_config("127.0.45.1"));
+  fleet.start();
+  for (auto& d : drones) {
+    REQUIRE(d->expect("command"));
+    d->reply("ok");
+  }
+  REQUIRE(wait_for([&] {
+    for (int i = 0; i < kDrones; ++i)
+      if (fleet.telemetry(static_cast<std::size_t>(i)).link != tello::LinkState::ok) return false;
+    return true;
+  }));
+  const tello::Counters before = fleet.counters();
+  for (int round = 1; round <= 20; ++round) {  // the loop's ticks: every mailbox, then one wake
+    for (int i = 0; i < kDrones; ++i)
+      fleet.set_rc(static_cast<std::size_t>(i), tello::RcCommand{{round, 0, 0, 0}, true});
+    fleet.notify();
+    for (auto& d : drones) REQUIRE(d->expect("rc " + std::to_string(round) + " 0 0 0"));
+  }
+  // Counters are published each ~20 ms timer tick: wait until they show this run's rc.
+  REQUIRE(wait_for([&] { return fleet.counters().tx >= before.tx + 20 * kDrones; }));
+  const tello::Counters after = fleet.counters();
+  const std::uint64_t datagrams = after.tx - before.tx;
+  const std::uint64_t calls = after.send_syscalls - before.send_syscalls;
+  INFO("datagrams " << datagrams << ", sendmmsg calls " << calls);
+  CHECK(calls >= 20);
+  CHECK(calls * 4 <= datagrams);  // eight per wake-up; timer ticks send all eight together too
+  CHECK(after.send_errors == before.send_errors);
+  fleet.stop();
 }

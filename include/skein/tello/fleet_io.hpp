@@ -9,6 +9,9 @@
 // socket can never be read as the other kind. A boost::asio io_context runs on its own
 // thread; a ~20 ms timer drives each Link's tick (timeouts, keepalive, handshake), and an eventfd
 // lets the control loop wake it right after publishing rc (one rc per drone whose mailbox changed).
+// Every datagram that one I/O event (a wake-up, a timer tick, a received datagram) makes the
+// Links or the sweep send is queued and goes out at the event's end in one sendmmsg(2) per 256
+// (tello/send_batch.hpp): a tick's rc to N drones is one syscall, not N.
 //
 // Thread crossings (latest-value or bounded, never a lock):
 //   loop -> I/O : rc mailbox (rt::Seqlock per drone), action requests (rt::SpscRing), eventfd
@@ -110,6 +113,8 @@ struct Counters {
   std::uint64_t rx = 0;
   std::uint64_t dropped_requests = 0;  // request() refused: ring full or bad drone index
   std::uint64_t send_errors = 0;
+  std::uint64_t send_syscalls =
+      0;  // sendmmsg calls: one per I/O event that sent (tello/send_batch)
   // Replies from non-drone sources that went to the active discovery sweep (not in
   // dropped_unknown_source), and the sweeps run.
   std::uint64_t sweep_replies = 0;
