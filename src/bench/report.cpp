@@ -69,6 +69,31 @@ void latency_table(const json& out, std::ostringstream& t) {
   }
 }
 
+void floor_table(const json& out, std::ostringstream& t) {
+  char line[256];
+  if (!out.contains("floor_us") || out["floor_us"].empty()) return;
+  t << "\nfloor (the same rc batch on loopback, no daemon)\n"
+       "  drones  sendto each min/mean/p99 us     one sendmmsg min/mean/p99 us  latency p99 / "
+       "floor\n";
+  for (const auto& f : out["floor_us"]) {
+    if (f.contains("error")) {
+      t << "  " << f["drones"] << "  not run: " << first_line(f["error"].get<std::string>())
+        << "\n";
+      continue;
+    }
+    double ratio = NAN;
+    for (const auto& l : out["latency_us"])
+      if (l["drones"] == f["drones"] && l.contains("floor_ratio_p99"))
+        ratio = num(l["floor_ratio_p99"]);
+    const json &a = f["sendto_us"], &b = f["sendmmsg_us"];
+    std::snprintf(line, sizeof line,
+                  "  %6d  %7.1f / %7.1f / %7.1f       %7.1f / %7.1f / %7.1f       %8.1f\n",
+                  f["drones"].get<int>(), num(a["min"]), num(a["mean"]), num(a["p99"]),
+                  num(b["min"]), num(b["mean"]), num(b["p99"]), ratio);
+    t << line;
+  }
+}
+
 void loop_table(const json& out, std::ostringstream& t) {
   char line[256];
   if (!out["loop"].empty()) {
@@ -102,6 +127,7 @@ std::string report(json& out, const std::vector<Target>& targets) {
   parse_table(out, t);
   scale_table(out, t);
   latency_table(out, t);
+  floor_table(out, t);
   loop_table(out, t);
   t << "\nmachine: " << out["cpus"] << " CPUs, load average at start "
     << first_line(out["loadavg_at_start"].get<std::string>()) << ", at end "

@@ -123,6 +123,18 @@ void run_latency(const RunContext& c, json& out, std::vector<Target>& targets) {
   }
 }
 
+void floor_ratios(json& out) {
+  if (!out.contains("floor_us")) return;
+  for (json& l : out["latency_us"]) {
+    for (const json& f : out["floor_us"]) {
+      if (f["drones"] != l["drones"] || f.contains("error") || l.contains("error")) continue;
+      const double floor_p99 = f["sendmmsg_us"]["p99"].get<double>();
+      l["floor_sendmmsg_p99_us"] = floor_p99;
+      l["floor_ratio_p99"] = floor_p99 > 0 ? r1(l["p99"].get<double>() / floor_p99) : json(nullptr);
+    }
+  }
+}
+
 void run_loop(const RunContext& ctx, json& out, std::vector<Target>& targets) {
   // SCHED_OTHER first: a SCHED_FIFO child mlockall()s only itself, but keep the order plain.
   for (bool ff : {false, true})

@@ -6,7 +6,9 @@
 //            age of the pose when the control law used it (3 drones and the largest fleet);
 //   scale    1..N drones at 50 Hz: compute per tick, CPU %, RSS, heap allocations per tick on the
 //            loop's thread (counting allocator), page faults of the loop's thread;
-//   parse    NatNet frame decode per rigid body, VRPN message decode, Tello state decode.
+//   parse    NatNet frame decode per rigid body, VRPN message decode, Tello state decode;
+//   floor    the same rc batches as the latency section sent on loopback with no daemon (one
+//            sendto each, and one sendmmsg): the machine's own cost, beside each latency row.
 // Every fleet measurement runs in its own child process (`skein-bench --child ...`): the real
 // daemon parts built by daemon::FlightStack as skeind builds them, against a real skein-sim
 // process on loopback (own ports). Nothing here runs in the control loop; the loop is the
@@ -31,6 +33,7 @@
 #include "skein/bench/proc_stats.hpp"
 #include "skein/bench/report.hpp"
 #include "skein/bench/sections.hpp"
+#include "skein/bench/send_floor.hpp"
 #include "skein/bench/stats.hpp"
 
 using nlohmann::json;
@@ -43,7 +46,7 @@ struct Cli {
   bool quick = false, child = false, fifo = false, sniff = false, align = false;
   double seconds = 0, rate = 50;
   int drones = 3;
-  std::string json_path, only = "parse,scale,latency,loop", sim;
+  std::string json_path, only = "parse,scale,latency,loop,floor", sim;
   std::vector<int> fleet_sizes = {1, 3, 10, 50, 64, 200};
   std::vector<int> latency_sizes = {3, 64, 200};
 };
@@ -53,7 +56,7 @@ void add_options(CLI::App& app, Cli& o) {
   app.add_option("--seconds", o.seconds, "sample length per measurement (default 10, quick 3)")
       ->check(CLI::Range(1.0, 600.0));
   app.add_option("--json", o.json_path, "write the results as JSON to this file ('-': stdout)");
-  app.add_option("--only", o.only, "sections to run: parse,scale,latency,loop");
+  app.add_option("--only", o.only, "sections to run: parse,scale,latency,loop,floor");
   app.add_option("--sim", o.sim, "skein-sim binary (default: next to skein-bench)");
   app.add_option("--fleet-sizes", o.fleet_sizes, "drone counts of the scale section")
       ->delimiter(',')
@@ -91,6 +94,12 @@ json run_sections(const Cli& o, const bench::RunContext& ctx, std::vector<bench:
   bench::per_drone_targets(out, targets);
   if (want("latency")) bench::run_latency(ctx, out, targets);
   if (want("loop")) bench::run_loop(ctx, out, targets);
+  if (want("floor")) {
+    std::fprintf(stderr, "skein-bench: send floor ...\n");
+    out["floor_us"] = json::array();
+    for (const int n : o.latency_sizes) out["floor_us"].push_back(bench::send_floor(n, 300));
+    bench::floor_ratios(out);
+  }
   // How loaded the machine was: every figure above shares the CPUs with it.
   const auto j1 = bench::cpu_jiffies();
   const double dt = j1.first - jiffies0.first;

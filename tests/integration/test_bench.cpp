@@ -68,6 +68,21 @@ TEST_CASE("bench: --quick --json has every key of the schema") {
     for (const char* k : {"p50", "p99", "max", "pose_age_p99_us"}) require_number_or_error(l, k);
   }
 
+  // The floor: the same batch sizes as the latency rows, both ways, beside each latency row.
+  REQUIRE(j["floor_us"].size() == 3);
+  for (std::size_t i = 0; i < 3; ++i) {
+    const json& f = j["floor_us"][i];
+    CHECK(f["drones"] == j["latency_us"][i]["drones"]);
+    REQUIRE_FALSE(f.contains("error"));
+    for (const char* k : {"sendto_us", "sendmmsg_us"}) {
+      require_stats(f[k]);
+      CHECK(f[k]["min"].get<double>() > 0);
+    }
+    CHECK(f["send_errors"] == 0);
+    if (!j["latency_us"][i].contains("error"))
+      CHECK(j["latency_us"][i]["floor_ratio_p99"].is_number());
+  }
+
   REQUIRE(j["loop"].size() == 6);  // 50/100/500 Hz x other/fifo
   for (const auto& e : j["loop"]) {
     for (const char* k :

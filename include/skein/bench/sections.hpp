@@ -38,6 +38,9 @@ void run_scale(const RunContext& c, const std::vector<int>& fleet_sizes, nlohman
 void per_drone_targets(nlohmann::json& out, std::vector<Target>& targets);
 /// Fills out["latency_us"].
 void run_latency(const RunContext& c, nlohmann::json& out, std::vector<Target>& targets);
+/// Each latency entry that has a floor entry of its size gains "floor_sendmmsg_p99_us" and
+/// "floor_ratio_p99" (its frame->rc p99 over the floor's sendmmsg p99).
+void floor_ratios(nlohmann::json& out);
 /// Fills out["loop"].
 void run_loop(const RunContext& c, nlohmann::json& out, std::vector<Target>& targets);
 

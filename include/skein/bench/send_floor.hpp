@@ -1,0 +1,17 @@
+// The machine's floor under the latency section (issue #18): how long it takes to send one
+// tick's "rc ..." datagrams to N receivers on loopback with no daemon at all, one sendto(2) per
+// datagram and the same batch through tello::SendBatch (sendmmsg(2), what FleetIo does).
+// Loopback runs the receive path inside the send, so this is what any sender pays on this
+// machine; the daemon's mocap->rc latency reads as a multiple of it. Not control-loop safe.
+#pragma once
+
+#include <nlohmann/json.hpp>
+
+namespace skein::bench {
+
+/// `batches` timed batches of `drones` datagrams each way; receivers on 127.3.x.y (this
+/// section's own addresses), drained between batches. {"drones", "batches", "sendto_us",
+/// "sendmmsg_us"} (per batch: min, p50, p99, max, mean), or {"drones", "error"}.
+nlohmann::json send_floor(int drones, int batches);
+
+}  // namespace skein::bench

@@ -1,0 +1,122 @@
+// The send floor (see send_floor.hpp).
+#include "skein/bench/send_floor.hpp"
+
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/resource.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstring>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "skein/bench/stats.hpp"
+#include "skein/rt/clock.hpp"
+#include "skein/tello/send_batch.hpp"
+
+namespace skein::bench {
+
+using nlohmann::json;
+
+namespace {
+
+/// The same bytes FleetIo sends for a stick command.
+constexpr std::string_view kRc = "rc 10 -20 30 -40";
+
+std::uint32_t receiver_ip(int i) {  // 127.3.0.1, 127.3.0.2, ... 250 per /24
+  return (127u << 24) | (3u << 16) | (static_cast<std::uint32_t>(i / 250) << 8) |
+         static_cast<std::uint32_t>(i % 250 + 1);
+}
+
+int bound_socket(std::uint32_t ip, sockaddr_in& out) {
+  const int fd = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0);
+  if (fd < 0) throw std::runtime_error(std::string("socket: ") + std::strerror(errno));
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(ip);
+  socklen_t len = sizeof a;
+  if (::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0 ||
+      ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len) != 0) {
+    const int e = errno;
+    ::close(fd);
+    throw std::runtime_error(std::string("bind: ") + std::strerror(e));
+  }
+  out = a;
+  return fd;
+}
+
+/// The sockets of one run, closed on scope exit.
+struct Sockets {
+  std::vector<int> fds;
+  ~Sockets() {
+    for (const int fd : fds) ::close(fd);
+  }
+};
+
+void drain(const std::vector<int>& fds) {
+  char buf[64];
+  for (const int fd : fds)
+    while (::recv(fd, buf, sizeof buf, MSG_DONTWAIT) > 0) {
+    }
+}
+
+/// A thousand receivers need more descriptors than the usual soft limit of 1024.
+void raise_descriptor_limit() {
+  rlimit r{};
+  if (::getrlimit(RLIMIT_NOFILE, &r) == 0 && r.rlim_cur < r.rlim_max) {
+    r.rlim_cur = r.rlim_max;
+    ::setrlimit(RLIMIT_NOFILE, &r);
+  }
+}
+
+json figures(std::vector<double> v) {
+  const double least = v.empty() ? 0 : *std::min_element(v.begin(), v.end());
+  json j = stats_json(stats_of(std::move(v)));
+  j["min"] = r1(least);
+  return j;
+}
+
+}  // namespace
+
+json send_floor(int drones, int batches) {
+  try {
+    raise_descriptor_limit();
+    Sockets s;
+    std::vector<sockaddr_in> to(static_cast<std::size_t>(drones));
+    for (int i = 0; i < drones; ++i)
+      s.fds.push_back(bound_socket(receiver_ip(i), to[static_cast<std::size_t>(i)]));
+    const std::vector<int> receivers = s.fds;
+    sockaddr_in self{};
+    const int tx = bound_socket(receiver_ip(1000), self);  // 127.3.4.1: no receiver's
+    s.fds.push_back(tx);
+    tello::SendBatch batch(tx, static_cast<std::size_t>(drones), 64);
+    std::vector<double> one_by_one, batched;
+    for (int k = 0; k < batches; ++k) {
+      std::int64_t t0 = rt::mono_ns();
+      for (const sockaddr_in& a : to)
+        ::sendto(tx, kRc.data(), kRc.size(), MSG_DONTWAIT, reinterpret_cast<const sockaddr*>(&a),
+                 sizeof a);
+      one_by_one.push_back(static_cast<double>(rt::mono_ns() - t0) / 1e3);
+      drain(receivers);
+      t0 = rt::mono_ns();
+      for (const sockaddr_in& a : to) batch.add(ntohl(a.sin_addr.s_addr), ntohs(a.sin_port), kRc);
+      batch.flush();
+      batched.push_back(static_cast<double>(rt::mono_ns() - t0) / 1e3);
+      drain(receivers);
+    }
+    return {{"drones", drones},
+            {"batches", batches},
+            {"sendto_us", figures(std::move(one_by_one))},
+            {"sendmmsg_us", figures(std::move(batched))},
+            {"send_errors", batch.stats().errors}};
+  } catch (const std::exception& e) {
+    return {{"drones", drones}, {"error", std::string("send floor: ") + e.what()}};
+  }
+}
+
+}  // namespace skein::bench
