@@ -130,7 +130,7 @@ void floor_ratios(json& out) {
       if (f["drones"] != l["drones"] || f.contains("error") || l.contains("error")) continue;
       const double floor_p99 = f["sendmmsg_us"]["p99"].get<double>();
       l["floor_sendmmsg_p99_us"] = floor_p99;
-      l["floor_ratio_p99"] = floor_p99 > 0 ? r1(l["p99"].get<double>() / floor_p99) : json(nullptr);
+      l["floor_ratio_p99"] = floor_p99 > 0 ? json(r1(l["p99"].get<double>() / floor_p99)) : json();
     }
   }
 }
