@@ -12,6 +12,11 @@ endif()
 option(SKEIN_WERROR "Treat warnings as errors (CI)" OFF)
 set(SKEIN_SANITIZE "" CACHE STRING "Sanitizer build: '', 'address' (ASan+UBSan) or 'thread' (TSan)")
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+# Fully static executables: the aarch64 cross build (cmake/aarch64-linux-gnu.cmake sets it), whose
+# binaries must start on the target's older glibc (Ubuntu 18.04: 2.27). spdlog and fmt then build
+# header-only (Debian ships them as .so only), yaml-cpp links its .a, and the control socket reads
+# /etc/passwd and /etc/group itself instead of through NSS (daemon/account_files.hpp says why).
+option(SKEIN_STATIC "Fully static executables (the cross build)" OFF)
 
 add_compile_options(-Wall -Wextra)
 # g++ 12 reports -Wdangling-pointer inside yaml-cpp 0.7's own headers (node/impl.h) after
@@ -54,6 +59,29 @@ find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(Catch2 2 REQUIRED)
 include(Catch)
+if(SKEIN_STATIC)
+  if(NOT SKEIN_SANITIZE STREQUAL "")
+    message(FATAL_ERROR "SKEIN_STATIC and SKEIN_SANITIZE do not mix")
+  endif()
+  add_link_options(-static)
+  # Debian's spdlog_header_only target links fmt::fmt (the .so): header-only fmt instead.
+  set_target_properties(spdlog::spdlog_header_only PROPERTIES
+    INTERFACE_LINK_LIBRARIES "Threads::Threads;fmt::fmt-header-only")
+  set(SKEIN_SPDLOG spdlog::spdlog_header_only)
+  set(SKEIN_FMT fmt::fmt-header-only)
+  # Debian's yaml-cpp config exports only the .so; its .a sits beside it.
+  find_library(SKEIN_YAML_CPP_A NAMES libyaml-cpp.a REQUIRED NO_DEFAULT_PATH
+               HINTS ${yaml-cpp_DIR}/../..)
+  get_target_property(yaml_inc yaml-cpp INTERFACE_INCLUDE_DIRECTORIES)
+  add_library(skein_yaml_cpp_static STATIC IMPORTED)
+  set_target_properties(skein_yaml_cpp_static PROPERTIES IMPORTED_LOCATION ${SKEIN_YAML_CPP_A}
+                        INTERFACE_INCLUDE_DIRECTORIES "${yaml_inc}")
+  set(SKEIN_YAML skein_yaml_cpp_static)
+else()
+  set(SKEIN_SPDLOG spdlog::spdlog)
+  set(SKEIN_FMT fmt::fmt)
+  set(SKEIN_YAML yaml-cpp)
+endif()
 
 # ---- libraries: one per part, sources globbed from src/<part>/ ---------------
 # skein_library(<part> DEPS ...): builds src/<part>/*.cpp into skein_<part>.
@@ -81,11 +109,14 @@ skein_library(pidlab DEPS skein_core nlohmann_json::nlohmann_json)
 skein_library(rt     DEPS Threads::Threads)
 skein_library(mocap  DEPS skein_core skein_rt Boost::boost)
 skein_library(tello  DEPS skein_core skein_rt Boost::boost)
-skein_library(config DEPS skein_core skein_mocap skein_tello yaml-cpp)
-skein_library(sim    DEPS skein_core skein_config skein_mocap skein_tello Boost::boost yaml-cpp
+skein_library(config DEPS skein_core skein_mocap skein_tello ${SKEIN_YAML})
+skein_library(sim    DEPS skein_core skein_config skein_mocap skein_tello Boost::boost ${SKEIN_YAML}
                           nlohmann_json::nlohmann_json)
 skein_library(daemon DEPS skein_core skein_rt skein_config skein_mocap skein_tello
-                          spdlog::spdlog fmt::fmt nlohmann_json::nlohmann_json Boost::boost)
+                          ${SKEIN_SPDLOG} ${SKEIN_FMT} nlohmann_json::nlohmann_json Boost::boost)
+if(SKEIN_STATIC)
+  target_compile_definitions(skein_daemon PRIVATE SKEIN_LOCAL_ACCOUNTS=1)
+endif()
 skein_library(bench  DEPS skein_daemon skein_sim nlohmann_json::nlohmann_json)
 
 # ---- executables: src/bin/<name>.cpp, thin mains over the parts --------------
@@ -96,7 +127,7 @@ function(skein_executable name)
   endif()
 endfunction()
 skein_executable(skein-pidlab skein_pidlab CLI11::CLI11 nlohmann_json::nlohmann_json)
-skein_executable(skein-sim    skein_sim CLI11::CLI11 spdlog::spdlog fmt::fmt)
+skein_executable(skein-sim    skein_sim CLI11::CLI11 ${SKEIN_SPDLOG} ${SKEIN_FMT})
 skein_executable(skeind       skein_daemon CLI11::CLI11)
 skein_executable(skeinctl     skein_daemon CLI11::CLI11)
 skein_executable(skein-bench  skein_bench CLI11::CLI11)
@@ -139,9 +170,15 @@ skein_unit_tests(config skein_config)
 skein_unit_tests(sim    skein_sim)
 skein_unit_tests(daemon skein_daemon skein_sim)
 
-# Integration tests: real processes on loopback; fixed ports, so never in parallel.
-if(EXISTS ${CMAKE_SOURCE_DIR}/tests/integration/CMakeLists.txt)
+# Integration tests: real processes on loopback; fixed ports, so never in parallel. Not in a
+# cross build: they exec the binaries directly (tests/cross flies them through the emulator).
+if(EXISTS ${CMAKE_SOURCE_DIR}/tests/integration/CMakeLists.txt AND NOT CMAKE_CROSSCOMPILING)
   add_subdirectory(tests/integration)
+endif()
+# The cross build's own checks (label "cross"): the binaries' architecture and glibc needs, and
+# one simulated flight of the cross-built binaries under the emulator.
+if(CMAKE_CROSSCOMPILING)
+  add_subdirectory(tests/cross)
 endif()
 if(EXISTS ${CMAKE_SOURCE_DIR}/tests/fuzz/CMakeLists.txt)
   add_subdirectory(tests/fuzz)

@@ -25,6 +25,7 @@
 #include <thread>
 
 #include "skein/config/config.hpp"
+#include "skein/daemon/account_files.hpp"
 #include "skein/tello/cidr.hpp"
 
 namespace skein::daemon {
@@ -194,6 +195,14 @@ bool peer_allowed(uid_t uid, gid_t primary_gid, std::span<const gid_t> supplemen
   return false;
 }
 
+#if SKEIN_LOCAL_ACCOUNTS
+// The static build: the account files, not NSS (account_files.hpp says why).
+std::vector<gid_t> groups_of(uid_t uid, gid_t primary_gid) {
+  const auto name = accounts::user_name(accounts::read_text("/etc/passwd"), uid);
+  if (!name) return {};
+  return accounts::groups_of_user(accounts::read_text("/etc/group"), *name, primary_gid);
+}
+#else
 std::vector<gid_t> groups_of(uid_t uid, gid_t primary_gid) {
   passwd pw{};
   passwd* res = nullptr;
@@ -213,6 +222,7 @@ std::vector<gid_t> groups_of(uid_t uid, gid_t primary_gid) {
   }
   return {};
 }
+#endif
 
 std::vector<std::pair<std::string, std::uint64_t>> counter_list(const ControlCounters& c) {
   std::vector<std::pair<std::string, std::uint64_t>> out;
@@ -234,6 +244,11 @@ std::string error_reply(std::string_view error) {
 
 namespace {
 
+#if SKEIN_LOCAL_ACCOUNTS
+std::optional<gid_t> lookup_group(const std::string& name) {
+  return accounts::group_gid(accounts::read_text("/etc/group"), name);
+}
+#else
 std::optional<gid_t> lookup_group(const std::string& name) {
   group gr{};
   group* res = nullptr;
@@ -242,6 +257,7 @@ std::optional<gid_t> lookup_group(const std::string& name) {
   if (rc != 0 || res == nullptr) return std::nullopt;
   return gr.gr_gid;
 }
+#endif
 
 const char* op_name(OpKind k) {
   return core::name_of(kOpKindNames, k).data();

@@ -178,7 +178,8 @@ std::variant<ParsedRequest, std::string> parse_request(std::string_view line,
 bool peer_allowed(uid_t uid, gid_t primary_gid, std::span<const gid_t> supplementary,
                   uid_t daemon_uid, std::optional<gid_t> group) noexcept;
 
-/// The supplementary groups of `uid` (getgrouplist over its passwd name); empty when unknown.
+/// The supplementary groups of `uid` (getgrouplist over its passwd name; in the static build
+/// the same answer from /etc/passwd and /etc/group, account_files.hpp); empty when unknown.
 std::vector<gid_t> groups_of(uid_t uid, gid_t primary_gid);
 
 /// One reply line (no trailing newline), invalid UTF-8 replaced.
