@@ -76,7 +76,7 @@ TEST_CASE("send_batch: one sendmmsg sends every queued datagram, each to its own
   CHECK(batch.stats().syscalls == 1);
 }
 
-TEST_CASE("send_batch: a full batch flushes itself; more than a chunk takes more calls") {
+TEST_CASE("send_batch: a full batch flushes itself, and more than a chunk takes more calls") {
   Sender tx;
   Receiver r("127.0.46.20");
   SECTION("capacity 3: the fourth add sends the first three, in order") {
@@ -104,7 +104,7 @@ TEST_CASE("send_batch: a full batch flushes itself; more than a chunk takes more
   }
 }
 
-TEST_CASE("send_batch: a refused datagram is counted and skipped; the rest still go") {
+TEST_CASE("send_batch: a refused datagram is counted and skipped, and the rest still go") {
   Sender tx;
   Receiver a("127.0.46.30"), b("127.0.46.31");
   tello::SendBatch batch(tx.s.native_handle(), 8, 8);
