@@ -6,7 +6,13 @@ if(srcs)
   add_executable(test_integration ${srcs})
   target_link_libraries(test_integration PRIVATE skein_catch_main skein_config skein_tello
                         skein_mocap nlohmann_json::nlohmann_json Threads::Threads)
-  foreach(t skeind skeinctl skein-sim skein-bench)
+  # skein-bench only in a plain build: tools/test runs the bench smoke test there alone (under a
+  # sanitizer it would measure the sanitizer), and the sanitizer builds skip building it.
+  set(itest_deps skeind skeinctl skein-sim)
+  if(SKEIN_SANITIZE STREQUAL "")
+    list(APPEND itest_deps skein-bench)
+  endif()
+  foreach(t ${itest_deps})
     if(TARGET ${t})
       add_dependencies(test_integration ${t})
     endif()
