@@ -183,7 +183,10 @@ if(EXISTS ${CMAKE_SOURCE_DIR}/tests/integration/CMakeLists.txt AND NOT CMAKE_CRO
   add_subdirectory(tests/integration)
 endif()
 # The .deb under a real systemd (label `system`, tools/test's stage `system`).
-if(EXISTS ${CMAKE_SOURCE_DIR}/tests/system/CMakeLists.txt AND NOT CMAKE_CROSSCOMPILING)
+# Plain builds only: the package is the plain build's (a sanitizer build's binaries would need the
+# sanitizer runtimes in the tree, and the test is tools/test's system stage, once).
+if(EXISTS ${CMAKE_SOURCE_DIR}/tests/system/CMakeLists.txt AND NOT CMAKE_CROSSCOMPILING
+   AND SKEIN_SANITIZE STREQUAL "")
   add_subdirectory(tests/system)
 endif()
 # The cross build's own checks (label "cross"): the binaries' architecture and glibc needs, and
