@@ -254,6 +254,15 @@ class Lab {
       if (r.empty() || r.back().motor != "landed" || r.back().z > 0.05) return false;
     return true;
   }
+  /// Each drone's last ground-truth row ("uav1: landed z 0.00 at 41.2 s"), for a failure's INFO.
+  std::string gt_summary() {
+    std::ostringstream o;
+    for (const auto& [name, r] : read_gt(gt()))
+      if (!r.empty())
+        o << name << ": " << r.back().motor << " z " << r.back().z << " at " << r.back().t
+          << " s\n";
+    return o.str();
+  }
   bool any_airborne_in_gt() {
     const auto rows = read_gt(gt());
     for (const auto& [name, r] : rows)

@@ -211,6 +211,9 @@ TEST_CASE("faults: 20 % loss of commands, replies and state on every drone - fli
   REQUIRE(lab.ctl("stop") == 0);
   const bool landed_under_loss =
       lab.wait_state("idle", 90s) && wait_until([&] { return lab.all_landed_in_gt(); }, 30s);
+  INFO("after stop, ground truth:\n"
+       << lab.gt_summary() << "status: " << lab.status().dump() << "\nevents:\n"
+       << skein::itest::slurp(lab.flight_dir() + "/events.csv"));
   CHECK(landed_under_loss);
 }
 
