@@ -124,6 +124,14 @@ void Link::send_command(Command c, Action a, std::uint32_t seq, int attempt,
     flight_ = FlightStatus::landing;
     land_acked_ = false;
     land_ref_cm_ = state_fresh(now) ? height_cm() : -1;
+    // The firmware keeps flying the last rc until another arrives, and no rc follows a land. So
+    // the sticks go to neutral first: a land lost on the way leaves the drone hovering (and
+    // check_land resends it), never drifting on the last stick -- down to the floor with its
+    // motors on, which would read as landed.
+    if (sticks_held_) {
+      send_raw(encode_rc(core::Rc{}).view(), now);
+      sticks_held_ = false;
+    }
   }
   send_raw(command_text(c), now);
   if (c == Command::emergency) finish_action(seq, a, ActionResult::ok, {});
@@ -291,6 +299,7 @@ void Link::tick(std::int64_t now) noexcept {
     if (sdk_mode_ && !landing_now) {
       send_raw(encode_rc(rc_).view(), now);
       ++counters_.rc_sent;
+      sticks_held_ = rc_.a != 0 || rc_.b != 0 || rc_.c != 0 || rc_.d != 0;
     }
   }
 

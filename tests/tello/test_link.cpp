@@ -760,6 +760,39 @@ TEST_CASE("link: a land the firmware dropped is resent when telemetry shows no d
   CHECK(d.rec.count("land") == 1);
 }
 
+TEST_CASE("link: a land goes out after neutral sticks, so a lost land leaves the drone hovering") {
+  // Found by the 20 % loss flight: the firmware flies the last rc until another comes, and no rc
+  // follows a land. A lost land then left a follower on its last stick (down) until it sat on
+  // the floor with its motors on, which telemetry read as landed.
+  Bench b;
+  b.connect();
+  b.feed_state(80, 90, 3);
+  b.link.set_rc({5, 0, -40, 0});
+  b.link.tick(b.now);
+  REQUIRE(b.rec.last() == "rc 5 0 -40 0");
+  b.now += 200 * kMs;
+  REQUIRE(b.link.request(Action::land, 5, b.now));
+  REQUIRE(b.rec.sent.size() >= 2);
+  CHECK(b.rec.sent[b.rec.sent.size() - 2].text == "rc 0 0 0 0");
+  CHECK(b.rec.last() == "land");
+  // Hovering on neutral sticks, no reply: the land is resent (check_land), the rc is not.
+  const std::int64_t t0 = b.now;
+  while (b.now < t0 + 1700 * kMs) b.feed_state(80, 90);
+  CHECK(b.rec.count("land") == 2);
+  CHECK(b.rec.count("rc 0 0 0 0") == 1);
+
+  // Sticks already neutral: the land goes alone.
+  Bench c;
+  c.connect();
+  c.feed_state(80, 90, 3);
+  c.link.set_rc({0, 0, 0, 0});
+  c.link.tick(c.now);
+  c.now += 200 * kMs;
+  REQUIRE(c.link.request(Action::land, 6, c.now));
+  CHECK(c.rec.last() == "land");
+  CHECK(c.rec.count("rc 0 0 0 0") == 1);
+}
+
 TEST_CASE("link: a takeoff the firmware dropped is resent when the motors never started") {
   // Found by the 20 % loss flight on the realistic firmware: a lost takeoff waited the 20 s
   // takeoff timeout, then took 5-7 s, past the supervisor's 25 s takeoff deadline.

@@ -312,6 +312,7 @@ class Link {
   Recent recent_;
   bool rc_pending_ = false;
   core::Rc rc_;
+  bool sticks_held_ = false;  // the last rc sent was not neutral (the firmware still flies it)
   ActionStatus status_;
   LinkCounters counters_;
 };
