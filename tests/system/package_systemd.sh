@@ -244,22 +244,21 @@ state() { status_as op | py 's.get("state", "")'; }
 linked() {
   status_as op | py 'len(s.get("drones", [])) == 3 and all(d.get("link") == "ok" and 0 <= d.get("mocap_age_ms", -1) <= 200 for d in s["drones"])'
 }
+# Prints a Python expression over `last` (each drone's last ground-truth row, its fields split).
+gt_last() {
+  run cat /root/gt.csv 2>/dev/null | python3 -c 'import sys
+last = {}
+for line in sys.stdin.read().split("\n")[1:-1]:
+    f = line.split(",")
+    if len(f) == 10: last[f[1]] = f
+print('"$1"')'
+}
 # Every drone's last ground-truth row: motor landed and on the floor.
 gt_all_landed() {
-  run cat /root/gt.csv 2>/dev/null | python3 -c 'import sys
-last = {}
-for line in sys.stdin.read().split("\n")[1:-1]:
-    f = line.split(",")
-    if len(f) == 10: last[f[1]] = f
-print(len(last) == 3 and all(f[9] == "landed" and float(f[4]) <= 0.05 for f in last.values()))'
+  gt_last 'len(last) == 3 and all(f[9] == "landed" and float(f[4]) <= 0.05 for f in last.values())'
 }
 gt_airborne() {
-  run cat /root/gt.csv 2>/dev/null | python3 -c 'import sys
-last = {}
-for line in sys.stdin.read().split("\n")[1:-1]:
-    f = line.split(",")
-    if len(f) == 10: last[f[1]] = f
-print(sum(float(f[4]) > 0.5 for f in last.values()))'
+  gt_last 'sum(float(f[4]) > 0.5 for f in last.values())'
 }
 # (the last piece of the ground truth may be a row half written: split("\n")[1:-1] drops it)
 prop() { run systemctl show skeind -p "$1" --value; }
