@@ -176,6 +176,7 @@ skein_unit_tests(tello  skein_tello)
 skein_unit_tests(config skein_config)
 skein_unit_tests(sim    skein_sim)
 skein_unit_tests(daemon skein_daemon skein_sim)
+skein_unit_tests(bench  skein_bench)
 
 # Integration tests: real processes on loopback; fixed ports, so never in parallel. Not in a
 # cross build: they exec the binaries directly (tests/cross flies them through the emulator).

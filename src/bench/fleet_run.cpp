@@ -6,10 +6,12 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <memory>
 #include <set>
 #include <sstream>
@@ -97,6 +99,17 @@ std::string fly(daemon::FlightStack& stack) {
   return "";
 }
 
+/// CPU time (ns) of each thread of this process whose name starts with "skein-" (the daemon's
+/// own, rt::set_thread_name), summed by name.
+std::map<std::string, double> daemon_thread_cpu() {
+  std::map<std::string, double> out;
+  for (long t : thread_ids()) {
+    const std::string name = thread_name(t);
+    if (name.rfind("skein-", 0) == 0) out[name] += thread_cpu_ns(t);
+  }
+  return out;
+}
+
 /// What the measured window read, before and after.
 struct Window {
   std::string flight;               // the flight-log directory of the window
@@ -105,6 +118,8 @@ struct Window {
   std::size_t rx0 = 0, rx1 = 0;
   ThreadFaults f0, f1;
   double lcpu0 = 0, lcpu1 = 0, cpu0 = 0, cpu1 = 0, rss = 0;
+  double sim0 = -1, sim1 = -1;  // the sim process's CPU time, s
+  std::map<std::string, double> th0, th1;
   long allocs = 0;
   daemon::FleetView fleet;
 };
@@ -116,7 +131,7 @@ std::int64_t real_minus_mono() {
 /// The measured window: one flight of the flight log (time column = monotonic s), the sniffer
 /// recording, the loop's thread counted. False: the flight directory could not be created.
 bool measure(daemon::FlightStack& stack, Sniffer* sniffer, const FrameStamps& stamps, long loop_tid,
-             double seconds, Window& w) {
+             int sim_pid, double seconds, Window& w) {
   const auto flight = stack.logger().begin_flight(std::int64_t{0});
   if (!flight) return false;
   w.flight = *flight;
@@ -124,6 +139,8 @@ bool measure(daemon::FlightStack& stack, Sniffer* sniffer, const FrameStamps& st
   if (sniffer) sniffer->record(true);
   w.rx0 = stamps.count();
   w.f0 = thread_faults(loop_tid);
+  w.th0 = daemon_thread_cpu();
+  w.sim0 = pid_cpu_s(sim_pid);
   w.lcpu0 = thread_cpu_ns(loop_tid), w.cpu0 = process_cpu_s();
   w.w0 = rt::mono_ns();
   alloc::start(loop_tid);
@@ -131,6 +148,8 @@ bool measure(daemon::FlightStack& stack, Sniffer* sniffer, const FrameStamps& st
   w.allocs = alloc::stop();
   w.w1 = rt::mono_ns();
   w.lcpu1 = thread_cpu_ns(loop_tid), w.cpu1 = process_cpu_s();
+  w.sim1 = pid_cpu_s(sim_pid);
+  w.th1 = daemon_thread_cpu();
   w.f1 = thread_faults(loop_tid);
   w.rx1 = stamps.count();
   if (sniffer) sniffer->record(false);
@@ -191,6 +210,23 @@ json figures(const ChildArgs& a, const daemon::FlightStack& stack, int policy, c
   r["mocap_frames"] = w.rx1 - w.rx0;
   r["aligned_ticks"] = stack.loop().aligned_ticks();
   r["unaligned_ticks"] = stack.loop().unaligned_ticks();
+  r["loop_cpu_pinned"] = a.loop_cpu;
+  r["io_cpu_pinned"] = a.io_cpu;
+  // Each daemon thread's cost: CPU us per loop tick and % of one core over the window.
+  const double ticks = static_cast<double>(std::max<std::size_t>(tm.late.size(), 1));
+  json th = json::object();
+  double sum = 0;
+  for (const auto& [name, ns1] : w.th1) {
+    const auto it = w.th0.find(name);
+    const double d = ns1 - (it == w.th0.end() ? 0.0 : it->second);
+    sum += d;
+    th[name] = {{"us_per_tick", r1(d * 1e-3 / ticks * 10) / 10},
+                {"cpu_pct", r1(100.0 * d * 1e-9 / wall * 10) / 10}};
+  }
+  r["threads"] = th;
+  r["daemon_threads_cpu_pct"] = r1(100.0 * sum * 1e-9 / wall);
+  r["sim_cpu_pct"] =
+      w.sim0 >= 0 && w.sim1 >= 0 ? json(r1(100.0 * (w.sim1 - w.sim0) / wall)) : json(nullptr);
   return r;
 }
 
@@ -233,8 +269,28 @@ void wire_figures(const Sniffer& sniffer, const Window& win, const Timing& tm, j
   r["sniffer_kernel_drops"] = sniffer.kernel_drops();
 }
 
+/// skein-sim's own account of keeping up (its on-time tick count, issue #18), when its output has
+/// one: the last line that mentions "on-time" / "on time", as printed. Otherwise null and a note.
+void sim_on_time(const std::string& out, json& r) {
+  std::istringstream in(out);
+  std::string line, last;
+  while (std::getline(in, line)) {
+    std::string low = line;
+    std::transform(low.begin(), low.end(), low.begin(),
+                   [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+    if (low.find("on-time") != std::string::npos || low.find("on time") != std::string::npos)
+      last = line;
+  }
+  if (!last.empty()) {
+    r["sim_on_time"] = last;
+  } else {
+    r["sim_on_time"] = nullptr;
+    r["sim_on_time_note"] = "skein-sim printed no on-time tick count: only its CPU is reported";
+  }
+}
+
 /// The flight itself, once the lab runs: the stack built, started, flying, measured, stopped.
-json fly_and_measure(const ChildArgs& a, const config::Config& cfg, Sniffer* sniffer) {
+json fly_and_measure(const ChildArgs& a, const config::Config& cfg, Sniffer* sniffer, int sim_pid) {
   FrameStamps stamps(static_cast<std::size_t>(200 * (a.seconds + 120)));
   daemon::FlightStackOptions so;
   so.on_frame = [&stamps](std::int64_t t) { stamps.add(t); };
@@ -249,7 +305,7 @@ json fly_and_measure(const ChildArgs& a, const config::Config& cfg, Sniffer* sni
   if (const std::string why = fly(stack); !why.empty()) return {{"error", why}};
   sleep_s(1.5);  // the leader on its trajectory, followers in formation
   Window w;
-  if (!measure(stack, sniffer, stamps, loop_tid, a.seconds, w))
+  if (!measure(stack, sniffer, stamps, loop_tid, sim_pid, a.seconds, w))
     return {{"error", "flight log directory could not be created"}};
   stack.stop();
   if (sniffer) sniffer->stop();
@@ -269,7 +325,8 @@ json child_run(const ChildArgs& a) {
   if (!d) return {{"error", "mkdtemp failed"}};
   const TempDir dir{d};
 
-  const std::string yaml = lab_yaml(a.drones, a.rate_hz, a.fifo, a.align, dir.path);
+  const std::string yaml =
+      lab_yaml(a.drones, a.rate_hz, a.fifo, a.align, dir.path, a.loop_cpu, a.io_cpu);
   { std::ofstream(dir.path + "/lab.yaml") << yaml; }
   config::LoadResult lr = config::load_config_string(yaml, "bench-lab.yaml");
   if (!lr.ok())  // the first error says it (e.g. the drone limit); the rest follow from it
@@ -290,21 +347,30 @@ json child_run(const ChildArgs& a) {
     if (!sim.start(a.sim, dir.path + "/lab.yaml", dir.path + "/sim.out", why))
       return {{"error", why}};
   }
+  json r;
   try {
-    return fly_and_measure(a, *lr.config, sniffer.get());
+    r = fly_and_measure(a, *lr.config, sniffer.get(), sim.pid());
   } catch (const std::exception& e) {
     return {{"error", e.what()}};
   }
+  sim.stop();  // its last lines written
+  if (!r.contains("error")) sim_on_time(slurp(dir.path + "/sim.out"), r);
+  return r;
 }
 
 json run_child_process(const std::string& self, const ChildArgs& a) {
   std::ostringstream cmd;
   cmd << "'" << self << "' --child --drones " << a.drones << " --rate " << a.rate_hz
       << " --seconds " << a.seconds << " --sim '" << a.sim << "'" << (a.fifo ? " --fifo" : "")
-      << (a.sniff ? " --sniff" : "") << (a.align ? " --align" : "");
-  std::fprintf(stderr, "skein-bench: %d drones, %g Hz, %s%s%s, %g s ...\n", a.drones, a.rate_hz,
+      << (a.sniff ? " --sniff" : "") << (a.align ? " --align" : "") << " --pin loop=" << a.loop_cpu
+      << ",io=" << a.io_cpu;
+  std::fprintf(stderr, "skein-bench: %d drones, %g Hz, %s%s%s, %g s%s ...\n", a.drones, a.rate_hz,
                a.fifo ? "fifo" : "other", a.sniff ? ", sniffing lo" : "",
-               a.align ? ", aligned to mocap" : "", a.seconds);
+               a.align ? ", aligned to mocap" : "", a.seconds,
+               a.loop_cpu >= 0 || a.io_cpu >= 0 ? (", pinned loop=" + std::to_string(a.loop_cpu) +
+                                                   ",io=" + std::to_string(a.io_cpu))
+                                                      .c_str()
+                                                : "");
   int st = 0;
   const std::string out = run_capture(cmd.str(), st);
   const auto pos = out.rfind("\n{");

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <sstream>
+#include <string>
 
 namespace skein::bench {
 
@@ -11,7 +12,8 @@ void grid_pos(int n, int i, double& x, double& y) {
   y = (cols - 1) / 2.0 - static_cast<double>(i % 10);
 }
 
-std::string lab_yaml(int n, double rate_hz, bool fifo, bool align, const std::string& dir) {
+std::string lab_yaml(int n, double rate_hz, bool fifo, bool align, const std::string& dir,
+                     int loop_cpu, int io_cpu) {
   std::ostringstream y;
   y << "drones:\n";
   for (int i = 1; i <= n; ++i)
@@ -26,7 +28,8 @@ std::string lab_yaml(int n, double rate_hz, bool fifo, bool align, const std::st
     << "tello: {local_ip: 127.0.0.1, command_local_port: " << kTelloLocalPort
     << ", state_port: " << kStatePort << ", drone_port: " << kDronePort << "}\n"
     << "loop: {rate_hz: " << rate_hz << ", align_to_mocap: " << (align ? "true" : "false")
-    << ", sched_fifo: " << (fifo ? "true" : "false") << ", priority: 80}\n"
+    << ", sched_fifo: " << (fifo ? "true" : "false") << ", priority: 80"
+    << (loop_cpu >= 0 ? ", cpu: " + std::to_string(loop_cpu) : std::string()) << "}\n"
     << "control:\n"
     << "  xy:  {kp: 60, ki: 8, kd: 30, u_max: 60, nu: 0.7, e_max: 0.3, anti_windup: multi_type, "
        "d_cutoff_hz: 5}\n"
@@ -44,6 +47,7 @@ std::string lab_yaml(int n, double rate_hz, bool fifo, bool align, const std::st
       y << "      uav" << i + 1 << ": [" << x - x0 << ", " << yy - y0 << "]\n";
     }
   }
+  if (io_cpu >= 0) y << "io: {cpu: " << io_cpu << "}\n";
   y << "default_formation: grid\n";
   y << "trajectories:\n"
     << "  circle: {kind: circle, center: [" << x0 << ", " << y0

@@ -1,6 +1,7 @@
 #include "skein/bench/proc_stats.hpp"
 
 #include <sys/resource.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <cstdio>
@@ -69,6 +70,28 @@ ThreadFaults thread_faults(long tid) {
 double thread_cpu_ns(long tid) {
   const std::string s = slurp("/proc/self/task/" + std::to_string(tid) + "/schedstat");
   return std::strtod(s.c_str(), nullptr);
+}
+
+std::string thread_name(long tid) {
+  std::string s = slurp("/proc/self/task/" + std::to_string(tid) + "/comm");
+  while (!s.empty() && (s.back() == '\n' || s.back() == ' ')) s.pop_back();
+  return s;
+}
+
+double pid_cpu_s(int pid) {
+  const std::string s = slurp("/proc/" + std::to_string(pid) + "/stat");
+  const auto close = s.rfind(')');
+  if (close == std::string::npos) return -1;
+  std::istringstream in(s.substr(close + 2));
+  std::string field;
+  double utime = 0, stime = 0;
+  // after the comm: state(3) ... utime(14) stime(15)
+  for (int k = 3; k <= 15 && (in >> field); ++k) {
+    if (k == 14) utime = std::strtod(field.c_str(), nullptr);
+    if (k == 15) stime = std::strtod(field.c_str(), nullptr);
+  }
+  const long hz = ::sysconf(_SC_CLK_TCK);
+  return (utime + stime) / static_cast<double>(hz > 0 ? hz : 100);
 }
 
 double process_cpu_s() {

@@ -16,6 +16,56 @@ double num(const json& v) {
   return v.is_number() ? v.get<double>() : NAN;
 }
 
+/// The 1-minute load average of a "1.23 0.98 0.77" text.
+std::string load1(const json& v) {
+  if (!v.is_string()) return "?";
+  const std::string s = v.get<std::string>();
+  return s.substr(0, s.find(' '));
+}
+
+/// "load 1.23->1.50 steal 0.0%": the machine's load around an entry's measurement.
+std::string machine_text(const json& e) {
+  if (!e.contains("machine")) return "";
+  const json& m = e["machine"];
+  char b[96];
+  std::snprintf(b, sizeof b, "load %s->%s steal %.1f%%", load1(m["loadavg_start"]).c_str(),
+                load1(m["loadavg_end"]).c_str(), num(m["steal_pct"]));
+  return b;
+}
+
+/// The daemon's threads in the order of the data flow (others, if any, after them).
+const char* const kThreadOrder[] = {"skein-mocap", "skein-loop",  "skein-io", "skein-log",
+                                    "skein-plan",  "skein-ident", "skein-ctl"};
+
+/// One entry's thread costs: "mocap 1.2us 0.6% | loop ... | sim 12.0%".
+std::string threads_text(const json& e) {
+  std::string t;
+  char b[96];
+  if (e.contains("threads") && e["threads"].is_object()) {
+    const json& th = e["threads"];
+    auto add = [&](const std::string& name, const json& v) {
+      std::snprintf(b, sizeof b, "%s%s %.1fus %.1f%%", t.empty() ? "" : " | ",
+                    name.substr(name.rfind('-') + 1).c_str(), num(v["us_per_tick"]),
+                    num(v["cpu_pct"]));
+      t += b;
+    };
+    for (const char* name : kThreadOrder)
+      if (th.contains(name)) add(name, th[name]);
+    for (const auto& [name, v] : th.items()) {
+      bool known = false;
+      for (const char* k : kThreadOrder) known = known || name == k;
+      if (!known) add(name, v);
+    }
+  }
+  if (e.contains("sim_cpu_pct")) {
+    std::snprintf(b, sizeof b, " || sim %.1f%%", num(e["sim_cpu_pct"]));
+    t += b;
+    if (e.contains("sim_on_time") && e["sim_on_time"].is_string())
+      t += " (" + e["sim_on_time"].get<std::string>() + ")";
+  }
+  return t;
+}
+
 void parse_table(const json& out, std::ostringstream& t) {
   char line[256];
   if (out.contains("parse_ns")) {
@@ -33,7 +83,7 @@ void scale_table(const json& out, std::ostringstream& t) {
   char line[256];
   if (!out["scale"].empty()) {
     t << "\nscale (50 Hz)  drones  compute/tick mean/p50 us  cpu %  rss MB  allocs/tick  loop "
-         "faults\n";
+         "faults  sim cpu %  machine\n";
     for (const auto& s : out["scale"]) {
       if (s.contains("error")) {
         t << "               " << s["drones"]
@@ -41,10 +91,11 @@ void scale_table(const json& out, std::ostringstream& t) {
         continue;
       }
       std::snprintf(line, sizeof line,
-                    "               %6d  %12.1f / %7.1f  %5.1f  %6.1f  %11.2f  %11ld\n",
+                    "               %6d  %12.1f / %7.1f  %5.1f  %6.1f  %11.2f  %11ld  %9.1f  %s\n",
                     s["drones"].get<int>(), num(s["tick_compute_us"]),
                     num(s["tick_compute_p50_us"]), num(s["cpu_pct"]), num(s["rss_mb"]),
-                    num(s["allocs_per_tick"]), s["loop_page_faults"].get<long>());
+                    num(s["allocs_per_tick"]), s["loop_page_faults"].get<long>(),
+                    num(s.value("sim_cpu_pct", json())), machine_text(s).c_str());
       t << line;
     }
   }
@@ -54,16 +105,22 @@ void latency_table(const json& out, std::ostringstream& t) {
   char line[256];
   if (!out["latency_us"].empty()) {
     t << "\nlatency (50 Hz, mocap 120 Hz, loop.align_to_mocap on)\n"
-         "  drones  frame->rc p50/p99/max us     pose age p99 us  wake->rc p99 us\n";
+         "  drones  policy  frame->rc p50/p99/max us     pose age p99 us  wake->rc p99 us  "
+         "p99/floor  machine\n";
     for (const auto& l : out["latency_us"]) {
+      const std::string policy = l.value("policy", std::string("other"));
       if (l.contains("error")) {
-        t << "  " << l["drones"] << "  not run: " << first_line(l["error"].get<std::string>())
+        t << "  " << l["drones"] << "  " << policy
+          << "  not run: " << first_line(l["error"].get<std::string>()) << "  " << machine_text(l)
           << "\n";
         continue;
       }
-      std::snprintf(line, sizeof line, "  %6d  %7.0f / %7.0f / %7.0f    %15.0f  %15.1f\n",
-                    l["drones"].get<int>(), num(l["p50"]), num(l["p99"]), num(l["max"]),
-                    num(l["pose_age_p99_us"]), num(l["wake_to_rc_us"]["p99"]));
+      std::snprintf(line, sizeof line,
+                    "  %6d  %-6s  %7.0f / %7.0f / %7.0f    %15.0f  %15.1f  %9.1f  %s%s\n",
+                    l["drones"].get<int>(), policy.c_str(), num(l["p50"]), num(l["p99"]),
+                    num(l["max"]), num(l["pose_age_p99_us"]), num(l["wake_to_rc_us"]["p99"]),
+                    num(l.value("floor_ratio_p99", json())), machine_text(l).c_str(),
+                    l.contains("note") ? "  (SCHED_FIFO refused: ran OTHER)" : "");
       t << line;
     }
   }
@@ -74,22 +131,25 @@ void floor_table(const json& out, std::ostringstream& t) {
   if (!out.contains("floor_us") || out["floor_us"].empty()) return;
   t << "\nfloor (the same rc batch on loopback, no daemon)\n"
        "  drones  sendto each min/mean/p99 us     one sendmmsg min/mean/p99 us  latency p99 / "
-       "floor\n";
+       "floor other/fifo  machine\n";
   for (const auto& f : out["floor_us"]) {
     if (f.contains("error")) {
       t << "  " << f["drones"] << "  not run: " << first_line(f["error"].get<std::string>())
         << "\n";
       continue;
     }
-    double ratio = NAN;
+    double other = NAN, fifo = NAN;
     for (const auto& l : out["latency_us"])
       if (l["drones"] == f["drones"] && l.contains("floor_ratio_p99"))
-        ratio = num(l["floor_ratio_p99"]);
+        (l.value("policy", std::string("other")) == "fifo" ? fifo : other) =
+            num(l["floor_ratio_p99"]);
     const json &a = f["sendto_us"], &b = f["sendmmsg_us"];
     std::snprintf(line, sizeof line,
-                  "  %6d  %7.1f / %7.1f / %7.1f       %7.1f / %7.1f / %7.1f       %8.1f\n",
+                  "  %6d  %7.1f / %7.1f / %7.1f       %7.1f / %7.1f / %7.1f       %6.1f / %6.1f  "
+                  "%s\n",
                   f["drones"].get<int>(), num(a["min"]), num(a["mean"]), num(a["p99"]),
-                  num(b["min"]), num(b["mean"]), num(b["p99"]), ratio);
+                  num(b["min"]), num(b["mean"]), num(b["p99"]), other, fifo,
+                  machine_text(f).c_str());
     t << line;
   }
 }
@@ -98,7 +158,7 @@ void loop_table(const json& out, std::ostringstream& t) {
   char line[256];
   if (!out["loop"].empty()) {
     t << "\nloop (3 drones)  Hz  policy  lateness p50/p99/max us   cyclictest p50/p99/max us  "
-         "ratio  overruns\n";
+         "ratio  overruns  machine\n";
     for (const auto& e : out["loop"]) {
       const json& c = e["cyclictest_us"];
       if (e.contains("error")) {
@@ -108,15 +168,31 @@ void loop_table(const json& out, std::ostringstream& t) {
       }
       std::snprintf(line, sizeof line,
                     "            %6.0f  %-6s  %6.1f / %6.1f / %7.1f   %6.0f / %6.0f / %7.0f   "
-                    "%5.2f  %8ld%s\n",
+                    "%5.2f  %8ld  %s%s\n",
                     e["rate_hz"].get<double>(), e["policy"].get<std::string>().c_str(),
                     num(e["lateness_us"]["p50"]), num(e["lateness_us"]["p99"]),
                     num(e["lateness_us"]["max"]), num(c.value("p50", json())),
                     num(c.value("p99", json())), num(c.value("max", json())), num(e["ratio_p99"]),
-                    e["overruns"].get<long>(), e.contains("note") ? "  (fifo refused)" : "");
+                    e["overruns"].get<long>(), machine_text(e).c_str(),
+                    e.contains("note") ? "  (fifo refused)" : "");
       t << line;
     }
   }
+}
+
+void threads_table(const json& out, std::ostringstream& t) {
+  bool any = false;
+  auto rows = [&](const char* section, const json& entries) {
+    for (const auto& e : entries) {
+      if (e.contains("error") || !e.contains("threads")) continue;
+      if (!any) t << "\nthreads (CPU us per tick, % of one core; the sim is its own process)\n";
+      any = true;
+      t << "  " << section << " " << e["drones"] << " " << e.value("policy", std::string("other"))
+        << ": " << threads_text(e) << "\n";
+    }
+  };
+  rows("scale", out["scale"]);
+  rows("latency", out["latency_us"]);
 }
 
 }  // namespace
@@ -129,7 +205,9 @@ std::string report(json& out, const std::vector<Target>& targets) {
   latency_table(out, t);
   floor_table(out, t);
   loop_table(out, t);
-  t << "\nmachine: " << out["cpus"] << " CPUs, load average at start "
+  threads_table(out, t);
+  t << "\nmachine: " << out["cpus"] << " CPUs, --load " << out.value("load_threads", 0)
+    << " (busy threads of the bench's own), load average at start "
     << first_line(out["loadavg_at_start"].get<std::string>()) << ", at end "
     << first_line(out["loadavg_at_end"].get<std::string>()) << ", hypervisor steal "
     << out["steal_pct"] << " % of CPU time during the run\n";

@@ -6,13 +6,41 @@
 
 #include "skein/bench/cyclictest.hpp"
 #include "skein/bench/fleet_run.hpp"
+#include "skein/bench/proc_stats.hpp"
 #include "skein/bench/stats.hpp"
 
 namespace skein::bench {
 
 using nlohmann::json;
 
+LoadSample::LoadSample() : load0_(loadavg()), jiffies0_(cpu_jiffies()) {}
+
+json LoadSample::end() const {
+  const auto j1 = cpu_jiffies();
+  const double dt = j1.first - jiffies0_.first;
+  return {{"loadavg_start", load0_},
+          {"loadavg_end", loadavg()},
+          {"steal_pct", dt > 0 ? r1(100.0 * (j1.second - jiffies0_.second) / dt) : 0.0}};
+}
+
 namespace {
+
+/// The figures every fleet entry carries from its run: each daemon thread's CPU, the sim's
+/// CPU and its on-time ticks (when it reports them), and the pins the run had.
+void copy_costs(const json& r, json& e) {
+  for (const char* k : {"threads", "daemon_threads_cpu_pct", "sim_cpu_pct", "sim_on_time",
+                        "sim_on_time_note", "loop_cpu_pinned", "io_cpu_pinned"})
+    if (r.contains(k)) e[k] = r[k];
+}
+
+/// The child's arguments for one run of `c` (its pins).
+ChildArgs child_args(const RunContext& c, int drones, double hz, bool fifo, bool sniff,
+                     bool align) {
+  ChildArgs a{drones, hz, fifo, c.seconds, sniff, c.sim, align};
+  a.loop_cpu = c.loop_cpu;
+  a.io_cpu = c.io_cpu;
+  return a;
+}
 
 /// One scale entry from a fleet run's figures (its targets added).
 json scale_entry(int nd, const json& r, std::vector<Target>& targets) {
@@ -33,19 +61,27 @@ json scale_entry(int nd, const json& r, std::vector<Target>& targets) {
     s["loop_page_faults"] = r["loop_minor_faults"].get<long>() + r["loop_major_faults"].get<long>();
     s["ticks"] = r["ticks"];
     s["tick_compute_p50_us"] = r["compute_us"]["p50"];
+    copy_costs(r, s);
     targets.push_back({"allocations per tick, " + std::to_string(nd) + " drones",
                        r["allocs_per_tick"].get<double>(), "== 0", r["allocs"].get<long>() == 0});
     targets.push_back({"loop page faults, " + std::to_string(nd) + " drones",
                        s["loop_page_faults"].get<double>(), "== 0",
                        s["loop_page_faults"].get<long>() == 0});
   }
+  const bool ok = !s.contains("error");
   if (nd == 200) {
-    const bool ok = !s.contains("error");
     targets.push_back({"200 drones at 50 Hz: CPU % of one core",
                        ok ? s["cpu_pct"].get<double>() : NAN, "< 25",
                        ok && s["cpu_pct"].get<double>() < 25});
     targets.push_back({"200 drones at 50 Hz: RSS (MB)", ok ? s["rss_mb"].get<double>() : NAN,
                        "< 32", ok && s["rss_mb"].get<double>() < 32});
+  }
+  if (nd == 1000) {  // issue #18 (allocations, page faults and compute per drone: as every size)
+    targets.push_back({"1000 drones at 50 Hz: skeind CPU % of one core (sim not counted)",
+                       ok ? s["cpu_pct"].get<double>() : NAN, "<= 50",
+                       ok && s["cpu_pct"].get<double>() <= 50});
+    targets.push_back({"1000 drones at 50 Hz: RSS (MB)", ok ? s["rss_mb"].get<double>() : NAN,
+                       "<= 64", ok && s["rss_mb"].get<double>() <= 64});
   }
   return s;
 }
@@ -55,8 +91,11 @@ json scale_entry(int nd, const json& r, std::vector<Target>& targets) {
 void run_scale(const RunContext& c, const std::vector<int>& fleet_sizes, json& out,
                std::vector<Target>& targets) {
   for (int nd : fleet_sizes) {
-    const json r = run_child_process(c.self, {nd, 50, false, c.seconds, false, c.sim});
-    out["scale"].push_back(scale_entry(nd, r, targets));
+    const LoadSample load;
+    const json r = run_child_process(c.self, child_args(c, nd, 50, false, false, false));
+    json s = scale_entry(nd, r, targets);
+    s["machine"] = load.end();
+    out["scale"].push_back(s);
   }
 }
 
@@ -89,38 +128,38 @@ void per_drone_targets(json& out, std::vector<Target>& targets) {
   }
 }
 
-void run_latency(const RunContext& c, json& out, std::vector<Target>& targets) {
-  for (int nd : c.latency_sizes) {
-    const json r = run_child_process(c.self, {nd, 50, false, c.seconds, true, c.sim, true});
-    json l;
-    l["drones"] = nd;
-    l["align_to_mocap"] = true;
-    if (r.contains("error")) {
-      l["error"] = r["error"];
-      for (const char* k : {"p50", "p99", "max", "pose_age_p99_us"}) l[k] = nullptr;
-    } else {
-      const json& f = r["frame_to_rc_us"];
-      l["p50"] = f["p50"];
-      l["p99"] = f["p99"];
-      l["max"] = f["max"];
-      l["pose_age_p99_us"] = r["pose_age_inside_us"]["p99"];
-      l["pose_age_outside_p99_us"] = r["pose_age_outside_us"]["p99"];
-      l["wake_to_rc_us"] = r["wake_to_rc_us"];
-      l["rc_datagrams"] = r["rc_datagrams"];
-      l["sniffer_kernel_drops"] = r["sniffer_kernel_drops"];
-      l["aligned_ticks"] = r["aligned_ticks"];
-      l["unaligned_ticks"] = r["unaligned_ticks"];
+void run_latency(const RunContext& c, json& out) {
+  for (int nd : c.latency_sizes)
+    for (bool ff : {false, true}) {
+      const LoadSample load;
+      const json r = run_child_process(c.self, child_args(c, nd, 50, ff, true, true));
+      json l;
+      l["drones"] = nd;
+      l["policy"] = ff ? "fifo" : "other";
+      l["align_to_mocap"] = true;
+      if (r.contains("error")) {
+        l["error"] = r["error"];
+        for (const char* k : {"p50", "p99", "max", "pose_age_p99_us"}) l[k] = nullptr;
+      } else {
+        const json& f = r["frame_to_rc_us"];
+        l["p50"] = f["p50"];
+        l["p99"] = f["p99"];
+        l["max"] = f["max"];
+        l["pose_age_p99_us"] = r["pose_age_inside_us"]["p99"];
+        l["pose_age_outside_p99_us"] = r["pose_age_outside_us"]["p99"];
+        l["wake_to_rc_us"] = r["wake_to_rc_us"];
+        l["rc_datagrams"] = r["rc_datagrams"];
+        l["sniffer_kernel_drops"] = r["sniffer_kernel_drops"];
+        l["aligned_ticks"] = r["aligned_ticks"];
+        l["unaligned_ticks"] = r["unaligned_ticks"];
+        l["policy_granted"] = r["policy_granted"];
+        if (ff && r["policy_granted"] != "fifo")
+          l["note"] = "SCHED_FIFO refused (no CAP_SYS_NICE?): the loop ran SCHED_OTHER";
+        copy_costs(r, l);
+      }
+      l["machine"] = load.end();
+      out["latency_us"].push_back(l);
     }
-    const double limit = nd <= 3 ? 500 : 2000;
-    if (nd == c.latency_sizes.front() || nd == c.latency_sizes.back()) {  // the smallest, largest
-      const bool ok = !l.contains("error");
-      targets.push_back({"mocap->rc latency p99, " + std::to_string(nd) + " drones (us)",
-                         ok ? l["p99"].get<double>() : NAN,
-                         "< " + std::to_string(static_cast<int>(limit)),
-                         ok && l["p99"].get<double>() < limit});
-    }
-    out["latency_us"].push_back(l);
-  }
 }
 
 void floor_ratios(json& out) {
@@ -135,14 +174,44 @@ void floor_ratios(json& out) {
   }
 }
 
+void latency_targets(const RunContext& c, const json& out, std::vector<Target>& targets) {
+  if (c.latency_sizes.empty()) return;
+  const int largest = c.latency_sizes.back();
+  const std::string load = "--load " + std::to_string(c.load_threads);
+  for (const json& l : out["latency_us"]) {
+    const int nd = l["drones"].get<int>();
+    const bool fifo = l["policy"] == "fifo";
+    const bool ok = !l.contains("error");
+    const bool refused = ok && fifo && l["policy_granted"] != "fifo";
+    const std::string tag = std::to_string(nd) + " drones, " + (fifo ? "fifo" : "other");
+    const std::string why = refused ? " (SCHED_FIFO refused)" : "";
+    const double p99 = ok ? l["p99"].get<double>() : NAN;
+    if (c.load_threads >= 1 && fifo && (nd == 200 || nd == largest)) {
+      const double ratio = ok && l.contains("floor_ratio_p99") && l["floor_ratio_p99"].is_number()
+                               ? l["floor_ratio_p99"].get<double>()
+                               : NAN;
+      targets.push_back({"mocap->rc p99 / floor p99, " + tag + ", " + load + why, ratio, "<= 2",
+                         !refused && ratio <= 2.0});
+    }
+    if (c.load_threads >= 1 && !fifo && nd == 3)
+      targets.push_back(
+          {"mocap->rc latency p99, " + tag + ", " + load + " (us)", p99, "<= 1000", p99 <= 1000});
+    if (c.load_threads == 0 && nd == 200)
+      targets.push_back({"mocap->rc latency p99, " + tag + ", idle (--load 0) (us)" + why, p99,
+                         "<= 1000", !refused && p99 <= 1000});
+  }
+}
+
 void run_loop(const RunContext& ctx, json& out, std::vector<Target>& targets) {
   // SCHED_OTHER first: a SCHED_FIFO child mlockall()s only itself, but keep the order plain.
   for (bool ff : {false, true})
     for (double hz : {50.0, 100.0, 500.0}) {
-      const json r = run_child_process(ctx.self, {3, hz, ff, ctx.seconds, false, ctx.sim});
+      const LoadSample load;
+      const json r = run_child_process(ctx.self, child_args(ctx, 3, hz, ff, false, false));
       std::fprintf(stderr, "skein-bench: cyclictest %g Hz %s ...\n", hz, ff ? "fifo" : "other");
       const json c = cyclictest(hz, ff, ctx.seconds);
       json e;
+      e["machine"] = load.end();  // around both: the loop's run and cyclictest's
       e["rate_hz"] = hz;
       e["policy"] = ff ? "fifo" : "other";
       e["cyclictest_us"] = c;

@@ -42,17 +42,19 @@ bool SimProcess::start(const std::string& sim, const std::string& cfg, const std
   return false;
 }
 
-SimProcess::~SimProcess() {
+void SimProcess::stop() {
   if (pid_ <= 0) return;
-  ::kill(pid_, SIGTERM);
+  const pid_t p = pid_;
+  pid_ = -1;
+  ::kill(p, SIGTERM);
   for (int k = 0; k < 100; ++k) {
     int st = 0;
-    if (::waitpid(pid_, &st, WNOHANG) == pid_) return;
+    if (::waitpid(p, &st, WNOHANG) == p) return;
     sleep_s(0.02);
   }
-  ::kill(pid_, SIGKILL);
+  ::kill(p, SIGKILL);
   int st = 0;
-  ::waitpid(pid_, &st, 0);
+  ::waitpid(p, &st, 0);
 }
 
 }  // namespace skein::bench

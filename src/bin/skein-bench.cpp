@@ -3,12 +3,16 @@
 //            SCHED_FIFO: wake-up lateness p50/p99/max and overruns, beside cyclictest run with
 //            the same period and policy (the machine's floor);
 //   latency  from a mocap datagram on the wire to the rc datagram it caused on the wire, and the
-//            age of the pose when the control law used it (3 drones and the largest fleet);
+//            age of the pose when the control law used it, each fleet size under SCHED_OTHER
+//            and SCHED_FIFO;
 //   scale    1..N drones at 50 Hz: compute per tick, CPU %, RSS, heap allocations per tick on the
 //            loop's thread (counting allocator), page faults of the loop's thread;
 //   parse    NatNet frame decode per rigid body, VRPN message decode, Tello state decode;
 //   floor    the same rc batches as the latency section sent on loopback with no daemon (one
 //            sendto each, and one sendmmsg): the machine's own cost, beside each latency row.
+// Each fleet run reports every daemon thread's CPU per tick and the sim's CPU apart; each row the
+// machine's load around it. --load N adds N busy threads of the bench's own for the whole run;
+// --pin loop=C,io=C pins the loop's and the asio thread of every fleet run (loop.cpu, io.cpu).
 // Every fleet measurement runs in its own child process (`skein-bench --child ...`): the real
 // daemon parts built by daemon::FlightStack as skeind builds them, against a real skein-sim
 // process on loopback (own ports). Nothing here runs in the control loop; the loop is the
@@ -28,13 +32,16 @@
 
 // The counting allocator's operators: in this file only (the fleet run counts the loop's thread).
 #include "skein/bench/alloc_counter.hpp"
+#include "skein/bench/busy_load.hpp"
 #include "skein/bench/fleet_run.hpp"
+#include "skein/bench/lab.hpp"
 #include "skein/bench/parse_costs.hpp"
 #include "skein/bench/proc_stats.hpp"
 #include "skein/bench/report.hpp"
 #include "skein/bench/sections.hpp"
 #include "skein/bench/send_floor.hpp"
 #include "skein/bench/stats.hpp"
+#include "skein/config/loader.hpp"
 
 using nlohmann::json;
 namespace fs = std::filesystem;
@@ -45,8 +52,8 @@ namespace {
 struct Cli {
   bool quick = false, child = false, fifo = false, sniff = false, align = false;
   double seconds = 0, rate = 50;
-  int drones = 3;
-  std::string json_path, only = "parse,scale,latency,loop,floor", sim;
+  int drones = 3, load = 0, loop_cpu = -1, io_cpu = -1;
+  std::string json_path, only = "parse,scale,latency,loop,floor", sim, pin;
   std::vector<int> fleet_sizes = {1, 3, 10, 50, 64, 200};
   std::vector<int> latency_sizes = {3, 64, 200};
 };
@@ -65,6 +72,13 @@ void add_options(CLI::App& app, Cli& o) {
                  "drone counts of the latency section, smallest first (default 3,64,200)")
       ->delimiter(',')
       ->check(CLI::Range(1, 240));
+  app.add_option("--load", o.load,
+                 "N busy threads of the bench's own (spinning, SCHED_OTHER) for the whole run, so "
+                 "a loaded run can be repeated (default 0)")
+      ->check(CLI::Range(0, 64));
+  app.add_option("--pin", o.pin,
+                 "pin the daemon's threads in every fleet run: loop=CPU,io=CPU (loop.cpu, "
+                 "io.cpu; -1 or left out: not pinned)");
   auto* ch = app.add_flag("--child", o.child, "internal: one fleet run, JSON line on stdout");
   ch->group("");
   app.add_option("--drones", o.drones, "internal (--child)")->group("")->check(CLI::Range(1, 240));
@@ -82,29 +96,37 @@ json run_sections(const Cli& o, const bench::RunContext& ctx, std::vector<bench:
   out["seconds_per_sample"] = o.seconds;
   out["loadavg_at_start"] = bench::loadavg();
   out["cpus"] = std::thread::hardware_concurrency();
+  out["load_threads"] = ctx.load_threads;
+  out["pin"] = {{"loop_cpu", ctx.loop_cpu}, {"io_cpu", ctx.io_cpu}};
   out["loop"] = json::array();
   out["latency_us"] = json::array();
   out["scale"] = json::array();
-  const auto jiffies0 = bench::cpu_jiffies();
+  const bench::LoadSample whole;
+  const bench::BusyLoad busy(ctx.load_threads);  // for the whole run
   if (want("parse")) {
     std::fprintf(stderr, "skein-bench: parse costs ...\n");
     out["parse_ns"] = bench::parse_costs();
   }
   if (want("scale")) bench::run_scale(ctx, o.fleet_sizes, out, targets);
   bench::per_drone_targets(out, targets);
-  if (want("latency")) bench::run_latency(ctx, out, targets);
+  if (want("latency")) bench::run_latency(ctx, out);
   if (want("loop")) bench::run_loop(ctx, out, targets);
-  if (want("floor")) {
+  if (want("floor") || want("latency")) {  // the latency targets are ratios to it
     std::fprintf(stderr, "skein-bench: send floor ...\n");
     out["floor_us"] = json::array();
-    for (const int n : o.latency_sizes) out["floor_us"].push_back(bench::send_floor(n, 300));
+    for (const int n : o.latency_sizes) {
+      const bench::LoadSample load;
+      json f = bench::send_floor(n, 300);
+      f["machine"] = load.end();
+      out["floor_us"].push_back(f);
+    }
     bench::floor_ratios(out);
   }
+  bench::latency_targets(ctx, out, targets);
   // How loaded the machine was: every figure above shares the CPUs with it.
-  const auto j1 = bench::cpu_jiffies();
-  const double dt = j1.first - jiffies0.first;
-  out["loadavg_at_end"] = bench::loadavg();
-  out["steal_pct"] = dt > 0 ? bench::r1(100.0 * (j1.second - jiffies0.second) / dt) : 0.0;
+  const json m = whole.end();
+  out["loadavg_at_end"] = m["loadavg_end"];
+  out["steal_pct"] = m["steal_pct"];
   return out;
 }
 
@@ -117,6 +139,20 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
 
   if (o.seconds <= 0) o.seconds = o.quick ? 3 : 10;
+  if (!o.pin.empty()) {
+    std::string why;
+    if (!bench::parse_pin(o.pin, o.loop_cpu, o.io_cpu, why)) {
+      std::fprintf(stderr, "skein-bench: %s\n", why.c_str());
+      return 2;
+    }
+    // The config's own rule (loop.cpu, io.cpu: a CPU this machine has), before any fleet run.
+    const auto lr = skein::config::load_config_string(
+        bench::lab_yaml(1, 50, false, false, "/tmp", o.loop_cpu, o.io_cpu), "--pin");
+    if (!lr.ok()) {
+      std::fprintf(stderr, "skein-bench: %s", skein::config::format_errors(lr.errors).c_str());
+      return 2;
+    }
+  }
   std::sort(o.latency_sizes.begin(), o.latency_sizes.end());  // the targets take the ends
   std::string self = fs::read_symlink("/proc/self/exe").string();
   if (o.sim.empty()) o.sim = (fs::path(self).parent_path() / "skein-sim").string();
@@ -128,12 +164,16 @@ int main(int argc, char** argv) {
   if (o.child) {
     spdlog::set_level(spdlog::level::warn);
     bench::ChildArgs a{o.drones, o.rate, o.fifo, o.seconds, o.sniff, o.sim, o.align};
+    a.loop_cpu = o.loop_cpu;
+    a.io_cpu = o.io_cpu;
     std::printf("\n%s\n", bench::child_run(a).dump().c_str());
     return 0;
   }
 
   std::vector<bench::Target> targets;
-  json out = run_sections(o, {self, o.sim, o.seconds, o.latency_sizes}, targets);
+  const bench::RunContext ctx{self,   o.sim,      o.seconds, o.latency_sizes,
+                              o.load, o.loop_cpu, o.io_cpu};
+  json out = run_sections(o, ctx, targets);
   const std::string table = bench::report(out, targets);
   (o.json_path == "-" ? std::cerr : std::cout) << table;
   if (o.json_path.empty()) return 0;

@@ -68,7 +68,7 @@ void read_root(Reader& r, const YAML::Node& root, Config& c) {
     return;
   }
   if (!r.check_map(root, "",
-                   {"drones", "leader", "mocap", "tello", "loop", "control", "formations",
+                   {"drones", "leader", "mocap", "tello", "loop", "io", "control", "formations",
                     "trajectories", "default_formation", "default_trajectory", "safety",
                     "flight_checks", "preflight", "control_socket", "flight_log", "sim"}))
     return;
@@ -83,6 +83,7 @@ void read_root(Reader& r, const YAML::Node& root, Config& c) {
   detail::read_tello(r, Reader::child(root, "tello"), c.tello);
   detail::check_discovery(r, root, c);
   detail::read_loop(r, Reader::child(root, "loop"), c.mocap, c.loop);
+  detail::read_io(r, Reader::child(root, "io"), c.io);
   detail::read_safety(r, Reader::child(root, "safety"), c.safety);
   const YAML::Node control = Reader::child(root, "control");
   if (!control.IsDefined())

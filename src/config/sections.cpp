@@ -4,6 +4,7 @@
 #include "skein/tello/cidr.hpp"
 
 #include <arpa/inet.h>
+#include <unistd.h>
 
 #include <cmath>
 
@@ -150,7 +151,31 @@ void read_tello(Reader& r, const YAML::Node& n, TelloConfig& t) {
                 std::to_string(t.state_port) + " for both)");
 }
 
-// ---- loop -----------------------------------------------------------------------------------
+// ---- loop, io -------------------------------------------------------------------------------
+
+int machine_cpus() noexcept {
+  const long n = ::sysconf(_SC_NPROCESSORS_CONF);
+  return n > 0 ? static_cast<int>(n) : 1;
+}
+
+namespace {
+
+/// A thread's CPU (loop.cpu, io.cpu): -1 (not pinned) or one of this machine's CPUs.
+template <typename S>
+Field<S> cpu_field(std::string_view key, int S::*m) {
+  return integer(key, m, Range::at_least(-1))
+      .with_rule(
+          [key, m](Reader& r, const YAML::Node& n, const std::string& p, S& s, const Reads& got) {
+            const int cpus = machine_cpus();
+            if (got(key) && s.*m >= cpus)
+              r.error(Reader::child(n, key), join_path(p, key),
+                      "CPU " + std::to_string(s.*m) + " does not exist on this machine (it has " +
+                          std::to_string(cpus) + ": 0.." + std::to_string(cpus - 1) +
+                          "; -1 = not pinned)");
+          });
+}
+
+}  // namespace
 
 const Fields<LoopConfig>& loop_fields() {
   using L = LoopConfig;
@@ -159,8 +184,18 @@ const Fields<LoopConfig>& loop_fields() {
       flag("align_to_mocap", &L::align_to_mocap),
       flag("sched_fifo", &L::sched_fifo),
       integer("priority", &L::priority, Range::closed(1, 99)),
+      cpu_field("cpu", &L::cpu),
   };
   return fields;
+}
+
+const Fields<IoConfig>& io_fields() {
+  static const Fields<IoConfig> fields = {cpu_field("cpu", &IoConfig::cpu)};
+  return fields;
+}
+
+void read_io(Reader& r, const YAML::Node& n, IoConfig& io) {
+  read_fields(r, n, "io", io_fields(), io);
 }
 
 void read_loop(Reader& r, const YAML::Node& n, const MocapConfig& mocap, LoopConfig& l) {

@@ -23,6 +23,9 @@ bool is_multicast_ipv4(const std::string& s) noexcept;
 const Fields<MocapConfig>& mocap_fields();
 const Fields<TelloConfig>& tello_fields();
 const Fields<LoopConfig>& loop_fields();
+const Fields<IoConfig>& io_fields();
+/// The CPUs this machine has (sysconf _SC_NPROCESSORS_CONF): the bound of loop.cpu and io.cpu.
+int machine_cpus() noexcept;
 /// The gains of one axis (control.xy, ...); `loop` for the d_cutoff_hz rule.
 Fields<core::PidGains> gains_fields(const LoopConfig& loop);
 Fields<ControlConfig> control_fields(const LoopConfig& loop);
@@ -56,6 +59,7 @@ void check_discovery(Reader& r, const YAML::Node& root, const Config& c);
 void read_mocap(Reader& r, const YAML::Node& node, MocapConfig& m);
 void read_tello(Reader& r, const YAML::Node& node, TelloConfig& t);
 void read_loop(Reader& r, const YAML::Node& node, const MocapConfig& mocap, LoopConfig& l);
+void read_io(Reader& r, const YAML::Node& node, IoConfig& io);
 void read_control(Reader& r, const YAML::Node& node, const LoopConfig& loop, ControlConfig& c);
 void read_safety(Reader& r, const YAML::Node& node, SafetyConfig& s);
 void read_flight_checks(Reader& r, const YAML::Node& node, core::FlightCheckParams& f);

@@ -43,6 +43,16 @@ void ControlLoop::start() {
   stop_.store(false);
   go_.store(false);
   thread_ = std::thread([this] { run(); });
+  rt::set_thread_name(thread_.native_handle(), "skein-loop");
+  if (cfg_.cpu >= 0) {
+    if (const int e = rt::pin_to_cpu(thread_.native_handle(), cfg_.cpu); e != 0)
+      spdlog::warn(
+          "loop: pinning the loop thread skein-loop to CPU {} failed ({}: {}); it runs "
+          "unpinned",
+          cfg_.cpu, e, std::strerror(e));
+    else
+      spdlog::info("loop: thread skein-loop pinned to CPU {}", cfg_.cpu);
+  }
   if (cfg_.sched_fifo) {
     if (const int e = rt::lock_memory(); e != 0)
       spdlog::warn("loop: mlockall failed ({}); page faults may delay ticks", std::strerror(e));

@@ -26,6 +26,7 @@
 
 #include "skein/config/config.hpp"
 #include "skein/daemon/account_files.hpp"
+#include "skein/rt/realtime.hpp"
 #include "skein/tello/cidr.hpp"
 
 namespace skein::daemon {
@@ -418,6 +419,7 @@ void ControlSocket::Impl::start() {
       spdlog::error("control socket: thread stopped: {}", e.what());
     }
   });
+  rt::set_thread_name(thread.native_handle(), "skein-ctl");
 }
 
 void ControlSocket::Impl::stop() {

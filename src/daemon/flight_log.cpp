@@ -11,6 +11,7 @@
 #include <system_error>
 
 #include "skein/rt/clock.hpp"
+#include "skein/rt/realtime.hpp"
 
 namespace skein::daemon {
 
@@ -62,7 +63,10 @@ FlightLogger::FlightLogger(FlightLogOptions options, FlightLogNames names)
     : opt_(std::move(options)), names_(std::move(names)), ring_(opt_.capacity) {
   if (!opt_.open_file)
     opt_.open_file = [](const std::string& p) { return std::fopen(p.c_str(), "w"); };
-  if (opt_.writer_thread) writer_ = std::thread([this] { writer_main(); });
+  if (opt_.writer_thread) {
+    writer_ = std::thread([this] { writer_main(); });
+    rt::set_thread_name(writer_.native_handle(), "skein-log");
+  }
 }
 
 FlightLogger::~FlightLogger() {

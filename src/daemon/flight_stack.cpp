@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include <chrono>
+#include <cstring>
 #include <stdexcept>
 #include <thread>
 #include <utility>
@@ -103,6 +104,15 @@ FlightStack::~FlightStack() {
 void FlightStack::start_io() {
   source_->start();
   fleet_.start();
+  if (const int cpu = cfg_.io.cpu; cpu >= 0) {
+    if (const int e = fleet_.pin_thread(cpu); e != 0)
+      spdlog::warn(
+          "io: pinning the asio thread skein-io to CPU {} failed ({}: {}); it runs "
+          "unpinned",
+          cpu, e, std::strerror(e));
+    else
+      spdlog::info("io: thread skein-io pinned to CPU {}", cpu);
+  }
 }
 
 void FlightStack::start_loop() {

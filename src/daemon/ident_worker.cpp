@@ -1,5 +1,6 @@
 // The identification worker (see ident_worker.hpp).
 #include "skein/daemon/ident_worker.hpp"
+#include "skein/rt/realtime.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -134,6 +135,7 @@ std::string calibration_yaml(const config::Config& cfg, const std::vector<IdentR
 
 IdentWorker::IdentWorker(const config::Config& cfg) : cfg_(cfg) {
   worker_ = std::thread([this] { run(); });
+  rt::set_thread_name(worker_.native_handle(), "skein-ident");
 }
 
 IdentWorker::~IdentWorker() {

@@ -1,5 +1,6 @@
 // The switch planners (see planner.hpp).
 #include "skein/daemon/planner.hpp"
+#include "skein/rt/realtime.hpp"
 
 #include <time.h>
 
@@ -39,6 +40,7 @@ ThreadPlanner::ThreadPlanner() {
       }
     }
   });
+  rt::set_thread_name(worker_.native_handle(), "skein-plan");
 }
 
 ThreadPlanner::~ThreadPlanner() {

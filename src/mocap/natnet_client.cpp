@@ -20,6 +20,7 @@
 #include "skein/core/geometry.hpp"
 #include "skein/mocap/natnet.hpp"
 #include "skein/rt/clock.hpp"
+#include "skein/rt/realtime.hpp"
 
 namespace skein::mocap {
 namespace {
@@ -111,6 +112,7 @@ class NatNetSource final : public Source {
     if (cmd_fd_ < 0) open_sockets();
     running_.store(true);
     thread_ = std::thread([this] { run(); });
+    rt::set_thread_name(thread_.native_handle(), "skein-mocap");
   }
 
   void stop() override {

@@ -22,6 +22,7 @@
 #include "skein/mocap/body_stats.hpp"
 #include "skein/mocap/vrpn.hpp"
 #include "skein/rt/clock.hpp"
+#include "skein/rt/realtime.hpp"
 
 namespace skein::mocap {
 namespace {
@@ -42,6 +43,7 @@ class VrpnSource final : public Source {
     if (thread_.joinable()) return;
     running_ = true;
     thread_ = std::thread([this] { run(); });
+    rt::set_thread_name(thread_.native_handle(), "skein-mocap");
   }
 
   void stop() override {

@@ -6,6 +6,7 @@
 #include <sys/prctl.h>
 
 #include <cerrno>
+#include <cstring>
 
 namespace skein::rt {
 
@@ -29,6 +30,13 @@ int pin_to_cpu(pthread_t t, int cpu) noexcept {
   CPU_ZERO(&set);
   CPU_SET(cpu, &set);
   return pthread_setaffinity_np(t, sizeof set, &set);
+}
+
+int set_thread_name(pthread_t t, const char* name) noexcept {
+  char cut[16];
+  std::strncpy(cut, name, sizeof cut - 1);
+  cut[sizeof cut - 1] = '\0';
+  return pthread_setname_np(t, cut);
 }
 
 }  // namespace skein::rt

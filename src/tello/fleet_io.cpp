@@ -19,6 +19,7 @@
 #include <boost/asio.hpp>
 
 #include "skein/rt/clock.hpp"
+#include "skein/rt/realtime.hpp"
 #include "skein/tello/cidr.hpp"
 #include "skein/tello/send_batch.hpp"
 
@@ -554,6 +555,12 @@ void FleetIo::start() {
   ops.arm_recv(false);
   ops.arm_recv(true);
   thread_ = std::thread([&m] { m.io.run(); });
+  rt::set_thread_name(thread_.native_handle(), "skein-io");
+}
+
+int FleetIo::pin_thread(int cpu) noexcept {
+  if (!thread_.joinable()) return ESRCH;
+  return rt::pin_to_cpu(thread_.native_handle(), cpu);
 }
 
 void FleetIo::stop() {

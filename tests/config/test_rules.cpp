@@ -2,6 +2,7 @@
 // message naming the rule.
 #include <cmath>
 
+#include "../../src/config/sections.hpp"
 #include "test_loader_helpers.hpp"
 
 using namespace skein::config;
@@ -127,6 +128,41 @@ TEST_CASE("ranges are enforced") {
        "control.transition_max_speed_mps", "transition_max_speed_mps: 0", "0", "in (0, 10]"},
       {"trajectory speed limit", "speed: 0.4", "speed: 4.5", "trajectories.square.speed", "4.5",
        "4.5", "exceeds safety.max_speed_mps"},
+  };
+  for (const Rule& rule : rules) check_rule(rule);
+}
+
+TEST_CASE("loop.cpu and io.cpu: -1 or absent is not pinned, a CPU must exist on this machine") {
+  {
+    const LoadResult r = load_config_string(kBase, "base.yaml");
+    REQUIRE(r.ok());
+    CHECK(r.config->loop.cpu == -1);
+    CHECK(r.config->io.cpu == -1);
+  }
+  {
+    const std::string text =
+        edit(kBase, "  rate_hz: 50\n", "  rate_hz: 50\n  cpu: 0\nio: {cpu: -1}\n");
+    const LoadResult r = load_config_string(text, "pin.yaml");
+    INFO(format_errors(r.errors));
+    REQUIRE(r.ok());
+    CHECK(r.config->loop.cpu == 0);
+    CHECK(r.config->io.cpu == -1);
+  }
+  // The first CPU this machine does not have (sysconf), written into each key in turn.
+  const std::string missing = std::to_string(skein::config::detail::machine_cpus());
+  const Rule rules[] = {
+      {"loop.cpu below -1", "  rate_hz: 50\n", "  rate_hz: 50\n  cpu: -2\n", "loop.cpu", "cpu: -2",
+       "-2", "integer >= -1"},
+      {"loop.cpu a CPU the machine lacks", "  rate_hz: 50\n",
+       "  rate_hz: 50\n  cpu: " + missing + "\n", "loop.cpu", "cpu: " + missing, missing,
+       "CPU " + missing + " does not exist on this machine (it has " + missing + ": 0.."},
+      {"io.cpu a CPU the machine lacks", "  rate_hz: 50\n",
+       "  rate_hz: 50\nio:\n  cpu: " + missing + "\n", "io.cpu", "  cpu: " + missing, missing,
+       "does not exist on this machine"},
+      {"io.cpu not an integer", "  rate_hz: 50\n", "  rate_hz: 50\nio: {cpu: first}\n", "io.cpu",
+       "{cpu: first}", "first", "integer"},
+      {"io: unknown key", "  rate_hz: 50\n", "  rate_hz: 50\nio: {cpus: 1}\n", "io.cpus",
+       "{cpus: 1}", "cpus", "unknown"},
   };
   for (const Rule& rule : rules) check_rule(rule);
 }

@@ -2,9 +2,11 @@
 // own parts built by daemon::FlightStack exactly as skeind builds them (minus the control socket
 // and signals), against a real skein-sim process on loopback (the bench's own ports), flying
 // the lab's circle in formation; during the measured window: the loop's per-tick timing (its own
-// timing.csv), CPU, RSS, page faults and heap allocations of the loop's thread, the pose age, and
-// with the sniffer the mocap-frame -> rc-datagram latency seen on the wire. Not control-loop safe;
-// the loop is the daemon's own code.
+// timing.csv), CPU, RSS, page faults and heap allocations of the loop's thread, the CPU of each of
+// the daemon's named threads (skein-mocap, skein-loop, skein-io, skein-log, ...) per tick and in %
+// of one core, the sim process's CPU apart, the pose age, and with the sniffer the
+// mocap-frame -> rc-datagram latency seen on the wire. Not control-loop safe; the loop is the
+// daemon's own code.
 #pragma once
 
 #include <string>
@@ -21,6 +23,8 @@ struct ChildArgs {
   bool sniff = false;
   std::string sim;
   bool align = false;  // loop.align_to_mocap
+  int loop_cpu = -1;   // loop.cpu (-1: not pinned)
+  int io_cpu = -1;     // io.cpu
 };
 
 /// The run itself (in the child): its figures, or {"error": why}.

@@ -19,7 +19,9 @@ inline constexpr int kTelloLocalPort = 29889, kStatePort = 28890, kDronePort = 2
 void grid_pos(int n, int i, double& x, double& y);
 
 /// The lab of n drones (uav1..uavN on 127.0.0.11..), the loop at rate_hz (SCHED_FIFO when
-/// `fifo`, aligned to mocap frames when `align`), the control socket and flight logs under `dir`.
-std::string lab_yaml(int n, double rate_hz, bool fifo, bool align, const std::string& dir);
+/// `fifo`, aligned to mocap frames when `align`), the control socket and flight logs under `dir`;
+/// loop.cpu / io.cpu when `loop_cpu` / `io_cpu` >= 0 (skein-bench --pin).
+std::string lab_yaml(int n, double rate_hz, bool fifo, bool align, const std::string& dir,
+                     int loop_cpu = -1, int io_cpu = -1);
 
 }  // namespace skein::bench

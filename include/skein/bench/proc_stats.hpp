@@ -1,7 +1,7 @@
 // What the machine and this process cost, read from /proc and getrusage: the machine's CPU
-// jiffies and load average, this process's threads, one thread's page faults and CPU time, the
-// process's CPU time and RSS; and a shell command's output (popen). Linux only. Never in the
-// control loop (they read files and allocate).
+// jiffies and load average, this process's threads, one thread's name, page faults and CPU time,
+// the process's CPU time and RSS, another process's CPU time (the sim's); and a shell command's
+// output (popen). Linux only. Never in the control loop (they read files and allocate).
 #pragma once
 
 #include <set>
@@ -33,6 +33,12 @@ ThreadFaults thread_faults(long tid);
 
 /// CPU time of one thread, ns (/proc/self/task/<tid>/schedstat, first field).
 double thread_cpu_ns(long tid);
+
+/// One thread's name (/proc/self/task/<tid>/comm, e.g. "skein-loop"; "" when gone).
+std::string thread_name(long tid);
+
+/// User + system CPU time of process `pid` (/proc/<pid>/stat utime + stime), s; -1 when gone.
+double pid_cpu_s(int pid);
 
 /// User + system CPU time of this process, s.
 double process_cpu_s();

@@ -1,12 +1,16 @@
 // The sections of a bench run, each a series of fleet runs (child processes) turned into the
 // entries of the --json output and the targets they are checked against:
 //   scale    1..N drones at 50 Hz: compute per tick, CPU %, RSS, allocations, page faults
-//   latency  mocap frame -> rc datagram on the wire, aligned loop, 3 / 64 / 200 drones
+//   latency  mocap frame -> rc datagram on the wire, aligned loop, 3 / 64 / 200 drones, each
+//            under SCHED_OTHER and under SCHED_FIFO
 //   loop     3 drones at 50/100/500 Hz, SCHED_OTHER and SCHED_FIFO, beside cyclictest
+// Every scale and latency entry carries each daemon thread's CPU ("threads") and the sim's
+// ("sim_cpu_pct"); every entry the machine's load around its measurement ("machine").
 // Not control-loop safe.
 #pragma once
 
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -28,6 +32,21 @@ struct RunContext {
   std::string sim;
   double seconds = 10;
   std::vector<int> latency_sizes = {3, 64, 200};  // fleets of the latency section
+  int load_threads = 0;                           // --load: the bench's own busy threads
+  int loop_cpu = -1, io_cpu = -1;                 // --pin: loop.cpu, io.cpu of every fleet run
+};
+
+/// The machine's load around one measurement: the load average at its start and end and the
+/// hypervisor's steal (% of all CPU time, /proc/stat) between them.
+class LoadSample {
+ public:
+  LoadSample();  // the start
+  /// {"loadavg_start", "loadavg_end", "steal_pct"} (the end is now).
+  nlohmann::json end() const;
+
+ private:
+  std::string load0_;
+  std::pair<double, double> jiffies0_;
 };
 
 /// Fills out["scale"] (one entry per fleet size).
@@ -36,11 +55,16 @@ void run_scale(const RunContext& c, const std::vector<int>& fleet_sizes, nlohman
 /// The compute per drone (and per added drone) from out["scale"]; adds
 /// out["compute_us_per_added_drone"] when two fleet sizes ran.
 void per_drone_targets(nlohmann::json& out, std::vector<Target>& targets);
-/// Fills out["latency_us"].
-void run_latency(const RunContext& c, nlohmann::json& out, std::vector<Target>& targets);
+/// Fills out["latency_us"]: each fleet size once under SCHED_OTHER, once under SCHED_FIFO.
+void run_latency(const RunContext& c, nlohmann::json& out);
 /// Each latency entry that has a floor entry of its size gains "floor_sendmmsg_p99_us" and
 /// "floor_ratio_p99" (its frame->rc p99 over the floor's sendmmsg p99).
 void floor_ratios(nlohmann::json& out);
+/// The latency targets of issue #18 from out["latency_us"] (after floor_ratios), for the runs
+/// they are set for: with --load >= 1, frame->rc p99 <= 2x the floor's p99 under SCHED_FIFO at
+/// 200 drones and at the largest size, and <= 1 ms for 3 drones under SCHED_OTHER; with
+/// --load 0 ("idle"), 200 drones <= 1 ms. A SCHED_FIFO row the kernel refused fails its target.
+void latency_targets(const RunContext& c, const nlohmann::json& out, std::vector<Target>& targets);
 /// Fills out["loop"].
 void run_loop(const RunContext& c, nlohmann::json& out, std::vector<Target>& targets);
 

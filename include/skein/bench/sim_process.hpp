@@ -17,7 +17,11 @@ class SimProcess {
   /// Starts `sim --config cfg`, stdout into `out_file`; waits for its ready line.
   bool start(const std::string& sim, const std::string& cfg, const std::string& out_file,
              std::string& why);
-  ~SimProcess();
+  /// SIGTERM, then SIGKILL after 2 s; waits for it. Idempotent.
+  void stop();
+  ~SimProcess() { stop(); }
+  /// Its process id (-1 when not running): for its CPU time (pid_cpu_s).
+  pid_t pid() const noexcept { return pid_; }
 
  private:
   pid_t pid_ = -1;

@@ -31,4 +31,9 @@ std::string first_line(const std::string& s);
 /// The latest value in sorted `v` that is <= t, or -1.
 std::int64_t latest_before(const std::vector<std::int64_t>& v, std::int64_t t);
 
+/// skein-bench --pin: "loop=1,io=0" (either part may be left out, each at most once; -1 = not
+/// pinned) into the two CPUs. False, with why, for anything else. Whether the CPUs exist is the
+/// config's rule (loop.cpu, io.cpu), checked where the lab config is loaded.
+bool parse_pin(const std::string& s, int& loop_cpu, int& io_cpu, std::string& why);
+
 }  // namespace skein::bench

@@ -116,6 +116,11 @@ struct ControlSocketConfig {
   std::string group;  // group allowed besides root; empty: root and the daemon's own user
 };
 
+/// `io:`: the Tello fleet I/O's asio thread (FleetIo, "skein-io"), pinned to a CPU or not.
+struct IoConfig {
+  int cpu = -1;  // -1 = not pinned
+};
+
 struct FlightLogConfig {
   bool enabled = true;
   std::string directory = "/var/lib/skein/flights";
@@ -128,6 +133,7 @@ struct Config {
   MocapConfig mocap;
   TelloConfig tello;
   LoopConfig loop;
+  IoConfig io;
   ControlConfig control;
   std::vector<FormationSpec> formations;
   std::vector<core::TrajectorySpec> trajectories;

@@ -9,6 +9,7 @@ struct LoopOptions {
   bool align_to_mocap = false;  // start each tick right after a mocap frame arrives
   bool sched_fifo = false;      // SCHED_FIFO (needs CAP_SYS_NICE / LimitRTPRIO)
   int priority = 50;
+  int cpu = -1;  // pin the loop's thread to this CPU (rt::pin_to_cpu); -1 = not pinned
 };
 
 }  // namespace skein::daemon

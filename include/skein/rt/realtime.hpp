@@ -1,7 +1,7 @@
-// Real-time setup of a thread: memory locking, SCHED_FIFO, timer slack, CPU affinity. Each
-// returns what the OS said (0 or an errno value) and logs nothing: the caller reports.
-// Not control-loop safe (syscalls that may block; call them before the loop's first tick),
-// except set_timer_slack, which the loop's thread calls on itself at its start.
+// Real-time setup of a thread: memory locking, SCHED_FIFO, timer slack, CPU affinity, its name.
+// Each returns what the OS said (0 or an errno value) and logs nothing: the caller reports. Not
+// control-loop safe (syscalls that may block; call them before the loop's first tick), except
+// set_timer_slack, which the loop's thread calls on itself at its start.
 #pragma once
 
 #include <pthread.h>
@@ -19,8 +19,15 @@ int set_fifo(pthread_t t, int priority) noexcept;
 /// wake it to batch timers. 0 or errno.
 int set_timer_slack(unsigned long ns) noexcept;
 
-/// Pins thread `t` to CPU `cpu` (pthread_setaffinity_np). 0 or the error number. Nobody calls
-/// it yet: for an isolated core (isolcpus=) when the lab's machine has one to give the loop.
+/// Pins thread `t` to CPU `cpu` (pthread_setaffinity_np). 0 or the error number (EINVAL for a
+/// CPU out of range or outside the process's cpuset). The loop (loop.cpu) and FleetIo's asio
+/// thread (io.cpu) call it, e.g. for an isolated core (isolcpus=).
 int pin_to_cpu(pthread_t t, int cpu) noexcept;
+
+/// Names thread `t` (pthread_setname_np; at most 15 characters, longer is cut): what top -H,
+/// /proc/<pid>/task/<tid>/comm and skein-bench's per-thread costs show. 0 or the error number.
+/// The daemon's threads: skein-mocap, skein-loop, skein-io, skein-log, skein-ctl, skein-plan,
+/// skein-ident.
+int set_thread_name(pthread_t t, const char* name) noexcept;
 
 }  // namespace skein::rt

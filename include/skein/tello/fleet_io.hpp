@@ -145,6 +145,10 @@ class FleetIo {
   void start();
   /// Stops and joins the I/O thread; idempotent. Never call from the control loop.
   void stop();
+  /// Pins the I/O thread (named "skein-io") to CPU `cpu` (rt::pin_to_cpu; the config's io.cpu),
+  /// after start(). 0 or the error number (ESRCH when it is not running). Never call from the
+  /// control loop.
+  int pin_thread(int cpu) noexcept;
 
   std::size_t size() const noexcept { return drones_.size(); }
 

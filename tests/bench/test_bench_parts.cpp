@@ -1,0 +1,83 @@
+// skein-bench's own parts that need no lab: the --pin parser, the lab config's pins (through the
+// config's own rules), and the /proc readers behind the per-thread and sim CPU figures.
+#include <catch2/catch.hpp>
+
+#include <unistd.h>
+
+#include <atomic>
+#include <string>
+#include <thread>
+
+#include "skein/bench/lab.hpp"
+#include "skein/bench/proc_stats.hpp"
+#include "skein/bench/stats.hpp"
+#include "skein/config/loader.hpp"
+#include "skein/rt/realtime.hpp"
+
+using namespace skein::bench;
+
+TEST_CASE("bench --pin: loop and io CPUs, either left out, anything else refused with why") {
+  int loop = 7, io = 7;
+  std::string why;
+  REQUIRE(parse_pin("loop=1,io=0", loop, io, why));
+  CHECK(loop == 1);
+  CHECK(io == 0);
+  REQUIRE(parse_pin("io=1", loop, io, why));
+  CHECK(loop == -1);
+  CHECK(io == 1);
+  REQUIRE(parse_pin("loop=-1,io=-1", loop, io, why));
+  CHECK(loop == -1);
+  CHECK(io == -1);
+  for (const char* bad : {"", "loop", "loop=", "loop=x", "loop=1x", "loop=-2", "cpu=1",
+                          "loop=1,loop=0", "loop=1,", "loop=1;io=0"}) {
+    INFO(bad);
+    why.clear();
+    CHECK_FALSE(parse_pin(bad, loop, io, why));
+    CHECK(why.rfind("--pin: ", 0) == 0);
+  }
+  CHECK_FALSE(parse_pin("loop=1,loop=0", loop, io, why));
+  CHECK(why.find("twice") != std::string::npos);
+}
+
+TEST_CASE(
+    "bench lab config: the pins become loop.cpu and io.cpu, a missing CPU is the config's "
+    "error") {
+  const auto plain = skein::config::load_config_string(lab_yaml(3, 50, false, false, "/tmp"), "l");
+  INFO(skein::config::format_errors(plain.errors));
+  REQUIRE(plain.ok());
+  CHECK(plain.config->loop.cpu == -1);
+  CHECK(plain.config->io.cpu == -1);
+  const auto pinned =
+      skein::config::load_config_string(lab_yaml(3, 50, true, true, "/tmp", 0, 0), "l");
+  INFO(skein::config::format_errors(pinned.errors));
+  REQUIRE(pinned.ok());
+  CHECK(pinned.config->loop.cpu == 0);
+  CHECK(pinned.config->io.cpu == 0);
+  CHECK(pinned.config->loop.sched_fifo);
+  const int missing = static_cast<int>(::sysconf(_SC_NPROCESSORS_CONF));
+  const auto bad =
+      skein::config::load_config_string(lab_yaml(3, 50, false, false, "/tmp", -1, missing), "l");
+  REQUIRE_FALSE(bad.ok());
+  CHECK(bad.errors.front().path == "io.cpu");
+  CHECK(bad.errors.front().message.find("does not exist on this machine") != std::string::npos);
+}
+
+TEST_CASE("bench proc readers: a named thread's name and CPU time, a process's CPU time") {
+  std::atomic<bool> stop{false};
+  std::atomic<long> tid{0};
+  std::thread t([&] {
+    tid.store(static_cast<long>(::gettid()));
+    while (!stop.load()) std::this_thread::yield();
+  });
+  // Longer than the kernel's 15 characters: cut, not refused.
+  REQUIRE(skein::rt::set_thread_name(t.native_handle(), "skein-test-thread-name") == 0);
+  while (tid.load() == 0) std::this_thread::yield();
+  CHECK(thread_name(tid.load()) == "skein-test-thre");
+  CHECK(thread_ids().count(tid.load()) == 1);
+  CHECK(thread_cpu_ns(tid.load()) > 0);
+  stop.store(true);
+  t.join();
+  CHECK(thread_name(tid.load()).empty());  // gone
+  CHECK(pid_cpu_s(static_cast<int>(::getpid())) >= 0);
+  CHECK(pid_cpu_s(-5) == -1);
+}
