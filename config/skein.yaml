@@ -61,6 +61,13 @@ loop:
   align_to_mocap: false       # start each tick right after a mocap frame (rate <= mocap.rate_hz)
   sched_fifo: false           # SCHED_FIFO: needs CAP_SYS_NICE / LimitRTPRIO in the unit
   priority: 50                # SCHED_FIFO priority, 1..99
+  cpu: -1                     # pin the loop's thread (skein-loop) to this CPU; -1 = not pinned
+                              # (a CPU this machine lacks is a config error; a pin the kernel
+                              # refuses at start, e.g. outside the unit's cpuset, is a warning)
+
+# The Tello fleet I/O's asio thread (skein-io: sends each tick's rc batch, reads state/replies).
+io:
+  cpu: -1                     # pin it to this CPU; -1 = not pinned (as loop.cpu)
 
 # PID gains per axis (eq. 10-12), output in Tello rc units. xy acts on the follower's body-frame
 # position error in m (eq. 7-9), z on the altitude error in m, yaw on the yaw error in rad.

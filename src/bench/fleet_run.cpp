@@ -3,6 +3,7 @@
 #include <sched.h>
 #include <stdlib.h>
 #include <time.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
@@ -100,12 +101,25 @@ std::string fly(daemon::FlightStack& stack) {
 }
 
 /// CPU time (ns) of each thread of this process whose name starts with "skein-" (the daemon's
-/// own, rt::set_thread_name), summed by name.
+/// own, rt::set_thread_name), summed by name; not the process's main thread ("skein-bench",
+/// which only waits) nor anything else the bench runs.
 std::map<std::string, double> daemon_thread_cpu() {
   std::map<std::string, double> out;
+  const std::string self = thread_name(static_cast<long>(::getpid()));
   for (long t : thread_ids()) {
     const std::string name = thread_name(t);
-    if (name.rfind("skein-", 0) == 0) out[name] += thread_cpu_ns(t);
+    if (name.rfind("skein-", 0) == 0 && name != self) out[name] += thread_cpu_ns(t);
+  }
+  return out;
+}
+
+/// The CPUs each of the daemon's threads may run on (what loop.cpu / io.cpu did), by name.
+std::map<std::string, std::string> daemon_thread_cpus() {
+  std::map<std::string, std::string> out;
+  const std::string self = thread_name(static_cast<long>(::getpid()));
+  for (long t : thread_ids()) {
+    const std::string name = thread_name(t);
+    if (name.rfind("skein-", 0) == 0 && name != self) out[name] = thread_cpus(t);
   }
   return out;
 }
@@ -120,6 +134,7 @@ struct Window {
   double lcpu0 = 0, lcpu1 = 0, cpu0 = 0, cpu1 = 0, rss = 0;
   double sim0 = -1, sim1 = -1;  // the sim process's CPU time, s
   std::map<std::string, double> th0, th1;
+  std::map<std::string, std::string> cpus;  // each daemon thread's allowed CPUs (the pins)
   long allocs = 0;
   daemon::FleetView fleet;
 };
@@ -150,6 +165,7 @@ bool measure(daemon::FlightStack& stack, Sniffer* sniffer, const FrameStamps& st
   w.lcpu1 = thread_cpu_ns(loop_tid), w.cpu1 = process_cpu_s();
   w.sim1 = pid_cpu_s(sim_pid);
   w.th1 = daemon_thread_cpu();
+  w.cpus = daemon_thread_cpus();
   w.f1 = thread_faults(loop_tid);
   w.rx1 = stamps.count();
   if (sniffer) sniffer->record(false);
@@ -220,8 +236,10 @@ json figures(const ChildArgs& a, const daemon::FlightStack& stack, int policy, c
     const auto it = w.th0.find(name);
     const double d = ns1 - (it == w.th0.end() ? 0.0 : it->second);
     sum += d;
+    const auto c = w.cpus.find(name);
     th[name] = {{"us_per_tick", r1(d * 1e-3 / ticks * 10) / 10},
-                {"cpu_pct", r1(100.0 * d * 1e-9 / wall * 10) / 10}};
+                {"cpu_pct", r1(100.0 * d * 1e-9 / wall * 10) / 10},
+                {"cpus", c == w.cpus.end() ? std::string() : c->second}};
   }
   r["threads"] = th;
   r["daemon_threads_cpu_pct"] = r1(100.0 * sum * 1e-9 / wall);

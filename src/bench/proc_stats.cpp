@@ -78,6 +78,18 @@ std::string thread_name(long tid) {
   return s;
 }
 
+std::string thread_cpus(long tid) {
+  std::istringstream in(slurp("/proc/self/task/" + std::to_string(tid) + "/status"));
+  std::string line;
+  const std::string key = "Cpus_allowed_list:";
+  while (std::getline(in, line))
+    if (line.rfind(key, 0) == 0) {
+      const auto at = line.find_first_not_of(" \t", key.size());
+      return at == std::string::npos ? "" : line.substr(at);
+    }
+  return "";
+}
+
 double pid_cpu_s(int pid) {
   const std::string s = slurp("/proc/" + std::to_string(pid) + "/stat");
   const auto close = s.rfind(')');

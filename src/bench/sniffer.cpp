@@ -14,6 +14,7 @@
 #include <cstring>
 
 #include "skein/bench/lab.hpp"
+#include "skein/rt/realtime.hpp"
 
 namespace skein::bench {
 
@@ -38,6 +39,7 @@ bool Sniffer::open(std::string& why) {
   frames_.reserve(1 << 16);
   rc_.reserve(1 << 21);
   thread_ = std::thread([this] { run(); });
+  rt::set_thread_name(thread_.native_handle(), "bench-sniffer");
   return true;
 }
 

@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cerrno>
 #include <string>
 #include <thread>
 
@@ -75,6 +76,11 @@ TEST_CASE("bench proc readers: a named thread's name and CPU time, a process's C
   CHECK(thread_name(tid.load()) == "skein-test-thre");
   CHECK(thread_ids().count(tid.load()) == 1);
   CHECK(thread_cpu_ns(tid.load()) > 0);
+  // rt::pin_to_cpu (loop.cpu, io.cpu) as the kernel then lists the thread's CPUs.
+  REQUIRE(skein::rt::pin_to_cpu(t.native_handle(), 0) == 0);
+  CHECK(thread_cpus(tid.load()) == "0");
+  CHECK(skein::rt::pin_to_cpu(t.native_handle(), -1) == EINVAL);
+  CHECK(thread_cpus(tid.load()) == "0");  // a refused pin changes nothing
   stop.store(true);
   t.join();
   CHECK(thread_name(tid.load()).empty());  // gone

@@ -1,7 +1,9 @@
-// skein-bench smoke run: `--quick --json` produces every key of the issue-7 schema, with numbers
-// where a run succeeded (a schema check, not a timing assertion: no figure is compared with a
-// target here). The bench binds its own loopback ports (127.0.0.251:21510/21511, 127.0.0.1:
-// 29889/28890, 127.0.0.11..:28889, 127.0.0.1:29900), hence integration (RESOURCE_LOCK).
+// skein-bench smoke run: `--quick --json` produces every key of the issue-7 and issue-18 schema
+// (per-thread costs, the sim's CPU, the load beside each row, the latency rows under SCHED_OTHER
+// and SCHED_FIFO, --load and --pin reaching the runs), with numbers where a run succeeded (a
+// schema check, not a timing assertion: no figure is compared with a target here). The bench binds
+// its own loopback ports (127.0.0.251:21510/21511, 127.0.0.1: 29889/28890, 127.0.0.11..:28889,
+// 127.0.0.1:29900), hence integration (RESOURCE_LOCK).
 #include <catch2/catch.hpp>
 
 #include <nlohmann/json.hpp>
@@ -20,6 +22,40 @@ void require_number_or_error(const json& entry, const char* key) {
   REQUIRE(entry.contains(key));
   if (!entry.contains("error")) CHECK(entry[key].is_number());
 }
+/// The machine's load around one measurement, beside every row.
+void require_machine(const json& entry) {
+  INFO(entry.dump());
+  REQUIRE(entry.contains("machine"));
+  const json& m = entry["machine"];
+  CHECK(m["loadavg_start"].is_string());
+  CHECK(m["loadavg_end"].is_string());
+  CHECK(m["steal_pct"].is_number());
+}
+/// A fleet run's costs: each daemon thread's CPU per tick and share of a core, the sim's apart,
+/// and the pins the bench asked for (--pin loop=0,io=0).
+void require_costs(const json& entry) {
+  INFO(entry.dump());
+  if (entry.contains("error")) return;
+  REQUIRE(entry["threads"].is_object());
+  for (const char* t : {"skein-mocap", "skein-loop", "skein-io", "skein-log"}) {
+    INFO(t);
+    REQUIRE(entry["threads"].contains(t));
+    CHECK(entry["threads"][t]["us_per_tick"].is_number());
+    CHECK(entry["threads"][t]["cpu_pct"].is_number());
+  }
+  CHECK_FALSE(entry["threads"].contains("skein-bench"));  // the bench's own main thread
+  CHECK(entry["threads"]["skein-loop"]["us_per_tick"].get<double>() > 0);
+  CHECK(entry["daemon_threads_cpu_pct"].is_number());
+  CHECK(entry["sim_cpu_pct"].is_number());
+  CHECK(entry["sim_cpu_pct"].get<double>() > 0);  // the sim ran: 3-5 drones and the mocap server
+  REQUIRE(entry.contains("sim_on_time"));
+  if (entry["sim_on_time"].is_null()) CHECK(entry["sim_on_time_note"].is_string());
+  CHECK(entry["loop_cpu_pinned"] == 0);
+  CHECK(entry["io_cpu_pinned"] == 0);
+  // --pin loop=0,io=0 reached the threads (their allowed CPUs, as the kernel lists them).
+  CHECK(entry["threads"]["skein-loop"]["cpus"] == "0");
+  CHECK(entry["threads"]["skein-io"]["cpus"] == "0");
+}
 void require_stats(const json& s) {
   INFO(s.dump());
   REQUIRE(s.is_object());
@@ -36,12 +72,17 @@ TEST_CASE("bench: --quick --json has every key of the schema") {
   skein::itest::TempDir dir;
   const std::string out = dir / "bench.json";
   const std::string cmd =
-      "'" + bin + "' --quick --seconds 1 --fleet-sizes 1,3 --latency-sizes 3,5,10 --json '" + out +
-      "' > '" + (dir / "table.txt") + "' 2> '" + (dir / "err.txt") + "'";
+      "'" + bin +
+      "' --quick --seconds 1 --fleet-sizes 1,3 --latency-sizes 3,5 --load 1 --pin loop=0,io=0 "
+      "--json '" +
+      out + "' > '" + (dir / "table.txt") + "' 2> '" + (dir / "err.txt") + "'";
   const int rc = std::system(cmd.c_str());
   INFO(skein::itest::slurp(dir / "err.txt"));
   REQUIRE(rc == 0);
   const json j = json::parse(skein::itest::slurp(out));
+  CHECK(j["load_threads"] == 1);
+  CHECK(j["pin"]["loop_cpu"] == 0);
+  CHECK(j["pin"]["io_cpu"] == 0);
 
   REQUIRE(j.contains("parse_ns"));
   for (const char* k : {"natnet_per_body", "vrpn_per_message", "tello_state"}) {
@@ -55,32 +96,46 @@ TEST_CASE("bench: --quick --json has every key of the schema") {
     for (const char* k :
          {"tick_compute_us", "cpu_pct", "rss_mb", "allocs_per_tick", "loop_page_faults"})
       require_number_or_error(s, k);
+    require_machine(s);
+    require_costs(s);
   }
   CHECK(j["scale"][0]["drones"] == 1);
   CHECK(j["scale"][1]["drones"] == 3);
   CHECK_FALSE(j["scale"][1].contains("error"));  // 3 drones always fit
 
-  // Three small fleets: the smoke run checks the schema, not the figures (the default sizes
-  // 3,64,200 take the realistic firmware's takeoff each, minutes in all).
-  REQUIRE(j["latency_us"].size() == 3);
-  for (const auto& l : j["latency_us"]) {
-    REQUIRE(l.contains("drones"));
+  // Two small fleets, each under SCHED_OTHER then SCHED_FIFO: the smoke run checks the schema,
+  // not the figures (the default sizes 3,64,200 take the realistic firmware's takeoff each,
+  // minutes in all).
+  REQUIRE(j["latency_us"].size() == 4);
+  for (std::size_t i = 0; i < 4; ++i) {
+    const json& l = j["latency_us"][i];
+    INFO(l.dump());
+    CHECK(l["drones"] == (i < 2 ? 3 : 5));
+    CHECK(l["policy"] == (i % 2 == 0 ? "other" : "fifo"));
     for (const char* k : {"p50", "p99", "max", "pose_age_p99_us"}) require_number_or_error(l, k);
+    require_machine(l);
+    require_costs(l);
+    if (l.contains("error")) continue;
+    // A SCHED_FIFO row the kernel refused says so (never a silent fallback).
+    if (l["policy"] == "fifo" && l["policy_granted"] != "fifo") CHECK(l["note"].is_string());
+    if (l["policy"] == "other") CHECK(l["policy_granted"] == "other");
   }
 
   // The floor: the same batch sizes as the latency rows, both ways, beside each latency row.
-  REQUIRE(j["floor_us"].size() == 3);
-  for (std::size_t i = 0; i < 3; ++i) {
+  REQUIRE(j["floor_us"].size() == 2);
+  for (std::size_t i = 0; i < 2; ++i) {
     const json& f = j["floor_us"][i];
-    CHECK(f["drones"] == j["latency_us"][i]["drones"]);
+    CHECK(f["drones"] == j["latency_us"][2 * i]["drones"]);
     REQUIRE_FALSE(f.contains("error"));
     for (const char* k : {"sendto_us", "sendmmsg_us"}) {
       require_stats(f[k]);
       CHECK(f[k]["min"].get<double>() > 0);
     }
     CHECK(f["send_errors"] == 0);
-    if (!j["latency_us"][i].contains("error"))
-      CHECK(j["latency_us"][i]["floor_ratio_p99"].is_number());
+    require_machine(f);
+    for (std::size_t p = 0; p < 2; ++p)
+      if (!j["latency_us"][2 * i + p].contains("error"))
+        CHECK(j["latency_us"][2 * i + p]["floor_ratio_p99"].is_number());
   }
 
   REQUIRE(j["loop"].size() == 6);  // 50/100/500 Hz x other/fifo
@@ -90,16 +145,26 @@ TEST_CASE("bench: --quick --json has every key of the schema") {
       REQUIRE(e.contains(k));
     if (!e.contains("error")) require_stats(e["lateness_us"]);
     if (!e["cyclictest_us"].contains("error")) require_stats(e["cyclictest_us"]);
+    require_machine(e);
   }
 
   REQUIRE(j["targets"].is_array());
   CHECK_FALSE(j["targets"].empty());
+  int loaded = 0;
   for (const auto& t : j["targets"]) {
     REQUIRE(t.contains("name"));
     REQUIRE(t.contains("pass"));
     CHECK(t["pass"].is_boolean());
+    const std::string name = t["name"].get<std::string>();
+    if (name.find("--load 1") != std::string::npos) ++loaded;
+    CHECK(name.find("idle") == std::string::npos);  // the idle target is for --load 0 runs
   }
+  // The issue-18 latency targets of a --load 1 run: 3 drones under OTHER (<= 1 ms) and the
+  // largest size (5) under FIFO (<= 2x the floor).
+  CHECK(loaded == 2);
   // the table carries PASS/FAIL lines too
   const std::string table = skein::itest::slurp(dir / "table.txt");
   CHECK((table.find("PASS") != std::string::npos || table.find("FAIL") != std::string::npos));
+  CHECK(table.find("threads (CPU us per tick") != std::string::npos);
+  CHECK(table.find("--load 1") != std::string::npos);
 }

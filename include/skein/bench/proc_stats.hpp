@@ -37,6 +37,10 @@ double thread_cpu_ns(long tid);
 /// One thread's name (/proc/self/task/<tid>/comm, e.g. "skein-loop"; "" when gone).
 std::string thread_name(long tid);
 
+/// The CPUs one thread may run on, as the kernel lists them ("0-1", "1"; "" when gone):
+/// /proc/self/task/<tid>/status Cpus_allowed_list.
+std::string thread_cpus(long tid);
+
 /// User + system CPU time of process `pid` (/proc/<pid>/stat utime + stime), s; -1 when gone.
 double pid_cpu_s(int pid);
 
