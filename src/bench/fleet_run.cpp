@@ -100,26 +100,24 @@ std::string fly(daemon::FlightStack& stack) {
   return "";
 }
 
-/// CPU time (ns) of each thread of this process whose name starts with "skein-" (the daemon's
-/// own, rt::set_thread_name), summed by name; not the process's main thread ("skein-bench",
-/// which only waits) nor anything else the bench runs.
-std::map<std::string, double> daemon_thread_cpu() {
-  std::map<std::string, double> out;
-  const std::string self = thread_name(static_cast<long>(::getpid()));
-  for (long t : thread_ids()) {
-    const std::string name = thread_name(t);
-    if (name.rfind("skein-", 0) == 0 && name != self) out[name] += thread_cpu_ns(t);
-  }
-  return out;
-}
+/// One of the daemon's threads, by name: its CPU time and the CPUs it may run on (the pins).
+struct ThreadCost {
+  double cpu_ns = 0;
+  std::string cpus;
+};
 
-/// The CPUs each of the daemon's threads may run on (what loop.cpu / io.cpu did), by name.
-std::map<std::string, std::string> daemon_thread_cpus() {
-  std::map<std::string, std::string> out;
+/// Each thread of this process whose name starts with "skein-" (the daemon's own,
+/// rt::set_thread_name), CPU time summed by name; not the process's main thread ("skein-bench",
+/// which only waits) nor anything else the bench runs.
+std::map<std::string, ThreadCost> daemon_threads() {
+  std::map<std::string, ThreadCost> out;
   const std::string self = thread_name(static_cast<long>(::getpid()));
   for (long t : thread_ids()) {
     const std::string name = thread_name(t);
-    if (name.rfind("skein-", 0) == 0 && name != self) out[name] = thread_cpus(t);
+    if (name.rfind("skein-", 0) != 0 || name == self) continue;
+    ThreadCost& c = out[name];
+    c.cpu_ns += thread_cpu_ns(t);
+    c.cpus = thread_cpus(t);
   }
   return out;
 }
@@ -133,8 +131,7 @@ struct Window {
   ThreadFaults f0, f1;
   double lcpu0 = 0, lcpu1 = 0, cpu0 = 0, cpu1 = 0, rss = 0;
   double sim0 = -1, sim1 = -1;  // the sim process's CPU time, s
-  std::map<std::string, double> th0, th1;
-  std::map<std::string, std::string> cpus;  // each daemon thread's allowed CPUs (the pins)
+  std::map<std::string, ThreadCost> th0, th1;
   long allocs = 0;
   daemon::FleetView fleet;
 };
@@ -154,7 +151,7 @@ bool measure(daemon::FlightStack& stack, Sniffer* sniffer, const FrameStamps& st
   if (sniffer) sniffer->record(true);
   w.rx0 = stamps.count();
   w.f0 = thread_faults(loop_tid);
-  w.th0 = daemon_thread_cpu();
+  w.th0 = daemon_threads();
   w.sim0 = pid_cpu_s(sim_pid);
   w.lcpu0 = thread_cpu_ns(loop_tid), w.cpu0 = process_cpu_s();
   w.w0 = rt::mono_ns();
@@ -164,8 +161,7 @@ bool measure(daemon::FlightStack& stack, Sniffer* sniffer, const FrameStamps& st
   w.w1 = rt::mono_ns();
   w.lcpu1 = thread_cpu_ns(loop_tid), w.cpu1 = process_cpu_s();
   w.sim1 = pid_cpu_s(sim_pid);
-  w.th1 = daemon_thread_cpu();
-  w.cpus = daemon_thread_cpus();
+  w.th1 = daemon_threads();
   w.f1 = thread_faults(loop_tid);
   w.rx1 = stamps.count();
   if (sniffer) sniffer->record(false);
@@ -232,14 +228,13 @@ json figures(const ChildArgs& a, const daemon::FlightStack& stack, int policy, c
   const double ticks = static_cast<double>(std::max<std::size_t>(tm.late.size(), 1));
   json th = json::object();
   double sum = 0;
-  for (const auto& [name, ns1] : w.th1) {
+  for (const auto& [name, c1] : w.th1) {
     const auto it = w.th0.find(name);
-    const double d = ns1 - (it == w.th0.end() ? 0.0 : it->second);
+    const double d = c1.cpu_ns - (it == w.th0.end() ? 0.0 : it->second.cpu_ns);
     sum += d;
-    const auto c = w.cpus.find(name);
-    th[name] = {{"us_per_tick", r1(d * 1e-3 / ticks * 10) / 10},
-                {"cpu_pct", r1(100.0 * d * 1e-9 / wall * 10) / 10},
-                {"cpus", c == w.cpus.end() ? std::string() : c->second}};
+    th[name] = {{"us_per_tick", r2(d * 1e-3 / ticks)},
+                {"cpu_pct", r2(100.0 * d * 1e-9 / wall)},
+                {"cpus", c1.cpus}};
   }
   r["threads"] = th;
   r["daemon_threads_cpu_pct"] = r1(100.0 * sum * 1e-9 / wall);

@@ -37,15 +37,18 @@ std::string machine_text(const json& e) {
 const char* const kThreadOrder[] = {"skein-mocap", "skein-loop",  "skein-io", "skein-log",
                                     "skein-plan",  "skein-ident", "skein-ctl"};
 
-/// One entry's thread costs: "mocap 1.2us 0.6% | loop ... | sim 12.0%".
+/// One entry's thread costs: "mocap 1.2us 0.6% | loop ... || sim 12.0%"; with --pin, each
+/// thread's allowed CPUs too ("loop@1").
 std::string threads_text(const json& e) {
   std::string t;
-  char b[96];
+  char b[128];
+  const bool pinned = e.value("loop_cpu_pinned", -1) >= 0 || e.value("io_cpu_pinned", -1) >= 0;
   if (e.contains("threads") && e["threads"].is_object()) {
     const json& th = e["threads"];
     auto add = [&](const std::string& name, const json& v) {
-      std::snprintf(b, sizeof b, "%s%s %.1fus %.1f%%", t.empty() ? "" : " | ",
-                    name.substr(name.rfind('-') + 1).c_str(), num(v["us_per_tick"]),
+      const std::string at = pinned ? "@" + v.value("cpus", std::string("?")) : "";
+      std::snprintf(b, sizeof b, "%s%s%s %.1fus %.1f%%", t.empty() ? "" : " | ",
+                    name.substr(name.rfind('-') + 1).c_str(), at.c_str(), num(v["us_per_tick"]),
                     num(v["cpu_pct"]));
       t += b;
     };

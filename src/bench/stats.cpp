@@ -29,6 +29,10 @@ double r1(double x) {
   return std::round(x * 10.0) / 10.0;
 }
 
+double r2(double x) {
+  return std::round(x * 100) / 100;
+}
+
 nlohmann::json stats_json(const Stats& s) {
   return {
       {"p50", r1(s.p50)}, {"p99", r1(s.p99)}, {"max", r1(s.max)}, {"mean", r1(s.mean)}, {"n", s.n}};

@@ -65,13 +65,6 @@ void add_options(CLI::App& app, Cli& o) {
   app.add_option("--json", o.json_path, "write the results as JSON to this file ('-': stdout)");
   app.add_option("--only", o.only, "sections to run: parse,scale,latency,loop,floor");
   app.add_option("--sim", o.sim, "skein-sim binary (default: next to skein-bench)");
-  app.add_option("--fleet-sizes", o.fleet_sizes, "drone counts of the scale section")
-      ->delimiter(',')
-      ->check(CLI::Range(1, 240));
-  app.add_option("--latency-sizes", o.latency_sizes,
-                 "drone counts of the latency section, smallest first (default 3,64,200)")
-      ->delimiter(',')
-      ->check(CLI::Range(1, 240));
   app.add_option("--load", o.load,
                  "N busy threads of the bench's own (spinning, SCHED_OTHER) for the whole run, so "
                  "a loaded run can be repeated (default 0)")
@@ -79,6 +72,13 @@ void add_options(CLI::App& app, Cli& o) {
   app.add_option("--pin", o.pin,
                  "pin the daemon's threads in every fleet run: loop=CPU,io=CPU (loop.cpu, "
                  "io.cpu; -1 or left out: not pinned)");
+  app.add_option("--fleet-sizes", o.fleet_sizes, "drone counts of the scale section")
+      ->delimiter(',')
+      ->check(CLI::Range(1, 240));
+  app.add_option("--latency-sizes", o.latency_sizes,
+                 "drone counts of the latency section, smallest first (default 3,64,200)")
+      ->delimiter(',')
+      ->check(CLI::Range(1, 240));
   auto* ch = app.add_flag("--child", o.child, "internal: one fleet run, JSON line on stdout");
   ch->group("");
   app.add_option("--drones", o.drones, "internal (--child)")->group("")->check(CLI::Range(1, 240));

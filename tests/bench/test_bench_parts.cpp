@@ -9,6 +9,8 @@
 #include <string>
 #include <thread>
 
+#include <nlohmann/json.hpp>
+
 #include "skein/bench/lab.hpp"
 #include "skein/bench/proc_stats.hpp"
 #include "skein/bench/stats.hpp"
@@ -17,7 +19,7 @@
 
 using namespace skein::bench;
 
-TEST_CASE("bench --pin: loop and io CPUs, either left out, anything else refused with why") {
+TEST_CASE("the --pin option: loop and io CPUs, either left out, anything else refused with why") {
   int loop = 7, io = 7;
   std::string why;
   REQUIRE(parse_pin("loop=1,io=0", loop, io, why));
@@ -63,7 +65,7 @@ TEST_CASE(
   CHECK(bad.errors.front().message.find("does not exist on this machine") != std::string::npos);
 }
 
-TEST_CASE("bench proc readers: a named thread's name and CPU time, a process's CPU time") {
+TEST_CASE("proc readers: a named thread's name and CPU time, a process's CPU time") {
   std::atomic<bool> stop{false};
   std::atomic<long> tid{0};
   std::thread t([&] {
@@ -86,4 +88,10 @@ TEST_CASE("bench proc readers: a named thread's name and CPU time, a process's C
   CHECK(thread_name(tid.load()).empty());  // gone
   CHECK(pid_cpu_s(static_cast<int>(::getpid())) >= 0);
   CHECK(pid_cpu_s(-5) == -1);
+}
+
+TEST_CASE("two-decimal figures print short in the JSON") {
+  CHECK(nlohmann::json(r2(353.7199999)).dump() == "353.72");
+  CHECK(nlohmann::json(r2(0.044)).dump() == "0.04");
+  CHECK(r2(-1.005) == Approx(-1.0).margin(0.011));
 }

@@ -21,6 +21,8 @@ Stats stats_of(std::vector<double> v);
 
 /// x rounded to one decimal.
 double r1(double x);
+/// x rounded to two decimals (the nearest double to it, so that the JSON prints it short).
+double r2(double x);
 
 /// {"p50", "p99", "max", "mean"} (one decimal) and "n".
 nlohmann::json stats_json(const Stats& s);
