@@ -6,6 +6,7 @@
 #include <catch2/catch.hpp>
 
 #include <boost/asio.hpp>
+#include <cerrno>
 #include <chrono>
 #include <functional>
 #include <memory>
@@ -84,7 +85,12 @@ std::vector<tello::DroneAddress> two_drones() {
 TEST_CASE("fleet_io: handshake, rc after notify, replies and state dispatched by source IP") {
   FakeDrone d1("127.0.0.71"), d2("127.0.0.72");
   tello::FleetIo fleet(two_drones(), test_config());
+  CHECK(fleet.pin_thread(0) == ESRCH);  // io.cpu: no I/O thread yet
   fleet.start();
+  // io.cpu: CPU 0 exists everywhere; a CPU out of range is the kernel's EINVAL (skeind warns and
+  // flies on unpinned).
+  CHECK(fleet.pin_thread(0) == 0);
+  CHECK(fleet.pin_thread(-1) == EINVAL);
 
   REQUIRE(d1.expect("command"));
   REQUIRE(d2.expect("command"));
