@@ -203,6 +203,9 @@ control_socket:
 flight_log:
   enabled: true
   directory: /tmp/skein-sim/flights
+  # Each drone's ticks.csv row every N-th loop tick (1-1000; events and timing rows: every
+  # tick). At 50 Hz a row is ~110 B: 1000 drones write ~5.5 MB/s at 1, ~1.1 MB/s at 5.
+  tick_every: 1
 
 # ---- skein-sim only (skeind ignores this section) --------------------------------------------
 # Every key is optional; the value shown is the default. skein-sim validates it and reports

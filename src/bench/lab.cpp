@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <sstream>
 
+#include "skein/sim/sim_config.hpp"
+
 namespace skein::bench {
 
 void grid_pos(int n, int i, double& x, double& y) {
@@ -15,7 +17,7 @@ std::string lab_yaml(int n, double rate_hz, bool fifo, bool align, const std::st
   std::ostringstream y;
   y << "drones:\n";
   for (int i = 1; i <= n; ++i)
-    y << "  - {name: uav" << i << ", ip: 127.0.0." << 10 + i << ", body_id: " << i
+    y << "  - {name: uav" << i << ", ip: " << sim::lab_drone_ip(i) << ", body_id: " << i
       << ", body_name: uav" << i << "}\n";
   double x0, y0;
   grid_pos(n, 0, x0, y0);

@@ -35,6 +35,7 @@
 #include "skein/bench/sections.hpp"
 #include "skein/bench/send_floor.hpp"
 #include "skein/bench/stats.hpp"
+#include "skein/core/limits.hpp"
 
 using nlohmann::json;
 namespace fs = std::filesystem;
@@ -60,14 +61,16 @@ void add_options(CLI::App& app, Cli& o) {
   app.add_option("--sim", o.sim, "skein-sim binary (default: next to skein-bench)");
   app.add_option("--fleet-sizes", o.fleet_sizes, "drone counts of the scale section")
       ->delimiter(',')
-      ->check(CLI::Range(1, 240));
+      ->check(CLI::Range(1, static_cast<int>(skein::core::kMaxDrones)));
   app.add_option("--latency-sizes", o.latency_sizes,
                  "drone counts of the latency section, smallest first (default 3,64,200)")
       ->delimiter(',')
-      ->check(CLI::Range(1, 240));
+      ->check(CLI::Range(1, static_cast<int>(skein::core::kMaxDrones)));
   auto* ch = app.add_flag("--child", o.child, "internal: one fleet run, JSON line on stdout");
   ch->group("");
-  app.add_option("--drones", o.drones, "internal (--child)")->group("")->check(CLI::Range(1, 240));
+  app.add_option("--drones", o.drones, "internal (--child)")
+      ->group("")
+      ->check(CLI::Range(1, static_cast<int>(skein::core::kMaxDrones)));
   app.add_option("--rate", o.rate, "internal (--child)")->group("")->check(CLI::Range(1.0, 1000.0));
   app.add_flag("--fifo", o.fifo, "internal (--child)")->group("");
   app.add_flag("--sniff", o.sniff, "internal (--child)")->group("");

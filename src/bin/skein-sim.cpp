@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <exception>
 
+#include "skein/core/limits.hpp"
 #include "skein/sim/lab.hpp"
 #include "skein/sim/sim_config.hpp"
 
@@ -13,10 +14,12 @@ int main(int argc, char** argv) {
   std::string config_path = "config/sim.yaml", mocap, ground_truth, truth, scenario, control,
               firmware;
   int drones = 0;
-  double auto_land_s = 0, rt_factor = 1.0, bench_s = 0, battery_drain = -1;
+  double auto_land_s = 0, rt_factor = 1.0, bench_s = 0, stats_s = 0, battery_drain = -1;
   app.add_option("--config", config_path, "lab description (YAML)")->check(CLI::ExistingFile);
-  app.add_option("--drones", drones, "override the drone count: uav1..uavN at 127.0.0.11 up")
-      ->check(CLI::Range(1, 240));
+  app.add_option("--drones", drones,
+                 "override the drone count: uav1..uavN at 127.0.0.11.. (240 per /24: "
+                 "uav241 at 127.0.1.11, see README)")
+      ->check(CLI::Range(1, static_cast<int>(skein::core::kMaxDrones)));
   app.add_option("--mocap", mocap, "mocap protocol to serve")
       ->check(CLI::IsMember({"natnet", "vrpn"}));
   app.add_option("--firmware", firmware,
@@ -35,6 +38,9 @@ int main(int argc, char** argv) {
   app.add_option("--realtime-factor", rt_factor, "sim seconds per wall second")
       ->check(CLI::Range(0.01, 100.0));
   app.add_option("--bench-s", bench_s, "run this many seconds, print CPU vs wall time, exit")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--stats-s", stats_s,
+                 "print 'skein-sim stats: physics T late L max_late_ms M mocap ...' this often")
       ->check(CLI::PositiveNumber);
   CLI11_PARSE(app, argc, argv);
 
@@ -55,6 +61,7 @@ int main(int argc, char** argv) {
     if (battery_drain >= 0) c.sim.tello.battery_drain_pct_per_s = battery_drain;
     opt.realtime_factor = rt_factor;
     opt.bench_s = bench_s;
+    opt.stats_s = stats_s;
     skein::sim::Lab lab(std::move(opt));
     lab.run();
   } catch (const std::exception& e) {

@@ -34,6 +34,12 @@ int main(int argc, char** argv) {
   st->add_flag("--watch", watch_flag, "redraw live until interrupted");
   st->add_option("--interval", interval, "seconds between redraws (--watch)")
       ->check(CLI::Range(0.05, 3600.0));
+  std::vector<std::string> status_drones;
+  std::size_t status_offset = 0, status_limit = 0;
+  st->add_option("--drone", status_drones, "only this drone (repeatable, or a comma list)");
+  st->add_option("--offset", status_offset, "page: skip the first K drones selected")
+      ->check(CLI::NonNegativeNumber);
+  st->add_option("--limit", status_limit, "page: at most N drones")->check(CLI::PositiveNumber);
 
   auto* pre = app.add_subcommand(
       "preflight",
@@ -131,7 +137,7 @@ int main(int argc, char** argv) {
 
   json req;
   if (app.got_subcommand(st)) {
-    req = {{"cmd", "status"}};
+    req = status_request(status_drones, status_offset, status_limit);
   } else if (app.got_subcommand(pre)) {
     req = {{"cmd", "preflight"}};
   } else if (app.got_subcommand(start)) {
@@ -172,7 +178,7 @@ int main(int argc, char** argv) {
   try {
     const std::string path = socket_path(socket, config_file);
     Connection c(path);
-    if (app.got_subcommand(st) && watch_flag) return watch(c, raw, interval);
+    if (app.got_subcommand(st) && watch_flag) return watch(c, req, raw, interval);
     if (app.got_subcommand(ident)) return identify(c, req, raw, ident_timeout);
     return run_one(c, req, raw);
   } catch (const Failure& f) {

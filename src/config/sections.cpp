@@ -477,6 +477,7 @@ const Fields<FlightLogConfig>& flight_log_fields() {
   static const Fields<F> fields = {
       flag("enabled", &F::enabled),
       text("directory", &F::directory),
+      integer("tick_every", &F::tick_every, Range::closed(1, 1000)),
   };
   return fields;
 }

@@ -52,6 +52,7 @@ Supervisor::Supervisor(const SupervisorParams& params, std::vector<std::string> 
       names_(std::move(names)),
       leader_(leader),
       drones_(names_.size()),
+      near_(names_.size()),
       events_(kMaxEvents) {
   if (leader_ >= drones_.size()) leader_ = 0;
   if (!drones_.empty()) order_.push_back(leader_);
@@ -368,27 +369,38 @@ void Supervisor::decide(std::size_t i, double t) noexcept {
 
 void Supervisor::separation() noexcept {
   const double min_sep = params_.min_separation_m;
+  if (!(min_sep > 0.0)) return;  // no drone is ever closer than "closest" below
   const auto rank = [this](std::size_t i) { return i == leader_ ? -1L : static_cast<long>(i); };
+  // The drones another may have to keep clear of: airborne, tracked, and either posed or out of
+  // control. Only those within min_sep matter, so the grid's 3 x 3 cells of min_sep hold them all.
+  const auto obstacle = [this](std::size_t j) {
+    const auto& b = drones_[j];
+    return b.out.airborne && b.out.tracked && (b.in.link == LinkState::lost || b.out.pose_ok);
+  };
+  near_.build(
+      drones_.size(), min_sep,
+      [this](std::size_t j) -> const Vec3& { return drones_[j].out.position; }, obstacle);
   for (std::size_t i = 0; i < drones_.size(); ++i) {
     auto& a = drones_[i];
     if (!movable(a.next_mode)) continue;
     bool conflict = false;
     double closest = min_sep;
-    for (std::size_t j = 0; j < drones_.size(); ++j) {
-      if (j == i) continue;
+    std::size_t closest_j = drones_.size();
+    near_.near(a.out.position, [&](std::size_t j) {
+      if (j == i) return;
       const auto& b = drones_[j];
-      if (!b.out.airborne || !b.out.tracked) continue;
       const bool uncontrolled = b.in.link == LinkState::lost;
-      if (!uncontrolled && !b.out.pose_ok) continue;
       const double dist = (a.out.position - b.out.position).norm();
-      if (dist >= closest) continue;
+      // The closest (the first in list order on a tie, as a scan of every pair would find).
+      if (dist > closest || (dist == closest && (!conflict || j > closest_j))) return;
       // b outranks a, or b cannot be controlled: a stops its approach (the closest such b).
       if (uncontrolled || rank(j) < rank(i)) {
         conflict = true;
         closest = dist;
+        closest_j = j;
         a.out.avoid_point = b.out.position;
       }
-    }
+    });
     if (conflict) {
       a.next_mode = DroneMode::keep_clear;
       a.next_reason = Reason::separation;

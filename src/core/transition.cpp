@@ -13,8 +13,8 @@ namespace skein::core {
 namespace {
 
 constexpr double kTolerance = 1e-4;  // m: what the sampled check may miss in the worst case
-constexpr double kMaxJerkAccel = 5.7735026918962584;     // max |s''| = 10 / sqrt(3)
-[[maybe_unused]] constexpr double kMaxJerkRate = 1.875;  // max |s'| = s'(1/2)
+constexpr double kMaxJerkAccel = 5.7735026918962584;  // max |s''| = 10 / sqrt(3)
+constexpr double kMaxJerkRate = 1.875;                // max |s'| = s'(1/2)
 
 double clamp01(double x) noexcept {
   return x < 0.0 ? 0.0 : (x > 1.0 ? 1.0 : x);
@@ -47,6 +47,34 @@ double max_accel(const SlotPath& p) {
   const double T = p.duration;
   return kMaxJerkAccel * ((point(p.end) - point(p.start)).norm() / (T * T) +
                           std::abs(p.bump) / (p.bump_ramp * p.bump_ramp * T * T));
+}
+
+// The box a path never leaves: min_jerk keeps it on the segment start -> end, and its bump adds
+// between 0 and `bump` to dz; with its peak speed and acceleration. The gap between two paths'
+// boxes is a lower bound of their distance at every time, so a pair whose boxes are apart needs
+// no sampling (a large fleet's switch: most pairs are far apart, and sampling all n^2 / 2 of them
+// is what made a 1000-drone plan slow).
+struct Box {
+  Vec3 lo, hi;
+  double speed = 0, accel = 0;
+};
+Box bounds(const SlotPath& p) {
+  const Vec3 a = point(p.start), b = point(p.end);
+  Box x{a.cwiseMin(b), a.cwiseMax(b)};
+  x.lo.z() += std::min(0.0, p.bump);
+  x.hi.z() += std::max(0.0, p.bump);
+  x.speed = kMaxJerkRate * ((b - a).norm() + std::abs(p.bump) / p.bump_ramp) / p.duration;
+  x.accel = max_accel(p);
+  return x;
+}
+double gap(const Box& a, const Box& b) {
+  return (a.lo - b.hi).cwiseMax(b.lo - a.hi).cwiseMax(Vec3::Zero()).norm();
+}
+// True when check_pair(a, b, ..., dt, limit) cannot fail: its bound at any sample is at least
+// the gap minus |v_rel| dt / 2 minus the acceleration margin (A_a + A_b) dt^2 / 8.
+bool apart(const Box& a, const Box& b, double limit, double dt) {
+  const double margin = (a.speed + b.speed) * dt / 2 + (a.accel + b.accel) * dt * dt / 8;
+  return gap(a, b) > limit + margin + kTolerance;
 }
 
 // A stationary body at the leader-frame origin.
@@ -141,12 +169,16 @@ double min_separation_along(const TransitionPlan& plan, double dt, bool include_
   double horizon = 0.0;
   for (const SlotPath& p : plan.paths) horizon = std::max(horizon, p.end_time());
   const SlotPath leader = leader_path();
+  std::vector<Box> box(plan.paths.size());
+  for (std::size_t i = 0; i < box.size(); ++i) box[i] = bounds(plan.paths[i]);
+  const Box leader_box = bounds(leader);
   double best = std::numeric_limits<double>::infinity();
   for (std::size_t i = 0; i < plan.paths.size(); ++i) {
-    if (include_leader) {
+    if (include_leader && gap(box[i], leader_box) < best) {
       best = std::min(best, check_pair(plan.paths[i], leader, horizon, dt, 0.0).min_distance);
     }
     for (std::size_t j = i + 1; j < plan.paths.size(); ++j) {
+      if (gap(box[i], box[j]) >= best) continue;  // never closer than the best pair so far
       best =
           std::min(best, check_pair(plan.paths[i], plan.paths[j], horizon, dt, 0.0).min_distance);
     }
@@ -206,11 +238,13 @@ TransitionPlan plan_transition(const std::vector<Slot>& start, const std::vector
   });
   const double horizon_max = max_delay + T;
   const SlotPath leader = leader_path();
+  const Box leader_box = bounds(leader);
 
   // Prioritised planning in a given order; true when every follower found a candidate.
   auto plan_in_order = [&](const std::vector<std::size_t>& order, std::vector<SlotPath>& paths) {
     paths = base;
     std::vector<std::size_t> done;
+    std::vector<Box> done_box(base.size());
     for (std::size_t i : order) {
       bool placed = false;
       for (const Candidate& c : cands) {
@@ -218,13 +252,17 @@ TransitionPlan plan_transition(const std::vector<Slot>& start, const std::vector
         p.delay = c.delay;
         p.bump = c.bump;
         bool ok = true;
-        if (o.include_leader) ok = check_pair(p, leader, horizon_max, dt, limit).ok;
+        const Box pb = bounds(p);
+        if (o.include_leader && !apart(pb, leader_box, limit, dt))
+          ok = check_pair(p, leader, horizon_max, dt, limit).ok;
         for (std::size_t j : done) {
           if (!ok) break;
+          if (apart(pb, done_box[j], limit, dt)) continue;
           ok = check_pair(p, paths[j], horizon_max, dt, limit).ok;
         }
         if (ok) {
           paths[i] = p;
+          done_box[i] = pb;
           placed = true;
           break;
         }

@@ -53,7 +53,7 @@ const char* type_name(const json& v) {
 
 struct FieldSpec {
   const char* name;
-  enum class Type { string, boolean } type;
+  enum class Type { string, boolean, integer } type;
   bool required;
 };
 
@@ -73,7 +73,9 @@ const std::vector<CmdSpec>& commands() {
   using T = FieldSpec::Type;
   using K = ParsedRequest::Kind;
   static const std::vector<CmdSpec> specs = {
-      {K::status, OpKind::stop, {}},
+      {K::status,
+       OpKind::stop,
+       {{"drones", T::string, false}, {"offset", T::integer, false}, {"limit", T::integer, false}}},
       {K::preflight, OpKind::stop, {}},
       {K::reload, OpKind::reload, {}},
       {K::op, OpKind::start, {{"formation", T::string, false}, {"trajectory", T::string, false}}},
@@ -147,15 +149,42 @@ std::variant<ParsedRequest, std::string> parse_request(std::string_view line, Re
         return std::string("field '") + f.name + "' must be a boolean, got " + type_name(*it);
       continue;
     }
+    if (f.type == FieldSpec::Type::integer) {
+      if (!it->is_number_unsigned())
+        return std::string("field '") + f.name + "' must be a non-negative integer, got " +
+               (it->is_number() ? it->dump() : type_name(*it));
+      continue;
+    }
     if (!it->is_string())
       return std::string("field '") + f.name + "' must be a string, got " + type_name(*it);
     const std::string v = it->get<std::string>();
-    if (v.size() >= sizeof(OpRequest::arg))
+    // A status request's drone list stays on this side (no OpRequest field to fit).
+    if (spec->kind == ParsedRequest::Kind::op && v.size() >= sizeof(OpRequest::arg))
       return std::string("field '") + f.name + "' is too long (" + std::to_string(v.size()) +
              " bytes, max " + std::to_string(sizeof(OpRequest::arg) - 1) + ")";
     if (v.find('\0') != std::string::npos)
       return std::string("field '") + f.name + "' contains a NUL character";
     if (f.required && v.empty()) return std::string("field '") + f.name + "' must not be empty";
+  }
+  if (spec->kind == ParsedRequest::Kind::status) {
+    if (auto it = j.find("drones"); it != j.end()) {
+      const std::string list = it->get<std::string>();
+      for (std::size_t b = 0;;) {
+        const std::size_t e = std::min(list.find(',', b), list.size());
+        if (e == b)
+          return std::string("field 'drones' has an empty name (a list is \"uav1,uav2\")");
+        out.status.names.push_back(list.substr(b, e - b));
+        if (e == list.size()) break;
+        b = e + 1;
+      }
+    }
+    if (auto it = j.find("offset"); it != j.end()) out.status.offset = it->get<std::size_t>();
+    if (auto it = j.find("limit"); it != j.end()) {
+      out.status.limit = it->get<std::size_t>();
+      if (out.status.limit == 0) return std::string("field 'limit' must be at least 1");
+    }
+    kind = RequestError::none;
+    return out;
   }
   switch (spec->op) {
     case OpKind::start:
@@ -587,6 +616,13 @@ void ControlSocket::Impl::handle_line(const std::shared_ptr<Session>& s, std::st
     }
     try {
       json st = status();
+      if (req.status.selects()) {
+        if (std::string e = select_drones(st, req.status); !e.empty()) {
+          bump(ControlCounter::bad_request);
+          send(s, error_reply("status: " + e), false);
+          return;
+        }
+      }
       if (st.is_object()) {
         json& c = st["counters"];
         if (!c.is_object()) c = json::object();

@@ -131,10 +131,20 @@ int run_one(Connection& c, const json& req, bool raw) {
   return kAccepted;
 }
 
-int watch(Connection& c, bool raw, double interval_s) {
+json status_request(const std::vector<std::string>& drones, std::size_t offset, std::size_t limit) {
+  json req = {{"cmd", "status"}};
+  std::string list;
+  for (const std::string& d : drones) list += (list.empty() ? "" : ",") + d;
+  if (!drones.empty()) req["drones"] = list;
+  if (offset != 0) req["offset"] = offset;
+  if (limit != 0) req["limit"] = limit;
+  return req;
+}
+
+int watch(Connection& c, const json& req, bool raw, double interval_s) {
   const auto period = std::chrono::duration<double>(interval_s);
   for (;;) {
-    const std::string line = c.request({{"cmd", "status"}});
+    const std::string line = c.request(req);
     const json r = parse_reply(line);
     std::string body;
     if (raw)

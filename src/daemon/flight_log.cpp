@@ -78,6 +78,10 @@ FlightLogger::~FlightLogger() {
 }
 
 bool FlightLogger::push(const LogRecord& r) noexcept {
+  if (r.type == LogRecord::Type::tick && opt_.tick_every > 1 && r.tick % opt_.tick_every != 0) {
+    decimated_.fetch_add(1, std::memory_order_relaxed);
+    return true;
+  }
   if (ring_.push(r)) return true;
   dropped_full_.fetch_add(1, std::memory_order_relaxed);
   return false;
@@ -184,6 +188,7 @@ FlightLogStats FlightLogger::stats() const noexcept {
     s = st_;
   }
   s.dropped_full = dropped_full_.load(std::memory_order_relaxed);
+  s.decimated = decimated_.load(std::memory_order_relaxed);
   return s;
 }
 

@@ -2,6 +2,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <chrono>
 #include <stdexcept>
 #include <thread>
@@ -34,6 +35,10 @@ FlightLogOptions log_options(const config::Config& cfg) {
   FlightLogOptions lo;
   lo.directory = cfg.flight_log.directory;
   lo.enabled = cfg.flight_log.enabled;
+  lo.tick_every = static_cast<std::uint32_t>(cfg.flight_log.tick_every);
+  // Room for 16 ticks of every drone's row, its events and timing (the writer drains every
+  // ~50 ms, 2.5 ticks at 50 Hz): 8192 slots up to ~500 drones, 16384 at 1000.
+  lo.capacity = std::max<std::size_t>(lo.capacity, 16 * (cfg.drones.size() + 2));
   return lo;
 }
 

@@ -35,6 +35,39 @@ json to_json(const Status& s) {
           {"drones", drones}};
 }
 
+std::string select_drones(json& status, const StatusQuery& q) {
+  if (!status.is_object() || !status.contains("drones") || !status["drones"].is_array())
+    return "status has no drone list";
+  const json& all = status["drones"];
+  std::vector<bool> asked(all.size(), q.names.empty());
+  for (const std::string& name : q.names) {
+    bool found = false;
+    for (std::size_t i = 0; i < all.size() && !found; ++i)
+      if (const auto it = all[i].find("name"); it != all[i].end() && *it == name)
+        asked[i] = found = true;
+    if (!found)
+      return "unknown drone '" + name + "' (the fleet has " + std::to_string(all.size()) +
+             " drones)";
+  }
+  std::size_t total = 0;
+  for (bool a : asked) total += a ? 1 : 0;
+  if (q.offset > total)
+    return "offset " + std::to_string(q.offset) + " is past the last drone (" +
+           std::to_string(total) + " selected)";
+  json page = json::array();
+  std::size_t k = 0;
+  for (std::size_t i = 0; i < all.size(); ++i) {
+    if (!asked[i]) continue;
+    if (k++ < q.offset) continue;
+    if (q.limit != 0 && page.size() >= q.limit) break;
+    page.push_back(all[i]);
+  }
+  const std::size_t returned = page.size();
+  status["drones"] = std::move(page);
+  status["page"] = {{"total", total}, {"offset", q.offset}, {"returned", returned}};
+  return "";
+}
+
 namespace {
 
 const json* member(const json& j, const char* key) {
@@ -97,6 +130,9 @@ std::string format_status_table(const json& st) {
     }
     out += "drops:" + (line.empty() ? std::string(" none") : line) + "\n";
   }
+  if (const json* pg = member(st, "page"); pg != nullptr && pg->is_object())
+    out += fmt::format("page: {} drones from #{} of {} selected\n", number(*pg, "returned", 0),
+                       number(*pg, "offset", 0), number(*pg, "total", 0));
   out += fmt::format("{:<10} {:<8} {:<10} {:<10} {:>5} {:>8} {:>22} {:>7} {:>8}\n", "DRONE", "ROLE",
                      "LINK", "FLIGHT", "BATT", "MOCAP", "POSITION (m)", "YAW", "FORM ERR");
   const json* drones = member(st, "drones");

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdio>
 #include <deque>
+#include <functional>
 #include <numbers>
 #include <random>
 #include <stdexcept>
@@ -131,6 +132,16 @@ struct Lab::Impl {
   std::unique_ptr<GroundTruthWriter> ground_truth;
   Clock::time_point t0, physics_deadline, mocap_deadline;
   std::uint64_t physics_ticks = 0, mocap_frames = 0;
+  // On time: a tick that starts before the next one is due (its timer keeps absolute deadlines,
+  // so a late one is followed by back-to-back catch-up ticks that count late too).
+  struct OnTime {
+    std::uint64_t late = 0;
+    double max_late_s = 0;
+    void add(double late_s, double period_s) {
+      if (late_s > period_s) ++late;
+      max_late_s = std::max(max_late_s, late_s);
+    }
+  } physics_on_time, mocap_on_time;
   double now = 0.0;  // sim time (s)
   double stall_until = -1.0;
   std::deque<std::vector<MocapBody>> mocap_history;  // for sim.mocap_latency_s
@@ -189,6 +200,13 @@ struct Lab::Impl {
       natnet_models.push_back({d.body_name.empty() ? d.name : d.body_name, ids[i]});
     }
     natnet = std::make_unique<NatNetServer>(m, ver, natnet_models);
+    // The largest frame and definitions this lab sends (every body present) must each fit one
+    // datagram, as Motive's do: say so now, naming the sizes, rather than mid-run.
+    // (1024 bodies make 38.9 kB frames in 3.x/4.0, 39.0 kB in 4.1: README "NatNet at 1000".)
+    FrameIn all;
+    all.bodies.resize(natnet_models.size());
+    (void)encode_frame(ver, all);
+    (void)encode_model_def(ver, natnet_models);
   }
   void poll_mocap() {
     if (natnet) natnet->poll();
@@ -324,6 +342,7 @@ struct Lab::Impl {
   std::string line(std::string text) {
     while (!text.empty() && (text.back() == '\n' || text.back() == '\r' || text.back() == ' '))
       text.pop_back();
+    if (text == "stats") return "ok " + stats_line();
     if (text.rfind("pose ", 0) == 0) {
       const int k = drone_of(text.substr(5));
       if (k < 0) return "error unknown drone '" + text.substr(5) + "'";
@@ -527,23 +546,43 @@ struct Lab::Impl {
     }
   }
 
+  std::string stats_line() const {
+    char buf[200];
+    std::snprintf(buf, sizeof buf,
+                  "physics %llu late %llu max_late_ms %.1f mocap %llu late %llu max_late_ms %.1f",
+                  static_cast<unsigned long long>(physics_ticks),
+                  static_cast<unsigned long long>(physics_on_time.late),
+                  physics_on_time.max_late_s * 1e3, static_cast<unsigned long long>(mocap_frames),
+                  static_cast<unsigned long long>(mocap_on_time.late),
+                  mocap_on_time.max_late_s * 1e3);
+    return buf;
+  }
+
+  static double seconds_past(Clock::time_point deadline) {
+    return std::chrono::duration<double>(Clock::now() - deadline).count();
+  }
+
   void arm_physics() {
-    physics_deadline += std::chrono::duration_cast<Clock::duration>(
-        std::chrono::duration<double>(1.0 / (cfg.sim.physics_hz * opt.realtime_factor)));
+    const double period = 1.0 / (cfg.sim.physics_hz * opt.realtime_factor);
+    physics_deadline +=
+        std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(period));
     physics_timer.expires_at(physics_deadline);
-    physics_timer.async_wait([this](const boost::system::error_code& ec) {
+    physics_timer.async_wait([this, period](const boost::system::error_code& ec) {
       if (ec) return;
+      physics_on_time.add(seconds_past(physics_deadline), period);
       physics_tick();
       arm_physics();
     });
   }
 
   void arm_mocap() {
-    mocap_deadline += std::chrono::duration_cast<Clock::duration>(
-        std::chrono::duration<double>(1.0 / (cfg.lab.mocap.rate_hz * opt.realtime_factor)));
+    const double period = 1.0 / (cfg.lab.mocap.rate_hz * opt.realtime_factor);
+    mocap_deadline +=
+        std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(period));
     mocap_timer.expires_at(mocap_deadline);
-    mocap_timer.async_wait([this](const boost::system::error_code& ec) {
+    mocap_timer.async_wait([this, period](const boost::system::error_code& ec) {
       if (ec) return;
+      mocap_on_time.add(seconds_past(mocap_deadline), period);
       mocap_tick();
       arm_mocap();
     });
@@ -593,8 +632,19 @@ void Lab::run() {
                   : m.cfg.sim.natnet_version.c_str(),
               m.cfg.lab.mocap.server_ip.c_str());
   std::fflush(stdout);
-  asio::steady_timer bench(m.io);
+  asio::steady_timer bench(m.io), stats(m.io);
   const double cpu0 = cpu_seconds();
+  std::function<void()> arm_stats = [&] {
+    stats.expires_after(
+        std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(m.opt.stats_s)));
+    stats.async_wait([&](const boost::system::error_code& ec) {
+      if (ec) return;
+      std::printf("skein-sim stats: %s\n", m.stats_line().c_str());
+      std::fflush(stdout);
+      arm_stats();
+    });
+  };
+  if (m.opt.stats_s > 0) arm_stats();
   if (m.opt.bench_s > 0) {
     bench.expires_after(
         std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(m.opt.bench_s)));
@@ -614,6 +664,7 @@ void Lab::run() {
         m.drones.size(), wall, cpu, 100.0 * cpu / wall,
         static_cast<unsigned long long>(m.physics_ticks), expect_ticks, m.cfg.sim.physics_hz,
         static_cast<unsigned long long>(m.mocap_frames), m.mocap_frames / wall);
+    std::printf("skein-sim stats: %s\n", m.stats_line().c_str());
     std::fflush(stdout);
   }
 }
@@ -627,6 +678,9 @@ std::string Lab::apply(const FaultEvent& e) {
 }
 std::string Lab::control_line(const std::string& line) {
   return impl_->line(line);
+}
+std::string Lab::stats_line() const {
+  return impl_->stats_line();
 }
 
 }  // namespace skein::sim

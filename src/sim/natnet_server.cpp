@@ -47,7 +47,10 @@ class Writer {
     std::memcpy(b_.data() + mark_end - 4, &n, 4);
   }
   std::vector<std::uint8_t> finish() {
-    if (b_.size() - 4 > 0xffff) throw std::invalid_argument("natnet: packet too large");
+    if (b_.size() > nn::kMaxPacket)
+      throw std::invalid_argument("natnet: a packet of " + std::to_string(b_.size()) +
+                                  " bytes is over one datagram (max " +
+                                  std::to_string(nn::kMaxPacket) + ")");
     const auto n = static_cast<std::uint16_t>(b_.size() - 4);
     std::memcpy(b_.data() + 2, &n, 2);
     return std::move(b_);
@@ -180,7 +183,13 @@ std::vector<std::uint8_t> encode_frame(nn::Version v, const FrameIn& f) {
   }
   w.put<std::int16_t>(f.frame_params);
   w.put<std::int32_t>(0);  // endOfData
-  if (w.size() > nn::kMaxPacket) throw std::invalid_argument("natnet: frame exceeds one packet");
+  // Motive sends a frame as one datagram (nDataBytes is a uint16; NatNetLib's packet buffer is
+  // kMaxPacket): there is no way to split one, so a frame that does not fit cannot be sent.
+  if (w.size() > nn::kMaxPacket)
+    throw std::invalid_argument(
+        "natnet: a frame of " + std::to_string(f.bodies.size()) + " rigid bodies, " +
+        std::to_string(f.labeled.size()) + " labeled markers is " + std::to_string(w.size()) +
+        " bytes, over one datagram (max " + std::to_string(nn::kMaxPacket) + ")");
   return w.finish();
 }
 

@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include "skein/config/loader.hpp"
+#include "skein/core/limits.hpp"
 #include "skein/sim/faults.hpp"
 
 namespace skein::sim {
@@ -32,7 +33,7 @@ void parse_natnet(Reader& r, const YAML::Node& n, SimSettings& s) {
               "must be a list of streaming ids or 'shuffle' (got '" + ids.Scalar() + "')");
     return;
   }
-  if (!r.check_sequence(ids, p + ".ids", 240)) return;
+  if (!r.check_sequence(ids, p + ".ids", core::kMaxDrones)) return;
   for (std::size_t i = 0; i < ids.size(); ++i) {
     int v = -1;
     try {
@@ -155,7 +156,7 @@ void parse_drone_lists(Reader& r, const YAML::Node& sim, SimSettings& s) {
   if (Reader::has(sim, "plain_tello")) {
     const YAML::Node pl = Reader::child(sim, "plain_tello");
     const std::string p = "sim.plain_tello";
-    if (!r.check_sequence(pl, p, 240)) return;
+    if (!r.check_sequence(pl, p, core::kMaxDrones)) return;
     for (std::size_t i = 0; i < pl.size(); ++i) {
       std::string name;
       if (r.as_string(pl[i], config::index_path(p, i), name))
@@ -335,13 +336,24 @@ SimConfig load_sim_config(const std::string& path) {
   return c;
 }
 
+std::string lab_drone_ip(int n) {
+  constexpr int kPerNet = 240, kFirstHost = 11;
+  if (n < 1 || n > static_cast<int>(core::kMaxDrones))
+    throw std::invalid_argument("drone number " + std::to_string(n) + " is not in [1, " +
+                                std::to_string(core::kMaxDrones) + "]");
+  const int k = n - 1;
+  return "127.0." + std::to_string(k / kPerNet) + "." + std::to_string(kFirstHost + k % kPerNet);
+}
+
 void set_drone_count(config::Config& lab, int n) {
-  if (n < 1 || n > 240) throw std::invalid_argument("--drones must be in [1, 240]");
+  if (n < 1 || n > static_cast<int>(core::kMaxDrones))
+    throw std::invalid_argument("--drones must be in [1, " + std::to_string(core::kMaxDrones) +
+                                "]");
   lab.drones.clear();
   for (int i = 1; i <= n; ++i) {
     config::DroneConfig d;
     d.name = "uav" + std::to_string(i);
-    d.ip = "127.0.0." + std::to_string(10 + i);
+    d.ip = lab_drone_ip(i);
     d.body_id = i;
     d.body_name = d.name;
     lab.drones.push_back(d);

@@ -44,7 +44,7 @@ TEST_CASE("config fields: each section's table has exactly the section's keys, i
                                             "max_body_age_s", "mocap_min_rate_ratio",
                                             "mocap_max_latency_ms", "settle_s"});
   CHECK(keys_of(control_socket_fields()) == Keys{"path", "group"});
-  CHECK(keys_of(flight_log_fields()) == Keys{"enabled", "directory"});
+  CHECK(keys_of(flight_log_fields()) == Keys{"enabled", "directory", "tick_every"});
   CHECK(keys_of(drone_fields()) == Keys{"name", "ip", "serial", "body_id", "body_name"});
   CHECK(keys_of(slot_fields()) == Keys{"lx", "ly", "dz", "dyaw_deg"});
 }

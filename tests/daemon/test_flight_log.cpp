@@ -201,6 +201,42 @@ TEST_CASE("flight log: a full ring refuses the push and counts the drop") {
   CHECK(lines_of(fs::path(*dir) / "ticks.csv").size() == 10);  // header + 9
 }
 
+TEST_CASE("flight log: tick_every keeps every N-th tick's drone rows, all events and timing") {
+  TempDir tmp;
+  FlightLogOptions o;
+  o.directory = tmp.path.string();
+  o.capacity = 64;
+  o.tick_every = 5;
+  o.writer_thread = false;  // the ring's fill level is exact: left-out rows take no slot
+  FlightLogger log(o, names());
+  auto dir = log.begin_flight(0);
+  REQUIRE(dir);
+  for (std::uint32_t tick = 1; tick <= 20; ++tick) {
+    for (std::uint16_t d = 0; d < 2; ++d) CHECK(log.push(tick_record(tick, tick, d)));
+    LogRecord t;
+    t.type = LogRecord::Type::timing;
+    t.t_ns = tick;
+    t.tick = tick;
+    CHECK(log.push(t));
+  }
+  LogRecord e;
+  e.type = LogRecord::Type::event;
+  e.tick = 3;  // not a kept tick: events are never left out
+  e.drone = 1;
+  set_field(e.event.kind, "state");
+  set_field(e.event.text, "hover");
+  CHECK(log.push(e));
+  CHECK(log.stats().dropped_full == 0);
+  CHECK(log.stats().decimated == 32);  // 2 drones x 16 of the 20 ticks
+  log.end_flight();
+  const auto ticks = lines_of(fs::path(*dir) / "ticks.csv");
+  REQUIRE(ticks.size() == 1 + 8);  // ticks 5, 10, 15, 20, two drones each
+  CHECK(ticks[1].find(",5,uav1,") != std::string::npos);
+  CHECK(ticks[8].find(",20,uav2,") != std::string::npos);
+  CHECK(lines_of(fs::path(*dir) / "timing.csv").size() == 1 + 20);
+  CHECK(lines_of(fs::path(*dir) / "events.csv").size() == 1 + 1);
+}
+
 TEST_CASE("flight log: an unwritable directory is reported, pushes still succeed and are counted") {
   TempDir tmp;
   const fs::path file = tmp.path / "plain-file";

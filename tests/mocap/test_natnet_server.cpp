@@ -12,6 +12,7 @@
 #include <catch2/catch.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <fstream>
 #include <iterator>
@@ -429,4 +430,108 @@ TEST_CASE("natnet server: natnet_rename and natnet_ids fault lines parse or say 
   CHECK(err.find("'x' is not a number") != std::string::npos);
   CHECK_FALSE(sim::parse_fault("natnet_rename uav2", err));
   CHECK(err.find("<drone> <new_name>") != std::string::npos);
+}
+
+namespace {
+// 1000 bodies, each its own values (the fleet cap is core::kMaxDrones = 1024).
+sim::FrameIn thousand_bodies() {
+  sim::FrameIn f;
+  f.frame = 77;
+  for (int i = 0; i < 1000; ++i) {
+    sim::NatNetFrameBody b;
+    b.id = 1 + i;
+    b.position = {0.01 * i, -0.02 * i, 0.5 + 0.001 * i};
+    b.orientation = skein::core::Quat(std::cos(0.001 * i), 0, 0, std::sin(0.001 * i));
+    b.mean_error = 1e-4f * static_cast<float>(i % 10);
+    b.valid = i % 7 != 3;
+    f.bodies.push_back(b);
+  }
+  return f;
+}
+}  // namespace
+
+TEST_CASE("natnet server: a 1000-body frame is one datagram and decodes body for body",
+          "[natnet][server][fleet]") {
+  const sim::FrameIn f = thousand_bodies();
+  for (const nn::Version v : kVersions) {
+    INFO("version " << v.major << "." << v.minor);
+    const auto p = sim::encode_frame(v, f);
+    // header 4, frame number 4, 7 counts (8 with 4.1's assets, each then with a byte count),
+    // 38 bytes per body, suffix 40 (48 in 4.1), frameParams 2, endOfData 4.
+    const std::size_t expect = v.has_byte_counts() ? 4 + 4 + 8 * 8 + 38000 + 48 + 2 + 4
+                                                   : 4 + 4 + 7 * 4 + 38000 + 40 + 2 + 4;
+    CHECK(p.size() == expect);
+    CHECK(p.size() <= nn::kMaxPacket);
+    auto d = std::make_unique<nn::Frame>();
+    const nn::Error e = nn::decode_frame(p, v, *d);
+    INFO(e.message());
+    REQUIRE_FALSE(e);
+    CHECK(d->frame_number == 77);
+    CHECK(d->n_bodies_total == 1000);
+    REQUIRE(d->n_bodies == 1000);
+    for (std::size_t i = 0; i < 1000; ++i) {
+      const nn::RigidBody& b = d->bodies[i];
+      const sim::NatNetFrameBody& in = f.bodies[i];
+      INFO("body " << i);
+      CHECK(b.id == in.id);
+      CHECK(b.x == static_cast<float>(in.position.x()));
+      CHECK(b.y == static_cast<float>(in.position.y()));
+      CHECK(b.z == static_cast<float>(in.position.z()));
+      CHECK(b.qx == static_cast<float>(in.orientation.x()));
+      CHECK(b.qz == static_cast<float>(in.orientation.z()));
+      CHECK(b.qw == static_cast<float>(in.orientation.w()));
+      CHECK(b.mean_error == in.mean_error);
+      CHECK(b.tracking_valid() == in.valid);
+    }
+    // The model definitions of 1000 bodies fit one datagram too and name every body.
+    std::vector<sim::NatNetModel> models;
+    for (int i = 1; i <= 1000; ++i) models.push_back({"uav" + std::to_string(i), i});
+    const auto md_p = sim::encode_model_def(v, models);
+    CHECK(md_p.size() <= nn::kMaxPacket);
+    nn::ModelDef md;
+    REQUIRE_FALSE(nn::decode_model_def(md_p, v, md));
+    REQUIRE(md.rigid_bodies.size() == 1000);
+    CHECK(md.rigid_bodies[999].name == "uav1000");
+    CHECK(md.rigid_bodies[999].id == 1000);
+  }
+}
+
+TEST_CASE("natnet server: a truncated 1000-body frame is refused, never read past its end",
+          "[natnet][server][fleet]") {
+  const nn::Version v{3, 0};
+  const auto whole = sim::encode_frame(v, thousand_bodies());
+  auto d = std::make_unique<nn::Frame>();
+  for (std::size_t cut :
+       {std::size_t{100}, whole.size() / 2, whole.size() - 60, whole.size() - 1}) {
+    INFO("cut to " << cut << " of " << whole.size() << " bytes");
+    std::vector<std::uint8_t> p(whole.begin(), whole.begin() + static_cast<std::ptrdiff_t>(cut));
+    // As received (a short read): nDataBytes says more than came.
+    nn::Error e = nn::decode_frame(p, v, *d);
+    REQUIRE(e);
+    CHECK(e.message().find("offset") != std::string::npos);
+    // A sender that cut the frame and fixed nDataBytes: the counts no longer fit.
+    const auto n = static_cast<std::uint16_t>(cut - 4);
+    std::memcpy(p.data() + 2, &n, 2);
+    e = nn::decode_frame(p, v, *d);
+    REQUIRE(e);
+    INFO(e.message());
+    CHECK(e.offset <= p.size());
+    if (cut < whole.size() - 60) CHECK(std::string(e.field).find("rigid bod") != std::string::npos);
+  }
+}
+
+TEST_CASE("natnet server: a frame over one datagram cannot be encoded, and says so",
+          "[natnet][server][fleet]") {
+  sim::FrameIn f;
+  f.bodies.resize(1800);  // 1800 x 38 B > 65503
+  try {
+    (void)sim::encode_frame({3, 0}, f);
+    FAIL("encoded a frame over one datagram");
+  } catch (const std::invalid_argument& e) {
+    const std::string m = e.what();
+    CHECK(m.find("1800 rigid bodies") != std::string::npos);
+    CHECK(m.find("max 65503") != std::string::npos);
+  }
+  f.bodies.resize(1700);  // 64.7 kB: fits
+  CHECK(sim::encode_frame({3, 0}, f).size() <= nn::kMaxPacket);
 }

@@ -233,3 +233,42 @@ TEST_CASE("vrpn client reconnects when the server restarts") {
   CHECK(src->stats().reconnects >= 1);
   src->stop();
 }
+
+TEST_CASE("vrpn client against the sim server: 1000 trackers, each pose in its own slot",
+          "[fleet]") {
+  // 1000 sender descriptions at connect, then 1000 Pos_Quat messages (88 B each) per frame in one
+  // TCP send: ~88 kB a frame, read through the client's growing stream buffer.
+  constexpr std::size_t kN = 1000;
+  std::vector<std::string> names;
+  std::vector<mocap::BodyBinding> bindings;
+  std::vector<sim::VrpnServer::Body> bodies;
+  for (std::size_t i = 0; i < kN; ++i) {
+    names.push_back("uav" + std::to_string(i + 1));
+    bindings.push_back({names.back(), -1, i});
+    const double d = static_cast<double>(i);
+    bodies.push_back({i, core::Vec3(0.01 * d, -0.02 * d, 1.0 + 0.001 * d), core::Quat::Identity()});
+  }
+  sim::VrpnServer srv("127.0.0.61", 43883, names);
+  mocap::PoseBuffer buf(kN);
+  auto src = mocap::make_vrpn_source(test_cfg(), bindings, buf);
+  src->start();
+  const auto all_valid = [&] {
+    for (std::size_t i = 0; i < kN; ++i)
+      if (!buf.read(i).valid) return false;
+    return true;
+  };
+  REQUIRE(pump(srv, bodies, all_valid));
+  for (std::size_t i = 0; i < kN; ++i) {
+    INFO("tracker " << names[i]);
+    const auto s = buf.read(i);
+    CHECK(s.x == Approx(bodies[i].position.x()));
+    CHECK(s.y == Approx(bodies[i].position.y()));
+    CHECK(s.z == Approx(bodies[i].position.z()));
+    CHECK(buf.read_binding(i).state == core::BindState::bound_by_name);
+  }
+  const auto st = src->stats();
+  CHECK(st.connected);
+  CHECK(st.malformed == 0);
+  CHECK(st.unknown_body == 0);
+  src->stop();
+}

@@ -18,8 +18,9 @@ inline constexpr int kTelloLocalPort = 29889, kStatePort = 28890, kDronePort = 2
 /// off relative to the leader, so forming up needs no crossing.
 void grid_pos(int n, int i, double& x, double& y);
 
-/// The lab of n drones (uav1..uavN on 127.0.0.11..), the loop at rate_hz (SCHED_FIFO when
-/// `fifo`, aligned to mocap frames when `align`), the control socket and flight logs under `dir`.
+/// The lab of n drones (uav1..uavN at sim::lab_drone_ip(1..N)), the loop at rate_hz (SCHED_FIFO
+/// when `fifo`, aligned to mocap frames when `align`), the control socket and flight logs under
+/// `dir`.
 std::string lab_yaml(int n, double rate_hz, bool fifo, bool align, const std::string& dir);
 
 }  // namespace skein::bench

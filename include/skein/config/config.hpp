@@ -119,6 +119,7 @@ struct ControlSocketConfig {
 struct FlightLogConfig {
   bool enabled = true;
   std::string directory = "/var/lib/skein/flights";
+  int tick_every = 1;  // each drone's ticks.csv row every N-th tick (events, timing: every tick)
 };
 
 struct Config {

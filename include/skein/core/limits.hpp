@@ -6,7 +6,7 @@
 
 namespace skein::core {
 
-inline constexpr std::size_t kMaxDrones = 256;       // drones in one config / one plan record
+inline constexpr std::size_t kMaxDrones = 1024;      // drones in one config / one plan record
 inline constexpr std::size_t kMaxFormations = 64;    // formations in one config / the slot table
 inline constexpr std::size_t kMaxTrajectories = 64;  // trajectories in one config
 inline constexpr std::size_t kMaxWaypoints = 1000;   // waypoints in one trajectory

@@ -59,6 +59,7 @@
 #include "skein/core/drone_link.hpp"
 #include "skein/core/flight_checks.hpp"
 #include "skein/core/geometry.hpp"
+#include "skein/core/neighbour_grid.hpp"
 
 namespace skein::core {
 
@@ -285,6 +286,7 @@ class Supervisor {
   std::vector<std::string> names_;
   std::size_t leader_;
   std::vector<Track> drones_;
+  NeighbourGrid near_;              // separation(): who is near whom, rebuilt each step
   std::vector<std::size_t> order_;  // the takeoff order: the leader, then config order
   std::size_t next_launch_ = 0;     // order_[0..next_launch_) are launched
   double last_launch_t_ = 0.0;      // the takeoff timeout counts from the latest launch

@@ -7,6 +7,8 @@
 //
 // Requests (extra or wrong-typed fields are refused, naming the field):
 //   {"cmd":"status"}                                        answered here from the provider
+//   {"cmd":"status","drones":"uav2,uav7","offset":0,"limit":100}   the drones selected, paged
+//                                                           (daemon/status.hpp StatusQuery)
 //   {"cmd":"preflight"}                                     answered here from the preflight
 //                                                           provider (daemon/preflight_report.hpp)
 //   {"cmd":"start","formation":"v","trajectory":"circle"}   both optional (default from config)
@@ -54,6 +56,7 @@
 
 #include "skein/core/enum_names.hpp"
 #include "skein/daemon/protocol.hpp"
+#include "skein/daemon/status.hpp"
 #include "skein/rt/spsc_ring.hpp"
 
 namespace skein::config {
@@ -166,6 +169,7 @@ using LabScanner =
 struct ParsedRequest {
   enum class Kind { status, preflight, reload, op } kind = Kind::op;
   OpRequest op;
+  StatusQuery status;  // Kind::status: which drones (empty: all)
 };
 /// Why parse_request refused a line (for the counters above).
 enum class RequestError { none, malformed_json, unknown_cmd, bad_request };

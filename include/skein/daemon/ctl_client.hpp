@@ -4,7 +4,9 @@
 // with skeinctl's exit code. Not control-loop safe (blocking I/O).
 #pragma once
 
+#include <cstddef>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -45,8 +47,15 @@ class Connection {
 /// when a check fails; a start refused by preflight also prints the failed checks' table.
 int run_one(Connection& c, const nlohmann::json& req, bool raw);
 
-/// `status --watch`: redraws the status every interval_s until interrupted.
-int watch(Connection& c, bool raw, double interval_s);
+/// `skeinctl status [--drone NAME]... [--offset K] [--limit N]`: the request
+/// ({"cmd":"status"} plus "drones" as a comma list, "offset", "limit" when given; names may
+/// themselves be comma lists). The daemon checks the names and the page (daemon/status.hpp).
+nlohmann::json status_request(const std::vector<std::string>& drones, std::size_t offset,
+                              std::size_t limit);
+
+/// `status --watch`: sends `req` (a status request) and redraws the reply every interval_s until
+/// interrupted.
+int watch(Connection& c, const nlohmann::json& req, bool raw, double interval_s);
 
 /// `skeinctl identify`: sends `req` (cmd identify), then follows the status until the flight is
 /// flown and fitted (or `timeout_s` passes), and prints the fits (k, tau, d with standard

@@ -49,7 +49,11 @@ struct FlightLogNames {
 struct FlightLogOptions {
   std::string directory = "/var/lib/skein/flights";
   std::size_t capacity = 8192;  // ring slots (rounded up to a power of two)
-  bool enabled = true;          // false: records are drained and discarded, no files
+  // Per-drone tick rows kept: those of every tick_every-th tick (LogRecord::tick % N == 0);
+  // the others are left out in push() (counted), so they cost neither ring slots nor writer
+  // time. Events and timing rows are always kept. 1: every row.
+  std::uint32_t tick_every = 1;
+  bool enabled = true;  // false: records are drained and discarded, no files
   // false: no writer thread; records are written only by flush()/begin_flight()/end_flight()
   // (tests use this to make the ring's fill level deterministic).
   bool writer_thread = true;
@@ -64,6 +68,7 @@ struct FlightLogStats {
   std::uint64_t discarded_idle = 0;  // arrived while no flight was open (or logging disabled)
   std::uint64_t io_errors = 0;       // failures (directory, open, write), each counted once
   std::uint64_t flights = 0;         // flights begun
+  std::uint64_t decimated = 0;       // tick rows left out by tick_every
 };
 
 class FlightLogger {
@@ -76,7 +81,8 @@ class FlightLogger {
   FlightLogger& operator=(const FlightLogger&) = delete;
 
   /// Control-loop safe: wait-free, no allocation. False (and counted) when the ring is full.
-  /// Only one thread (the loop) may push.
+  /// A tick row that tick_every leaves out is counted and true. Only one thread (the loop) may
+  /// push.
   bool push(const LogRecord& r) noexcept;
 
   /// Ends the open flight (if any) and opens a new flight directory; `t0_ns` is the
@@ -114,7 +120,8 @@ class FlightLogger {
   FlightLogOptions opt_;
   FlightLogNames names_;
   rt::SpscRing<LogRecord> ring_;
-  std::atomic<std::uint64_t> dropped_full_{0};  // the loop's only write besides the ring
+  std::atomic<std::uint64_t> dropped_full_{0};  // the loop's only writes besides the ring
+  std::atomic<std::uint64_t> decimated_{0};
 
   mutable std::mutex mu_;  // the writer thread and the daemon's calls; never the loop
   std::condition_variable cv_;

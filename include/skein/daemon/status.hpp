@@ -19,12 +19,15 @@
 //         "mocap_age_ms": number (-1 never seen),
 //         "position": [x, y, z] metres (world frame), "yaw": radians,
 //         "formation_error_m": number (0 for the leader) } ... ]
+//     "page": { "total": integer, "offset": integer, "returned": integer }   only when the
+//             request selected drones (StatusQuery): total = drones matched before paging
 //   }
 #pragma once
 
 #include <nlohmann/json.hpp>
 
 #include <array>
+#include <cstddef>
 #include <cstdint>
 #include <map>
 #include <string>
@@ -61,6 +64,22 @@ struct Status {
 
 /// The schema above. Not control-loop safe (allocates).
 nlohmann::json to_json(const Status& s);
+
+/// Which drones a `status` request asks for (`{"cmd":"status","drones":"uav2,uav7",
+/// "offset":K,"limit":N}`, `skeinctl status --drone uav2 --offset K --limit N`): the named drones
+/// (none: all), in the fleet's order, then `limit` of them (0: all) from the `offset`-th on. A
+/// 1000-drone status is ~1 MB of JSON (README "skeind and skeinctl"); a page keeps it small.
+struct StatusQuery {
+  std::vector<std::string> names;
+  std::size_t offset = 0;
+  std::size_t limit = 0;
+  bool selects() const noexcept { return !names.empty() || offset != 0 || limit != 0; }
+};
+
+/// Keeps in status["drones"] the drones `q` selects and adds "page" (schema above). Returns ""
+/// or the error naming what is wrong, with `status` unchanged: a name that is no drone of the
+/// status, an offset past the drones matched. Not control-loop safe (allocates).
+std::string select_drones(nlohmann::json& status, const StatusQuery& q);
 
 /// A readable multi-line table of a status object (as received from the socket). Missing
 /// fields print as "?"; never throws on a malformed object.

@@ -12,6 +12,8 @@
 #include <string>
 #include <vector>
 
+#include "skein/core/limits.hpp"
+
 namespace skein::mocap::natnet {
 
 // Message ids (uint16 at offset 0 of every packet).
@@ -166,8 +168,8 @@ struct LabeledMarker {
 /// A decoded FRAMEOFDATA in fixed storage (no allocation). Bodies/markers beyond the capacity
 /// are counted in *_total but not stored.
 struct Frame {
-  static constexpr std::size_t kMaxBodies = 256;
-  static constexpr std::size_t kMaxLabeled = 256;
+  static constexpr std::size_t kMaxBodies = core::kMaxDrones;
+  static constexpr std::size_t kMaxLabeled = core::kMaxDrones;
 
   std::int32_t frame_number = 0;
   std::int32_t n_marker_sets = 0;

@@ -40,6 +40,7 @@ struct LabOptions {
   SimConfig config;
   double realtime_factor = 1.0;  // sim seconds per wall second
   double bench_s = 0.0;          // > 0: run this long (wall), print CPU vs wall, exit
+  double stats_s = 0.0;          // > 0: print the on-time line (Lab::stats_line) this often
 };
 
 class Lab {
@@ -59,8 +60,16 @@ class Lab {
 
   /// Applies a fault now (on the lab's thread). Returns "ok" or "error <why>".
   std::string apply(const FaultEvent& e);
-  /// Handles one fault-endpoint line; returns the reply.
+  /// Handles one fault-endpoint line; returns the reply. Besides the faults and `pose`, `stats`
+  /// answers "ok " + the on-time line.
   std::string control_line(const std::string& line);
+
+  /// Whether the sim keeps its own schedule, so a bench can tell its figures are not the sim's:
+  /// "physics T late L max_late_ms M mocap T late L max_late_ms M" (T ticks run, L of them
+  /// started after the next one was due, M the worst start past its deadline). Printed every
+  /// --stats-s, at the end of --bench-s, and answered to the fault line `stats`. Call on the
+  /// lab's thread (control_line does).
+  std::string stats_line() const;
 
  private:
   struct Impl;

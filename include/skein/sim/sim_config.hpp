@@ -71,8 +71,17 @@ SimSettings parse_sim_settings(const YAML::Node& sim, const std::string& file,
 /// sim.access_point / sim.plain_tello that is no drone of the lab.
 SimConfig load_sim_config(const std::string& path);
 
-/// Replaces the drones with n generated ones: uav1..uavN at 127.0.0.11 upwards, body ids 1..N.
-/// Throws std::invalid_argument if n is not in 1..240.
+/// The simulated lab's address of its n-th drone (1-based, 1..core::kMaxDrones), each owning UDP
+/// 8889 there as a Tello in station mode does: 240 drones per 127.0.X.0/24, host bytes 11..250.
+/// uav1..uav240 = 127.0.0.11..127.0.0.250 (as before the fleet cap rose), uav241 = 127.0.1.11,
+/// uav481 = 127.0.2.11, ..., uav1024 = 127.0.4.74. Host bytes 0..10 (the daemon's 127.0.0.1, the
+/// sim's mocap 127.0.0.2) and 251..255 (skein-bench's server 127.0.0.251, broadcast) stay free.
+/// skein-sim's --drones and skein-bench's lab both use it. Throws std::invalid_argument if n is
+/// not in 1..core::kMaxDrones.
+std::string lab_drone_ip(int n);
+
+/// Replaces the drones with n generated ones: uav1..uavN at lab_drone_ip(1..N), body ids 1..N.
+/// Throws std::invalid_argument if n is not in 1..core::kMaxDrones.
 void set_drone_count(config::Config& lab, int n);
 
 /// Parses "ip:port" (IPv4, port 1..65535). Throws std::invalid_argument naming the problem.
