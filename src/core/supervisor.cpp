@@ -53,7 +53,7 @@ Supervisor::Supervisor(const SupervisorParams& params, std::vector<std::string> 
       leader_(leader),
       drones_(names_.size()),
       near_(names_.size()),
-      events_(kMaxEvents) {
+      events_(event_capacity(names_.size())) {
   if (leader_ >= drones_.size()) leader_ = 0;
   if (!drones_.empty()) order_.push_back(leader_);
   for (std::size_t i = 0; i < drones_.size(); ++i)

@@ -75,8 +75,10 @@ Outputs ControlStep::make_outputs() const {
   o.actions.assign(n_, ActionOut{});
   o.views.assign(n_, DroneView{});
   o.replies.assign(kMaxOpsPerTick + 4, OpReply{});
-  // Per drone: its tick record and, once a second, its "link" quality event.
-  o.logs.assign(2 * n_ + core::Supervisor::kMaxEvents + 2 * kMaxOpsPerTick + 8, LogRecord{});
+  // Per drone: its tick record and, once a second, its "link" quality event; and every event the
+  // supervisor can report in one step (the whole fleet changes mode at a start).
+  o.logs.assign(2 * n_ + core::Supervisor::event_capacity(n_) + 2 * kMaxOpsPerTick + 8,
+                LogRecord{});
   return o;
 }
 

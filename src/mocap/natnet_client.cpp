@@ -7,6 +7,7 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
 #include <cstring>
@@ -369,6 +370,12 @@ class NatNetSource final : public Source {
                                : std::string("natnet: ") + why);
       }
     }
+    // The frame's lookup, streaming id -> binding: a 1000-body frame finds each body in ~10
+    // steps instead of a scan of every binding (5 x 10^5 comparisons a frame at 1000 drones).
+    by_id_.clear();
+    for (std::size_t i = 0; i < n_bodies_; ++i)
+      if (bodies_[i].id >= 0) by_id_.emplace_back(bodies_[i].id, i);
+    std::sort(by_id_.begin(), by_id_.end());  // (id, index): the first binding of an id first
     want_modeldef_ = false;
     defs_stale_ = false;
   }
@@ -422,8 +429,9 @@ class NatNetSource final : public Source {
     for (std::size_t k = 0; k < f.n_bodies; ++k) {
       const nn::RigidBody& rb = f.bodies[k];
       BodyState* b = nullptr;
-      for (std::size_t i = 0; i < n_bodies_ && b == nullptr; ++i)
-        if (bodies_[i].id >= 0 && bodies_[i].id == rb.id) b = &bodies_[i];
+      const auto it = std::lower_bound(by_id_.begin(), by_id_.end(),
+                                       std::pair<int, std::size_t>(rb.id, 0));
+      if (it != by_id_.end() && it->first == rb.id) b = &bodies_[it->second];
       if (b != nullptr && defs_stale_ && !b->binding.name.empty()) continue;
       if (b == nullptr) {
         unknown_body_.fetch_add(1, std::memory_order_relaxed);
@@ -464,6 +472,7 @@ class NatNetSource final : public Source {
   std::int64_t last_keepalive_ = 0;
   std::int64_t last_frame_ = 0;
   std::vector<int> defined_ids_;  // rigid-body ids of the last MODELDEF
+  std::vector<std::pair<int, std::size_t>> by_id_;  // (streaming id, binding), sorted
   std::uint8_t rx_[nn::kMaxPacket + 1];
 
   // Shared figures.

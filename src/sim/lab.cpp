@@ -165,17 +165,13 @@ struct Lab::Impl {
     else
       outbox.push_back({now + delay, i, std::move(text), to});
   }
-  void flush_outbox() {
-    for (auto it = outbox.begin(); it != outbox.end();) {
-      if (it->due <= now && !drones[it->drone].silent(now)) {
-        send(it->drone, it->text, it->to);
-        it = outbox.erase(it);
-      } else if (drones[it->drone].silent(now)) {
-        it = outbox.erase(it);  // rebooted before the reply left
-      } else {
-        ++it;
-      }
-    }
+  void flush_outbox() {  // one pass (1000 drones' replies wait here at a start)
+    std::erase_if(outbox, [&](const Outgoing& o) {
+      if (drones[o.drone].silent(now)) return true;  // rebooted before the reply left
+      if (o.due > now) return false;
+      send(o.drone, o.text, o.to);
+      return true;
+    });
   }
 
   void start_mocap() {

@@ -47,7 +47,7 @@ const char* motor_name(Motor m) noexcept {
 
 World::World(std::size_t n, const Dynamics& dyn, const std::vector<core::Vec3>& start,
              std::vector<Dynamics> per_body)
-    : dyn_(dyn), per_body_(std::move(per_body)), bodies_(n) {
+    : dyn_(dyn), per_body_(std::move(per_body)), bodies_(n), near_(n) {
   if (!per_body_.empty() && per_body_.size() != n)
     throw std::invalid_argument("World: per-body dynamics for " + std::to_string(per_body_.size()) +
                                 " bodies, the world has " + std::to_string(n));
@@ -150,26 +150,36 @@ void World::reset_landed(std::size_t i) noexcept {
   b.phase_t = 0.0;
 }
 
+// The grid is filed at the step's start and bodies move while the step goes through them: its
+// cells are wider than the radius by more than any body moves in one step (5 m/s at the slowest
+// physics rate, 10 Hz), so every body within the radius is still among the candidates.
+constexpr double kDownwashCellMargin = 0.5;
+
 double World::downwash(std::size_t i) const noexcept {
   const Body& b = bodies_[i];
   double worst = 0.0;
   const double r = dyn_.downwash_radius_m;
   if (r <= 0.0) return 0.0;
-  for (std::size_t j = 0; j < bodies_.size(); ++j) {
-    if (j == i) continue;
+  near_.near(b.pos, [&](std::size_t j) {
+    if (j == i) return;
     const Body& o = bodies_[j];
-    if (o.motor == Motor::landed || o.motor == Motor::falling) continue;
+    if (o.motor == Motor::landed || o.motor == Motor::falling) return;
     const double dz = o.pos.z() - b.pos.z();
-    if (dz <= 0.0 || dz > dyn_.downwash_height_m) continue;
+    if (dz <= 0.0 || dz > dyn_.downwash_height_m) return;
     const double dx = o.pos.x() - b.pos.x(), dy = o.pos.y() - b.pos.y();
     const double h = std::sqrt(dx * dx + dy * dy);
     if (h < r) worst = std::max(worst, dyn_.downwash_acc * (1.0 - h / r));
-  }
+  });
   return worst;
 }
 
 void World::step(double dt, double now) noexcept {
   if (dt <= 0.0) return;
+  if (dyn_.downwash_radius_m > 0.0)
+    near_.build(
+        bodies_.size(), dyn_.downwash_radius_m + kDownwashCellMargin,
+        [this](std::size_t j) -> const core::Vec3& { return bodies_[j].pos; },
+        [](std::size_t) { return true; });
   for (std::size_t i = 0; i < bodies_.size(); ++i) step_body(i, dt, now);
 }
 

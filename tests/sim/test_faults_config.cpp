@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <fstream>
+#include <set>
 #include <string>
 
 #include "../config/test_loader_helpers.hpp"
@@ -189,7 +190,27 @@ TEST_CASE("config/sim.yaml loads, --drones N regenerates the lab") {
   CHECK(c.lab.drones[199].name == "uav200");
   CHECK(c.lab.drones[199].body_id == 200);
   CHECK_THROWS_AS(skein::sim::set_drone_count(c.lab, 0), std::invalid_argument);
-  CHECK_THROWS_AS(skein::sim::set_drone_count(c.lab, 241), std::invalid_argument);
+  // Past 240 the next /24 (sim::lab_drone_ip): every address distinct, loopback, host 11..250.
+  skein::sim::set_drone_count(c.lab, 1024);
+  REQUIRE(c.lab.drones.size() == 1024);
+  CHECK(c.lab.drones[239].ip == "127.0.0.250");
+  CHECK(c.lab.drones[240].ip == "127.0.1.11");
+  CHECK(c.lab.drones[480].ip == "127.0.2.11");
+  CHECK(c.lab.drones[999].ip == "127.0.4.50");
+  CHECK(c.lab.drones[1023].ip == "127.0.4.74");
+  std::set<std::string> ips;
+  for (const auto& d : c.lab.drones) {
+    INFO(d.name << " at " << d.ip);
+    CHECK(skein::sim::is_loopback_ipv4(d.ip));
+    const int host = std::stoi(d.ip.substr(d.ip.rfind('.') + 1));
+    CHECK((host >= 11 && host <= 250));
+    ips.insert(d.ip);
+  }
+  CHECK(ips.size() == 1024);
+  CHECK(skein::sim::lab_drone_ip(1) == "127.0.0.11");
+  CHECK_THROWS_WITH(skein::sim::lab_drone_ip(1025), "drone number 1025 is not in [1, 1024]");
+  CHECK_THROWS_AS(skein::sim::lab_drone_ip(0), std::invalid_argument);
+  CHECK_THROWS_WITH(skein::sim::set_drone_count(c.lab, 1025), "--drones must be in [1, 1024]");
 }
 
 TEST_CASE("load_sim_config reads the sim: section from the lab file itself") {

@@ -193,7 +193,11 @@ struct SupervisorEvent {
 
 class Supervisor {
  public:
-  static constexpr std::size_t kMaxEvents = 64;
+  static constexpr std::size_t kMaxEvents = 64;  // events per step, besides 2 per drone
+  /// Events one step can hold: a whole fleet changing mode at once (a start, a stop) and more.
+  static constexpr std::size_t event_capacity(std::size_t drones) noexcept {
+    return kMaxEvents + 2 * drones;
+  }
 
   /// Not control-loop safe (allocates per-drone storage). `names` are used in refusal reasons.
   Supervisor(const SupervisorParams& params, std::vector<std::string> names, std::size_t leader);

@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "skein/core/geometry.hpp"
+#include "skein/core/neighbour_grid.hpp"
 
 namespace skein::sim {
 
@@ -155,6 +156,7 @@ class World {
   Dynamics dyn_;
   std::vector<Dynamics> per_body_;  // empty: every body flies dyn_
   std::vector<Body> bodies_;
+  core::NeighbourGrid near_;  // step(): who may be above whom (downwash), O(n) not O(n^2)
 };
 
 }  // namespace skein::sim
