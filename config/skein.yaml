@@ -202,5 +202,5 @@ flight_log:
   enabled: true
   directory: /var/lib/skein/flights
   # Each drone's ticks.csv row every N-th loop tick (1-1000; events and timing rows: every
-  # tick). At 50 Hz a row is ~110 B: 1000 drones write ~5.5 MB/s at 1, ~1.1 MB/s at 5.
+  # tick). A row is ~100 B: at 50 Hz 1000 drones write ~4.9 MB/s at 1, ~1 MB/s at 5.
   tick_every: 1

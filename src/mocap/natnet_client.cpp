@@ -429,8 +429,8 @@ class NatNetSource final : public Source {
     for (std::size_t k = 0; k < f.n_bodies; ++k) {
       const nn::RigidBody& rb = f.bodies[k];
       BodyState* b = nullptr;
-      const auto it = std::lower_bound(by_id_.begin(), by_id_.end(),
-                                       std::pair<int, std::size_t>(rb.id, 0));
+      const auto it =
+          std::lower_bound(by_id_.begin(), by_id_.end(), std::pair<int, std::size_t>(rb.id, 0));
       if (it != by_id_.end() && it->first == rb.id) b = &bodies_[it->second];
       if (b != nullptr && defs_stale_ && !b->binding.name.empty()) continue;
       if (b == nullptr) {
@@ -471,7 +471,7 @@ class NatNetSource final : public Source {
   std::int64_t last_modeldef_ = 0;
   std::int64_t last_keepalive_ = 0;
   std::int64_t last_frame_ = 0;
-  std::vector<int> defined_ids_;  // rigid-body ids of the last MODELDEF
+  std::vector<int> defined_ids_;                    // rigid-body ids of the last MODELDEF
   std::vector<std::pair<int, std::size_t>> by_id_;  // (streaming id, binding), sorted
   std::uint8_t rx_[nn::kMaxPacket + 1];
 

@@ -146,6 +146,7 @@ struct Lab::Impl {
   double stall_until = -1.0;
   std::deque<std::vector<MocapBody>> mocap_history;  // for sim.mocap_latency_s
   std::unique_ptr<NatNetServer> natnet;
+  FrameIn frame_in;  // publish()'s frame, its storage kept from frame to frame
   std::vector<NatNetModel> natnet_models;  // per drone: the body's name and streaming id
   std::unique_ptr<VrpnServer> vrpn;
   // Replies waiting out the firmware's reply latency (TelloDrone::reply_delay_s), sent by the
@@ -460,9 +461,8 @@ struct Lab::Impl {
     if (ground_truth && physics_ticks % 50 == 0) ground_truth->flush();
   }
 
-  std::vector<MocapBody> mocap_snapshot() {
-    std::vector<MocapBody> out;
-    out.reserve(drones.size());
+  void mocap_snapshot(std::vector<MocapBody>& out) {
+    out.resize(drones.size());
     const double pn = cfg.sim.noise_position_m, rn = cfg.sim.noise_orientation_rad;
     for (std::size_t i = 0; i < drones.size(); ++i) {
       const std::size_t src = pose_of[i];  // `swap`: another body's pose under this one's name
@@ -472,7 +472,7 @@ struct Lab::Impl {
       const core::Quat noise(1.0, 0.5 * rn * gauss(rng), 0.5 * rn * gauss(rng),
                              0.5 * rn * gauss(rng));
       pose.orientation = (world.orientation(src) * noise.normalized()).normalized();
-      MocapBody m;
+      MocapBody& m = out[i];
       if (i < natnet_models.size()) {
         m.id = natnet_models[i].id;
         m.name = natnet_models[i].name;
@@ -484,17 +484,24 @@ struct Lab::Impl {
       core::pose_to_mocap(pose, cfg.sim.up_axis, m.position, m.orientation);
       m.valid = now >= links[i]->occluded_until;
       m.present = !links[i]->hidden;
-      out.push_back(std::move(m));
     }
-    return out;
   }
 
   void mocap_tick() {
     now = static_cast<double>(physics_ticks) / cfg.sim.physics_hz;
     ++mocap_frames;
-    mocap_history.push_back(mocap_snapshot());
+    // The frames in flight (sim.mocap_latency_s), their storage recycled: at 1000 drones a
+    // snapshot per frame allocated and freed 100 kB 120 times a second (heap trims and page
+    // faults were the sim's largest cost).
     const auto lag =
         static_cast<std::size_t>(std::lround(cfg.sim.mocap_latency_s * cfg.lab.mocap.rate_hz));
+    std::vector<MocapBody> next;
+    if (mocap_history.size() > lag) {
+      next = std::move(mocap_history.front());
+      mocap_history.pop_front();
+    }
+    mocap_snapshot(next);
+    mocap_history.push_back(std::move(next));
     while (mocap_history.size() > lag + 1) mocap_history.pop_front();
     if (now < stall_until) return;
     publish(mocap_history.front());
@@ -508,10 +515,10 @@ struct Lab::Impl {
         std::max(0.0, std::chrono::duration<double>(Clock::now() - mocap_deadline).count());
     const double lag_s = cfg.sim.mocap_latency_s + late_s;
     if (natnet) {
-      FrameIn f;
+      FrameIn& f = frame_in;  // reused: no per-frame allocation of 1000 bodies
+      f.bodies.clear();
       f.frame = static_cast<std::int32_t>(mocap_frames);
       f.timestamp = now - lag_s;
-      f.bodies.reserve(bodies.size());
       for (const auto& b : bodies) {
         if (!b.present) continue;  // `hide`: not in the frame at all
         NatNetFrameBody nb;

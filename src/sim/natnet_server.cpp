@@ -37,6 +37,7 @@ class Writer {
   }
   void bytes(const std::uint8_t* p, std::size_t n) { b_.insert(b_.end(), p, p + n); }
   std::size_t size() const { return b_.size(); }
+  void reserve(std::size_t n) { b_.reserve(n); }
   // A placeholder int32 to patch later (4.1 byte counts).
   std::size_t mark() {
     put<std::int32_t>(0);
@@ -113,10 +114,15 @@ std::vector<std::uint8_t> encode_model_def(nn::Version v, const std::vector<NatN
   return w.finish();
 }
 
-std::vector<std::uint8_t> encode_frame(nn::Version v, const FrameIn& f) {
+namespace {
+// The frame with its transmit stamp and frameParams given apart (send_frame stamps them without
+// copying a 1000-body FrameIn).
+std::vector<std::uint8_t> encode_frame_as(nn::Version v, const FrameIn& f, std::uint64_t transmit,
+                                          std::int16_t frame_params) {
   if (!v.supported()) throw std::invalid_argument("natnet: unsupported version");
   const bool sized = v.has_byte_counts();
   Writer w(nn::kFrameOfData);
+  w.reserve(128 + 38 * f.bodies.size() + 28 * f.labeled.size());
   auto count = [&](std::size_t n) {
     w.put<std::int32_t>(static_cast<std::int32_t>(n));
     return sized ? w.mark() : std::size_t{0};
@@ -176,12 +182,12 @@ std::vector<std::uint8_t> encode_frame(nn::Version v, const FrameIn& f) {
   w.put<double>(f.timestamp);
   w.put<std::uint64_t>(f.mid_exposure);
   w.put<std::uint64_t>(f.data_received);
-  w.put<std::uint64_t>(f.transmit);
+  w.put<std::uint64_t>(transmit);
   if (sized) {
     w.put<std::uint32_t>(f.precision_secs);
     w.put<std::uint32_t>(f.precision_frac);
   }
-  w.put<std::int16_t>(f.frame_params);
+  w.put<std::int16_t>(frame_params);
   w.put<std::int32_t>(0);  // endOfData
   // Motive sends a frame as one datagram (nDataBytes is a uint16; NatNetLib's packet buffer is
   // kMaxPacket): there is no way to split one, so a frame that does not fit cannot be sent.
@@ -191,6 +197,11 @@ std::vector<std::uint8_t> encode_frame(nn::Version v, const FrameIn& f) {
         std::to_string(f.labeled.size()) + " labeled markers is " + std::to_string(w.size()) +
         " bytes, over one datagram (max " + std::to_string(nn::kMaxPacket) + ")");
   return w.finish();
+}
+}  // namespace
+
+std::vector<std::uint8_t> encode_frame(nn::Version v, const FrameIn& f) {
+  return encode_frame_as(v, f, f.transmit, f.frame_params);
 }
 
 std::vector<int> streaming_ids(const std::vector<config::DroneConfig>& drones,
@@ -369,15 +380,10 @@ void NatNetServer::set_models(std::vector<NatNetModel> models) {
 }
 
 void NatNetServer::send_frame(const FrameIn& f) {
-  std::vector<std::uint8_t> pkt;
-  if (f.transmit == 0 || models_changed_) {  // "now": stamp the transmit time
-    FrameIn g = f;
-    if (g.transmit == 0) g.transmit = ticks();
-    if (models_changed_) g.frame_params |= nn::kFrameModelsChanged;
-    pkt = encode_frame(version_, g);
-  } else {
-    pkt = encode_frame(version_, f);
-  }
+  // transmit 0: "now", stamped here.
+  const std::vector<std::uint8_t> pkt = encode_frame_as(
+      version_, f, f.transmit == 0 ? ticks() : f.transmit,
+      static_cast<std::int16_t>(f.frame_params | (models_changed_ ? nn::kFrameModelsChanged : 0)));
   if (mc_fd_ >= 0) {  // multicast mode (as Motive): the group only, no unicast copies
     ::sendto(mc_fd_, pkt.data(), pkt.size(), 0, reinterpret_cast<const sockaddr*>(&mc_addr_),
              sizeof mc_addr_);
