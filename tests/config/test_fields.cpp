@@ -57,7 +57,8 @@ TEST_CASE("config fields: an unknown key is refused with the table's keys as the
   REQUIRE(r.errors().size() == 1);
   CHECK(r.errors()[0].path == "flight_log.directroy");
   CHECK(r.errors()[0].message ==
-        "unknown key 'directroy' (did you mean 'directory'?); allowed: enabled, directory");
+        "unknown key 'directroy' (did you mean 'directory'?); allowed: enabled, directory, "
+        "tick_every");
 }
 
 TEST_CASE("config fields: read_fields reads every key of a table and reports which were read") {

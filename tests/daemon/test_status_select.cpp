@@ -190,7 +190,7 @@ TEST_CASE("control socket: a 1000-drone status arrives whole; filter and page er
   json p = c.ask(R"({"cmd":"status","drones":"uav10,uav20"})");
   REQUIRE(p["ok"] == true);
   CHECK(names_of(p["status"]) == std::vector<std::string>{"uav10", "uav20"});
-  CHECK(p["status"]["counters"].contains("control_requests"));  // still the whole status
+  CHECK(p["status"]["counters"].contains("control_bad_request"));  // still the whole status
   p = c.ask(R"({"cmd":"status","offset":100,"limit":50})");
   REQUIRE(p["status"]["drones"].size() == 50);
   CHECK(p["status"]["drones"][0]["name"] == "uav101");
