@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "skein/core/limits.hpp"
 #include "skein/daemon/ctl_client.hpp"
 #include "skein/daemon/lab_tools.hpp"
 
@@ -37,9 +38,11 @@ int main(int argc, char** argv) {
   std::vector<std::string> status_drones;
   std::size_t status_offset = 0, status_limit = 0;
   st->add_option("--drone", status_drones, "only this drone (repeatable, or a comma list)");
+  constexpr auto kMax = skein::core::kMaxDrones;
   st->add_option("--offset", status_offset, "page: skip the first K drones selected")
-      ->check(CLI::NonNegativeNumber);
-  st->add_option("--limit", status_limit, "page: at most N drones")->check(CLI::PositiveNumber);
+      ->check(CLI::Range(std::size_t{0}, kMax));
+  st->add_option("--limit", status_limit, "page: at most N drones")
+      ->check(CLI::Range(std::size_t{1}, kMax));
 
   auto* pre = app.add_subcommand(
       "preflight",
