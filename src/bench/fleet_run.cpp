@@ -131,6 +131,8 @@ struct Window {
   ThreadFaults f0, f1;
   double lcpu0 = 0, lcpu1 = 0, cpu0 = 0, cpu1 = 0, rss = 0;
   double sim0 = -1, sim1 = -1;  // the sim process's CPU time, s
+  SimStats ss0, ss1;            // the sim's on-time ticks at both ends (its `stats` reply)
+  std::string ss_why;           // empty when both were read
   std::map<std::string, ThreadCost> th0, th1;
   long allocs = 0;
   daemon::FleetView fleet;
@@ -153,6 +155,7 @@ bool measure(daemon::FlightStack& stack, Sniffer* sniffer, const FrameStamps& st
   w.f0 = thread_faults(loop_tid);
   w.th0 = daemon_threads();
   w.sim0 = pid_cpu_s(sim_pid);
+  if (!query_sim_stats(kFaultPort, w.ss0, w.ss_why)) w.ss_why = "at the start: " + w.ss_why;
   w.lcpu0 = thread_cpu_ns(loop_tid), w.cpu0 = process_cpu_s();
   w.w0 = rt::mono_ns();
   alloc::start(loop_tid);
@@ -161,6 +164,8 @@ bool measure(daemon::FlightStack& stack, Sniffer* sniffer, const FrameStamps& st
   w.w1 = rt::mono_ns();
   w.lcpu1 = thread_cpu_ns(loop_tid), w.cpu1 = process_cpu_s();
   w.sim1 = pid_cpu_s(sim_pid);
+  if (w.ss_why.empty() && !query_sim_stats(kFaultPort, w.ss1, w.ss_why))
+    w.ss_why = "at the end: " + w.ss_why;
   w.th1 = daemon_threads();
   w.f1 = thread_faults(loop_tid);
   w.rx1 = stamps.count();
@@ -240,6 +245,17 @@ json figures(const ChildArgs& a, const daemon::FlightStack& stack, int policy, c
   r["daemon_threads_cpu_pct"] = r1(100.0 * sum * 1e-9 / wall);
   r["sim_cpu_pct"] =
       w.sim0 >= 0 && w.sim1 >= 0 ? json(r1(100.0 * (w.sim1 - w.sim0) / wall)) : json(nullptr);
+  if (w.ss_why.empty()) {  // over the window; the worst lateness is since the sim started
+    r["sim_on_time"] = {{"physics_ticks", w.ss1.physics - w.ss0.physics},
+                        {"physics_late", w.ss1.physics_late - w.ss0.physics_late},
+                        {"mocap_frames", w.ss1.mocap - w.ss0.mocap},
+                        {"mocap_late", w.ss1.mocap_late - w.ss0.mocap_late},
+                        {"physics_max_late_ms", w.ss1.physics_max_late_ms},
+                        {"mocap_max_late_ms", w.ss1.mocap_max_late_ms}};
+  } else {
+    r["sim_on_time"] = nullptr;
+    r["sim_on_time_note"] = "the sim's stats could not be read " + w.ss_why;
+  }
   return r;
 }
 
@@ -280,26 +296,6 @@ void wire_figures(const Sniffer& sniffer, const Window& win, const Timing& tm, j
   r["rc_datagrams"] = lat.size();
   r["sniffed_frames"] = fr.size();
   r["sniffer_kernel_drops"] = sniffer.kernel_drops();
-}
-
-/// skein-sim's own account of keeping up (its on-time tick count, issue #18), when its output has
-/// one: the last line that mentions "on-time" / "on time", as printed. Otherwise null and a note.
-void sim_on_time(const std::string& out, json& r) {
-  std::istringstream in(out);
-  std::string line, last;
-  while (std::getline(in, line)) {
-    std::string low = line;
-    std::transform(low.begin(), low.end(), low.begin(),
-                   [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-    if (low.find("on-time") != std::string::npos || low.find("on time") != std::string::npos)
-      last = line;
-  }
-  if (!last.empty()) {
-    r["sim_on_time"] = last;
-  } else {
-    r["sim_on_time"] = nullptr;
-    r["sim_on_time_note"] = "skein-sim printed no on-time tick count: only its CPU is reported";
-  }
 }
 
 /// The flight itself, once the lab runs: the stack built, started, flying, measured, stopped.
@@ -367,7 +363,6 @@ json child_run(const ChildArgs& a) {
     return {{"error", e.what()}};
   }
   sim.stop();  // its last lines written
-  if (!r.contains("error")) sim_on_time(slurp(dir.path + "/sim.out"), r);
   return r;
 }
 

@@ -63,8 +63,15 @@ std::string threads_text(const json& e) {
   if (e.contains("sim_cpu_pct")) {
     std::snprintf(b, sizeof b, " || sim %.1f%%", num(e["sim_cpu_pct"]));
     t += b;
-    if (e.contains("sim_on_time") && e["sim_on_time"].is_string())
-      t += " (" + e["sim_on_time"].get<std::string>() + ")";
+    if (e.contains("sim_on_time") && e["sim_on_time"].is_object()) {
+      const json& o = e["sim_on_time"];
+      std::snprintf(b, sizeof b, " (late: physics %llu of %llu, mocap %llu of %llu)",
+                    o["physics_late"].get<unsigned long long>(),
+                    o["physics_ticks"].get<unsigned long long>(),
+                    o["mocap_late"].get<unsigned long long>(),
+                    o["mocap_frames"].get<unsigned long long>());
+      t += b;
+    }
   }
   return t;
 }

@@ -13,6 +13,7 @@
 
 #include "skein/bench/lab.hpp"
 #include "skein/bench/proc_stats.hpp"
+#include "skein/bench/sim_process.hpp"
 #include "skein/bench/stats.hpp"
 #include "skein/config/loader.hpp"
 #include "skein/rt/realtime.hpp"
@@ -94,4 +95,25 @@ TEST_CASE("two-decimal figures print short in the JSON") {
   CHECK(nlohmann::json(r2(353.7199999)).dump() == "353.72");
   CHECK(nlohmann::json(r2(0.044)).dump() == "0.04");
   CHECK(r2(-1.005) == Approx(-1.0).margin(0.011));
+}
+
+TEST_CASE("the sim's stats reply: every figure read, anything else refused with why") {
+  SimStats st;
+  std::string why;
+  REQUIRE(parse_sim_stats(
+      "ok physics 1500 late 3 max_late_ms 5.3 mocap 1800 late 7 max_late_ms 12.5\n", st, why));
+  CHECK(st.physics == 1500);
+  CHECK(st.physics_late == 3);
+  CHECK(st.physics_max_late_ms == Approx(5.3));
+  CHECK(st.mocap == 1800);
+  CHECK(st.mocap_late == 7);
+  CHECK(st.mocap_max_late_ms == Approx(12.5));
+  for (const char* bad : {"", "error unknown command", "ok physics 1500 late 3",
+                          "ok physics 1500 late 3 max_late_ms 5.3 mocap 1800 late 7 max_late_ms "
+                          "12.5 extra"}) {
+    INFO(bad);
+    why.clear();
+    CHECK_FALSE(parse_sim_stats(bad, st, why));
+    CHECK(why.find("not a skein-sim stats reply") != std::string::npos);
+  }
 }

@@ -48,8 +48,13 @@ void require_costs(const json& entry) {
   CHECK(entry["daemon_threads_cpu_pct"].is_number());
   CHECK(entry["sim_cpu_pct"].is_number());
   CHECK(entry["sim_cpu_pct"].get<double>() > 0);  // the sim ran: 3-5 drones and the mocap server
-  REQUIRE(entry.contains("sim_on_time"));
-  if (entry["sim_on_time"].is_null()) CHECK(entry["sim_on_time_note"].is_string());
+  REQUIRE(entry.contains("sim_on_time"));  // the sim's own on-time ticks over the window
+  INFO(entry.value("sim_on_time_note", std::string()));
+  REQUIRE(entry["sim_on_time"].is_object());
+  CHECK(entry["sim_on_time"]["physics_ticks"].get<long>() > 0);
+  CHECK(entry["sim_on_time"]["mocap_frames"].get<long>() > 0);
+  CHECK(entry["sim_on_time"]["physics_late"].get<long>() <=
+        entry["sim_on_time"]["physics_ticks"].get<long>());
   CHECK(entry["loop_cpu_pinned"] == 0);
   CHECK(entry["io_cpu_pinned"] == 0);
   // --pin loop=0,io=0 reached the threads (their allowed CPUs, as the kernel lists them).

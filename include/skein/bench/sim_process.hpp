@@ -5,9 +5,24 @@
 
 #include <sys/types.h>
 
+#include <cstdint>
 #include <string>
 
 namespace skein::bench {
+
+/// skein-sim's own account of keeping up (its fault line's `stats` reply, issue #18): ticks done
+/// and ticks that started after the next one was due, since the sim started.
+struct SimStats {
+  std::uint64_t physics = 0, physics_late = 0, mocap = 0, mocap_late = 0;
+  double physics_max_late_ms = 0, mocap_max_late_ms = 0;
+};
+
+/// Parses "ok physics T late L max_late_ms M mocap T late L max_late_ms M" (the reply to
+/// `stats`). False, with `why`, for anything else.
+bool parse_sim_stats(const std::string& reply, SimStats& out, std::string& why);
+
+/// Sends `stats` to the sim's fault endpoint 127.0.0.1:`port` and parses the reply (1 s timeout).
+bool query_sim_stats(int port, SimStats& out, std::string& why);
 
 class SimProcess {
  public:

@@ -124,6 +124,7 @@ struct IoConfig {
 struct FlightLogConfig {
   bool enabled = true;
   std::string directory = "/var/lib/skein/flights";
+  int tick_every = 1;  // each drone's ticks.csv row every N-th tick (events, timing: every tick)
 };
 
 struct Config {

@@ -59,6 +59,7 @@
 #include "skein/core/drone_link.hpp"
 #include "skein/core/flight_checks.hpp"
 #include "skein/core/geometry.hpp"
+#include "skein/core/neighbour_grid.hpp"
 
 namespace skein::core {
 
@@ -192,7 +193,11 @@ struct SupervisorEvent {
 
 class Supervisor {
  public:
-  static constexpr std::size_t kMaxEvents = 64;
+  static constexpr std::size_t kMaxEvents = 64;  // events per step, besides 2 per drone
+  /// Events one step can hold: a whole fleet changing mode at once (a start, a stop) and more.
+  static constexpr std::size_t event_capacity(std::size_t drones) noexcept {
+    return kMaxEvents + 2 * drones;
+  }
 
   /// Not control-loop safe (allocates per-drone storage). `names` are used in refusal reasons.
   Supervisor(const SupervisorParams& params, std::vector<std::string> names, std::size_t leader);
@@ -285,6 +290,7 @@ class Supervisor {
   std::vector<std::string> names_;
   std::size_t leader_;
   std::vector<Track> drones_;
+  NeighbourGrid near_;              // separation(): who is near whom, rebuilt each step
   std::vector<std::size_t> order_;  // the takeoff order: the leader, then config order
   std::size_t next_launch_ = 0;     // order_[0..next_launch_) are launched
   double last_launch_t_ = 0.0;      // the takeoff timeout counts from the latest launch
