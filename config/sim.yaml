@@ -204,6 +204,18 @@ flight_log:
   enabled: true
   directory: /tmp/skein-sim/flights
 
+# ROS 2-compatible DDS topics (Cyclone DDS; README "With ROS 2"): the simulated lab as ROS tools
+# see it. A skeind built without Cyclone DDS refuses this section (remove it there).
+dds:
+  enabled: true
+  namespace: /skein           # topics <ns>/<drone>/{pose,setpoint,battery}, <ns>/status, /tf
+  domain: 0                   # the DDS domain id (ROS_DOMAIN_ID), 0..232
+  interface: lo               # loopback only: the simulated lab never leaves this machine
+  peers: [127.0.0.1]          # unicast discovery (multicast on loopback is unreliable)
+  publish_divisor: 1          # publish every loop tick (30 Hz)
+  reference_timeout_s: 0.5    # `trajectory external`: a reference older than this -> hold, land
+  accept_commands: false      # operator commands over DDS: not implemented (no authentication)
+
 # ---- skein-sim only (skeind ignores this section) --------------------------------------------
 # Every key is optional; the value shown is the default. skein-sim validates it and reports
 # file:line:col: sim.key: rule for every mistake.

@@ -6,6 +6,9 @@
 #include <iostream>
 
 #include "skein/daemon/daemon.hpp"
+#if SKEIN_WITH_DDS
+#include "skein/dds/bridge.hpp"
+#endif
 
 int main(int argc, char** argv) {
   CLI::App app{"skeind: flies a formation of Tello drones from motion-capture poses"};
@@ -30,5 +33,8 @@ int main(int argc, char** argv) {
     std::cerr << "skeind: --config FILE is required (or --check-config FILE)\n";
     return 2;
   }
+#if SKEIN_WITH_DDS
+  o.sidecar = skein::dds::make_bridge;
+#endif
   return skein::daemon::run_daemon(o);
 }

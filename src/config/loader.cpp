@@ -70,7 +70,7 @@ void read_root(Reader& r, const YAML::Node& root, Config& c) {
   if (!r.check_map(root, "",
                    {"drones", "leader", "mocap", "tello", "loop", "control", "formations",
                     "trajectories", "default_formation", "default_trajectory", "safety",
-                    "flight_checks", "preflight", "control_socket", "flight_log", "sim"}))
+                    "flight_checks", "preflight", "control_socket", "flight_log", "dds", "sim"}))
     return;
   // Order matters: later sections check references to earlier ones.
   const YAML::Node drones = Reader::child(root, "drones");
@@ -106,6 +106,7 @@ void read_root(Reader& r, const YAML::Node& root, Config& c) {
   detail::read_preflight(r, Reader::child(root, "preflight"), c.preflight);
   detail::read_control_socket(r, Reader::child(root, "control_socket"), c.control_socket);
   detail::read_flight_log(r, Reader::child(root, "flight_log"), c.flight_log);
+  detail::read_dds(r, root, c.dds);
   // `sim:` is a known key, read and validated by skein-sim itself (sim/sim_config.cpp).
 }
 

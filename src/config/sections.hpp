@@ -46,6 +46,7 @@ const Fields<PreflightConfig>& preflight_fields();
 const Fields<ControlSocketConfig>& control_socket_fields();
 const Fields<FlightLogConfig>& flight_log_fields();
 const Fields<DroneConfig>& drone_fields();
+const Fields<DdsConfig>& dds_fields();
 /// A slot written as a map ({lx, ly, dz, dyaw_deg}) in a formation's `slots:`.
 const Fields<core::Slot>& slot_fields();
 
@@ -62,6 +63,8 @@ void read_flight_checks(Reader& r, const YAML::Node& node, core::FlightCheckPara
 void read_preflight(Reader& r, const YAML::Node& node, PreflightConfig& p);
 void read_control_socket(Reader& r, const YAML::Node& node, ControlSocketConfig& s);
 void read_flight_log(Reader& r, const YAML::Node& node, FlightLogConfig& f);
+/// `dds:` from the root (src/config/dds.cpp): an error in a build without DDS.
+void read_dds(Reader& r, const YAML::Node& root, DdsConfig& d);
 /// After drones, leader and safety.
 void read_formations(Reader& r, const YAML::Node& root, Config& c);
 /// After safety and control.

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "skein/core/external_reference.hpp"
 #include "skein/core/names.hpp"
 
 namespace skein::core {
@@ -240,6 +241,10 @@ void Supervisor::fleet_rules(double t) noexcept {
   const auto& L = drones_[leader_];
   const double in_state = t - state_since_;
   const bool leader_out = L.out.retired;
+  // The leader's age for the leader-lost rules: its mocap age, or an external reference's age
+  // when it flies one (core/external_reference.hpp): a stale reference is a lost leader.
+  const double age = leader_age(L.out.mocap_age_s, reference_age_s_, params_.reference_timeout_s,
+                                params_.leader_hold_timeout_s);
   switch (state_) {
     case FleetState::idle:
     case FleetState::emergency:
@@ -269,7 +274,7 @@ void Supervisor::fleet_rules(double t) noexcept {
     case FleetState::switching:
       if (leader_out) {
         set_state(FleetState::landing, t);
-      } else if (!L.out.tracked || L.out.mocap_age_s > params_.leader_hold_timeout_s) {
+      } else if (!L.out.tracked || age > params_.leader_hold_timeout_s) {
         resume_state_ = state_;
         hold_reason_ = Reason::leader_lost;
         set_state(FleetState::holding, t);
@@ -283,9 +288,9 @@ void Supervisor::fleet_rules(double t) noexcept {
       if (leader_out) {
         set_state(FleetState::landing, t);
       } else if (hold_reason_ == Reason::leader_lost) {
-        if (!L.out.tracked || L.out.mocap_age_s > params_.leader_land_timeout_s) {
+        if (!L.out.tracked || age > params_.leader_land_timeout_s) {
           set_state(FleetState::landing, t);
-        } else if (L.out.mocap_age_s <= params_.leader_hold_timeout_s) {
+        } else if (age <= params_.leader_hold_timeout_s) {
           const FleetState back = resume_state_ == FleetState::switching && t >= switch_end_
                                       ? FleetState::flying
                                       : resume_state_;

@@ -70,6 +70,7 @@ void ControlLoop::stop() {
 }
 
 void ControlLoop::read_inputs() noexcept {
+  if (io_.reference) ref_ = io_.reference->load();
   for (std::size_t i = 0; i < step_.size(); ++i) {
     DroneSnapshot& d = snap_[i];
     d.pose = io_.poses ? io_.poses->read(i) : mocap::BodySample{};
@@ -191,6 +192,7 @@ void ControlLoop::run() noexcept {
     s.now_ns = w.wake_ns;
     s.drones = std::span<const DroneSnapshot>(snap_.data(), step_.size());
     s.requests = std::span<const OpRequest>(ops_.data(), take_requests());
+    s.reference = io_.reference ? &ref_ : nullptr;
     step_.step(s, static_cast<double>(w.wake_ns) * 1e-9, out_);
 
     send_outputs();

@@ -200,6 +200,7 @@ void ControlStep::handle(const OpRequest& r, double t, Outputs& out) noexcept {
   } else if (r.kind == OpKind::trajectory) {
     trajectory_ = q.trajectory;
   }
+  if (trajectory_ == kExternalTrajectory) ref_since_ = t;  // a fresh reference from now
 }
 
 // An operator `formation`: checked here, planned off the loop, replied when the plan is back.
@@ -232,7 +233,7 @@ void ControlStep::handle_reload(const OpRequest& r, Outputs& out) noexcept {
   load_gains(*nc);
   sup_.set_params(supervisor_params(*nc));
   formation_ = c.formation >= 0 ? c.formation : std::max(0, find_formation(*nc, ""));
-  trajectory_ = c.trajectory >= 0 ? c.trajectory : std::max(0, find_trajectory(*nc, ""));
+  trajectory_ = c.trajectory != -1 ? c.trajectory : std::max(0, find_trajectory(*nc, ""));
   if (!c.running && !nc->formations.empty()) command_slots();
   const config::Config* old = cfg_.release();
   cfg_.reset(nc);
@@ -324,7 +325,8 @@ void ControlStep::poll_plan(double t, Outputs& out) noexcept {
 // eq. 1-9 with the PIDs of eq. 10-12), its rc and action, and its record of the tick.
 void ControlStep::control(std::size_t i, double t, double dt, Outputs& out) noexcept {
   const auto& st = sup_.drone(i);
-  if (st.mode != prev_mode_[i]) {
+  const bool mode_changed = st.mode != prev_mode_[i];
+  if (mode_changed) {
     law_[i] = core::LawState{};  // bumpless enough: a fresh PID for every new controlled mode
     prev_mode_[i] = st.mode;
   }
@@ -336,6 +338,19 @@ void ControlStep::control(std::size_t i, double t, double dt, Outputs& out) noex
   ctx.min_separation_m = cfg_->safety.min_separation_m;
   if (st.mode == DroneMode::form) ctx.slot = fs_.slot(i, t + ahead, cur_slot_[i]);
   core::Setpoint sp = core::setpoint(st, ctx);
+  if (i == leader_ && trajectory_ == kExternalTrajectory && st.mode == DroneMode::track) {
+    if (mode_changed) {  // the reference is flown from where the leader is
+      ref_target_ = st.position;
+      ref_yaw_ = st.yaw;
+    }
+    core::ReferenceLimits lim;
+    lim.geofence_min = cfg_->safety.geofence_min;
+    lim.geofence_max = cfg_->safety.geofence_max;
+    lim.max_speed_mps = cfg_->safety.max_speed_mps;
+    sp.target = core::reference_target(ref_, ref_target_, ref_yaw_, dt, lim);
+    ref_target_ = sp.target.position;
+    ref_yaw_ = sp.target.yaw;
+  }
   const bool testing = ident_.testing(i) && under_law(st.mode);
   if (testing) {  // identification: hold where the segment began, one axis open-loop
     sp.kind = core::SetpointKind::point;
@@ -446,9 +461,7 @@ void ControlStep::fill_fleet(Outputs& out) const noexcept {
   set_field(f.formation, cfg_->formations.empty()
                              ? ""
                              : cfg_->formations[static_cast<std::size_t>(formation_)].name);
-  set_field(f.trajectory, cfg_->trajectories.empty()
-                              ? ""
-                              : cfg_->trajectories[static_cast<std::size_t>(trajectory_)].name);
+  set_field(f.trajectory, trajectory_name(*cfg_, trajectory_));
   f.trajectory_time = sup_.trajectory_time();
   std::uint64_t rej = 0;
   for (std::size_t i = 0; i < n_; ++i) rej += sup_.drone(i).rejected_poses;
@@ -457,6 +470,18 @@ void ControlStep::fill_fleet(Outputs& out) const noexcept {
   f.identifying = ident_.flying();
   f.ident_segment = static_cast<std::uint16_t>(ident_.segment());
   f.ident_segments = static_cast<std::uint16_t>(ident_.plan().count);
+}
+
+// The external reference's age for the supervisor's leader-lost rules. While the fleet is not
+// yet flying on it (taking off, forming) its age does not count: the clock starts when flying
+// begins (or when it is selected in flight). Control-loop safe.
+void ControlStep::reference_rules(const Snapshot& s, double t) noexcept {
+  if (s.reference != nullptr) ref_ = *s.reference;
+  if (trajectory_ != kExternalTrajectory) return sup_.set_reference_age(-1.0);
+  const FleetState st = sup_.state();
+  if (st != FleetState::flying && st != FleetState::switching && st != FleetState::holding)
+    ref_since_ = t;
+  sup_.set_reference_age(core::reference_age(ref_, ref_since_, t));
 }
 
 void ControlStep::step(const Snapshot& s, double t, Outputs& out) noexcept {
@@ -470,6 +495,7 @@ void ControlStep::step(const Snapshot& s, double t, Outputs& out) noexcept {
   out.dropped_logs = 0;
 
   take_inputs(s, out);
+  reference_rules(s, t);
   sup_.clear_events();
   sup_.step(inputs_, t);
   for (const OpRequest& r : s.requests) handle(r, t, out);

@@ -273,6 +273,7 @@ int run_daemon(const DaemonOptions& options) {
     stack.start_io();
     sock.start();
     stack.start_loop();
+    std::unique_ptr<Sidecar> sidecar = options.sidecar ? options.sidecar(stack) : nullptr;
     spdlog::info("skeind: {} drones, mocap {} at {}, control socket {}", n,
                  cfg.mocap.protocol == config::MocapProtocol::natnet ? "natnet" : "vrpn",
                  cfg.mocap.server_ip, so.path);
@@ -281,6 +282,7 @@ int run_daemon(const DaemonOptions& options) {
 
     MainThread main_thread(options, stack, reloader, sfd);
     main_thread.run();
+    sidecar.reset();
     stack.stop_loop();
     OpReply rep;
     while (stack.loop().pop_local_reply(rep)) delete rep.release;

@@ -93,6 +93,7 @@ LoopIo FlightStack::loop_io() noexcept {
   io.log = &logger_;
   io.status = &status_;
   io.frames = &frames_;
+  io.reference = &reference_;
   return io;
 }
 

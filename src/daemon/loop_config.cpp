@@ -50,6 +50,7 @@ core::SupervisorParams supervisor_params(const config::Config& cfg) {
   p.form_up_s = cfg.control.form_up_s;
   p.takeoff_timeout_s = std::max(25.0, 1.25 * cfg.tello.takeoff_timeout_s);
   p.checks = cfg.flight_checks;
+  p.reference_timeout_s = cfg.dds.reference_timeout_s;
   return p;
 }
 

@@ -19,7 +19,15 @@ int find_trajectory(const config::Config& c, const char* name) noexcept {
   const char* want = (name && *name) ? name : c.default_trajectory.c_str();
   for (std::size_t f = 0; f < c.trajectories.size(); ++f)
     if (c.trajectories[f].name == want) return static_cast<int>(f);
+  if (c.dds.enabled && std::string_view(want) == kExternalTrajectoryName)
+    return kExternalTrajectory;
   return -1;
+}
+
+const char* trajectory_name(const config::Config& c, int trajectory) noexcept {
+  if (trajectory == kExternalTrajectory) return kExternalTrajectoryName;
+  if (trajectory < 0 || static_cast<std::size_t>(trajectory) >= c.trajectories.size()) return "";
+  return c.trajectories[static_cast<std::size_t>(trajectory)].name.c_str();
 }
 
 int find_drone(const config::Config& c, const char* name) noexcept {
@@ -79,13 +87,13 @@ Resolved resolve_start(const OpRequest& r, const config::Config& cfg) noexcept {
   const int f = find_formation(cfg, r.arg);
   const int tr = find_trajectory(cfg, r.arg2);
   if (f < 0) return refused("unknown formation '%s'", r.arg);
-  if (tr < 0) return refused("unknown trajectory '%s'", r.arg2);
+  if (tr == -1) return refused("unknown trajectory '%s'", r.arg2);
   Resolved q = accepted(core::CommandKind::start, "");
   q.formation = f;
   q.trajectory = tr;
   std::snprintf(q.text, sizeof q.text, "starting: formation %s, trajectory %s",
                 cfg.formations[static_cast<std::size_t>(f)].name.c_str(),
-                cfg.trajectories[static_cast<std::size_t>(tr)].name.c_str());
+                trajectory_name(cfg, tr));
   return q;
 }
 
@@ -115,7 +123,7 @@ Resolved resolve(const OpRequest& r, const config::Config& cfg) noexcept {
       return resolve_land(r, cfg);
     case OpKind::trajectory: {
       const int tr = r.arg[0] ? find_trajectory(cfg, r.arg) : -1;
-      if (tr < 0) return refused("unknown trajectory '%s'", r.arg);
+      if (tr == -1) return refused("unknown trajectory '%s'", r.arg);
       Resolved q = accepted(core::CommandKind::trajectory, "");
       q.trajectory = tr;
       std::snprintf(q.text, sizeof q.text, "trajectory %s (forming up at its start first)", r.arg);
@@ -199,10 +207,9 @@ ReloadCheck check_reload(const config::Config& cur, const config::Config& next, 
   if (!cur.formations.empty())
     c.formation =
         find_formation(next, cur.formations[static_cast<std::size_t>(formation)].name.c_str());
-  if (!cur.trajectories.empty())
-    c.trajectory =
-        find_trajectory(next, cur.trajectories[static_cast<std::size_t>(trajectory)].name.c_str());
-  if (c.running && (c.formation < 0 || c.trajectory < 0))
+  if (trajectory == kExternalTrajectory || !cur.trajectories.empty())
+    c.trajectory = find_trajectory(next, trajectory_name(cur, trajectory));
+  if (c.running && (c.formation < 0 || c.trajectory == -1))
     c.refusal = "reload would remove the formation or trajectory in use";
   return c;
 }

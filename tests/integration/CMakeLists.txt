@@ -29,3 +29,15 @@ if(TARGET skein-sim)
   set_tests_properties("integration: a client bound to 0.0.0.0:8889 flies the sim across network namespaces"
     PROPERTIES LABELS integration RESOURCE_LOCK skein_lab TIMEOUT 120 SKIP_RETURN_CODE 77)
 endif()
+
+# The DDS flights (issue 15): their own binary, built with the generated ROS-compatible types
+# when skeind is built with Cyclone DDS. Label integration-dds: not "threaded", so the TSan build
+# leaves them out (Cyclone's libddsc is not TSan-instrumented).
+if(TARGET skein_dds_idl AND TARGET skeind)
+  add_executable(test_dds_integration ${CMAKE_CURRENT_SOURCE_DIR}/dds/test_dds_flight.cpp)
+  target_link_libraries(test_dds_integration PRIVATE skein_catch_main skein_config skein_dds_idl
+                        nlohmann_json::nlohmann_json Threads::Threads)
+  add_dependencies(test_dds_integration skeind skeinctl skein-sim)
+  catch_discover_tests(test_dds_integration TEST_PREFIX "integration: " EXTRA_ARGS --warn NoTests
+    PROPERTIES LABELS integration-dds RESOURCE_LOCK skein_lab TIMEOUT 300)
+endif()

@@ -90,6 +90,16 @@ inline std::string fault(const std::string& line) {
   return reply;
 }
 
+/// config/sim.yaml without its `dds:` section (up to the next blank line): every lab flight but
+/// the DDS tests' (tests/integration/dds, which add their own with a domain of their own) flies
+/// without DDS, as before it existed, in builds with and without Cyclone DDS.
+inline void strip_dds_section(std::string& yaml) {
+  const auto p = yaml.find("\ndds:\n");
+  if (p == std::string::npos) return;
+  const auto e = yaml.find("\n\n", p + 1);
+  yaml.erase(p + 1, e == std::string::npos ? std::string::npos : e + 1 - p);
+}
+
 class Lab {
  public:
   /// `edit_yaml` may change config/sim.yaml's text before both processes read it;
@@ -101,6 +111,7 @@ class Lab {
                const std::function<void(std::string&)>& edit_daemon_yaml = {},
                bool wait_linked = true) {
     std::string yaml = skein::itest::slurp(std::string(SKEIN_SOURCE_DIR) + "/config/sim.yaml");
+    strip_dds_section(yaml);
     if (edit_yaml) edit_yaml(yaml);
     if (protocol == "vrpn") {
       const auto p = yaml.find("\n  protocol: natnet");

@@ -21,6 +21,7 @@
 #include "skein/core/trajectory.hpp"
 #include "skein/core/tuning.hpp"
 #include "skein/daemon/loop_options.hpp"
+#include "skein/dds/options.hpp"
 #include "skein/mocap/options.hpp"
 #include "skein/tello/options.hpp"
 
@@ -121,6 +122,9 @@ struct FlightLogConfig {
   std::string directory = "/var/lib/skein/flights";
 };
 
+/// The `dds:` section is the DDS bridge's options (dds/options.hpp).
+using DdsConfig = dds::DdsOptions;
+
 struct Config {
   std::string source_file;
   std::vector<DroneConfig> drones;
@@ -138,6 +142,7 @@ struct Config {
   PreflightConfig preflight;
   ControlSocketConfig control_socket;
   FlightLogConfig flight_log;
+  DdsConfig dds;  // `dds:` (dds/options.hpp)
 
   /// Index of the named drone, or -1. Cheap (linear over a handful of drones).
   int drone_index(const std::string& name) const noexcept {

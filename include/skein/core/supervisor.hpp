@@ -129,6 +129,9 @@ struct SupervisorParams {
   double landed_dwell_s = 1.0;      // landed -> idle after this long
   int reseed_count = 5;             // consecutive agreeing rejected samples that re-seed a track
   double velocity_alpha = 0.3;      // low-pass weight of a new finite-difference velocity
+  // The external leader reference (core/external_reference.hpp): older than this is a lost
+  // leader (rule 5), with the same hold-then-land grace as a mocap loss.
+  double reference_timeout_s = 0.5;
   FlightCheckParams checks;         // staggered takeoff, identity and telemetry checks
 };
 
@@ -200,6 +203,12 @@ class Supervisor {
   /// Replaces the thresholds (a reload); running state kept. Control-loop safe.
   void set_params(const SupervisorParams& p) noexcept { params_ = p; }
   const SupervisorParams& params() const noexcept { return params_; }
+
+  /// The external leader reference's age (s; core::reference_age) for the coming step(), or < 0
+  /// when the leader flies no external reference. A reference older than
+  /// params.reference_timeout_s makes the leader lost (rule 5: hold, then land), like its mocap.
+  /// Control-loop safe.
+  void set_reference_age(double age_s) noexcept { reference_age_s_ = age_s; }
 
   /// True if `cmd` can be applied now; otherwise false with a reason written into `reason`
   /// (NUL-terminated, truncated). Nothing changes. Control-loop safe.
@@ -295,6 +304,7 @@ class Supervisor {
   double last_t_ = 0.0;
   bool stepped_ = false;
   double traj_time_ = 0.0;
+  double reference_age_s_ = -1.0;  // < 0: no external reference
   double switch_end_ = 0.0;
   std::vector<SupervisorEvent> events_;
   std::size_t n_events_ = 0;

@@ -31,6 +31,7 @@
 #include "skein/mocap/pose_buffer.hpp"
 #include "skein/rt/frame_signal.hpp"
 #include "skein/rt/histogram.hpp"
+#include "skein/rt/seqlock.hpp"
 #include "skein/rt/spsc_ring.hpp"
 #include "skein/rt/tick_waiter.hpp"
 #include "skein/tello/fleet_io.hpp"
@@ -54,6 +55,8 @@ struct LoopIo {
   /// Notified by the mocap Source after each frame (its on_frame callback); required when
   /// loop.align_to_mocap is on. Owned by the caller; must outlive the Source's thread.
   const rt::FrameSignal* frames = nullptr;
+  /// The external leader reference (written by the DDS bridge's thread; null: none).
+  const rt::Seqlock<core::ReferenceSample>* reference = nullptr;
 };
 
 class ControlLoop {
@@ -110,6 +113,7 @@ class ControlLoop {
   Outputs out_;
   std::vector<DroneSnapshot> snap_;
   std::vector<OpRequest> ops_;
+  core::ReferenceSample ref_;
   std::vector<std::uint32_t> sent_seq_;
   std::vector<OpReply> backlog_;  // replies the ring refused, retried next tick
   std::size_t n_backlog_ = 0;

@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "skein/config/config.hpp"
+#include "skein/core/external_reference.hpp"
 #include "skein/core/formation_law.hpp"
 #include "skein/core/limits.hpp"
 #include "skein/core/predictor.hpp"
@@ -60,6 +61,9 @@ struct Snapshot {
   std::int64_t now_ns = 0;  // CLOCK_MONOTONIC, for the log records
   std::span<const DroneSnapshot> drones;
   std::span<const OpRequest> requests;
+  /// The external leader reference's latest sample (the DDS bridge's; null: none). Flown when
+  /// the trajectory is "external" (kExternalTrajectory).
+  const core::ReferenceSample* reference = nullptr;
 };
 
 class ControlStep {
@@ -143,6 +147,12 @@ class ControlStep {
   core::FleetState prev_state_ = core::FleetState::idle;
   char alert_[104] = {};  // the latest identity/telemetry check failure (status "alert")
   std::uint32_t tick_ = 0;
+  // The external leader reference (trajectory "external", core/external_reference.hpp).
+  void reference_rules(const Snapshot& s, double t) noexcept;
+  core::ReferenceSample ref_;
+  double ref_since_ = 0.0;  // its age counts from here at the latest (selected, flying began)
+  core::Vec3 ref_target_ = core::Vec3::Zero();  // the leader's target last tick
+  double ref_yaw_ = 0.0;
 };
 
 }  // namespace skein::daemon

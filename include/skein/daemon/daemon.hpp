@@ -12,10 +12,24 @@
 // (a flight opens when the fleet leaves idle and closes when it is idle again).
 #pragma once
 
+#include <functional>
 #include <iosfwd>
+#include <memory>
 #include <string>
 
 namespace skein::daemon {
+
+class FlightStack;
+
+/// A part that runs beside the flight stack on threads of its own (the DDS bridge, dds/bridge.hpp):
+/// made once the control loop runs, destroyed before the loop stops. It only reads the stack's
+/// published state and writes its lock-free inputs (FlightStack::reference()).
+class Sidecar {
+ public:
+  virtual ~Sidecar() = default;
+};
+/// Makes the sidecar for a stack (null: none); throws std::runtime_error when it cannot start.
+using SidecarFactory = std::function<std::unique_ptr<Sidecar>(FlightStack&)>;
 
 struct DaemonOptions {
   std::string config_path;
@@ -23,6 +37,7 @@ struct DaemonOptions {
   std::string log_dir;      // "" = flight_log.directory from the config
   bool allow_debug_stall = false;
   double shutdown_timeout_s = 60.0;
+  SidecarFactory sidecar;  // skeind built with DDS: dds::make_bridge
 };
 
 /// `skeind --check-config FILE`: validates the file; errors (file:line:col: path: message) to

@@ -27,6 +27,7 @@
 #include "skein/mocap/pose_buffer.hpp"
 #include "skein/mocap/source.hpp"
 #include "skein/rt/frame_signal.hpp"
+#include "skein/rt/seqlock.hpp"
 #include "skein/rt/spsc_ring.hpp"
 #include "skein/tello/fleet_io.hpp"
 
@@ -106,6 +107,10 @@ class FlightStack {
   /// The rings of operator requests into the loop and its replies (the control socket's ends).
   rt::SpscRing<OpRequest>& requests() noexcept { return requests_; }
   rt::SpscRing<OpReply>& replies() noexcept { return replies_; }
+  /// The latest mocap sample of each drone (the DDS bridge reads poses and capture times).
+  const mocap::PoseBuffer& poses() const noexcept { return poses_; }
+  /// The external leader reference into the loop (the DDS bridge is its one writer).
+  rt::Seqlock<core::ReferenceSample>& reference() noexcept { return reference_; }
 
  private:
   LoopIo loop_io() noexcept;  // the addresses of the members above loop_ (built before it)
@@ -121,6 +126,7 @@ class FlightStack {
   rt::SpscRing<OpReply> replies_;
   FlightLogger logger_;
   FleetStatus status_;
+  rt::Seqlock<core::ReferenceSample> reference_;
   std::unique_ptr<Planner> planner_;
   IdentWorker ident_;  // before step_: the loop hands it finished identification records
   ControlStep step_;

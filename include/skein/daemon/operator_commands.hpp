@@ -19,7 +19,14 @@ namespace skein::daemon {
 /// Formation / trajectory / drone index by name ("" = the config's default formation or
 /// trajectory), -1 if none. Control-loop safe.
 int find_formation(const config::Config& c, const char* name) noexcept;
+/// A trajectory is a config trajectory's index, or kExternalTrajectory: "external", the leader
+/// reference from DDS (dds.enabled; core/external_reference.hpp), when no config trajectory has
+/// that name.
 int find_trajectory(const config::Config& c, const char* name) noexcept;
+inline constexpr int kExternalTrajectory = -2;
+inline constexpr const char* kExternalTrajectoryName = "external";
+/// A trajectory index's name ("external", or "" for none). Control-loop safe.
+const char* trajectory_name(const config::Config& c, int trajectory) noexcept;
 int find_drone(const config::Config& c, const char* name) noexcept;
 
 /// True if both configs fly the same drones (names, addresses, mocap bodies) and leader.

@@ -1,0 +1,75 @@
+// The DDS bridge (issue 15): skeind's flight on ROS 2-compatible DDS topics (dds/names.hpp
+// lists them), and the external leader reference from DDS into the loop. One thread of its own,
+// never the loop's: it reads what the loop already publishes (FleetStatus, the seqlock views
+// `skeinctl status` reads: each drone's DroneRecord and the fleet header) and what the loop
+// reads (the PoseBuffer's mocap samples: orientation and capture time), every
+// dds.publish_divisor loop periods; the loop does no work for it. A received
+// <ns>/leader/reference PoseStamped crosses into the loop through one rt::Seqlock
+// (FlightStack::reference()), read by the loop each tick and flown when the trajectory is
+// "external" (core/external_reference.hpp: geofence, speed limit, staleness).
+//
+// Later (issue 15's second half, several daemons): a leader-share topic
+// (<ns>/leader/share, a skein_msgs type with pose, velocity, trajectory time, formation and
+// fleet state) is one more writer here, fed from the same views; a follower daemon's reader of
+// it is one more seqlock into the loop, beside the reference.
+//
+// QoS: writers reliable, volatile, keep-last 1 (serve reliable and best-effort ROS readers); the
+// reference reader best-effort, keep-last 1 (matches either kind of ROS publisher).
+// Not control-loop safe (every member).
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "skein/daemon/daemon.hpp"
+#include "skein/daemon/flight_stack.hpp"
+#include "skein/dds/options.hpp"
+
+namespace skein::dds {
+
+struct BridgeStats {
+  std::uint64_t cycles = 0;      // publish cycles that found a new loop tick
+  std::uint64_t references = 0;  // reference samples accepted
+  std::uint64_t rejected = 0;    // reference samples refused (wrong frame, non-finite)
+};
+
+class Bridge : public daemon::Sidecar {
+ public:
+  /// Creates the domain (dds.domain, with dds.interface / dds.peers added to CYCLONEDDS_URI),
+  /// the participant, topics, writers and the reader, and starts the thread. Throws
+  /// std::runtime_error naming the failing call and Cyclone's error text.
+  explicit Bridge(daemon::FlightStack& stack);
+  ~Bridge() override;  // stops the thread, deletes the participant (and the domain)
+  Bridge(const Bridge&) = delete;
+  Bridge& operator=(const Bridge&) = delete;
+
+  BridgeStats stats() const noexcept;
+
+ private:
+  struct Dds;  // the Cyclone entities (bridge.cpp)
+  void run() noexcept;
+  void publish();
+  void take_references();
+
+  daemon::FlightStack& stack_;
+  const DdsOptions opt_;
+  const std::vector<std::string> names_;
+  const std::int64_t period_ns_;
+  std::unique_ptr<Dds> dds_;
+  std::vector<std::int64_t> last_capture_;  // per drone: the sample last published
+  std::uint64_t last_tick_ = 0;
+  std::int64_t last_status_ns_ = 0, last_battery_ns_ = 0;
+  std::uint32_t ref_seq_ = 0;
+  std::atomic<bool> stop_{false};
+  std::atomic<std::uint64_t> cycles_{0}, references_{0}, rejected_{0};
+  std::thread thread_;
+};
+
+/// The bridge for skeind (daemon::SidecarFactory): null when dds.enabled is false.
+std::unique_ptr<daemon::Sidecar> make_bridge(daemon::FlightStack& stack);
+
+}  // namespace skein::dds

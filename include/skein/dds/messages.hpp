@@ -1,0 +1,54 @@
+// Skein's records as ROS messages (the C types idlc generates from idl/skein_ros.idl), and the
+// subscribed reference back into the loop's record (core::ReferenceSample). Pure: no DDS
+// entities, no clock (times are passed in). Strings in a filled message point into the inputs
+// (or static names): the inputs must outlive the dds_write. Not control-loop safe (the bridge's
+// thread; it may allocate).
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "skein/core/external_reference.hpp"
+#include "skein/daemon/fleet_status.hpp"
+#include "skein/mocap/pose_buffer.hpp"
+#include "skein_ros.h"
+
+namespace skein::dds {
+
+using PoseStamped = geometry_msgs_msg_dds__PoseStamped_;
+using TransformStamped = geometry_msgs_msg_dds__TransformStamped_;
+using TFMessage = tf2_msgs_msg_dds__TFMessage_;
+using BatteryState = sensor_msgs_msg_dds__BatteryState_;
+using FleetStatusMsg = skein_msgs_msg_dds__FleetStatus_;
+using DroneStatusMsg = skein_msgs_msg_dds__DroneStatus_;
+using RosTime = builtin_interfaces_msg_dds__Time_;
+
+/// A ROS time (sec, nanosec) from ns since the Unix epoch (CLOCK_REALTIME, what ROS stamps with).
+RosTime ros_time(std::int64_t realtime_ns) noexcept;
+/// ns since the Unix epoch of a ROS time.
+std::int64_t from_ros_time(const RosTime& t) noexcept;
+
+/// A mocap sample as a PoseStamped in frame "world", stamped with its capture time on the
+/// realtime clock (`mono_to_real_ns` = CLOCK_REALTIME - CLOCK_MONOTONIC, sampled by the caller).
+void fill_pose(PoseStamped& m, const mocap::BodySample& s, std::int64_t mono_to_real_ns) noexcept;
+/// The drone's set-point this tick (its record's setpoint and setpoint_yaw), stamped `real_ns`.
+void fill_setpoint(PoseStamped& m, const daemon::DroneRecord& r, std::int64_t real_ns) noexcept;
+/// world -> `child` (the drone's name) from its mocap sample, stamped with its capture time.
+void fill_transform(TransformStamped& t, const mocap::BodySample& s, const char* child,
+                    std::int64_t mono_to_real_ns) noexcept;
+/// The Tello's battery (percent; -1 unknown: percentage NaN, present false). The Tello reports
+/// no voltage, current or cells: NaN and empty, as BatteryState says for unknown values.
+void fill_battery(BatteryState& b, const daemon::DroneRecord& r, std::int64_t real_ns) noexcept;
+/// The fleet status: `drones[i]` is filled from `records[i]` and `names[i]`.
+void fill_status(FleetStatusMsg& m, std::vector<DroneStatusMsg>& drones,
+                 const daemon::FleetView& fleet, const std::vector<daemon::DroneRecord>& records,
+                 const std::vector<std::string>& names, std::int64_t real_ns) noexcept;
+
+/// The reference from a received PoseStamped (frame "world" or empty: Skein's world frame, Z up),
+/// with its arrival time. nullopt for another frame or non-finite numbers; `why` says which.
+std::optional<core::ReferenceSample> reference_from(const PoseStamped& m, std::int64_t receive_ns,
+                                                    std::string& why);
+
+}  // namespace skein::dds

@@ -1,0 +1,27 @@
+// The DDS bridge's options (the `dds:` config section; issue 15). Header only and free of
+// Cyclone: the config reads it in every build, and a build without Cyclone DDS refuses a `dds:`
+// section (config/sections.cpp says skeind was built without DDS).
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace skein::dds {
+
+struct DdsOptions {
+  bool present = false;  // the config had a `dds:` section (loader)
+  bool enabled = false;  // publish and subscribe
+  std::string ns = "/skein";  // `namespace`: the ROS namespace of every topic but /tf
+  int domain = 0;             // DDS domain id (ROS_DOMAIN_ID)
+  // Unicast discovery peers (IPv4 addresses), added to Cyclone's own configuration
+  // (CYCLONEDDS_URI is honoured unchanged when empty).
+  std::vector<std::string> peers;
+  // The network interface Cyclone uses ("" = Cyclone's own choice or CYCLONEDDS_URI's); with
+  // peers, multicast is turned off. `lo` keeps the simulated lab on loopback.
+  std::string interface;
+  int publish_divisor = 1;           // publish every Nth loop tick's state (rate = loop rate / N)
+  double reference_timeout_s = 0.5;  // external leader reference older than this -> hold, land
+  bool accept_commands = false;      // operator commands over DDS: not implemented (refused)
+};
+
+}  // namespace skein::dds

@@ -1,0 +1,217 @@
+// The DDS bridge's thread and entities (see bridge.hpp).
+#include "skein/dds/bridge.hpp"
+
+#include <dds/dds.h>
+#include <spdlog/spdlog.h>
+#include <time.h>
+
+#include <cstdlib>
+#include <stdexcept>
+
+#include "skein/dds/messages.hpp"
+#include "skein/dds/names.hpp"
+#include "skein/rt/clock.hpp"
+
+namespace skein::dds {
+
+namespace {
+
+constexpr std::int64_t kStatusPeriodNs = 100'000'000;     // status at 10 Hz at most
+constexpr std::int64_t kBatteryPeriodNs = 1'000'000'000;  // battery at 1 Hz (the Tello: 10 Hz)
+
+dds_entity_t check(dds_entity_t e, const char* what) {
+  if (e < 0) throw std::runtime_error(std::string("dds: ") + what + ": " + dds_strretcode(e));
+  return e;
+}
+
+std::int64_t realtime_ns() noexcept {
+  timespec ts{};
+  clock_gettime(CLOCK_REALTIME, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
+
+}  // namespace
+
+struct Bridge::Dds {
+  dds_entity_t domain = 0;  // 0: not created by us (Cyclone's default from CYCLONEDDS_URI)
+  dds_entity_t participant = 0;
+  std::vector<dds_entity_t> pose, setpoint, battery;  // per drone
+  dds_entity_t tf = 0, status = 0, reference = 0, waitset = 0, read_cond = 0;
+  // Message storage reused every cycle (the bridge thread may allocate; it rarely needs to).
+  std::vector<TransformStamped> transforms;
+  std::vector<DroneStatusMsg> drones;
+  std::vector<daemon::DroneRecord> records;
+
+  ~Dds() {
+    if (participant > 0) dds_delete(participant);  // its children with it
+    if (domain > 0) dds_delete(domain);
+  }
+
+  dds_entity_t topic(const dds_topic_descriptor_t* desc, const std::string& ros_topic) {
+    const std::string name = dds_topic(ros_topic);
+    return check(dds_create_topic(participant, desc, name.c_str(), nullptr, nullptr),
+                 ("create topic " + name).c_str());
+  }
+  dds_entity_t writer(const dds_topic_descriptor_t* desc, const std::string& ros_topic) {
+    dds_qos_t* q = dds_create_qos();
+    dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_MSECS(10));
+    dds_qset_durability(q, DDS_DURABILITY_VOLATILE);
+    dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 1);
+    const dds_entity_t w = dds_create_writer(participant, topic(desc, ros_topic), q, nullptr);
+    dds_delete_qos(q);
+    return check(w, ("create writer " + ros_topic).c_str());
+  }
+};
+
+Bridge::Bridge(daemon::FlightStack& stack)
+    : stack_(stack),
+      opt_(stack.config().dds),
+      names_(stack.names()),
+      period_ns_(static_cast<std::int64_t>(1e9 * opt_.publish_divisor /
+                                           stack.config().loop.rate_hz)),
+      dds_(std::make_unique<Dds>()),
+      last_capture_(stack.size(), 0) {
+  Dds& d = *dds_;
+  const std::string cfg = cyclone_config(opt_, std::getenv("CYCLONEDDS_URI"));
+  const auto domain = static_cast<dds_domainid_t>(opt_.domain);
+  if (!cfg.empty()) d.domain = check(dds_create_domain(domain, cfg.c_str()), "create domain");
+  d.participant = check(dds_create_participant(domain, nullptr, nullptr), "create participant");
+  for (const std::string& n : names_) {
+    d.pose.push_back(
+        d.writer(&geometry_msgs_msg_dds__PoseStamped__desc, drone_topic(opt_.ns, n, "pose")));
+    d.setpoint.push_back(
+        d.writer(&geometry_msgs_msg_dds__PoseStamped__desc, drone_topic(opt_.ns, n, "setpoint")));
+    d.battery.push_back(
+        d.writer(&sensor_msgs_msg_dds__BatteryState__desc, drone_topic(opt_.ns, n, "battery")));
+  }
+  d.tf = d.writer(&tf2_msgs_msg_dds__TFMessage__desc, kTfTopic);
+  d.status = d.writer(&skein_msgs_msg_dds__FleetStatus__desc, fleet_topic(opt_.ns, "status"));
+  dds_qos_t* q = dds_create_qos();
+  dds_qset_reliability(q, DDS_RELIABILITY_BEST_EFFORT, 0);
+  dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 1);
+  d.reference = dds_create_reader(
+      d.participant,
+      d.topic(&geometry_msgs_msg_dds__PoseStamped__desc, fleet_topic(opt_.ns, "leader/reference")),
+      q, nullptr);
+  dds_delete_qos(q);
+  check(d.reference, "create reader leader/reference");
+  d.waitset = check(dds_create_waitset(d.participant), "create waitset");
+  d.read_cond = check(dds_create_readcondition(d.reference, DDS_ANY_STATE), "read condition");
+  check(dds_waitset_attach(d.waitset, d.read_cond, d.reference), "waitset attach");
+  d.transforms.assign(names_.size(), TransformStamped{});
+  d.drones.assign(names_.size(), DroneStatusMsg{});
+  d.records.assign(names_.size(), daemon::DroneRecord{});
+  spdlog::info("dds: domain {}, namespace {}, {} drones, publishing every {:.1f} ms{}", opt_.domain,
+               opt_.ns, names_.size(), static_cast<double>(period_ns_) * 1e-6,
+               cfg.empty() ? "" : " (interface/peers from the config)");
+  thread_ = std::thread([this] { run(); });
+}
+
+Bridge::~Bridge() {
+  stop_.store(true, std::memory_order_release);
+  if (dds_ && dds_->waitset > 0) dds_waitset_set_trigger(dds_->waitset, true);
+  if (thread_.joinable()) thread_.join();
+}
+
+BridgeStats Bridge::stats() const noexcept {
+  return {cycles_.load(), references_.load(), rejected_.load()};
+}
+
+void Bridge::run() noexcept {
+  std::int64_t next = rt::mono_ns();
+  while (!stop_.load(std::memory_order_acquire)) {
+    std::int64_t now = rt::mono_ns();
+    if (now >= next) {
+      try {
+        publish();
+      } catch (const std::exception& e) {  // std::bad_alloc: skip the cycle
+        spdlog::error("dds: publish: {}", e.what());
+      }
+      next += period_ns_;
+      if (next <= now) next = now + period_ns_;  // fell behind: no burst
+    }
+    now = rt::mono_ns();
+    dds_waitset_wait(dds_->waitset, nullptr, 0, next > now ? next - now : 0);
+    take_references();
+  }
+}
+
+void Bridge::take_references() {
+  Dds& d = *dds_;
+  constexpr std::size_t kMax = 8;
+  void* samples[kMax] = {};
+  dds_sample_info_t infos[kMax];
+  const dds_return_t n = dds_take(d.reference, samples, infos, kMax, kMax);
+  if (n <= 0) return;
+  const std::int64_t rx = rt::mono_ns();
+  for (dds_return_t k = 0; k < n; ++k) {  // in order: the last valid one is the latest
+    if (!infos[k].valid_data) continue;
+    std::string why;
+    const auto r = reference_from(*static_cast<const PoseStamped*>(samples[k]), rx, why);
+    if (!r) {
+      if (rejected_.fetch_add(1) % 100 == 0)
+        spdlog::warn("dds: leader reference refused: {} ({} so far)", why, rejected_.load());
+      continue;
+    }
+    core::ReferenceSample s = *r;
+    s.seq = ++ref_seq_;
+    stack_.reference().store(s);
+    references_.fetch_add(1, std::memory_order_relaxed);
+  }
+  dds_return_loan(d.reference, samples, n);
+}
+
+void Bridge::publish() {
+  Dds& d = *dds_;
+  const daemon::FleetView fleet = stack_.status().fleet();
+  if (fleet.tick == last_tick_) return;  // the loop has not ticked since: nothing new
+  last_tick_ = fleet.tick;
+  cycles_.fetch_add(1, std::memory_order_relaxed);
+  const std::int64_t mono = rt::mono_ns();
+  const std::int64_t real = realtime_ns();
+  const std::int64_t offset = real - mono;
+  std::size_t ntf = 0;
+  for (std::size_t i = 0; i < names_.size(); ++i) {
+    d.records[i] = stack_.status().drone(i);
+    const mocap::BodySample s = stack_.poses().read(i);
+    if (s.receive_ns > 0 && s.valid && s.capture_ns != last_capture_[i]) {
+      last_capture_[i] = s.capture_ns;
+      PoseStamped m{};
+      fill_pose(m, s, offset);
+      dds_write(d.pose[i], &m);
+      fill_transform(d.transforms[ntf++], s, names_[i].c_str(), offset);
+    }
+    PoseStamped sp{};
+    fill_setpoint(sp, d.records[i], real);
+    dds_write(d.setpoint[i], &sp);
+  }
+  if (ntf > 0) {
+    TFMessage tf{};
+    tf.transforms._maximum = static_cast<std::uint32_t>(ntf);
+    tf.transforms._length = static_cast<std::uint32_t>(ntf);
+    tf.transforms._buffer = d.transforms.data();
+    tf.transforms._release = false;
+    dds_write(d.tf, &tf);
+  }
+  if (mono - last_battery_ns_ >= kBatteryPeriodNs) {
+    last_battery_ns_ = mono;
+    for (std::size_t i = 0; i < names_.size(); ++i) {
+      BatteryState b;
+      fill_battery(b, d.records[i], real);
+      dds_write(d.battery[i], &b);
+    }
+  }
+  if (mono - last_status_ns_ >= kStatusPeriodNs) {
+    last_status_ns_ = mono;
+    FleetStatusMsg m{};
+    fill_status(m, d.drones, fleet, d.records, names_, real);
+    dds_write(d.status, &m);
+  }
+}
+
+std::unique_ptr<daemon::Sidecar> make_bridge(daemon::FlightStack& stack) {
+  if (!stack.config().dds.enabled) return nullptr;
+  return std::make_unique<Bridge>(stack);
+}
+
+}  // namespace skein::dds

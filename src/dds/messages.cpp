@@ -1,0 +1,143 @@
+// Records <-> ROS messages (see messages.hpp).
+#include "skein/dds/messages.hpp"
+
+#include <cmath>
+#include <cstring>
+#include <limits>
+
+#include "skein/core/geometry.hpp"
+#include "skein/dds/names.hpp"
+
+namespace skein::dds {
+
+namespace {
+
+char* world() noexcept {
+  return const_cast<char*>(kWorldFrame);  // the C type's string field is char*; never written
+}
+
+// The header of a message in the world frame.
+void header(std_msgs_msg_dds__Header_& h, std::int64_t real_ns) noexcept {
+  h.stamp = ros_time(real_ns);
+  h.frame_id = world();
+}
+
+char* text(const char* s) noexcept {
+  return const_cast<char*>(s);
+}
+
+}  // namespace
+
+RosTime ros_time(std::int64_t realtime_ns) noexcept {
+  RosTime t;
+  std::int64_t sec = realtime_ns / 1'000'000'000;
+  std::int64_t ns = realtime_ns % 1'000'000'000;
+  if (ns < 0) {
+    ns += 1'000'000'000;
+    --sec;
+  }
+  t.sec = static_cast<std::int32_t>(sec);
+  t.nanosec = static_cast<std::uint32_t>(ns);
+  return t;
+}
+
+std::int64_t from_ros_time(const RosTime& t) noexcept {
+  return static_cast<std::int64_t>(t.sec) * 1'000'000'000 + static_cast<std::int64_t>(t.nanosec);
+}
+
+void fill_pose(PoseStamped& m, const mocap::BodySample& s, std::int64_t mono_to_real_ns) noexcept {
+  header(m.header, s.capture_ns + mono_to_real_ns);
+  m.pose.position = {s.x, s.y, s.z};
+  m.pose.orientation = {s.qx, s.qy, s.qz, s.qw};
+}
+
+void fill_setpoint(PoseStamped& m, const daemon::DroneRecord& r, std::int64_t real_ns) noexcept {
+  header(m.header, real_ns);
+  m.pose.position = {r.setpoint[0], r.setpoint[1], r.setpoint[2]};
+  const core::Quat q = core::quat_from_yaw(r.setpoint_yaw);
+  m.pose.orientation = {q.x(), q.y(), q.z(), q.w()};
+}
+
+void fill_transform(TransformStamped& t, const mocap::BodySample& s, const char* child,
+                    std::int64_t mono_to_real_ns) noexcept {
+  header(t.header, s.capture_ns + mono_to_real_ns);
+  t.child_frame_id = text(child);
+  t.transform.translation = {s.x, s.y, s.z};
+  t.transform.rotation = {s.qx, s.qy, s.qz, s.qw};
+}
+
+void fill_battery(BatteryState& b, const daemon::DroneRecord& r, std::int64_t real_ns) noexcept {
+  constexpr float nan = std::numeric_limits<float>::quiet_NaN();
+  std::memset(&b, 0, sizeof b);
+  header(b.header, real_ns);
+  b.voltage = nan;
+  b.temperature = nan;
+  b.current = nan;
+  b.charge = nan;
+  b.capacity = nan;
+  b.design_capacity = nan;
+  b.percentage = r.battery >= 0 ? static_cast<float>(r.battery) / 100.0F : nan;
+  b.power_supply_status = 0;      // POWER_SUPPLY_STATUS_UNKNOWN
+  b.power_supply_health = 0;      // POWER_SUPPLY_HEALTH_UNKNOWN
+  b.power_supply_technology = 2;  // POWER_SUPPLY_TECHNOLOGY_LIPO (the Tello's pack)
+  b.present = r.battery >= 0;
+  b.location = text("");
+  b.serial_number = text(r.serial);
+}
+
+void fill_status(FleetStatusMsg& m, std::vector<DroneStatusMsg>& drones,
+                 const daemon::FleetView& fleet, const std::vector<daemon::DroneRecord>& records,
+                 const std::vector<std::string>& names, std::int64_t real_ns) noexcept {
+  header(m.header, real_ns);
+  m.state = text(core::to_string(static_cast<core::FleetState>(fleet.state)));
+  m.formation = text(fleet.formation);
+  m.trajectory = text(fleet.trajectory);
+  m.trajectory_time = fleet.trajectory_time;
+  m.tick = fleet.tick;
+  const std::size_t n = std::min(drones.size(), std::min(records.size(), names.size()));
+  for (std::size_t i = 0; i < n; ++i) {
+    const daemon::DroneRecord& r = records[i];
+    DroneStatusMsg& d = drones[i];
+    d.name = text(names[i].c_str());
+    d.leader = r.leader;
+    d.mode = text(core::to_string(r.mode));
+    d.reason = text(core::to_string(r.reason));
+    d.link = text(core::to_string(r.link));
+    d.retired = r.retired;
+    d.pose_ok = r.pose_ok;
+    d.battery = static_cast<std::int8_t>(r.battery < -1 ? -1 : (r.battery > 100 ? 100 : r.battery));
+    d.mocap_age = r.mocap_age_s;
+    d.formation_error = r.formation_error;
+  }
+  m.drones._maximum = static_cast<std::uint32_t>(n);
+  m.drones._length = static_cast<std::uint32_t>(n);
+  m.drones._buffer = drones.data();
+  m.drones._release = false;
+}
+
+std::optional<core::ReferenceSample> reference_from(const PoseStamped& m, std::int64_t receive_ns,
+                                                    std::string& why) {
+  const char* frame = m.header.frame_id != nullptr ? m.header.frame_id : "";
+  if (*frame != '\0' && std::strcmp(frame, kWorldFrame) != 0) {
+    why = std::string("frame_id '") + frame + "' is not '" + kWorldFrame + "'";
+    return std::nullopt;
+  }
+  const auto& p = m.pose.position;
+  const auto& o = m.pose.orientation;
+  const core::Quat q(o.w, o.x, o.y, o.z);
+  const double qn = q.norm();
+  if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z) || !std::isfinite(qn) ||
+      qn < 1e-6) {
+    why = "non-finite position or a zero/non-finite orientation";
+    return std::nullopt;
+  }
+  core::ReferenceSample r;
+  r.x = p.x;
+  r.y = p.y;
+  r.z = p.z;
+  r.yaw = core::yaw_of(q.normalized());
+  r.receive_ns = receive_ns;
+  return r;
+}
+
+}  // namespace skein::dds

@@ -1,0 +1,64 @@
+// Topic and type names, and the Cyclone configuration string (see names.hpp).
+#include "skein/dds/names.hpp"
+
+namespace skein::dds {
+
+std::string dds_topic(std::string_view ros_topic) {
+  std::string t = "rt";
+  if (ros_topic.empty() || ros_topic.front() != '/') t += '/';
+  t += ros_topic;
+  return t;
+}
+
+std::string drone_topic(std::string_view ns, std::string_view drone, std::string_view leaf) {
+  std::string t(ns);
+  t += '/';
+  t += drone;
+  t += '/';
+  t += leaf;
+  return t;
+}
+
+std::string fleet_topic(std::string_view ns, std::string_view leaf) {
+  std::string t(ns);
+  t += '/';
+  t += leaf;
+  return t;
+}
+
+std::string dds_type(std::string_view ros_type) {
+  // pkg/msg/Name -> pkg::msg::dds_::Name_
+  const std::size_t a = ros_type.find('/');
+  const std::size_t b = ros_type.rfind('/');
+  if (a == std::string_view::npos || a == b) return std::string(ros_type);
+  std::string t(ros_type.substr(0, a));
+  t += "::";
+  t += ros_type.substr(a + 1, b - a - 1);
+  t += "::dds_::";
+  t += ros_type.substr(b + 1);
+  t += '_';
+  return t;
+}
+
+std::string cyclone_config(const DdsOptions& o, const char* env_uri) {
+  if (o.peers.empty() && o.interface.empty()) return "";
+  std::string c;
+  if (env_uri != nullptr && *env_uri != '\0') {
+    c = env_uri;
+    c += ',';
+  }
+  c += "<CycloneDDS><Domain id=\"any\"><General>";
+  if (!o.interface.empty())
+    c += "<Interfaces><NetworkInterface name=\"" + o.interface + "\"/></Interfaces>";
+  if (!o.peers.empty()) c += "<AllowMulticast>false</AllowMulticast>";
+  c += "</General>";
+  if (!o.peers.empty()) {
+    c += "<Discovery><ParticipantIndex>auto</ParticipantIndex><Peers>";
+    for (const std::string& p : o.peers) c += "<Peer address=\"" + p + "\"/>";
+    c += "</Peers></Discovery>";
+  }
+  c += "</Domain></CycloneDDS>";
+  return c;
+}
+
+}  // namespace skein::dds
