@@ -41,14 +41,18 @@ std::string dds_type(std::string_view ros_type) {
 }
 
 std::string cyclone_config(const DdsOptions& o, const char* env_uri) {
-  if (o.peers.empty() && o.interface.empty()) return "";
+  const bool env = env_uri != nullptr && *env_uri != '\0';
+  // The lab's CYCLONEDDS_URI chooses the interfaces when it is set (Cyclone refuses one
+  // selected twice); dds.interface applies without it.
+  const bool itf = !o.interface.empty() && !env;
+  if (o.peers.empty() && !itf) return "";
   std::string c;
-  if (env_uri != nullptr && *env_uri != '\0') {
+  if (env) {
     c = env_uri;
     c += ',';
   }
   c += "<CycloneDDS><Domain id=\"any\"><General>";
-  if (!o.interface.empty())
+  if (itf)
     c += "<Interfaces><NetworkInterface name=\"" + o.interface + "\"/></Interfaces>";
   if (!o.peers.empty()) c += "<AllowMulticast>false</AllowMulticast>";
   c += "</General>";

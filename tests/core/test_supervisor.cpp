@@ -529,3 +529,37 @@ TEST_CASE("supervisor: the default binding is not bound, so start is refused") {
   CHECK_FALSE(lab.command(CommandKind::start, -1, 0, &why));
   CHECK(why == "cannot start: uav1 mocap body 'uav1': no model definitions from the server yet");
 }
+
+TEST_CASE("supervisor: a stale external reference -> everyone holds, back -> resume, silent -> land") {
+  Lab lab;
+  lab.fly();
+  double ref_t = lab.t;  // the reference's last sample
+  auto tick_ref = [&](bool fresh) {
+    if (fresh) ref_t = lab.t + Lab::dt;
+    lab.sup.set_reference_age(lab.t + Lab::dt - ref_t);
+    lab.tick();
+  };
+  for (int k = 0; k < 50; ++k) tick_ref(true);
+  REQUIRE(lab.sup.state() == FleetState::flying);
+  // Silent for just under the timeout: still flying (the mocap is fine all along).
+  const int under = static_cast<int>(lab.p.reference_timeout_s / Lab::dt) - 2;
+  for (int k = 0; k < under; ++k) tick_ref(false);
+  CHECK(lab.sup.state() == FleetState::flying);
+  for (int k = 0; k < 5; ++k) tick_ref(false);
+  REQUIRE(lab.sup.state() == FleetState::holding);
+  CHECK(lab.sup.hold_reason() == Reason::leader_lost);
+  CHECK(lab.d(0).mode == DroneMode::hold);  // the leader holds too: its own pose is fine
+  CHECK(lab.d(1).mode == DroneMode::hold);
+  tick_ref(true);
+  CHECK(lab.sup.state() == FleetState::flying);
+  // Silent for the mocap loss's grace past the timeout: every drone lands.
+  const double grace = lab.p.leader_land_timeout_s - lab.p.leader_hold_timeout_s;
+  const int n = static_cast<int>((lab.p.reference_timeout_s + grace) / Lab::dt) - 3;
+  for (int k = 0; k < n; ++k) tick_ref(false);
+  CHECK(lab.sup.state() == FleetState::holding);
+  for (int k = 0; k < 6; ++k) tick_ref(false);
+  CHECK(lab.sup.state() == FleetState::landing);
+  for (std::size_t i = 0; i < 3; ++i) CHECK(lab.d(i).mode == DroneMode::land);
+  // No external reference (age < 0): the mocap rules alone.
+  lab.sup.set_reference_age(-1.0);
+}

@@ -33,9 +33,10 @@ inline constexpr const char* kWorldFrame = "world";  // frame_id of every publis
 inline constexpr const char* kTfTopic = "/tf";
 
 /// The Cyclone configuration for dds_create_domain: `env_uri` (CYCLONEDDS_URI; may be null or
-/// empty) first, unchanged, then Skein's fragment for dds.interface and dds.peers (with peers:
-/// multicast off, participant index auto, each peer). "" when the options add nothing (Cyclone
-/// then reads CYCLONEDDS_URI itself). Addresses and interface names are validated by the config.
+/// empty) first, unchanged, then Skein's fragment: dds.peers (multicast off, participant index
+/// auto, each peer) and dds.interface (only without CYCLONEDDS_URI: the lab's file chooses the
+/// interfaces when it is set). "" when the options add nothing (Cyclone then reads
+/// CYCLONEDDS_URI itself). Addresses and interface names are validated by the config.
 std::string cyclone_config(const DdsOptions& o, const char* env_uri);
 
 }  // namespace skein::dds

@@ -16,8 +16,9 @@ struct DdsOptions {
   // Unicast discovery peers (IPv4 addresses), added to Cyclone's own configuration
   // (CYCLONEDDS_URI is honoured unchanged when empty).
   std::vector<std::string> peers;
-  // The network interface Cyclone uses ("" = Cyclone's own choice or CYCLONEDDS_URI's); with
-  // peers, multicast is turned off. `lo` keeps the simulated lab on loopback.
+  // The network interface Cyclone uses when CYCLONEDDS_URI is not set ("" = Cyclone's own
+  // choice; with CYCLONEDDS_URI set, its interfaces). `lo` keeps the simulated lab on loopback.
+  // With peers, multicast is turned off.
   std::string interface;
   int publish_divisor = 1;           // publish every Nth loop tick's state (rate = loop rate / N)
   double reference_timeout_s = 0.5;  // external leader reference older than this -> hold, land

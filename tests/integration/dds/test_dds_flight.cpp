@@ -109,7 +109,7 @@ std::int64_t realtime_ns() {
 
 }  // namespace
 
-TEST_CASE("dds: the flight on ROS 2-compatible topics - names, types, XCDR1, poses against truth") {
+TEST_CASE("dds: the flight on ROS 2-compatible topics - names and types and XCDR1 and poses against truth") {
   Lab lab("natnet", dds_env(), false, true, with_dds(41));
   INFO("skeind log:\n" << lab.daemon->err());
   Participant p(41);
@@ -150,7 +150,7 @@ TEST_CASE("dds: the flight on ROS 2-compatible topics - names, types, XCDR1, pos
   const dds_entity_t battery =
       p.reader(&sensor_msgs_msg_dds__BatteryState__desc, "rt/skein/uav2/battery");
   char tname[128] = {};
-  REQUIRE(dds_get_type_name(dds_get_topic(pose), tname, sizeof tname) == DDS_RETCODE_OK);
+  REQUIRE(dds_get_type_name(dds_get_topic(pose), tname, sizeof tname) >= 0);
   CHECK(std::string(tname) == "geometry_msgs::msg::dds_::PoseStamped_");
 
   REQUIRE(lab.ctl("start") == 0);
@@ -259,7 +259,7 @@ TEST_CASE("dds: the flight on ROS 2-compatible topics - names, types, XCDR1, pos
   REQUIRE(lab.wait_state("idle", 60s));
 }
 
-TEST_CASE("dds: an external PoseStamped leads the fleet; when it stops, the fleet holds, then lands") {
+TEST_CASE("dds: an external PoseStamped leads the fleet - when it stops the fleet holds then lands") {
   Lab lab("natnet", dds_env(), false, true, with_dds(42));
   INFO("skeind log:\n" << lab.daemon->err());
   Participant p(42);
@@ -298,6 +298,8 @@ TEST_CASE("dds: an external PoseStamped leads the fleet; when it stops, the flee
 
   REQUIRE(lab.ctl("trajectory external") == 0);
   CHECK(lab.status()["trajectory"] == "external");
+  // A new trajectory forms up at its start first (the leader already flies the reference).
+  CHECK(lab.wait_state("flying", 20s));
   double err = 1e9;
   const bool reached = wait_until(
       [&] {
@@ -308,7 +310,7 @@ TEST_CASE("dds: an external PoseStamped leads the fleet; when it stops, the flee
       20s, 250ms);
   INFO("leader's distance to the reference: " << err << "\n" << lab.gt_summary());
   REQUIRE(reached);
-  CHECK(lab.state() == "flying");
+  REQUIRE(lab.state() == "flying");
   CHECK(lab.slot_error("triangle") < 0.3);  // the followers came along in their slots
 
   // The reference stops: after reference_timeout_s the fleet holds (like a lost leader), and

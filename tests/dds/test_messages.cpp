@@ -1,0 +1,127 @@
+// Records as ROS messages, and a received PoseStamped as the loop's reference.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <cstring>
+
+#include "skein/core/geometry.hpp"
+#include "skein/dds/messages.hpp"
+
+using namespace skein;
+using namespace skein::dds;
+
+TEST_CASE("dds messages: a ROS time from realtime ns, and back") {
+  const RosTime t = ros_time(1'700'000'000'123'456'789LL);
+  CHECK(t.sec == 1'700'000'000);
+  CHECK(t.nanosec == 123'456'789U);
+  CHECK(from_ros_time(t) == 1'700'000'000'123'456'789LL);
+}
+
+TEST_CASE("dds messages: a PoseStamped from a mocap sample, stamped with its capture time") {
+  mocap::BodySample s;
+  s.x = 1.5;
+  s.y = -0.25;
+  s.z = 1.0;
+  const core::Quat q = core::quat_from_yaw(0.3);
+  s.qx = q.x();
+  s.qy = q.y();
+  s.qz = q.z();
+  s.qw = q.w();
+  s.capture_ns = 5'000'000'000;   // CLOCK_MONOTONIC
+  s.receive_ns = 5'004'000'000;
+  const std::int64_t offset = 1'700'000'000'000'000'000LL;  // realtime - monotonic
+  PoseStamped m{};
+  fill_pose(m, s, offset);
+  CHECK(from_ros_time(m.header.stamp) == s.capture_ns + offset);
+  CHECK(std::strcmp(m.header.frame_id, "world") == 0);
+  CHECK(m.pose.position.x == 1.5);
+  CHECK(m.pose.position.y == -0.25);
+  CHECK(m.pose.position.z == 1.0);
+  CHECK(m.pose.orientation.w == Approx(q.w()));
+  CHECK(m.pose.orientation.z == Approx(q.z()));
+  TransformStamped t{};
+  fill_transform(t, s, "uav2", offset);
+  CHECK(std::strcmp(t.child_frame_id, "uav2") == 0);
+  CHECK(t.transform.translation.x == 1.5);
+  CHECK(from_ros_time(t.header.stamp) == s.capture_ns + offset);
+}
+
+TEST_CASE("dds messages: the set-point and battery from a drone record") {
+  daemon::DroneRecord r;
+  r.setpoint[0] = 0.5;
+  r.setpoint[1] = 0.6;
+  r.setpoint[2] = 1.1;
+  r.setpoint_yaw = -0.4;
+  r.battery = 87;
+  std::strcpy(r.serial, "0TQDG2KEDB1234");
+  PoseStamped sp{};
+  fill_setpoint(sp, r, 42);
+  CHECK(sp.pose.position.z == 1.1);
+  const core::Quat q(sp.pose.orientation.w, sp.pose.orientation.x, sp.pose.orientation.y,
+                     sp.pose.orientation.z);
+  CHECK(core::yaw_of(q) == Approx(-0.4));
+  BatteryState b;
+  fill_battery(b, r, 42);
+  CHECK(b.percentage == Approx(0.87F));
+  CHECK(b.present);
+  CHECK(std::isnan(b.voltage));
+  CHECK(std::strcmp(b.serial_number, "0TQDG2KEDB1234") == 0);
+  r.battery = -1;
+  fill_battery(b, r, 42);
+  CHECK(std::isnan(b.percentage));
+  CHECK_FALSE(b.present);
+}
+
+TEST_CASE("dds messages: the fleet status names every state") {
+  daemon::FleetView f;
+  f.state = static_cast<std::uint8_t>(core::FleetState::flying);
+  std::strcpy(f.formation, "triangle");
+  std::strcpy(f.trajectory, "external");
+  f.tick = 77;
+  std::vector<daemon::DroneRecord> recs(2);
+  recs[0].leader = true;
+  recs[0].mode = core::DroneMode::track;
+  recs[1].mode = core::DroneMode::form;
+  recs[1].formation_error = 0.05;
+  recs[1].battery = 55;
+  std::vector<DroneStatusMsg> drones(2);
+  const std::vector<std::string> names = {"uav1", "uav2"};
+  FleetStatusMsg m{};
+  fill_status(m, drones, f, recs, names, 0);
+  CHECK(std::string(m.state) == "flying");
+  CHECK(std::string(m.trajectory) == "external");
+  CHECK(m.tick == 77);
+  REQUIRE(m.drones._length == 2);
+  CHECK(std::string(m.drones._buffer[0].name) == "uav1");
+  CHECK(m.drones._buffer[0].leader);
+  CHECK(std::string(m.drones._buffer[0].mode) == "track");
+  CHECK(std::string(m.drones._buffer[1].mode) == "form");
+  CHECK(m.drones._buffer[1].battery == 55);
+  CHECK(m.drones._buffer[1].formation_error == 0.05);
+}
+
+TEST_CASE("dds messages: a received PoseStamped becomes the reference; another frame is refused") {
+  PoseStamped m{};
+  char world[] = "world";
+  m.header.frame_id = world;
+  m.pose.position = {0.8, -0.2, 1.3};
+  const core::Quat q = core::quat_from_yaw(1.0);
+  m.pose.orientation = {2 * q.x(), 2 * q.y(), 2 * q.z(), 2 * q.w()};  // not normalised
+  std::string why;
+  const auto r = reference_from(m, 123, why);
+  REQUIRE(r);
+  CHECK(r->x == 0.8);
+  CHECK(r->z == 1.3);
+  CHECK(r->yaw == Approx(1.0));
+  CHECK(r->receive_ns == 123);
+  char empty[] = "";
+  m.header.frame_id = empty;  // unset: Skein's world
+  CHECK(reference_from(m, 1, why));
+  char map[] = "map";
+  m.header.frame_id = map;
+  CHECK_FALSE(reference_from(m, 1, why));
+  CHECK(why.find("'map'") != std::string::npos);
+  m.header.frame_id = world;
+  m.pose.orientation = {0, 0, 0, 0};
+  CHECK_FALSE(reference_from(m, 1, why));
+}
