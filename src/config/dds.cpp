@@ -16,8 +16,8 @@ bool is_ros_namespace(const std::string& s) noexcept {
   char prev = '/';
   for (std::size_t i = 1; i < s.size(); ++i) {
     const char c = s[i];
-    const bool word = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
-                      c == '_';
+    const bool word =
+        (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_';
     if (c == '/' ? prev == '/' : !word) return false;
     if (prev == '/' && c >= '0' && c <= '9') return false;  // a ROS name starts with a letter
     prev = c;

@@ -92,8 +92,7 @@ Resolved resolve_start(const OpRequest& r, const config::Config& cfg) noexcept {
   q.formation = f;
   q.trajectory = tr;
   std::snprintf(q.text, sizeof q.text, "starting: formation %s, trajectory %s",
-                cfg.formations[static_cast<std::size_t>(f)].name.c_str(),
-                trajectory_name(cfg, tr));
+                cfg.formations[static_cast<std::size_t>(f)].name.c_str(), trajectory_name(cfg, tr));
   return q;
 }
 

@@ -67,8 +67,8 @@ Bridge::Bridge(daemon::FlightStack& stack)
     : stack_(stack),
       opt_(stack.config().dds),
       names_(stack.names()),
-      period_ns_(static_cast<std::int64_t>(1e9 * opt_.publish_divisor /
-                                           stack.config().loop.rate_hz)),
+      period_ns_(
+          static_cast<std::int64_t>(1e9 * opt_.publish_divisor / stack.config().loop.rate_hz)),
       dds_(std::make_unique<Dds>()),
       last_capture_(stack.size(), 0) {
   Dds& d = *dds_;

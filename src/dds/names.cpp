@@ -52,8 +52,7 @@ std::string cyclone_config(const DdsOptions& o, const char* env_uri) {
     c += ',';
   }
   c += "<CycloneDDS><Domain id=\"any\"><General>";
-  if (itf)
-    c += "<Interfaces><NetworkInterface name=\"" + o.interface + "\"/></Interfaces>";
+  if (itf) c += "<Interfaces><NetworkInterface name=\"" + o.interface + "\"/></Interfaces>";
   if (!o.peers.empty()) c += "<AllowMulticast>false</AllowMulticast>";
   c += "</General>";
   if (!o.peers.empty()) {

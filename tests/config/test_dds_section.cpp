@@ -64,10 +64,10 @@ TEST_CASE("dds section: bad values are reported at the value with the rule") {
   check("a namespace with //", "namespace: /lab/skein", "namespace: /lab//skein", "dds.namespace",
         "/lab//skein", "must be a ROS namespace");
   check("domain out of range", "domain: 7", "domain: 300", "dds.domain", "300", "[0, 232]");
-  check("a peer that is no address", "peers: [127.0.0.1, 10.1.2.3]",
-        "peers: [127.0.0.1, lab-pc]", "dds.peers[1]", "lab-pc", "unicast IPv4");
-  check("a multicast peer", "peers: [127.0.0.1, 10.1.2.3]", "peers: [239.255.0.1]",
-        "dds.peers[0]", "239.255.0.1", "unicast IPv4");
+  check("a peer that is no address", "peers: [127.0.0.1, 10.1.2.3]", "peers: [127.0.0.1, lab-pc]",
+        "dds.peers[1]", "lab-pc", "unicast IPv4");
+  check("a multicast peer", "peers: [127.0.0.1, 10.1.2.3]", "peers: [239.255.0.1]", "dds.peers[0]",
+        "239.255.0.1", "unicast IPv4");
   check("an interface with a space", "interface: lo", "interface: \"e th0\"", "dds.interface",
         "\"e th0\"", "network interface name");
   check("divisor 0", "publish_divisor: 2", "publish_divisor: 0", "dds.publish_divisor", "0",

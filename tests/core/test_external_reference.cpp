@@ -31,8 +31,8 @@ TEST_CASE("external reference: its age counts from its last sample or from when 
 TEST_CASE("external reference: its timeout lines up with the leader's hold timeout") {
   // timeout 0.5 s, hold 0.3 s: a 0.6 s old reference is as lost as a 0.4 s mocap loss.
   CHECK(leader_age(0.01, 0.6, 0.5, 0.3) == Approx(0.4));
-  CHECK(leader_age(0.01, 0.2, 0.5, 0.3) == Approx(0.01));  // fresh: the mocap age
-  CHECK(leader_age(0.9, 0.6, 0.5, 0.3) == Approx(0.9));    // the mocap loss is worse
+  CHECK(leader_age(0.01, 0.2, 0.5, 0.3) == Approx(0.01));   // fresh: the mocap age
+  CHECK(leader_age(0.9, 0.6, 0.5, 0.3) == Approx(0.9));     // the mocap loss is worse
   CHECK(leader_age(0.05, -1.0, 0.5, 0.3) == Approx(0.05));  // no external reference
 }
 
@@ -61,7 +61,8 @@ TEST_CASE("external reference: the target moves towards it at most at the speed 
   CHECK(near.position.isApprox(Vec3(0.05, 0, 1)));
   // Outside the fence: towards the clamped point, never past it.
   Vec3 p = prev;
-  for (int k = 0; k < 100; ++k) p = reference_target(at(0, 0, 9, 0, 1.0), p, 0.0, 0.1, lim).position;
+  for (int k = 0; k < 100; ++k)
+    p = reference_target(at(0, 0, 9, 0, 1.0), p, 0.0, 0.1, lim).position;
   CHECK(p.z() == Approx(lim.geofence_max.z() - kReferenceFenceMargin_m));
 }
 

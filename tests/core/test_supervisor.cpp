@@ -530,7 +530,8 @@ TEST_CASE("supervisor: the default binding is not bound, so start is refused") {
   CHECK(why == "cannot start: uav1 mocap body 'uav1': no model definitions from the server yet");
 }
 
-TEST_CASE("supervisor: a stale external reference -> everyone holds, back -> resume, silent -> land") {
+TEST_CASE(
+    "supervisor: a stale external reference -> everyone holds, back -> resume, silent -> land") {
   Lab lab;
   lab.fly();
   double ref_t = lab.t;  // the reference's last sample

@@ -37,7 +37,24 @@ def wait_until(pred, timeout, step=0.5):
         time.sleep(step)
 
 
+def without_dds(config, tmp):
+    """A copy of CONFIG without its `dds:` section (up to the next blank line): the static cross
+    build has no Cyclone DDS (Debian ships no arm64 package it could link statically), and a
+    skeind built without DDS refuses the section."""
+    with open(config) as f:
+        text = f.read()
+    start = text.find("\ndds:\n")
+    if start >= 0:
+        end = text.find("\n\n", start + 1)
+        text = text[:start + 1] + (text[end + 2:] if end >= 0 else "")
+    path = os.path.join(tmp, "sim.yaml")
+    with open(path, "w") as f:
+        f.write(text)
+    return path
+
+
 def main(tmp):
+    config = without_dds(CONFIG, tmp)
     sock = os.path.join(tmp, "skeind.sock")
     gt = os.path.join(tmp, "gt.csv")
     flights = os.path.join(tmp, "flights")
@@ -89,11 +106,11 @@ def main(tmp):
         return 1
 
     try:
-        start("skein-sim", ["--config", CONFIG, "--mocap", "natnet", "--ground-truth", gt])
+        start("skein-sim", ["--config", config, "--mocap", "natnet", "--ground-truth", gt])
         if not wait_until(lambda: "skein-sim ready" in log("skein-sim"), 60):
             return fail("skein-sim did not get ready")
         say("skein-sim ready")
-        start("skeind", ["--config", CONFIG, "--socket", sock, "--log-dir", flights])
+        start("skeind", ["--config", config, "--socket", sock, "--log-dir", flights])
         if not wait_until(linked, 90):
             return fail("the drones did not all link and get tracked: " + json.dumps(status()))
         say("every drone linked and tracked")

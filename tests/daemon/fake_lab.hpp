@@ -120,6 +120,8 @@ class FakeLab {
     s.now_ns = static_cast<std::int64_t>(t_ * 1e9);
     s.drones = snap_;
     s.requests = ops;
+    if (fresh_reference) reference.receive_ns = s.now_ns;
+    s.reference = &reference;
     step_.step(s, t_, out_);
     for (std::size_t k = 0; k < out_.n_replies; ++k) replies.push_back(out_.replies[k]);
   }
@@ -153,6 +155,10 @@ class FakeLab {
   FakeDrone& drone(std::size_t i) { return drones_[i]; }
   double t() const { return t_; }
   std::vector<daemon::OpReply> replies;
+  /// The external leader reference the loop sees (trajectory "external"); with
+  /// `fresh_reference` it is re-stamped every tick, as a publisher at the loop rate would.
+  core::ReferenceSample reference;
+  bool fresh_reference = false;
 
   /// Where drone i's slot is in the world now (leader pose + R(psi_L) l^d).
   core::Vec3 slot_world(std::size_t i) {

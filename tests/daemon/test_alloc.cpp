@@ -11,7 +11,12 @@ namespace alloc = skein::bench::alloc;
 
 namespace {
 long steady_state_allocations(int drones, const char* trajectory) {
-  skein::test::FakeLab lab(drones);
+  auto cfg = skein::test::make_config(drones);
+  cfg->dds.enabled = true;  // "external": the leader flies the reference (a fresh one each tick)
+  skein::test::FakeLab lab(drones, std::move(cfg));
+  lab.reference.x = 0.5;
+  lab.reference.z = 1.0;
+  lab.fresh_reference = true;
   REQUIRE(lab.request(skein::daemon::OpKind::start, "", trajectory).accepted);
   lab.run(12.0);
   REQUIRE(lab.step().supervisor().state() == skein::core::FleetState::flying);
@@ -31,6 +36,7 @@ TEST_CASE("alloc: zero allocations over 400 steady-state ticks, 3 drones") {
   REQUIRE(counted == 1);
   CHECK(steady_state_allocations(3, "circle") == 0);
   CHECK(steady_state_allocations(3, "hover") == 0);
+  CHECK(steady_state_allocations(3, "external") == 0);
 }
 
 TEST_CASE("alloc: zero allocations over 400 steady-state ticks, 10 drones") {

@@ -27,7 +27,7 @@ TEST_CASE("dds messages: a PoseStamped from a mocap sample, stamped with its cap
   s.qy = q.y();
   s.qz = q.z();
   s.qw = q.w();
-  s.capture_ns = 5'000'000'000;   // CLOCK_MONOTONIC
+  s.capture_ns = 5'000'000'000;  // CLOCK_MONOTONIC
   s.receive_ns = 5'004'000'000;
   const std::int64_t offset = 1'700'000'000'000'000'000LL;  // realtime - monotonic
   PoseStamped m{};

@@ -25,8 +25,8 @@ namespace skein::core {
 
 /// One reference sample as it crosses into the loop (rt::Seqlock payload). Trivially copyable.
 struct ReferenceSample {
-  double x = 0, y = 0, z = 0;  // world (Z-up), m
-  double yaw = 0;              // rad
+  double x = 0, y = 0, z = 0;   // world (Z-up), m
+  double yaw = 0;               // rad
   std::int64_t receive_ns = 0;  // CLOCK_MONOTONIC arrival; 0 = none received yet
   std::uint32_t seq = 0;        // bumped by the writer for every sample
 };

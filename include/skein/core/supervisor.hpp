@@ -132,7 +132,7 @@ struct SupervisorParams {
   // The external leader reference (core/external_reference.hpp): older than this is a lost
   // leader (rule 5), with the same hold-then-land grace as a mocap loss.
   double reference_timeout_s = 0.5;
-  FlightCheckParams checks;         // staggered takeoff, identity and telemetry checks
+  FlightCheckParams checks;  // staggered takeoff, identity and telemetry checks
 };
 
 /// One drone's inputs for one tick.

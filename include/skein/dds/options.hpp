@@ -9,8 +9,8 @@
 namespace skein::dds {
 
 struct DdsOptions {
-  bool present = false;  // the config had a `dds:` section (loader)
-  bool enabled = false;  // publish and subscribe
+  bool present = false;       // the config had a `dds:` section (loader)
+  bool enabled = false;       // publish and subscribe
   std::string ns = "/skein";  // `namespace`: the ROS namespace of every topic but /tf
   int domain = 0;             // DDS domain id (ROS_DOMAIN_ID)
   // Unicast discovery peers (IPv4 addresses), added to Cyclone's own configuration

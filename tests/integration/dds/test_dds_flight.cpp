@@ -109,14 +109,16 @@ std::int64_t realtime_ns() {
 
 }  // namespace
 
-TEST_CASE("dds: the flight on ROS 2-compatible topics - names and types and XCDR1 and poses against truth") {
+TEST_CASE(
+    "dds: the flight on ROS 2-compatible topics - names and types and XCDR1 and poses against "
+    "truth") {
   Lab lab("natnet", dds_env(), false, true, with_dds(41));
   INFO("skeind log:\n" << lab.daemon->err());
   Participant p(41);
-  const dds_entity_t pubs = dds_create_reader(p.pp, DDS_BUILTIN_TOPIC_DCPSPUBLICATION, nullptr,
-                                              nullptr);
-  const dds_entity_t subs = dds_create_reader(p.pp, DDS_BUILTIN_TOPIC_DCPSSUBSCRIPTION, nullptr,
-                                              nullptr);
+  const dds_entity_t pubs =
+      dds_create_reader(p.pp, DDS_BUILTIN_TOPIC_DCPSPUBLICATION, nullptr, nullptr);
+  const dds_entity_t subs =
+      dds_create_reader(p.pp, DDS_BUILTIN_TOPIC_DCPSSUBSCRIPTION, nullptr, nullptr);
   REQUIRE(pubs > 0);
   REQUIRE(subs > 0);
 
@@ -143,8 +145,10 @@ TEST_CASE("dds: the flight on ROS 2-compatible topics - names and types and XCDR
   for (const auto& [t, ty] : want_pubs) CHECK(got_pubs[t] == ty);
   CHECK(got_subs["rt/skein/leader/reference"] == "geometry_msgs::msg::dds_::PoseStamped_");
 
-  const dds_entity_t pose = p.reader(&geometry_msgs_msg_dds__PoseStamped__desc, "rt/skein/uav2/pose");
-  const dds_entity_t raw = p.reader(&geometry_msgs_msg_dds__PoseStamped__desc, "rt/skein/uav1/pose");
+  const dds_entity_t pose =
+      p.reader(&geometry_msgs_msg_dds__PoseStamped__desc, "rt/skein/uav2/pose");
+  const dds_entity_t raw =
+      p.reader(&geometry_msgs_msg_dds__PoseStamped__desc, "rt/skein/uav1/pose");
   const dds_entity_t tf = p.reader(&tf2_msgs_msg_dds__TFMessage__desc, "rt/tf");
   const dds_entity_t status = p.reader(&skein_msgs_msg_dds__FleetStatus__desc, "rt/skein/status");
   const dds_entity_t battery =
@@ -205,10 +209,10 @@ TEST_CASE("dds: the flight on ROS 2-compatible topics - names and types and XCDR
   CHECK(std::abs(m.pose.position.y - gt.y) < 0.05);
   CHECK(std::abs(m.pose.position.z - gt.z) < 0.05);
   CHECK(gt.z > 0.5);  // airborne: the comparison is not of two zeros
-  const double yaw = std::atan2(
-      2.0 * (m.pose.orientation.w * m.pose.orientation.z + m.pose.orientation.x * m.pose.orientation.y),
-      1.0 - 2.0 * (m.pose.orientation.y * m.pose.orientation.y +
-                   m.pose.orientation.z * m.pose.orientation.z));
+  const double yaw = std::atan2(2.0 * (m.pose.orientation.w * m.pose.orientation.z +
+                                       m.pose.orientation.x * m.pose.orientation.y),
+                                1.0 - 2.0 * (m.pose.orientation.y * m.pose.orientation.y +
+                                             m.pose.orientation.z * m.pose.orientation.z));
   CHECK(std::abs(std::remainder(yaw - gt.yaw, 2 * M_PI)) < 0.05);
 
   // /tf: world -> each drone.
@@ -259,7 +263,8 @@ TEST_CASE("dds: the flight on ROS 2-compatible topics - names and types and XCDR
   REQUIRE(lab.wait_state("idle", 60s));
 }
 
-TEST_CASE("dds: an external PoseStamped leads the fleet - when it stops the fleet holds then lands") {
+TEST_CASE(
+    "dds: an external PoseStamped leads the fleet - when it stops the fleet holds then lands") {
   Lab lab("natnet", dds_env(), false, true, with_dds(42));
   INFO("skeind log:\n" << lab.daemon->err());
   Participant p(42);
