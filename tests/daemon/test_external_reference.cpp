@@ -20,7 +20,7 @@ TEST_CASE("external reference: refused unless dds is enabled") {
   skein::test::FakeLab lab(3);
   const auto r = lab.request(OpKind::start, "", "external");
   CHECK_FALSE(r.accepted);
-  CHECK(std::string(r.text).find("unknown trajectory 'external'") != std::string::npos);
+  CHECK(std::string(r.reason).find("unknown trajectory 'external'") != std::string::npos);
 }
 
 TEST_CASE("external reference: the leader flies it within the speed limit and the geofence") {
