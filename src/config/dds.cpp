@@ -103,6 +103,7 @@ void read_dds(Reader& r, const YAML::Node& root, DdsConfig& d) {
   const YAML::Node n = Reader::child(root, "dds");
   if (!n.IsDefined()) return;
 #ifndef SKEIN_WITH_DDS
+  (void)d;
   r.error(Reader::key_node(root, "dds"), "dds",
           "skeind was built without DDS (Cyclone DDS was not found at build time: install "
           "cyclonedds-dev and cyclonedds-tools, tools/setup, and rebuild), so a dds: section "
