@@ -69,7 +69,16 @@ TEST_CASE("config/sim.yaml (the simulated lab) loads with zero errors") {
   }
   const LoadResult r = load_config_file(path);
   INFO(format_errors(r.errors));
+#if !SKEIN_WITH_DDS
+  // A build without Cyclone DDS refuses its `dds:` section, and only that.
+  REQUIRE(r.errors.size() == 1);
+  CHECK(r.errors[0].path == "dds");
+  CHECK(r.errors[0].message.find("built without DDS") != std::string::npos);
+  return;
+#endif
   REQUIRE(r.ok());
+  CHECK(r.config->dds.enabled);
+  CHECK(r.config->dds.interface == "lo");  // the simulated lab's DDS stays on loopback
   // Its `sim:` section is skein-sim's (tests/sim: load_sim_config reads it from the file).
   for (const auto& d : r.config->drones) CHECK(d.ip.rfind("127.", 0) == 0);  // loopback lab
 }
