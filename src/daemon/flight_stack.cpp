@@ -99,6 +99,7 @@ LoopIo FlightStack::loop_io() noexcept {
   io.log = &logger_;
   io.status = &status_;
   io.frames = &frames_;
+  io.reference = &reference_;
   return io;
 }
 
