@@ -65,11 +65,10 @@ std::string threads_text(const json& e) {
     t += b;
     if (e.contains("sim_on_time") && e["sim_on_time"].is_object()) {
       const json& o = e["sim_on_time"];
-      std::snprintf(b, sizeof b, " (late: physics %llu of %llu, mocap %llu of %llu)",
-                    o["physics_late"].get<unsigned long long>(),
-                    o["physics_ticks"].get<unsigned long long>(),
-                    o["mocap_late"].get<unsigned long long>(),
-                    o["mocap_frames"].get<unsigned long long>());
+      std::snprintf(
+          b, sizeof b, " (late: physics %llu of %llu, mocap %llu of %llu)",
+          o["physics_late"].get<unsigned long long>(), o["physics_ticks"].get<unsigned long long>(),
+          o["mocap_late"].get<unsigned long long>(), o["mocap_frames"].get<unsigned long long>());
       t += b;
     }
   }

@@ -4,9 +4,9 @@
 #include <fcntl.h>
 #include <netinet/in.h>
 #include <poll.h>
-#include <sys/socket.h>
 #include <signal.h>
 #include <sys/prctl.h>
+#include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -20,9 +20,10 @@ bool parse_sim_stats(const std::string& reply, SimStats& out, std::string& why) 
   unsigned long long pt = 0, pl = 0, mt = 0, ml = 0;
   double pm = 0, mm = 0;
   int end = 0;
-  if (std::sscanf(reply.c_str(),
-                  "ok physics %llu late %llu max_late_ms %lf mocap %llu late %llu max_late_ms %lf%n",
-                  &pt, &pl, &pm, &mt, &ml, &mm, &end) != 6 ||
+  if (std::sscanf(
+          reply.c_str(),
+          "ok physics %llu late %llu max_late_ms %lf mocap %llu late %llu max_late_ms %lf%n", &pt,
+          &pl, &pm, &mt, &ml, &mm, &end) != 6 ||
       reply.find_first_not_of(" \r\n", static_cast<std::size_t>(end)) != std::string::npos) {
     why = "not a skein-sim stats reply: '" + reply.substr(0, 120) + "'";
     return false;

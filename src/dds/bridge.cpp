@@ -74,7 +74,10 @@ Bridge::Bridge(daemon::FlightStack& stack)
   Dds& d = *dds_;
   const std::string cfg = cyclone_config(opt_, std::getenv("CYCLONEDDS_URI"));
   const auto domain = static_cast<dds_domainid_t>(opt_.domain);
-  if (!cfg.empty()) d.domain = check(dds_create_domain(domain, cfg.c_str()), "create domain");
+  if (!cfg.empty())  // Cyclone logs its reason on stderr; the usual ones are said here
+    d.domain = check(dds_create_domain(domain, cfg.c_str()),
+                     "create domain (an interface that does not exist, a bad peer address, or "
+                     "sockets the sandbox refuses: Cyclone's own message is on stderr above)");
   d.participant = check(dds_create_participant(domain, nullptr, nullptr), "create participant");
   for (const std::string& n : names_) {
     d.pose.push_back(

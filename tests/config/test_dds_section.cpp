@@ -47,17 +47,7 @@ TEST_CASE("dds section: bad values are reported at the value with the rule") {
   const auto check = [&](const char* what, const std::string& from, const std::string& to,
                          const std::string& path, const std::string& target,
                          const std::string& message) {
-    INFO(what);
-    const std::string text = edit(base, from, to);
-    const LoadResult r = load_config_string(text, "dds.yaml");
-    INFO(format_errors(r.errors));
-    REQUIRE_FALSE(r.ok());
-    const Position want = position_of(text, to, target);
-    bool found = false;
-    for (const auto& e : errors_at(r, path))
-      found = found || (e.line == want.line && e.column == want.column &&
-                        e.message.find(message) != std::string::npos && e.file == "dds.yaml");
-    CHECK(found);
+    check_rule({what, from, to, path, to, target, message}, base);
   };
   check("a namespace without /", "namespace: /lab/skein", "namespace: skein", "dds.namespace",
         "skein", "must be a ROS namespace");

@@ -117,10 +117,11 @@ struct Rule {
   std::string message;
 };
 
-/// Applies the rule, loads, and checks that an error with the path, position and message exists.
-inline void check_rule(const Rule& rule) {
+/// Applies the rule to `base` (default kBase), loads, and checks that an error with the path,
+/// position and message exists.
+inline void check_rule(const Rule& rule, const std::string& base = kBase) {
   INFO("rule: " << rule.what);
-  const std::string text = edit(kBase, rule.from, rule.to);
+  const std::string text = edit(base, rule.from, rule.to);
   const LoadResult r = load_config_string(text, "rule.yaml");
   INFO(format_errors(r.errors));
   REQUIRE_FALSE(r.ok());

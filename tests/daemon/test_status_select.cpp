@@ -62,7 +62,7 @@ std::string parse_error(std::string_view line) {
 
 }  // namespace
 
-TEST_CASE("status request: drones, offset and limit parse; bad values are named") {
+TEST_CASE("status request: drones, offset and limit parse, bad values are named") {
   const StatusQuery all = query_of(R"({"cmd":"status"})");
   CHECK_FALSE(all.selects());
   const StatusQuery q = query_of(R"({"cmd":"status","drones":"uav7,uav2","offset":3,"limit":50})");
@@ -166,7 +166,7 @@ TEST_CASE("skeinctl status request: --drone lists join, paging only when asked")
         json{{"cmd", "status"}, {"drones", "uav1,uav5,uav6"}, {"offset", 20}, {"limit", 10}});
 }
 
-TEST_CASE("control socket: a 1000-drone status arrives whole; filter and page errors are named") {
+TEST_CASE("control socket: a 1000-drone status arrives whole, filter and page errors are named") {
   skein::test::TempDir tmp;
   const std::string path = (tmp.path / "skeind.sock").string();
   skein::rt::SpscRing<OpRequest> to_loop{8};

@@ -100,7 +100,7 @@ TEST_CASE("dds messages: the fleet status names every state") {
   CHECK(m.drones._buffer[1].formation_error == 0.05);
 }
 
-TEST_CASE("dds messages: a received PoseStamped becomes the reference; another frame is refused") {
+TEST_CASE("dds messages: a received PoseStamped becomes the reference, another frame is refused") {
   PoseStamped m{};
   char world[] = "world";
   m.header.frame_id = world;

@@ -19,7 +19,7 @@ TEST_CASE("dds names: a ROS type is pkg::msg::dds_::Name_") {
   CHECK(dds_type("skein_msgs/msg/FleetStatus") == "skein_msgs::msg::dds_::FleetStatus_");
 }
 
-TEST_CASE("dds config: nothing added without peers or interface; CYCLONEDDS_URI kept first") {
+TEST_CASE("dds config: nothing added without peers or interface, CYCLONEDDS_URI kept first") {
   DdsOptions o;
   CHECK(cyclone_config(o, nullptr).empty());
   CHECK(cyclone_config(o, "<CycloneDDS/>").empty());  // Cyclone reads the variable itself
