@@ -217,6 +217,7 @@ TEST_CASE("flight log: tick_every keeps every N-th tick's drone rows, all events
     t.type = LogRecord::Type::timing;
     t.t_ns = tick;
     t.tick = tick;
+    t.timing = LogRecord::Timing{0, 0, false};  // the union's member set, as the loop sets it
     CHECK(log.push(t));
   }
   LogRecord e;
