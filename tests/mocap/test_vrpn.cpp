@@ -1,6 +1,7 @@
 // VRPN: the decoder pinned by byte vectors written by hand from the protocol facts
 // (../shared/reference/mocap-protocols.md), the sim's encoder pinned the same way, and the
-// client against the sim's server over loopback (127.0.0.61, port 43883: used by no other test).
+// client against the sim's server over loopback (127.0.0.61-63, one per test case, port 43883: used
+// by no other test).
 #include <catch2/catch.hpp>
 
 #include <chrono>
@@ -153,10 +154,11 @@ TEST_CASE("vrpn encoder (sim): bytes equal the hand-written vectors") {
 }
 
 namespace {
-mocap::SourceOptions test_cfg() {
+// ctest runs the test cases at the same time, so each one that serves gets its own address.
+mocap::SourceOptions test_cfg(const std::string& server_ip) {
   mocap::SourceOptions c;
   c.protocol = mocap::Protocol::vrpn;
-  c.server_ip = "127.0.0.61";
+  c.server_ip = server_ip;
   c.vrpn_port = 43883;
   c.local_ip = "127.0.0.1";
   return c;
@@ -180,7 +182,7 @@ bool pump(sim::VrpnServer& srv, const std::vector<sim::VrpnServer::Body>& bodies
 TEST_CASE("vrpn client against the sim server: poses land in their slots, Y-up converted") {
   sim::VrpnServer srv("127.0.0.61", 43883, {"uav1", "other", "uav2"});
   mocap::PoseBuffer buf(3);
-  auto cfg = test_cfg();
+  auto cfg = test_cfg("127.0.0.61");
   cfg.up_axis = core::UpAxis::Y;
   // uav3 is a tracker the server never names.
   auto src = mocap::make_vrpn_source(cfg, {{"uav1", -1, 0}, {"uav2", -1, 1}, {"uav3", -1, 2}}, buf);
@@ -219,14 +221,14 @@ TEST_CASE("vrpn client against the sim server: poses land in their slots, Y-up c
 
 TEST_CASE("vrpn client reconnects when the server restarts") {
   mocap::PoseBuffer buf(1);
-  auto src = mocap::make_vrpn_source(test_cfg(), {{"uav1", -1, 0}}, buf);
+  auto src = mocap::make_vrpn_source(test_cfg("127.0.0.62"), {{"uav1", -1, 0}}, buf);
   src->start();
   {
-    sim::VrpnServer srv("127.0.0.61", 43883, {"uav1"});
+    sim::VrpnServer srv("127.0.0.62", 43883, {"uav1"});
     REQUIRE(pump(srv, {{0, core::Vec3(1, 2, 3), core::Quat::Identity()}},
                  [&] { return buf.read(0).valid; }));
   }  // server gone
-  sim::VrpnServer srv2("127.0.0.61", 43883, {"uav1"});
+  sim::VrpnServer srv2("127.0.0.62", 43883, {"uav1"});
   REQUIRE(pump(srv2, {{0, core::Vec3(4, 5, 6), core::Quat::Identity()}},
                [&] { return buf.read(0).x == 4.0; }));
   CHECK(buf.read(0).z == 6.0);
@@ -248,9 +250,9 @@ TEST_CASE("vrpn client against the sim server: 1000 trackers, each pose in its o
     const double d = static_cast<double>(i);
     bodies.push_back({i, core::Vec3(0.01 * d, -0.02 * d, 1.0 + 0.001 * d), core::Quat::Identity()});
   }
-  sim::VrpnServer srv("127.0.0.61", 43883, names);
+  sim::VrpnServer srv("127.0.0.63", 43883, names);
   mocap::PoseBuffer buf(kN);
-  auto src = mocap::make_vrpn_source(test_cfg(), bindings, buf);
+  auto src = mocap::make_vrpn_source(test_cfg("127.0.0.63"), bindings, buf);
   src->start();
   const auto all_valid = [&] {
     for (std::size_t i = 0; i < kN; ++i)
