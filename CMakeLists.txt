@@ -180,6 +180,11 @@ target_compile_definitions(skein_catch_main PUBLIC
   SKEIN_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
 
 # Unit tests: tests/<part>/*.cpp -> one Catch2 binary per part, each TEST_CASE a ctest.
+# ctest -j runs the entries side by side, beside the integration tests: a test case that binds
+# binds its own address:port (its own 127.0.X.Y), and fixed test ports stay below 32768 (Linux's
+# ephemeral range is 32768-60999: any auto-bound socket, of another test case or process, can
+# take a port there first). Taken now: mocap 305xx-307xx, 30883-30887; daemon 31101-31105; tello
+# 31889-31902; skein-bench's lab 21510/21511, 23883, 28889/28890, 29889/29900.
 function(skein_unit_tests part)
   file(GLOB srcs CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/${part}/*.cpp)
   if(srcs)
@@ -218,6 +223,10 @@ endif()
 # cross build: they exec the binaries directly (tests/cross flies them through the emulator).
 if(EXISTS ${CMAKE_SOURCE_DIR}/tests/integration/CMakeLists.txt AND NOT CMAKE_CROSSCOMPILING)
   add_subdirectory(tests/integration)
+endif()
+# tools/ checks over this build's binaries (label `tools`; not in a cross build: they exec them).
+if(EXISTS ${CMAKE_SOURCE_DIR}/tests/tools/CMakeLists.txt AND NOT CMAKE_CROSSCOMPILING)
+  add_subdirectory(tests/tools)
 endif()
 # The .deb under a real systemd (label `system`, tools/test's stage `system`).
 # Plain builds only: the package is the plain build's (a sanitizer build's binaries would need the

@@ -20,6 +20,10 @@ int main(int argc, char** argv) {
                  "override the drone count: uav1..uavN at 127.0.0.11.. (240 per /24: "
                  "uav241 at 127.0.1.11, see README)")
       ->check(CLI::Range(1, static_cast<int>(skein::core::kMaxDrones)));
+  bool print_drones = false;
+  app.add_flag("--print-drones", print_drones,
+               "print the lab's drones (after --drones) as one JSON array and exit, binding "
+               "nothing: [{\"name\", \"ip\", \"serial\", \"body_id\", \"body_name\"}, ...]");
   app.add_option("--mocap", mocap, "mocap protocol to serve")
       ->check(CLI::IsMember({"natnet", "vrpn"}));
   app.add_option("--firmware", firmware,
@@ -49,6 +53,10 @@ int main(int argc, char** argv) {
     opt.config = skein::sim::load_sim_config(config_path);
     auto& c = opt.config;
     if (drones > 0) skein::sim::set_drone_count(c.lab, drones);
+    if (print_drones) {
+      std::printf("%s\n", skein::sim::drones_json(c.lab).c_str());
+      return 0;
+    }
     if (mocap == "natnet") c.lab.mocap.protocol = skein::config::MocapProtocol::natnet;
     if (mocap == "vrpn") c.lab.mocap.protocol = skein::config::MocapProtocol::vrpn;
     if (firmware == "realistic") c.sim.tello.firmware = skein::sim::Firmware::realistic;

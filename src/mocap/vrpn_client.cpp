@@ -165,20 +165,32 @@ class VrpnSource final : public Source {
                                                  std::string(vrpn::kPongType), 0, 0, seq++));
   }
 
-  // Once a second, a ping from every bound tracker (the library pings once a second only until
-  // the first pong; pinging on measures the round trip and notices a server that stops answering,
-  // and a server answers every ping). Each pong is matched to the oldest unanswered ping of its
-  // tracker: the server answers in order on one TCP stream.
-  bool ping_all(int fd, std::int64_t now) {
-    for (std::size_t i = 0; i < bindings_.size(); ++i) {
+  // Once a second, ONE ping per connection, from the bound trackers in turn (round-robin over
+  // the ones the server has named). The library's device remotes each ping for themselves
+  // (vrpn_BaseClassUnique::client_mainloop: one ping a second per device, until its first pong);
+  // client_src/vrpn_ping.C times a whole connection with one sender. Liveness and the round trip
+  // are the connection's, so one ping a second measures them for 1000 trackers at the cost of
+  // one; taking the senders in turn still checks every tracker's handler over time. A tracker the
+  // server never named is never pinged (the server answers only the devices it serves). Each pong
+  // is matched to the oldest unanswered ping of its tracker: the server answers in order on one
+  // TCP stream. Returns false on a send error; `sent` says whether a tracker could be pinged.
+  bool ping_next(int fd, std::int64_t now, bool& sent) {
+    sent = false;
+    const std::size_t n = bindings_.size();
+    for (std::size_t k = 0; k < n; ++k) {
+      const std::size_t i = (next_pinger_ + k) % n;
+      if (!named_[i]) continue;
       if (!send_all(fd, vrpn::encode_message(static_cast<std::int32_t>(i), kOurPing, 0, 0, 0, {})))
         return false;
+      next_pinger_ = (i + 1) % n;
       pings_.fetch_add(1, std::memory_order_relaxed);
       auto& q = outstanding_[i];
       if (q.size() >= kMaxOutstanding) q.erase(q.begin());
       q.push_back(now);
+      update_oldest();
+      sent = true;
+      return true;
     }
-    update_oldest();
     return true;
   }
 
@@ -211,6 +223,8 @@ class VrpnSource final : public Source {
     write_waiting();
     pos_quat_type_ = ping_type_ = pong_type_ = INT32_MIN;
     outstanding_.assign(bindings_.size(), {});
+    named_.assign(bindings_.size(), 0);
+    next_pinger_ = 0;
     oldest_unanswered_ns_ = 0;
     std::int64_t next_ping = 0;
     fd_ = fd;
@@ -222,8 +236,9 @@ class VrpnSource final : public Source {
       if (cookie_ok) {
         const std::int64_t now = rt::mono_ns();
         if (now >= next_ping) {
-          if (!ping_all(fd, now)) return;
-          next_ping = now + 1'000'000'000;
+          bool sent = false;
+          if (!ping_next(fd, now, sent)) return;
+          if (sent) next_ping = now + 1'000'000'000;  // else: again once a tracker is named
         }
       }
       pollfd p{fd, POLLIN, 0};
@@ -290,6 +305,7 @@ class VrpnSource final : public Source {
         if (bindings_[i].name == name) slot = static_cast<int>(i);
       senders_[h.sender] = slot;
       if (slot >= 0) {
+        named_[static_cast<std::size_t>(slot)] = 1;
         write_state(bindings_[static_cast<std::size_t>(slot)], core::BindState::bound_by_name);
         if (on_binding_)
           on_binding_("vrpn: tracker '" + std::string(name) + "' named by the server (bound)");
@@ -353,6 +369,8 @@ class VrpnSource final : public Source {
   std::unordered_map<std::int32_t, int> senders_;  // sender id -> binding index (-1: unbound)
   std::int32_t pos_quat_type_ = INT32_MIN, ping_type_ = INT32_MIN, pong_type_ = INT32_MIN;
   std::vector<std::vector<std::int64_t>> outstanding_;  // per binding: unanswered ping times
+  std::vector<char> named_;                             // per binding: the server named it
+  std::size_t next_pinger_ = 0;                         // where the round-robin goes on
   int fd_ = -1;
 };
 

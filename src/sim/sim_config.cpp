@@ -1,5 +1,7 @@
 #include "skein/sim/sim_config.hpp"
 
+#include <nlohmann/json.hpp>
+
 #include <algorithm>
 #include <stdexcept>
 
@@ -343,6 +345,17 @@ std::string lab_drone_ip(int n) {
                                 std::to_string(core::kMaxDrones) + "]");
   const int k = n - 1;
   return "127.0." + std::to_string(k / kPerNet) + "." + std::to_string(kFirstHost + k % kPerNet);
+}
+
+std::string drones_json(const config::Config& lab) {
+  nlohmann::json out = nlohmann::json::array();
+  for (const config::DroneConfig& d : lab.drones)
+    out.push_back({{"name", d.name},
+                   {"ip", d.ip},
+                   {"serial", d.serial},
+                   {"body_id", d.body_id},
+                   {"body_name", d.body_name}});
+  return out.dump();
 }
 
 void set_drone_count(config::Config& lab, int n) {

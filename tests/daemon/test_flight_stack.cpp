@@ -1,5 +1,5 @@
 // daemon::FlightStack: the parts skeind and skein-bench fly with, built once. Real sockets on
-// loopback on ports of its own (451xx; no server answers: every link stays connecting, no mocap
+// loopback on ports of its own (311xx; no server answers: every link stays connecting, no mocap
 // frame arrives), so this never meets the integration tests' or the bench's fixed ports.
 #include <catch2/catch.hpp>
 
@@ -20,12 +20,12 @@ config::Config loopback_config(int n) {
   config::Config c = *test::make_config(n);
   c.mocap.server_ip = "127.0.0.1";
   c.mocap.local_ip = "127.0.0.1";
-  c.mocap.command_port = 45101;  // nobody listens: requests go unanswered
-  c.mocap.data_port = 45105;
+  c.mocap.command_port = 31101;  // nobody listens: requests go unanswered
+  c.mocap.data_port = 31105;
   c.tello.local_ip = "127.0.0.1";
-  c.tello.command_local_port = 45103;
-  c.tello.state_port = 45104;
-  c.tello.drone_port = 45102;
+  c.tello.command_local_port = 31103;
+  c.tello.state_port = 31104;
+  c.tello.drone_port = 31102;
   c.loop.rate_hz = 200;
   c.flight_log.enabled = false;
   c.flight_log.directory =

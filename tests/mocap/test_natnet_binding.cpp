@@ -1,6 +1,6 @@
 // NatNet CONNECT as NatNetLib sends it, and bodies bound by name through the model definitions.
 // In-process server (the sim's NatNetServer) and client on 127.0.0.62 / 127.0.0.63, ports
-// 41710..41751 (unique to this file, so ctest -j runs it beside the other mocap tests). Waits
+// 30710..30751 (unique to this file, so ctest -j runs it beside the other mocap tests). Waits
 // are bounded loops that end as soon as the awaited event happened (failure guards, not timing
 // assertions).
 #include <arpa/inet.h>
@@ -112,11 +112,11 @@ TEST_CASE("natnet connect: the encoder equals NatNetLib's real CONNECT byte for 
 TEST_CASE("natnet client: the CONNECT on the wire is the full 268-byte sender record",
           "[natnet][connect]") {
   // A test socket posing as the server receives what skeind's client sends.
-  const auto cfg = lab("127.0.0.62", 41710);
+  const auto cfg = lab("127.0.0.62", 30710);
   const int fd = ::socket(AF_INET, SOCK_DGRAM, 0);
   sockaddr_in a{};
   a.sin_family = AF_INET;
-  a.sin_port = htons(41710);
+  a.sin_port = htons(30710);
   inet_pton(AF_INET, "127.0.0.62", &a.sin_addr);
   REQUIRE(::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0);
   PoseBuffer buf(1);
@@ -143,7 +143,7 @@ TEST_CASE("natnet client: the CONNECT on the wire is the full 268-byte sender re
 }
 
 TEST_CASE("natnet client: streaming ids unlike list positions bind by name", "[natnet][binding]") {
-  const auto cfg = lab("127.0.0.62", 41720);
+  const auto cfg = lab("127.0.0.62", 30720);
   // Motive's ids are its own: uav1 is 12, uav2 is 13, uav3 is 11 (never 1, 2, 3).
   sim::NatNetServer srv(cfg, {4, 1}, {{"uav1", 12}, {"uav2", 13}, {"uav3", 11}});
   const auto ds = drones({"uav1", "uav2", "uav3"});
@@ -190,7 +190,7 @@ TEST_CASE("natnet client: streaming ids unlike list positions bind by name", "[n
 
 TEST_CASE("natnet client: a name not in the definitions and an id that disagrees are reported",
           "[natnet][binding]") {
-  const auto cfg = lab("127.0.0.63", 41730);
+  const auto cfg = lab("127.0.0.63", 30730);
   sim::NatNetServer srv(cfg, {3, 0}, {{"uav1", 12}, {"uav2", 13}, {"uav3", 11}});
   PoseBuffer buf(3);
   // uav1 by name; "ghost" is in no definition; uav2 says body_id 11, which is uav3's.
@@ -234,7 +234,7 @@ TEST_CASE("natnet client: a name not in the definitions and an id that disagrees
 
 TEST_CASE("natnet client: definitions that change mid-session are re-requested and rebound",
           "[natnet][binding]") {
-  const auto cfg = lab("127.0.0.63", 41740);
+  const auto cfg = lab("127.0.0.63", 30740);
   sim::NatNetServer srv(cfg, {4, 1}, {{"uav1", 12}, {"uav2", 13}, {"uav3", 11}});
   const auto ds = drones({"uav1", "uav2", "uav3"});
   PoseBuffer buf(3);
@@ -268,7 +268,7 @@ TEST_CASE("natnet client: definitions that change mid-session are re-requested a
 
 TEST_CASE("natnet client: after a models-changed frame no name is trusted until MODELDEF",
           "[natnet][binding]") {
-  const auto cfg = lab("127.0.0.63", 41746);
+  const auto cfg = lab("127.0.0.63", 30746);
   sim::NatNetServer srv(cfg, {3, 0}, {{"uav1", 12}, {"uav2", 13}});
   auto ds = drones({"uav1", "uav2"});
   ds[1].body_name.clear();  // uav2 binds by a bare body_id
@@ -312,7 +312,7 @@ TEST_CASE("natnet client: after a models-changed frame no name is trusted until 
 
 TEST_CASE("natnet client: two bindings on one streaming id are both unbound (shared_id)",
           "[natnet][binding]") {
-  const auto cfg = lab("127.0.0.62", 41760);
+  const auto cfg = lab("127.0.0.62", 30760);
   sim::NatNetServer srv(cfg, {4, 1}, {{"uav1", 1}, {"uav2", 2}, {"uav3", 3}});
   auto ds = drones({"uav1", "uav2", "uav3"});
   ds[0].body_name.clear();  // uav1 `body_id: 2` only; uav2 by name, which the server gives id 2
@@ -348,7 +348,7 @@ TEST_CASE("natnet client: two bindings on one streaming id are both unbound (sha
 
 TEST_CASE("natnet client: two definitions with one id unbind both bodies named by them",
           "[natnet][binding]") {
-  const auto cfg = lab("127.0.0.62", 41762);
+  const auto cfg = lab("127.0.0.62", 30762);
   // As the sim's natnet_ids fault does: uav1 and uav2 are both defined as streaming id 5.
   sim::NatNetServer srv(cfg, {3, 1}, {{"uav1", 5}, {"uav2", 5}, {"uav3", 7}});
   const auto ds = drones({"uav1", "uav2", "uav3"});

@@ -1,5 +1,5 @@
 // NatNetSource against an in-test server (the sim's NatNetServer) on 127.0.0.60. Each test case
-// uses its own ports (41510/41511, 41520/41521, 41530/41531, 41540/41541, 41551) so that ctest -j
+// uses its own ports (30510/30511, 30520/30521, 30530/30531, 30540/30541, 30551) so that ctest -j
 // can run them side by side; multicast uses group 239.255.42.60 on the loopback interface.
 // Waits are bounded loops that end as soon as the awaited event happened (failure guards, not
 // timing assertions).
@@ -72,7 +72,7 @@ TEST_CASE("natnet client: handshake, names, Y-up, latency, lost bodies, every ve
   for (const nn::Version v :
        {nn::Version{3, 0}, nn::Version{3, 1}, nn::Version{4, 0}, nn::Version{4, 1}}) {
     INFO("version " << v.major << "." << v.minor);
-    const auto cfg = lab(41510);
+    const auto cfg = lab(30510);
     sim::NatNetServer srv(cfg, v, {{"alpha", 3}, {"beta", 5}, {"gamma", 8}});
     PoseBuffer buf(4);
     auto src = skein::mocap::make_natnet_source(
@@ -129,7 +129,7 @@ TEST_CASE("natnet client: handshake, names, Y-up, latency, lost bodies, every ve
 
 TEST_CASE("natnet client: frames on the data port, malformed datagrams counted",
           "[natnet][client]") {
-  const auto cfg = lab(41520);
+  const auto cfg = lab(30520);
   sim::NatNetServer srv(cfg, {3, 0}, {{"alpha", 3}});
   PoseBuffer buf(1);
   auto src = skein::mocap::make_natnet_source(cfg, {{"alpha", 3, 0}}, buf);
@@ -141,7 +141,7 @@ TEST_CASE("natnet client: frames on the data port, malformed datagrams counted",
   const int raw = ::socket(AF_INET, SOCK_DGRAM, 0);
   sockaddr_in to{};
   to.sin_family = AF_INET;
-  to.sin_port = htons(41521);
+  to.sin_port = htons(30521);
   inet_pton(AF_INET, "127.0.0.60", &to.sin_addr);
   sockaddr_in from = to;  // the server's IP: the client drops data from other addresses
   from.sin_port = 0;
@@ -164,7 +164,7 @@ TEST_CASE("natnet client: frames on the data port, malformed datagrams counted",
 }
 
 TEST_CASE("natnet client: re-CONNECT after 2 s without frames", "[natnet][client]") {
-  const auto cfg = lab(41530);
+  const auto cfg = lab(30530);
   sim::NatNetServer srv(cfg, {4, 1}, {{"alpha", 3}});
   PoseBuffer buf(1);
   auto src = skein::mocap::make_natnet_source(cfg, {{"alpha", -1, 0}}, buf);
@@ -188,7 +188,7 @@ TEST_CASE("natnet client: re-CONNECT after 2 s without frames", "[natnet][client
 }
 
 TEST_CASE("natnet client: multicast on an explicit interface", "[natnet][client]") {
-  auto cfg = lab(41540);
+  auto cfg = lab(30540);
   cfg.multicast = true;
   cfg.multicast_group = "239.255.42.60";
   cfg.multicast_interface = "127.0.0.1";
@@ -221,19 +221,19 @@ TEST_CASE("natnet client: multicast on an explicit interface", "[natnet][client]
 
 TEST_CASE("natnet client: bad config and busy ports are clear errors", "[natnet][client]") {
   PoseBuffer buf(1);
-  auto cfg = lab(41550);
+  auto cfg = lab(30550);
   cfg.server_ip = "not-an-ip";
   CHECK_THROWS_WITH(skein::mocap::make_natnet_source(cfg, {}, buf),
                     Catch::Contains("mocap.server_ip"));
 
-  cfg = lab(41550);  // data port 41551 held by a socket without SO_REUSEADDR
+  cfg = lab(30550);  // data port 30551 held by a socket without SO_REUSEADDR
   const int holder = ::socket(AF_INET, SOCK_DGRAM, 0);
   sockaddr_in a{};
   a.sin_family = AF_INET;
-  a.sin_port = htons(41551);
+  a.sin_port = htons(30551);
   inet_pton(AF_INET, "127.0.0.60", &a.sin_addr);
   REQUIRE(::bind(holder, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0);
   auto src = skein::mocap::make_natnet_source(cfg, {}, buf);
-  CHECK_THROWS_WITH(src->start(), Catch::Contains("41551"));
+  CHECK_THROWS_WITH(src->start(), Catch::Contains("30551"));
   ::close(holder);
 }

@@ -1,7 +1,7 @@
 // NatNetSource under hostile datagrams: junk to the data port is dropped and counted by reason
 // (SourceStats: unknown_source, oversize, malformed, unexpected) and never moves a body.
-// Addresses/ports used only by this file: the server and the client on 127.0.9.60 (UDP 41610
-// command, 41611 data), a stranger at 127.0.9.61, an impostor on the server's IP with an
+// Addresses/ports used only by this file: the server and the client on 127.0.9.60 (UDP 30610
+// command, 30611 data), a stranger at 127.0.9.61, an impostor on the server's IP with an
 // ephemeral port. Waits are bounded loops (failure guards, not timing assertions).
 #include <arpa/inet.h>
 #include <sys/socket.h>
@@ -25,8 +25,8 @@ using skein::mocap::PoseBuffer;
 
 namespace {
 
-constexpr int kCommandPort = 41610;
-constexpr int kDataPort = 41611;
+constexpr int kCommandPort = 30610;
+constexpr int kDataPort = 30611;
 
 skein::mocap::SourceOptions lab() {
   skein::mocap::SourceOptions cfg;

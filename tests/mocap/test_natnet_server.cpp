@@ -2,7 +2,7 @@
 // equal to the real capture's; a 3.0 frame equal byte for byte to Motive's real frame (content
 // read from the capture at hand-written offsets); 4.1 byte counts at hand-computed offsets.
 // Round trips (encoder -> decoder) for every version come last: alone they would prove nothing.
-// Sockets: the server binds 127.0.0.61:41610 and :41630 (used by no other test); the client is
+// Sockets: the server binds 127.0.0.61:30610 and :30630 (used by no other test); the client is
 // ephemeral.
 #include <arpa/inet.h>
 #include <poll.h>
@@ -287,10 +287,10 @@ struct RawClient {
 TEST_CASE("natnet server: command socket answers and serves unicast clients", "[natnet][server]") {
   skein::mocap::SourceOptions cfg;
   cfg.server_ip = "127.0.0.61";
-  cfg.command_port = 41610;
-  cfg.data_port = 41611;
+  cfg.command_port = 30610;
+  cfg.data_port = 30611;
   sim::NatNetServer srv(cfg, {4, 1}, {{"uav1", 3}});
-  RawClient c(41610);
+  RawClient c(30610);
 
   // A strict server: CONNECT with a bare "Ping" payload is not answered (and counted) ...
   c.send({0, 0, 5, 0, 'P', 'i', 'n', 'g', 0});
@@ -303,7 +303,7 @@ TEST_CASE("natnet server: command socket answers and serves unicast clients", "[
   nn::ServerInfo si;
   REQUIRE_FALSE(nn::decode_server_info(r, si));
   CHECK(si.version() == nn::Version{4, 1});
-  CHECK(si.data_port == 41611);
+  CHECK(si.data_port == 30611);
   CHECK(si.clock_hz == srv.clock_hz());
   CHECK(srv.clients() == 1);
 
@@ -362,10 +362,10 @@ TEST_CASE("natnet server: changed definitions flag frames until MODELDEF is aske
           "[natnet][server]") {
   skein::mocap::SourceOptions cfg;
   cfg.server_ip = "127.0.0.61";
-  cfg.command_port = 41630;
-  cfg.data_port = 41631;
+  cfg.command_port = 30630;
+  cfg.data_port = 30631;
   sim::NatNetServer srv(cfg, {3, 0}, {{"uav1", 12}, {"uav2", 13}});
-  RawClient c(41630);
+  RawClient c(30630);
   c.send(nn::encode_connect({"NatNetLib", {3, 0, 0, 0}, {3, 0, 0, 0}}));
   REQUIRE_FALSE(c.recv(srv).empty());
   auto frame_params = [&] {

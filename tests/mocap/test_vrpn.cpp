@@ -1,6 +1,6 @@
 // VRPN: the decoder pinned by byte vectors written by hand from the protocol facts
 // (../shared/reference/mocap-protocols.md), the sim's encoder pinned the same way, and the
-// client against the sim's server over loopback (127.0.0.61-63, one per test case, port 43883: used
+// client against the sim's server over loopback (127.0.0.61-63, one per test case, port 30883: used
 // by no other test).
 #include <catch2/catch.hpp>
 
@@ -159,7 +159,7 @@ mocap::SourceOptions test_cfg(const std::string& server_ip) {
   mocap::SourceOptions c;
   c.protocol = mocap::Protocol::vrpn;
   c.server_ip = server_ip;
-  c.vrpn_port = 43883;
+  c.vrpn_port = 30883;
   c.local_ip = "127.0.0.1";
   return c;
 }
@@ -180,7 +180,7 @@ bool pump(sim::VrpnServer& srv, const std::vector<sim::VrpnServer::Body>& bodies
 }  // namespace
 
 TEST_CASE("vrpn client against the sim server: poses land in their slots, Y-up converted") {
-  sim::VrpnServer srv("127.0.0.61", 43883, {"uav1", "other", "uav2"});
+  sim::VrpnServer srv("127.0.0.61", 30883, {"uav1", "other", "uav2"});
   mocap::PoseBuffer buf(3);
   auto cfg = test_cfg("127.0.0.61");
   cfg.up_axis = core::UpAxis::Y;
@@ -224,11 +224,11 @@ TEST_CASE("vrpn client reconnects when the server restarts") {
   auto src = mocap::make_vrpn_source(test_cfg("127.0.0.62"), {{"uav1", -1, 0}}, buf);
   src->start();
   {
-    sim::VrpnServer srv("127.0.0.62", 43883, {"uav1"});
+    sim::VrpnServer srv("127.0.0.62", 30883, {"uav1"});
     REQUIRE(pump(srv, {{0, core::Vec3(1, 2, 3), core::Quat::Identity()}},
                  [&] { return buf.read(0).valid; }));
   }  // server gone
-  sim::VrpnServer srv2("127.0.0.62", 43883, {"uav1"});
+  sim::VrpnServer srv2("127.0.0.62", 30883, {"uav1"});
   REQUIRE(pump(srv2, {{0, core::Vec3(4, 5, 6), core::Quat::Identity()}},
                [&] { return buf.read(0).x == 4.0; }));
   CHECK(buf.read(0).z == 6.0);
@@ -250,7 +250,7 @@ TEST_CASE("vrpn client against the sim server: 1000 trackers, each pose in its o
     const double d = static_cast<double>(i);
     bodies.push_back({i, core::Vec3(0.01 * d, -0.02 * d, 1.0 + 0.001 * d), core::Quat::Identity()});
   }
-  sim::VrpnServer srv("127.0.0.63", 43883, names);
+  sim::VrpnServer srv("127.0.0.63", 30883, names);
   mocap::PoseBuffer buf(kN);
   auto src = mocap::make_vrpn_source(test_cfg("127.0.0.63"), bindings, buf);
   src->start();
@@ -268,9 +268,18 @@ TEST_CASE("vrpn client against the sim server: 1000 trackers, each pose in its o
     CHECK(s.z == Approx(bodies[i].position.z()));
     CHECK(buf.read_binding(i).state == core::BindState::bound_by_name);
   }
+  // Liveness costs one ping a second for the connection, not one per tracker (1000 a second):
+  // by the second pong the client has sent two pings, three if the next second began meanwhile.
+  REQUIRE(pump(srv, bodies, [&] { return src->stats().pongs >= 2; }));
   const auto st = src->stats();
   CHECK(st.connected);
   CHECK(st.malformed == 0);
   CHECK(st.unknown_body == 0);
+  CHECK(st.pings >= 2);
+  CHECK(st.pings <= st.pongs + 1);
+  CHECK(srv.counters().pings <= st.pings);
+  CHECK(srv.counters().pongs >= 2);
+  CHECK(st.ping_rtt_ms > 0.0);
+  CHECK_FALSE(st.pong_overdue);
   src->stop();
 }

@@ -2,7 +2,7 @@
 // vrpn_BaseClass.C): the UDP connection request and its call-back, poses over UDP after the
 // client's UDP_DESCRIPTION, pings and pongs both ways. The test plays the library's client (or
 // server) with raw sockets; its bytes are built from the facts, the server's and client's checked
-// from the wire. Addresses 127.0.44.x, ports 4388x: used by no other test.
+// from the wire. Addresses 127.0.44.x, ports 3088x: used by no other test.
 #include <arpa/inet.h>
 #include <netinet/in.h>
 #include <poll.h>
@@ -186,11 +186,11 @@ TEST_CASE("vrpn UDP description: hand-written bytes, sender = port, body = the h
 }
 
 TEST_CASE("vrpn server: a UDP connection request is called back, poses on TCP, then on UDP") {
-  sim::VrpnServer srv("127.0.44.2", 43884, {"uav1", "uav2"});
+  sim::VrpnServer srv("127.0.44.2", 30884, {"uav1", "uav2"});
   const int listener = bound(SOCK_STREAM, "127.0.44.1", 0);
   REQUIRE(::listen(listener, 1) == 0);
   const int lob = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
-  const sockaddr_in to = addr("127.0.44.2", 43884);
+  const sockaddr_in to = addr("127.0.44.2", 30884);
   // A malformed request first: ignored, counted.
   const std::string junk = "127.0.44.1 80";
   ::sendto(lob, junk.c_str(), junk.size() + 1, 0, reinterpret_cast<const sockaddr*>(&to),
@@ -285,10 +285,10 @@ TEST_CASE("vrpn server: a UDP connection request is called back, poses on TCP, t
 
 TEST_CASE("vrpn server: a TCP-only client gets no UDP description, pings get pongs") {
   for (const bool answer : {true, false}) {
-    sim::VrpnServer srv("127.0.44.3", 43885, {"uav1", "uav2"}, {answer});
+    sim::VrpnServer srv("127.0.44.3", 30885, {"uav1", "uav2"}, {answer});
     Peer peer;
     peer.fd = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
-    const sockaddr_in to = addr("127.0.44.3", 43885);
+    const sockaddr_in to = addr("127.0.44.3", 30885);
     REQUIRE(::connect(peer.fd, reinterpret_cast<const sockaddr*>(&to), sizeof to) == 0);
     send_bytes(peer.fd, cookie());
     REQUIRE(pump(srv, [&] {
@@ -335,9 +335,9 @@ mocap::SourceOptions client_cfg(const char* server, int port) {
 TEST_CASE(
     "vrpn client: pings the sim server, times the pongs, notices a server that stops answering") {
   for (const bool answer : {true, false}) {
-    sim::VrpnServer srv("127.0.44.4", 43886, {"uav1"}, {answer});
+    sim::VrpnServer srv("127.0.44.4", 30886, {"uav1"}, {answer});
     mocap::PoseBuffer buf(1);
-    auto src = mocap::make_vrpn_source(client_cfg("127.0.44.4", 43886), {{"uav1", -1, 0}}, buf);
+    auto src = mocap::make_vrpn_source(client_cfg("127.0.44.4", 30886), {{"uav1", -1, 0}}, buf);
     src->start();
     const std::vector<sim::VrpnServer::Body> bodies = {
         {0, core::Vec3(0.1, 0.2, 0.3), core::Quat::Identity()}};
@@ -369,10 +369,10 @@ TEST_CASE(
 }
 
 TEST_CASE("vrpn client: describes itself after the cookies and answers a server's ping") {
-  const int listener = bound(SOCK_STREAM, "127.0.44.5", 43887);
+  const int listener = bound(SOCK_STREAM, "127.0.44.5", 30887);
   REQUIRE(::listen(listener, 1) == 0);
   mocap::PoseBuffer buf(1);
-  auto src = mocap::make_vrpn_source(client_cfg("127.0.44.5", 43887), {{"uav1", -1, 0}}, buf);
+  auto src = mocap::make_vrpn_source(client_cfg("127.0.44.5", 30887), {{"uav1", -1, 0}}, buf);
   src->start();
   REQUIRE(readable(listener, 5000));
   Peer peer;

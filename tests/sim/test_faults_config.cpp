@@ -4,6 +4,8 @@
 
 #include <catch2/catch.hpp>
 
+#include <nlohmann/json.hpp>
+
 #include <algorithm>
 #include <cstdio>
 #include <fstream>
@@ -211,6 +213,26 @@ TEST_CASE("config/sim.yaml loads, --drones N regenerates the lab") {
   CHECK_THROWS_WITH(skein::sim::lab_drone_ip(1025), "drone number 1025 is not in [1, 1024]");
   CHECK_THROWS_AS(skein::sim::lab_drone_ip(0), std::invalid_argument);
   CHECK_THROWS_WITH(skein::sim::set_drone_count(c.lab, 1025), "--drones must be in [1, 1024]");
+}
+
+TEST_CASE("drones_json (skein-sim --print-drones): every drone with its generated address") {
+  auto c = skein::sim::load_sim_config(std::string(SKEIN_SOURCE_DIR) + "/config/sim.yaml");
+  skein::sim::set_drone_count(c.lab, 300);
+  const auto j = nlohmann::json::parse(skein::sim::drones_json(c.lab));
+  REQUIRE(j.is_array());
+  REQUIRE(j.size() == 300);
+  for (std::size_t i = 0; i < j.size(); ++i) {
+    INFO("drone " << i + 1);
+    CHECK(j[i]["name"] == c.lab.drones[i].name);
+    CHECK(j[i]["ip"] == skein::sim::lab_drone_ip(static_cast<int>(i) + 1));
+    CHECK(j[i]["body_id"] == static_cast<int>(i) + 1);
+    CHECK(j[i]["body_name"] == c.lab.drones[i].name);
+    CHECK(j[i]["serial"] == "");
+  }
+  CHECK(j[240]["ip"] == "127.0.1.11");  // uav241: the second /24
+  CHECK(j[299]["ip"] == "127.0.1.70");
+  skein::config::Config empty;
+  CHECK(skein::sim::drones_json(empty) == "[]");
 }
 
 TEST_CASE("load_sim_config reads the sim: section from the lab file itself") {

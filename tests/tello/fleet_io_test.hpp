@@ -11,9 +11,9 @@
 
 namespace skein::test {
 
-constexpr unsigned short kDronePort = 48889;
-constexpr unsigned short kStatePort = 48890;
-constexpr unsigned short kCmdLocalPort = 48900;
+constexpr unsigned short kDronePort = 31889;
+constexpr unsigned short kStatePort = 31890;
+constexpr unsigned short kCmdLocalPort = 31900;
 
 /// Polls `cond` every 2 ms for up to 5 s (a hang guard, not a timing assertion).
 inline bool wait_for(const std::function<bool()>& cond) {
@@ -25,7 +25,7 @@ inline bool wait_for(const std::function<bool()>& cond) {
   return cond();
 }
 
-/// FleetIo's side on `local_ip` (48900 commands, 48890 state), drones on 48889, 1 s timeouts.
+/// FleetIo's side on `local_ip` (31900 commands, 31890 state), drones on 31889, 1 s timeouts.
 inline tello::FleetOptions fleet_test_config(const std::string& local_ip) {
   tello::FleetOptions c;
   c.local_ip = local_ip;

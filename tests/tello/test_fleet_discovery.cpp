@@ -1,7 +1,7 @@
 // FleetIo's discovery over real loopback sockets: drones named by serial alone are found by the
 // sweep of tello.discovery (127.0.0.80/29 here: only this test uses it), a serial at two
 // addresses is a duplicate, a missing one unresolved, and a drone that reboots at a new address
-// is found there. FleetIo on 127.0.0.1:48902 (commands) and :48892 (state). Waits are bounded
+// is found there. FleetIo on 127.0.0.1:31902 (commands) and :31892 (state). Waits are bounded
 // polls, never timing assertions.
 #include <poll.h>
 #include <catch2/catch.hpp>
@@ -26,7 +26,7 @@ using test::wait_for;
 
 namespace {
 
-/// Tellos at 127.0.0.x:48889 answering command/sn?/battery?/sdk?/wifi? on one thread.
+/// Tellos at 127.0.0.x:31889 answering command/sn?/battery?/sdk?/wifi? on one thread.
 class Tellos {
  public:
   ~Tellos() {
@@ -85,8 +85,8 @@ class Tellos {
 
 tello::FleetOptions options() {
   tello::FleetOptions c = test::fleet_test_config("127.0.0.1");
-  c.command_local_port = 48902;
-  c.state_port = 48892;
+  c.command_local_port = 31902;
+  c.state_port = 31892;
   c.command_timeout_s = 0.2;
   c.link_timeout_s = 0.6;
   c.discovery = {"127.0.0.80/29"};

@@ -1,7 +1,7 @@
 // FleetIo over real loopback sockets with two fake drones (plain UDP sockets).
-// Addresses/ports used only by this test: drones 127.0.0.71 and 127.0.0.72 on UDP 48889, a
-// stranger at 127.0.0.79; the daemon side on 127.0.0.1:48900 (commands) and 127.0.0.1:48890
-// (state); the bad-input test uses 127.0.0.1:48901 and :48891. Waits are bounded polls (up to 5 s),
+// Addresses/ports used only by this test: drones 127.0.0.71 and 127.0.0.72 on UDP 31889, a
+// stranger at 127.0.0.79; the daemon side on 127.0.0.1:31900 (commands) and 127.0.0.1:31890
+// (state); the bad-input test uses 127.0.0.1:31901 and :31891. Waits are bounded polls (up to 5 s),
 // never timing assertions.
 #include <catch2/catch.hpp>
 
@@ -27,7 +27,7 @@ using test::wait_for;
 
 namespace {
 
-/// A drone: a UDP socket at <ip>:48889 (receives commands, replies and sends state: FleetIo takes
+/// A drone: a UDP socket at <ip>:31889 (receives commands, replies and sends state: FleetIo takes
 /// a drone's datagrams only from ip:drone_port); `state` (<ip>:ephemeral) is unused.
 struct FakeDrone {
   boost::asio::io_context io;
@@ -66,7 +66,7 @@ struct FakeDrone {
     return false;
   }
   void reply(const std::string& text) { cmd.send_to(boost::asio::buffer(text), daemon); }
-  void send_state(const std::string& text) {  // from <ip>:48889, as a real Tello (fleet_io.hpp)
+  void send_state(const std::string& text) {  // from <ip>:31889, as a real Tello (fleet_io.hpp)
     cmd.send_to(boost::asio::buffer(text),
                 udp::endpoint(boost::asio::ip::make_address_v4("127.0.0.1"), kStatePort));
   }
@@ -165,9 +165,9 @@ TEST_CASE("fleet_io: handshake, rc after notify, replies and state dispatched by
 }
 
 TEST_CASE("fleet_io: bad input is refused with clear errors") {
-  auto cfg = test_config();  // own ports (48901, 48891): may run beside the test above
-  cfg.command_local_port = 48901;
-  cfg.state_port = 48891;
+  auto cfg = test_config();  // own ports (31901, 31891): may run beside the test above
+  cfg.command_local_port = 31901;
+  cfg.state_port = 31891;
   CHECK_THROWS_WITH((tello::FleetIo({{"uav1", "not-an-ip", ""}}, cfg)),
                     Catch::Contains("uav1") && Catch::Contains("not-an-ip"));
   CHECK_THROWS_WITH((tello::FleetIo({{"uav1", "127.0.0.71", ""}, {"uav2", "127.0.0.71", ""}}, cfg)),
@@ -187,8 +187,8 @@ TEST_CASE("fleet_io: bad input is refused with clear errors") {
   boost::asio::io_context io;
   udp::socket squatter(io);
   squatter.open(udp::v4());
-  squatter.bind(udp::endpoint(boost::asio::ip::make_address_v4("127.0.0.1"), 48891));
-  CHECK_THROWS_WITH(fleet.start(), Catch::Contains("127.0.0.1:48891"));
+  squatter.bind(udp::endpoint(boost::asio::ip::make_address_v4("127.0.0.1"), 31891));
+  CHECK_THROWS_WITH(fleet.start(), Catch::Contains("127.0.0.1:31891"));
 }
 
 // Issue #18: the datagrams one I/O event makes the Links send go out together (tello/send_batch):

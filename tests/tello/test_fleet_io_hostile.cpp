@@ -1,7 +1,7 @@
 // FleetIo under hostile datagrams: only a drone's configured address ip:drone_port changes that
 // drone's state; everything else is dropped and counted by reason (fleet_io.hpp Counters).
-// Addresses used only by this file: drones 127.0.9.1 and 127.0.9.2 on UDP 48889, the daemon
-// side on 127.0.9.100 (48900 commands, 48890 state), a stranger at 127.0.9.200; the second case
+// Addresses used only by this file: drones 127.0.9.1 and 127.0.9.2 on UDP 31889, the daemon
+// side on 127.0.9.100 (31900 commands, 31890 state), a stranger at 127.0.9.200; the second case
 // has its own (drone 127.0.9.11, daemon side 127.0.9.110); and impostors
 // bound to a drone's IP on an ephemeral port. Waits are bounded polls (up to 5 s), never timing
 // assertions.

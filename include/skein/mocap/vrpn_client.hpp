@@ -3,10 +3,10 @@
 // writes every `vrpn_Tracker Pos_Quat` of a bound tracker (tracker name == rigid-body name) into
 // the PoseBuffer. Reconnects by itself when the server goes away or restarts. VRPN has no
 // tracking-valid flag: an occluded body simply stops arriving, which the loop sees as a growing
-// mocap age. Liveness as the library's clients do it (vrpn_BaseClass.C, see vrpn.hpp): it pings the
-// server from every bound tracker (once a second here, always) and times the pongs (SourceStats
-// pings, pongs, ping_rtt_ms, pong_overdue after 3 s unanswered); a ping from the server is
-// answered.
+// mocap age. Liveness with the library's ping/pong (vrpn_BaseClass.C, see vrpn.hpp): once a second,
+// always, ONE ping per connection, from the trackers the server has named in turn (round-robin),
+// so 1000 trackers cost what 3 do; the pongs are timed (SourceStats pings, pongs, ping_rtt_ms,
+// pong_overdue after 3 s unanswered). A ping from the server is answered.
 #pragma once
 
 #include <memory>

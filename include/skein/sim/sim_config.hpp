@@ -84,6 +84,11 @@ std::string lab_drone_ip(int n);
 /// Throws std::invalid_argument if n is not in 1..core::kMaxDrones.
 void set_drone_count(config::Config& lab, int n);
 
+/// The lab's drones as a JSON array, in config order, one object per drone: {"name", "ip",
+/// "serial", "body_id", "body_name"} (skein-sim --print-drones: tools/demo takes its drones from
+/// it, so the addresses have one source, lab_drone_ip).
+std::string drones_json(const config::Config& lab);
+
 /// Parses "ip:port" (IPv4, port 1..65535). Throws std::invalid_argument naming the problem.
 void parse_endpoint(const std::string& text, std::string& ip, int& port);
 
