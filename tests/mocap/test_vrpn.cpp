@@ -269,14 +269,15 @@ TEST_CASE("vrpn client against the sim server: 1000 trackers, each pose in its o
     CHECK(buf.read_binding(i).state == core::BindState::bound_by_name);
   }
   // Liveness costs one ping a second for the connection, not one per tracker (1000 a second):
-  // by the second pong the client has sent two pings, three if the next second began meanwhile.
+  // by the second pong the client has sent two pings, one or two more if the next seconds began
+  // meanwhile (a loaded machine: sanitizers, qemu). The old client had sent 2000.
   REQUIRE(pump(srv, bodies, [&] { return src->stats().pongs >= 2; }));
   const auto st = src->stats();
   CHECK(st.connected);
   CHECK(st.malformed == 0);
   CHECK(st.unknown_body == 0);
   CHECK(st.pings >= 2);
-  CHECK(st.pings <= st.pongs + 1);
+  CHECK(st.pings <= st.pongs + 2);
   CHECK(srv.counters().pings <= st.pings);
   CHECK(srv.counters().pongs >= 2);
   CHECK(st.ping_rtt_ms > 0.0);
