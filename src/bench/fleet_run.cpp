@@ -104,7 +104,16 @@ std::string fly(daemon::FlightStack& stack) {
 struct ThreadCost {
   double cpu_ns = 0;
   std::string cpus;
+  std::string policy;  // "fifo <priority>" or "other"
 };
+
+std::string thread_policy(long tid) {
+  sched_param sp{};
+  if (::sched_getparam(static_cast<pid_t>(tid), &sp) != 0) return "?";
+  return ::sched_getscheduler(static_cast<pid_t>(tid)) == SCHED_FIFO
+             ? "fifo " + std::to_string(sp.sched_priority)
+             : "other";
+}
 
 /// Each thread of this process whose name starts with "skein-" (the daemon's own,
 /// rt::set_thread_name), CPU time summed by name; not the process's main thread ("skein-bench",
@@ -118,6 +127,7 @@ std::map<std::string, ThreadCost> daemon_threads() {
     ThreadCost& c = out[name];
     c.cpu_ns += thread_cpu_ns(t);
     c.cpus = thread_cpus(t);
+    c.policy = thread_policy(t);
   }
   return out;
 }
@@ -239,7 +249,8 @@ json figures(const ChildArgs& a, const daemon::FlightStack& stack, int policy, c
     sum += d;
     th[name] = {{"us_per_tick", r2(d * 1e-3 / ticks)},
                 {"cpu_pct", r2(100.0 * d * 1e-9 / wall)},
-                {"cpus", c1.cpus}};
+                {"cpus", c1.cpus},
+                {"policy", c1.policy}};
   }
   r["threads"] = th;
   r["daemon_threads_cpu_pct"] = r1(100.0 * sum * 1e-9 / wall);
@@ -270,8 +281,15 @@ json pose_age_inside(const FrameStamps& stamps, std::size_t rx1, const Timing& t
   return stats_json(stats_of(age_in));
 }
 
-/// Outside: kernel timestamps on lo (CLOCK_REALTIME -> monotonic with the measured offset).
-void wire_figures(const Sniffer& sniffer, const Window& win, const Timing& tm, json& r) {
+/// Outside: kernel timestamps on lo (CLOCK_REALTIME -> monotonic with the measured offset). The
+/// frame -> rc path split in stages (issue #18), each p50/p99/max over the window:
+///   frame_to_rx     a frame on the wire -> the receiver thread has decoded it (its stamp)
+///   rx_to_wake      that stamp -> the loop's wake (pose_age_inside_us, the same figure)
+///   wake_to_first_rc  the wake -> the tick's first rc datagram on the wire (the loop's compute
+///                   up to notify(), the asio thread's wake-up, the first sendmmsg)
+///   first_to_last_rc  the tick's first -> last rc datagram (the batch itself; the floor's part)
+void wire_figures(const Sniffer& sniffer, const Window& win, const FrameStamps& stamps,
+                  const Timing& tm, json& r) {
   const std::int64_t off = (win.off0 + win.off1) / 2;
   std::vector<std::int64_t> fr;
   for (std::int64_t t : sniffer.frames()) fr.push_back(t - off);
@@ -292,6 +310,36 @@ void wire_figures(const Sniffer& sniffer, const Window& win, const Timing& tm, j
   }
   r["frame_to_rc_us"] = stats_json(stats_of(lat));
   r["wake_to_rc_us"] = stats_json(stats_of(wire));
+  {
+    // Per tick: its first and last rc (the rc are in wire order; a tick's follow its wake).
+    std::vector<double> first, spread, rx;
+    std::int64_t tick = -1, t_first = 0, t_last = 0;
+    auto close_tick = [&] {
+      if (tick < 0) return;
+      first.push_back(static_cast<double>(t_first - tick) * 1e-3);
+      spread.push_back(static_cast<double>(t_last - t_first) * 1e-3);
+    };
+    for (const auto& rc : sniffer.rc()) {
+      const std::int64_t t = rc.t_ns - off;
+      const std::int64_t w = latest_before(tm.wakes, t);
+      if (w < 0) continue;
+      if (w != tick) {
+        close_tick();
+        tick = w;
+        t_first = t;
+      }
+      t_last = t;
+    }
+    close_tick();
+    for (std::size_t k = win.rx0; k < win.rx1; ++k) {
+      const std::int64_t m = latest_before(fr, stamps.t[k]);
+      if (m >= 0) rx.push_back(static_cast<double>(stamps.t[k] - m) * 1e-3);
+    }
+    r["stages_us"] = {{"frame_to_rx", stats_json(stats_of(rx))},
+                      {"rx_to_wake", r.value("pose_age_inside_us", json())},
+                      {"wake_to_first_rc", stats_json(stats_of(first))},
+                      {"first_to_last_rc", stats_json(stats_of(spread))}};
+  }
   r["pose_age_outside_us"] = stats_json(stats_of(age_out));
   r["rc_datagrams"] = lat.size();
   r["sniffed_frames"] = fr.size();
@@ -299,7 +347,9 @@ void wire_figures(const Sniffer& sniffer, const Window& win, const Timing& tm, j
 }
 
 /// The flight itself, once the lab runs: the stack built, started, flying, measured, stopped.
-json fly_and_measure(const ChildArgs& a, const config::Config& cfg, Sniffer* sniffer, int sim_pid) {
+json fly_and_measure(const ChildArgs& a, const config::Config& cfg, Sniffer* sniffer,
+                     const SimProcess& sim) {
+  const int sim_pid = sim.pid();
   FrameStamps stamps(static_cast<std::size_t>(200 * (a.seconds + 120)));
   daemon::FlightStackOptions so;
   so.on_frame = [&stamps](std::int64_t t) { stamps.add(t); };
@@ -322,7 +372,10 @@ json fly_and_measure(const ChildArgs& a, const config::Config& cfg, Sniffer* sni
   const Timing tm = read_timing(w.flight + "/timing.csv");
   json r = figures(a, stack, policy, w, tm);
   r["pose_age_inside_us"] = pose_age_inside(stamps, w.rx1, tm);
-  if (sniffer) wire_figures(*sniffer, w, tm, r);
+  if (sniffer) wire_figures(*sniffer, w, stamps, tm, r);
+  // The lab is not the thing measured: a SCHED_FIFO run starts the sim at SCHED_FIFO too
+  // (kSimFifoPriority, below the daemon's threads); what it got, beside its on-time ticks.
+  r["sim_policy"] = sim.policy();
   return r;
 }
 
@@ -353,12 +406,13 @@ json child_run(const ChildArgs& a) {
   SimProcess sim;
   {
     std::string why;
-    if (!sim.start(a.sim, dir.path + "/lab.yaml", dir.path + "/sim.out", why))
+    if (!sim.start(a.sim, dir.path + "/lab.yaml", dir.path + "/sim.out", why,
+                   a.fifo ? kSimFifoPriority : 0))
       return {{"error", why}};
   }
   json r;
   try {
-    r = fly_and_measure(a, *lr.config, sniffer.get(), sim.pid());
+    r = fly_and_measure(a, *lr.config, sniffer.get(), sim);
   } catch (const std::exception& e) {
     return {{"error", e.what()}};
   }

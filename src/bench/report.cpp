@@ -47,9 +47,11 @@ std::string threads_text(const json& e) {
     const json& th = e["threads"];
     auto add = [&](const std::string& name, const json& v) {
       const std::string at = pinned ? "@" + v.value("cpus", std::string("?")) : "";
-      std::snprintf(b, sizeof b, "%s%s%s %.1fus %.1f%%", t.empty() ? "" : " | ",
-                    name.substr(name.rfind('-') + 1).c_str(), at.c_str(), num(v["us_per_tick"]),
-                    num(v["cpu_pct"]));
+      const std::string pol = v.value("policy", std::string("other"));
+      const std::string rt = pol.rfind("fifo ", 0) == 0 ? "/f" + pol.substr(5) : "";
+      std::snprintf(b, sizeof b, "%s%s%s%s %.1fus %.1f%%", t.empty() ? "" : " | ",
+                    name.substr(name.rfind('-') + 1).c_str(), rt.c_str(), at.c_str(),
+                    num(v["us_per_tick"]), num(v["cpu_pct"]));
       t += b;
     };
     for (const char* name : kThreadOrder)
@@ -61,7 +63,9 @@ std::string threads_text(const json& e) {
     }
   }
   if (e.contains("sim_cpu_pct")) {
-    std::snprintf(b, sizeof b, " || sim %.1f%%", num(e["sim_cpu_pct"]));
+    std::snprintf(b, sizeof b, " || sim%s %.1f%%",
+                  e.value("sim_policy", std::string()) == "fifo" ? "/fifo" : "",
+                  num(e["sim_cpu_pct"]));
     t += b;
     if (e.contains("sim_on_time") && e["sim_on_time"].is_object()) {
       const json& o = e["sim_on_time"];
@@ -131,6 +135,18 @@ void latency_table(const json& out, std::ostringstream& t) {
                     num(l.value("floor_ratio_p99", json())), machine_text(l).c_str(),
                     l.contains("note") ? "  (SCHED_FIFO refused: ran OTHER)" : "");
       t << line;
+      if (l.contains("stages_us") && l["stages_us"].is_object()) {
+        const json& g = l["stages_us"];
+        auto p = [&](const char* k) {
+          return g.contains(k) && g[k].is_object() ? num(g[k]["p99"]) : NAN;
+        };
+        std::snprintf(line, sizeof line,
+                      "          stages p99 us: frame->rx %.0f  rx->wake %.0f  wake->first rc "
+                      "%.0f  first->last rc %.0f\n",
+                      p("frame_to_rx"), p("rx_to_wake"), p("wake_to_first_rc"),
+                      p("first_to_last_rc"));
+        t << line;
+      }
     }
   }
 }

@@ -29,7 +29,7 @@ namespace {
 /// CPU and its on-time ticks (when it reports them), and the pins the run had.
 void copy_costs(const json& r, json& e) {
   for (const char* k : {"threads", "daemon_threads_cpu_pct", "sim_cpu_pct", "sim_on_time",
-                        "sim_on_time_note", "loop_cpu_pinned", "io_cpu_pinned"})
+                        "sim_on_time_note", "sim_policy", "loop_cpu_pinned", "io_cpu_pinned"})
     if (r.contains(k)) e[k] = r[k];
 }
 
@@ -148,6 +148,7 @@ void run_latency(const RunContext& c, json& out) {
         l["pose_age_p99_us"] = r["pose_age_inside_us"]["p99"];
         l["pose_age_outside_p99_us"] = r["pose_age_outside_us"]["p99"];
         l["wake_to_rc_us"] = r["wake_to_rc_us"];
+        l["stages_us"] = r["stages_us"];
         l["rc_datagrams"] = r["rc_datagrams"];
         l["sniffer_kernel_drops"] = r["sniffer_kernel_drops"];
         l["aligned_ticks"] = r["aligned_ticks"];
@@ -205,7 +206,7 @@ void latency_targets(const RunContext& c, const json& out, std::vector<Target>& 
 void run_loop(const RunContext& ctx, json& out, std::vector<Target>& targets) {
   // SCHED_OTHER first: a SCHED_FIFO child mlockall()s only itself, but keep the order plain.
   for (bool ff : {false, true})
-    for (double hz : {50.0, 100.0, 500.0}) {
+    for (double hz : ctx.loop_rates) {
       const LoadSample load;
       const json r = run_child_process(ctx.self, child_args(ctx, 3, hz, ff, false, false));
       std::fprintf(stderr, "skein-bench: cyclictest %g Hz %s ...\n", hz, ff ? "fifo" : "other");

@@ -4,6 +4,7 @@
 #include <fcntl.h>
 #include <netinet/in.h>
 #include <poll.h>
+#include <sched.h>
 #include <signal.h>
 #include <sys/prctl.h>
 #include <sys/socket.h>
@@ -59,7 +60,7 @@ bool query_sim_stats(int port, SimStats& out, std::string& why) {
 }
 
 bool SimProcess::start(const std::string& sim, const std::string& cfg, const std::string& out_file,
-                       std::string& why) {
+                       std::string& why, int fifo_priority) {
   pid_ = ::fork();
   if (pid_ < 0) {
     why = "fork failed";
@@ -67,6 +68,11 @@ bool SimProcess::start(const std::string& sim, const std::string& cfg, const std
   }
   if (pid_ == 0) {
     ::prctl(PR_SET_PDEATHSIG, SIGKILL);  // never outlive the bench (it holds the ports)
+    if (fifo_priority > 0) {             // inherited by every thread the sim starts
+      sched_param sp{};
+      sp.sched_priority = fifo_priority;
+      (void)::sched_setscheduler(0, SCHED_FIFO, &sp);  // refused: policy() reports "other"
+    }
     const int fd = ::open(out_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     if (fd >= 0) {
       ::dup2(fd, 1);
@@ -88,6 +94,11 @@ bool SimProcess::start(const std::string& sim, const std::string& cfg, const std
   }
   why = "skein-sim did not get ready in 10 s: " + slurp(out_file);
   return false;
+}
+
+std::string SimProcess::policy() const {
+  if (pid_ <= 0) return "";
+  return ::sched_getscheduler(pid_) == SCHED_FIFO ? "fifo" : "other";
 }
 
 void SimProcess::stop() {

@@ -57,6 +57,7 @@ struct Cli {
   std::string json_path, only = "parse,scale,latency,loop,floor", sim, pin;
   std::vector<int> fleet_sizes = {1, 3, 10, 50, 64, 200};
   std::vector<int> latency_sizes = {3, 64, 200};
+  std::vector<double> loop_rates = {50, 100, 500};
 };
 
 void add_options(CLI::App& app, Cli& o) {
@@ -80,6 +81,11 @@ void add_options(CLI::App& app, Cli& o) {
                  "drone counts of the latency section, smallest first (default 3,64,200)")
       ->delimiter(',')
       ->check(CLI::Range(1, static_cast<int>(skein::core::kMaxDrones)));
+  app.add_option("--loop-rates", o.loop_rates,
+                 "loop rates (Hz) of the loop section, each beside cyclictest (default "
+                 "50,100,500)")
+      ->delimiter(',')
+      ->check(CLI::Range(1.0, 1000.0));
   auto* ch = app.add_flag("--child", o.child, "internal: one fleet run, JSON line on stdout");
   ch->group("");
   app.add_option("--drones", o.drones, "internal (--child)")
@@ -175,7 +181,7 @@ int main(int argc, char** argv) {
 
   std::vector<bench::Target> targets;
   const bench::RunContext ctx{self,   o.sim,      o.seconds, o.latency_sizes,
-                              o.load, o.loop_cpu, o.io_cpu};
+                              o.load, o.loop_cpu, o.io_cpu,  o.loop_rates};
   json out = run_sections(o, ctx, targets);
   const std::string table = bench::report(out, targets);
   (o.json_path == "-" ? std::cerr : std::cout) << table;

@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cstring>
 #include <stdexcept>
@@ -13,6 +14,7 @@
 #include "skein/core/body_binding.hpp"
 #include "skein/core/supervisor.hpp"
 #include "skein/rt/clock.hpp"
+#include "skein/rt/realtime.hpp"
 
 namespace skein::daemon {
 
@@ -119,6 +121,25 @@ void FlightStack::start_io() {
     else
       spdlog::info("io: thread skein-io pinned to CPU {}", cpu);
   }
+  if (cfg_.loop.sched_fifo) set_chain_fifo();
+}
+
+// The whole frame -> rc chain real-time, not only the loop (issue #18): the loop alone at FIFO
+// waited behind a SCHED_OTHER receiver and asio thread under load. The loop sets its own
+// (ControlLoop::start).
+void FlightStack::set_chain_fifo() {
+  const rt::ChainPriorities p = rt::chain_priorities(cfg_.loop.priority);
+  auto say = [](const char* what, int prio, int e) {
+    if (e == 0)
+      spdlog::info("{}: SCHED_FIFO priority {}", what, prio);
+    else if (e == ENOTSUP)
+      spdlog::info("{}: this mocap backend's receiver stays SCHED_OTHER", what);
+    else
+      spdlog::warn("{}: SCHED_FIFO priority {} refused ({}); it runs SCHED_OTHER", what, prio,
+                   std::strerror(e));
+  };
+  say("mocap receiver skein-mocap", p.mocap, source_->set_fifo(p.mocap));
+  say("io thread skein-io", p.io, fleet_.set_fifo(p.io));
 }
 
 void FlightStack::start_loop() {

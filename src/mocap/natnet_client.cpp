@@ -116,6 +116,11 @@ class NatNetSource final : public Source {
     rt::set_thread_name(thread_.native_handle(), "skein-mocap");
   }
 
+  int set_fifo(int priority) noexcept override {
+    if (!thread_.joinable()) return ESRCH;
+    return rt::set_fifo(thread_.native_handle(), priority);
+  }
+
   void stop() override {
     running_.store(false);
     if (thread_.joinable()) thread_.join();

@@ -39,4 +39,13 @@ int set_thread_name(pthread_t t, const char* name) noexcept {
   return pthread_setname_np(t, cut);
 }
 
+ChainPriorities chain_priorities(int loop_priority) noexcept {
+  auto clamp = [](int p) { return p < 1 ? 1 : (p > 99 ? 99 : p); };
+  ChainPriorities c;
+  c.loop = clamp(loop_priority);
+  c.mocap = clamp(c.loop + 1);
+  c.io = clamp(c.loop - 1);
+  return c;
+}
+
 }  // namespace skein::rt

@@ -40,6 +40,10 @@ asio::ip::address_v4 parse_v4(const std::string& text, const std::string& what) 
 /// refused and counted in send_errors). Sizes the send batch: 2 x 512 bytes per drone.
 constexpr std::size_t kMaxSend = 512;
 
+/// The timer's pass over every drone looks for the loop's notify() after this many drones (at
+/// 1000 drones the pass is ~1-2 ms: the tick's rc is not held behind all of it).
+constexpr std::size_t kRcCheck = 64;
+
 /// Queues one drone's datagrams on the command socket's send batch (sent when the I/O event that
 /// made them ends: Ops::flush). I/O thread only.
 class UdpTransport final : public Transport {
@@ -127,6 +131,7 @@ struct FleetIo::Impl {
   std::vector<std::unique_ptr<UdpTransport>> transports;
   std::vector<std::unique_ptr<Link>> links;
   std::vector<std::uint64_t> rc_version;
+  std::vector<char> dirty;  // per drone: ticked by service(), its Telemetry not yet published
   std::vector<std::pair<std::uint32_t, std::uint32_t>> by_ip;  // (IPv4, drone), sorted
   std::array<char, kMaxDatagram + 1> cmd_buf{}, state_buf{};   // +1: longer ones are seen
   udp::endpoint cmd_from, state_from;
@@ -240,6 +245,7 @@ void FleetIo::start() {
     m.rc_version.push_back(slots_[i].rc.version());
     m.addr.push_back(address);
     m.resolved.push_back(by_serial ? Identity::pending : Identity::unchecked);
+    m.dirty.push_back(0);
   }
   m.rebuild_by_ip();
   for (const std::string& c : cfg_.discovery) {
@@ -322,7 +328,26 @@ void FleetIo::start() {
       }
       f.counters_.store(c);
     }
-    /// Requests, then rc mailboxes that changed; ticks the links that got something.
+    /// The loop's notify() since the last rc pass: its rc (and requests) out now, before the
+    /// work this event was for (issue #18: the batch never waits behind receive work).
+    void rc_first(std::int64_t now) const noexcept {
+      if (!f.rc_due_.exchange(false, std::memory_order_acq_rel)) return;
+      service(now, false);
+      send_now();
+    }
+    /// What service() queued goes out (one sendmmsg per 256), THEN the ticked drones' Telemetry
+    /// is published: at 1000 drones the publishing is most of the pass, and the rc batch does
+    /// not wait for it.
+    void send_now() const noexcept {
+      m.batch->flush();
+      for (std::size_t i = 0; i < m.dirty.size(); ++i)
+        if (m.dirty[i]) {
+          m.dirty[i] = 0;
+          publish(i);
+        }
+    }
+    /// Requests, then rc mailboxes that changed; ticks the links that got something. The full
+    /// pass (tick_all, the 20 ms timer) looks for a notify() every kRcCheck drones.
     void service(std::int64_t now, bool tick_all) const noexcept {
       Request r;
       while (f.requests_.pop(r)) {
@@ -331,7 +356,7 @@ void FleetIo::start() {
           if (!tick_all &&
               m.addr[r.drone] != 0) {  // send a queued action now, not at the next timer tick
             m.links[r.drone]->tick(now);
-            publish(r.drone);
+            m.dirty[r.drone] = 1;
           }
         }
       }
@@ -348,8 +373,9 @@ void FleetIo::start() {
         }
         if (changed || tick_all) {
           if (m.addr[i] != 0) m.links[i]->tick(now);  // an unresolved drone sends nothing
-          publish(i);
+          m.dirty[i] = 1;  // published by send_now(), after the batch went out
         }
+        if (tick_all && i % kRcCheck == kRcCheck - 1) rc_first(now);
       }
     }
     bool linked(std::size_t i) const noexcept {
@@ -475,9 +501,10 @@ void FleetIo::start() {
       m.timer.async_wait([*this](const boost::system::error_code& ec) {
         if (ec) return;
         const std::int64_t now = rt::mono_ns();
+        rc_first(now);
         discover(now);
         service(now, true);
-        m.batch->flush();
+        send_now();
         publish_counters();
         arm_timer();
       });
@@ -490,8 +517,9 @@ void FleetIo::start() {
                           if (::read(m.wake.native_handle(), &v, sizeof v) < 0) {
                             // EAGAIN: a spurious wake-up; nothing to drain.
                           }
+                          f.rc_due_.store(false, std::memory_order_release);
                           service(rt::mono_ns(), false);
-                          m.batch->flush();  // the tick's rc: one sendmmsg per kChunk drones
+                          send_now();  // the tick's rc: one sendmmsg per kChunk drones
                           arm_wake();
                         });
     }
@@ -502,6 +530,7 @@ void FleetIo::start() {
       s.async_receive_from(asio::buffer(buf), from,
                            [*this, state](const boost::system::error_code& ec, std::size_t n) {
                              if (ec == asio::error::operation_aborted) return;
+                             rc_first(rt::mono_ns());
                              if (!ec) on_datagram(state, n);
                              m.batch->flush();  // e.g. the next queued command after an ok
                              arm_recv(state);
@@ -563,6 +592,11 @@ int FleetIo::pin_thread(int cpu) noexcept {
   return rt::pin_to_cpu(thread_.native_handle(), cpu);
 }
 
+int FleetIo::set_fifo(int priority) noexcept {
+  if (!thread_.joinable()) return ESRCH;
+  return rt::set_fifo(thread_.native_handle(), priority);
+}
+
 void FleetIo::stop() {
   if (!impl_) return;
   impl_->io.stop();
@@ -589,6 +623,7 @@ Telemetry FleetIo::telemetry(std::size_t drone) const noexcept {
 }
 
 void FleetIo::notify() noexcept {
+  rc_due_.store(true, std::memory_order_release);
   const std::uint64_t one = 1;
   if (::write(event_fd_, &one, sizeof one) < 0) {
     // EAGAIN only if the counter would overflow: the I/O thread is awake anyway.

@@ -48,7 +48,7 @@ void require_costs(const json& entry) {
   CHECK(entry["daemon_threads_cpu_pct"].is_number());
   CHECK(entry["sim_cpu_pct"].is_number());
   CHECK(entry["sim_cpu_pct"].get<double>() > 0);  // the sim ran: 3-5 drones and the mocap server
-  REQUIRE(entry.contains("sim_on_time"));  // the sim's own on-time ticks over the window
+  REQUIRE(entry.contains("sim_on_time"));         // the sim's own on-time ticks over the window
   INFO(entry.value("sim_on_time_note", std::string()));
   REQUIRE(entry["sim_on_time"].is_object());
   CHECK(entry["sim_on_time"]["physics_ticks"].get<long>() > 0);
@@ -124,6 +124,20 @@ TEST_CASE("bench: --quick --json has every key of the schema") {
     // A SCHED_FIFO row the kernel refused says so (never a silent fallback).
     if (l["policy"] == "fifo" && l["policy_granted"] != "fifo") CHECK(l["note"].is_string());
     if (l["policy"] == "other") CHECK(l["policy_granted"] == "other");
+    // The frame -> rc path in stages (issue #18), each with its figures.
+    REQUIRE(l["stages_us"].is_object());
+    for (const char* k : {"frame_to_rx", "rx_to_wake", "wake_to_first_rc", "first_to_last_rc"}) {
+      INFO(k);
+      require_stats(l["stages_us"][k]);
+    }
+    // A granted FIFO row has the whole chain real-time, and the sim below it (the lab is not the
+    // thing measured); the flight-log writer stays SCHED_OTHER. An OTHER row has none of it.
+    const bool rt = l["policy_granted"] == "fifo";
+    CHECK(l["sim_policy"] == (rt ? "fifo" : "other"));
+    CHECK(l["threads"]["skein-loop"]["policy"] == (rt ? "fifo 80" : "other"));
+    CHECK(l["threads"]["skein-mocap"]["policy"] == (rt ? "fifo 81" : "other"));
+    CHECK(l["threads"]["skein-io"]["policy"] == (rt ? "fifo 79" : "other"));
+    CHECK(l["threads"]["skein-log"]["policy"] == "other");
   }
 
   // The floor: the same batch sizes as the latency rows, both ways, beside each latency row.

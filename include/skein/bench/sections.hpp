@@ -3,7 +3,8 @@
 //   scale    1..N drones at 50 Hz: compute per tick, CPU %, RSS, allocations, page faults
 //   latency  mocap frame -> rc datagram on the wire, aligned loop, 3 / 64 / 200 drones, each
 //            under SCHED_OTHER and under SCHED_FIFO
-//   loop     3 drones at 50/100/500 Hz, SCHED_OTHER and SCHED_FIFO, beside cyclictest
+//   loop     3 drones at 50/100/500 Hz (--loop-rates), SCHED_OTHER and SCHED_FIFO, beside
+//            cyclictest
 // Every scale and latency entry carries each daemon thread's CPU ("threads") and the sim's
 // ("sim_cpu_pct"); every entry the machine's load around its measurement ("machine").
 // Not control-loop safe.
@@ -31,9 +32,10 @@ struct RunContext {
   std::string self;
   std::string sim;
   double seconds = 10;
-  std::vector<int> latency_sizes = {3, 64, 200};  // fleets of the latency section
-  int load_threads = 0;                           // --load: the bench's own busy threads
-  int loop_cpu = -1, io_cpu = -1;                 // --pin: loop.cpu, io.cpu of every fleet run
+  std::vector<int> latency_sizes = {3, 64, 200};    // fleets of the latency section
+  int load_threads = 0;                             // --load: the bench's own busy threads
+  int loop_cpu = -1, io_cpu = -1;                   // --pin: loop.cpu, io.cpu of every fleet run
+  std::vector<double> loop_rates = {50, 100, 500};  // --loop-rates: the loop section's rates
 };
 
 /// The machine's load around one measurement: the load average at its start and end and the

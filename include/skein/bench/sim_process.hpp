@@ -24,14 +24,25 @@ bool parse_sim_stats(const std::string& reply, SimStats& out, std::string& why);
 /// Sends `stats` to the sim's fault endpoint 127.0.0.1:`port` and parses the reply (1 s timeout).
 bool query_sim_stats(int port, SimStats& out, std::string& why);
 
+/// The sim's SCHED_FIFO priority in a SCHED_FIFO fleet run (issue #18): the lab is not the thing
+/// measured, and at 1000 drones a SCHED_OTHER sim fell behind (its frames came late, so the
+/// daemon's figures were the sim's). Below the daemon's chain (the lab's loop.priority 80:
+/// mocap 81, loop 80, io 79; rt::chain_priorities), so the sim never delays the daemon; it
+/// blocks in epoll between its timers.
+inline constexpr int kSimFifoPriority = 70;
+
 class SimProcess {
  public:
   SimProcess() = default;
   SimProcess(const SimProcess&) = delete;
   SimProcess& operator=(const SimProcess&) = delete;
-  /// Starts `sim --config cfg`, stdout into `out_file`; waits for its ready line.
+  /// Starts `sim --config cfg`, stdout into `out_file`; waits for its ready line. With
+  /// `fifo_priority` > 0 the sim runs SCHED_FIFO at it (all its threads; a refusal leaves it
+  /// SCHED_OTHER: policy() says what it got).
   bool start(const std::string& sim, const std::string& cfg, const std::string& out_file,
-             std::string& why);
+             std::string& why, int fifo_priority = 0);
+  /// "fifo" or "other": what the kernel gave the running sim ("" when it is not running).
+  std::string policy() const;
   /// SIGTERM, then SIGKILL after 2 s; waits for it. Idempotent.
   void stop();
   ~SimProcess() { stop(); }

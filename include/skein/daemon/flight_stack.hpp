@@ -61,7 +61,9 @@ class FlightStack {
   FlightStack& operator=(const FlightStack&) = delete;
 
   /// Starts the inputs and outputs: the mocap source, then the Tello fleet I/O (binds its
-  /// sockets; throws std::runtime_error naming the address on failure).
+  /// sockets; throws std::runtime_error naming the address on failure). With loop.sched_fifo the
+  /// mocap receiver and the asio thread go SCHED_FIFO too (rt::chain_priorities; a refusal is a
+  /// warning and they run SCHED_OTHER).
   void start_io();
   /// Starts the control loop's thread (after start_io(); skeind starts its control socket between
   /// the two).
@@ -114,6 +116,7 @@ class FlightStack {
 
  private:
   LoopIo loop_io() noexcept;  // the addresses of the members above loop_ (built before it)
+  void set_chain_fifo();      // start_io with loop.sched_fifo: receiver and asio thread FIFO
 
   const config::Config cfg_;
   const std::vector<std::string> names_;

@@ -3,6 +3,7 @@
 // per-body rate and latency figures (latency is data, not a log line).
 #pragma once
 
+#include <cerrno>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -66,6 +67,14 @@ class Source {
   /// binding changes state ("uav2: mocap body 'uav2' is not in the server's model definitions").
   /// Set before start(). May allocate and log.
   void set_on_binding(std::function<void(const std::string&)> cb) { on_binding_ = std::move(cb); }
+  /// Puts the receiver thread at SCHED_FIFO `priority` (rt::set_fifo), after start(): skeind does
+  /// so when loop.sched_fifo is on (rt::chain_priorities). 0 or the error number; ESRCH when it
+  /// is not running, ENOTSUP for a backend that keeps its receiver SCHED_OTHER (VRPN). The
+  /// receiver blocks in poll(2) between datagrams. Never call from the control loop.
+  virtual int set_fifo(int priority) noexcept {
+    (void)priority;
+    return ENOTSUP;
+  }
 
  protected:
   std::function<void(std::int64_t)> on_frame_;

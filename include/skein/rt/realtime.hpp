@@ -30,4 +30,20 @@ int pin_to_cpu(pthread_t t, int cpu) noexcept;
 /// skein-ident.
 int set_thread_name(pthread_t t, const char* name) noexcept;
 
+/// The SCHED_FIFO priorities of the frame -> rc chain when loop.sched_fifo is on (issue #18),
+/// from the loop's own priority P (loop.priority):
+///   mocap  P + 1  the receiver (skein-mocap): a frame is decoded and wakes the aligned loop
+///                 before anything else runs; its work is bounded by the frame rate;
+///   loop   P      the control loop (skein-loop);
+///   io     P - 1  FleetIo's asio thread (skein-io), which sends the tick's rc batch: its
+///                 receive work (every drone's state) never delays a tick; woken by the loop's
+///                 eventfd it runs on the other core at once, or right after the loop's tick.
+/// Each clamped to 1..99. The flight log, control socket, planner and identification threads
+/// stay SCHED_OTHER. Every one of the three blocks when idle (poll, clock_nanosleep/futex,
+/// epoll): none spins. Pure; control-loop safe.
+struct ChainPriorities {
+  int mocap = 0, loop = 0, io = 0;
+};
+ChainPriorities chain_priorities(int loop_priority) noexcept;
+
 }  // namespace skein::rt

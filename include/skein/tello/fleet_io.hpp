@@ -149,6 +149,11 @@ class FleetIo {
   /// after start(). 0 or the error number (ESRCH when it is not running). Never call from the
   /// control loop.
   int pin_thread(int cpu) noexcept;
+  /// Puts the I/O thread at SCHED_FIFO `priority` (rt::set_fifo), after start(): skeind does so
+  /// when loop.sched_fifo is on (rt::chain_priorities). The thread blocks in epoll between
+  /// events; its work is bounded by what arrives and the 20 ms timer. 0 or the error number
+  /// (ESRCH when it is not running). Never call from the control loop.
+  int set_fifo(int priority) noexcept;
 
   std::size_t size() const noexcept { return drones_.size(); }
 
@@ -160,6 +165,9 @@ class FleetIo {
   /// Latest telemetry of one drone (default-constructed for a bad index). Control-loop safe.
   Telemetry telemetry(std::size_t drone) const noexcept;
   /// Wakes the I/O thread (eventfd write, non-blocking) so rc goes out now. Control-loop safe.
+  /// The rc batch goes first: an I/O thread busy with received datagrams or the 20 ms timer's
+  /// pass over every drone sees the flag notify() sets and sends the tick's rc (one sendmmsg
+  /// per 256) before it goes on, not after.
   void notify() noexcept;
   /// Control-loop safe (published by the I/O thread every tick, ~20 ms).
   Counters counters() const noexcept;
@@ -190,6 +198,7 @@ class FleetIo {
   rt::SpscRing<Request> requests_;
   rt::Seqlock<Counters> counters_;
   std::atomic<std::uint64_t> dropped_requests_{0};
+  std::atomic<bool> rc_due_{false};  // set by notify(); the I/O thread's rc pass clears it
   int event_fd_ = -1;
   std::unique_ptr<Impl> impl_;
   std::thread thread_;
