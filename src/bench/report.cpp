@@ -155,8 +155,8 @@ void floor_table(const json& out, std::ostringstream& t) {
   char line[256];
   if (!out.contains("floor_us") || out["floor_us"].empty()) return;
   t << "\nfloor (the same rc batch on loopback, no daemon)\n"
-       "  drones  sendto each min/mean/p99 us     one sendmmsg min/mean/p99 us  latency p99 / "
-       "floor other/fifo  machine\n";
+       "  drones  sendto each min/mean/p99 us     one sendmmsg min/mean/p99 us  sendmmsg at FIFO "
+       "min/mean/p99 us  latency p99 / floor other/fifo  machine\n";
   for (const auto& f : out["floor_us"]) {
     if (f.contains("error")) {
       t << "  " << f["drones"] << "  not run: " << first_line(f["error"].get<std::string>())
@@ -169,11 +169,13 @@ void floor_table(const json& out, std::ostringstream& t) {
         (l.value("policy", std::string("other")) == "fifo" ? fifo : other) =
             num(l["floor_ratio_p99"]);
     const json &a = f["sendto_us"], &b = f["sendmmsg_us"];
+    const json c = f.value("sendmmsg_fifo_us", json::object());
     std::snprintf(line, sizeof line,
-                  "  %6d  %7.1f / %7.1f / %7.1f       %7.1f / %7.1f / %7.1f       %6.1f / %6.1f  "
-                  "%s\n",
+                  "  %6d  %7.1f / %7.1f / %7.1f       %7.1f / %7.1f / %7.1f       %7.1f / %7.1f / "
+                  "%7.1f          %6.1f / %6.1f  %s\n",
                   f["drones"].get<int>(), num(a["min"]), num(a["mean"]), num(a["p99"]),
-                  num(b["min"]), num(b["mean"]), num(b["p99"]), other, fifo,
+                  num(b["min"]), num(b["mean"]), num(b["p99"]), num(c.value("min", json())),
+                  num(c.value("mean", json())), num(c.value("p99", json())), other, fifo,
                   machine_text(f).c_str());
     t << line;
   }

@@ -148,7 +148,7 @@ void run_latency(const RunContext& c, json& out) {
         l["pose_age_p99_us"] = r["pose_age_inside_us"]["p99"];
         l["pose_age_outside_p99_us"] = r["pose_age_outside_us"]["p99"];
         l["wake_to_rc_us"] = r["wake_to_rc_us"];
-        l["stages_us"] = r["stages_us"];
+        l["stages_us"] = r.value("stages_us", json());
         l["rc_datagrams"] = r["rc_datagrams"];
         l["sniffer_kernel_drops"] = r["sniffer_kernel_drops"];
         l["aligned_ticks"] = r["aligned_ticks"];
@@ -168,7 +168,11 @@ void floor_ratios(json& out) {
   for (json& l : out["latency_us"]) {
     for (const json& f : out["floor_us"]) {
       if (f["drones"] != l["drones"] || f.contains("error") || l.contains("error")) continue;
-      const double floor_p99 = f["sendmmsg_us"]["p99"].get<double>();
+      // A FIFO row against the floor sent at SCHED_FIFO (when it ran), an OTHER row against
+      // the SCHED_OTHER floor.
+      const bool ff = l["policy"] == "fifo" && f.contains("sendmmsg_fifo_us");
+      const double floor_p99 = f[ff ? "sendmmsg_fifo_us" : "sendmmsg_us"]["p99"].get<double>();
+      l["floor_policy"] = ff ? "fifo" : "other";
       l["floor_sendmmsg_p99_us"] = floor_p99;
       l["floor_ratio_p99"] = floor_p99 > 0 ? json(r1(l["p99"].get<double>() / floor_p99)) : json();
     }

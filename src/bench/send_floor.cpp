@@ -3,8 +3,11 @@
 
 #include <arpa/inet.h>
 #include <netinet/in.h>
+#include <pthread.h>
+#include <sched.h>
 #include <sys/resource.h>
 #include <sys/socket.h>
+#include <time.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -13,6 +16,7 @@
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <thread>
 #include <vector>
 
 #include "skein/bench/stats.hpp"
@@ -83,7 +87,19 @@ json figures(std::vector<double> v) {
 
 }  // namespace
 
-json send_floor(int drones, int batches) {
+json send_floor(int drones, int batches, int fifo_priority) {
+  if (fifo_priority > 0) {
+    json out;
+    std::thread t([&] {
+      sched_param sp{};
+      sp.sched_priority = fifo_priority;
+      const bool rt = ::pthread_setschedparam(::pthread_self(), SCHED_FIFO, &sp) == 0;
+      out = send_floor(drones, batches, 0);
+      out["policy"] = rt ? "fifo" : "other";
+    });
+    t.join();
+    return out;
+  }
   try {
     raise_descriptor_limit();
     Sockets s;
@@ -108,8 +124,11 @@ json send_floor(int drones, int batches) {
       batch.flush();
       batched.push_back(static_cast<double>(rt::mono_ns() - t0) / 1e3);
       drain(receivers);
+      const timespec gap{0, 1'000'000};  // a sender that sleeps between ticks, as FleetIo's does
+      ::nanosleep(&gap, nullptr);
     }
     return {{"drones", drones},
+            {"policy", "other"},
             {"batches", batches},
             {"sendto_us", figures(std::move(one_by_one))},
             {"sendmmsg_us", figures(std::move(batched))},

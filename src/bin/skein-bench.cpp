@@ -126,6 +126,13 @@ json run_sections(const Cli& o, const bench::RunContext& ctx, std::vector<bench:
     for (const int n : o.latency_sizes) {
       const bench::LoadSample load;
       json f = bench::send_floor(n, 300);
+      // The FIFO rows' floor: the same batch from a SCHED_FIFO sender (the asio thread's
+      // priority in the lab), so a FIFO row is not flattered by a floor the load slowed.
+      const json ff = bench::send_floor(n, 300, bench::kFloorFifoPriority);
+      if (!ff.contains("error")) {
+        f["sendmmsg_fifo_us"] = ff["sendmmsg_us"];
+        f["fifo_policy_granted"] = ff["policy"];
+      }
       f["machine"] = load.end();
       out["floor_us"].push_back(f);
     }

@@ -146,7 +146,7 @@ TEST_CASE("bench: --quick --json has every key of the schema") {
     const json& f = j["floor_us"][i];
     CHECK(f["drones"] == j["latency_us"][2 * i]["drones"]);
     REQUIRE_FALSE(f.contains("error"));
-    for (const char* k : {"sendto_us", "sendmmsg_us"}) {
+    for (const char* k : {"sendto_us", "sendmmsg_us", "sendmmsg_fifo_us"}) {
       require_stats(f[k]);
       CHECK(f[k]["min"].get<double>() > 0);
     }

@@ -12,6 +12,12 @@ namespace skein::bench {
 /// `batches` timed batches of `drones` datagrams each way; receivers on 127.3.x.y (this
 /// section's own addresses), drained between batches. {"drones", "batches", "sendto_us",
 /// "sendmmsg_us"} (per batch: min, p50, p99, max, mean), or {"drones", "error"}.
-nlohmann::json send_floor(int drones, int batches);
+/// With `fifo_priority` > 0 the batches are sent from a thread of their own at SCHED_FIFO that
+/// priority (the floor of a SCHED_FIFO row: the same policy as the daemon's sender), 1 ms
+/// asleep between batches (never a busy real-time thread); "policy" says what the kernel gave.
+nlohmann::json send_floor(int drones, int batches, int fifo_priority = 0);
+
+/// The FIFO floor's priority: the lab's asio thread's (loop.priority 80 - 1, rt::chain_priorities).
+inline constexpr int kFloorFifoPriority = 79;
 
 }  // namespace skein::bench
