@@ -346,8 +346,9 @@ void FleetIo::start() {
           publish(i);
         }
     }
-    /// Requests, then rc mailboxes that changed; ticks the links that got something. The full
-    /// pass (tick_all, the 20 ms timer) looks for a notify() every kRcCheck drones.
+    /// Requests, then (not tick_all: after a notify()) the rc mailboxes that changed; ticks the
+    /// links that got something, or every link (tick_all, the 20 ms timer), which looks for a
+    /// notify() every kRcCheck drones. Marks them for send_now() to publish.
     void service(std::int64_t now, bool tick_all) const noexcept {
       Request r;
       while (f.requests_.pop(r)) {
@@ -361,7 +362,10 @@ void FleetIo::start() {
         }
       }
       for (std::size_t i = 0; i < m.links.size(); ++i) {
-        const std::uint64_t v = f.slots_[i].rc.version();
+        // The rc mailboxes are read on the loop's notify() only (the tick_all pass leaves them):
+        // a timer pass that ran while the loop was still filling them sent part of a tick's rc
+        // early and the rest at notify(), so one tick's batch went out in pieces.
+        const std::uint64_t v = tick_all ? m.rc_version[i] : f.slots_[i].rc.version();
         const bool changed = v != m.rc_version[i];
         if (changed) {
           m.rc_version[i] = v;
