@@ -5,7 +5,9 @@
 // timing.csv), CPU, RSS, page faults and heap allocations of the loop's thread, the CPU of each of
 // the daemon's named threads (skein-mocap, skein-loop, skein-io, skein-log, ...) per tick and in %
 // of one core, the sim process's CPU apart, the pose age, and with the sniffer the
-// mocap-frame -> rc-datagram latency seen on the wire. Not control-loop safe; the loop is the
+// mocap-frame -> rc-datagram latency seen on the wire, split in stages (stages_us). A SCHED_FIFO
+// run has the daemon's chain at FIFO (as skeind with loop.sched_fifo) and the sim at
+// kSimFifoPriority: the lab is not the thing measured. Not control-loop safe; the loop is the
 // daemon's own code.
 #pragma once
 

@@ -11,7 +11,10 @@
 // lets the control loop wake it right after publishing rc (one rc per drone whose mailbox changed).
 // Every datagram that one I/O event (a wake-up, a timer tick, a received datagram) makes the
 // Links or the sweep send is queued and goes out at the event's end in one sendmmsg(2) per 256
-// (tello/send_batch.hpp): a tick's rc to N drones is one syscall, not N.
+// (tello/send_batch.hpp): a tick's rc to N drones is one syscall, not N. The rc mailboxes are read
+// only after the loop's notify() (never by the timer's pass, which would send part of a tick's
+// rc early), the rc pass runs before other work once notified, and the ticked drones' Telemetry is
+// published after the batch went out (issue #18).
 //
 // Thread crossings (latest-value or bounded, never a lock):
 //   loop -> I/O : rc mailbox (rt::Seqlock per drone), action requests (rt::SpscRing), eventfd
