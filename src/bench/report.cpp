@@ -47,9 +47,11 @@ std::string threads_text(const json& e) {
     const json& th = e["threads"];
     auto add = [&](const std::string& name, const json& v) {
       const std::string at = pinned ? "@" + v.value("cpus", std::string("?")) : "";
-      std::snprintf(b, sizeof b, "%s%s%s %.1fus %.1f%%", t.empty() ? "" : " | ",
-                    name.substr(name.rfind('-') + 1).c_str(), at.c_str(), num(v["us_per_tick"]),
-                    num(v["cpu_pct"]));
+      const std::string pol = v.value("policy", std::string("other"));
+      const std::string rt = pol.rfind("fifo ", 0) == 0 ? "/f" + pol.substr(5) : "";
+      std::snprintf(b, sizeof b, "%s%s%s%s %.1fus %.1f%%", t.empty() ? "" : " | ",
+                    name.substr(name.rfind('-') + 1).c_str(), rt.c_str(), at.c_str(),
+                    num(v["us_per_tick"]), num(v["cpu_pct"]));
       t += b;
     };
     for (const char* name : kThreadOrder)
@@ -61,7 +63,9 @@ std::string threads_text(const json& e) {
     }
   }
   if (e.contains("sim_cpu_pct")) {
-    std::snprintf(b, sizeof b, " || sim %.1f%%", num(e["sim_cpu_pct"]));
+    std::snprintf(b, sizeof b, " || sim%s %.1f%%",
+                  e.value("sim_policy", std::string()) == "fifo" ? "/fifo" : "",
+                  num(e["sim_cpu_pct"]));
     t += b;
     if (e.contains("sim_on_time") && e["sim_on_time"].is_object()) {
       const json& o = e["sim_on_time"];
@@ -131,6 +135,18 @@ void latency_table(const json& out, std::ostringstream& t) {
                     num(l.value("floor_ratio_p99", json())), machine_text(l).c_str(),
                     l.contains("note") ? "  (SCHED_FIFO refused: ran OTHER)" : "");
       t << line;
+      if (l.contains("stages_us") && l["stages_us"].is_object()) {
+        const json& g = l["stages_us"];
+        auto p = [&](const char* k) {
+          return g.contains(k) && g[k].is_object() ? num(g[k]["p99"]) : NAN;
+        };
+        std::snprintf(line, sizeof line,
+                      "          stages p99 us: frame->rx %.0f  rx->wake %.0f  wake->first rc "
+                      "%.0f  first->last rc %.0f\n",
+                      p("frame_to_rx"), p("rx_to_wake"), p("wake_to_first_rc"),
+                      p("first_to_last_rc"));
+        t << line;
+      }
     }
   }
 }
@@ -139,8 +155,8 @@ void floor_table(const json& out, std::ostringstream& t) {
   char line[256];
   if (!out.contains("floor_us") || out["floor_us"].empty()) return;
   t << "\nfloor (the same rc batch on loopback, no daemon)\n"
-       "  drones  sendto each min/mean/p99 us     one sendmmsg min/mean/p99 us  latency p99 / "
-       "floor other/fifo  machine\n";
+       "  drones  sendto each min/mean/p99 us     one sendmmsg min/mean/p99 us  sendmmsg at FIFO "
+       "min/mean/p99 us  latency p99 / floor other/fifo  machine\n";
   for (const auto& f : out["floor_us"]) {
     if (f.contains("error")) {
       t << "  " << f["drones"] << "  not run: " << first_line(f["error"].get<std::string>())
@@ -153,11 +169,13 @@ void floor_table(const json& out, std::ostringstream& t) {
         (l.value("policy", std::string("other")) == "fifo" ? fifo : other) =
             num(l["floor_ratio_p99"]);
     const json &a = f["sendto_us"], &b = f["sendmmsg_us"];
+    const json c = f.value("sendmmsg_fifo_us", json::object());
     std::snprintf(line, sizeof line,
-                  "  %6d  %7.1f / %7.1f / %7.1f       %7.1f / %7.1f / %7.1f       %6.1f / %6.1f  "
-                  "%s\n",
+                  "  %6d  %7.1f / %7.1f / %7.1f       %7.1f / %7.1f / %7.1f       %7.1f / %7.1f / "
+                  "%7.1f          %6.1f / %6.1f  %s\n",
                   f["drones"].get<int>(), num(a["min"]), num(a["mean"]), num(a["p99"]),
-                  num(b["min"]), num(b["mean"]), num(b["p99"]), other, fifo,
+                  num(b["min"]), num(b["mean"]), num(b["p99"]), num(c.value("min", json())),
+                  num(c.value("mean", json())), num(c.value("p99", json())), other, fifo,
                   machine_text(f).c_str());
     t << line;
   }

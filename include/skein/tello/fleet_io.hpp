@@ -11,7 +11,10 @@
 // lets the control loop wake it right after publishing rc (one rc per drone whose mailbox changed).
 // Every datagram that one I/O event (a wake-up, a timer tick, a received datagram) makes the
 // Links or the sweep send is queued and goes out at the event's end in one sendmmsg(2) per 256
-// (tello/send_batch.hpp): a tick's rc to N drones is one syscall, not N.
+// (tello/send_batch.hpp): a tick's rc to N drones is one syscall, not N. The rc mailboxes are read
+// only after the loop's notify() (never by the timer's pass, which would send part of a tick's
+// rc early), the rc pass runs before other work once notified, and the ticked drones' Telemetry is
+// published after the batch went out (issue #18).
 //
 // Thread crossings (latest-value or bounded, never a lock):
 //   loop -> I/O : rc mailbox (rt::Seqlock per drone), action requests (rt::SpscRing), eventfd
@@ -149,6 +152,11 @@ class FleetIo {
   /// after start(). 0 or the error number (ESRCH when it is not running). Never call from the
   /// control loop.
   int pin_thread(int cpu) noexcept;
+  /// Puts the I/O thread at SCHED_FIFO `priority` (rt::set_fifo), after start(): skeind does so
+  /// when loop.sched_fifo is on (rt::chain_priorities). The thread blocks in epoll between
+  /// events; its work is bounded by what arrives and the 20 ms timer. 0 or the error number
+  /// (ESRCH when it is not running). Never call from the control loop.
+  int set_fifo(int priority) noexcept;
 
   std::size_t size() const noexcept { return drones_.size(); }
 
@@ -160,6 +168,9 @@ class FleetIo {
   /// Latest telemetry of one drone (default-constructed for a bad index). Control-loop safe.
   Telemetry telemetry(std::size_t drone) const noexcept;
   /// Wakes the I/O thread (eventfd write, non-blocking) so rc goes out now. Control-loop safe.
+  /// The rc batch goes first: an I/O thread busy with received datagrams or the 20 ms timer's
+  /// pass over every drone sees the flag notify() sets and sends the tick's rc (one sendmmsg
+  /// per 256) before it goes on, not after.
   void notify() noexcept;
   /// Control-loop safe (published by the I/O thread every tick, ~20 ms).
   Counters counters() const noexcept;
@@ -190,6 +201,7 @@ class FleetIo {
   rt::SpscRing<Request> requests_;
   rt::Seqlock<Counters> counters_;
   std::atomic<std::uint64_t> dropped_requests_{0};
+  std::atomic<bool> rc_due_{false};  // set by notify(); the I/O thread's rc pass clears it
   int event_fd_ = -1;
   std::unique_ptr<Impl> impl_;
   std::thread thread_;
