@@ -82,6 +82,32 @@ const Fields<DdsConfig>& dds_fields() {
                 }),
       integer("publish_divisor", &D::publish_divisor, Range::closed(1, 1000)),
       number("reference_timeout_s", &D::reference_timeout_s, Range::open_closed(0, 10)),
+      custom<D>("daemon_id",
+                [](Reader& r, const YAML::Node& n, const std::string& p, D& d) {
+                  std::string id;
+                  if (!r.get_string(n, p, "daemon_id", id)) return false;
+                  if (id.empty() || id.size() > 31 || !is_plain_name(id)) {
+                    r.error(Reader::child(n, "daemon_id"), join_path(p, "daemon_id"),
+                            "must be 1-31 letters, digits, '_' or '-' (got '" + id + "')");
+                    return false;
+                  }
+                  d.daemon_id = id;
+                  return true;
+                }),
+      custom<D>("remote_leader",
+                [](Reader& r, const YAML::Node& n, const std::string& p, D& d) {
+                  std::string name;
+                  if (!r.get_string(n, p, "remote_leader", name)) return false;
+                  if (name.empty() || !is_plain_name(name)) {
+                    r.error(Reader::child(n, "remote_leader"), join_path(p, "remote_leader"),
+                            "must be the remote leader drone's name: letters, digits, '_' or '-' "
+                            "(got '" +
+                                name + "')");
+                    return false;
+                  }
+                  d.remote_leader = name;
+                  return true;
+                }),
       custom<D>("accept_commands",
                 [](Reader& r, const YAML::Node& n, const std::string& p, D& d) {
                   bool accept = false;
@@ -113,6 +139,32 @@ void read_dds(Reader& r, const YAML::Node& root, DdsConfig& d) {
   d.present = true;
   read_fields(r, n, "dds", dds_fields(), d);
 #endif
+}
+
+std::string remote_leader_of(const YAML::Node& root) {
+  const YAML::Node dds = Reader::child(root, "dds");
+  if (!dds.IsDefined() || !dds.IsMap()) return {};
+  const YAML::Node n = Reader::child(dds, "remote_leader");
+  return n.IsDefined() && n.IsScalar() ? n.Scalar() : std::string();
+}
+
+void check_remote_leader(Reader& r, const YAML::Node& root, const Config& c) {
+  const std::string& name = c.dds.remote_leader;
+  if (name.empty()) return;
+  const YAML::Node at = Reader::child(Reader::child(root, "dds"), "remote_leader");
+  if (c.drone_index(name) >= 0)
+    r.error(at, "dds.remote_leader",
+            "'" + name +
+                "' is one of this daemon's drones: remote_leader names the leader "
+                "another daemon flies (remove it here, or remove the drone)");
+  else if (!c.leader.empty() && c.leader != name)  // empty: a bad `leader:`, reported
+    r.error(at, "dds.remote_leader",
+            "must be the config's leader '" + c.leader +
+                "' (or leave `leader:` out): the "
+                "followers here follow the remote leader");
+  if (!c.dds.enabled)
+    r.error(at, "dds.remote_leader",
+            "needs dds.enabled: true (the remote leader's state comes over DDS)");
 }
 
 }  // namespace skein::config::detail

@@ -118,11 +118,20 @@ void check_discovery(Reader& r, const YAML::Node& root, const Config& c) {
 }
 
 void read_leader(Reader& r, const YAML::Node& root, Config& c) {
+  // A follower daemon's leader is flown elsewhere (dds.remote_leader): `leader:` may be left out,
+  // and names no drone of this config (check_remote_leader checks the rest).
+  const std::string remote = remote_leader_of(root);
+  if (!remote.empty() && !Reader::has(root, "leader")) {
+    c.leader = remote;
+    return;
+  }
   if (!r.get_string(root, "", "leader", c.leader, true)) return;
   if (c.drones.empty()) return;  // already reported
-  if (c.drone_index(c.leader) < 0) {
+  if (c.drone_index(c.leader) < 0 && (remote.empty() || c.leader != remote)) {
     r.error(Reader::child(root, "leader"), "leader",
-            "leader must be one of the drones (" + drone_names(c) + "); got '" + c.leader + "'");
+            "leader must be one of the drones (" + drone_names(c) + ")" +
+                (remote.empty() ? std::string() : " or dds.remote_leader '" + remote + "'") +
+                "; got '" + c.leader + "'");
     c.leader.clear();
   }
 }

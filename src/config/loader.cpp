@@ -108,6 +108,7 @@ void read_root(Reader& r, const YAML::Node& root, Config& c) {
   detail::read_control_socket(r, Reader::child(root, "control_socket"), c.control_socket);
   detail::read_flight_log(r, Reader::child(root, "flight_log"), c.flight_log);
   detail::read_dds(r, root, c.dds);
+  detail::check_remote_leader(r, root, c);
   // `sim:` is a known key, read and validated by skein-sim itself (sim/sim_config.cpp).
 }
 

@@ -69,6 +69,12 @@ void read_control_socket(Reader& r, const YAML::Node& node, ControlSocketConfig&
 void read_flight_log(Reader& r, const YAML::Node& node, FlightLogConfig& f);
 /// `dds:` from the root (src/config/dds.cpp): an error in a build without DDS.
 void read_dds(Reader& r, const YAML::Node& root, DdsConfig& d);
+/// The `dds.remote_leader` scalar as written ("" = none): read_leader takes it as the leader when
+/// `leader:` is absent, and accepts it as a leader that is none of the drones.
+std::string remote_leader_of(const YAML::Node& root);
+/// dds.remote_leader against the rest (after read_dds): none of the drones, the config's leader,
+/// DDS enabled.
+void check_remote_leader(Reader& r, const YAML::Node& root, const Config& c);
 /// After drones, leader and safety.
 void read_formations(Reader& r, const YAML::Node& root, Config& c);
 /// After safety and control.

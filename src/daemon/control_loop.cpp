@@ -81,6 +81,7 @@ void ControlLoop::stop() {
 
 void ControlLoop::read_inputs() noexcept {
   if (io_.reference) ref_ = io_.reference->load();
+  if (io_.remote_leader) remote_ = io_.remote_leader->load();
   for (std::size_t i = 0; i < step_.size(); ++i) {
     DroneSnapshot& d = snap_[i];
     d.pose = io_.poses ? io_.poses->read(i) : mocap::BodySample{};
@@ -203,6 +204,7 @@ void ControlLoop::run() noexcept {
     s.drones = std::span<const DroneSnapshot>(snap_.data(), step_.size());
     s.requests = std::span<const OpRequest>(ops_.data(), take_requests());
     s.reference = io_.reference ? &ref_ : nullptr;
+    s.remote_leader = io_.remote_leader ? &remote_ : nullptr;
     step_.step(s, static_cast<double>(w.wake_ns) * 1e-9, out_);
 
     send_outputs();

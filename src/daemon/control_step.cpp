@@ -18,12 +18,18 @@ using core::DroneMode;
 using core::FleetState;
 
 namespace {
+bool remote(const config::Config& c) noexcept {
+  return !c.dds.remote_leader.empty();
+}
+// The supervisor's drones: the config's, then a remote leader (flown by another daemon).
 std::vector<std::string> names_of(const config::Config& c) {
   std::vector<std::string> v;
   for (const auto& d : c.drones) v.push_back(d.name);
+  if (remote(c)) v.push_back(c.leader);
   return v;
 }
 std::size_t leader_of(const config::Config& c) {
+  if (remote(c)) return c.drones.size();
   const int i = c.drone_index(c.leader);
   if (i < 0) throw std::invalid_argument("leader '" + c.leader + "' is not a drone");
   return static_cast<std::size_t>(i);
@@ -50,6 +56,7 @@ ControlStep::ControlStep(std::unique_ptr<config::Config> cfg, Planner& planner, 
     throw std::invalid_argument("ControlStep: at most " + std::to_string(kMaxFormations) +
                                 " formations");
   resolve_generated_formations(*cfg);
+  remote_ = remote(*cfg);
   cfg_ = std::move(cfg);
   gains_.assign(n_, core::LawGains{});
   history_.assign(n_, core::CommandHistory{});
@@ -58,7 +65,7 @@ ControlStep::ControlStep(std::unique_ptr<config::Config> cfg, Planner& planner, 
   cur_slot_.assign(n_, core::Slot{});
   law_.assign(n_, core::LawState{});
   prev_mode_.assign(n_, DroneMode::off);
-  inputs_.assign(n_, core::DroneInput{});
+  inputs_.assign(n_ + (remote_ ? 1 : 0), core::DroneInput{});
   char why[160];
   if (!check_formations(*cfg_, why, sizeof why)) throw std::invalid_argument(why);
   load_table(*cfg_);
@@ -77,7 +84,7 @@ Outputs ControlStep::make_outputs() const {
   o.replies.assign(kMaxOpsPerTick + 4, OpReply{});
   // Per drone: its tick record and, once a second, its "link" quality event; and every event the
   // supervisor can report in one step (the whole fleet changes mode at a start).
-  o.logs.assign(2 * n_ + core::Supervisor::event_capacity(n_) + 2 * kMaxOpsPerTick + 8,
+  o.logs.assign(2 * n_ + core::Supervisor::event_capacity(n_ + 1) + 2 * kMaxOpsPerTick + 8,
                 LogRecord{});
   return o;
 }
@@ -100,6 +107,7 @@ void ControlStep::load_gains(const config::Config& c) noexcept {
 // Drone j's state at t_to: with control.predictor, predicted from its last accepted pose and
 // the rc already sent (core/predictor.hpp); without, the measured state. Control-loop safe.
 core::KinematicState ControlStep::state_at(std::size_t j, double t, double t_to) const noexcept {
+  if (j >= n_) return core::remote_leader_state(remote_sample_, t_to);  // the remote leader
   const auto& st = sup_.drone(j);
   core::KinematicState x;
   x.position = st.position;
@@ -134,6 +142,10 @@ const core::Vec3* ControlStep::nearest_other(std::size_t i) const noexcept {
 // The leader's reference acceleration when it flies a trajectory (the followers' feed-forward:
 // its measured acceleration would be the second difference of mocap noise). Control-loop safe.
 core::Vec3 ControlStep::leader_acceleration(double ahead_s) const noexcept {
+  if (remote_) {  // the leader's daemon sends its trajectory's acceleration (0 off-track)
+    const auto& a = remote_sample_.acceleration;
+    return core::Vec3(a[0], a[1], a[2]);
+  }
   if (sup_.drone(leader_).mode != DroneMode::track || trajectory_ < 0 ||
       static_cast<std::size_t>(trajectory_) >= cfg_->trajectories.size())
     return core::Vec3::Zero();
@@ -185,6 +197,16 @@ void ControlStep::reply(Outputs& out, std::uint64_t id, bool ok, const char* tex
 void ControlStep::handle(const OpRequest& r, double t, Outputs& out) noexcept {
   if (r.kind == OpKind::reload) return handle_reload(r, out);
   if (r.kind == OpKind::identify) return handle_identify(r, t, out);
+  if (remote_ && (r.kind == OpKind::start || r.kind == OpKind::formation)) {
+    char why[160];
+    std::snprintf(why, sizeof why,
+                  "this daemon's drones follow %.40s, flown by another daemon: they %s",
+                  cfg_->leader.c_str(),
+                  r.kind == OpKind::start
+                      ? "take off when it does (start the leader's daemon)"
+                      : "switch formation only with the leader's daemon (not implemented yet)");
+    return reply(out, r.id, false, why);
+  }
   const Resolved q = resolve(r, *cfg_);
   if (!q.ok) return reply(out, r.id, false, q.text);
   if (r.kind == OpKind::formation) return request_switch(r, q.formation, out);
@@ -446,15 +468,34 @@ void ControlStep::log_events(const Snapshot& s, double t, Outputs& out) noexcept
     }
   }
   for (const auto& e : sup_.events()) {
-    const char* name =
-        e.drone >= 0 ? cfg_->drones[static_cast<std::size_t>(e.drone)].name.c_str() : "";
+    const char* name = drone_name(e.drone);
     const bool alert = e.kind == core::SupervisorEvent::Kind::alert && e.drone >= 0;
     const char* note = alert ? sup_.note(static_cast<std::size_t>(e.drone)) : "";
     if (alert) set_field(alert_, note);  // the status's "alert" until the next start
     supervisor_event_text(text, sizeof text, e, name, note);
-    event(out, e.kind == core::SupervisorEvent::Kind::fleet_state ? -1 : e.drone,
-          supervisor_event_kind(e), text);
+    // The remote leader is none of this daemon's drones: its events are the fleet's.
+    const bool fleet = e.kind == core::SupervisorEvent::Kind::fleet_state ||
+                       static_cast<std::size_t>(e.drone) >= n_;
+    event(out, fleet ? -1 : e.drone, supervisor_event_kind(e), text);
   }
+}
+
+const char* ControlStep::drone_name(int i) const noexcept {
+  if (i < 0) return "";
+  const auto k = static_cast<std::size_t>(i);
+  return k < n_ ? cfg_->drones[k].name.c_str() : cfg_->leader.c_str();
+}
+
+// The remote leader (core/remote_leader.hpp): its share is the supervisor's input for the
+// leader (while this fleet is on the ground it counts as landed: a start is checked on this
+// daemon's drones, and the takeoff begins with the leader where it is); after the supervisor's
+// step, this fleet follows the leader's (start, land). Control-loop safe.
+void ControlStep::remote_rules(const Snapshot& s) noexcept {
+  if (s.remote_leader != nullptr) remote_sample_ = *s.remote_leader;
+  core::DroneInput& in = inputs_[n_];
+  in = core::remote_leader_input(remote_sample_);
+  const FleetState b = sup_.state();
+  if (b == FleetState::idle || b == FleetState::landed) in.flight = core::FlightStatus::landed;
 }
 
 void ControlStep::fill_fleet(Outputs& out) const noexcept {
@@ -486,6 +527,48 @@ void ControlStep::reference_rules(const Snapshot& s, double t) noexcept {
   sup_.set_reference_age(core::reference_age(ref_, ref_since_, t));
 }
 
+// This fleet follows the remote leader's (core::follow_fleet) while its share is fresh: A takes
+// off -> a start here (in A's formation when this config has it); A lands -> a land here.
+void ControlStep::follow_remote(double t, Outputs& out) noexcept {
+  const bool fresh =
+      remote_sample_.receive_ns > 0 &&
+      t - core::remote_sample_time(remote_sample_) <= cfg_->safety.leader_hold_timeout_s;
+  const core::FollowFleet f = core::follow_fleet(remote_sample_.fleet, sup_.state(), fresh);
+  if (f == core::FollowFleet::none) return;
+  core::Command c;
+  c.kind = f == core::FollowFleet::start ? core::CommandKind::start : core::CommandKind::land;
+  char why[160] = {};
+  if (!sup_.check(c, why)) {
+    if (t - last_follow_refusal_ >= 1.0) {  // once a second while it lasts
+      last_follow_refusal_ = t;
+      char text[104];
+      std::snprintf(text, sizeof text, "remote leader %s: %.70s",
+                    core::to_string(remote_sample_.fleet), why);
+      event(out, -1, "remote", text);
+    }
+    return;
+  }
+  sup_.apply(c, t);
+  char text[104];
+  if (c.kind == core::CommandKind::start) {
+    const int f_idx = find_formation(*cfg_, remote_sample_.formation);
+    formation_ = f_idx >= 0 ? f_idx : std::max(0, find_formation(*cfg_, ""));
+    command_slots();
+    std::fill(law_.begin(), law_.end(), core::LawState{});
+    fs_.reset();
+    alert_[0] = '\0';
+    std::snprintf(text, sizeof text, "the remote leader %.40s took off: start (formation %.40s)",
+                  cfg_->leader.c_str(),
+                  cfg_->formations.empty()
+                      ? ""
+                      : cfg_->formations[static_cast<std::size_t>(formation_)].name.c_str());
+  } else {
+    std::snprintf(text, sizeof text, "the remote leader's fleet is %s: land",
+                  core::to_string(remote_sample_.fleet));
+  }
+  event(out, -1, "remote", text);
+}
+
 void ControlStep::step(const Snapshot& s, double t, Outputs& out) noexcept {
   now_ns_ = s.now_ns;
   ++tick_;
@@ -497,9 +580,11 @@ void ControlStep::step(const Snapshot& s, double t, Outputs& out) noexcept {
   out.dropped_logs = 0;
 
   take_inputs(s, out);
+  if (remote_) remote_rules(s);
   reference_rules(s, t);
   sup_.clear_events();
   sup_.step(inputs_, t);
+  if (remote_) follow_remote(t, out);
   for (const OpRequest& r : s.requests) handle(r, t, out);
   if (prev_state_ == FleetState::taking_off && sup_.state() == FleetState::forming)
     fs_.request_formup(sup_, leader_, cur_slot_, formation_, plan_limits(), planner_);

@@ -107,6 +107,7 @@ DroneRecord drone_record(const core::DroneStatus& st, const core::DroneInput& in
   v.mocap_age_s = st.tracked ? st.mocap_age_s : -1.0;
   for (int k = 0; k < 3; ++k) {
     v.position[k] = st.position[k];
+    v.velocity[k] = st.velocity[k];
     v.setpoint[k] = law.law ? law.out.desired_position[k] : st.position[k];
   }
   v.yaw = st.yaw;

@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <stdexcept>
 
+#include "skein/core/trajectory.hpp"
 #include "skein/dds/messages.hpp"
 #include "skein/dds/names.hpp"
 #include "skein/rt/clock.hpp"
@@ -37,6 +38,7 @@ struct Bridge::Dds {
   dds_entity_t participant = 0;
   std::vector<dds_entity_t> pose, setpoint, battery;  // per drone
   dds_entity_t tf = 0, status = 0, reference = 0, waitset = 0, read_cond = 0;
+  dds_entity_t share = 0, share_reader = 0, share_cond = 0;  // the leader share (one of them)
   // Message storage reused every cycle (the bridge thread may allocate; it rarely needs to).
   std::vector<TransformStamped> transforms;
   std::vector<DroneStatusMsg> drones;
@@ -101,6 +103,22 @@ Bridge::Bridge(daemon::FlightStack& stack)
   d.waitset = check(dds_create_waitset(d.participant), "create waitset");
   d.read_cond = check(dds_create_readcondition(d.reference, DDS_ANY_STATE), "read condition");
   check(dds_waitset_attach(d.waitset, d.read_cond, d.reference), "waitset attach");
+  const std::string share_topic = fleet_topic(opt_.ns, "leader/share");
+  if (opt_.remote_leader.empty()) {
+    leader_ = stack.config().drone_index(stack.config().leader);
+    d.share = d.writer(&skein_msgs_msg_dds__LeaderShare__desc, share_topic);
+  } else {  // best-effort, keep-last 1: the latest share is the one that matters
+    dds_qos_t* sq = dds_create_qos();
+    dds_qset_reliability(sq, DDS_RELIABILITY_BEST_EFFORT, 0);
+    dds_qset_history(sq, DDS_HISTORY_KEEP_LAST, 1);
+    d.share_reader = dds_create_reader(
+        d.participant, d.topic(&skein_msgs_msg_dds__LeaderShare__desc, share_topic), sq, nullptr);
+    dds_delete_qos(sq);
+    check(d.share_reader, "create reader leader/share");
+    d.share_cond = check(dds_create_readcondition(d.share_reader, DDS_ANY_STATE), "read condition");
+    check(dds_waitset_attach(d.waitset, d.share_cond, d.share_reader), "waitset attach");
+    spdlog::info("dds: following remote leader {} on {}", opt_.remote_leader, share_topic);
+  }
   d.transforms.assign(names_.size(), TransformStamped{});
   d.drones.assign(names_.size(), DroneStatusMsg{});
   d.records.assign(names_.size(), daemon::DroneRecord{});
@@ -117,7 +135,8 @@ Bridge::~Bridge() {
 }
 
 BridgeStats Bridge::stats() const noexcept {
-  return {cycles_.load(), references_.load(), rejected_.load()};
+  return {cycles_.load(), references_.load(), rejected_.load(), shares_.load(),
+          shares_rejected_.load()};
 }
 
 void Bridge::run() noexcept {
@@ -136,7 +155,61 @@ void Bridge::run() noexcept {
     now = rt::mono_ns();
     dds_waitset_wait(dds_->waitset, nullptr, 0, next > now ? next - now : 0);
     take_references();
+    if (dds_->share_reader > 0) take_shares();
   }
+}
+
+void Bridge::take_shares() {
+  Dds& d = *dds_;
+  constexpr std::size_t kMax = 8;
+  void* samples[kMax] = {};
+  dds_sample_info_t infos[kMax];
+  const dds_return_t n = dds_take(d.share_reader, samples, infos, kMax, kMax);
+  if (n <= 0) return;
+  const std::int64_t rx = rt::mono_ns();
+  for (dds_return_t k = 0; k < n; ++k) {  // in order: the last valid one is the latest
+    if (!infos[k].valid_data) continue;
+    std::string why;
+    const auto r = remote_leader_from(*static_cast<const LeaderShareMsg*>(samples[k]),
+                                      opt_.remote_leader, rx, why);
+    if (!r) {
+      if (shares_rejected_.fetch_add(1) % 100 == 0)
+        spdlog::warn("dds: leader share refused: {} ({} so far)", why, shares_rejected_.load());
+      continue;
+    }
+    stack_.remote_leader().store(*r);
+    shares_.fetch_add(1, std::memory_order_relaxed);
+  }
+  dds_return_loan(d.share_reader, samples, n);
+}
+
+// The leader share: the leader's latest mocap sample (once per sample), its record, the fleet,
+// and the trajectory's acceleration while the fleet flies it (the followers' feed-forward).
+void Bridge::publish_share(const daemon::FleetView& fleet, std::int64_t mono, std::int64_t offset) {
+  const auto li = static_cast<std::size_t>(leader_);
+  ShareSource src;
+  src.pose = stack_.poses().read(li);
+  const std::int64_t capture = src.pose.capture_ns != 0 ? src.pose.capture_ns : src.pose.receive_ns;
+  if (capture == 0 || capture == last_share_capture_) return;  // nothing new of the leader
+  last_share_capture_ = capture;
+  src.daemon_id = opt_.daemon_id.c_str();
+  src.leader = names_[li].c_str();
+  src.seq = ++share_seq_;
+  src.record = dds_->records[li];
+  src.fleet = fleet;
+  const auto st = static_cast<core::FleetState>(fleet.state);
+  if (st == core::FleetState::flying || st == core::FleetState::switching)
+    for (const auto& tr : stack_.config().trajectories)
+      if (tr.name == fleet.trajectory) {
+        const core::Vec3 a = core::sample(tr, fleet.trajectory_time).acceleration;
+        for (int k = 0; k < 3; ++k) src.acceleration[k] = a[k];
+      }
+  src.send_ns = mono;
+  src.mono_to_real_ns = offset;
+  LeaderShareMsg m{};
+  fill_share(m, src);
+  dds_write(dds_->share, &m);
+  shares_.fetch_add(1, std::memory_order_relaxed);
 }
 
 void Bridge::take_references() {
@@ -188,6 +261,7 @@ void Bridge::publish() {
     fill_setpoint(sp, d.records[i], real);
     dds_write(d.setpoint[i], &sp);
   }
+  if (d.share > 0 && leader_ >= 0) publish_share(fleet, rt::mono_ns(), offset);
   if (ntf > 0) {
     TFMessage tf{};
     tf.transforms._maximum = static_cast<std::uint32_t>(ntf);

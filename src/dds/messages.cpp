@@ -2,10 +2,12 @@
 #include "skein/dds/messages.hpp"
 
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <limits>
 
 #include "skein/core/geometry.hpp"
+#include "skein/core/names.hpp"
 #include "skein/dds/names.hpp"
 
 namespace skein::dds {
@@ -137,6 +139,78 @@ std::optional<core::ReferenceSample> reference_from(const PoseStamped& m, std::i
   r.z = p.z;
   r.yaw = core::yaw_of(q.normalized());
   r.receive_ns = receive_ns;
+  return r;
+}
+
+void fill_share(LeaderShareMsg& m, const ShareSource& src) noexcept {
+  const mocap::BodySample& s = src.pose;
+  const std::int64_t capture = s.capture_ns != 0 ? s.capture_ns : s.receive_ns;
+  header(m.header, capture + src.mono_to_real_ns);
+  m.source = text(src.daemon_id);
+  m.sequence = src.seq;
+  m.leader = text(src.leader);
+  m.position.x = s.x;
+  m.position.y = s.y;
+  m.position.z = s.z;
+  m.yaw = core::yaw_of(core::Quat(s.qw, s.qx, s.qy, s.qz));
+  m.velocity.x = src.record.velocity[0];
+  m.velocity.y = src.record.velocity[1];
+  m.velocity.z = src.record.velocity[2];
+  m.acceleration.x = src.acceleration[0];
+  m.acceleration.y = src.acceleration[1];
+  m.acceleration.z = src.acceleration[2];
+  m.trajectory_time = src.fleet.trajectory_time;
+  m.formation = text(src.fleet.formation);
+  m.state = text(core::to_string(static_cast<core::FleetState>(src.fleet.state)));
+  m.leader_flying = src.record.flight != core::FlightStatus::landed;
+  m.leader_tracked = src.record.pose_ok && s.valid && capture != 0;
+  m.age_at_send_ns = capture != 0 ? src.send_ns - capture : 0;
+  m.capture_monotonic_ns = capture;
+}
+
+std::optional<core::RemoteLeaderSample> remote_leader_from(const LeaderShareMsg& m,
+                                                           const std::string& want_leader,
+                                                           std::int64_t receive_ns,
+                                                           std::string& why) {
+  const char* leader = m.leader != nullptr ? m.leader : "";
+  if (want_leader != leader) {
+    why = std::string("the share is of leader '") + leader + "', not dds.remote_leader '" +
+          want_leader + "'";
+    return std::nullopt;
+  }
+  const auto state = core::parse(core::kFleetStateNames, m.state != nullptr ? m.state : "");
+  if (!state) {
+    why = std::string("unknown fleet state '") + (m.state != nullptr ? m.state : "") + "'";
+    return std::nullopt;
+  }
+  const double v[] = {m.position.x,     m.position.y,     m.position.z,     m.yaw,
+                      m.velocity.x,     m.velocity.y,     m.velocity.z,     m.acceleration.x,
+                      m.acceleration.y, m.acceleration.z, m.trajectory_time};
+  for (const double x : v)
+    if (!std::isfinite(x)) {
+      why = "non-finite position, yaw, velocity, acceleration or trajectory time";
+      return std::nullopt;
+    }
+  core::RemoteLeaderSample r;
+  r.position[0] = m.position.x;
+  r.position[1] = m.position.y;
+  r.position[2] = m.position.z;
+  r.yaw = m.yaw;
+  r.velocity[0] = m.velocity.x;
+  r.velocity[1] = m.velocity.y;
+  r.velocity[2] = m.velocity.z;
+  r.acceleration[0] = m.acceleration.x;
+  r.acceleration[1] = m.acceleration.y;
+  r.acceleration[2] = m.acceleration.z;
+  r.trajectory_time = m.trajectory_time;
+  r.fleet = *state;
+  r.leader_flying = m.leader_flying;
+  r.leader_tracked = m.leader_tracked;
+  std::snprintf(r.formation, sizeof r.formation, "%s", m.formation != nullptr ? m.formation : "");
+  r.age_at_send_ns = m.age_at_send_ns;
+  r.source_capture_ns = m.capture_monotonic_ns;
+  r.receive_ns = receive_ns;
+  r.seq = m.sequence;
   return r;
 }
 

@@ -69,6 +69,59 @@ TEST_CASE("dds section: bad values are reported at the value with the rule") {
   check("a typo", "domain: 7", "domian: 7", "dds.domian", "domian", "did you mean 'domain'");
 }
 
+namespace {
+// Daemon B of two: uav2 and uav3 follow uav1, which another daemon flies.
+std::string follower_daemon(const std::string& leader_line) {
+  std::string b = edit(kBase + kSection, "  - {name: uav1, ip: 127.0.0.11, body_id: 1}\n", "");
+  b = edit(b, "leader: uav1\n", leader_line);
+  return b + "  daemon_id: lab-b\n  remote_leader: uav1\n";
+}
+}  // namespace
+
+TEST_CASE("dds section: a follower daemon names the remote leader") {
+  for (const std::string& line : {std::string(), std::string("leader: uav1\n")}) {
+    INFO("leader line: '" << line << "'");
+    const LoadResult r = load_config_string(follower_daemon(line), "b.yaml");
+    INFO(format_errors(r.errors));
+    REQUIRE(r.ok());
+    CHECK(r.config->dds.remote_leader == "uav1");
+    CHECK(r.config->dds.daemon_id == "lab-b");
+    CHECK(r.config->leader == "uav1");
+    CHECK(r.config->drone_index("uav1") < 0);
+  }
+  const LoadResult a = load_config_string(kBase + kSection, "a.yaml");
+  REQUIRE(a.ok());
+  CHECK(a.config->dds.remote_leader.empty());  // default: this daemon has its own leader
+  CHECK(a.config->dds.daemon_id == "skeind");
+}
+
+TEST_CASE("dds section: remote_leader and daemon_id rules at file:line:col") {
+  const std::string b = follower_daemon("");
+  const auto check = [&](const char* what, const std::string& base, const std::string& from,
+                         const std::string& to, const std::string& path, const std::string& target,
+                         const std::string& message) {
+    check_rule({what, from, to, path, to, target, message}, base);
+  };
+  check("remote leader is one of our drones", kBase + kSection + "  remote_leader: uav1\n",
+        "remote_leader: uav1", "remote_leader: uav2", "dds.remote_leader", "uav2",
+        "is one of this daemon's drones");
+  check_rule(
+      {"remote leader is not the config's leader", "remote_leader: uav1", "remote_leader: uav9",
+       "leader", "leader: uav1", "uav1", "or dds.remote_leader 'uav9'; got 'uav1'"},
+      follower_daemon("leader: uav1\n"));
+  check("remote leader not a name", b, "remote_leader: uav1", "remote_leader: \"uav 1\"",
+        "dds.remote_leader", "\"uav 1\"", "the remote leader drone's name");
+  check_rule({"remote leader without DDS", "enabled: true", "enabled: false", "dds.remote_leader",
+              "remote_leader: uav1", "uav1", "needs dds.enabled: true"},
+             b);
+  check("daemon id too long", b, "daemon_id: lab-b", "daemon_id: " + std::string(40, 'b'),
+        "dds.daemon_id", std::string(40, 'b'), "1-31 letters");
+  // The leader line names no drone and is not the remote leader: the old rule, unchanged.
+  check_rule({"leader not a drone", "remote_leader: uav1", "remote_leader: uav1", "leader",
+              "leader: uav7", "uav7", "leader must be one of the drones"},
+             follower_daemon("leader: uav7\n"));
+}
+
 #else
 
 TEST_CASE("dds section: a build without DDS refuses it, saying why") {

@@ -125,3 +125,76 @@ TEST_CASE("dds messages: a received PoseStamped becomes the reference, another f
   m.pose.orientation = {0, 0, 0, 0};
   CHECK_FALSE(reference_from(m, 1, why));
 }
+
+TEST_CASE("dds messages: the leader share from A's views, and back into B's sample") {
+  ShareSource src;
+  src.daemon_id = "lab-a";
+  src.leader = "uav1";
+  src.seq = 42;
+  const core::Quat q = core::quat_from_yaw(-0.7);
+  src.pose.x = 0.5;
+  src.pose.y = 1.25;
+  src.pose.z = 1.0;
+  src.pose.qx = q.x();
+  src.pose.qy = q.y();
+  src.pose.qz = q.z();
+  src.pose.qw = q.w();
+  src.pose.valid = true;
+  src.pose.capture_ns = 7'000'000'000;
+  src.pose.receive_ns = 7'002'000'000;
+  src.record.pose_ok = true;
+  src.record.flight = core::FlightStatus::flying;
+  src.record.velocity[0] = 0.3;
+  src.record.velocity[2] = -0.1;
+  src.fleet.state = static_cast<std::uint8_t>(core::FleetState::switching);
+  std::strcpy(src.fleet.formation, "column");
+  src.fleet.trajectory_time = 12.5;
+  src.acceleration[1] = 0.25;
+  src.send_ns = 7'015'000'000;  // 15 ms after the capture
+  src.mono_to_real_ns = 1'700'000'000'000'000'000LL;
+  LeaderShareMsg m{};
+  fill_share(m, src);
+  CHECK(std::strcmp(m.source, "lab-a") == 0);
+  CHECK(std::strcmp(m.leader, "uav1") == 0);
+  CHECK(std::strcmp(m.state, "switching") == 0);
+  CHECK(std::strcmp(m.formation, "column") == 0);
+  CHECK(from_ros_time(m.header.stamp) == src.pose.capture_ns + src.mono_to_real_ns);
+  CHECK(m.age_at_send_ns == 15'000'000);
+  CHECK(m.capture_monotonic_ns == 7'000'000'000);
+  CHECK(m.yaw == Approx(-0.7));
+  CHECK(m.leader_flying);
+  CHECK(m.leader_tracked);
+
+  std::string why;
+  const auto r = remote_leader_from(m, "uav1", 9'000'000'000, why);
+  REQUIRE(r);
+  CHECK(r->position[1] == 1.25);
+  CHECK(r->velocity[0] == 0.3);
+  CHECK(r->velocity[2] == -0.1);
+  CHECK(r->acceleration[1] == 0.25);
+  CHECK(r->yaw == Approx(-0.7));
+  CHECK(r->fleet == core::FleetState::switching);
+  CHECK(std::strcmp(r->formation, "column") == 0);
+  CHECK(r->trajectory_time == 12.5);
+  CHECK(r->seq == 42);
+  CHECK(r->receive_ns == 9'000'000'000);
+  CHECK(core::remote_sample_time(*r) == Approx(8.985));  // B's arrival - 15 ms
+  CHECK(r->source_capture_ns == 7'000'000'000);
+
+  CHECK_FALSE(remote_leader_from(m, "uav9", 1, why));
+  CHECK(why.find("not dds.remote_leader 'uav9'") != std::string::npos);
+  LeaderShareMsg bad = m;
+  bad.state = const_cast<char*>("cruising");
+  CHECK_FALSE(remote_leader_from(bad, "uav1", 1, why));
+  CHECK(why.find("unknown fleet state 'cruising'") != std::string::npos);
+  bad = m;
+  bad.velocity.y = std::nan("");
+  CHECK_FALSE(remote_leader_from(bad, "uav1", 1, why));
+  CHECK(why.find("non-finite") != std::string::npos);
+
+  src.record.flight = core::FlightStatus::landed;
+  src.record.pose_ok = false;  // A has no fresh pose of its leader
+  fill_share(m, src);
+  CHECK_FALSE(m.leader_flying);
+  CHECK_FALSE(m.leader_tracked);
+}

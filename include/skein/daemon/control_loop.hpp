@@ -57,6 +57,9 @@ struct LoopIo {
   const rt::FrameSignal* frames = nullptr;
   /// The external leader reference (written by the DDS bridge's thread; null: none).
   const rt::Seqlock<core::ReferenceSample>* reference = nullptr;
+  /// The remote leader's share (dds.remote_leader; written by the DDS bridge's thread; null:
+  /// none).
+  const rt::Seqlock<core::RemoteLeaderSample>* remote_leader = nullptr;
 };
 
 class ControlLoop {
@@ -114,6 +117,7 @@ class ControlLoop {
   std::vector<DroneSnapshot> snap_;
   std::vector<OpRequest> ops_;
   core::ReferenceSample ref_;
+  core::RemoteLeaderSample remote_;
   std::vector<std::uint32_t> sent_seq_;
   std::vector<OpReply> backlog_;  // replies the ring refused, retried next tick
   std::size_t n_backlog_ = 0;

@@ -25,6 +25,7 @@
 #include "skein/core/formation_law.hpp"
 #include "skein/core/limits.hpp"
 #include "skein/core/predictor.hpp"
+#include "skein/core/remote_leader.hpp"
 #include "skein/core/supervisor.hpp"
 #include "skein/daemon/formation_switch.hpp"
 #include "skein/daemon/ident_flight.hpp"
@@ -64,6 +65,10 @@ struct Snapshot {
   /// The external leader reference's latest sample (the DDS bridge's; null: none). Flown when
   /// the trajectory is "external" (kExternalTrajectory).
   const core::ReferenceSample* reference = nullptr;
+  /// The remote leader's latest share (dds.remote_leader; null: none). With a remote leader the
+  /// supervisor holds one more drone than the config (the leader, index size()), never
+  /// commanded: its input is this sample (core/remote_leader.hpp).
+  const core::RemoteLeaderSample* remote_leader = nullptr;
 };
 
 class ControlStep {
@@ -153,6 +158,13 @@ class ControlStep {
   double ref_since_ = 0.0;  // its age counts from here at the latest (selected, flying began)
   core::Vec3 ref_target_ = core::Vec3::Zero();  // the leader's target last tick
   double ref_yaw_ = 0.0;
+  // The remote leader (dds.remote_leader, core/remote_leader.hpp): leader_ == n_.
+  void remote_rules(const Snapshot& s) noexcept;
+  void follow_remote(double t, Outputs& out) noexcept;
+  double last_follow_refusal_ = -1e18;
+  const char* drone_name(int i) const noexcept;
+  bool remote_ = false;
+  core::RemoteLeaderSample remote_sample_;
 };
 
 }  // namespace skein::daemon

@@ -27,6 +27,7 @@ struct DroneRecord {
   double mocap_age_s = -1;         // -1: never seen
   double position[3] = {0, 0, 0};  // world, m
   double yaw = 0;
+  double velocity[3] = {0, 0, 0};  // world, m/s (the supervisor's low-passed estimate)
   double setpoint[3] = {0, 0, 0};  // the law's desired position; the position when no law runs
   double setpoint_yaw = 0;         // the law's desired yaw; the yaw when no law runs
   double setpoint_ahead_s = 0;     // the set-point is for this long after the tick (predictor)

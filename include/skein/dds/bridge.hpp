@@ -8,10 +8,12 @@
 // (FlightStack::reference()), read by the loop each tick and flown when the trajectory is
 // "external" (core/external_reference.hpp: geofence, speed limit, staleness).
 //
-// Later (issue 15's second half, several daemons): a leader-share topic
-// (<ns>/leader/share, a skein_msgs type with pose, velocity, trajectory time, formation and
-// fleet state) is one more writer here, fed from the same views; a follower daemon's reader of
-// it is one more seqlock into the loop, beside the reference.
+// Several daemons (core/remote_leader.hpp): a daemon with its own leader writes
+// <ns>/leader/share (skein_msgs/LeaderShare: the leader's latest mocap sample, its velocity, the
+// trajectory's acceleration and time, formation, fleet state, the sample's age at sending and
+// its CLOCK_MONOTONIC capture time) each cycle with a new leader sample, from the same views; a
+// follower daemon (dds.remote_leader) reads it instead, into one more seqlock
+// (FlightStack::remote_leader()) beside the reference.
 //
 // QoS: writers reliable, volatile, keep-last 1 (serve reliable and best-effort ROS readers); the
 // reference reader best-effort, keep-last 1 (matches either kind of ROS publisher).
@@ -32,9 +34,11 @@
 namespace skein::dds {
 
 struct BridgeStats {
-  std::uint64_t cycles = 0;      // publish cycles that found a new loop tick
-  std::uint64_t references = 0;  // reference samples accepted
-  std::uint64_t rejected = 0;    // reference samples refused (wrong frame, non-finite)
+  std::uint64_t cycles = 0;           // publish cycles that found a new loop tick
+  std::uint64_t references = 0;       // reference samples accepted
+  std::uint64_t rejected = 0;         // reference samples refused (wrong frame, non-finite)
+  std::uint64_t shares = 0;           // leader shares written (own leader) or accepted (remote)
+  std::uint64_t shares_rejected = 0;  // remote: shares refused (another leader, bad values)
 };
 
 class Bridge : public daemon::Sidecar {
@@ -54,6 +58,8 @@ class Bridge : public daemon::Sidecar {
   void run() noexcept;
   void publish();
   void take_references();
+  void take_shares();
+  void publish_share(const daemon::FleetView& fleet, std::int64_t mono, std::int64_t offset);
 
   daemon::FlightStack& stack_;
   const DdsOptions opt_;
@@ -64,8 +70,12 @@ class Bridge : public daemon::Sidecar {
   std::uint64_t last_tick_ = 0;
   std::int64_t last_status_ns_ = 0, last_battery_ns_ = 0;
   std::uint32_t ref_seq_ = 0;
+  int leader_ = -1;  // the leader's index among this daemon's drones (-1: remote)
+  std::uint32_t share_seq_ = 0;
+  std::int64_t last_share_capture_ = 0;
   std::atomic<bool> stop_{false};
-  std::atomic<std::uint64_t> cycles_{0}, references_{0}, rejected_{0};
+  std::atomic<std::uint64_t> cycles_{0}, references_{0}, rejected_{0}, shares_{0},
+      shares_rejected_{0};
   std::thread thread_;
 };
 

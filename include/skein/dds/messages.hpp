@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "skein/core/external_reference.hpp"
+#include "skein/core/remote_leader.hpp"
 #include "skein/daemon/fleet_status.hpp"
 #include "skein/mocap/pose_buffer.hpp"
 #include "skein_ros.h"
@@ -24,6 +25,7 @@ using BatteryState = sensor_msgs_msg_dds__BatteryState_;
 using FleetStatusMsg = skein_msgs_msg_dds__FleetStatus_;
 using DroneStatusMsg = skein_msgs_msg_dds__DroneStatus_;
 using RosTime = builtin_interfaces_msg_dds__Time_;
+using LeaderShareMsg = skein_msgs_msg_dds__LeaderShare_;
 
 /// A ROS time (sec, nanosec) from ns since the Unix epoch (CLOCK_REALTIME, what ROS stamps with).
 RosTime ros_time(std::int64_t realtime_ns) noexcept;
@@ -50,5 +52,28 @@ void fill_status(FleetStatusMsg& m, std::vector<DroneStatusMsg>& drones,
 /// with its arrival time. nullopt for another frame or non-finite numbers; `why` says which.
 std::optional<core::ReferenceSample> reference_from(const PoseStamped& m, std::int64_t receive_ns,
                                                     std::string& why);
+
+/// What the leader share is made of (the leader's daemon's views; the bridge fills it).
+struct ShareSource {
+  const char* daemon_id = "";  // dds.daemon_id
+  const char* leader = "";     // the leader's name
+  std::uint32_t seq = 0;
+  mocap::BodySample pose;              // the leader's latest mocap sample
+  daemon::DroneRecord record;          // the leader's record (velocity, flight, pose_ok)
+  daemon::FleetView fleet;             // state, formation, trajectory time
+  double acceleration[3] = {0, 0, 0};  // the trajectory's at trajectory_time (0 off-track)
+  std::int64_t send_ns = 0;            // now, CLOCK_MONOTONIC
+  std::int64_t mono_to_real_ns = 0;    // CLOCK_REALTIME - CLOCK_MONOTONIC
+};
+/// The leader share (<ns>/leader/share): strings point into `src` (keep it alive for the write).
+void fill_share(LeaderShareMsg& m, const ShareSource& src) noexcept;
+
+/// The remote leader sample from a received share, with its arrival (CLOCK_MONOTONIC ns).
+/// nullopt for another leader than `want_leader` (dds.remote_leader), an unknown fleet state or
+/// non-finite numbers; `why` says which.
+std::optional<core::RemoteLeaderSample> remote_leader_from(const LeaderShareMsg& m,
+                                                           const std::string& want_leader,
+                                                           std::int64_t receive_ns,
+                                                           std::string& why);
 
 }  // namespace skein::dds

@@ -23,6 +23,13 @@ struct DdsOptions {
   int publish_divisor = 1;           // publish every Nth loop tick's state (rate = loop rate / N)
   double reference_timeout_s = 0.5;  // external leader reference older than this -> hold, land
   bool accept_commands = false;      // operator commands over DDS: not implemented (refused)
+  // Several daemons (README "Several daemons"). This daemon's name in the leader share and in
+  // logs: letters, digits, '_' and '-'.
+  std::string daemon_id = "skeind";
+  // The leader another daemon flies ("" = none: this daemon has its own leader and shares it on
+  // <ns>/leader/share). Set: none of `drones` is the leader, the config's `leader` is this name
+  // (or absent), and this daemon's drones follow the shared leader (core/remote_leader.hpp).
+  std::string remote_leader;
 };
 
 }  // namespace skein::dds

@@ -1,0 +1,17 @@
+# The leader's state, shared by the daemon that flies it with follower daemons (the ROS twin of
+# skein_msgs::msg::dds_::LeaderShare_ in idl/skein_ros.idl; field order is the wire order).
+std_msgs/Header header            # stamp: the pose's capture time
+string source                     # the sending daemon's dds.daemon_id
+uint32 sequence
+string leader                     # the leader drone's name
+geometry_msgs/Point position      # world (Z up), m
+float64 yaw                       # rad
+geometry_msgs/Vector3 velocity    # m/s
+geometry_msgs/Vector3 acceleration  # m/s^2: its trajectory's (0 off-track)
+float64 trajectory_time
+string formation
+string state                      # idle taking_off forming flying switching holding landing landed emergency
+bool leader_flying
+bool leader_tracked
+int64 age_at_send_ns              # send time - capture time, on the sender's clock
+int64 capture_monotonic_ns        # capture time on the sender's CLOCK_MONOTONIC

@@ -1,0 +1,63 @@
+// The remote leader (issue 15, several daemons): a follower daemon (B) whose drones follow a
+// leader flown by another daemon (A). A publishes the leader's state on <ns>/leader/share
+// (skein_msgs/LeaderShare); B's DDS bridge turns each sample into a RemoteLeaderSample and hands
+// it to B's loop through one rt::Seqlock. B's loop treats the remote leader as one more drone of
+// its supervisor that it never commands (index = its drone count), so every rule holds as it is:
+//  - the formation law (eq. 1-6) follows the remote leader's pose, velocity and acceleration,
+//    extrapolated to when the rc acts (remote_leader_state);
+//  - its age is a mocap age: the sample's capture time, carried across daemons as "this old when
+//    A sent it" plus B's receive time (no shared clock needed), so a share that stops (A killed,
+//    the link cut) is a leader mocap loss: rule 5, hold after leader_hold_timeout_s, land after
+//    leader_land_timeout_s;
+//  - the fleet state follows A (follow_fleet): A takes off -> B starts; A lands -> B lands.
+// Pure functions on plain values; control-loop safe.
+#pragma once
+
+#include <cstdint>
+
+#include "skein/core/predictor.hpp"
+#include "skein/core/supervisor.hpp"
+
+namespace skein::core {
+
+/// One leader-share sample as it crosses into B's loop (rt::Seqlock payload). Trivially copyable.
+struct RemoteLeaderSample {
+  double position[3] = {0, 0, 0};       // world (Z-up), m: the leader's latest mocap sample
+  double yaw = 0;                       // rad
+  double velocity[3] = {0, 0, 0};       // m/s (A's supervisor's estimate)
+  double acceleration[3] = {0, 0, 0};   // m/s^2 (A's trajectory reference; 0 when not tracking)
+  double trajectory_time = 0;           // s, A's trajectory clock
+  FleetState fleet = FleetState::idle;  // A's fleet state
+  bool leader_flying = false;           // A's leader is airborne (its telemetry)
+  bool leader_tracked = false;          // A has an accepted, fresh pose of it
+  char formation[48] = {};              // A's active formation
+  std::int64_t age_at_send_ns = 0;      // A's send time - the pose's capture time (A's clock)
+  std::int64_t source_capture_ns = 0;   // the capture time on A's CLOCK_MONOTONIC (latency)
+  std::int64_t receive_ns = 0;          // B's CLOCK_MONOTONIC arrival; 0 = none received yet
+  std::uint32_t seq = 0;                // A's sequence number
+};
+
+/// The sample's capture time on B's clock (s): its arrival minus its age when A sent it (the
+/// transport's own delay counts as age: the rules see a pose as old as it is, or older).
+double remote_sample_time(const RemoteLeaderSample& s) noexcept;
+
+/// The remote leader as one supervisor input: connected and tracked while samples come (none
+/// yet: no sample, link connecting), flying when A's leader is, battery unknown (100), no Tello
+/// telemetry (the in-flight telemetry check compares nothing). Control-loop safe.
+DroneInput remote_leader_input(const RemoteLeaderSample& s) noexcept;
+
+/// The remote leader's state at t_to (s, B's clock): the sample extrapolated at its velocity and
+/// acceleration (at most kMaxRemoteExtrapolation_s ahead; none for t_to before the sample).
+/// Control-loop safe.
+inline constexpr double kMaxRemoteExtrapolation_s = 0.5;
+KinematicState remote_leader_state(const RemoteLeaderSample& s, double t_to) noexcept;
+
+/// What B's fleet does about A's fleet state (B's own state `b`); `fresh`: the share is not
+/// stale (a stale one is rule 5's, not this one's).
+enum class FollowFleet : std::uint8_t { none, start, land };
+/// start: A is taking off, forming, flying or switching and B is idle or landed. land: A is
+/// idle, landing, landed or in emergency and B is airborne (taking off .. holding). Else none
+/// (A holding: B's followers hold their slots around the held leader). Control-loop safe.
+FollowFleet follow_fleet(FleetState a, FleetState b, bool fresh) noexcept;
+
+}  // namespace skein::core
