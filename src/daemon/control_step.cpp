@@ -198,13 +198,10 @@ void ControlStep::handle(const OpRequest& r, double t, Outputs& out) noexcept {
   if (r.kind == OpKind::reload) return handle_reload(r, out);
   if (r.kind == OpKind::identify) return handle_identify(r, t, out);
   if (remote_ && (r.kind == OpKind::start || r.kind == OpKind::formation)) {
-    char why[160];
-    std::snprintf(why, sizeof why,
-                  "this daemon's drones follow %.40s, flown by another daemon: they %s",
-                  cfg_->leader.c_str(),
-                  r.kind == OpKind::start
-                      ? "take off when it does (start the leader's daemon)"
-                      : "switch formation only with the leader's daemon (not implemented yet)");
+    char why[192];
+    std::snprintf(why, sizeof why, "%.40s is flown by another daemon: %s", cfg_->leader.c_str(),
+                  r.kind == OpKind::start ? "these drones take off when it does"
+                                          : "formation switches across daemons: not yet");
     return reply(out, r.id, false, why);
   }
   const Resolved q = resolve(r, *cfg_);

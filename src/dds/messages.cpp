@@ -147,7 +147,7 @@ void fill_share(LeaderShareMsg& m, const ShareSource& src) noexcept {
   const std::int64_t capture = s.capture_ns != 0 ? s.capture_ns : s.receive_ns;
   header(m.header, capture + src.mono_to_real_ns);
   m.source = text(src.daemon_id);
-  m.sequence = src.seq;
+  m.seq = src.seq;
   m.leader = text(src.leader);
   m.position.x = s.x;
   m.position.y = s.y;
@@ -210,7 +210,7 @@ std::optional<core::RemoteLeaderSample> remote_leader_from(const LeaderShareMsg&
   r.age_at_send_ns = m.age_at_send_ns;
   r.source_capture_ns = m.capture_monotonic_ns;
   r.receive_ns = receive_ns;
-  r.seq = m.sequence;
+  r.seq = m.seq;
   return r;
 }
 

@@ -2,7 +2,7 @@
 # skein_msgs::msg::dds_::LeaderShare_ in idl/skein_ros.idl; field order is the wire order).
 std_msgs/Header header            # stamp: the pose's capture time
 string source                     # the sending daemon's dds.daemon_id
-uint32 sequence
+uint32 seq                        # +1 per sample
 string leader                     # the leader drone's name
 geometry_msgs/Point position      # world (Z up), m
 float64 yaw                       # rad
