@@ -34,7 +34,8 @@ endif()
 # when skeind is built with Cyclone DDS. Label integration-dds: not "threaded", so the TSan build
 # leaves them out (Cyclone's libddsc is not TSan-instrumented).
 if(TARGET skein_dds_idl AND TARGET skeind)
-  add_executable(test_dds_integration ${CMAKE_CURRENT_SOURCE_DIR}/dds/test_dds_flight.cpp)
+  add_executable(test_dds_integration ${CMAKE_CURRENT_SOURCE_DIR}/dds/test_dds_flight.cpp
+                 ${CMAKE_CURRENT_SOURCE_DIR}/dds/test_two_daemons.cpp)
   target_link_libraries(test_dds_integration PRIVATE skein_catch_main skein_config skein_dds_idl
                         nlohmann_json::nlohmann_json Threads::Threads)
   add_dependencies(test_dds_integration skeind skeinctl skein-sim)

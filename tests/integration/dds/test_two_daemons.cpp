@@ -1,0 +1,229 @@
+// Several daemons, one formation (issue 15): one skein-sim serving uav1..uav4, daemon A (uav1
+// the leader, uav2) and daemon B (uav3, uav4: followers of A's leader over DDS, dds.remote_leader)
+// side by side on loopback: A commands from 127.0.0.1 (config/sim.yaml's), B from 127.0.0.3 (its
+// own tello.local_ip and mocap.local_ip: the sim answers each drone's state to the address that
+// sent it `command`, and serves NatNet to each unicast client). The same four-drone mission is
+// flown by one daemon first, and each follower's formation error (ground truth, leader frame)
+// must be within 0.02 m of it; then A is killed (SIGKILL): B's drones hold, then land.
+// DDS domain 43, loopback only (the CYCLONEDDS_URI of test_dds_flight.cpp).
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <string>
+#include <thread>
+
+#include "../lab.hpp"
+
+using namespace std::chrono_literals;
+using skein::itest::GtRow;
+using skein::itest::kBin;
+using skein::itest::Lab;
+using skein::itest::Process;
+using skein::itest::wait_until;
+
+namespace {
+
+const char* const kLoopbackUri =
+    "<CycloneDDS><Domain id=\"any\"><General><Interfaces><NetworkInterface name=\"lo\"/>"
+    "</Interfaces><AllowMulticast>false</AllowMulticast></General><Discovery>"
+    "<ParticipantIndex>auto</ParticipantIndex><Peers><Peer address=\"127.0.0.1\"/></Peers>"
+    "</Discovery></Domain></CycloneDDS>";
+constexpr int kDomain = 43;
+
+// The demo's V for three followers, written out (a generated V would give daemon A's one
+// follower and daemon B's two the same first slots): every follower's slot in leader frame.
+const std::map<std::string, std::pair<double, double>> kSlots = {
+    {"uav2", {-0.9, 0.9}}, {"uav3", {-0.9, -0.9}}, {"uav4", {-1.8, 1.8}}};
+
+void replace_once(std::string& y, const std::string& from, const std::string& to) {
+  const auto p = y.find(from);
+  REQUIRE(p != std::string::npos);
+  y.replace(p, from.size(), to);
+}
+
+// `formations:` .. `default_formation:` line replaced by one formation "v4" with `slots`.
+void set_formation(std::string& y, const std::vector<std::string>& followers) {
+  const auto a = y.find("\nformations:\n");
+  const auto b = y.find("\ndefault_formation:", a);
+  REQUIRE((a != std::string::npos && b != std::string::npos));
+  const auto e = y.find('\n', b + 1);
+  std::string f = "\nformations:\n  v4:\n    slots:\n";
+  for (const auto& n : followers) {
+    const auto& s = kSlots.at(n);
+    f += "      " + n + ": [" + std::to_string(s.first) + ", " + std::to_string(s.second) + "]\n";
+  }
+  f += "default_formation: v4";
+  y.replace(a, e - a, f);
+}
+
+void remove_line(std::string& y, const std::string& start) {
+  const auto p = y.find(start);
+  REQUIRE(p != std::string::npos);
+  y.erase(p, y.find('\n', p) + 1 - p);
+}
+
+std::string dds_section(const std::string& id, const std::string& remote) {
+  return "\ndds:\n  enabled: true\n  namespace: /skein\n  domain: " + std::to_string(kDomain) +
+         "\n  interface: lo\n  peers: [127.0.0.1]\n  daemon_id: " + id + "\n" +
+         (remote.empty() ? "" : "  remote_leader: " + remote + "\n");
+}
+
+// The sim's lab: four drones, the V of three followers.
+void four_drones(std::string& y) {
+  replace_once(y, "  - {name: uav3, ip: 127.0.0.13, body_id: 3, body_name: uav3}\n",
+               "  - {name: uav3, ip: 127.0.0.13, body_id: 3, body_name: uav3}\n"
+               "  - {name: uav4, ip: 127.0.0.14, body_id: 4, body_name: uav4}\n");
+  set_formation(y, {"uav2", "uav3", "uav4"});
+}
+
+nlohmann::json status_of(const std::string& sock) {
+  auto [rc, out] =
+      skein::itest::run(kBin + "/skeinctl --socket '" + sock + "' --json status 2>/dev/null");
+  const auto j = nlohmann::json::parse(out, nullptr, false);
+  if (rc != 0 || !j.is_object()) return nlohmann::json::object();
+  return j.contains("status") ? j["status"] : j;
+}
+std::string state_of(const std::string& sock) {
+  const auto s = status_of(sock);
+  return s.contains("state") && s["state"].is_string() ? s["state"].get<std::string>() : "";
+}
+bool linked(const std::string& sock, std::size_t drones) {
+  const auto s = status_of(sock);
+  if (!s.contains("drones") || s["drones"].size() != drones) return false;
+  for (const auto& d : s["drones"])
+    if (d.value("link", "") != "ok" || d.value("mocap_age_ms", -1.0) < 0 ||
+        d.value("mocap_age_ms", -1.0) > 200)
+      return false;
+  return true;
+}
+
+// Each follower's RMS distance from its slot (ground truth, the leader's true pose, leader
+// frame, x/y) over the ground-truth rows [from, to) of each drone.
+std::map<std::string, double> formation_rms(const std::string& gt, std::size_t from,
+                                            std::size_t to) {
+  const auto rows = skein::itest::read_gt(gt);
+  const auto& L = rows.at("uav1");
+  std::map<std::string, double> out;
+  for (const auto& [name, slot] : kSlots) {
+    const auto& F = rows.at(name);
+    double sum = 0;
+    std::size_t n = 0;
+    for (std::size_t k = from; k < to && k < F.size() && k < L.size(); ++k) {
+      const double dx = F[k].x - L[k].x, dy = F[k].y - L[k].y;
+      const double lx = std::cos(L[k].yaw) * dx + std::sin(L[k].yaw) * dy;
+      const double ly = -std::sin(L[k].yaw) * dx + std::cos(L[k].yaw) * dy;
+      sum += (lx - slot.first) * (lx - slot.first) + (ly - slot.second) * (ly - slot.second);
+      ++n;
+    }
+    out[name] = n > 0 ? std::sqrt(sum / static_cast<double>(n)) : 1e9;
+  }
+  return out;
+}
+std::size_t gt_rows(const std::string& gt) {
+  const auto rows = skein::itest::read_gt(gt);
+  std::size_t n = static_cast<std::size_t>(-1);
+  for (const auto& [name, r] : rows) n = std::min(n, r.size());
+  return rows.empty() ? 0 : n;
+}
+
+// The mission's measured part: once flying, 3 s to settle on the circle, then 8 s measured.
+std::map<std::string, double> measure(const std::string& gt) {
+  std::this_thread::sleep_for(3s);
+  const std::size_t from = gt_rows(gt);
+  std::this_thread::sleep_for(8s);
+  return formation_rms(gt, from, gt_rows(gt));
+}
+
+std::string figures(const std::map<std::string, double>& m) {
+  std::string s;
+  for (const auto& [n, e] : m) s += n + " " + std::to_string(e) + " m  ";
+  return s;
+}
+
+}  // namespace
+
+TEST_CASE(
+    "two daemons: B's followers of A's leader fly the mission as one daemon does, and hold "
+    "then land when A is killed") {
+  const std::vector<std::pair<std::string, std::string>> env = {{"CYCLONEDDS_URI", kLoopbackUri}};
+  std::map<std::string, double> one;
+  {  // one daemon, four drones: the reference figures
+    Lab lab("natnet", env, false, true, four_drones);
+    INFO("skeind log:\n" << lab.daemon->err());
+    REQUIRE(lab.ctl("start --formation v4 --trajectory circle") == 0);
+    REQUIRE(lab.wait_state("flying", 60s));
+    one = measure(lab.gt());
+    REQUIRE(lab.ctl("stop") == 0);
+    CHECK(lab.wait_state("idle", 60s));
+  }
+  INFO("one daemon: " << figures(one));
+
+  // Two daemons: A (uav1, uav2) from the lab's own config; B (uav3, uav4) from 127.0.0.3.
+  const auto daemon_a = [](std::string& y) {
+    remove_line(y, "  - {name: uav3,");
+    remove_line(y, "  - {name: uav4,");
+    set_formation(y, {"uav2"});
+    y += dds_section("a", "");
+  };
+  Lab lab("natnet", env, false, true, four_drones, daemon_a, false);
+  std::string yb = skein::itest::slurp(lab.cfg_path);
+  remove_line(yb, "  - {name: uav1,");
+  remove_line(yb, "  - {name: uav2,");
+  remove_line(yb, "leader: uav1");
+  set_formation(yb, {"uav3", "uav4"});
+  replace_once(yb, "  local_ip: 127.0.0.1          # local address the client binds",
+               "  local_ip: 127.0.0.3");
+  replace_once(yb, "  local_ip: 127.0.0.1         # local address for the command",
+               "  local_ip: 127.0.0.3         # local address for the command");
+  yb += dds_section("b", "uav1");
+  const std::string b_cfg = lab.dir / "b.yaml";
+  std::ofstream(b_cfg) << yb;
+  const std::string b_sock = lab.dir / "b.sock";
+  Process b(
+      {kBin + "/skeind", "--config", b_cfg, "--socket", b_sock, "--log-dir", lab.dir / "flights-b"},
+      lab.dir / "b.out", lab.dir / "b.err", env);
+  INFO("A's log:\n" << lab.daemon->err() << "\nB's log:\n" << b.err());
+  REQUIRE(wait_until([&] { return linked(lab.sock(), 2); }, 30s, 250ms));
+  REQUIRE(wait_until([&] { return linked(b_sock, 2); }, 30s, 250ms));
+  // B refuses a start of its own: its drones take off when the leader does.
+  CHECK(skein::itest::run(kBin + "/skeinctl --socket '" + b_sock + "' start 2>&1").first != 0);
+
+  REQUIRE(lab.ctl("start --formation v4 --trajectory circle") == 0);
+  REQUIRE(lab.wait_state("flying", 60s));
+  CHECK(wait_until([&] { return state_of(b_sock) == "flying"; }, 30s, 250ms));
+  CHECK(status_of(b_sock).value("formation", "") == "v4");
+  const auto two = measure(lab.gt());
+  INFO("two daemons: " << figures(two));
+  for (const auto& [name, e] : one) {
+    CAPTURE(name);
+    CHECK(std::abs(two.at(name) - e) <= 0.02);
+  }
+
+  lab.daemon->signal(SIGKILL);  // A dies mid-flight: its share stops
+  CHECK(wait_until([&] { return state_of(b_sock) == "holding"; }, 5s, 50ms));
+  for (const auto& d : status_of(b_sock)["drones"]) {  // each holds for the lost leader
+    CHECK(d.value("mode", "") == "hold");
+    CHECK(d.value("reason", "") == "leader_lost");
+  }
+  CHECK(wait_until(
+      [&] {
+        const std::string s = state_of(b_sock);
+        return s == "landing" || s == "landed" || s == "idle";
+      },
+      10s, 100ms));
+  CHECK(wait_until(
+      [&] {
+        const auto rows = skein::itest::read_gt(lab.gt());
+        for (const char* n : {"uav3", "uav4"})
+          if (rows.at(n).empty() || rows.at(n).back().motor != "landed" ||
+              rows.at(n).back().z > 0.05)
+            return false;
+        return true;
+      },
+      20s, 500ms));
+  b.signal(SIGTERM);
+  CHECK(b.wait_exit(60s) == 0);
+  lab.daemon.reset();  // already dead: nothing to stop
+}
