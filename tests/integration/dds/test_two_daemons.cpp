@@ -174,7 +174,7 @@ TEST_CASE(
   remove_line(yb, "leader: uav1");
   set_formation(yb, {"uav3", "uav4"});
   replace_once(yb, "  local_ip: 127.0.0.1          # local address the client binds",
-               "  local_ip: 127.0.0.3");
+               "  local_ip: 127.0.0.3          # local address the client binds");
   replace_once(yb, "  local_ip: 127.0.0.1         # local address for the command",
                "  local_ip: 127.0.0.3         # local address for the command");
   yb += dds_section("b", "uav1");
@@ -185,8 +185,11 @@ TEST_CASE(
       {kBin + "/skeind", "--config", b_cfg, "--socket", b_sock, "--log-dir", lab.dir / "flights-b"},
       lab.dir / "b.out", lab.dir / "b.err", env);
   INFO("A's log:\n" << lab.daemon->err() << "\nB's log:\n" << b.err());
-  REQUIRE(wait_until([&] { return linked(lab.sock(), 2); }, 30s, 250ms));
-  REQUIRE(wait_until([&] { return linked(b_sock, 2); }, 30s, 250ms));
+  const bool a_up = wait_until([&] { return linked(lab.sock(), 2); }, 30s, 250ms);
+  const bool b_up = wait_until([&] { return linked(b_sock, 2); }, 30s, 250ms);
+  INFO("B's log (linking):\n" << b.err());
+  REQUIRE(a_up);
+  REQUIRE(b_up);
   // B refuses a start of its own: its drones take off when the leader does.
   CHECK(skein::itest::run(kBin + "/skeinctl --socket '" + b_sock + "' start 2>&1").first != 0);
 
