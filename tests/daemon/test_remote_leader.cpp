@@ -1,0 +1,139 @@
+// A follower daemon through the real ControlStep (dds.remote_leader): daemon B's drones follow a
+// leader flown by daemon A (another FakeLab on the same clock), whose state reaches B as the
+// share would carry it. B takes off with A, forms on A's leader, lands with A; a share that
+// stops holds B's fleet, then lands it.
+#include <catch2/catch.hpp>
+
+#include <cstring>
+
+#include "fake_lab.hpp"
+
+using skein::core::DroneMode;
+using skein::core::FleetState;
+using skein::daemon::OpKind;
+using skein::test::FakeLab;
+
+namespace {
+
+// B: uav2 and uav3 (the "tri" slots of make_config(3)), following uav1 flown elsewhere.
+std::unique_ptr<skein::config::Config> follower_config() {
+  auto c = skein::test::make_config(3);
+  c->drones.erase(c->drones.begin());
+  c->dds.enabled = true;
+  c->dds.remote_leader = "uav1";
+  return c;
+}
+
+// A: uav1 alone, the same formation names (its own part of them: no followers).
+std::unique_ptr<skein::config::Config> leader_config() {
+  auto c = skein::test::make_config(1);
+  c->dds.enabled = true;
+  return c;
+}
+
+struct TwoDaemons {
+  FakeLab a{1, leader_config()};
+  FakeLab b{2, follower_config()};
+  skein::core::RemoteLeaderSample share;
+  bool sharing = true;
+
+  TwoDaemons() {
+    b.remote_leader = &share;
+    // B's drones stand clear of A's leader on the ground (A's uav1 stands at (0, -0.5)).
+    b.drone(0).p = skein::core::Vec3(-1.5, 1.0, 0);
+    b.drone(1).p = skein::core::Vec3(-1.5, -2.0, 0);
+  }
+  // The share as A's bridge fills it from A's views, arriving at once (age 0).
+  void tick() {
+    a.tick();
+    if (sharing) {
+      const auto& L = a.step().supervisor().drone(0);
+      const auto& d = a.drone(0);
+      share.position[0] = d.p.x();
+      share.position[1] = d.p.y();
+      share.position[2] = d.p.z();
+      share.yaw = d.yaw;
+      for (int k = 0; k < 3; ++k) share.velocity[k] = L.velocity[k];
+      share.fleet = a.step().supervisor().state();
+      share.leader_flying = d.flight != skein::core::FlightStatus::landed;
+      share.leader_tracked = L.pose_ok;
+      std::strcpy(share.formation, "tri");
+      share.receive_ns = static_cast<std::int64_t>((a.t() + FakeLab::kDt) * 1e9);
+      ++share.seq;
+    }
+    b.tick();
+  }
+  void run(double s) {
+    for (int k = 0; k < static_cast<int>(s / FakeLab::kDt + 0.5); ++k) tick();
+  }
+  // B's follower i: its distance from its slot around A's leader.
+  double slot_error(std::size_t i) {
+    const auto& L = a.drone(0);
+    const auto& s = b.step().slot(i);
+    const skein::core::Vec3 want =
+        L.p + skein::core::Vec3(std::cos(L.yaw) * s.lx - std::sin(L.yaw) * s.ly,
+                                std::sin(L.yaw) * s.lx + std::cos(L.yaw) * s.ly, s.dz);
+    return (b.drone(i).p - want).norm();
+  }
+};
+
+}  // namespace
+
+TEST_CASE("remote leader: B refuses start and formation of its own") {
+  TwoDaemons lab;
+  lab.run(0.2);
+  const auto r = lab.b.request(OpKind::start);
+  CHECK_FALSE(r.accepted);
+  CHECK(std::string(r.reason).find("uav1 is flown by another daemon") != std::string::npos);
+  CHECK(lab.b.step().supervisor().state() == FleetState::idle);
+}
+
+TEST_CASE("remote leader: B takes off with A, forms on A's leader, lands with A") {
+  TwoDaemons lab;
+  lab.run(0.2);
+  REQUIRE(lab.a.request(OpKind::start, "tri", "circle").accepted);
+  lab.run(0.1);
+  CHECK(lab.b.step().supervisor().state() == FleetState::taking_off);
+  lab.run(15.0);
+  REQUIRE(lab.a.step().supervisor().state() == FleetState::flying);
+  REQUIRE(lab.b.step().supervisor().state() == FleetState::flying);
+  CHECK(std::string(lab.b.out().fleet.formation) == "tri");
+  lab.run(10.0);  // A's leader on its circle: B's followers in their slots around it
+  // The same mission by one daemon flying all three: B's followers as close to their slots.
+  FakeLab one(3);
+  one.run(0.3);
+  REQUIRE(one.request(OpKind::start, "tri", "circle").accepted);
+  one.run(25.0);
+  REQUIRE(one.step().supervisor().state() == FleetState::flying);
+  for (std::size_t i = 0; i < 2; ++i) {
+    CAPTURE(i);
+    CHECK(lab.b.step().supervisor().drone(i).mode == DroneMode::form);
+    const double single = (one.drone(i + 1).p - one.slot_world(i + 1)).norm();
+    CAPTURE(single, lab.slot_error(i));
+    CHECK(lab.slot_error(i) < single + 0.05);
+  }
+  REQUIRE(lab.a.request(OpKind::stop).accepted);
+  lab.run(0.2);
+  CHECK(lab.b.step().supervisor().state() == FleetState::landing);
+  lab.run(5.0);
+  CHECK(lab.b.drone(0).flight == skein::core::FlightStatus::landed);
+  CHECK(lab.b.drone(1).flight == skein::core::FlightStatus::landed);
+}
+
+TEST_CASE("remote leader: a share that stops holds B's fleet, then lands it") {
+  TwoDaemons lab;
+  lab.run(0.2);
+  REQUIRE(lab.a.request(OpKind::start, "tri", "hover").accepted);
+  lab.run(20.0);
+  REQUIRE(lab.b.step().supervisor().state() == FleetState::flying);
+  lab.sharing = false;  // A killed, or the link cut
+  const double cut = lab.b.t();
+  while (lab.b.step().supervisor().state() == FleetState::flying && lab.b.t() - cut < 5) lab.tick();
+  CHECK(lab.b.step().supervisor().state() == FleetState::holding);
+  CHECK(lab.b.t() - cut == Approx(0.3).margin(0.05));  // leader_hold_timeout_s
+  CHECK(lab.b.step().supervisor().drone(0).reason == skein::core::Reason::leader_lost);
+  while (lab.b.step().supervisor().state() == FleetState::holding && lab.b.t() - cut < 5)
+    lab.tick();
+  CHECK(lab.b.step().supervisor().state() == FleetState::landing);
+  CHECK(lab.b.t() - cut == Approx(2.0).margin(0.05));  // leader_land_timeout_s
+}
