@@ -24,7 +24,7 @@ DroneInput remote_leader_input(const RemoteLeaderSample& s) noexcept {
   in.battery_pct = 100.0;
   if (s.receive_ns <= 0) return in;  // nothing heard: connecting, no sample, landed
   in.link = LinkState::ok;
-  in.flight = s.leader_flying ? FlightStatus::flying : FlightStatus::landed;
+  in.flight = s.flight;
   in.has_sample = s.leader_tracked;
   in.sample_time_s = remote_sample_time(s);
   in.sample_valid = s.leader_tracked;

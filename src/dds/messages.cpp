@@ -162,7 +162,7 @@ void fill_share(LeaderShareMsg& m, const ShareSource& src) noexcept {
   m.trajectory_time = src.fleet.trajectory_time;
   m.formation = text(src.fleet.formation);
   m.state = text(core::to_string(static_cast<core::FleetState>(src.fleet.state)));
-  m.leader_flying = src.record.flight != core::FlightStatus::landed;
+  m.flight = text(core::to_string(src.record.flight));
   m.leader_tracked = src.record.pose_ok && s.valid && capture != 0;
   m.age_at_send_ns = capture != 0 ? src.send_ns - capture : 0;
   m.capture_monotonic_ns = capture;
@@ -204,7 +204,12 @@ std::optional<core::RemoteLeaderSample> remote_leader_from(const LeaderShareMsg&
   r.acceleration[2] = m.acceleration.z;
   r.trajectory_time = m.trajectory_time;
   r.fleet = *state;
-  r.leader_flying = m.leader_flying;
+  const auto flight = core::parse(core::kFlightStatusNames, m.flight != nullptr ? m.flight : "");
+  if (!flight) {
+    why = std::string("unknown flight status '") + (m.flight != nullptr ? m.flight : "") + "'";
+    return std::nullopt;
+  }
+  r.flight = *flight;
   r.leader_tracked = m.leader_tracked;
   std::snprintf(r.formation, sizeof r.formation, "%s", m.formation != nullptr ? m.formation : "");
   r.age_at_send_ns = m.age_at_send_ns;

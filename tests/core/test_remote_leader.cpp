@@ -22,7 +22,7 @@ RemoteLeaderSample sample(double x, double y, double z, double rx_s, double age_
   s.yaw = 0.5;
   s.receive_ns = static_cast<std::int64_t>(rx_s * 1e9);
   s.age_at_send_ns = static_cast<std::int64_t>(age_s * 1e9);
-  s.leader_flying = true;
+  s.flight = FlightStatus::flying;
   s.leader_tracked = true;
   s.fleet = FleetState::flying;
   return s;
@@ -60,7 +60,7 @@ TEST_CASE("remote leader: as a supervisor input") {
   CHECK(in.binding.bound());
   CHECK_FALSE(in.tello.has);  // no telemetry to compare with
 
-  s.leader_flying = false;
+  s.flight = FlightStatus::landed;
   s.leader_tracked = false;
   const DroneInput down = remote_leader_input(s);
   CHECK(down.flight == FlightStatus::landed);
@@ -115,7 +115,7 @@ TEST_CASE("remote leader: a share that stops is a lost leader: hold, then land")
   in[0].position = Vec3(-0.8, 0.8, 0.0);
   in[0].binding.state = BindState::bound_by_name;
   RemoteLeaderSample s = sample(0, 0, 0, 0, 0.01);
-  s.leader_flying = false;
+  s.flight = FlightStatus::landed;
   bool share = true;
   const auto tick = [&] {
     t += dt;
@@ -132,7 +132,7 @@ TEST_CASE("remote leader: a share that stops is a lost leader: hold, then land")
   REQUIRE(sup.check(start, why));
   sup.apply(start, t);
   in[0].flight = FlightStatus::flying;
-  s.leader_flying = true;
+  s.flight = FlightStatus::flying;
   for (int k = 0; k < 25; ++k) {
     in[0].position.z() += 1.0 / 25;
     s.position[2] += 1.0 / 25;

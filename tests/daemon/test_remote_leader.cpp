@@ -55,7 +55,7 @@ struct TwoDaemons {
       share.yaw = d.yaw;
       for (int k = 0; k < 3; ++k) share.velocity[k] = L.velocity[k];
       share.fleet = a.step().supervisor().state();
-      share.leader_flying = d.flight != skein::core::FlightStatus::landed;
+      share.flight = d.flight;
       share.leader_tracked = L.pose_ok;
       std::strcpy(share.formation, "tri");
       share.receive_ns = static_cast<std::int64_t>((a.t() + FakeLab::kDt) * 1e9);

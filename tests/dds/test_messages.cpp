@@ -162,7 +162,7 @@ TEST_CASE("dds messages: the leader share from A's views, and back into B's samp
   CHECK(m.age_at_send_ns == 15'000'000);
   CHECK(m.capture_monotonic_ns == 7'000'000'000);
   CHECK(m.yaw == Approx(-0.7));
-  CHECK(m.leader_flying);
+  CHECK(std::strcmp(m.flight, "flying") == 0);
   CHECK(m.leader_tracked);
 
   std::string why;
@@ -177,6 +177,7 @@ TEST_CASE("dds messages: the leader share from A's views, and back into B's samp
   CHECK(std::strcmp(r->formation, "column") == 0);
   CHECK(r->trajectory_time == 12.5);
   CHECK(r->seq == 42);
+  CHECK(r->flight == core::FlightStatus::flying);
   CHECK(r->receive_ns == 9'000'000'000);
   CHECK(core::remote_sample_time(*r) == Approx(8.985));  // B's arrival - 15 ms
   CHECK(r->source_capture_ns == 7'000'000'000);
@@ -195,6 +196,6 @@ TEST_CASE("dds messages: the leader share from A's views, and back into B's samp
   src.record.flight = core::FlightStatus::landed;
   src.record.pose_ok = false;  // A has no fresh pose of its leader
   fill_share(m, src);
-  CHECK_FALSE(m.leader_flying);
+  CHECK(std::strcmp(m.flight, "landed") == 0);
   CHECK_FALSE(m.leader_tracked);
 }

@@ -11,7 +11,7 @@ geometry_msgs/Vector3 acceleration  # m/s^2: its trajectory's (0 off-track)
 float64 trajectory_time
 string formation
 string state                      # idle taking_off forming flying switching holding landing landed emergency
-bool leader_flying
+string flight                     # the leader's: landed taking_off flying landing
 bool leader_tracked
 int64 age_at_send_ns              # send time - capture time, on the sender's clock
 int64 capture_monotonic_ns        # capture time on the sender's CLOCK_MONOTONIC

@@ -28,13 +28,13 @@ struct RemoteLeaderSample {
   double acceleration[3] = {0, 0, 0};   // m/s^2 (A's trajectory reference; 0 when not tracking)
   double trajectory_time = 0;           // s, A's trajectory clock
   FleetState fleet = FleetState::idle;  // A's fleet state
-  bool leader_flying = false;           // A's leader is airborne (its telemetry)
-  bool leader_tracked = false;          // A has an accepted, fresh pose of it
-  char formation[48] = {};              // A's active formation
-  std::int64_t age_at_send_ns = 0;      // A's send time - the pose's capture time (A's clock)
-  std::int64_t source_capture_ns = 0;   // the capture time on A's CLOCK_MONOTONIC (latency)
-  std::int64_t receive_ns = 0;          // B's CLOCK_MONOTONIC arrival; 0 = none received yet
-  std::uint32_t seq = 0;                // A's sequence number
+  FlightStatus flight = FlightStatus::landed;  // A's leader's flight status (its telemetry)
+  bool leader_tracked = false;                 // A has an accepted, fresh pose of it
+  char formation[48] = {};                     // A's active formation
+  std::int64_t age_at_send_ns = 0;     // A's send time - the pose's capture time (A's clock)
+  std::int64_t source_capture_ns = 0;  // the capture time on A's CLOCK_MONOTONIC (latency)
+  std::int64_t receive_ns = 0;         // B's CLOCK_MONOTONIC arrival; 0 = none received yet
+  std::uint32_t seq = 0;               // A's sequence number
 };
 
 /// The sample's capture time on B's clock (s): its arrival minus its age when A sent it (the
@@ -42,7 +42,7 @@ struct RemoteLeaderSample {
 double remote_sample_time(const RemoteLeaderSample& s) noexcept;
 
 /// The remote leader as one supervisor input: connected and tracked while samples come (none
-/// yet: no sample, link connecting), flying when A's leader is, battery unknown (100), no Tello
+/// yet: no sample, link connecting), A's leader's flight status, battery unknown (100), no Tello
 /// telemetry (the in-flight telemetry check compares nothing). Control-loop safe.
 DroneInput remote_leader_input(const RemoteLeaderSample& s) noexcept;
 
