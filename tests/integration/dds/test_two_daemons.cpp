@@ -128,11 +128,12 @@ std::size_t gt_rows(const std::string& gt) {
   return rows.empty() ? 0 : n;
 }
 
-// The mission's measured part: once flying, 3 s to settle on the circle, then 8 s measured.
+// The mission's measured part: once flying, 6 s for the form-up paths to end and the circle's
+// ramp-in (control.transition_s 3 s, ramp_s 2 s), then 6 s measured (most of a lap's half).
 std::map<std::string, double> measure(const std::string& gt) {
-  std::this_thread::sleep_for(3s);
+  std::this_thread::sleep_for(6s);
   const std::size_t from = gt_rows(gt);
-  std::this_thread::sleep_for(8s);
+  std::this_thread::sleep_for(6s);
   return formation_rms(gt, from, gt_rows(gt));
 }
 
@@ -199,6 +200,7 @@ TEST_CASE(
   CHECK(status_of(b_sock).value("formation", "") == "v4");
   const auto two = measure(lab.gt());
   INFO("two daemons: " << figures(two));
+  WARN("formation error RMS, one daemon: " << figures(one) << "| two daemons: " << figures(two));
   for (const auto& [name, e] : one) {
     CAPTURE(name);
     CHECK(std::abs(two.at(name) - e) <= 0.02);
