@@ -143,6 +143,82 @@ std::string figures(const std::map<std::string, double>& m) {
   return s;
 }
 
+// Two daemons on one sim: A (uav1, uav2) from the lab's own config, B (uav3, uav4) from
+// 127.0.0.3; both linked and seeing their bodies.
+struct TwoDaemons {
+  static void daemon_a(std::string& y) {
+    remove_line(y, "  - {name: uav3,");
+    remove_line(y, "  - {name: uav4,");
+    set_formation(y, {"uav2"});
+    y += dds_section("a", "");
+  }
+  TwoDaemons() : lab("natnet", env(), false, true, four_drones, daemon_a, false) {
+    std::string yb = skein::itest::slurp(lab.cfg_path);
+    remove_line(yb, "  - {name: uav1,");
+    remove_line(yb, "  - {name: uav2,");
+    remove_line(yb, "leader: uav1");
+    set_formation(yb, {"uav3", "uav4"});
+    replace_once(yb, "  local_ip: 127.0.0.1          # local address the client binds",
+                 "  local_ip: 127.0.0.3          # local address the client binds");
+    replace_once(yb, "  local_ip: 127.0.0.1         # local address for the command",
+                 "  local_ip: 127.0.0.3         # local address for the command");
+    yb += dds_section("b", "uav1");
+    const std::string b_cfg = lab.dir / "b.yaml";
+    std::ofstream(b_cfg) << yb;
+    b_sock = lab.dir / "b.sock";
+    b = std::make_unique<Process>(
+        std::vector<std::string>{kBin + "/skeind", "--config", b_cfg, "--socket", b_sock,
+                                 "--log-dir", lab.dir / "flights-b"},
+        lab.dir / "b.out", lab.dir / "b.err", env());
+    const bool a_up = wait_until([&] { return linked(lab.sock(), 2); }, 30s, 250ms);
+    const bool b_up = wait_until([&] { return linked(b_sock, 2); }, 30s, 250ms);
+    INFO("A's log:\n" << lab.daemon->err() << "\nB's log:\n" << b->err());
+    REQUIRE(a_up);
+    REQUIRE(b_up);
+  }
+  static std::vector<std::pair<std::string, std::string>> env() {
+    return {{"CYCLONEDDS_URI", kLoopbackUri}};
+  }
+  // A starts the mission; B follows into flying.
+  void fly() {
+    REQUIRE(lab.ctl("start --formation v4 --trajectory circle") == 0);
+    REQUIRE(lab.wait_state("flying", 60s));
+    CHECK(wait_until([&] { return state_of(b_sock) == "flying"; }, 30s, 250ms));
+    CHECK(status_of(b_sock).value("formation", "") == "v4");
+  }
+  // A's share has stopped: B holds (each drone for the lost leader), then lands (ground truth).
+  void b_holds_then_lands() {
+    INFO("B's log:\n" << b->err());
+    CHECK(wait_until([&] { return state_of(b_sock) == "holding"; }, 5s, 50ms));
+    for (const auto& d : status_of(b_sock)["drones"]) {
+      CHECK(d.value("mode", "") == "hold");
+      CHECK(d.value("reason", "") == "leader_lost");
+    }
+    CHECK(wait_until(
+        [&] {
+          const std::string s = state_of(b_sock);
+          return s == "landing" || s == "landed" || s == "idle";
+        },
+        10s, 100ms));
+    CHECK(wait_until(
+        [&] {
+          const auto rows = skein::itest::read_gt(lab.gt());
+          for (const char* n : {"uav3", "uav4"})
+            if (rows.at(n).empty() || rows.at(n).back().motor != "landed" ||
+                rows.at(n).back().z > 0.05)
+              return false;
+          return true;
+        },
+        20s, 500ms));
+    b->signal(SIGTERM);
+    CHECK(b->wait_exit(60s) == 0);
+  }
+
+  Lab lab;
+  std::string b_sock;
+  std::unique_ptr<Process> b;
+};
+
 }  // namespace
 
 TEST_CASE(
@@ -161,43 +237,13 @@ TEST_CASE(
   }
   INFO("one daemon: " << figures(one));
 
-  // Two daemons: A (uav1, uav2) from the lab's own config; B (uav3, uav4) from 127.0.0.3.
-  const auto daemon_a = [](std::string& y) {
-    remove_line(y, "  - {name: uav3,");
-    remove_line(y, "  - {name: uav4,");
-    set_formation(y, {"uav2"});
-    y += dds_section("a", "");
-  };
-  Lab lab("natnet", env, false, true, four_drones, daemon_a, false);
-  std::string yb = skein::itest::slurp(lab.cfg_path);
-  remove_line(yb, "  - {name: uav1,");
-  remove_line(yb, "  - {name: uav2,");
-  remove_line(yb, "leader: uav1");
-  set_formation(yb, {"uav3", "uav4"});
-  replace_once(yb, "  local_ip: 127.0.0.1          # local address the client binds",
-               "  local_ip: 127.0.0.3          # local address the client binds");
-  replace_once(yb, "  local_ip: 127.0.0.1         # local address for the command",
-               "  local_ip: 127.0.0.3         # local address for the command");
-  yb += dds_section("b", "uav1");
-  const std::string b_cfg = lab.dir / "b.yaml";
-  std::ofstream(b_cfg) << yb;
-  const std::string b_sock = lab.dir / "b.sock";
-  Process b(
-      {kBin + "/skeind", "--config", b_cfg, "--socket", b_sock, "--log-dir", lab.dir / "flights-b"},
-      lab.dir / "b.out", lab.dir / "b.err", env);
-  INFO("A's log:\n" << lab.daemon->err() << "\nB's log:\n" << b.err());
-  const bool a_up = wait_until([&] { return linked(lab.sock(), 2); }, 30s, 250ms);
-  const bool b_up = wait_until([&] { return linked(b_sock, 2); }, 30s, 250ms);
-  INFO("B's log (linking):\n" << b.err());
-  REQUIRE(a_up);
-  REQUIRE(b_up);
+  TwoDaemons two_labs;
+  Lab& lab = two_labs.lab;
+  const std::string& b_sock = two_labs.b_sock;
   // B refuses a start of its own: its drones take off when the leader does.
   CHECK(skein::itest::run(kBin + "/skeinctl --socket '" + b_sock + "' start 2>&1").first != 0);
 
-  REQUIRE(lab.ctl("start --formation v4 --trajectory circle") == 0);
-  REQUIRE(lab.wait_state("flying", 60s));
-  CHECK(wait_until([&] { return state_of(b_sock) == "flying"; }, 30s, 250ms));
-  CHECK(status_of(b_sock).value("formation", "") == "v4");
+  two_labs.fly();
   const auto two = measure(lab.gt());
   INFO("two daemons: " << figures(two));
   WARN("formation error RMS, one daemon: " << figures(one) << "| two daemons: " << figures(two));
@@ -207,28 +253,21 @@ TEST_CASE(
   }
 
   lab.daemon->signal(SIGKILL);  // A dies mid-flight: its share stops
-  CHECK(wait_until([&] { return state_of(b_sock) == "holding"; }, 5s, 50ms));
-  for (const auto& d : status_of(b_sock)["drones"]) {  // each holds for the lost leader
-    CHECK(d.value("mode", "") == "hold");
-    CHECK(d.value("reason", "") == "leader_lost");
-  }
-  CHECK(wait_until(
-      [&] {
-        const std::string s = state_of(b_sock);
-        return s == "landing" || s == "landed" || s == "idle";
-      },
-      10s, 100ms));
-  CHECK(wait_until(
-      [&] {
-        const auto rows = skein::itest::read_gt(lab.gt());
-        for (const char* n : {"uav3", "uav4"})
-          if (rows.at(n).empty() || rows.at(n).back().motor != "landed" ||
-              rows.at(n).back().z > 0.05)
-            return false;
-        return true;
-      },
-      20s, 500ms));
-  b.signal(SIGTERM);
-  CHECK(b.wait_exit(60s) == 0);
+  two_labs.b_holds_then_lands();
   lab.daemon.reset();  // already dead: nothing to stop
+}
+
+// The traffic from A stops while A lives: A frozen with SIGSTOP (its bridge and loop with it;
+// on loopback no packet from A reaches B, the same as a cut link from B's side; A's own drones
+// keep their last rc until the sim's auto-land). A namespace or firewall cut would need the
+// network set-up of other tests: not here.
+TEST_CASE("two daemons: A's DDS traffic stops (A frozen, SIGSTOP) - B's drones hold, then land") {
+  TwoDaemons two_labs;
+  two_labs.fly();
+  std::this_thread::sleep_for(2s);
+  two_labs.lab.daemon->signal(SIGSTOP);
+  two_labs.b_holds_then_lands();
+  two_labs.lab.daemon->signal(SIGKILL);  // a stopped process dies on SIGKILL
+  two_labs.lab.daemon->wait_exit(10s);
+  two_labs.lab.daemon.reset();
 }
