@@ -108,6 +108,28 @@ const Fields<DdsConfig>& dds_fields() {
                   d.remote_leader = name;
                   return true;
                 }),
+      custom<D>("follower_daemons",
+                [](Reader& r, const YAML::Node& n, const std::string& p, D& d) {
+                  const YAML::Node list = Reader::child(n, "follower_daemons");
+                  const std::string lp = join_path(p, "follower_daemons");
+                  if (!r.check_sequence(list, lp, 64)) return false;
+                  if (!list.IsDefined() || list.IsNull()) return true;
+                  bool ok = true;
+                  std::vector<std::string> ids;
+                  for (std::size_t k = 0; k < list.size(); ++k) {
+                    const YAML::Node item = list[k];
+                    const std::string id = item.IsScalar() ? item.Scalar() : std::string();
+                    if (id.empty() || id.size() > 31 || !is_plain_name(id)) {
+                      r.error(item, lp + "[" + std::to_string(k) + "]",
+                              "must be a daemon_id: 1-31 letters, digits, '_' or '-' (got '" + id +
+                                  "')");
+                      ok = false;
+                    }
+                    ids.push_back(id);
+                  }
+                  if (ok) d.follower_daemons = ids;
+                  return ok;
+                }),
       custom<D>("accept_commands",
                 [](Reader& r, const YAML::Node& n, const std::string& p, D& d) {
                   bool accept = false;

@@ -226,6 +226,13 @@ void ControlStep::handle(const OpRequest& r, double t, Outputs& out) noexcept {
 
 // An operator `formation`: checked here, planned off the loop, replied when the plan is back.
 void ControlStep::request_switch(const OpRequest& r, int f, Outputs& out) noexcept {
+  if (!cfg_->dds.follower_daemons.empty()) {
+    char no[160];
+    std::snprintf(no, sizeof no,
+                  "%.31s flies followers of this leader: no formation switch across daemons yet",
+                  cfg_->dds.follower_daemons.front().c_str());
+    return reply(out, r.id, false, no);
+  }
   if (const char* no = fs_.switch_refusal()) return reply(out, r.id, false, no);
   char why[160] = {};
   if (f == formation_ && !fs_.switch_flying()) {

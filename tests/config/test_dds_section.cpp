@@ -93,6 +93,12 @@ TEST_CASE("dds section: a follower daemon names the remote leader") {
   REQUIRE(a.ok());
   CHECK(a.config->dds.remote_leader.empty());  // default: this daemon has its own leader
   CHECK(a.config->dds.daemon_id == "skeind");
+  CHECK(a.config->dds.follower_daemons.empty());
+  const LoadResult a2 =
+      load_config_string(kBase + kSection + "  follower_daemons: [lab-b, lab_c]\n", "a2.yaml");
+  INFO(format_errors(a2.errors));
+  REQUIRE(a2.ok());
+  CHECK(a2.config->dds.follower_daemons == std::vector<std::string>{"lab-b", "lab_c"});
 }
 
 TEST_CASE("dds section: remote_leader and daemon_id rules at file:line:col") {
@@ -116,6 +122,10 @@ TEST_CASE("dds section: remote_leader and daemon_id rules at file:line:col") {
              b);
   check("daemon id too long", b, "daemon_id: lab-b", "daemon_id: " + std::string(40, 'b'),
         "dds.daemon_id", std::string(40, 'b'), "1-31 letters");
+  check_rule({"a follower daemon id with a space", "follower_daemons: [lab-b]",
+              "follower_daemons: [lab-b, \"lab c\"]", "dds.follower_daemons[1]",
+              "follower_daemons: [lab-b, \"lab c\"]", "\"lab c\"", "must be a daemon_id"},
+             kBase + kSection + "  follower_daemons: [lab-b]\n");
   // The leader line names no drone and is not the remote leader: the old rule, unchanged.
   check_rule({"leader not a drone", "remote_leader: uav1", "remote_leader: uav1", "leader",
               "leader: uav7", "uav7", "leader must be one of the drones"},

@@ -137,3 +137,19 @@ TEST_CASE("remote leader: a share that stops holds B's fleet, then lands it") {
   CHECK(lab.b.step().supervisor().state() == FleetState::landing);
   CHECK(lab.b.t() - cut == Approx(2.0).margin(0.05));  // leader_land_timeout_s
 }
+
+TEST_CASE(
+    "remote leader: A with follower daemons refuses formation switches (not across daemons)") {
+  auto cfg = skein::test::make_config(3);
+  cfg->dds.enabled = true;
+  cfg->dds.follower_daemons = {"lab-b"};
+  FakeLab a(3, std::move(cfg));
+  REQUIRE(a.request(OpKind::start, "tri", "hover").accepted);
+  a.run(20.0);
+  REQUIRE(a.step().supervisor().state() == FleetState::flying);
+  const auto r = a.request(OpKind::formation, "column");
+  CHECK_FALSE(r.accepted);
+  CHECK(std::string(r.reason).find("lab-b flies followers of this leader") != std::string::npos);
+  CHECK(a.step().supervisor().state() == FleetState::flying);
+  CHECK(std::string(a.out().fleet.formation) == "tri");
+}

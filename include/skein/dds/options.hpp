@@ -30,6 +30,10 @@ struct DdsOptions {
   // <ns>/leader/share). Set: none of `drones` is the leader, the config's `leader` is this name
   // (or absent), and this daemon's drones follow the shared leader (core/remote_leader.hpp).
   std::string remote_leader;
+  // The follower daemons (their daemon_id) that fly followers of this daemon's leader. Formation
+  // switches across daemons are not implemented yet: with any listed, `formation` is refused
+  // (a switch here would move only this daemon's followers, past the others' slots).
+  std::vector<std::string> follower_daemons;
 };
 
 }  // namespace skein::dds
