@@ -42,3 +42,32 @@ TEST_CASE("alloc: zero allocations over 400 steady-state ticks, 3 drones") {
 TEST_CASE("alloc: zero allocations over 400 steady-state ticks, 10 drones") {
   CHECK(steady_state_allocations(10, "circle") == 0);
 }
+
+TEST_CASE("alloc: zero allocations over 400 steady-state ticks of a follower daemon") {
+  // B's two drones follow a remote leader (dds.remote_leader) whose share is fresh every tick.
+  auto cfg = skein::test::make_config(3);
+  cfg->drones.erase(cfg->drones.begin());
+  cfg->dds.enabled = true;
+  cfg->dds.remote_leader = "uav1";
+  skein::test::FakeLab lab(2, std::move(cfg));
+  lab.drone(0).p = skein::core::Vec3(-1.5, 1.0, 0);
+  lab.drone(1).p = skein::core::Vec3(-1.5, -2.0, 0);
+  skein::core::RemoteLeaderSample share;
+  share.fleet = skein::core::FleetState::taking_off;
+  share.leader_tracked = true;
+  share.flight = skein::core::FlightStatus::flying;
+  share.position[2] = 0.0;
+  lab.remote_leader = &share;
+  const auto tick = [&] {
+    share.receive_ns = static_cast<std::int64_t>((lab.t() + skein::test::FakeLab::kDt) * 1e9);
+    share.position[2] = std::min(1.0, share.position[2] + 0.02);  // the leader climbs to 1 m
+    if (share.position[2] >= 1.0) share.fleet = skein::core::FleetState::flying;
+    ++share.seq;
+    lab.tick();
+  };
+  for (int k = 0; k < 1000; ++k) tick();
+  REQUIRE(lab.step().supervisor().state() == skein::core::FleetState::flying);
+  alloc::start(alloc::this_tid());
+  for (int k = 0; k < 400; ++k) tick();
+  CHECK(alloc::stop() == 0);
+}
