@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -91,19 +92,13 @@ std::string thread_cpus(long tid) {
 }
 
 double pid_cpu_s(int pid) {
-  const std::string s = slurp("/proc/" + std::to_string(pid) + "/stat");
-  const auto close = s.rfind(')');
-  if (close == std::string::npos) return -1;
-  std::istringstream in(s.substr(close + 2));
-  std::string field;
-  double utime = 0, stime = 0;
-  // after the comm: state(3) ... utime(14) stime(15)
-  for (int k = 3; k <= 15 && (in >> field); ++k) {
-    if (k == 14) utime = std::strtod(field.c_str(), nullptr);
-    if (k == 15) stime = std::strtod(field.c_str(), nullptr);
-  }
-  const long hz = ::sysconf(_SC_CLK_TCK);
-  return (utime + stime) / static_cast<double>(hz > 0 ? hz : 100);
+  // The process's CPU-time clock (every thread, exited ones too) in ns: /proc/<pid>/stat's
+  // utime + stime come in clock ticks (10 ms), which a 1 s sample of a light sim reads as 0.
+  clockid_t clk{};
+  timespec ts{};
+  if (::clock_getcpuclockid(static_cast<pid_t>(pid), &clk) != 0 || ::clock_gettime(clk, &ts) != 0)
+    return -1;
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
 
 double process_cpu_s() {

@@ -41,7 +41,7 @@ std::string thread_name(long tid);
 /// /proc/self/task/<tid>/status Cpus_allowed_list.
 std::string thread_cpus(long tid);
 
-/// User + system CPU time of process `pid` (/proc/<pid>/stat utime + stime), s; -1 when gone.
+/// CPU time of process `pid`, all its threads (its CPU-time clock, ns precision), s; -1 when gone.
 double pid_cpu_s(int pid);
 
 /// User + system CPU time of this process, s.
