@@ -151,6 +151,8 @@ if(SKEIN_WITH_DDS)
   # The bridge (src/dds) sits on the daemon: skeind runs it beside the flight stack.
   skein_library(dds DEPS skein_daemon skein_dds_idl)
   target_compile_definitions(skein_config PUBLIC SKEIN_WITH_DDS=1)
+  # skein-bench's remote section (src/bench/remote_run.cpp) flies two daemons with their bridges.
+  target_link_libraries(skein_bench PUBLIC skein_dds)
 endif()
 
 # ---- executables: src/bin/<name>.cpp, thin mains over the parts --------------

@@ -34,16 +34,12 @@ namespace skein::bench {
 using nlohmann::json;
 namespace fs = std::filesystem;
 
-namespace {
+TempDir::~TempDir() {
+  std::error_code ec;
+  fs::remove_all(path, ec);
+}
 
-/// A directory removed with everything in it when this goes.
-struct TempDir {
-  std::string path;
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
-};
+namespace {
 
 /// The daemon's own receive stamp of every frame (inside view of the pose age), written on the
 /// source's thread through the stack's on_frame hook. Declared before the stack, so that it
@@ -70,8 +66,9 @@ long new_thread(const std::set<long>& before) {
   return tid;
 }
 
-/// Starts the fleet and waits until it flies: "" or why not.
-std::string fly(daemon::FlightStack& stack) {
+}  // namespace
+
+std::string fly_fleet(daemon::FlightStack& stack) {
   // Every link through its `command` handshake first: on the realistic firmware a `command` can
   // be dropped and is only retried after the reply timeout, so a fixed wait refused the start of
   // 50+ drone fleets ("link is connecting"). 20 s bounds a drone that never answers.
@@ -99,6 +96,8 @@ std::string fly(daemon::FlightStack& stack) {
   }
   return "";
 }
+
+namespace {
 
 /// One of the daemon's threads, by name: its CPU time and the CPUs it may run on (the pins).
 struct ThreadCost {
@@ -148,9 +147,13 @@ struct Window {
   daemon::FleetView fleet;
 };
 
+}  // namespace
+
 std::int64_t real_minus_mono() {
   return rt::clock_ns(CLOCK_REALTIME) - rt::mono_ns();
 }
+
+namespace {
 
 /// The measured window: one flight of the flight log (time column = monotonic s), the sniffer
 /// recording, the loop's thread counted. False: the flight directory could not be created.
@@ -187,13 +190,8 @@ bool measure(daemon::FlightStack& stack, Sniffer* sniffer, const FrameStamps& st
   return true;
 }
 
-/// The per-tick records the loop itself wrote (timing.csv: time,tick,lateness_us,compute_us,
-/// overrun).
-struct Timing {
-  std::vector<double> late, comp;
-  std::vector<std::int64_t> wakes;
-  long overruns = 0;
-};
+}  // namespace
+
 Timing read_timing(const std::string& path) {
   Timing tm;
   std::ifstream in(path);
@@ -203,14 +201,19 @@ Timing read_timing(const std::string& path) {
     double t = 0, l = 0, c = 0;
     unsigned tick = 0;
     int ov = 0;
-    if (std::sscanf(line.c_str(), "%lf,%u,%lf,%lf,%d", &t, &tick, &l, &c, &ov) != 5) continue;
+    long long rc = 0;
+    if (std::sscanf(line.c_str(), "%lf,%u,%lf,%lf,%d,%lld", &t, &tick, &l, &c, &ov, &rc) < 5)
+      continue;
     tm.wakes.push_back(static_cast<std::int64_t>(std::llround(t * 1e9)));
     tm.late.push_back(l);
     tm.comp.push_back(c);
+    tm.remote_capture.push_back(static_cast<std::int64_t>(rc));
     tm.overruns += ov;
   }
   return tm;
 }
+
+namespace {
 
 json figures(const ChildArgs& a, const daemon::FlightStack& stack, int policy, const Window& w,
              const Timing& tm) {
@@ -361,7 +364,7 @@ json fly_and_measure(const ChildArgs& a, const config::Config& cfg, Sniffer* sni
   if (loop_tid == 0) return {{"error", "could not find the loop's thread"}};
   const int policy = ::sched_getscheduler(static_cast<pid_t>(loop_tid));
 
-  if (const std::string why = fly(stack); !why.empty()) return {{"error", why}};
+  if (const std::string why = fly_fleet(stack); !why.empty()) return {{"error", why}};
   sleep_s(1.5);  // the leader on its trajectory, followers in formation
   Window w;
   if (!measure(stack, sniffer, stamps, loop_tid, sim_pid, a.seconds, w))

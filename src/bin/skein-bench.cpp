@@ -8,6 +8,8 @@
 //   scale    1..N drones at 50 Hz: compute per tick, CPU %, RSS, heap allocations per tick on the
 //            loop's thread (counting allocator), page faults of the loop's thread;
 //   parse    NatNet frame decode per rigid body, VRPN message decode, Tello state decode;
+//   remote   (built with Cyclone DDS) two daemons on DDS, B's drones following A's leader: the
+//            leader's mocap sample at A -> the rc datagram of B's drones that flew by it;
 //   floor    the same rc batches as the latency section sent on loopback with no daemon (one
 //            sendto each, and one sendmmsg): the machine's own cost, beside each latency row.
 // Each fleet run reports every daemon thread's CPU per tick and the sim's CPU apart; each row the
@@ -37,6 +39,7 @@
 #include "skein/bench/lab.hpp"
 #include "skein/bench/parse_costs.hpp"
 #include "skein/bench/proc_stats.hpp"
+#include "skein/bench/remote_run.hpp"
 #include "skein/bench/report.hpp"
 #include "skein/bench/sections.hpp"
 #include "skein/bench/send_floor.hpp"
@@ -51,10 +54,11 @@ namespace bench = skein::bench;
 namespace {
 
 struct Cli {
-  bool quick = false, child = false, fifo = false, sniff = false, align = false;
+  bool quick = false, child = false, child_remote = false, fifo = false, sniff = false,
+       align = false;
   double seconds = 0, rate = 50;
   int drones = 3, load = 0, loop_cpu = -1, io_cpu = -1;
-  std::string json_path, only = "parse,scale,latency,loop,floor", sim, pin;
+  std::string json_path, only = "parse,scale,latency,loop,floor,remote", sim, pin;
   std::vector<int> fleet_sizes = {1, 3, 10, 50, 64, 200};
   std::vector<int> latency_sizes = {3, 64, 200};
   std::vector<double> loop_rates = {50, 100, 500};
@@ -65,7 +69,7 @@ void add_options(CLI::App& app, Cli& o) {
   app.add_option("--seconds", o.seconds, "sample length per measurement (default 10, quick 3)")
       ->check(CLI::Range(1.0, 600.0));
   app.add_option("--json", o.json_path, "write the results as JSON to this file ('-': stdout)");
-  app.add_option("--only", o.only, "sections to run: parse,scale,latency,loop,floor");
+  app.add_option("--only", o.only, "sections to run: parse,scale,latency,loop,floor,remote");
   app.add_option("--sim", o.sim, "skein-sim binary (default: next to skein-bench)");
   app.add_option("--load", o.load,
                  "N busy threads of the bench's own (spinning, SCHED_OTHER) for the whole run, so "
@@ -88,6 +92,7 @@ void add_options(CLI::App& app, Cli& o) {
       ->check(CLI::Range(1.0, 1000.0));
   auto* ch = app.add_flag("--child", o.child, "internal: one fleet run, JSON line on stdout");
   ch->group("");
+  app.add_flag("--child-remote", o.child_remote, "internal: the remote section's run")->group("");
   app.add_option("--drones", o.drones, "internal (--child)")
       ->group("")
       ->check(CLI::Range(1, static_cast<int>(skein::core::kMaxDrones)));
@@ -139,6 +144,7 @@ json run_sections(const Cli& o, const bench::RunContext& ctx, std::vector<bench:
     bench::floor_ratios(out);
   }
   bench::latency_targets(ctx, out, targets);
+  if (want("remote")) bench::run_remote(ctx, out);
   // How loaded the machine was: every figure above shares the CPUs with it.
   const json m = whole.end();
   out["loadavg_at_end"] = m["loadavg_end"];
@@ -183,6 +189,12 @@ int main(int argc, char** argv) {
     a.loop_cpu = o.loop_cpu;
     a.io_cpu = o.io_cpu;
     std::printf("\n%s\n", bench::child_run(a).dump().c_str());
+    return 0;
+  }
+
+  if (o.child_remote) {
+    spdlog::set_level(spdlog::level::warn);
+    std::printf("\n%s\n", bench::remote_child_run(o.sim, o.seconds).dump().c_str());
     return 0;
   }
 

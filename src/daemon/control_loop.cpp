@@ -154,9 +154,10 @@ void ControlLoop::log_timing(std::int64_t wake, std::int64_t late, std::int64_t 
   r.type = LogRecord::Type::timing;
   r.t_ns = wake;
   r.tick = static_cast<std::uint32_t>(heartbeat_.load(std::memory_order_relaxed) + 1);
-  r.timing = LogRecord::Timing{
-      static_cast<std::int32_t>(std::min<std::int64_t>(late, INT32_MAX)),
-      static_cast<std::int32_t>(std::min<std::int64_t>(compute, INT32_MAX)), overrun};
+  r.timing =
+      LogRecord::Timing{static_cast<std::int32_t>(std::min<std::int64_t>(late, INT32_MAX)),
+                        static_cast<std::int32_t>(std::min<std::int64_t>(compute, INT32_MAX)),
+                        overrun, io_.remote_leader ? remote_.source_capture_ns : 0};
   io_.log->push(r);
 }
 

@@ -138,7 +138,8 @@ std::optional<std::string> FlightLogger::begin_flight(std::optional<std::int64_t
        "time,tick,drone,fleet_state,drone_mode,mocap_valid,x,y,z,yaw,sp_x,sp_y,sp_z,sp_yaw,"
        "formation_error,rc_a,rc_b,rc_c,rc_d,sp_ahead_s\n"},
       {&files_.events, "events.csv", "time,drone,kind,text\n"},
-      {&files_.timing, "timing.csv", "time,tick,lateness_us,compute_us,overrun\n"},
+      {&files_.timing, "timing.csv",
+       "time,tick,lateness_us,compute_us,overrun,remote_capture_ns\n"},
   };
   for (const Want& w : want) {
     const std::string p = (dir / w.name).string();
@@ -270,9 +271,10 @@ void FlightLogger::write_record_locked(const LogRecord& r) {
                        csv(field(r.event.kind)).c_str(), csv(field(r.event.text)).c_str());
       break;
     case LogRecord::Type::timing:
-      n = std::fprintf(files_.timing, "%.6f,%u,%.3f,%.3f,%d\n", t, r.tick,
+      n = std::fprintf(files_.timing, "%.6f,%u,%.3f,%.3f,%d,%lld\n", t, r.tick,
                        r.timing.lateness_ns * 1e-3, r.timing.compute_ns * 1e-3,
-                       r.timing.overrun ? 1 : 0);
+                       r.timing.overrun ? 1 : 0,
+                       static_cast<long long>(r.timing.remote_capture_ns));
       break;
     default:
       ++st_.dropped_io;  // an unknown type: nothing to write

@@ -119,7 +119,7 @@ TEST_CASE("flight log: records become ticks/events/timing CSV rows in a per-flig
   tm.type = LogRecord::Type::timing;
   tm.t_ns = t0 + 20'000'000;
   tm.tick = 7;
-  tm.timing = LogRecord::Timing{12'345, 800, true};
+  tm.timing = LogRecord::Timing{12'345, 800, true, 7'000'000'123};
   CHECK(log.push(tm));
 
   log.end_flight();
@@ -143,8 +143,8 @@ TEST_CASE("flight log: records become ticks/events/timing CSV rows in a per-flig
 
   const auto timing = lines_of(fs::path(*dir) / "timing.csv");
   REQUIRE(timing.size() == 2);
-  CHECK(timing[0] == "time,tick,lateness_us,compute_us,overrun");
-  CHECK(timing[1] == "0.020000,7,12.345,0.800,1");
+  CHECK(timing[0] == "time,tick,lateness_us,compute_us,overrun,remote_capture_ns");
+  CHECK(timing[1] == "0.020000,7,12.345,0.800,1,7000000123");
 
   const FlightLogStats s = log.stats();
   CHECK(s.written == 5);
@@ -217,7 +217,7 @@ TEST_CASE("flight log: tick_every keeps every N-th tick's drone rows, all events
     t.type = LogRecord::Type::timing;
     t.t_ns = tick;
     t.tick = tick;
-    t.timing = LogRecord::Timing{0, 0, false};  // the union's member set, as the loop sets it
+    t.timing = LogRecord::Timing{0, 0, false, 0};  // the union's member set, as the loop sets it
     CHECK(log.push(t));
   }
   LogRecord e;

@@ -11,11 +11,40 @@
 // daemon's own code.
 #pragma once
 
+#include <cstdint>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
+namespace skein::daemon {
+class FlightStack;
+}
+
 namespace skein::bench {
+
+/// A directory removed with everything in it when this goes.
+struct TempDir {
+  std::string path;
+  ~TempDir();
+};
+
+/// Waits for every link's `command` handshake (20 s at most), starts the fleet and waits until
+/// it flies (40 s at most): "" or why not.
+std::string fly_fleet(daemon::FlightStack& stack);
+
+/// CLOCK_REALTIME - CLOCK_MONOTONIC now, ns (the sniffer's kernel stamps are realtime).
+std::int64_t real_minus_mono();
+
+/// The per-tick records the loop itself wrote (timing.csv: time,tick,lateness_us,compute_us,
+/// overrun,remote_capture_ns).
+struct Timing {
+  std::vector<double> late, comp;
+  std::vector<std::int64_t> wakes;           // the tick's wake, CLOCK_MONOTONIC ns
+  std::vector<std::int64_t> remote_capture;  // per tick: remote_capture_ns (0: none)
+  long overruns = 0;
+};
+Timing read_timing(const std::string& path);
 
 struct ChildArgs {
   int drones = 3;

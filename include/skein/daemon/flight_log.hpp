@@ -8,7 +8,7 @@
 //   ticks.csv   time,tick,drone,fleet_state,drone_mode,mocap_valid,x,y,z,yaw,
 //               sp_x,sp_y,sp_z,sp_yaw,formation_error,rc_a,rc_b,rc_c,rc_d
 //   events.csv  time,drone,kind,text
-//   timing.csv  time,tick,lateness_us,compute_us,overrun
+//   timing.csv  time,tick,lateness_us,compute_us,overrun,remote_capture_ns
 //   flight.json {"t0_monotonic_s": the CLOCK_MONOTONIC time `time` counts from, "leader", "drones"}
 // and end_flight() closes it. `time` is seconds since begin_flight (CLOCK_MONOTONIC, from
 // LogRecord::t_ns). Records that arrive while no flight is open are discarded (counted).

@@ -75,6 +75,10 @@ struct LogRecord {
     std::int32_t lateness_ns;
     std::int32_t compute_ns;
     bool overrun;
+    // A follower daemon (dds.remote_leader): the capture time, on the leader daemon's
+    // CLOCK_MONOTONIC, of the remote-leader sample this tick flew by (its source_capture_ns);
+    // 0: none (no remote leader, or no sample yet). skein-bench's remote section reads it.
+    std::int64_t remote_capture_ns;
   };
   union {
     // tick: the drone's record this tick (ticks.csv: mocap_valid = pose_ok, x/y/z = position,

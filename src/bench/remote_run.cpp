@@ -1,0 +1,254 @@
+#include "skein/bench/remote_run.hpp"
+
+#include <stdlib.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cstdio>
+#include <fstream>
+#include <memory>
+#include <sstream>
+#include <vector>
+
+#include "skein/bench/fleet_run.hpp"
+#include "skein/bench/lab.hpp"
+#include "skein/bench/proc_stats.hpp"
+#include "skein/bench/sections.hpp"
+#include "skein/bench/sim_process.hpp"
+#include "skein/bench/sniffer.hpp"
+#include "skein/bench/stats.hpp"
+#include "skein/config/loader.hpp"
+#include "skein/daemon/flight_stack.hpp"
+#include "skein/rt/clock.hpp"
+#if SKEIN_WITH_DDS
+#include "skein/dds/bridge.hpp"
+#endif
+
+namespace skein::bench {
+
+using nlohmann::json;
+
+#if SKEIN_WITH_DDS
+namespace {
+
+// The integration tests' loopback-only Cyclone configuration (test_two_daemons.cpp).
+const char* const kLoopbackUri =
+    "<CycloneDDS><Domain id=\"any\"><General><Interfaces><NetworkInterface name=\"lo\"/>"
+    "</Interfaces><AllowMulticast>false</AllowMulticast></General><Discovery>"
+    "<ParticipantIndex>auto</ParticipantIndex><Peers><Peer address=\"127.0.0.1\"/></Peers>"
+    "</Discovery></Domain></CycloneDDS>";
+
+/// `y` without its line that starts with `start` (false: none).
+bool drop_line(std::string& y, const std::string& start) {
+  const auto p = y.find(start);
+  if (p == std::string::npos) return false;
+  y.erase(p, y.find('\n', p) + 1 - p);
+  return true;
+}
+bool replace_all(std::string& y, const std::string& from, const std::string& to) {
+  bool any = false;
+  for (auto p = y.find(from); p != std::string::npos; p = y.find(from, p + to.size())) {
+    y.replace(p, from.size(), to);
+    any = true;
+  }
+  return any;
+}
+
+std::string dds_section(const char* id, const char* remote) {
+  return std::string("dds:\n  enabled: true\n  namespace: /skein\n  domain: ") +
+         std::to_string(kRemoteDomain) +
+         "\n  interface: lo\n  peers: [127.0.0.1]\n  daemon_id: " + id + "\n" +
+         (remote ? std::string("  remote_leader: ") + remote + "\n" : "");
+}
+
+/// The four-drone lab (the sim's config) split into daemon A's and daemon B's: "" or why not.
+std::string split_lab(const std::string& lab, std::string& a, std::string& b) {
+  a = lab, b = lab;
+  bool ok = drop_line(a, "  - {name: uav3,") && drop_line(a, "  - {name: uav4,") &&
+            drop_line(a, "      uav3: [") && drop_line(a, "      uav4: [") &&
+            replace_all(a, "/flights}", "/flights-a}") && replace_all(a, "/skeind.sock", "/a.sock");
+  ok = ok && drop_line(b, "  - {name: uav1,") && drop_line(b, "  - {name: uav2,") &&
+       drop_line(b, "      uav2: [") && drop_line(b, "leader: uav1") &&
+       replace_all(b, "local_ip: 127.0.0.1", "local_ip: 127.0.0.3") &&
+       replace_all(b, "/flights}", "/flights-b}") && replace_all(b, "/skeind.sock", "/b.sock");
+  if (!ok) return "the bench lab's config changed: the remote section cannot split it";
+  a += dds_section("a", nullptr);
+  b += dds_section("b", "uav1");
+  return "";
+}
+
+std::unique_ptr<config::Config> load(const std::string& yaml, const char* name, std::string& why) {
+  config::LoadResult lr = config::load_config_string(yaml, name);
+  if (!lr.ok()) {
+    why =
+        std::string("config ") + name + " rejected: " + config::format_errors({lr.errors.front()});
+    return nullptr;
+  }
+  return std::make_unique<config::Config>(*lr.config);
+}
+
+/// A's own receive stamps of every mocap frame (its source's on_frame hook).
+struct Stamps {
+  explicit Stamps(std::size_t n) : t(n) {}
+  void add(std::int64_t ns) {
+    const std::size_t k = n.load(std::memory_order_relaxed);
+    if (k < t.size()) t[k] = ns, n.store(k + 1, std::memory_order_release);
+  }
+  std::vector<std::int64_t> t;
+  std::atomic<std::size_t> n{0};
+};
+
+/// The first value in sorted `v` that is >= t, or -1.
+std::int64_t first_after(const std::vector<std::int64_t>& v, std::int64_t t) {
+  const auto it = std::lower_bound(v.begin(), v.end(), t);
+  return it == v.end() ? -1 : *it;
+}
+
+/// The figures from what the window recorded: B's ticks, the sniffed rc to B's drones
+/// (sniffer drone index 2, 3 = uav3, uav4), A's frame receive stamps.
+json figures(const Timing& tm, const std::vector<Sniffer::Rc>& rc, std::int64_t off,
+             std::vector<std::int64_t> a_rx) {
+  std::sort(a_rx.begin(), a_rx.end());
+  std::vector<double> cap_rc, rx_rc, cap_wake, wake_rc;
+  std::size_t unused = 0, n_rc = 0;
+  for (const auto& d : rc) {
+    if (d.drone != 2 && d.drone != 3) continue;  // A's drones' rc
+    ++n_rc;
+    const std::int64_t t = d.t_ns - off;
+    const auto it = std::upper_bound(tm.wakes.begin(), tm.wakes.end(), t);
+    if (it == tm.wakes.begin()) continue;
+    const auto k = static_cast<std::size_t>(it - tm.wakes.begin() - 1);
+    const std::int64_t c = tm.remote_capture[k];
+    if (c <= 0) {
+      ++unused;
+      continue;
+    }
+    cap_rc.push_back(static_cast<double>(t - c) * 1e-3);
+    cap_wake.push_back(static_cast<double>(tm.wakes[k] - c) * 1e-3);
+    wake_rc.push_back(static_cast<double>(t - tm.wakes[k]) * 1e-3);
+    const std::int64_t rx = first_after(a_rx, c);
+    if (rx > 0 && rx <= tm.wakes[k]) rx_rc.push_back(static_cast<double>(t - rx) * 1e-3);
+  }
+  json r;
+  r["a_frame_rx_to_b_rc_us"] = stats_json(stats_of(rx_rc));
+  r["capture_to_b_rc_us"] = stats_json(stats_of(cap_rc));
+  r["stages_us"] = {{"capture_to_b_wake", stats_json(stats_of(cap_wake))},
+                    {"b_wake_to_rc", stats_json(stats_of(wake_rc))}};
+  r["b_rc_datagrams"] = n_rc;
+  r["b_rc_without_sample"] = unused;
+  r["b_ticks"] = tm.wakes.size();
+  return r;
+}
+
+json fly_two(const config::Config& ca, const config::Config& cb, double seconds, Sniffer& sniffer) {
+  Stamps stamps(static_cast<std::size_t>(200 * (seconds + 120)));
+  daemon::FlightStackOptions oa;
+  oa.on_frame = [&stamps](std::int64_t t) { stamps.add(t); };
+  daemon::FlightStack a(ca, oa), b(cb);
+  const auto bridge_a = dds::make_bridge(a);
+  const auto bridge_b = dds::make_bridge(b);
+  a.start_io(), b.start_io();
+  a.start_loop(), b.start_loop();
+  // B's links first (A's start is what B follows), then A starts.
+  const auto links_due = rt::mono_ns() + 20'000'000'000LL;
+  for (std::size_t i = 0; i < b.size() && rt::mono_ns() < links_due; ++i)
+    while (b.fleet().telemetry(i).link != core::LinkState::ok && rt::mono_ns() < links_due)
+      sleep_s(0.05);
+  if (const std::string why = fly_fleet(a); !why.empty()) return {{"error", "daemon A: " + why}};
+  const auto flying = static_cast<std::uint8_t>(core::FleetState::flying);
+  const auto give_up = rt::mono_ns() + 40'000'000'000LL;
+  while (b.status().fleet().state != flying) {
+    if (rt::mono_ns() > give_up)
+      return {{"error",
+               std::string("daemon B not flying 40 s after A (state ") +
+                   core::to_string(static_cast<core::FleetState>(b.status().fleet().state)) + ")"}};
+    sleep_s(0.05);
+  }
+  sleep_s(1.5);  // B's followers in their slots
+  const auto flight = b.logger().begin_flight(std::int64_t{0});
+  if (!flight) return {{"error", "B's flight log directory could not be created"}};
+  const std::int64_t off0 = real_minus_mono();
+  sniffer.record(true);
+  const std::int64_t w0 = rt::mono_ns();
+  sleep_s(seconds);
+  const std::int64_t w1 = rt::mono_ns();
+  sniffer.record(false);
+  b.logger().end_flight();
+  const std::int64_t off1 = real_minus_mono();
+  const std::size_t n_rx = stamps.n.load(std::memory_order_acquire);
+  b.stop();
+  a.stop();
+  sniffer.stop();
+  json r = figures(read_timing(*flight + "/timing.csv"), sniffer.rc(), (off0 + off1) / 2,
+                   {stamps.t.begin(), stamps.t.begin() + static_cast<long>(n_rx)});
+  r["seconds"] = r1(static_cast<double>(w1 - w0) * 1e-9);
+  return r;
+}
+
+}  // namespace
+
+json remote_child_run(const std::string& sim_bin, double seconds) {
+  char tmpl[] = "/tmp/skein-bench-XXXXXX";
+  const char* d = ::mkdtemp(tmpl);
+  if (!d) return {{"error", "mkdtemp failed"}};
+  const TempDir dir{d};
+  ::setenv("CYCLONEDDS_URI", kLoopbackUri, 1);
+  const std::string lab = lab_yaml(4, 50, false, false, dir.path, -1, -1);
+  { std::ofstream(dir.path + "/lab.yaml") << lab; }
+  std::string ya, yb, why;
+  if (why = split_lab(lab, ya, yb); !why.empty()) return {{"error", why}};
+  const auto ca = load(ya, "bench-remote-a.yaml", why);
+  const auto cb = ca ? load(yb, "bench-remote-b.yaml", why) : nullptr;
+  if (!cb) return {{"error", why}};
+  Sniffer sniffer;
+  if (!sniffer.open(why)) return {{"error", why}};
+  SimProcess sim;
+  if (!sim.start(sim_bin, dir.path + "/lab.yaml", dir.path + "/sim.out", why, 0))
+    return {{"error", why}};
+  json r;
+  try {
+    r = fly_two(*ca, *cb, seconds, sniffer);
+  } catch (const std::exception& e) {
+    r = {{"error", e.what()}};
+  }
+  sim.stop();
+  return r;
+}
+
+#else  // built without Cyclone DDS: no bridge, no second daemon to follow the first
+
+json remote_child_run(const std::string&, double) {
+  return {{"error", "built without Cyclone DDS"}};
+}
+
+#endif
+
+void run_remote(const RunContext& c, json& out) {
+  const LoadSample load;
+  std::ostringstream cmd;
+  cmd << "'" << c.self << "' --child-remote --seconds " << c.seconds << " --sim '" << c.sim << "'";
+  std::fprintf(stderr,
+               "skein-bench: remote leader, daemon A (uav1, uav2) -> B (uav3, uav4), %g s ...\n",
+               c.seconds);
+  int st = 0;
+  const std::string text = run_capture(cmd.str(), st);
+  const auto pos = text.rfind("\n{");
+  json r;
+  try {
+    r = json::parse(text.substr(pos == std::string::npos ? 0 : pos + 1));
+  } catch (const std::exception&) {
+    r = {{"error", "child produced no result (status " + std::to_string(st) + ")"}};
+  }
+  r["interval"] =
+      "capture_to_b_rc_us: each rc datagram to daemon B's drones on lo (kernel stamp) minus the "
+      "capture stamp, on daemon A's CLOCK_MONOTONIC, of the leader mocap sample B's tick flew "
+      "by (B's timing.csv remote_capture_ns); a_frame_rx_to_b_rc_us: the same rc minus A's "
+      "receive of that mocap frame. One machine, one CLOCK_MONOTONIC: across two machines the "
+      "figure needs synchronised clocks.";
+  r["daemons"] = "A: uav1 (leader), uav2; B: uav3, uav4 (dds.remote_leader uav1)";
+  r["dds_domain"] = kRemoteDomain;
+  r["machine"] = load.end();
+  out["remote_leader"] = r;
+}
+
+}  // namespace skein::bench
