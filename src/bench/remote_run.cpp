@@ -1,6 +1,10 @@
 #include "skein/bench/remote_run.hpp"
 
+#include <signal.h>
 #include <stdlib.h>
+#include <sys/prctl.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
@@ -87,16 +91,7 @@ std::unique_ptr<config::Config> load(const std::string& yaml, const char* name, 
   return std::make_unique<config::Config>(*lr.config);
 }
 
-/// A's own receive stamps of every mocap frame (its source's on_frame hook).
-struct Stamps {
-  explicit Stamps(std::size_t n) : t(n) {}
-  void add(std::int64_t ns) {
-    const std::size_t k = n.load(std::memory_order_relaxed);
-    if (k < t.size()) t[k] = ns, n.store(k + 1, std::memory_order_release);
-  }
-  std::vector<std::int64_t> t;
-  std::atomic<std::size_t> n{0};
-};
+constexpr std::int64_t kFrameMatchNs = 4'000'000;  // half a 120 Hz frame period
 
 /// The first value in sorted `v` that is >= t, or -1.
 std::int64_t first_after(const std::vector<std::int64_t>& v, std::int64_t t) {
@@ -105,13 +100,14 @@ std::int64_t first_after(const std::vector<std::int64_t>& v, std::int64_t t) {
 }
 
 /// The figures from what the window recorded: B's ticks, the sniffed rc to B's drones
-/// (sniffer drone index 2, 3 = uav3, uav4), A's frame receive stamps.
-json figures(const Timing& tm, const std::vector<Sniffer::Rc>& rc, std::int64_t off,
-             std::vector<std::int64_t> a_rx) {
-  std::sort(a_rx.begin(), a_rx.end());
+/// (sniffer drone index 2, 3 = uav3, uav4) and NatNet frames (realtime; `off` = real - mono).
+json figures(const Timing& tm, const Sniffer& sn, std::int64_t off) {
+  std::vector<std::int64_t> fr;
+  for (std::int64_t t : sn.frames()) fr.push_back(t - off);
+  std::sort(fr.begin(), fr.end());
   std::vector<double> cap_rc, rx_rc, cap_wake, wake_rc;
   std::size_t unused = 0, n_rc = 0;
-  for (const auto& d : rc) {
+  for (const auto& d : sn.rc()) {
     if (d.drone != 2 && d.drone != 3) continue;  // A's drones' rc
     ++n_rc;
     const std::int64_t t = d.t_ns - off;
@@ -126,11 +122,14 @@ json figures(const Timing& tm, const std::vector<Sniffer::Rc>& rc, std::int64_t 
     cap_rc.push_back(static_cast<double>(t - c) * 1e-3);
     cap_wake.push_back(static_cast<double>(tm.wakes[k] - c) * 1e-3);
     wake_rc.push_back(static_cast<double>(t - tm.wakes[k]) * 1e-3);
-    const std::int64_t rx = first_after(a_rx, c);
-    if (rx > 0 && rx <= tm.wakes[k]) rx_rc.push_back(static_cast<double>(t - rx) * 1e-3);
+    // That frame on the wire: the first sniffed after its capture (the lab's mocap_latency_s
+    // is 0: a frame leaves the sim at its capture time plus the sim thread's wake-up).
+    const std::int64_t f = first_after(fr, c);
+    if (f > 0 && f - c < kFrameMatchNs && f <= tm.wakes[k])
+      rx_rc.push_back(static_cast<double>(t - f) * 1e-3);
   }
   json r;
-  r["a_frame_rx_to_b_rc_us"] = stats_json(stats_of(rx_rc));
+  r["frame_wire_to_b_rc_us"] = stats_json(stats_of(rx_rc));
   r["capture_to_b_rc_us"] = stats_json(stats_of(cap_rc));
   r["stages_us"] = {{"capture_to_b_wake", stats_json(stats_of(cap_wake))},
                     {"b_wake_to_rc", stats_json(stats_of(wake_rc))}};
@@ -140,27 +139,45 @@ json figures(const Timing& tm, const std::vector<Sniffer::Rc>& rc, std::int64_t 
   return r;
 }
 
-json fly_two(const config::Config& ca, const config::Config& cb, double seconds, Sniffer& sniffer) {
-  Stamps stamps(static_cast<std::size_t>(200 * (seconds + 120)));
-  daemon::FlightStackOptions oa;
-  oa.on_frame = [&stamps](std::int64_t t) { stamps.add(t); };
-  daemon::FlightStack a(ca, oa), b(cb);
-  const auto bridge_a = dds::make_bridge(a);
-  const auto bridge_b = dds::make_bridge(b);
-  a.start_io(), b.start_io();
-  a.start_loop(), b.start_loop();
-  // B's links first (A's start is what B follows), then A starts.
-  const auto links_due = rt::mono_ns() + 20'000'000'000LL;
-  for (std::size_t i = 0; i < b.size() && rt::mono_ns() < links_due; ++i)
-    while (b.fleet().telemetry(i).link != core::LinkState::ok && rt::mono_ns() < links_due)
-      sleep_s(0.05);
-  if (const std::string why = fly_fleet(a); !why.empty()) return {{"error", "daemon A: " + why}};
+/// Daemon A in a process of its own (Cyclone allows one domain of an id per process): forked
+/// from the child before B's parts exist; it flies A's fleet and stays until killed. -1: failed.
+pid_t start_daemon_a(const config::Config& ca) {
+  const pid_t pid = ::fork();
+  if (pid != 0) return pid;
+  ::prctl(PR_SET_PDEATHSIG, SIGKILL);  // never outlive the bench child
+  try {
+    daemon::FlightStack a(ca);
+    const auto bridge = dds::make_bridge(a);
+    a.start_io();
+    a.start_loop();
+    sleep_s(1.0);  // B's links (the bench child waits for them) before A's start
+    if (const std::string why = fly_fleet(a); !why.empty())
+      std::fprintf(stderr, "skein-bench: daemon A: %s\n", why.c_str());
+    for (;;) sleep_s(1.0);  // until SIGTERM
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "skein-bench: daemon A: %s\n", e.what());
+  }
+  ::_exit(1);
+}
+
+void stop_process(pid_t p) {
+  if (p <= 0) return;
+  ::kill(p, SIGTERM);
+  int st = 0;
+  ::waitpid(p, &st, 0);
+}
+
+json fly_b(const config::Config& cb, double seconds, Sniffer& sniffer) {
+  daemon::FlightStack b(cb);
+  const auto bridge = dds::make_bridge(b);
+  b.start_io();
+  b.start_loop();
   const auto flying = static_cast<std::uint8_t>(core::FleetState::flying);
-  const auto give_up = rt::mono_ns() + 40'000'000'000LL;
+  const auto give_up = rt::mono_ns() + 60'000'000'000LL;
   while (b.status().fleet().state != flying) {
     if (rt::mono_ns() > give_up)
       return {{"error",
-               std::string("daemon B not flying 40 s after A (state ") +
+               std::string("daemon B not flying after 60 s (state ") +
                    core::to_string(static_cast<core::FleetState>(b.status().fleet().state)) + ")"}};
     sleep_s(0.05);
   }
@@ -175,12 +192,9 @@ json fly_two(const config::Config& ca, const config::Config& cb, double seconds,
   sniffer.record(false);
   b.logger().end_flight();
   const std::int64_t off1 = real_minus_mono();
-  const std::size_t n_rx = stamps.n.load(std::memory_order_acquire);
   b.stop();
-  a.stop();
   sniffer.stop();
-  json r = figures(read_timing(*flight + "/timing.csv"), sniffer.rc(), (off0 + off1) / 2,
-                   {stamps.t.begin(), stamps.t.begin() + static_cast<long>(n_rx)});
+  json r = figures(read_timing(*flight + "/timing.csv"), sniffer, (off0 + off1) / 2);
   r["seconds"] = r1(static_cast<double>(w1 - w0) * 1e-9);
   return r;
 }
@@ -200,17 +214,23 @@ json remote_child_run(const std::string& sim_bin, double seconds) {
   const auto ca = load(ya, "bench-remote-a.yaml", why);
   const auto cb = ca ? load(yb, "bench-remote-b.yaml", why) : nullptr;
   if (!cb) return {{"error", why}};
-  Sniffer sniffer;
-  if (!sniffer.open(why)) return {{"error", why}};
   SimProcess sim;
   if (!sim.start(sim_bin, dir.path + "/lab.yaml", dir.path + "/sim.out", why, 0))
     return {{"error", why}};
+  const pid_t a = start_daemon_a(*ca);
+  if (a < 0) return {{"error", "fork of daemon A failed"}};
   json r;
-  try {
-    r = fly_two(*ca, *cb, seconds, sniffer);
-  } catch (const std::exception& e) {
-    r = {{"error", e.what()}};
+  Sniffer sniffer;
+  if (!sniffer.open(why)) {
+    r = {{"error", why}};
+  } else {
+    try {
+      r = fly_b(*cb, seconds, sniffer);
+    } catch (const std::exception& e) {
+      r = {{"error", e.what()}};
+    }
   }
+  stop_process(a);
   sim.stop();
   return r;
 }
@@ -242,9 +262,10 @@ void run_remote(const RunContext& c, json& out) {
   r["interval"] =
       "capture_to_b_rc_us: each rc datagram to daemon B's drones on lo (kernel stamp) minus the "
       "capture stamp, on daemon A's CLOCK_MONOTONIC, of the leader mocap sample B's tick flew "
-      "by (B's timing.csv remote_capture_ns); a_frame_rx_to_b_rc_us: the same rc minus A's "
-      "receive of that mocap frame. One machine, one CLOCK_MONOTONIC: across two machines the "
-      "figure needs synchronised clocks.";
+      "by (B's timing.csv remote_capture_ns); frame_wire_to_b_rc_us: the same rc minus that "
+      "mocap frame on lo (the first NatNet frame sniffed after the capture stamp, within 4 ms); "
+      "stages_us: capture -> B's tick wake -> the rc. One machine, one CLOCK_MONOTONIC: across "
+      "two machines the figure needs synchronised clocks.";
   r["daemons"] = "A: uav1 (leader), uav2; B: uav3, uav4 (dds.remote_leader uav1)";
   r["dds_domain"] = kRemoteDomain;
   r["machine"] = load.end();

@@ -151,6 +151,27 @@ void latency_table(const json& out, std::ostringstream& t) {
   }
 }
 
+/// The remote section (issue 15): daemon A's leader sample -> daemon B's rc on the wire.
+void remote_table(const json& out, std::ostringstream& t) {
+  if (!out.contains("remote_leader")) return;
+  const json& r = out["remote_leader"];
+  t << "\nremote leader (leader's capture stamp at daemon A -> rc of daemon B's drones on lo, "
+       "one CLOCK_MONOTONIC)\n";
+  if (r.contains("error")) {
+    t << "  not run: " << first_line(r["error"].get<std::string>()) << "\n";
+    return;
+  }
+  char line[256];
+  const json& c = r["capture_to_b_rc_us"];
+  const json& f = r["frame_wire_to_b_rc_us"];
+  std::snprintf(line, sizeof line,
+                "  capture -> B rc p50/p99/max us %.1f / %.1f / %.1f   frame on lo -> B rc "
+                "%.1f / %.1f / %.1f   %s\n",
+                num(c["p50"]), num(c["p99"]), num(c["max"]), num(f["p50"]), num(f["p99"]),
+                num(f["max"]), machine_text(r).c_str());
+  t << line;
+}
+
 void floor_table(const json& out, std::ostringstream& t) {
   char line[256];
   if (!out.contains("floor_us") || out["floor_us"].empty()) return;
@@ -231,6 +252,7 @@ std::string report(json& out, const std::vector<Target>& targets) {
   scale_table(out, t);
   latency_table(out, t);
   floor_table(out, t);
+  remote_table(out, t);
   loop_table(out, t);
   threads_table(out, t);
   t << "\nmachine: " << out["cpus"] << " CPUs, --load " << out.value("load_threads", 0)

@@ -3,7 +3,8 @@
 // and SCHED_FIFO, --load and --pin reaching the runs), with numbers where a run succeeded (a
 // schema check, not a timing assertion: no figure is compared with a target here). The bench binds
 // its own loopback ports (127.0.0.251:21510/21511, 127.0.0.1: 29889/28890, 127.0.0.11..:28889,
-// 127.0.0.1:29900), hence integration (RESOURCE_LOCK).
+// 127.0.0.1:29900; the remote section's daemon B 127.0.0.3 and DDS domain 44), hence integration
+// (RESOURCE_LOCK).
 #include <catch2/catch.hpp>
 
 #include <nlohmann/json.hpp>
@@ -166,6 +167,30 @@ TEST_CASE("bench: --quick --json has every key of the schema") {
     if (!e["cyclictest_us"].contains("error")) require_stats(e["cyclictest_us"]);
     require_machine(e);
   }
+
+  // The remote section (issue 15): two daemons on DDS, B's rc minus the capture stamp of the
+  // leader sample its tick flew by; built with Cyclone DDS only.
+  REQUIRE(j.contains("remote_leader"));
+  const json& rl = j["remote_leader"];
+  INFO(rl.dump());
+  require_machine(rl);
+  CHECK(rl["interval"].is_string());
+#if SKEIN_WITH_DDS
+  REQUIRE_FALSE(rl.contains("error"));
+  require_stats(rl["capture_to_b_rc_us"]);
+  require_stats(rl["frame_wire_to_b_rc_us"]);
+  require_stats(rl["stages_us"]["capture_to_b_wake"]);
+  require_stats(rl["stages_us"]["b_wake_to_rc"]);
+  CHECK(rl["b_rc_datagrams"].get<long>() > 0);
+  // Every rc of B's flying drones came from a tick that had A's leader sample, and the sample
+  // is older than the rc it caused (one CLOCK_MONOTONIC).
+  CHECK(rl["b_rc_without_sample"] == 0);
+  CHECK(rl["capture_to_b_rc_us"]["p50"].get<double>() > 0);
+  CHECK(rl["capture_to_b_rc_us"]["p50"].get<double>() <=
+        rl["capture_to_b_rc_us"]["max"].get<double>());
+#else
+  CHECK(rl["error"] == "built without Cyclone DDS");
+#endif
 
   REQUIRE(j["targets"].is_array());
   CHECK_FALSE(j["targets"].empty());
