@@ -6,11 +6,13 @@
 
 #include <atomic>
 #include <cerrno>
+#include <fstream>
 #include <string>
 #include <thread>
 
 #include <nlohmann/json.hpp>
 
+#include "skein/bench/fleet_run.hpp"
 #include "skein/bench/lab.hpp"
 #include "skein/bench/proc_stats.hpp"
 #include "skein/bench/sim_process.hpp"
@@ -116,4 +118,26 @@ TEST_CASE("the sim's stats reply: every figure read, anything else refused with 
     CHECK_FALSE(parse_sim_stats(bad, st, why));
     CHECK(why.find("not a skein-sim stats reply") != std::string::npos);
   }
+}
+
+TEST_CASE("timing.csv read back: a follower daemon's remote_capture_ns, 0 for an older file") {
+  char tmpl[] = "/tmp/skein-bench-timing-XXXXXX";
+  const int fd = ::mkstemp(tmpl);
+  REQUIRE(fd >= 0);
+  ::close(fd);
+  {
+    std::ofstream f(tmpl);
+    f << "time,tick,lateness_us,compute_us,overrun,remote_capture_ns\n"
+      << "1.020000,7,12.345,0.800,1,1000000123\n"
+      << "1.040000,8,3.000,0.500,0\n"  // written before the column existed
+      << "junk\n";
+  }
+  const Timing tm = read_timing(tmpl);
+  ::unlink(tmpl);
+  REQUIRE(tm.wakes.size() == 2);
+  CHECK(tm.wakes[0] == 1'020'000'000);
+  CHECK(tm.remote_capture[0] == 1'000'000'123);
+  CHECK(tm.remote_capture[1] == 0);
+  CHECK(tm.late[0] == Approx(12.345));
+  CHECK(tm.overruns == 1);
 }
