@@ -26,6 +26,7 @@
 #include "skein/rt/clock.hpp"
 #if SKEIN_WITH_DDS
 #include "skein/dds/bridge.hpp"
+#include "skein/dds/loopback.hpp"
 #endif
 
 namespace skein::bench {
@@ -35,12 +36,7 @@ using nlohmann::json;
 #if SKEIN_WITH_DDS
 namespace {
 
-// The integration tests' loopback-only Cyclone configuration (test_two_daemons.cpp).
-const char* const kLoopbackUri =
-    "<CycloneDDS><Domain id=\"any\"><General><Interfaces><NetworkInterface name=\"lo\"/>"
-    "</Interfaces><AllowMulticast>false</AllowMulticast></General><Discovery>"
-    "<ParticipantIndex>auto</ParticipantIndex><Peers><Peer address=\"127.0.0.1\"/></Peers>"
-    "</Discovery></Domain></CycloneDDS>";
+const char* const kLoopbackUri = dds::kLoopbackCycloneUri;
 
 /// `y` without its line that starts with `start` (false: none).
 bool drop_line(std::string& y, const std::string& start) {

@@ -17,6 +17,7 @@
 #include <thread>
 
 #include "../lab.hpp"
+#include "skein/dds/loopback.hpp"
 #include "skein_ros.h"
 
 using namespace std::chrono_literals;
@@ -25,11 +26,7 @@ using skein::itest::wait_until;
 
 namespace {
 
-const char* const kLoopbackUri =
-    "<CycloneDDS><Domain id=\"any\"><General><Interfaces><NetworkInterface name=\"lo\"/>"
-    "</Interfaces><AllowMulticast>false</AllowMulticast></General><Discovery>"
-    "<ParticipantIndex>auto</ParticipantIndex><Peers><Peer address=\"127.0.0.1\"/></Peers>"
-    "</Discovery></Domain></CycloneDDS>";
+const char* const kLoopbackUri = skein::dds::kLoopbackCycloneUri;
 
 // The `dds:` section a test flies with (config/sim.yaml's, without it: lab.hpp strips it).
 std::function<void(std::string&)> with_dds(int domain) {

@@ -15,6 +15,7 @@
 #include <thread>
 
 #include "../lab.hpp"
+#include "skein/dds/loopback.hpp"
 
 using namespace std::chrono_literals;
 using skein::itest::GtRow;
@@ -25,11 +26,7 @@ using skein::itest::wait_until;
 
 namespace {
 
-const char* const kLoopbackUri =
-    "<CycloneDDS><Domain id=\"any\"><General><Interfaces><NetworkInterface name=\"lo\"/>"
-    "</Interfaces><AllowMulticast>false</AllowMulticast></General><Discovery>"
-    "<ParticipantIndex>auto</ParticipantIndex><Peers><Peer address=\"127.0.0.1\"/></Peers>"
-    "</Discovery></Domain></CycloneDDS>";
+const char* const kLoopbackUri = skein::dds::kLoopbackCycloneUri;
 constexpr int kDomain = 43;
 
 // The demo's V for three followers, written out (a generated V would give daemon A's one
