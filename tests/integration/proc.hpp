@@ -4,6 +4,7 @@
 
 #include <signal.h>
 #include <stdlib.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -55,7 +56,9 @@ struct TempDir {
 };
 
 /// A child process; stdout/stderr go to files. The destructor kills (SIGKILL) and reaps it if
-/// it is still running.
+/// it is still running. The child is also killed when the test process dies without running
+/// the destructor (a sanitizer abort, a crash): PR_SET_PDEATHSIG, so an orphaned skein-sim never
+/// holds the lab's ports against the tests after it.
 class Process {
  public:
   Process(std::vector<std::string> argv, const std::string& out_path, const std::string& err_path,
@@ -63,8 +66,10 @@ class Process {
       : out_(out_path), err_(err_path) {
     std::fflush(stdout);  // or the child's freopen flushes the parent's buffer a second time
     std::fflush(stderr);
+    const pid_t parent = getpid();
     pid_ = fork();
     if (pid_ == 0) {
+      if (prctl(PR_SET_PDEATHSIG, SIGKILL) != 0 || getppid() != parent) _exit(126);
       for (const auto& [k, v] : env) setenv(k.c_str(), v.c_str(), 1);
       std::FILE* o = std::freopen(out_path.c_str(), "w", stdout);
       std::FILE* e = std::freopen(err_path.c_str(), "w", stderr);

@@ -187,7 +187,8 @@ struct TwoDaemons {
   void b_holds_then_lands() {
     INFO("B's log:\n" << b->err());
     CHECK(wait_until([&] { return state_of(b_sock) == "holding"; }, 5s, 50ms));
-    for (const auto& d : status_of(b_sock)["drones"]) {
+    const auto status = status_of(b_sock);  // held: a loop over a temporary's member dangles
+    for (const auto& d : status["drones"]) {
       CHECK(d.value("mode", "") == "hold");
       CHECK(d.value("reason", "") == "leader_lost");
     }
