@@ -212,12 +212,8 @@ void ControlStep::handle(const OpRequest& r, double t, Outputs& out) noexcept {
   sup_.apply(q.cmd, t);
   reply(out, r.id, true, q.text);
   if (r.kind == OpKind::start) {
-    formation_ = q.formation;
     trajectory_ = q.trajectory;
-    command_slots();
-    std::fill(law_.begin(), law_.end(), core::LawState{});
-    fs_.reset();
-    alert_[0] = '\0';
+    begin_flight(q.formation);
   } else if (r.kind == OpKind::trajectory) {
     trajectory_ = q.trajectory;
   }
@@ -484,6 +480,16 @@ void ControlStep::log_events(const Snapshot& s, double t, Outputs& out) noexcept
   }
 }
 
+// A start (the operator's, or following a remote leader's): the formation's slots commanded,
+// the law's state and the form-up/switch phase reset, no alert. Control-loop safe.
+void ControlStep::begin_flight(int formation) noexcept {
+  formation_ = formation;
+  command_slots();
+  std::fill(law_.begin(), law_.end(), core::LawState{});
+  fs_.reset();
+  alert_[0] = '\0';
+}
+
 const char* ControlStep::drone_name(int i) const noexcept {
   if (i < 0) return "";
   const auto k = static_cast<std::size_t>(i);
@@ -556,11 +562,7 @@ void ControlStep::follow_remote(double t, Outputs& out) noexcept {
   char text[104];
   if (c.kind == core::CommandKind::start) {
     const int f_idx = find_formation(*cfg_, remote_sample_.formation);
-    formation_ = f_idx >= 0 ? f_idx : std::max(0, find_formation(*cfg_, ""));
-    command_slots();
-    std::fill(law_.begin(), law_.end(), core::LawState{});
-    fs_.reset();
-    alert_[0] = '\0';
+    begin_flight(f_idx >= 0 ? f_idx : std::max(0, find_formation(*cfg_, "")));
     std::snprintf(text, sizeof text, "the remote leader %.40s took off: start (formation %.40s)",
                   cfg_->leader.c_str(),
                   cfg_->formations.empty()

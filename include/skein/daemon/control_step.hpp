@@ -118,7 +118,8 @@ class ControlStep {
              const config::Config* release = nullptr) noexcept;
   void event(Outputs& out, int drone, const char* kind, const char* text) noexcept;
   void load_table(const config::Config& c) noexcept;
-  void command_slots() noexcept;  // every drone to the active formation's slot
+  void command_slots() noexcept;              // every drone to the active formation's slot
+  void begin_flight(int formation) noexcept;  // a start: slots, law and phase reset
   PlanLimits plan_limits() const noexcept;
 
   std::unique_ptr<const config::Config> cfg_;
