@@ -57,4 +57,18 @@ FollowFleet follow_fleet(FleetState a, FleetState b, bool fresh) noexcept {
   return FollowFleet::none;
 }
 
+FollowStart follow_start(FleetState a, FlightStatus leader, FleetState b, bool fresh) noexcept {
+  if (follow_fleet(a, b, fresh) != FollowFleet::start) return FollowStart::none;
+  switch (leader) {
+    case FlightStatus::landed:
+      return FollowStart::with_takeoff;
+    case FlightStatus::taking_off:
+    case FlightStatus::flying:
+      return FollowStart::in_flight;
+    case FlightStatus::landing:
+      break;
+  }
+  return FollowStart::none;
+}
+
 }  // namespace skein::core

@@ -33,6 +33,16 @@ void Supervisor::launch_next(double t) noexcept {
   last_launch_t_ = t;
 }
 
+bool Supervisor::leader_already_up(double t) noexcept {
+  if (state_ != FleetState::taking_off) return false;
+  if (!params_.checks.staggered_takeoff) return true;
+  if (next_launch_ == 0 || order_[next_launch_ - 1] != leader_ || drones_[leader_].verified)
+    return false;
+  drones_[leader_].verified = true;
+  launch_next(t);
+  return true;
+}
+
 bool Supervisor::risen(std::size_t i) const noexcept {
   const auto& d = drones_[i];
   return d.out.tracked && d.out.position.z() - d.ground_z >= params_.checks.takeoff_rise_m;

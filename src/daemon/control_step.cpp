@@ -538,13 +538,19 @@ void ControlStep::reference_rules(const Snapshot& s, double t) noexcept {
 }
 
 // This fleet follows the remote leader's (core::follow_fleet) while its share is fresh: A takes
-// off -> a start here (in A's formation when this config has it); A lands -> a land here.
+// off -> a start here (in A's formation when this config has it); A lands -> a land here. A
+// start while A's leader is up already (core::follow_start in_flight: this daemon started late)
+// joins in flight: the leader counts as up, this fleet's drones take off where they stand and
+// form up on it. Control-loop safe.
 void ControlStep::follow_remote(double t, Outputs& out) noexcept {
   const bool fresh =
       remote_sample_.receive_ns > 0 &&
       t - core::remote_sample_time(remote_sample_) <= cfg_->safety.leader_hold_timeout_s;
   const core::FollowFleet f = core::follow_fleet(remote_sample_.fleet, sup_.state(), fresh);
   if (f == core::FollowFleet::none) return;
+  const core::FollowStart join =
+      core::follow_start(remote_sample_.fleet, remote_sample_.flight, sup_.state(), fresh);
+  if (f == core::FollowFleet::start && join == core::FollowStart::none) return;
   core::Command c;
   c.kind = f == core::FollowFleet::start ? core::CommandKind::start : core::CommandKind::land;
   char why[160] = {};
@@ -561,10 +567,11 @@ void ControlStep::follow_remote(double t, Outputs& out) noexcept {
   sup_.apply(c, t);
   char text[104];
   if (c.kind == core::CommandKind::start) {
+    const bool in_flight = join == core::FollowStart::in_flight && sup_.leader_already_up(t);
     const int f_idx = find_formation(*cfg_, remote_sample_.formation);
     begin_flight(f_idx >= 0 ? f_idx : std::max(0, find_formation(*cfg_, "")));
-    std::snprintf(text, sizeof text, "the remote leader %.40s took off: start (formation %.40s)",
-                  cfg_->leader.c_str(),
+    std::snprintf(text, sizeof text, "the remote leader %.40s %s: start (formation %.40s)",
+                  cfg_->leader.c_str(), in_flight ? "is up: joining in flight" : "took off",
                   cfg_->formations.empty()
                       ? ""
                       : cfg_->formations[static_cast<std::size_t>(formation_)].name.c_str());

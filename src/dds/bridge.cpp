@@ -281,7 +281,7 @@ void Bridge::publish() {
   if (mono - last_status_ns_ >= kStatusPeriodNs) {
     last_status_ns_ = mono;
     FleetStatusMsg m{};
-    fill_status(m, d.drones, fleet, d.records, names_, real);
+    fill_status(m, d.drones, fleet, d.records, names_, real, opt_.daemon_id.c_str());
     dds_write(d.status, &m);
   }
 }

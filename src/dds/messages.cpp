@@ -89,8 +89,10 @@ void fill_battery(BatteryState& b, const daemon::DroneRecord& r, std::int64_t re
 
 void fill_status(FleetStatusMsg& m, std::vector<DroneStatusMsg>& drones,
                  const daemon::FleetView& fleet, const std::vector<daemon::DroneRecord>& records,
-                 const std::vector<std::string>& names, std::int64_t real_ns) noexcept {
+                 const std::vector<std::string>& names, std::int64_t real_ns,
+                 const char* source) noexcept {
   header(m.header, real_ns);
+  m.source = text(source);
   m.state = text(core::to_string(static_cast<core::FleetState>(fleet.state)));
   m.formation = text(fleet.formation);
   m.trajectory = text(fleet.trajectory);

@@ -154,3 +154,93 @@ TEST_CASE("remote leader: a share that stops is a lost leader: hold, then land")
   CHECK(t - cut == Approx(p.leader_land_timeout_s).margin(0.05));
   CHECK(sup.drone(0).mode == DroneMode::land);
 }
+
+TEST_CASE(
+    "remote leader: how B's start joins A's flight (every A state x B state x leader flight)") {
+  constexpr std::array kFlights = {FlightStatus::landed, FlightStatus::taking_off,
+                                   FlightStatus::flying, FlightStatus::landing};
+  for (const FleetState a : kStates)
+    for (const FleetState b : kStates)
+      for (const FlightStatus l : kFlights)
+        for (const bool fresh : {true, false}) {
+          CAPTURE(to_string(a), to_string(b), to_string(l), fresh);
+          const bool a_up = a == FleetState::taking_off || a == FleetState::forming ||
+                            a == FleetState::flying || a == FleetState::switching;
+          const bool b_ground = b == FleetState::idle || b == FleetState::landed;
+          const FollowStart want = !(fresh && a_up && b_ground) ? FollowStart::none
+                                   : l == FlightStatus::landed  ? FollowStart::with_takeoff
+                                   : l == FlightStatus::landing ? FollowStart::none
+                                                                : FollowStart::in_flight;
+          CHECK(follow_start(a, l, b, fresh) == want);
+          // A start only where follow_fleet starts.
+          if (want != FollowStart::none) CHECK(follow_fleet(a, b, fresh) == FollowFleet::start);
+        }
+  // B started late, A flying its leader: joined in flight.
+  CHECK(follow_start(FleetState::flying, FlightStatus::flying, FleetState::idle, true) ==
+        FollowStart::in_flight);
+  // A holding (its leader lost on A's side): nothing to join.
+  CHECK(follow_start(FleetState::holding, FlightStatus::flying, FleetState::idle, true) ==
+        FollowStart::none);
+}
+
+// B's staggered takeoff with A's leader already in the air: the leader's body cannot rise from
+// where it is, so the identity check (the launched drone's body must rise) fails after
+// identity_timeout_s and lands B; with leader_already_up() the leader counts as up and B's own
+// drone is launched at once, rises, and the fleet forms.
+TEST_CASE("remote leader: a late join - the leader already up passes B's staggered takeoff") {
+  for (const bool mark : {false, true}) {
+    CAPTURE(mark);
+    SupervisorParams p;  // staggered takeoff with its identity check (the default)
+    REQUIRE(p.checks.staggered_takeoff);
+    Supervisor sup(p, {"uav3", "uav1"}, 1);  // B: its follower, then the remote leader
+    std::array<DroneInput, 2> in{};
+    double t = 0.0;
+    const double dt = 0.02;
+    in[0].link = LinkState::ok;
+    in[0].battery_pct = 90;
+    in[0].sample_valid = true;
+    in[0].position = Vec3(-0.8, 0.8, 0.0);
+    in[0].binding.state = BindState::bound_by_name;
+    RemoteLeaderSample s = sample(0, 0, 1.0, 0, 0.01);  // A's leader flying at 1 m
+    bool b_ground = true;
+    const auto tick = [&] {
+      t += dt;
+      in[0].has_sample = true;
+      in[0].sample_time_s = t;
+      s.receive_ns = static_cast<std::int64_t>(t * 1e9);
+      in[1] = remote_leader_input(s);
+      if (b_ground) in[1].flight = FlightStatus::landed;  // ControlStep's rule before a start
+      sup.step(in, t);
+    };
+    tick();
+    Command start;
+    start.kind = CommandKind::start;
+    char why[160] = {};
+    REQUIRE(sup.check(start, why));
+    sup.apply(start, t);
+    b_ground = false;
+    if (mark) {
+      CHECK(sup.leader_already_up(t));
+      CHECK_FALSE(sup.leader_already_up(t));  // once only
+    }
+    CHECK(sup.launched() == (mark ? 2U : 1U));  // marked: B's own drone launched at once
+    // B's drone takes off where it stands when (and only when) it is launched.
+    for (int k = 0; k < 400 && sup.state() == FleetState::taking_off; ++k) {
+      if (sup.drone(0).mode == DroneMode::takeoff && in[0].position.z() < 1.0) {
+        in[0].flight = FlightStatus::taking_off;
+        in[0].position.z() += 1.0 / 25;
+        if (in[0].position.z() >= 1.0) in[0].flight = FlightStatus::flying;
+      }
+      tick();
+    }
+    if (mark) {
+      CHECK(sup.state() == FleetState::forming);
+      CHECK(in[0].position.z() >= 1.0);
+      CHECK(std::string(sup.note(1)).empty());
+    } else {  // the old behaviour: the identity check fails on the leader, B lands
+      CHECK(sup.state() == FleetState::landing);
+      CHECK(in[0].position.z() == 0.0);
+      CHECK(std::string(sup.note(1)).find("no body rose") != std::string::npos);
+    }
+  }
+}

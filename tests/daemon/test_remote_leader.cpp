@@ -153,3 +153,48 @@ TEST_CASE(
   CHECK(a.step().supervisor().state() == FleetState::flying);
   CHECK(std::string(a.out().fleet.formation) == "tri");
 }
+
+// A late join: B hears nothing until A is flying (B started after A took off). B's drones take
+// off where they stand, climb, then form up on A's flying leader and fly in their slots: as
+// close to them as B's drones of a flight B took off with (the same A, tick for tick).
+TEST_CASE(
+    "remote leader: B started while A flies takes off where it stands then forms on A's leader") {
+  TwoDaemons late, joint;
+  late.sharing = false;  // B up, nothing heard yet: A's share starts reaching B later
+  for (TwoDaemons* lab : {&late, &joint}) {
+    lab->run(0.2);
+    REQUIRE(lab->a.request(OpKind::start, "tri", "circle").accepted);
+    lab->run(15.0);
+    REQUIRE(lab->a.step().supervisor().state() == FleetState::flying);
+  }
+  REQUIRE(late.b.step().supervisor().state() == FleetState::idle);
+  const skein::core::Vec3 ground0 = late.b.drone(0).p, ground1 = late.b.drone(1).p;
+  late.sharing = true;  // B joins
+  late.tick();
+  joint.tick();
+  CHECK(late.b.step().supervisor().state() == FleetState::taking_off);
+  CHECK(late.b.step().supervisor().launched() == 2U);  // the leader up: B's first drone launched
+  // Taking off where they stand: straight up, no horizontal motion until the climb is done.
+  while (late.b.step().supervisor().state() == FleetState::taking_off && late.b.t() < 200) {
+    late.tick();
+    joint.tick();
+  }
+  CHECK(late.b.step().supervisor().state() == FleetState::forming);
+  CHECK(late.b.drone(0).p.z() > 0.5);
+  CHECK(std::hypot(late.b.drone(0).p.x() - ground0.x(), late.b.drone(0).p.y() - ground0.y()) <
+        0.01);
+  CHECK(std::hypot(late.b.drone(1).p.x() - ground1.x(), late.b.drone(1).p.y() - ground1.y()) <
+        0.01);
+  for (int k = 0; k < static_cast<int>(15.0 / FakeLab::kDt); ++k) {
+    late.tick();
+    joint.tick();
+  }
+  REQUIRE(late.a.step().supervisor().state() == FleetState::flying);
+  CHECK(late.b.step().supervisor().state() == FleetState::flying);
+  CHECK(std::string(late.b.out().fleet.formation) == "tri");
+  for (std::size_t i = 0; i < 2; ++i) {
+    CAPTURE(i, late.slot_error(i), joint.slot_error(i));
+    CHECK(late.b.step().supervisor().drone(i).mode == DroneMode::form);
+    CHECK(late.slot_error(i) < joint.slot_error(i) + 0.05);
+  }
+}

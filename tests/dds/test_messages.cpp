@@ -87,7 +87,8 @@ TEST_CASE("dds messages: the fleet status names every state") {
   std::vector<DroneStatusMsg> drones(2);
   const std::vector<std::string> names = {"uav1", "uav2"};
   FleetStatusMsg m{};
-  fill_status(m, drones, f, recs, names, 0);
+  fill_status(m, drones, f, recs, names, 0, "lab-b");
+  CHECK(std::string(m.source) == "lab-b");  // which daemon sent it (several share <ns>/status)
   CHECK(std::string(m.state) == "flying");
   CHECK(std::string(m.trajectory) == "external");
   CHECK(m.tick == 77);

@@ -60,4 +60,19 @@ enum class FollowFleet : std::uint8_t { none, start, land };
 /// (A holding: B's followers hold their slots around the held leader). Control-loop safe.
 FollowFleet follow_fleet(FleetState a, FleetState b, bool fresh) noexcept;
 
+/// How B's start joins A's flight (B started late, or restarted, while A flies: a late join).
+///  - none: follow_fleet(a, b, fresh) is not `start`; or A's leader is landing (A's fleet is
+///    about to land: nothing to join).
+///  - with_takeoff: A's leader is still on the ground (`leader` landed, A taking off): B's
+///    staggered takeoff begins with the leader's, whose body rise B checks like a drone's own.
+///  - in_flight: A's leader is taking off or flying: it is up already (A checked its takeoff),
+///    so it counts as up (Supervisor::leader_already_up) and B's drones launch at once. Each
+///    takes off where it stands (straight up: the takeoff is the Tello's own vertical climb),
+///    the fleet goes forming when all are up, and the form-up paths (planned in A's leader
+///    frame from where each drone is then, collision-checked) bring them to their slots
+///    around the moving leader; then the formation law (eq. 1-6) as in any flight.
+/// Control-loop safe.
+enum class FollowStart : std::uint8_t { none, with_takeoff, in_flight };
+FollowStart follow_start(FleetState a, FlightStatus leader, FleetState b, bool fresh) noexcept;
+
 }  // namespace skein::core

@@ -245,6 +245,14 @@ class Supervisor {
   const char* note(std::size_t i) const noexcept { return drones_[i].note; }
   /// Staggered takeoff: how many drones have been launched in this takeoff.
   std::size_t launched() const noexcept { return next_launch_; }
+  /// A start with the leader already in the air (a remote leader joined in flight:
+  /// core::follow_start in_flight): the leader, first in the takeoff order, counts as launched
+  /// and verified (its body will not rise from where it is now; its takeoff was checked by the
+  /// daemon that flies it), and the next drone launches at once. Call right after apply(start).
+  /// False, nothing changed, unless the fleet is taking off with the leader the drone launched
+  /// last and not yet verified (or the takeoff is not staggered: true, nothing to do).
+  /// Control-loop safe.
+  bool leader_already_up(double t) noexcept;
 
  private:
   struct Track {

@@ -43,10 +43,13 @@ void fill_transform(TransformStamped& t, const mocap::BodySample& s, const char*
 /// The Tello's battery (percent; -1 unknown: percentage NaN, present false). The Tello reports
 /// no voltage, current or cells: NaN and empty, as BatteryState says for unknown values.
 void fill_battery(BatteryState& b, const daemon::DroneRecord& r, std::int64_t real_ns) noexcept;
-/// The fleet status: `drones[i]` is filled from `records[i]` and `names[i]`.
+/// The fleet status: `drones[i]` is filled from `records[i]` and `names[i]`; `source` is the
+/// sending daemon's dds.daemon_id (several daemons publish one <ns>/status: it says whose this
+/// is). Strings point into the arguments (keep them alive for the write).
 void fill_status(FleetStatusMsg& m, std::vector<DroneStatusMsg>& drones,
                  const daemon::FleetView& fleet, const std::vector<daemon::DroneRecord>& records,
-                 const std::vector<std::string>& names, std::int64_t real_ns) noexcept;
+                 const std::vector<std::string>& names, std::int64_t real_ns,
+                 const char* source) noexcept;
 
 /// The reference from a received PoseStamped (frame "world" or empty: Skein's world frame, Z up),
 /// with its arrival time. nullopt for another frame or non-finite numbers; `why` says which.
