@@ -71,4 +71,14 @@ FollowStart follow_start(FleetState a, FlightStatus leader, FleetState b, bool f
   return FollowStart::none;
 }
 
+bool rejoin_latch(bool latched, FleetState a, bool fresh, FleetState b, Reason b_hold) noexcept {
+  if (b == FleetState::holding && b_hold == Reason::leader_lost) return true;
+  if (b == FleetState::forming || b == FleetState::flying || b == FleetState::switching)
+    return false;
+  const bool a_down = a == FleetState::idle || a == FleetState::landing ||
+                      a == FleetState::landed || a == FleetState::emergency;
+  if (fresh && a_down) return false;
+  return latched;
+}
+
 }  // namespace skein::core

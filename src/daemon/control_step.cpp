@@ -541,13 +541,25 @@ void ControlStep::reference_rules(const Snapshot& s, double t) noexcept {
 // off -> a start here (in A's formation when this config has it); A lands -> a land here. A
 // start while A's leader is up already (core::follow_start in_flight: this daemon started late)
 // joins in flight: the leader counts as up, this fleet's drones take off where they stand and
-// form up on it. Control-loop safe.
+// form up on it. A fleet landed for a lost leader does not rejoin that flight on its own
+// (core::rejoin_latch). Control-loop safe.
 void ControlStep::follow_remote(double t, Outputs& out) noexcept {
   const bool fresh =
       remote_sample_.receive_ns > 0 &&
       t - core::remote_sample_time(remote_sample_) <= cfg_->safety.leader_hold_timeout_s;
+  const bool was_latched = no_rejoin_;
+  no_rejoin_ =
+      core::rejoin_latch(no_rejoin_, remote_sample_.fleet, fresh, sup_.state(), sup_.hold_reason());
   const core::FollowFleet f = core::follow_fleet(remote_sample_.fleet, sup_.state(), fresh);
   if (f == core::FollowFleet::none) return;
+  if (f == core::FollowFleet::start && no_rejoin_) {
+    if (!was_latched || t - last_follow_refusal_ >= 10.0) {  // every 10 s while it lasts
+      last_follow_refusal_ = t;
+      event(out, -1, "remote",
+            "the remote leader's share is back: no rejoin after a lost leader (until it lands)");
+    }
+    return;
+  }
   const core::FollowStart join =
       core::follow_start(remote_sample_.fleet, remote_sample_.flight, sup_.state(), fresh);
   if (f == core::FollowFleet::start && join == core::FollowStart::none) return;

@@ -244,3 +244,29 @@ TEST_CASE("remote leader: a late join - the leader already up passes B's stagger
     }
   }
 }
+
+TEST_CASE("remote leader: no rejoin after a lost leader (every latch x A state x B state)") {
+  constexpr std::array kReasons = {Reason::none, Reason::leader_lost, Reason::operator_land};
+  for (const bool latched : {false, true})
+    for (const FleetState a : kStates)
+      for (const bool fresh : {true, false})
+        for (const FleetState b : kStates)
+          for (const Reason r : kReasons) {
+            CAPTURE(latched, to_string(a), fresh, to_string(b), to_string(r));
+            const bool a_down = a == FleetState::idle || a == FleetState::landing ||
+                                a == FleetState::landed || a == FleetState::emergency;
+            const bool b_on =
+                b == FleetState::forming || b == FleetState::flying || b == FleetState::switching;
+            const bool want = b == FleetState::holding && r == Reason::leader_lost ? true
+                              : b_on                                               ? false
+                              : fresh && a_down                                    ? false
+                                                                                   : latched;
+            CHECK(rejoin_latch(latched, a, fresh, b, r) == want);
+          }
+  // Landed for a lost leader, A still flying: the latch holds; A lands: cleared.
+  CHECK(rejoin_latch(true, FleetState::flying, true, FleetState::landed, Reason::none));
+  CHECK(rejoin_latch(true, FleetState::flying, true, FleetState::idle, Reason::none));
+  CHECK_FALSE(rejoin_latch(true, FleetState::landed, true, FleetState::idle, Reason::none));
+  // An operator hold is no lost leader.
+  CHECK_FALSE(rejoin_latch(false, FleetState::flying, true, FleetState::holding, Reason::none));
+}

@@ -198,3 +198,33 @@ TEST_CASE(
     CHECK(late.slot_error(i) < joint.slot_error(i) + 0.05);
   }
 }
+
+// B landed by a share that stopped does not take off again on its own when the share comes back
+// into the same flight (A still flying); once A's flight is over, B follows A's next one.
+TEST_CASE("remote leader: B landed for a lost leader does not rejoin that flight on its own") {
+  TwoDaemons lab;
+  lab.run(0.2);
+  REQUIRE(lab.a.request(OpKind::start, "tri", "hover").accepted);
+  lab.run(20.0);
+  REQUIRE(lab.b.step().supervisor().state() == FleetState::flying);
+  lab.sharing = false;  // the link cut
+  lab.run(5.0);
+  REQUIRE(lab.b.drone(0).flight == skein::core::FlightStatus::landed);
+  lab.sharing = true;  // the link back, A flying on
+  lab.run(10.0);
+  REQUIRE(lab.a.step().supervisor().state() == FleetState::flying);
+  // B's fleet stays "landing" while the remote leader it counts is airborne (the supervisor's
+  // landing -> landed waits for every drone it holds, the remote leader too): it never starts.
+  const FleetState b = lab.b.step().supervisor().state();
+  CAPTURE(skein::core::to_string(b));
+  CHECK((b == FleetState::landing || b == FleetState::landed || b == FleetState::idle));
+  CHECK(lab.b.drone(0).flight == skein::core::FlightStatus::landed);
+  CHECK(lab.b.drone(1).flight == skein::core::FlightStatus::landed);
+  // A's flight ends; its next one is B's again.
+  REQUIRE(lab.a.request(OpKind::stop).accepted);
+  lab.run(8.0);
+  REQUIRE(lab.a.step().supervisor().state() == FleetState::idle);
+  REQUIRE(lab.a.request(OpKind::start, "tri", "hover").accepted);
+  lab.run(0.2);
+  CHECK(lab.b.step().supervisor().state() == FleetState::taking_off);
+}

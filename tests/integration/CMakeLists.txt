@@ -39,6 +39,8 @@ if(TARGET skein_dds_idl AND TARGET skeind)
   target_link_libraries(test_dds_integration PRIVATE skein_catch_main skein_config skein_dds_idl
                         nlohmann_json::nlohmann_json Threads::Threads)
   add_dependencies(test_dds_integration skeind skeinctl skein-sim)
+  # SKIP_RETURN_CODE 77: a case that cannot run here says why and exits 77 (the DDS traffic cut
+  # without root or iptables), and ctest reports it skipped, not passed.
   catch_discover_tests(test_dds_integration TEST_PREFIX "integration: " EXTRA_ARGS --warn NoTests
-    PROPERTIES LABELS integration-dds RESOURCE_LOCK skein_lab TIMEOUT 300)
+    PROPERTIES LABELS integration-dds RESOURCE_LOCK skein_lab TIMEOUT 300 SKIP_RETURN_CODE 77)
 endif()

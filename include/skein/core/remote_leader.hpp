@@ -75,4 +75,14 @@ FollowFleet follow_fleet(FleetState a, FleetState b, bool fresh) noexcept;
 enum class FollowStart : std::uint8_t { none, with_takeoff, in_flight };
 FollowStart follow_start(FleetState a, FlightStatus leader, FleetState b, bool fresh) noexcept;
 
+/// No rejoin after a lost leader: B's fleet, held and landed by rule 5 (the share stopped: A
+/// killed, the link cut), must not take off again into the same flight on its own when the
+/// share comes back (nobody decided it; the cause may come back with it). The latch, per tick:
+/// set while B holds for the lost leader (`b` holding, `b_hold` leader_lost); cleared when B
+/// resumes in time (`b` forming, flying or switching) or when a fresh share says A's fleet is
+/// down (idle, landing, landed, emergency: that flight is over, the next one is joined as
+/// usual); else kept. While it is set, B does not start (follow_start is not asked).
+/// Control-loop safe.
+bool rejoin_latch(bool latched, FleetState a, bool fresh, FleetState b, Reason b_hold) noexcept;
+
 }  // namespace skein::core

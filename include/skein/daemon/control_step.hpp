@@ -163,6 +163,7 @@ class ControlStep {
   void remote_rules(const Snapshot& s) noexcept;
   void follow_remote(double t, Outputs& out) noexcept;
   double last_follow_refusal_ = -1e18;
+  bool no_rejoin_ = false;  // core::rejoin_latch: landed for a lost leader, no start on its own
   const char* drone_name(int i) const noexcept;
   bool remote_ = false;
   core::RemoteLeaderSample remote_sample_;

@@ -4,11 +4,19 @@
 // own tello.local_ip and mocap.local_ip: the sim answers each drone's state to the address that
 // sent it `command`, and serves NatNet to each unicast client). The same four-drone mission is
 // flown by one daemon first, and each follower's formation error (ground truth, leader frame)
-// must be within 0.02 m of it; then A is killed (SIGKILL): B's drones hold, then land.
+// must be within 0.02 m of it; then A is killed (SIGKILL): B's drones hold, then land. The DDS
+// traffic cut (the whole lab in a network namespace of the test's own, DDS ports dropped by
+// iptables: B holds, then lands, A flies on) and a late join (B started while A flies: B's drones
+// take off, climb and form up on A's leader) are their own cases.
 // DDS domain 43, loopback only (the CYCLONEDDS_URI of test_dds_flight.cpp).
+#include <sched.h>
 #include <catch2/catch.hpp>
 
+#include <cerrno>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
 #include <fstream>
 #include <map>
 #include <string>
@@ -141,7 +149,7 @@ std::string figures(const std::map<std::string, double>& m) {
 }
 
 // Two daemons on one sim: A (uav1, uav2) from the lab's own config, B (uav3, uav4) from
-// 127.0.0.3; both linked and seeing their bodies.
+// 127.0.0.3; both linked and seeing their bodies (`with_b` false: B is started later, start_b).
 struct TwoDaemons {
   static void daemon_a(std::string& y) {
     remove_line(y, "  - {name: uav3,");
@@ -149,7 +157,14 @@ struct TwoDaemons {
     set_formation(y, {"uav2"});
     y += dds_section("a", "");
   }
-  TwoDaemons() : lab("natnet", env(), false, true, four_drones, daemon_a, false) {
+  explicit TwoDaemons(bool with_b = true)
+      : lab("natnet", env(), false, true, four_drones, daemon_a, false) {
+    const bool a_up = wait_until([&] { return linked(lab.sock(), 2); }, 30s, 250ms);
+    INFO("A's log:\n" << lab.daemon->err());
+    REQUIRE(a_up);
+    if (with_b) start_b();
+  }
+  void start_b() {
     std::string yb = skein::itest::slurp(lab.cfg_path);
     remove_line(yb, "  - {name: uav1,");
     remove_line(yb, "  - {name: uav2,");
@@ -167,24 +182,23 @@ struct TwoDaemons {
         std::vector<std::string>{kBin + "/skeind", "--config", b_cfg, "--socket", b_sock,
                                  "--log-dir", lab.dir / "flights-b"},
         lab.dir / "b.out", lab.dir / "b.err", env());
-    const bool a_up = wait_until([&] { return linked(lab.sock(), 2); }, 30s, 250ms);
     const bool b_up = wait_until([&] { return linked(b_sock, 2); }, 30s, 250ms);
-    INFO("A's log:\n" << lab.daemon->err() << "\nB's log:\n" << b->err());
-    REQUIRE(a_up);
+    INFO("B's log:\n" << b->err());
     REQUIRE(b_up);
   }
   static std::vector<std::pair<std::string, std::string>> env() {
     return {{"CYCLONEDDS_URI", kLoopbackUri}};
   }
-  // A starts the mission; B follows into flying.
+  // A starts the mission; B (when started) follows into flying.
   void fly() {
     REQUIRE(lab.ctl("start --formation v4 --trajectory circle") == 0);
     REQUIRE(lab.wait_state("flying", 60s));
+    if (!b) return;
     CHECK(wait_until([&] { return state_of(b_sock) == "flying"; }, 30s, 250ms));
     CHECK(status_of(b_sock).value("formation", "") == "v4");
   }
   // A's share has stopped: B holds (each drone for the lost leader), then lands (ground truth).
-  void b_holds_then_lands() {
+  void b_holds_then_lands(bool then_stop = true) {
     INFO("B's log:\n" << b->err());
     CHECK(wait_until([&] { return state_of(b_sock) == "holding"; }, 5s, 50ms));
     const auto status = status_of(b_sock);  // held: a loop over a temporary's member dangles
@@ -208,6 +222,9 @@ struct TwoDaemons {
           return true;
         },
         20s, 500ms));
+    if (then_stop) stop_b();
+  }
+  void stop_b() {
     b->signal(SIGTERM);
     CHECK(b->wait_exit(60s) == 0);
   }
@@ -216,6 +233,39 @@ struct TwoDaemons {
   std::string b_sock;
   std::unique_ptr<Process> b;
 };
+
+// The lab in a network namespace of this test process's own (unshare(CLONE_NEWNET): every
+// child it starts is in it; its lo brought up): the cut's iptables rule lives and dies with it,
+// and nothing else on the machine sees the lab or the rule. "" when made, else why it cannot be
+// (no root, no unshare, no ip): the cut case is then skipped. Call before any child starts.
+std::string private_netns() {
+  if (geteuid() != 0) return "needs root (a network namespace and iptables)";
+  if (skein::itest::run("command -v ip >/dev/null && command -v iptables >/dev/null").first != 0)
+    return "needs the ip (iproute2) and iptables commands (tools/setup installs them)";
+  if (unshare(CLONE_NEWNET) != 0)
+    return std::string("unshare(CLONE_NEWNET): ") + std::strerror(errno);
+  if (skein::itest::run("ip link set lo up 2>&1").first != 0)
+    return "ip link set lo up failed in the new network namespace";
+  // iptables itself must work here (the nf_tables or ip_tables kernel support): a no-op listing.
+  if (skein::itest::run("iptables -S INPUT >/dev/null 2>&1").first != 0)
+    return "iptables does not work in the network namespace (no kernel packet filter?)";
+  return "";
+}
+
+// Cyclone's UDP ports for domain d (the RTPS port formula, PB 7400, DG 250, PG 2; d0 0, d1 10,
+// d2 1, d3 11: every discovery and user port, multicast and unicast, of any participant index
+// under 120 lies in [PB + DG d, PB + DG d + 249]).
+std::string dds_ports(int domain) {
+  const int lo = 7400 + 250 * domain;
+  return std::to_string(lo) + ":" + std::to_string(lo + 249);
+}
+
+// A skipped case: ctest's SKIP_RETURN_CODE 77 (tests/integration/CMakeLists.txt), said why.
+[[noreturn]] void skip(const std::string& why) {
+  std::fprintf(stderr, "SKIPPED: %s\n", why.c_str());
+  std::fflush(stderr);
+  std::_Exit(77);
+}
 
 }  // namespace
 
@@ -255,17 +305,77 @@ TEST_CASE(
   lab.daemon.reset();  // already dead: nothing to stop
 }
 
-// The traffic from A stops while A lives: A frozen with SIGSTOP (its bridge and loop with it;
-// on loopback no packet from A reaches B, the same as a cut link from B's side; A's own drones
-// keep their last rc until the sim's auto-land). A namespace or firewall cut would need the
-// network set-up of other tests: not here.
-TEST_CASE("two daemons: A's DDS traffic stops (A frozen, SIGSTOP) - B's drones hold, then land") {
+// A true traffic cut (was: A frozen with SIGSTOP, which stopped A's own drones too). The whole
+// lab in the test's own network namespace; in flight, iptables drops every UDP packet to the DDS
+// domain's ports (INPUT: an OUTPUT drop would give the senders EPERM). Drone (Tello 8889/8890)
+// and mocap (NatNet 1510/1511) traffic pass: B's drones hold, then land (rule 5, the share is
+// stale); A, alive and unaware, flies on: its leader and follower stay in formation.
+TEST_CASE(
+    "two daemons: the DDS traffic cut (iptables in a namespace) - B holds then lands, A flies on") {
+  if (const std::string no = private_netns(); !no.empty()) skip("the DDS traffic cut " + no);
   TwoDaemons two_labs;
+  Lab& lab = two_labs.lab;
   two_labs.fly();
-  std::this_thread::sleep_for(2s);
-  two_labs.lab.daemon->signal(SIGSTOP);
-  two_labs.b_holds_then_lands();
-  two_labs.lab.daemon->signal(SIGKILL);  // a stopped process dies on SIGKILL
-  two_labs.lab.daemon->wait_exit(10s);
-  two_labs.lab.daemon.reset();
+  std::this_thread::sleep_for(6s);  // the form-up and the circle's ramp-in
+  const std::string rule = "INPUT -p udp --dport " + dds_ports(kDomain) + " -j DROP";
+  REQUIRE(skein::itest::run("iptables -A " + rule + " 2>&1").first == 0);
+  const std::size_t cut_row = gt_rows(lab.gt());
+  two_labs.b_holds_then_lands(false);
+  // A flew on all along: flying, both its drones tracked, in formation (ground truth).
+  CHECK(state_of(lab.sock()) == "flying");
+  const auto a = status_of(lab.sock());
+  for (const auto& d : a["drones"]) {
+    CAPTURE(d.dump());
+    CHECK(d.value("link", "") == "ok");
+    CHECK((d.value("mode", "") == "track" || d.value("mode", "") == "form"));
+  }
+  const auto rows = skein::itest::read_gt(lab.gt());
+  for (const char* n : {"uav1", "uav2"}) {
+    CAPTURE(n);
+    REQUIRE(!rows.at(n).empty());
+    CHECK(rows.at(n).back().motor != "landed");
+    CHECK(rows.at(n).back().z > 0.5);
+  }
+  const double uav2 = formation_rms(lab.gt(), cut_row, gt_rows(lab.gt())).at("uav2");
+  WARN("A's follower uav2 after the cut: formation error RMS " << uav2 << " m");
+  CHECK(uav2 < 0.05);
+  // The cut undone, A still flying: B's drones stay down (no rejoin of that flight on their
+  // own). And B exits: under the cut it cannot (Cyclone's dds_delete joins its receive thread,
+  // woken by a packet to its own port, which the INPUT rule drops too; a cut between two
+  // machines leaves a host's own loopback alone).
+  REQUIRE(skein::itest::run("iptables -D " + rule + " 2>&1").first == 0);
+  std::this_thread::sleep_for(3s);
+  const auto after = skein::itest::read_gt(lab.gt());
+  for (const char* n : {"uav3", "uav4"}) {
+    CAPTURE(n);
+    CHECK(after.at(n).back().motor == "landed");
+    CHECK(after.at(n).back().z < 0.05);
+  }
+  two_labs.stop_b();
+  REQUIRE(lab.ctl("stop") == 0);
+  CHECK(lab.wait_state("idle", 60s));
+}
+
+// A late join: B started while A already flies. B's drones take off where they stand, climb,
+// form up on A's flying leader, and fly in their slots (ground truth, within 0.05 m).
+TEST_CASE("two daemons: B started while A flies joins - its drones form up on A's leader") {
+  TwoDaemons two_labs(false);
+  Lab& lab = two_labs.lab;
+  two_labs.fly();
+  std::this_thread::sleep_for(4s);  // A on its circle
+  two_labs.start_b();
+  INFO("B's log:\n" << two_labs.b->err());
+  CHECK(wait_until([&] { return state_of(two_labs.b_sock) == "flying"; }, 60s, 250ms));
+  CHECK(status_of(two_labs.b_sock).value("formation", "") == "v4");
+  const auto err = measure(lab.gt());
+  WARN("late join, formation error RMS: " << figures(err));
+  for (const char* n : {"uav3", "uav4"}) {
+    CAPTURE(n);
+    CHECK(err.at(n) <= 0.05);
+  }
+  REQUIRE(lab.ctl("stop") == 0);
+  CHECK(wait_until(
+      [&] { return state_of(two_labs.b_sock) == "idle" || state_of(two_labs.b_sock) == "landed"; },
+      60s, 250ms));
+  CHECK(lab.wait_state("idle", 60s));
 }
