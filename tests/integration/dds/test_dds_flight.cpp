@@ -228,12 +228,13 @@ TEST_CASE(
   CHECK(children == std::set<std::string>{"uav1", "uav2", "uav3"});
 
   // The fleet status and a battery.
-  std::string state, trajectory;
+  std::string state, trajectory, source;
   std::uint32_t ndrones = 0;
   std::string leader;
   CHECK(wait_until(
       [&] {
         return take_latest<skein_msgs_msg_dds__FleetStatus_>(status, [&](const auto& s) {
+          source = s.source;
           state = s.state;
           trajectory = s.trajectory;
           ndrones = s.drones._length;
@@ -242,6 +243,7 @@ TEST_CASE(
         });
       },
       5s, 50ms));
+  CHECK(source == "skeind");  // the sender's dds.daemon_id (its default here)
   CHECK(state == "flying");
   CHECK(trajectory == "hover");
   CHECK(ndrones == 3);
