@@ -65,8 +65,10 @@ FollowFleet follow_fleet(FleetState a, FleetState b, bool fresh) noexcept;
 ///    about to land: nothing to join).
 ///  - with_takeoff: A's leader is still on the ground (`leader` landed, A taking off): B's
 ///    staggered takeoff begins with the leader's, whose body rise B checks like a drone's own.
-///  - in_flight: A's leader is taking off or flying: it is up already (A checked its takeoff),
-///    so it counts as up (Supervisor::leader_already_up) and B's drones launch at once. Each
+///  - in_flight: A's leader is taking off or flying: its takeoff and its body's rise are A's
+///    to check (A commands it; B sees it through the share, from wherever it is now, and a
+///    body already up cannot rise), so it counts as up in B's staggered takeoff
+///    (Supervisor::leader_already_up) and B's drones launch at once. Each
 ///    takes off where it stands (straight up: the takeoff is the Tello's own vertical climb),
 ///    the fleet goes forming when all are up, and the form-up paths (planned in A's leader
 ///    frame from where each drone is then, collision-checked) bring them to their slots
