@@ -26,8 +26,13 @@
 #include "skein/bench/stats.hpp"
 #include "skein/config/loader.hpp"
 #include "skein/core/supervisor.hpp"
+#include "skein/daemon/daemon.hpp"
 #include "skein/daemon/flight_stack.hpp"
 #include "skein/rt/clock.hpp"
+#if SKEIN_WITH_DDS
+#include "skein/dds/bridge.hpp"
+#include "skein/dds/loopback.hpp"
+#endif
 
 namespace skein::bench {
 
@@ -357,6 +362,12 @@ json fly_and_measure(const ChildArgs& a, const config::Config& cfg, Sniffer* sni
   daemon::FlightStackOptions so;
   so.on_frame = [&stamps](std::int64_t t) { stamps.add(t); };
   daemon::FlightStack stack(cfg, so);
+  // --dds on: the bridge as skeind runs it (its thread and Cyclone's exist before the loop's,
+  // so the loop's thread is still the one new thread start_loop makes).
+  std::unique_ptr<daemon::Sidecar> bridge;
+#if SKEIN_WITH_DDS
+  if (a.dds) bridge = dds::make_bridge(stack);
+#endif
   stack.start_io();
   const std::set<long> before = thread_ids();
   stack.start_loop();
@@ -371,9 +382,17 @@ json fly_and_measure(const ChildArgs& a, const config::Config& cfg, Sniffer* sni
     return {{"error", "flight log directory could not be created"}};
   stack.stop();
   if (sniffer) sniffer->stop();
+  json bridge_stats;
+#if SKEIN_WITH_DDS
+  if (const auto* b = dynamic_cast<const dds::Bridge*>(bridge.get()))
+    bridge_stats = {{"cycles", b->stats().cycles}, {"shares", b->stats().shares}};
+#endif
+  bridge.reset();
 
   const Timing tm = read_timing(w.flight + "/timing.csv");
   json r = figures(a, stack, policy, w, tm);
+  r["dds"] = a.dds;
+  if (!bridge_stats.is_null()) r["dds_bridge"] = bridge_stats;
   r["pose_age_inside_us"] = pose_age_inside(stamps, w.rx1, tm);
   if (sniffer) wire_figures(*sniffer, w, stamps, tm, r);
   // The lab is not the thing measured: a SCHED_FIFO run starts the sim at SCHED_FIFO too
@@ -390,8 +409,15 @@ json child_run(const ChildArgs& a) {
   if (!d) return {{"error", "mkdtemp failed"}};
   const TempDir dir{d};
 
-  const std::string yaml =
-      lab_yaml(a.drones, a.rate_hz, a.fifo, a.align, dir.path, a.loop_cpu, a.io_cpu);
+  std::string yaml = lab_yaml(a.drones, a.rate_hz, a.fifo, a.align, dir.path, a.loop_cpu, a.io_cpu);
+  if (a.dds) {
+#if SKEIN_WITH_DDS
+    ::setenv("CYCLONEDDS_URI", dds::kLoopbackCycloneUri, 1);
+    yaml += dds_section(kBenchDdsDomain, "bench", nullptr);
+#else
+    return {{"error", "--dds on: skein-bench was built without Cyclone DDS"}};
+#endif
+  }
   { std::ofstream(dir.path + "/lab.yaml") << yaml; }
   config::LoadResult lr = config::load_config_string(yaml, "bench-lab.yaml");
   if (!lr.ok())  // the first error says it (e.g. the drone limit); the rest follow from it
@@ -428,10 +454,10 @@ json run_child_process(const std::string& self, const ChildArgs& a) {
   cmd << "'" << self << "' --child --drones " << a.drones << " --rate " << a.rate_hz
       << " --seconds " << a.seconds << " --sim '" << a.sim << "'" << (a.fifo ? " --fifo" : "")
       << (a.sniff ? " --sniff" : "") << (a.align ? " --align" : "") << " --pin loop=" << a.loop_cpu
-      << ",io=" << a.io_cpu;
-  std::fprintf(stderr, "skein-bench: %d drones, %g Hz, %s%s%s, %g s%s ...\n", a.drones, a.rate_hz,
-               a.fifo ? "fifo" : "other", a.sniff ? ", sniffing lo" : "",
-               a.align ? ", aligned to mocap" : "", a.seconds,
+      << ",io=" << a.io_cpu << (a.dds ? " --dds-child" : "");
+  std::fprintf(stderr, "skein-bench: %d drones, %g Hz, %s%s%s%s, %g s%s ...\n", a.drones, a.rate_hz,
+               a.fifo ? "fifo" : "other", a.dds ? ", DDS bridge on" : "",
+               a.sniff ? ", sniffing lo" : "", a.align ? ", aligned to mocap" : "", a.seconds,
                a.loop_cpu >= 0 || a.io_cpu >= 0 ? (", pinned loop=" + std::to_string(a.loop_cpu) +
                                                    ",io=" + std::to_string(a.io_cpu))
                                                       .c_str()

@@ -65,4 +65,10 @@ std::string lab_yaml(int n, double rate_hz, bool fifo, bool align, const std::st
   return y.str();
 }
 
+std::string dds_section(int domain, const char* id, const char* remote) {
+  return std::string("dds:\n  enabled: true\n  namespace: /skein\n  domain: ") +
+         std::to_string(domain) + "\n  interface: lo\n  peers: [127.0.0.1]\n  daemon_id: " + id +
+         "\n" + (remote ? std::string("  remote_leader: ") + remote + "\n" : "");
+}
+
 }  // namespace skein::bench

@@ -54,13 +54,6 @@ bool replace_all(std::string& y, const std::string& from, const std::string& to)
   return any;
 }
 
-std::string dds_section(const char* id, const char* remote) {
-  return std::string("dds:\n  enabled: true\n  namespace: /skein\n  domain: ") +
-         std::to_string(kRemoteDomain) +
-         "\n  interface: lo\n  peers: [127.0.0.1]\n  daemon_id: " + id + "\n" +
-         (remote ? std::string("  remote_leader: ") + remote + "\n" : "");
-}
-
 /// The four-drone lab (the sim's config) split into daemon A's and daemon B's: "" or why not.
 std::string split_lab(const std::string& lab, std::string& a, std::string& b) {
   a = lab, b = lab;
@@ -72,8 +65,8 @@ std::string split_lab(const std::string& lab, std::string& a, std::string& b) {
        replace_all(b, "local_ip: 127.0.0.1", "local_ip: 127.0.0.3") &&
        replace_all(b, "/flights}", "/flights-b}") && replace_all(b, "/skeind.sock", "/b.sock");
   if (!ok) return "the bench lab's config changed: the remote section cannot split it";
-  a += dds_section("a", nullptr);
-  b += dds_section("b", "uav1");
+  a += dds_section(kRemoteDomain, "a", nullptr);
+  b += dds_section(kRemoteDomain, "b", "uav1");
   return "";
 }
 

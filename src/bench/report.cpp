@@ -118,21 +118,23 @@ void latency_table(const json& out, std::ostringstream& t) {
   char line[256];
   if (!out["latency_us"].empty()) {
     t << "\nlatency (50 Hz, mocap 120 Hz, loop.align_to_mocap on)\n"
-         "  drones  policy  frame->rc p50/p99/max us     pose age p99 us  wake->rc p99 us  "
-         "p99/floor  machine\n";
+         "  drones  policy  dds  frame->rc p50/p99/max us     pose age p99 us  wake->rc p99 us  "
+         "p99/floor  allocs/tick  machine\n";
     for (const auto& l : out["latency_us"]) {
       const std::string policy = l.value("policy", std::string("other"));
       if (l.contains("error")) {
-        t << "  " << l["drones"] << "  " << policy
+        t << "  " << l["drones"] << "  " << policy << (l.value("dds", false) ? " dds" : "")
           << "  not run: " << first_line(l["error"].get<std::string>()) << "  " << machine_text(l)
           << "\n";
         continue;
       }
       std::snprintf(line, sizeof line,
-                    "  %6d  %-6s  %7.0f / %7.0f / %7.0f    %15.0f  %15.1f  %9.1f  %s%s\n",
-                    l["drones"].get<int>(), policy.c_str(), num(l["p50"]), num(l["p99"]),
-                    num(l["max"]), num(l["pose_age_p99_us"]), num(l["wake_to_rc_us"]["p99"]),
-                    num(l.value("floor_ratio_p99", json())), machine_text(l).c_str(),
+                    "  %6d  %-6s  %-3s  %7.0f / %7.0f / %7.0f    %15.0f  %15.1f  %9.1f  %11.3f  "
+                    "%s%s\n",
+                    l["drones"].get<int>(), policy.c_str(), l.value("dds", false) ? "on" : "off",
+                    num(l["p50"]), num(l["p99"]), num(l["max"]), num(l["pose_age_p99_us"]),
+                    num(l["wake_to_rc_us"]["p99"]), num(l.value("floor_ratio_p99", json())),
+                    num(l.value("allocs_per_tick", json())), machine_text(l).c_str(),
                     l.contains("note") ? "  (SCHED_FIFO refused: ran OTHER)" : "");
       t << line;
       if (l.contains("stages_us") && l["stages_us"].is_object()) {
@@ -205,23 +207,24 @@ void floor_table(const json& out, std::ostringstream& t) {
 void loop_table(const json& out, std::ostringstream& t) {
   char line[256];
   if (!out["loop"].empty()) {
-    t << "\nloop (3 drones)  Hz  policy  lateness p50/p99/max us   cyclictest p50/p99/max us  "
-         "ratio  overruns  machine\n";
+    t << "\nloop (3 drones)  Hz  policy  dds  lateness p50/p99/max us   cyclictest p50/p99/max "
+         "us  ratio  overruns  allocs/tick  machine\n";
     for (const auto& e : out["loop"]) {
       const json& c = e["cyclictest_us"];
       if (e.contains("error")) {
-        t << "  " << e["rate_hz"] << " " << e["policy"]
+        t << "  " << e["rate_hz"] << " " << e["policy"] << (e.value("dds", false) ? " dds" : "")
           << " not run: " << first_line(e["error"].get<std::string>()) << "\n";
         continue;
       }
       std::snprintf(line, sizeof line,
-                    "            %6.0f  %-6s  %6.1f / %6.1f / %7.1f   %6.0f / %6.0f / %7.0f   "
-                    "%5.2f  %8ld  %s%s\n",
+                    "            %6.0f  %-6s  %-3s  %6.1f / %6.1f / %7.1f   %6.0f / %6.0f / %7.0f "
+                    "  %5.2f  %8ld  %11.3f  %s%s\n",
                     e["rate_hz"].get<double>(), e["policy"].get<std::string>().c_str(),
-                    num(e["lateness_us"]["p50"]), num(e["lateness_us"]["p99"]),
-                    num(e["lateness_us"]["max"]), num(c.value("p50", json())),
-                    num(c.value("p99", json())), num(c.value("max", json())), num(e["ratio_p99"]),
-                    e["overruns"].get<long>(), machine_text(e).c_str(),
+                    e.value("dds", false) ? "on" : "off", num(e["lateness_us"]["p50"]),
+                    num(e["lateness_us"]["p99"]), num(e["lateness_us"]["max"]),
+                    num(c.value("p50", json())), num(c.value("p99", json())),
+                    num(c.value("max", json())), num(e["ratio_p99"]), e["overruns"].get<long>(),
+                    num(e.value("allocs_per_tick", json())), machine_text(e).c_str(),
                     e.contains("note") ? "  (fifo refused)" : "");
       t << line;
     }

@@ -34,12 +34,18 @@ void copy_costs(const json& r, json& e) {
 }
 
 /// The child's arguments for one run of `c` (its pins).
-ChildArgs child_args(const RunContext& c, int drones, double hz, bool fifo, bool sniff,
-                     bool align) {
+ChildArgs child_args(const RunContext& c, int drones, double hz, bool fifo, bool sniff, bool align,
+                     bool dds = false) {
   ChildArgs a{drones, hz, fifo, c.seconds, sniff, c.sim, align};
   a.loop_cpu = c.loop_cpu;
   a.io_cpu = c.io_cpu;
+  a.dds = dds;
   return a;
+}
+
+/// " dds" for a row with the DDS bridge on (target names), "" without.
+std::string dds_tag(bool dds) {
+  return dds ? ", dds on" : "";
 }
 
 /// One scale entry from a fleet run's figures (its targets added).
@@ -130,37 +136,41 @@ void per_drone_targets(json& out, std::vector<Target>& targets) {
 
 void run_latency(const RunContext& c, json& out) {
   for (int nd : c.latency_sizes)
-    for (bool ff : {false, true}) {
-      const LoadSample load;
-      const json r = run_child_process(c.self, child_args(c, nd, 50, ff, true, true));
-      json l;
-      l["drones"] = nd;
-      l["policy"] = ff ? "fifo" : "other";
-      l["align_to_mocap"] = true;
-      if (r.contains("error")) {
-        l["error"] = r["error"];
-        for (const char* k : {"p50", "p99", "max", "pose_age_p99_us"}) l[k] = nullptr;
-      } else {
-        const json& f = r["frame_to_rc_us"];
-        l["p50"] = f["p50"];
-        l["p99"] = f["p99"];
-        l["max"] = f["max"];
-        l["pose_age_p99_us"] = r["pose_age_inside_us"]["p99"];
-        l["pose_age_outside_p99_us"] = r["pose_age_outside_us"]["p99"];
-        l["wake_to_rc_us"] = r["wake_to_rc_us"];
-        l["stages_us"] = r.value("stages_us", json());
-        l["rc_datagrams"] = r["rc_datagrams"];
-        l["sniffer_kernel_drops"] = r["sniffer_kernel_drops"];
-        l["aligned_ticks"] = r["aligned_ticks"];
-        l["unaligned_ticks"] = r["unaligned_ticks"];
-        l["policy_granted"] = r["policy_granted"];
-        if (ff && r["policy_granted"] != "fifo")
-          l["note"] = "SCHED_FIFO refused (no CAP_SYS_NICE?): the loop ran SCHED_OTHER";
-        copy_costs(r, l);
+    for (bool ff : {false, true})
+      for (bool dds : c.dds_modes) {
+        const LoadSample load;
+        const json r = run_child_process(c.self, child_args(c, nd, 50, ff, true, true, dds));
+        json l;
+        l["drones"] = nd;
+        l["policy"] = ff ? "fifo" : "other";
+        l["dds"] = dds;
+        if (r.contains("dds_bridge")) l["dds_bridge"] = r["dds_bridge"];
+        l["align_to_mocap"] = true;
+        if (r.contains("error")) {
+          l["error"] = r["error"];
+          for (const char* k : {"p50", "p99", "max", "pose_age_p99_us"}) l[k] = nullptr;
+        } else {
+          const json& f = r["frame_to_rc_us"];
+          l["p50"] = f["p50"];
+          l["p99"] = f["p99"];
+          l["max"] = f["max"];
+          l["pose_age_p99_us"] = r["pose_age_inside_us"]["p99"];
+          l["pose_age_outside_p99_us"] = r["pose_age_outside_us"]["p99"];
+          l["wake_to_rc_us"] = r["wake_to_rc_us"];
+          l["stages_us"] = r.value("stages_us", json());
+          l["rc_datagrams"] = r["rc_datagrams"];
+          l["sniffer_kernel_drops"] = r["sniffer_kernel_drops"];
+          l["aligned_ticks"] = r["aligned_ticks"];
+          l["unaligned_ticks"] = r["unaligned_ticks"];
+          l["policy_granted"] = r["policy_granted"];
+          l["allocs_per_tick"] = r["allocs_per_tick"];
+          if (ff && r["policy_granted"] != "fifo")
+            l["note"] = "SCHED_FIFO refused (no CAP_SYS_NICE?): the loop ran SCHED_OTHER";
+          copy_costs(r, l);
+        }
+        l["machine"] = load.end();
+        out["latency_us"].push_back(l);
       }
-      l["machine"] = load.end();
-      out["latency_us"].push_back(l);
-    }
 }
 
 void floor_ratios(json& out) {
@@ -188,7 +198,8 @@ void latency_targets(const RunContext& c, const json& out, std::vector<Target>& 
     const bool fifo = l["policy"] == "fifo";
     const bool ok = !l.contains("error");
     const bool refused = ok && fifo && l["policy_granted"] != "fifo";
-    const std::string tag = std::to_string(nd) + " drones, " + (fifo ? "fifo" : "other");
+    const std::string tag = std::to_string(nd) + " drones, " + (fifo ? "fifo" : "other") +
+                            dds_tag(l.value("dds", false));
     const std::string why = refused ? " (SCHED_FIFO refused)" : "";
     const double p99 = ok ? l["p99"].get<double>() : NAN;
     if (c.load_threads >= 1 && fifo && (nd == 200 || nd == largest)) {
@@ -210,44 +221,52 @@ void latency_targets(const RunContext& c, const json& out, std::vector<Target>& 
 void run_loop(const RunContext& ctx, json& out, std::vector<Target>& targets) {
   // SCHED_OTHER first: a SCHED_FIFO child mlockall()s only itself, but keep the order plain.
   for (bool ff : {false, true})
-    for (double hz : ctx.loop_rates) {
-      const LoadSample load;
-      const json r = run_child_process(ctx.self, child_args(ctx, 3, hz, ff, false, false));
-      std::fprintf(stderr, "skein-bench: cyclictest %g Hz %s ...\n", hz, ff ? "fifo" : "other");
-      const json c = cyclictest(hz, ff, ctx.seconds);
-      json e;
-      e["machine"] = load.end();  // around both: the loop's run and cyclictest's
-      e["rate_hz"] = hz;
-      e["policy"] = ff ? "fifo" : "other";
-      e["cyclictest_us"] = c;
-      if (r.contains("error")) {
-        e["error"] = r["error"];
-        e["lateness_us"] = nullptr;
-        e["ratio_p99"] = nullptr;
-        e["overruns"] = nullptr;
-      } else {
-        e["policy_granted"] = r["policy_granted"];
-        e["lateness_us"] = r["lateness_us"];
-        e["overruns"] = r["overruns"];
-        e["ticks"] = r["ticks"];
-        const double lp99 = r["lateness_us"]["p99"].get<double>();
-        const double mean = r["lateness_us"]["mean"].get<double>();
-        const bool cok = !c.contains("error");
-        const double cp99 = cok ? c["p99"].get<double>() : NAN;
-        e["ratio_p99"] = cok && cp99 > 0 ? json(r1(100 * lp99 / cp99) / 100) : json(nullptr);
-        const std::string tag =
-            std::to_string(static_cast<int>(hz)) + " Hz " + (ff ? "fifo" : "other");
-        targets.push_back({"lateness p99 / cyclictest p99, " + tag,
-                           cok && cp99 > 0 ? lp99 / cp99 : NAN, "<= 1.5",
-                           cok && lp99 <= 1.5 * std::max(cp99, 1.0)});
-        const double pct = 100.0 * mean / (1e6 / hz);
-        targets.push_back(
-            {"mean lateness % of period, " + tag, r1(pct * 100) / 100, "< 3", pct < 3.0});
-        if (ff && r["policy_granted"] != "fifo")
-          e["note"] = "SCHED_FIFO refused: the loop ran SCHED_OTHER";
+    for (double hz : ctx.loop_rates)
+      for (bool dds : ctx.dds_modes) {
+        const LoadSample load;
+        const json r = run_child_process(ctx.self, child_args(ctx, 3, hz, ff, false, false, dds));
+        std::fprintf(stderr, "skein-bench: cyclictest %g Hz %s ...\n", hz, ff ? "fifo" : "other");
+        const json c = cyclictest(hz, ff, ctx.seconds);
+        json e;
+        e["machine"] = load.end();  // around both: the loop's run and cyclictest's
+        e["rate_hz"] = hz;
+        e["policy"] = ff ? "fifo" : "other";
+        e["dds"] = dds;
+        e["cyclictest_us"] = c;
+        if (r.contains("error")) {
+          e["error"] = r["error"];
+          e["lateness_us"] = nullptr;
+          e["ratio_p99"] = nullptr;
+          e["overruns"] = nullptr;
+        } else {
+          e["policy_granted"] = r["policy_granted"];
+          e["lateness_us"] = r["lateness_us"];
+          e["overruns"] = r["overruns"];
+          e["ticks"] = r["ticks"];
+          e["allocs"] = r["allocs"];
+          e["allocs_per_tick"] = r["allocs_per_tick"];
+          if (r.contains("dds_bridge")) e["dds_bridge"] = r["dds_bridge"];
+          const double lp99 = r["lateness_us"]["p99"].get<double>();
+          const double mean = r["lateness_us"]["mean"].get<double>();
+          const bool cok = !c.contains("error");
+          const double cp99 = cok ? c["p99"].get<double>() : NAN;
+          e["ratio_p99"] = cok && cp99 > 0 ? json(r1(100 * lp99 / cp99) / 100) : json(nullptr);
+          const std::string tag = std::to_string(static_cast<int>(hz)) + " Hz " +
+                                  (ff ? "fifo" : "other") + dds_tag(dds);
+          targets.push_back({"lateness p99 / cyclictest p99, " + tag,
+                             cok && cp99 > 0 ? lp99 / cp99 : NAN, "<= 1.5",
+                             cok && lp99 <= 1.5 * std::max(cp99, 1.0)});
+          const double pct = 100.0 * mean / (1e6 / hz);
+          targets.push_back(
+              {"mean lateness % of period, " + tag, r1(pct * 100) / 100, "< 3", pct < 3.0});
+          targets.push_back({"loop allocations per tick, " + tag,
+                             r["allocs_per_tick"].get<double>(), "== 0",
+                             r["allocs"].get<long>() == 0});
+          if (ff && r["policy_granted"] != "fifo")
+            e["note"] = "SCHED_FIFO refused: the loop ran SCHED_OTHER";
+        }
+        out["loop"].push_back(e);
       }
-      out["loop"].push_back(e);
-    }
 }
 
 }  // namespace skein::bench

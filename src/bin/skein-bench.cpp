@@ -15,6 +15,9 @@
 // Each fleet run reports every daemon thread's CPU per tick and the sim's CPU apart; each row the
 // machine's load around it. --load N adds N busy threads of the bench's own for the whole run;
 // --pin loop=C,io=C pins the loop's and the asio thread of every fleet run (loop.cpu, io.cpu).
+// --dds off|on|both runs the loop and latency sections without the DDS bridge, with it (a dds:
+// section, loopback only, domain kBenchDdsDomain: issue 15's "the loop's figures must not
+// change"), or both, each off row beside its on row.
 // Every fleet measurement runs in its own child process (`skein-bench --child ...`): the real
 // daemon parts built by daemon::FlightStack as skeind builds them, against a real skein-sim
 // process on loopback (own ports). Nothing here runs in the control loop; the loop is the
@@ -55,10 +58,10 @@ namespace {
 
 struct Cli {
   bool quick = false, child = false, child_remote = false, fifo = false, sniff = false,
-       align = false;
+       align = false, dds_child = false;
   double seconds = 0, rate = 50;
   int drones = 3, load = 0, loop_cpu = -1, io_cpu = -1;
-  std::string json_path, only = "parse,scale,latency,loop,floor,remote", sim, pin;
+  std::string json_path, only = "parse,scale,latency,loop,floor,remote", sim, pin, dds = "off";
   std::vector<int> fleet_sizes = {1, 3, 10, 50, 64, 200};
   std::vector<int> latency_sizes = {3, 64, 200};
   std::vector<double> loop_rates = {50, 100, 500};
@@ -90,6 +93,10 @@ void add_options(CLI::App& app, Cli& o) {
                  "50,100,500)")
       ->delimiter(',')
       ->check(CLI::Range(1.0, 1000.0));
+  app.add_option("--dds", o.dds,
+                 "the loop and latency sections without the DDS bridge (off), with it (on: a "
+                 "dds: section, loopback only), or both side by side (default off)")
+      ->check(CLI::IsMember({"off", "on", "both"}));
   auto* ch = app.add_flag("--child", o.child, "internal: one fleet run, JSON line on stdout");
   ch->group("");
   app.add_flag("--child-remote", o.child_remote, "internal: the remote section's run")->group("");
@@ -100,6 +107,7 @@ void add_options(CLI::App& app, Cli& o) {
   app.add_flag("--fifo", o.fifo, "internal (--child)")->group("");
   app.add_flag("--sniff", o.sniff, "internal (--child)")->group("");
   app.add_flag("--align", o.align, "internal (--child): loop.align_to_mocap")->group("");
+  app.add_flag("--dds-child", o.dds_child, "internal (--child): the DDS bridge on")->group("");
 }
 
 /// Every section asked for, in order, into one JSON document and its targets.
@@ -188,6 +196,7 @@ int main(int argc, char** argv) {
     bench::ChildArgs a{o.drones, o.rate, o.fifo, o.seconds, o.sniff, o.sim, o.align};
     a.loop_cpu = o.loop_cpu;
     a.io_cpu = o.io_cpu;
+    a.dds = o.dds_child;
     std::printf("\n%s\n", bench::child_run(a).dump().c_str());
     return 0;
   }
@@ -199,8 +208,10 @@ int main(int argc, char** argv) {
   }
 
   std::vector<bench::Target> targets;
-  const bench::RunContext ctx{self,   o.sim,      o.seconds, o.latency_sizes,
-                              o.load, o.loop_cpu, o.io_cpu,  o.loop_rates};
+  bench::RunContext ctx{self,   o.sim,      o.seconds, o.latency_sizes,
+                        o.load, o.loop_cpu, o.io_cpu,  o.loop_rates};
+  ctx.dds_modes =
+      o.dds == "both" ? std::vector<bool>{false, true} : std::vector<bool>{o.dds == "on"};
   json out = run_sections(o, ctx, targets);
   const std::string table = bench::report(out, targets);
   (o.json_path == "-" ? std::cerr : std::cout) << table;

@@ -81,6 +81,14 @@ void ControlLoop::stop() {
 
 void ControlLoop::read_inputs() noexcept {
   if (io_.reference) ref_ = io_.reference->load();
+  if (io_.path) {  // a Path is ~10 KB: copied only when the bridge stored a new one
+    const std::uint64_t v = io_.path->version();
+    if (v != path_version_) {
+      while (!io_.path->try_load(path_)) {
+      }
+      path_version_ = v;
+    }
+  }
   if (io_.remote_leader) remote_ = io_.remote_leader->load();
   for (std::size_t i = 0; i < step_.size(); ++i) {
     DroneSnapshot& d = snap_[i];
@@ -205,6 +213,7 @@ void ControlLoop::run() noexcept {
     s.drones = std::span<const DroneSnapshot>(snap_.data(), step_.size());
     s.requests = std::span<const OpRequest>(ops_.data(), take_requests());
     s.reference = io_.reference ? &ref_ : nullptr;
+    s.path = io_.path ? &path_ : nullptr;
     s.remote_leader = io_.remote_leader ? &remote_ : nullptr;
     step_.step(s, static_cast<double>(w.wake_ns) * 1e-9, out_);
 

@@ -527,9 +527,12 @@ void ControlStep::fill_fleet(Outputs& out) const noexcept {
 
 // The external reference's age for the supervisor's leader-lost rules. While the fleet is not
 // yet flying on it (taking off, forming) its age does not count: the clock starts when flying
-// begins (or when it is selected in flight). Control-loop safe.
+// begins (or when it is selected in flight). The reference is the latest PoseStamped or the
+// latest Path sampled now, whichever came last (core::choose_reference). Control-loop safe.
 void ControlStep::reference_rules(const Snapshot& s, double t) noexcept {
-  if (s.reference != nullptr) ref_ = *s.reference;
+  if (s.reference != nullptr || s.path != nullptr)
+    ref_ = core::choose_reference(s.reference != nullptr ? *s.reference : core::ReferenceSample{},
+                                  s.path, s.now_ns);
   if (trajectory_ != kExternalTrajectory) return sup_.set_reference_age(-1.0);
   const FleetState st = sup_.state();
   if (st != FleetState::flying && st != FleetState::switching && st != FleetState::holding)

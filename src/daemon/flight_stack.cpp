@@ -102,6 +102,7 @@ LoopIo FlightStack::loop_io() noexcept {
   io.status = &status_;
   io.frames = &frames_;
   io.reference = &reference_;
+  io.path = &path_;
   io.remote_leader = &remote_leader_;
   return io;
 }

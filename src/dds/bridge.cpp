@@ -39,6 +39,8 @@ struct Bridge::Dds {
   std::vector<dds_entity_t> pose, setpoint, battery;  // per drone
   dds_entity_t tf = 0, status = 0, reference = 0, waitset = 0, read_cond = 0;
   dds_entity_t share = 0, share_reader = 0, share_cond = 0;  // the leader share (one of them)
+  dds_entity_t path = 0, path_cond = 0;                      // the leader's Path reader
+  core::ReferencePath path_scratch;                          // path_from's output
   // Message storage reused every cycle (the bridge thread may allocate; it rarely needs to).
   std::vector<TransformStamped> transforms;
   std::vector<DroneStatusMsg> drones;
@@ -103,6 +105,16 @@ Bridge::Bridge(daemon::FlightStack& stack)
   d.waitset = check(dds_create_waitset(d.participant), "create waitset");
   d.read_cond = check(dds_create_readcondition(d.reference, DDS_ANY_STATE), "read condition");
   check(dds_waitset_attach(d.waitset, d.read_cond, d.reference), "waitset attach");
+  dds_qos_t* pq = dds_create_qos();
+  dds_qset_reliability(pq, DDS_RELIABILITY_BEST_EFFORT, 0);
+  dds_qset_history(pq, DDS_HISTORY_KEEP_LAST, 1);
+  d.path = dds_create_reader(
+      d.participant, d.topic(&nav_msgs_msg_dds__Path__desc, fleet_topic(opt_.ns, "leader/path")),
+      pq, nullptr);
+  dds_delete_qos(pq);
+  check(d.path, "create reader leader/path");
+  d.path_cond = check(dds_create_readcondition(d.path, DDS_ANY_STATE), "read condition");
+  check(dds_waitset_attach(d.waitset, d.path_cond, d.path), "waitset attach");
   const std::string share_topic = fleet_topic(opt_.ns, "leader/share");
   if (opt_.remote_leader.empty()) {
     leader_ = stack.config().drone_index(stack.config().leader);
@@ -135,8 +147,8 @@ Bridge::~Bridge() {
 }
 
 BridgeStats Bridge::stats() const noexcept {
-  return {cycles_.load(), references_.load(), rejected_.load(), shares_.load(),
-          shares_rejected_.load()};
+  return {cycles_.load(),          references_.load(), rejected_.load(),      shares_.load(),
+          shares_rejected_.load(), paths_.load(),      paths_rejected_.load()};
 }
 
 void Bridge::run() noexcept {
@@ -155,6 +167,7 @@ void Bridge::run() noexcept {
     now = rt::mono_ns();
     dds_waitset_wait(dds_->waitset, nullptr, 0, next > now ? next - now : 0);
     take_references();
+    take_paths();
     if (dds_->share_reader > 0) take_shares();
   }
 }
@@ -235,6 +248,31 @@ void Bridge::take_references() {
     references_.fetch_add(1, std::memory_order_relaxed);
   }
   dds_return_loan(d.reference, samples, n);
+}
+
+// The latest valid Path of those taken replaces the loop's (a refused one leaves it as it was).
+void Bridge::take_paths() {
+  Dds& d = *dds_;
+  constexpr std::size_t kMax = 4;
+  void* samples[kMax] = {};
+  dds_sample_info_t infos[kMax];
+  const dds_return_t n = dds_take(d.path, samples, infos, kMax, kMax);
+  if (n <= 0) return;
+  const std::int64_t rx = rt::mono_ns();
+  const std::int64_t offset = realtime_ns() - rx;
+  for (dds_return_t k = 0; k < n; ++k) {
+    if (!infos[k].valid_data) continue;
+    std::string why;
+    if (!path_from(*static_cast<const PathMsg*>(samples[k]), rx, offset, d.path_scratch, why)) {
+      if (paths_rejected_.fetch_add(1) % 100 == 0)
+        spdlog::warn("dds: leader path refused: {} ({} so far)", why, paths_rejected_.load());
+      continue;
+    }
+    d.path_scratch.seq = ++path_seq_;
+    stack_.path().store(d.path_scratch);
+    paths_.fetch_add(1, std::memory_order_relaxed);
+  }
+  dds_return_loan(d.path, samples, n);
 }
 
 void Bridge::publish() {

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <cstring>
 #include <limits>
+#include <string>
 
 #include "skein/core/geometry.hpp"
 #include "skein/core/names.hpp"
@@ -117,29 +118,83 @@ void fill_status(FleetStatusMsg& m, std::vector<DroneStatusMsg>& drones,
   m.drones._release = false;
 }
 
-std::optional<core::ReferenceSample> reference_from(const PoseStamped& m, std::int64_t receive_ns,
-                                                    std::string& why) {
-  const char* frame = m.header.frame_id != nullptr ? m.header.frame_id : "";
-  if (*frame != '\0' && std::strcmp(frame, kWorldFrame) != 0) {
-    why = std::string("frame_id '") + frame + "' is not '" + kWorldFrame + "'";
-    return std::nullopt;
-  }
-  const auto& p = m.pose.position;
-  const auto& o = m.pose.orientation;
+namespace {
+
+// A reference's frame: "world" or empty (Skein's world frame, Z up). False and `why` otherwise.
+bool world_frame(const std_msgs_msg_dds__Header_& h, std::string& why) {
+  const char* frame = h.frame_id != nullptr ? h.frame_id : "";
+  if (*frame == '\0' || std::strcmp(frame, kWorldFrame) == 0) return true;
+  why = std::string("frame_id '") + frame + "' is not '" + kWorldFrame + "'";
+  return false;
+}
+
+// A pose's position and yaw (its orientation normalised). False and `why` for non-finite numbers
+// or a zero orientation.
+bool pose_reference(const geometry_msgs_msg_dds__Pose_& pose, double& x, double& y, double& z,
+                    double& yaw, std::string& why) {
+  const auto& p = pose.position;
+  const auto& o = pose.orientation;
   const core::Quat q(o.w, o.x, o.y, o.z);
   const double qn = q.norm();
   if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z) || !std::isfinite(qn) ||
       qn < 1e-6) {
     why = "non-finite position or a zero/non-finite orientation";
-    return std::nullopt;
+    return false;
   }
+  x = p.x;
+  y = p.y;
+  z = p.z;
+  yaw = core::yaw_of(q.normalized());
+  return true;
+}
+
+}  // namespace
+
+std::optional<core::ReferenceSample> reference_from(const PoseStamped& m, std::int64_t receive_ns,
+                                                    std::string& why) {
   core::ReferenceSample r;
-  r.x = p.x;
-  r.y = p.y;
-  r.z = p.z;
-  r.yaw = core::yaw_of(q.normalized());
+  if (!world_frame(m.header, why) || !pose_reference(m.pose, r.x, r.y, r.z, r.yaw, why))
+    return std::nullopt;
   r.receive_ns = receive_ns;
   return r;
+}
+
+bool path_from(const PathMsg& m, std::int64_t receive_ns, std::int64_t mono_to_real_ns,
+               core::ReferencePath& out, std::string& why) {
+  if (!world_frame(m.header, why)) return false;
+  const std::uint32_t n = m.poses._length;
+  if (n == 0 || m.poses._buffer == nullptr) {
+    why = "the path has no poses";
+    return false;
+  }
+  if (n > core::kMaxPathPoses) {
+    why = std::to_string(n) + " poses, more than the cap of " + std::to_string(core::kMaxPathPoses);
+    return false;
+  }
+  for (std::uint32_t k = 0; k < n; ++k) {
+    const PoseStamped& ps = m.poses._buffer[k];
+    core::PathPose& q = out.poses[k];
+    std::string what;
+    if (!world_frame(ps.header, what) || !pose_reference(ps.pose, q.x, q.y, q.z, q.yaw, what)) {
+      why = "pose " + std::to_string(k) + ": " + what;
+      return false;
+    }
+    const std::int64_t stamp = from_ros_time(ps.header.stamp);
+    if (stamp == 0) {
+      why = "pose " + std::to_string(k) +
+            " has a zero stamp (a Path is a timed reference: stamp every pose with when the "
+            "leader should be there)";
+      return false;
+    }
+    q.t_ns = stamp - mono_to_real_ns;
+  }
+  out.count = n;
+  out.receive_ns = receive_ns;
+  if (const char* bad = core::validate_path(out)) {
+    why = bad;
+    return false;
+  }
+  return true;
 }
 
 void fill_share(LeaderShareMsg& m, const ShareSource& src) noexcept {

@@ -9,6 +9,7 @@
 #include <fstream>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -66,6 +67,23 @@ TEST_CASE(
   REQUIRE_FALSE(bad.ok());
   CHECK(bad.errors.front().path == "io.cpu");
   CHECK(bad.errors.front().message.find("does not exist on this machine") != std::string::npos);
+}
+
+TEST_CASE("bench lab config with the DDS bridge on (--dds on): its own domain, loopback only") {
+  const std::string yaml =
+      lab_yaml(3, 50, false, false, "/tmp") + dds_section(kBenchDdsDomain, "bench", nullptr);
+  const auto r = skein::config::load_config_string(yaml, "l");
+  INFO(skein::config::format_errors(r.errors));
+#if SKEIN_WITH_DDS
+  REQUIRE(r.ok());
+  CHECK(r.config->dds.enabled);
+  CHECK(r.config->dds.domain == kBenchDdsDomain);
+  CHECK(r.config->dds.interface == "lo");
+  CHECK(r.config->dds.peers == std::vector<std::string>{"127.0.0.1"});
+  CHECK(r.config->dds.remote_leader.empty());
+#else
+  CHECK_FALSE(r.ok());  // a dds: section in a build without Cyclone is the config's error
+#endif
 }
 
 TEST_CASE("proc readers: a named thread's name and CPU time, a process's CPU time") {

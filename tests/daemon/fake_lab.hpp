@@ -122,6 +122,7 @@ class FakeLab {
     s.requests = ops;
     if (fresh_reference) reference.receive_ns = s.now_ns;
     s.reference = &reference;
+    s.path = path;
     s.remote_leader = remote_leader;
     step_.step(s, t_, out_);
     for (std::size_t k = 0; k < out_.n_replies; ++k) replies.push_back(out_.replies[k]);
@@ -160,6 +161,8 @@ class FakeLab {
   /// `fresh_reference` it is re-stamped every tick, as a publisher at the loop rate would.
   core::ReferenceSample reference;
   bool fresh_reference = false;
+  /// The external leader reference's Path the loop sees (null: none; core/reference_path.hpp).
+  const core::ReferencePath* path = nullptr;
   /// The remote leader's share the loop sees (dds.remote_leader; null: none).
   const core::RemoteLeaderSample* remote_leader = nullptr;
 

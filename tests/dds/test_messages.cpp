@@ -3,6 +3,8 @@
 
 #include <cmath>
 #include <cstring>
+#include <memory>
+#include <vector>
 
 #include "skein/core/geometry.hpp"
 #include "skein/dds/messages.hpp"
@@ -198,4 +200,97 @@ TEST_CASE("dds messages: the leader share from A's views, and back into B's samp
   fill_share(m, src);
   CHECK(std::strcmp(m.flight, "landed") == 0);
   CHECK_FALSE(m.leader_tracked);
+}
+
+namespace {
+// A Path of `n` poses in frame `frame`, pose k at x = k, stamped 10 s + k s (realtime).
+struct PathFixture {
+  std::vector<PoseStamped> poses;
+  PathMsg m{};
+  explicit PathFixture(std::size_t n, char* frame) : poses(n) {
+    const core::Quat q = core::quat_from_yaw(0.4);
+    for (std::size_t k = 0; k < n; ++k) {
+      PoseStamped& p = poses[k];
+      p.header.stamp = ros_time(static_cast<std::int64_t>(10 + k) * 1'000'000'000);
+      p.header.frame_id = frame;
+      p.pose.position = {static_cast<double>(k), 0.5, 1.0};
+      p.pose.orientation = {q.x(), q.y(), q.z(), q.w()};
+    }
+    m.header.frame_id = frame;
+    m.poses._length = static_cast<std::uint32_t>(n);
+    m.poses._maximum = static_cast<std::uint32_t>(n);
+    m.poses._buffer = poses.data();
+    m.poses._release = false;
+  }
+};
+}  // namespace
+
+TEST_CASE("dds messages: a received Path as the loop's timed reference") {
+  char world[] = "world";
+  char empty[] = "";
+  char map[] = "map";
+  auto out = std::make_unique<core::ReferencePath>();
+  std::string why;
+  {
+    PathFixture f(3, world);
+    const std::int64_t offset = 4'000'000'000;  // realtime - monotonic
+    REQUIRE(path_from(f.m, 77, offset, *out, why));
+    CHECK(out->count == 3);
+    CHECK(out->receive_ns == 77);
+    CHECK(out->poses[2].x == 2.0);
+    CHECK(out->poses[2].y == 0.5);
+    CHECK(out->poses[1].yaw == Approx(0.4));
+    CHECK(out->poses[0].t_ns == 6'000'000'000);  // 10 s realtime = 6 s monotonic
+    CHECK(out->poses[2].t_ns == 8'000'000'000);
+  }
+  {
+    PathFixture f(2, empty);  // unset frames: Skein's world
+    CHECK(path_from(f.m, 1, 0, *out, why));
+  }
+  {
+    PathFixture f(2, world);
+    f.m.header.frame_id = map;
+    CHECK_FALSE(path_from(f.m, 1, 0, *out, why));
+    CHECK(why.find("'map'") != std::string::npos);
+    f.m.header.frame_id = world;
+    f.poses[1].header.frame_id = map;  // one pose in another frame
+    CHECK_FALSE(path_from(f.m, 1, 0, *out, why));
+    CHECK(why.find("pose 1") != std::string::npos);
+  }
+  {
+    PathFixture f(0, world);
+    CHECK_FALSE(path_from(f.m, 1, 0, *out, why));
+    CHECK(why.find("no poses") != std::string::npos);
+  }
+  {
+    PathFixture f(core::kMaxPathPoses, world);  // the cap itself is accepted
+    CHECK(path_from(f.m, 1, 0, *out, why));
+    CHECK(out->count == core::kMaxPathPoses);
+  }
+  {
+    PathFixture f(core::kMaxPathPoses + 1, world);
+    CHECK_FALSE(path_from(f.m, 1, 0, *out, why));
+    CHECK(why.find("cap") != std::string::npos);
+  }
+  {
+    PathFixture f(3, world);
+    f.poses[1].header.stamp = {0, 0};
+    CHECK_FALSE(path_from(f.m, 1, 0, *out, why));
+    CHECK(why.find("zero stamp") != std::string::npos);
+  }
+  {
+    PathFixture f(3, world);
+    f.poses[2].header.stamp = f.poses[1].header.stamp;  // duplicate
+    CHECK_FALSE(path_from(f.m, 1, 0, *out, why));
+    CHECK(why.find("strictly increase") != std::string::npos);
+  }
+  {
+    PathFixture f(3, world);
+    f.poses[0].pose.position.z = std::nan("");
+    CHECK_FALSE(path_from(f.m, 1, 0, *out, why));
+    CHECK(why.find("pose 0") != std::string::npos);
+    f.poses[0].pose.position.z = 1.0;
+    f.poses[2].pose.orientation = {0, 0, 0, 0};
+    CHECK_FALSE(path_from(f.m, 1, 0, *out, why));
+  }
 }

@@ -24,4 +24,13 @@ void grid_pos(int n, int i, double& x, double& y);
 std::string lab_yaml(int n, double rate_hz, bool fifo, bool align, const std::string& dir,
                      int loop_cpu = -1, int io_cpu = -1);
 
+/// DDS domain id of the fleet runs with the bridge on (skein-bench --dds on|both); the remote
+/// section has its own (kRemoteDomain), the DDS integration tests theirs (41..43, 51).
+inline constexpr int kBenchDdsDomain = 52;
+
+/// The `dds:` section of a bench daemon: on, namespace /skein, `domain`, loopback only
+/// (interface lo, peer 127.0.0.1; CYCLONEDDS_URI is dds/loopback.hpp's), dds.daemon_id `id`,
+/// and dds.remote_leader `remote` when not null.
+std::string dds_section(int domain, const char* id, const char* remote);
+
 }  // namespace skein::bench

@@ -5,6 +5,8 @@
 //            under SCHED_OTHER and under SCHED_FIFO
 //   loop     3 drones at 50/100/500 Hz (--loop-rates), SCHED_OTHER and SCHED_FIFO, beside
 //            cyclictest
+// The loop and latency sections run each row once per --dds mode (the DDS bridge off, on, or
+// both side by side); each entry says which ("dds").
 // Every scale and latency entry carries each daemon thread's CPU ("threads") and the sim's
 // ("sim_cpu_pct"); every entry the machine's load around its measurement ("machine").
 // Not control-loop safe.
@@ -36,6 +38,9 @@ struct RunContext {
   int load_threads = 0;                             // --load: the bench's own busy threads
   int loop_cpu = -1, io_cpu = -1;                   // --pin: loop.cpu, io.cpu of every fleet run
   std::vector<double> loop_rates = {50, 100, 500};  // --loop-rates: the loop section's rates
+  /// --dds: the loop and latency sections' runs without the DDS bridge ({false}), with it
+  /// ({true}) or both, each off run beside its on run ({false, true}).
+  std::vector<bool> dds_modes = {false};
 };
 
 /// The machine's load around one measurement: the load average at its start and end and the

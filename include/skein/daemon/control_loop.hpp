@@ -57,6 +57,9 @@ struct LoopIo {
   const rt::FrameSignal* frames = nullptr;
   /// The external leader reference (written by the DDS bridge's thread; null: none).
   const rt::Seqlock<core::ReferenceSample>* reference = nullptr;
+  /// The external leader reference as a Path (the DDS bridge's thread writes it; null: none).
+  /// Copied into the loop only when its version changed (it is ~10 KB).
+  const rt::Seqlock<core::ReferencePath>* path = nullptr;
   /// The remote leader's share (dds.remote_leader; written by the DDS bridge's thread; null:
   /// none).
   const rt::Seqlock<core::RemoteLeaderSample>* remote_leader = nullptr;
@@ -117,6 +120,8 @@ class ControlLoop {
   std::vector<DroneSnapshot> snap_;
   std::vector<OpRequest> ops_;
   core::ReferenceSample ref_;
+  core::ReferencePath path_;        // the loop's copy of io_.path
+  std::uint64_t path_version_ = 0;  // io_.path's version when path_ was copied
   core::RemoteLeaderSample remote_;
   std::vector<std::uint32_t> sent_seq_;
   std::vector<OpReply> backlog_;  // replies the ring refused, retried next tick

@@ -25,6 +25,7 @@
 #include "skein/core/formation_law.hpp"
 #include "skein/core/limits.hpp"
 #include "skein/core/predictor.hpp"
+#include "skein/core/reference_path.hpp"
 #include "skein/core/remote_leader.hpp"
 #include "skein/core/supervisor.hpp"
 #include "skein/daemon/formation_switch.hpp"
@@ -65,6 +66,9 @@ struct Snapshot {
   /// The external leader reference's latest sample (the DDS bridge's; null: none). Flown when
   /// the trajectory is "external" (kExternalTrajectory).
   const core::ReferenceSample* reference = nullptr;
+  /// The external leader reference's latest Path (nav_msgs/Path, the DDS bridge's; null: none):
+  /// sampled at now_ns when it is newer than `reference` (core/reference_path.hpp).
+  const core::ReferencePath* path = nullptr;
   /// The remote leader's latest share (dds.remote_leader; null: none). With a remote leader the
   /// supervisor holds one more drone than the config (the leader, index size()), never
   /// commanded: its input is this sample (core/remote_leader.hpp).

@@ -113,6 +113,8 @@ class FlightStack {
   const mocap::PoseBuffer& poses() const noexcept { return poses_; }
   /// The external leader reference into the loop (the DDS bridge is its one writer).
   rt::Seqlock<core::ReferenceSample>& reference() noexcept { return reference_; }
+  /// The external leader reference as a Path (nav_msgs/Path; the DDS bridge is its one writer).
+  rt::Seqlock<core::ReferencePath>& path() noexcept { return path_; }
   /// The remote leader's share into the loop (dds.remote_leader; the DDS bridge writes it).
   rt::Seqlock<core::RemoteLeaderSample>& remote_leader() noexcept { return remote_leader_; }
 
@@ -132,6 +134,7 @@ class FlightStack {
   FlightLogger logger_;
   FleetStatus status_;
   rt::Seqlock<core::ReferenceSample> reference_;
+  rt::Seqlock<core::ReferencePath> path_;
   rt::Seqlock<core::RemoteLeaderSample> remote_leader_;
   std::unique_ptr<Planner> planner_;
   IdentWorker ident_;  // before step_: the loop hands it finished identification records

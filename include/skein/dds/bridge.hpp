@@ -6,7 +6,11 @@
 // dds.publish_divisor loop periods; the loop does no work for it. A received
 // <ns>/leader/reference PoseStamped crosses into the loop through one rt::Seqlock
 // (FlightStack::reference()), read by the loop each tick and flown when the trajectory is
-// "external" (core/external_reference.hpp: geofence, speed limit, staleness).
+// "external" (core/external_reference.hpp: geofence, speed limit, staleness). A received
+// <ns>/leader/path nav_msgs/Path is converted (dds::path_from: at most core::kMaxPathPoses poses,
+// stamps onto CLOCK_MONOTONIC) into a core::ReferencePath and crosses through one more seqlock
+// (FlightStack::path()); the loop copies it when its version changes and samples it each tick
+// (core/reference_path.hpp). A refused Path is counted (paths_rejected) and logged.
 //
 // Several daemons (core/remote_leader.hpp): a daemon with its own leader writes
 // <ns>/leader/share (skein_msgs/LeaderShare: the leader's latest mocap sample, its velocity, the
@@ -16,7 +20,8 @@
 // (FlightStack::remote_leader()) beside the reference.
 //
 // QoS: writers reliable, volatile, keep-last 1 (serve reliable and best-effort ROS readers); the
-// reference reader best-effort, keep-last 1 (matches either kind of ROS publisher).
+// reference reader best-effort, keep-last 1 (matches either kind of ROS publisher); the path
+// reader likewise.
 // Not control-loop safe (every member).
 #pragma once
 
@@ -39,6 +44,8 @@ struct BridgeStats {
   std::uint64_t rejected = 0;         // reference samples refused (wrong frame, non-finite)
   std::uint64_t shares = 0;           // leader shares written (own leader) or accepted (remote)
   std::uint64_t shares_rejected = 0;  // remote: shares refused (another leader, bad values)
+  std::uint64_t paths = 0;            // Paths accepted
+  std::uint64_t paths_rejected = 0;   // Paths refused (frame, too many poses, stamps, values)
 };
 
 class Bridge : public daemon::Sidecar {
@@ -59,6 +66,7 @@ class Bridge : public daemon::Sidecar {
   void publish();
   void take_references();
   void take_shares();
+  void take_paths();
   void publish_share(const daemon::FleetView& fleet, std::int64_t mono, std::int64_t offset);
 
   daemon::FlightStack& stack_;
@@ -70,12 +78,13 @@ class Bridge : public daemon::Sidecar {
   std::uint64_t last_tick_ = 0;
   std::int64_t last_status_ns_ = 0, last_battery_ns_ = 0;
   std::uint32_t ref_seq_ = 0;
+  std::uint32_t path_seq_ = 0;
   int leader_ = -1;  // the leader's index among this daemon's drones (-1: remote)
   std::uint32_t share_seq_ = 0;
   std::int64_t last_share_capture_ = 0;
   std::atomic<bool> stop_{false};
   std::atomic<std::uint64_t> cycles_{0}, references_{0}, rejected_{0}, shares_{0},
-      shares_rejected_{0};
+      shares_rejected_{0}, paths_{0}, paths_rejected_{0};
   std::thread thread_;
 };
 

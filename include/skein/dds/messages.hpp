@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "skein/core/external_reference.hpp"
+#include "skein/core/reference_path.hpp"
 #include "skein/core/remote_leader.hpp"
 #include "skein/daemon/fleet_status.hpp"
 #include "skein/mocap/pose_buffer.hpp"
@@ -26,6 +27,7 @@ using FleetStatusMsg = skein_msgs_msg_dds__FleetStatus_;
 using DroneStatusMsg = skein_msgs_msg_dds__DroneStatus_;
 using RosTime = builtin_interfaces_msg_dds__Time_;
 using LeaderShareMsg = skein_msgs_msg_dds__LeaderShare_;
+using PathMsg = nav_msgs_msg_dds__Path_;
 
 /// A ROS time (sec, nanosec) from ns since the Unix epoch (CLOCK_REALTIME, what ROS stamps with).
 RosTime ros_time(std::int64_t realtime_ns) noexcept;
@@ -52,6 +54,15 @@ void fill_status(FleetStatusMsg& m, std::vector<DroneStatusMsg>& drones,
 /// with its arrival time. nullopt for another frame or non-finite numbers; `why` says which.
 std::optional<core::ReferenceSample> reference_from(const PoseStamped& m, std::int64_t receive_ns,
                                                     std::string& why);
+
+/// A received nav_msgs/Path into `out` (core/reference_path.hpp): each pose's stamp moved onto
+/// CLOCK_MONOTONIC (`mono_to_real_ns` = CLOCK_REALTIME - CLOCK_MONOTONIC, sampled by the caller),
+/// its yaw from its orientation, out.receive_ns = receive_ns. False, `why` saying what is wrong,
+/// for: another frame (the Path's header or a pose's: "world" or empty), more than
+/// core::kMaxPathPoses poses, none, a zero stamp, non-finite numbers or a zero orientation, stamps
+/// not strictly increasing. `out` is scratch on failure (the caller keeps its last good one).
+bool path_from(const PathMsg& m, std::int64_t receive_ns, std::int64_t mono_to_real_ns,
+               core::ReferencePath& out, std::string& why);
 
 /// What the leader share is made of (the leader's daemon's views; the bridge fills it).
 struct ShareSource {

@@ -9,6 +9,8 @@
 //   /tf                       tf2_msgs/TFMessage         (world -> each drone)
 //   <ns>/status               skein_msgs/FleetStatus
 //   <ns>/leader/reference     geometry_msgs/PoseStamped  (subscribed: trajectory "external")
+//   <ns>/leader/path          nav_msgs/Path              (subscribed: trajectory "external",
+//                                                         a timed reference: reference_path.hpp)
 // Not control-loop safe (allocates).
 #pragma once
 

@@ -9,12 +9,15 @@
 #include <dds/ddsi/ddsi_serdata.h>
 #include <time.h>
 
+#include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstring>
 #include <map>
 #include <set>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "../lab.hpp"
 #include "skein/dds/loopback.hpp"
@@ -322,6 +325,128 @@ TEST_CASE(
   CHECK(lab.wait_state("holding", 5s));
   const auto held = skein::itest::read_gt(lab.gt()).at("uav1").back();
   CHECK(held.z > 0.8);  // held in the air first
+  const bool landed = wait_until(
+      [&] {
+        const std::string s = lab.state();
+        return s == "landing" || s == "landed" || s == "idle";
+      },
+      10s, 100ms);
+  CHECK(landed);
+  CHECK(wait_until([&] { return lab.all_landed_in_gt(); }, 30s));
+  INFO(lab.gt_summary());
+}
+
+namespace {
+
+// How far the leader's ground truth may be from the Path at the same moment (m): PROVISIONAL.
+constexpr double kPathTolerance_m = 0.15;
+
+// The leader's Path of the test: (x, y, z, yaw) at `dt` s after the start (realtime).
+struct Leg {
+  double dt, x, y, z, yaw;
+};
+
+// The path sampled at `t_ns` (realtime): linear between the legs (yaw left out: the legs keep
+// it at 0), the first before it starts, the last after it ends.
+void path_at(const std::vector<Leg>& legs, std::int64_t t0_ns, std::int64_t t_ns, double& x,
+             double& y, double& z) {
+  const double t = static_cast<double>(t_ns - t0_ns) * 1e-9;
+  const Leg* a = &legs.front();
+  const Leg* b = &legs.front();
+  for (std::size_t k = 0; k + 1 < legs.size(); ++k)
+    if (t >= legs[k].dt) a = &legs[k], b = &legs[k + 1];
+  const double f = b->dt > a->dt ? std::clamp((t - a->dt) / (b->dt - a->dt), 0.0, 1.0) : 0.0;
+  x = a->x + f * (b->x - a->x);
+  y = a->y + f * (b->y - a->y);
+  z = a->z + f * (b->z - a->z);
+}
+
+}  // namespace
+
+TEST_CASE(
+    "dds: an external nav_msgs Path leads the fleet - when it ends the fleet holds then lands") {
+  Lab lab("natnet", dds_env(), false, true, with_dds(51));
+  INFO("skeind log:\n" << lab.daemon->err());
+  Participant p(51);
+  const dds_entity_t topic = dds_create_topic(p.pp, &nav_msgs_msg_dds__Path__desc,
+                                              "rt/skein/leader/path", nullptr, nullptr);
+  REQUIRE(topic > 0);
+  const dds_entity_t w = dds_create_writer(p.pp, topic, nullptr, nullptr);
+  REQUIRE(w > 0);
+  const dds_entity_t subs =
+      dds_create_reader(p.pp, DDS_BUILTIN_TOPIC_DCPSSUBSCRIPTION, nullptr, nullptr);
+  std::map<std::string, std::string> got_subs;
+  REQUIRE(wait_until(
+      [&] {
+        got_subs = endpoints(subs);
+        return got_subs.count("rt/skein/leader/path") > 0;
+      },
+      20s, 200ms));
+  CHECK(got_subs["rt/skein/leader/path"] == "nav_msgs::msg::dds_::Path_");
+
+  REQUIRE(lab.ctl("start") == 0);
+  REQUIRE(lab.wait_state("flying", 60s));
+
+  // From the hover point (0, 0, 1) out to +x, then +y and up, at 0.2 m/s, 12 s in all; each leg
+  // is sent as 0.5 s poses (25 of them), stamped with when the leader should be there.
+  const std::vector<Leg> legs = {
+      {3.0, 0.0, 0.0, 1.0, 0.0}, {7.0, 0.8, 0.0, 1.0, 0.0}, {12.0, 0.8, 0.8, 1.4, 0.0}};
+  const std::int64_t t0 = realtime_ns();
+  char frame[] = "world";
+  std::vector<geometry_msgs_msg_dds__PoseStamped_> poses;
+  for (double dt = 3.0; dt <= 12.0 + 1e-9; dt += 0.5) {
+    geometry_msgs_msg_dds__PoseStamped_ ps{};
+    const std::int64_t t = t0 + static_cast<std::int64_t>(dt * 1e9);
+    ps.header.stamp.sec = static_cast<std::int32_t>(t / 1'000'000'000);
+    ps.header.stamp.nanosec = static_cast<std::uint32_t>(t % 1'000'000'000);
+    ps.header.frame_id = frame;
+    path_at(legs, t0, t, ps.pose.position.x, ps.pose.position.y, ps.pose.position.z);
+    ps.pose.orientation = {0, 0, 0, 1};
+    poses.push_back(ps);
+  }
+  nav_msgs_msg_dds__Path_ path{};
+  path.header.stamp.sec = static_cast<std::int32_t>(t0 / 1'000'000'000);
+  path.header.stamp.nanosec = static_cast<std::uint32_t>(t0 % 1'000'000'000);
+  path.header.frame_id = frame;
+  path.poses._length = static_cast<std::uint32_t>(poses.size());
+  path.poses._maximum = path.poses._length;
+  path.poses._buffer = poses.data();
+  path.poses._release = false;
+  // A latched publisher would send it once; best-effort here: twice, 0.2 s apart (the same Path
+  // again replaces it with itself).
+  REQUIRE(dds_write(w, &path) == DDS_RETCODE_OK);
+  std::this_thread::sleep_for(200ms);
+  REQUIRE(dds_write(w, &path) == DDS_RETCODE_OK);
+
+  REQUIRE(lab.ctl("trajectory external") == 0);
+  CHECK(lab.status()["trajectory"] == "external");
+  CHECK(lab.wait_state("flying", 20s));
+
+  // While the path runs, the leader's ground truth against the path at the same moment.
+  double worst = 0.0;
+  int samples = 0;
+  while (realtime_ns() < t0 + 12'000'000'000) {
+    const auto L = skein::itest::read_gt(lab.gt()).at("uav1").back();
+    const std::int64_t now = realtime_ns();
+    double x, y, z;
+    path_at(legs, t0, now, x, y, z);
+    if (now > t0 + 4'000'000'000) {  // under way (past the first pose)
+      worst = std::max(worst, std::hypot(L.x - x, L.y - y, L.z - z));
+      ++samples;
+    }
+    std::this_thread::sleep_for(250ms);
+  }
+  INFO("worst distance to the path while it ran: " << worst << " m over " << samples << " samples\n"
+                                                   << lab.gt_summary());
+  CHECK(samples > 10);
+  CHECK(worst < kPathTolerance_m);
+  CHECK(lab.state() == "flying");
+
+  // The path's last stamp is past: reference_timeout_s (0.5 s) later the fleet holds, near
+  // the last pose, then it lands after the mocap loss's grace.
+  CHECK(lab.wait_state("holding", 5s));
+  const auto held = skein::itest::read_gt(lab.gt()).at("uav1").back();
+  CHECK(std::hypot(held.x - 0.8, held.y - 0.8, held.z - 1.4) < kPathTolerance_m);
   const bool landed = wait_until(
       [&] {
         const std::string s = lab.state();
