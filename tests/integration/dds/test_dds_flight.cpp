@@ -338,7 +338,11 @@ TEST_CASE(
 
 namespace {
 
-// How far the leader's ground truth may be from the Path at the same moment (m): PROVISIONAL.
+// How far the leader's ground truth may be from the Path at the same moment (m). The path moves
+// at 0.2 m/s and the leader lags it by the law's tracking delay (a few tenths of a second: a
+// few cm) plus the ground-truth file's age when read; measured 0.061 m worst over 28 samples on
+// the 2-core machine at load ~10. 0.15 m leaves that room for a loaded run, and is far below the
+// 0.8 m legs: a leader that ignored the stamps (or the Path) would miss by tenths of a metre.
 constexpr double kPathTolerance_m = 0.15;
 
 // The leader's Path of the test: (x, y, z, yaw) at `dt` s after the start (realtime).
