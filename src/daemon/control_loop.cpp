@@ -206,9 +206,9 @@ void ControlLoop::run() noexcept {
     s.requests = std::span<const OpRequest>(ops_.data(), take_requests());
     s.reference = io_.reference ? &ref_ : nullptr;
     s.remote_leader = io_.remote_leader ? &remote_ : nullptr;
-    step_.step(s, static_cast<double>(w.wake_ns) * 1e-9, out_);
-
-    send_outputs();
+    step_.control(s, static_cast<double>(w.wake_ns) * 1e-9, out_);
+    send_outputs();  // the rc out first (notify): records, replies, logs and status after it
+    step_.record(s, out_);
     deliver_replies();
     dropped_logs_ += out_.dropped_logs;
     if (io_.log)

@@ -66,6 +66,7 @@ ControlStep::ControlStep(std::unique_ptr<config::Config> cfg, Planner& planner, 
   law_.assign(n_, core::LawState{});
   prev_mode_.assign(n_, DroneMode::off);
   inputs_.assign(n_ + (remote_ ? 1 : 0), core::DroneInput{});
+  law_out_.assign(n_, LawTick{});
   char why[160];
   if (!check_formations(*cfg_, why, sizeof why)) throw std::invalid_argument(why);
   load_table(*cfg_);
@@ -346,8 +347,8 @@ void ControlStep::poll_plan(double t, Outputs& out) noexcept {
 }
 
 // Drone i's set-point (core/setpoint.hpp), the law that flies it (track_point, or follow():
-// eq. 1-9 with the PIDs of eq. 10-12), its rc and action, and its record of the tick.
-void ControlStep::control(std::size_t i, double t, double dt, Outputs& out) noexcept {
+// eq. 1-9 with the PIDs of eq. 10-12), its rc and action; the law's output is kept for record().
+void ControlStep::control_drone(std::size_t i, double t, double dt, Outputs& out) noexcept {
   const auto& st = sup_.drone(i);
   const bool mode_changed = st.mode != prev_mode_[i];
   if (mode_changed) {
@@ -422,8 +423,7 @@ void ControlStep::control(std::size_t i, double t, double dt, Outputs& out) noex
   out.rc[i] = rc;
   remember(i, t, rc);
   out.actions[i] = ActionOut{st.action, st.action_seq};
-  record_drone(out, i, drone_record(st, inputs_[i], i == leader_, law, rc), now_ns_, tick_,
-               sup_.state());
+  law_out_[i] = law;
 }
 
 void ControlStep::take_inputs(const Snapshot& s, Outputs& out) noexcept {
@@ -448,6 +448,14 @@ void ControlStep::take_inputs(const Snapshot& s, Outputs& out) noexcept {
     }
     in.binding = d.binding;
     in.tello = d.tello;
+  }
+}
+
+// What the status shows of a drone's link from the snapshot (record_drone keeps it). For the
+// status only: record() does it, after the rc went out. Control-loop safe.
+void ControlStep::take_views(const Snapshot& s, Outputs& out) const noexcept {
+  for (std::size_t i = 0; i < n_ && i < s.drones.size(); ++i) {
+    const DroneSnapshot& d = s.drones[i];
     out.views[i].battery = d.battery;
     out.views[i].quality = d.quality;
     out.views[i].action = d.action;
@@ -576,6 +584,11 @@ void ControlStep::follow_remote(double t, Outputs& out) noexcept {
 }
 
 void ControlStep::step(const Snapshot& s, double t, Outputs& out) noexcept {
+  control(s, t, out);
+  record(s, out);
+}
+
+void ControlStep::control(const Snapshot& s, double t, Outputs& out) noexcept {
   now_ns_ = s.now_ns;
   ++tick_;
   const double dt = stepped_ ? std::clamp(t - last_t_, 0.0, 0.2) : 0.0;
@@ -598,8 +611,18 @@ void ControlStep::step(const Snapshot& s, double t, Outputs& out) noexcept {
   poll_plan(t, out);
   fs_.advance(sup_.state(), t, cur_slot_, formation_);
   advance_identify(t, out);
-  for (std::size_t i = 0; i < n_; ++i) control(i, t, dt, out);
-  log_events(s, t, out);
+  for (std::size_t i = 0; i < n_; ++i) control_drone(i, t, dt, out);
+}
+
+// The records in the order step() always wrote them: each drone's tick record, then the link and
+// supervisor events of the tick.
+void ControlStep::record(const Snapshot& s, Outputs& out) noexcept {
+  take_views(s, out);
+  for (std::size_t i = 0; i < n_; ++i)
+    record_drone(out, i,
+                 drone_record(sup_.drone(i), inputs_[i], i == leader_, law_out_[i], out.rc[i]),
+                 now_ns_, tick_, sup_.state());
+  log_events(s, last_t_, out);
   fill_fleet(out);
 }
 

@@ -123,7 +123,12 @@ class FakeLab {
     if (fresh_reference) reference.receive_ns = s.now_ns;
     s.reference = &reference;
     s.remote_leader = remote_leader;
-    step_.step(s, t_, out_);
+    if (split || control_only) {  // the loop's order: control(), the rc out, then record()
+      step_.control(s, t_, out_);
+      if (!control_only) step_.record(s, out_);
+    } else {
+      step_.step(s, t_, out_);
+    }
     for (std::size_t k = 0; k < out_.n_replies; ++k) replies.push_back(out_.replies[k]);
   }
   void run(double seconds) {
@@ -162,6 +167,10 @@ class FakeLab {
   bool fresh_reference = false;
   /// The remote leader's share the loop sees (dds.remote_leader; null: none).
   const core::RemoteLeaderSample* remote_leader = nullptr;
+  /// Ticks run ControlStep::control() then record() (as ControlLoop does) instead of step();
+  /// control_only: control() alone.
+  bool split = false;
+  bool control_only = false;
 
   /// Where drone i's slot is in the world now (leader pose + R(psi_L) l^d).
   core::Vec3 slot_world(std::size_t i) {

@@ -1,6 +1,9 @@
-// skeind's flight path, the thread shell: ControlLoop runs ControlStep::step()
-// (daemon/control_step.hpp) on its own thread at loop.rate_hz, reading the poses and telemetry
-// into a Snapshot and sending the Outputs (rc, actions, replies, log records, status views).
+// skeind's flight path, the thread shell: ControlLoop runs ControlStep (daemon/control_step.hpp)
+// on its own thread at loop.rate_hz, reading the poses and telemetry into a Snapshot; each tick
+// ControlStep::control() makes the rc and actions, they go to FleetIo (notify: the asio thread
+// sends the batch now), and only then ControlStep::record() writes the records, events and
+// status views, and the replies, log records and status are handed on (issue #18: nothing the
+// rc do not need runs between the tick's wake-up and the notify).
 //
 // The tick's start is rt::TickWaiter's (rt/tick_waiter.hpp): ABSOLUTE deadlines
 // (clock_nanosleep TIMER_ABSTIME, CLOCK_MONOTONIC), or, with loop.align_to_mocap, a tick starts

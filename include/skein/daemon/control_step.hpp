@@ -86,9 +86,19 @@ class ControlStep {
   /// Buffers for step(). Not control-loop safe.
   Outputs make_outputs() const;
 
-  /// One tick at time t (seconds, the clock of the pose capture times: CLOCK_MONOTONIC ns * 1e-9).
-  /// Control-loop safe.
+  /// One tick at time t (seconds, the clock of the pose capture times: CLOCK_MONOTONIC ns * 1e-9):
+  /// control() then record(). Control-loop safe.
   void step(const Snapshot& s, double t, Outputs& out) noexcept;
+  /// The part of a tick the rc need (issue #18): inputs, the supervisor, requests and their
+  /// replies, the switch phase, each drone's law -> out.rc, out.actions, out.replies (and the
+  /// events those write). The loop sends the rc right after it, then calls record().
+  /// Control-loop safe.
+  void control(const Snapshot& s, double t, Outputs& out) noexcept;
+  /// The rest of the same tick, for the log and the status only: each drone's DroneRecord
+  /// (out.views, a tick LogRecord), the once-a-second "link" events (200 snprintf at 200
+  /// drones), the supervisor's events, the fleet view. `s` is the Snapshot control() got. The
+  /// rc do not wait for it. Call once after each control(). Control-loop safe.
+  void record(const Snapshot& s, Outputs& out) noexcept;
 
   std::size_t size() const noexcept { return n_; }
   const core::Supervisor& supervisor() const noexcept { return sup_; }
@@ -105,13 +115,14 @@ class ControlStep {
 
  private:
   void take_inputs(const Snapshot& s, Outputs& out) noexcept;
+  void take_views(const Snapshot& s, Outputs& out) const noexcept;
   void handle(const OpRequest& r, double t, Outputs& out) noexcept;
   void request_switch(const OpRequest& r, int f, Outputs& out) noexcept;
   void handle_reload(const OpRequest& r, Outputs& out) noexcept;
   void handle_identify(const OpRequest& r, double t, Outputs& out) noexcept;
   void advance_identify(double t, Outputs& out) noexcept;
   void poll_plan(double t, Outputs& out) noexcept;
-  void control(std::size_t i, double t, double dt, Outputs& out) noexcept;
+  void control_drone(std::size_t i, double t, double dt, Outputs& out) noexcept;
   void log_events(const Snapshot& s, double t, Outputs& out) noexcept;
   void fill_fleet(Outputs& out) const noexcept;
   void reply(Outputs& out, std::uint64_t id, bool ok, const char* text,
@@ -143,6 +154,7 @@ class ControlStep {
   std::vector<core::LawState> law_;            // per drone
   std::vector<core::DroneMode> prev_mode_;
   std::vector<core::DroneInput> inputs_;
+  std::vector<LawTick> law_out_;  // per drone: this tick's law output, for record()
   FormationSwitch fs_;
   int formation_ = 0;
   int trajectory_ = 0;
