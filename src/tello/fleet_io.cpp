@@ -335,7 +335,7 @@ void FleetIo::start() {
       service(now, false);
       send_now();
     }
-    /// What service() queued goes out (one sendmmsg per 256), THEN the ticked drones' Telemetry
+    /// What service() queued goes out (one sendmmsg per 1024), THEN the ticked drones' Telemetry
     /// is published: at 1000 drones the publishing is most of the pass, and the rc batch does
     /// not wait for it.
     void send_now() const noexcept {

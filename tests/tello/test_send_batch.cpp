@@ -88,19 +88,22 @@ TEST_CASE("send_batch: a full batch flushes itself, and more than a chunk takes 
     for (int i = 0; i < 5; ++i) CHECK(r.receive() == "d" + std::to_string(i));
     CHECK(batch.stats().datagrams == 5);
   }
-  SECTION("600 queued: ceil(600 / kChunk) calls") {
-    // Three receivers, 200 each: one socket's receive buffer holds only about 256 small ones.
-    Receiver r2("127.0.46.21"), r3("127.0.46.22");
-    Receiver* to[] = {&r, &r2, &r3};
-    tello::SendBatch batch(tx.s.native_handle(), 600, 16);
-    for (int i = 0; i < 600; ++i)
-      batch.add(to[i % 3]->address(), to[i % 3]->port(), std::to_string(i));
+  SECTION("1200 queued: ceil(1200 / kChunk) calls, kChunk the kernel's UIO_MAXIOV") {
+    // A tick's rc to 1000 drones is one call; past 1024 a second one. Six receivers, 200 each:
+    // one socket's receive buffer holds only about 256 small ones.
+    STATIC_REQUIRE(tello::SendBatch::kChunk == 1024);
+    Receiver r2("127.0.46.21"), r3("127.0.46.22"), r4("127.0.46.23"), r5("127.0.46.24"),
+        r6("127.0.46.25");
+    Receiver* to[] = {&r, &r2, &r3, &r4, &r5, &r6};
+    tello::SendBatch batch(tx.s.native_handle(), 1200, 16);
+    for (int i = 0; i < 1200; ++i)
+      batch.add(to[i % 6]->address(), to[i % 6]->port(), std::to_string(i));
     const std::size_t calls = batch.flush();
-    CHECK(calls == (600 + tello::SendBatch::kChunk - 1) / tello::SendBatch::kChunk);
-    CHECK(batch.stats().datagrams == 600);
+    CHECK(calls == 2);
+    CHECK(batch.stats().datagrams == 1200);
     int got = 0;
-    while (got < 600 && to[got % 3]->receive() == std::to_string(got)) ++got;
-    CHECK(got == 600);
+    while (got < 1200 && to[got % 6]->receive() == std::to_string(got)) ++got;
+    CHECK(got == 1200);
   }
 }
 

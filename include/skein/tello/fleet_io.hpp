@@ -10,7 +10,7 @@
 // thread; a ~20 ms timer drives each Link's tick (timeouts, keepalive, handshake), and an eventfd
 // lets the control loop wake it right after publishing rc (one rc per drone whose mailbox changed).
 // Every datagram that one I/O event (a wake-up, a timer tick, a received datagram) makes the
-// Links or the sweep send is queued and goes out at the event's end in one sendmmsg(2) per 256
+// Links or the sweep send is queued and goes out at the event's end in one sendmmsg(2) per 1024
 // (tello/send_batch.hpp): a tick's rc to N drones is one syscall, not N. The rc mailboxes are read
 // only after the loop's notify() (never by the timer's pass, which would send part of a tick's
 // rc early), the rc pass runs before other work once notified, and the ticked drones' Telemetry is
@@ -170,7 +170,7 @@ class FleetIo {
   /// Wakes the I/O thread (eventfd write, non-blocking) so rc goes out now. Control-loop safe.
   /// The rc batch goes first: an I/O thread busy with received datagrams or the 20 ms timer's
   /// pass over every drone sees the flag notify() sets and sends the tick's rc (one sendmmsg
-  /// per 256) before it goes on, not after.
+  /// per 1024) before it goes on, not after.
   void notify() noexcept;
   /// Control-loop safe (published by the I/O thread every tick, ~20 ms).
   Counters counters() const noexcept;

@@ -17,8 +17,9 @@ namespace skein::tello {
 
 class SendBatch {
  public:
-  /// The most datagrams one sendmmsg(2) call takes here (the kernel's own cap is UIO_MAXIOV).
-  static constexpr std::size_t kChunk = 256;
+  /// The most datagrams one sendmmsg(2) call takes: the kernel's own cap (UIO_MAXIOV, 1024;
+  /// sendmmsg sends no more than that per call), so a tick's rc to 1000 drones is one call.
+  static constexpr std::size_t kChunk = 1024;
 
   struct Stats {
     std::uint64_t datagrams = 0;  // handed to the kernel
