@@ -119,7 +119,7 @@ void latency_table(const json& out, std::ostringstream& t) {
   if (!out["latency_us"].empty()) {
     t << "\nlatency (50 Hz, mocap 120 Hz, loop.align_to_mocap on)\n"
          "  drones  policy  frame->rc p50/p99/max us     pose age p99 us  wake->rc p99 us  "
-         "p99/floor  machine\n";
+         "p99/floor bare/lab (the target: lab, the row's conditions)  machine\n";
     for (const auto& l : out["latency_us"]) {
       const std::string policy = l.value("policy", std::string("other"));
       if (l.contains("error")) {
@@ -129,10 +129,11 @@ void latency_table(const json& out, std::ostringstream& t) {
         continue;
       }
       std::snprintf(line, sizeof line,
-                    "  %6d  %-6s  %7.0f / %7.0f / %7.0f    %15.0f  %15.1f  %9.1f  %s%s\n",
+                    "  %6d  %-6s  %7.0f / %7.0f / %7.0f    %15.0f  %15.1f  %5.1f / %5.1f  %s%s\n",
                     l["drones"].get<int>(), policy.c_str(), num(l["p50"]), num(l["p99"]),
                     num(l["max"]), num(l["pose_age_p99_us"]), num(l["wake_to_rc_us"]["p99"]),
-                    num(l.value("floor_ratio_p99", json())), machine_text(l).c_str(),
+                    num(l.value("floor_ratio_p99", json())),
+                    num(l.value("floor_lab_ratio_p99", json())), machine_text(l).c_str(),
                     l.contains("note") ? "  (SCHED_FIFO refused: ran OTHER)" : "");
       t << line;
       if (l.contains("stages_us") && l["stages_us"].is_object()) {
@@ -173,9 +174,10 @@ void remote_table(const json& out, std::ostringstream& t) {
 }
 
 void floor_table(const json& out, std::ostringstream& t) {
-  char line[256];
+  char line[512];
   if (!out.contains("floor_us") || out["floor_us"].empty()) return;
-  t << "\nfloor (the same rc batch on loopback, no daemon)\n"
+  t << "\nfloor (the same rc batch on loopback, no daemon): bare, and under a latency row's "
+       "conditions (the FIFO targets are judged against the latter)\n"
        "  drones  sendto each min/mean/p99 us     one sendmmsg min/mean/p99 us  sendmmsg at FIFO "
        "min/mean/p99 us  latency p99 / floor other/fifo  machine\n";
   for (const auto& f : out["floor_us"]) {
@@ -191,6 +193,8 @@ void floor_table(const json& out, std::ostringstream& t) {
             num(l["floor_ratio_p99"]);
     const json &a = f["sendto_us"], &b = f["sendmmsg_us"];
     const json c = f.value("sendmmsg_fifo_us", json::object());
+    const json lo = f.value("sendmmsg_lab_us", json::object());
+    const json lf = f.value("sendmmsg_lab_fifo_us", json::object());
     std::snprintf(line, sizeof line,
                   "  %6d  %7.1f / %7.1f / %7.1f       %7.1f / %7.1f / %7.1f       %7.1f / %7.1f / "
                   "%7.1f          %6.1f / %6.1f  %s\n",
@@ -198,6 +202,20 @@ void floor_table(const json& out, std::ostringstream& t) {
                   num(b["min"]), num(b["mean"]), num(b["p99"]), num(c.value("min", json())),
                   num(c.value("mean", json())), num(c.value("p99", json())), other, fifo,
                   machine_text(f).c_str());
+    t << line;
+    double lother = NAN, lfifo = NAN;
+    for (const auto& l : out["latency_us"])
+      if (l["drones"] == f["drones"] && l.contains("floor_lab_ratio_p99"))
+        (l.value("policy", std::string("other")) == "fifo" ? lfifo : lother) =
+            num(l["floor_lab_ratio_p99"]);
+    std::snprintf(line, sizeof line,
+                  "          with a row's conditions (sim receiver in epoll, sniffer on lo): "
+                  "sendmmsg min/mean/p99 us other %.1f / %.1f / %.1f, fifo %.1f / %.1f / %.1f;"
+                  "  latency p99 / this floor other/fifo %.1f / %.1f%s\n",
+                  num(lo.value("min", json())), num(lo.value("mean", json())),
+                  num(lo.value("p99", json())), num(lf.value("min", json())),
+                  num(lf.value("mean", json())), num(lf.value("p99", json())), lother, lfifo,
+                  f.contains("lab_error") ? "  (not run: see lab_error)" : "");
     t << line;
   }
 }

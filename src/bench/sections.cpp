@@ -3,10 +3,14 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <string>
+#include <utility>
 
 #include "skein/bench/cyclictest.hpp"
 #include "skein/bench/fleet_run.hpp"
 #include "skein/bench/proc_stats.hpp"
+#include "skein/bench/send_floor.hpp"
+#include "skein/bench/sim_process.hpp"
 #include "skein/bench/stats.hpp"
 
 namespace skein::bench {
@@ -163,18 +167,56 @@ void run_latency(const RunContext& c, json& out) {
     }
 }
 
+void run_floor(const std::vector<int>& sizes, json& out) {
+  out["floor_us"] = json::array();
+  for (const int n : sizes) {
+    const LoadSample load;
+    json f = send_floor(n, 300);
+    // The FIFO rows' floor: the same batch from a SCHED_FIFO sender (the asio thread's
+    // priority in the lab), so a FIFO row is not flattered by a floor the load slowed.
+    const json ff = send_floor(n, 300, kFloorFifoPriority);
+    if (!ff.contains("error")) {
+      f["sendmmsg_fifo_us"] = ff["sendmmsg_us"];
+      f["fifo_policy_granted"] = ff["policy"];
+    }
+    // Beside the bare floors, the same two under a row's own conditions: the sim's receiver in
+    // epoll (OTHER, or SCHED_FIFO as the sim is in a FIFO row) and the bench's sniffer on lo.
+    const json lo = send_floor(n, 300, 0, {true, 0, true});
+    const json lf = send_floor(n, 300, kFloorFifoPriority, {true, kSimFifoPriority, true});
+    for (const auto& [key, lab] : {std::pair{"lab", &lo}, std::pair{"lab_fifo", &lf}}) {
+      if (lab->contains("error")) {
+        f["lab_error"] = (*lab)["error"];
+        continue;
+      }
+      f[std::string("sendmmsg_") + key + "_us"] = (*lab)["sendmmsg_us"];
+      f[std::string(key) + "_conditions"] = (*lab)["lab"];
+    }
+    f["machine"] = load.end();
+    out["floor_us"].push_back(f);
+  }
+  floor_ratios(out);
+}
+
 void floor_ratios(json& out) {
   if (!out.contains("floor_us")) return;
+  auto p99 = [](const json& f, const char* key) {
+    return f.contains(key) ? f[key]["p99"].get<double>() : 0.0;
+  };
   for (json& l : out["latency_us"]) {
     for (const json& f : out["floor_us"]) {
       if (f["drones"] != l["drones"] || f.contains("error") || l.contains("error")) continue;
       // A FIFO row against the floor sent at SCHED_FIFO (when it ran), an OTHER row against
-      // the SCHED_OTHER floor.
+      // the SCHED_OTHER floor; each bare and under the row's conditions.
       const bool ff = l["policy"] == "fifo" && f.contains("sendmmsg_fifo_us");
-      const double floor_p99 = f[ff ? "sendmmsg_fifo_us" : "sendmmsg_us"]["p99"].get<double>();
+      const double bare = p99(f, ff ? "sendmmsg_fifo_us" : "sendmmsg_us");
+      const double lab = p99(f, ff ? "sendmmsg_lab_fifo_us" : "sendmmsg_lab_us");
+      const double row = l["p99"].get<double>();
       l["floor_policy"] = ff ? "fifo" : "other";
-      l["floor_sendmmsg_p99_us"] = floor_p99;
-      l["floor_ratio_p99"] = floor_p99 > 0 ? json(r1(l["p99"].get<double>() / floor_p99)) : json();
+      l["floor_sendmmsg_p99_us"] = bare;
+      l["floor_ratio_p99"] = bare > 0 ? json(r1(row / bare)) : json();
+      l["floor_lab_sendmmsg_p99_us"] = lab > 0 ? json(lab) : json();
+      l["floor_lab_ratio_p99"] = lab > 0 ? json(r1(row / lab)) : json();
+      l["floor_judged"] = lab > 0 ? "lab" : "bare";
     }
   }
 }
@@ -192,10 +234,13 @@ void latency_targets(const RunContext& c, const json& out, std::vector<Target>& 
     const std::string why = refused ? " (SCHED_FIFO refused)" : "";
     const double p99 = ok ? l["p99"].get<double>() : NAN;
     if (c.load_threads >= 1 && fifo && (nd == 200 || nd == largest)) {
-      const double ratio = ok && l.contains("floor_ratio_p99") && l["floor_ratio_p99"].is_number()
-                               ? l["floor_ratio_p99"].get<double>()
-                               : NAN;
-      targets.push_back({"mocap->rc p99 / floor p99, " + tag + ", " + load + why, ratio, "<= 2",
+      // Judged against the floor measured under the row's own conditions (receiver in epoll,
+      // sniffer on lo) when it ran; the bare floor's ratio stays in the entry and the table.
+      const bool lab = l.value("floor_judged", std::string()) == "lab";
+      const char* key = lab ? "floor_lab_ratio_p99" : "floor_ratio_p99";
+      const double ratio = ok && l.contains(key) && l[key].is_number() ? l[key].get<double>() : NAN;
+      const std::string floor = lab ? "floor p99 (receiver in epoll + sniffer)" : "bare floor p99";
+      targets.push_back({"mocap->rc p99 / " + floor + ", " + tag + ", " + load + why, ratio, "<= 2",
                          !refused && ratio <= 2.0});
     }
     if (c.load_threads >= 1 && !fifo && nd == 3)

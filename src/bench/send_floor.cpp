@@ -5,22 +5,27 @@
 #include <netinet/in.h>
 #include <pthread.h>
 #include <sched.h>
+#include <sys/epoll.h>
 #include <sys/resource.h>
 #include <sys/socket.h>
 #include <time.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cerrno>
 #include <cstring>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <string_view>
 #include <thread>
 #include <vector>
 
+#include "skein/bench/sniffer.hpp"
 #include "skein/bench/stats.hpp"
 #include "skein/rt/clock.hpp"
+#include "skein/rt/realtime.hpp"
 #include "skein/tello/send_batch.hpp"
 
 namespace skein::bench {
@@ -78,6 +83,63 @@ void raise_descriptor_limit() {
   }
 }
 
+/// The sim's side of a latency row: one thread waiting in epoll on every receiver socket and
+/// reading each ready one dry (as skein-sim's asio reactor does), until destroyed.
+class EpollReceiver {
+ public:
+  EpollReceiver(const std::vector<int>& fds, int fifo_priority)
+      : ep_(::epoll_create1(EPOLL_CLOEXEC)) {
+    if (ep_ < 0) throw std::runtime_error(std::string("epoll_create1: ") + std::strerror(errno));
+    for (const int fd : fds) {
+      epoll_event e{};
+      e.events = EPOLLIN;
+      e.data.fd = fd;
+      if (::epoll_ctl(ep_, EPOLL_CTL_ADD, fd, &e) != 0) {
+        ::close(ep_);
+        throw std::runtime_error(std::string("epoll_ctl: ") + std::strerror(errno));
+      }
+    }
+    thread_ = std::thread([this, fifo_priority] {
+      if (fifo_priority > 0) fifo_ = rt::set_fifo(::pthread_self(), fifo_priority) == 0;
+      run();
+    });
+  }
+  ~EpollReceiver() {
+    stop_.store(true);
+    thread_.join();
+    ::close(ep_);
+  }
+  EpollReceiver(const EpollReceiver&) = delete;
+  EpollReceiver& operator=(const EpollReceiver&) = delete;
+  std::uint64_t received() const { return received_.load(std::memory_order_acquire); }
+  bool fifo() const { return fifo_.load(); }
+
+ private:
+  void run() {
+    epoll_event ev[256];
+    char buf[64];
+    while (!stop_.load(std::memory_order_relaxed)) {
+      const int n = ::epoll_wait(ep_, ev, 256, 20);
+      for (int k = 0; k < n; ++k)
+        while (::recv(ev[k].data.fd, buf, sizeof buf, MSG_DONTWAIT) > 0)
+          received_.fetch_add(1, std::memory_order_release);
+    }
+  }
+  int ep_;
+  std::atomic<bool> stop_{false}, fifo_{false};
+  std::atomic<std::uint64_t> received_{0};
+  std::thread thread_;
+};
+
+/// Until the receiver has read `want` datagrams, or 50 ms.
+void wait_received(const EpollReceiver& r, std::uint64_t want) {
+  const std::int64_t until = rt::mono_ns() + 50'000'000;
+  while (r.received() < want && rt::mono_ns() < until) {
+    const timespec t{0, 100'000};
+    ::nanosleep(&t, nullptr);
+  }
+}
+
 json figures(std::vector<double> v) {
   const double least = v.empty() ? 0 : *std::min_element(v.begin(), v.end());
   json j = stats_json(stats_of(std::move(v)));
@@ -87,14 +149,14 @@ json figures(std::vector<double> v) {
 
 }  // namespace
 
-json send_floor(int drones, int batches, int fifo_priority) {
+json send_floor(int drones, int batches, int fifo_priority, FloorLab lab) {
   if (fifo_priority > 0) {
     json out;
     std::thread t([&] {
       sched_param sp{};
       sp.sched_priority = fifo_priority;
       const bool rt = ::pthread_setschedparam(::pthread_self(), SCHED_FIFO, &sp) == 0;
-      out = send_floor(drones, batches, 0);
+      out = send_floor(drones, batches, 0, lab);
       out["policy"] = rt ? "fifo" : "other";
     });
     t.join();
@@ -111,6 +173,19 @@ json send_floor(int drones, int batches, int fifo_priority) {
     const int tx = bound_socket(receiver_ip(1000), self);  // 127.3.4.1: no receiver's
     s.fds.push_back(tx);
     tello::SendBatch batch(tx, static_cast<std::size_t>(drones), 64);
+    Sniffer sniffer;  // declared before the receiver: it stops last
+    std::string why;
+    if (lab.sniffer && !sniffer.open(why)) throw std::runtime_error("sniffer: " + why);
+    std::unique_ptr<EpollReceiver> rx;
+    if (lab.receiver) rx = std::make_unique<EpollReceiver>(receivers, lab.receiver_priority);
+    std::uint64_t sent = 0;
+    auto drained = [&] {  // every datagram of the batch read before the next batch
+      sent += static_cast<std::uint64_t>(drones);
+      if (rx)
+        wait_received(*rx, sent);
+      else
+        drain(receivers);
+    };
     std::vector<double> one_by_one, batched;
     for (int k = 0; k < batches; ++k) {
       std::int64_t t0 = rt::mono_ns();
@@ -118,21 +193,30 @@ json send_floor(int drones, int batches, int fifo_priority) {
         ::sendto(tx, kRc.data(), kRc.size(), MSG_DONTWAIT, reinterpret_cast<const sockaddr*>(&a),
                  sizeof a);
       one_by_one.push_back(static_cast<double>(rt::mono_ns() - t0) / 1e3);
-      drain(receivers);
+      drained();
       t0 = rt::mono_ns();
       for (const sockaddr_in& a : to) batch.add(ntohl(a.sin_addr.s_addr), ntohs(a.sin_port), kRc);
       batch.flush();
       batched.push_back(static_cast<double>(rt::mono_ns() - t0) / 1e3);
-      drain(receivers);
+      drained();
       const timespec gap{0, 1'000'000};  // a sender that sleeps between ticks, as FleetIo's does
       ::nanosleep(&gap, nullptr);
     }
-    return {{"drones", drones},
-            {"policy", "other"},
-            {"batches", batches},
-            {"sendto_us", figures(std::move(one_by_one))},
-            {"sendmmsg_us", figures(std::move(batched))},
-            {"send_errors", batch.stats().errors}};
+    json out = {{"drones", drones},
+                {"policy", "other"},
+                {"batches", batches},
+                {"sendto_us", figures(std::move(one_by_one))},
+                {"sendmmsg_us", figures(std::move(batched))},
+                {"send_errors", batch.stats().errors}};
+    if (lab.receiver || lab.sniffer) {
+      const std::string policy = !rx ? "none"
+                                 : rx->fifo()
+                                     ? "epoll, fifo " + std::to_string(lab.receiver_priority)
+                                     : "epoll, other";
+      out["lab"] = {{"receiver", policy}, {"sniffer", lab.sniffer}};
+      if (rx) out["received"] = rx->received();
+    }
+    return out;
   } catch (const std::exception& e) {
     return {{"drones", drones}, {"error", std::string("send floor: ") + e.what()}};
   }

@@ -11,7 +11,8 @@
 //   remote   (built with Cyclone DDS) two daemons on DDS, B's drones following A's leader: the
 //            leader's mocap sample at A -> the rc datagram of B's drones that flew by it;
 //   floor    the same rc batches as the latency section sent on loopback with no daemon (one
-//            sendto each, and one sendmmsg): the machine's own cost, beside each latency row.
+//            sendto each, and one sendmmsg): the machine's own cost, beside each latency row;
+//            bare, and with a row's conditions (the sim's receiver in epoll, the sniffer).
 // Each fleet run reports every daemon thread's CPU per tick and the sim's CPU apart; each row the
 // machine's load around it. --load N adds N busy threads of the bench's own for the whole run;
 // --pin loop=C,io=C pins the loop's and the asio thread of every fleet run (loop.cpu, io.cpu).
@@ -127,21 +128,7 @@ json run_sections(const Cli& o, const bench::RunContext& ctx, std::vector<bench:
   if (want("loop")) bench::run_loop(ctx, out, targets);
   if (want("floor") || want("latency")) {  // the latency targets are ratios to it
     std::fprintf(stderr, "skein-bench: send floor ...\n");
-    out["floor_us"] = json::array();
-    for (const int n : o.latency_sizes) {
-      const bench::LoadSample load;
-      json f = bench::send_floor(n, 300);
-      // The FIFO rows' floor: the same batch from a SCHED_FIFO sender (the asio thread's
-      // priority in the lab), so a FIFO row is not flattered by a floor the load slowed.
-      const json ff = bench::send_floor(n, 300, bench::kFloorFifoPriority);
-      if (!ff.contains("error")) {
-        f["sendmmsg_fifo_us"] = ff["sendmmsg_us"];
-        f["fifo_policy_granted"] = ff["policy"];
-      }
-      f["machine"] = load.end();
-      out["floor_us"].push_back(f);
-    }
-    bench::floor_ratios(out);
+    bench::run_floor(o.latency_sizes, out);
   }
   bench::latency_targets(ctx, out, targets);
   if (want("remote")) bench::run_remote(ctx, out);

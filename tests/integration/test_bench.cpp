@@ -153,9 +153,23 @@ TEST_CASE("bench: --quick --json has every key of the schema") {
     }
     CHECK(f["send_errors"] == 0);
     require_machine(f);
+    // Beside the bare floors, the same batch under a row's conditions (the sim's receiver in
+    // epoll at the sim's policy, the sniffer on lo): the FIFO targets are judged against it.
+    REQUIRE_FALSE(f.contains("lab_error"));
+    for (const char* k : {"sendmmsg_lab_us", "sendmmsg_lab_fifo_us"}) {
+      require_stats(f[k]);
+      CHECK(f[k]["min"].get<double>() > 0);
+    }
+    CHECK(f["lab_conditions"]["receiver"] == "epoll, other");
+    CHECK(f["lab_conditions"]["sniffer"] == true);
+    CHECK(f["lab_fifo_conditions"]["sniffer"] == true);
     for (std::size_t p = 0; p < 2; ++p)
-      if (!j["latency_us"][2 * i + p].contains("error"))
-        CHECK(j["latency_us"][2 * i + p]["floor_ratio_p99"].is_number());
+      if (!j["latency_us"][2 * i + p].contains("error")) {
+        const json& l = j["latency_us"][2 * i + p];
+        CHECK(l["floor_ratio_p99"].is_number());
+        CHECK(l["floor_lab_ratio_p99"].is_number());
+        CHECK(l["floor_judged"] == "lab");
+      }
   }
 
   REQUIRE(j["loop"].size() == 6);  // 50/100/500 Hz x other/fifo

@@ -59,11 +59,22 @@ void run_scale(const RunContext& c, const std::vector<int>& fleet_sizes, nlohman
 void per_drone_targets(nlohmann::json& out, std::vector<Target>& targets);
 /// Fills out["latency_us"]: each fleet size once under SCHED_OTHER, once under SCHED_FIFO.
 void run_latency(const RunContext& c, nlohmann::json& out);
-/// Each latency entry that has a floor entry of its size gains "floor_sendmmsg_p99_us" and
-/// "floor_ratio_p99" (its frame->rc p99 over the floor's sendmmsg p99).
+/// Fills out["floor_us"], one entry per size (bench/send_floor.hpp), each measured four ways:
+/// "sendmmsg_us" (bare, SCHED_OTHER sender) and "sendmmsg_fifo_us" (bare, SCHED_FIFO 79 sender);
+/// "sendmmsg_lab_us" and "sendmmsg_lab_fifo_us": the same two under a latency row's conditions,
+/// the sim's receiver in epoll on the N sockets (SCHED_OTHER, or SCHED_FIFO kSimFifoPriority as
+/// the sim runs in a FIFO row) and the bench's sniffer on `lo` ("lab_conditions",
+/// "lab_fifo_conditions"; "lab_error" when it could not run, e.g. not root); then floor_ratios.
+void run_floor(const std::vector<int>& sizes, nlohmann::json& out);
+/// Each latency entry that has a floor entry of its size gains, against the floor of its own
+/// policy: "floor_sendmmsg_p99_us" and "floor_ratio_p99" (frame->rc p99 over the bare floor's
+/// sendmmsg p99), and "floor_lab_sendmmsg_p99_us" and "floor_lab_ratio_p99" (over the floor
+/// under the row's conditions, when it ran). "floor_judged" says which one its target uses:
+/// "lab" when it ran, else "bare".
 void floor_ratios(nlohmann::json& out);
 /// The latency targets of issue #18 from out["latency_us"] (after floor_ratios), for the runs
-/// they are set for: with --load >= 1, frame->rc p99 <= 2x the floor's p99 under SCHED_FIFO at
+/// they are set for: with --load >= 1, frame->rc p99 <= 2x the floor's p99 (the floor under the
+/// row's own conditions when it ran: floor_judged) under SCHED_FIFO at
 /// 200 drones and at the largest size, and <= 1 ms for 3 drones under SCHED_OTHER; with
 /// --load 0 ("idle"), 200 drones <= 1 ms. A SCHED_FIFO row the kernel refused fails its target.
 void latency_targets(const RunContext& c, const nlohmann::json& out, std::vector<Target>& targets);

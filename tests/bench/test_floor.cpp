@@ -1,0 +1,85 @@
+// The send floor beside the latency rows (issue #18): the floor under a row's own conditions is
+// measured and printed beside the bare one, and the FIFO targets are judged against it.
+#include <catch2/catch.hpp>
+
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "skein/bench/sections.hpp"
+#include "skein/bench/send_floor.hpp"
+
+using namespace skein::bench;
+using nlohmann::json;
+
+namespace {
+json row(int drones, const char* policy, double p99) {
+  return {{"drones", drones}, {"policy", policy}, {"policy_granted", policy}, {"p99", p99}};
+}
+json floor_entry(int drones, double bare, double bare_fifo, double lab, double lab_fifo) {
+  json f = {{"drones", drones},
+            {"sendmmsg_us", {{"p99", bare}}},
+            {"sendmmsg_fifo_us", {{"p99", bare_fifo}}}};
+  if (lab > 0) f["sendmmsg_lab_us"] = {{"p99", lab}};
+  if (lab_fifo > 0) f["sendmmsg_lab_fifo_us"] = {{"p99", lab_fifo}};
+  return f;
+}
+}  // namespace
+
+TEST_CASE("floor ratios: each row against its policy's floor, bare and under its conditions") {
+  json out = {{"latency_us", json::array({row(200, "other", 1200), row(200, "fifo", 900)})},
+              {"floor_us", json::array({floor_entry(200, 240, 200, 480, 450)})}};
+  floor_ratios(out);
+  const json& o = out["latency_us"][0];
+  const json& f = out["latency_us"][1];
+  CHECK(o["floor_ratio_p99"].get<double>() == Approx(5.0));      // 1200 / 240
+  CHECK(o["floor_lab_ratio_p99"].get<double>() == Approx(2.5));  // 1200 / 480
+  CHECK(f["floor_ratio_p99"].get<double>() == Approx(4.5));      // 900 / 200
+  CHECK(f["floor_lab_ratio_p99"].get<double>() == Approx(2.0));  // 900 / 450
+  CHECK(f["floor_sendmmsg_p99_us"].get<double>() == Approx(200));
+  CHECK(f["floor_lab_sendmmsg_p99_us"].get<double>() == Approx(450));
+  CHECK(f["floor_judged"] == "lab");
+
+  SECTION("the FIFO target is judged against the floor under the row's conditions") {
+    RunContext c;
+    c.latency_sizes = {200};
+    c.load_threads = 1;
+    std::vector<Target> t;
+    latency_targets(c, out, t);
+    REQUIRE(t.size() == 1);
+    CHECK(t[0].value == Approx(2.0));
+    CHECK(t[0].pass);
+    CHECK(t[0].name.find("receiver in epoll + sniffer") != std::string::npos);
+  }
+  SECTION("without the conditioned floor (e.g. not root) the bare one is judged, and says so") {
+    json bare = {{"latency_us", json::array({row(200, "fifo", 900)})},
+                 {"floor_us", json::array({floor_entry(200, 240, 200, 0, 0)})}};
+    floor_ratios(bare);
+    CHECK(bare["latency_us"][0]["floor_judged"] == "bare");
+    CHECK(bare["latency_us"][0]["floor_lab_ratio_p99"].is_null());
+    RunContext c;
+    c.latency_sizes = {200};
+    c.load_threads = 1;
+    std::vector<Target> t;
+    latency_targets(c, bare, t);
+    REQUIRE(t.size() == 1);
+    CHECK(t[0].value == Approx(4.5));
+    CHECK_FALSE(t[0].pass);
+    CHECK(t[0].name.find("bare floor") != std::string::npos);
+  }
+}
+
+TEST_CASE("send floor with the sim's receiver: it reads every datagram of every batch") {
+  // 127.3.x.y, kernel-chosen ports (the floor's own addresses); no sniffer (that needs root).
+  const json f = send_floor(5, 4, 0, FloorLab{true, 0, false});
+  REQUIRE_FALSE(f.contains("error"));
+  CHECK(f["received"].get<std::uint64_t>() == 2u * 5u * 4u);  // sendto and sendmmsg batches
+  CHECK(f["lab"]["receiver"] == "epoll, other");
+  CHECK(f["lab"]["sniffer"] == false);
+  CHECK(f["sendmmsg_us"]["p99"].get<double>() > 0);
+  CHECK(f["send_errors"] == 0);
+  const json bare = send_floor(5, 4);
+  CHECK_FALSE(bare.contains("lab"));
+  CHECK_FALSE(bare.contains("received"));
+}
