@@ -108,8 +108,10 @@ void read_listed(Reader& r, const YAML::Node& n, const std::string& p, const Con
       continue;
     }
     bool bad_name = false;
-    if (c.drone_index(name) < 0) {
-      r.error(kv.first, sp, "unknown drone '" + name + "' (not in drones)");
+    if (c.drone_index(name) < 0 && c.dds.follower_daemons.empty()) {
+      r.error(kv.first, sp,
+              "unknown drone '" + name +
+                  "' (not in drones; a follower daemon's drone needs dds.follower_daemons)");
       bad_name = true;
     } else if (name == c.leader) {
       r.error(kv.first, sp, "the leader '" + name + "' cannot take a follower slot");

@@ -101,13 +101,14 @@ void read_root(Reader& r, const YAML::Node& root, Config& c) {
                 " m is outside the geofence's z range [" + format_number(s.geofence_min.z()) +
                 ", " + format_number(s.geofence_max.z()) + "]");
   if (control.IsDefined()) detail::read_calibration(r, control, c);
+  // dds before formations: a formation may name a follower daemon's drones (dds.follower_daemons).
+  detail::read_dds(r, root, c.dds);
   detail::read_formations(r, root, c);
   detail::read_trajectories(r, root, c);
   detail::read_flight_checks(r, Reader::child(root, "flight_checks"), c.flight_checks);
   detail::read_preflight(r, Reader::child(root, "preflight"), c.preflight);
   detail::read_control_socket(r, Reader::child(root, "control_socket"), c.control_socket);
   detail::read_flight_log(r, Reader::child(root, "flight_log"), c.flight_log);
-  detail::read_dds(r, root, c.dds);
   detail::check_remote_leader(r, root, c);
   // `sim:` is a known key, read and validated by skein-sim itself (sim/sim_config.cpp).
 }

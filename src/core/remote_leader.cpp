@@ -19,6 +19,10 @@ double remote_sample_time(const RemoteLeaderSample& s) noexcept {
   return static_cast<double>(s.receive_ns - std::max<std::int64_t>(0, s.age_at_send_ns)) * 1e-9;
 }
 
+double shared_start_time(const RemoteLeaderSample& s) noexcept {
+  return remote_sample_time(s) + s.sw.start_offset_s;
+}
+
 DroneInput remote_leader_input(const RemoteLeaderSample& s) noexcept {
   DroneInput in;
   in.battery_pct = 100.0;

@@ -82,6 +82,8 @@ void ControlLoop::stop() {
 void ControlLoop::read_inputs() noexcept {
   if (io_.reference) ref_ = io_.reference->load();
   if (io_.remote_leader) remote_ = io_.remote_leader->load();
+  for (std::size_t k = 0; k < io_.n_followers && k < followers_.size(); ++k)
+    followers_[k] = io_.followers[k].load();
   for (std::size_t i = 0; i < step_.size(); ++i) {
     DroneSnapshot& d = snap_[i];
     d.pose = io_.poses ? io_.poses->read(i) : mocap::BodySample{};
@@ -206,9 +208,13 @@ void ControlLoop::run() noexcept {
     s.requests = std::span<const OpRequest>(ops_.data(), take_requests());
     s.reference = io_.reference ? &ref_ : nullptr;
     s.remote_leader = io_.remote_leader ? &remote_ : nullptr;
+    s.followers = std::span<const core::FollowerSample>(
+        followers_.data(), io_.followers ? std::min(io_.n_followers, followers_.size()) : 0);
     step_.step(s, static_cast<double>(w.wake_ns) * 1e-9, out_);
 
     send_outputs();
+    if (io_.shared_switch) io_.shared_switch->store(out_.shared_switch);
+    if (io_.follower_state) io_.follower_state->store(out_.follower);
     deliver_replies();
     dropped_logs_ += out_.dropped_logs;
     if (io_.log)

@@ -57,6 +57,12 @@ ControlStep::ControlStep(std::unique_ptr<config::Config> cfg, Planner& planner, 
                                 " formations");
   resolve_generated_formations(*cfg);
   remote_ = remote(*cfg);
+  cross_ = !remote_ && !cfg->dds.follower_daemons.empty();
+  if (cfg->dds.follower_daemons.size() > core::kMaxFollowerDaemons)
+    throw std::invalid_argument("ControlStep: at most " +
+                                std::to_string(core::kMaxFollowerDaemons) + " follower daemons");
+  for (const auto& d : cfg->drones) own_names_.push_back(d.name);
+  active_ = std::make_unique<bool[]>(n_);
   cfg_ = std::move(cfg);
   gains_.assign(n_, core::LawGains{});
   history_.assign(n_, core::CommandHistory{});
@@ -94,8 +100,10 @@ void ControlStep::load_table(const config::Config& c) noexcept {
   std::fill(table_.begin(), table_.end(), core::Slot{});
   for (std::size_t f = 0; f < c.formations.size(); ++f) {
     const auto& spec = c.formations[f];
-    for (std::size_t k = 0; k < spec.drones.size(); ++k)
-      table_[f * n_ + static_cast<std::size_t>(c.drone_index(spec.drones[k]))] = spec.slots[k];
+    for (std::size_t k = 0; k < spec.drones.size(); ++k) {
+      const int i = c.drone_index(spec.drones[k]);  // < 0: a follower daemon's drone
+      if (i >= 0) table_[f * n_ + static_cast<std::size_t>(i)] = spec.slots[k];
+    }
   }
 }
 
@@ -197,16 +205,25 @@ void ControlStep::reply(Outputs& out, std::uint64_t id, bool ok, const char* tex
 void ControlStep::handle(const OpRequest& r, double t, Outputs& out) noexcept {
   if (r.kind == OpKind::reload) return handle_reload(r, out);
   if (r.kind == OpKind::identify) return handle_identify(r, t, out);
-  if (remote_ && (r.kind == OpKind::start || r.kind == OpKind::formation)) {
-    char why[192];
-    std::snprintf(why, sizeof why, "%.40s is flown by another daemon: %s", cfg_->leader.c_str(),
-                  r.kind == OpKind::start ? "these drones take off when it does"
-                                          : "formation switches across daemons: not yet");
+  if (remote_ && r.kind == OpKind::start) {
+    char why[160];
+    std::snprintf(why, sizeof why,
+                  "%.40s is flown by another daemon: these drones take off when it does",
+                  cfg_->leader.c_str());
+    return reply(out, r.id, false, why);
+  }
+  if (remote_ && r.kind == OpKind::formation) {
+    char why[160];
+    std::snprintf(why, sizeof why,
+                  "%.40s is flown by another daemon, the authority for formation switches: send "
+                  "it to daemon %.31s",
+                  cfg_->leader.c_str(),
+                  remote_sample_.source[0] != '\0' ? remote_sample_.source : "(none heard yet)");
     return reply(out, r.id, false, why);
   }
   const Resolved q = resolve(r, *cfg_);
   if (!q.ok) return reply(out, r.id, false, q.text);
-  if (r.kind == OpKind::formation) return request_switch(r, q.formation, out);
+  if (r.kind == OpKind::formation) return request_switch(r, q.formation, t, out);
   char why[160] = {};
   if (!sup_.check(q.cmd, why)) return reply(out, r.id, false, why);
   sup_.apply(q.cmd, t);
@@ -221,14 +238,9 @@ void ControlStep::handle(const OpRequest& r, double t, Outputs& out) noexcept {
 }
 
 // An operator `formation`: checked here, planned off the loop, replied when the plan is back.
-void ControlStep::request_switch(const OpRequest& r, int f, Outputs& out) noexcept {
-  if (!cfg_->dds.follower_daemons.empty()) {
-    char no[160];
-    std::snprintf(no, sizeof no,
-                  "%.31s flies followers of this leader: no formation switch across daemons yet",
-                  cfg_->dds.follower_daemons.front().c_str());
-    return reply(out, r.id, false, no);
-  }
+// Across daemons (cross_): every listed follower daemon's state must be fresh and known; their
+// active drones join the one assignment (core/cross_switch.hpp).
+void ControlStep::request_switch(const OpRequest& r, int f, double t, Outputs& out) noexcept {
   if (const char* no = fs_.switch_refusal()) return reply(out, r.id, false, no);
   char why[160] = {};
   if (f == formation_ && !fs_.switch_flying()) {
@@ -239,8 +251,24 @@ void ControlStep::request_switch(const OpRequest& r, int f, Outputs& out) noexce
   c.kind = core::CommandKind::formation;
   if (!sup_.check(c, why)) return reply(out, r.id, false, why);
   const auto& spec = cfg_->formations[static_cast<std::size_t>(f)];
+  std::span<const core::FollowerSample> remote;
+  if (cross_) {
+    const auto& ids = cfg_->dds.follower_daemons;
+    if (!core::check_followers(std::span(followers_.data(), n_followers_), ids, t,
+                               core::kFollowerTimeout_s, why, sizeof why))
+      return reply(out, r.id, false, why);
+    remote = std::span(followers_.data(), ids.size());
+    std::size_t active = 0;
+    for (const auto& s : remote)
+      for (std::size_t i = 0; i < s.n; ++i) active += s.drone[i].active ? 1 : 0;
+    if (active > core::kMaxSharedDrones) {
+      std::snprintf(why, sizeof why, "%zu remote followers: at most %zu in one switch", active,
+                    core::kMaxSharedDrones);
+      return reply(out, r.id, false, why);
+    }
+  }
   if (!fs_.request_switch(r.id, f, spec.slots, sup_, leader_, cur_slot_, formation_, plan_limits(),
-                          planner_))
+                          planner_, remote))
     reply(out, r.id, false, "the switch planner is busy");
 }
 
@@ -333,6 +361,20 @@ void ControlStep::poll_plan(double t, Outputs& out) noexcept {
   if (!sup_.check(c, why)) {
     fs_.abandon_switch();
     return reply(out, fs_.result().op_id, false, why);
+  }
+  if (cross_) {  // shared, then flown when every follower daemon has acked (advance_acks)
+    const PlanResult& p = fs_.result();
+    fs_.hold();
+    ack_op_ = p.op_id;
+    core::share_plan(p, std::span(followers_.data(), cfg_->dds.follower_daemons.size()), n_,
+                     ++switch_id_,
+                     cfg_->formations[static_cast<std::size_t>(p.formation)].name.c_str(), shared_);
+    acks_ = core::open_acks(switch_id_, cfg_->dds.follower_daemons.size(), t);
+    char text[104];
+    std::snprintf(text, sizeof text, "switch %u to %.40s planned: waiting for %zu acks",
+                  static_cast<unsigned>(switch_id_), shared_.formation, acks_.n);
+    event(out, -1, "switch", text);
+    return;
   }
   sup_.apply(c, t);
   fs_.begin_switch(t);
@@ -575,6 +617,154 @@ void ControlStep::follow_remote(double t, Outputs& out) noexcept {
   event(out, -1, "remote", text);
 }
 
+// The leader's daemon: a held switch starts when every follower daemon acked it (kSwitchLead_s
+// ahead, so that the go reaches them first), or is refused (no ack within kAckTimeout_s, the
+// fleet left flying). A switch flown or refused is withdrawn from the share. Control-loop safe.
+void ControlStep::advance_acks(double t, Outputs& out) noexcept {
+  if (shared_.go && !fs_.switch_flying()) shared_ = core::SharedSwitch{};  // flown: withdrawn
+  if (acks_.id == 0) return;
+  if (fs_.phase() != FormationSwitch::Phase::switch_held)
+    return withdraw_switch(out, 0, nullptr);  // a new mission reset the phase
+  if (sup_.state() != FleetState::flying)
+    return withdraw_switch(out, ack_op_,
+                           "the fleet left flying before every follower daemon acked");
+  std::size_t missing = 0;
+  const core::AckVerdict v = core::take_acks(acks_, std::span(followers_.data(), n_followers_), t,
+                                             core::kAckTimeout_s, &missing);
+  if (v == core::AckVerdict::waiting) return;
+  if (v == core::AckVerdict::timed_out) {
+    char why[160];
+    const auto& ids = cfg_->dds.follower_daemons;
+    core::ack_refusal(why, sizeof why, missing < ids.size() ? ids[missing].c_str() : "?", acks_.id,
+                      core::kAckTimeout_s);
+    return withdraw_switch(out, ack_op_, why);
+  }
+  const PlanResult& p = fs_.result();
+  core::Command c;
+  c.kind = core::CommandKind::formation;
+  c.switch_duration_s = p.total_duration_s + core::kSwitchLead_s;
+  char why[160];
+  if (!sup_.check(c, why)) return withdraw_switch(out, ack_op_, why);
+  sup_.apply(c, t);
+  shared_.go = true;
+  shared_.start_s = t + core::kSwitchLead_s;
+  acks_ = core::AckBook{};
+  fs_.begin_switch(shared_.start_s);
+  const PlanResult& f = fs_.plan();
+  char msg[160];
+  std::snprintf(msg, sizeof msg, "switching to %s across %zu daemons: %d ms, min separation %d mm",
+                cfg_->formations[static_cast<std::size_t>(f.formation)].name.c_str(),
+                cfg_->dds.follower_daemons.size() + 1, static_cast<int>(f.total_duration_s * 1000),
+                static_cast<int>(f.min_separation_m * 1000));
+  reply(out, ack_op_, true, msg);
+}
+
+// The held switch dropped (nobody moves), the operator's request refused (`op` 0: no reply).
+void ControlStep::withdraw_switch(Outputs& out, std::uint64_t op, const char* why) noexcept {
+  if (fs_.phase() == FormationSwitch::Phase::switch_held) fs_.abandon_switch();
+  acks_ = core::AckBook{};
+  shared_ = core::SharedSwitch{};
+  if (op != 0) reply(out, op, false, why);
+}
+
+bool ControlStep::remote_fresh(double t) const noexcept {
+  return remote_sample_.receive_ns > 0 &&
+         t - core::remote_sample_time(remote_sample_) <= cfg_->safety.leader_hold_timeout_s;
+}
+
+// A follower daemon: the leader daemon's shared switch. A new one, while this fleet flies and
+// no switch of its own is on, is checked (core::check_shared_switch), held and acked; its go
+// starts it at its start time (on this daemon's clock: core::shared_start_time); withdrawn (or
+// the share stale) before the go, it is dropped. Control-loop safe.
+void ControlStep::follow_switch(double t, Outputs& out) noexcept {
+  const core::SharedSwitch& sw = remote_sample_.sw;
+  const bool fresh = remote_fresh(t);
+  char text[104];
+  if (held_id_ != 0 && fs_.phase() == FormationSwitch::Phase::switch_held) {
+    if (!fresh || sw.id != held_id_ || sup_.state() != FleetState::flying) {
+      fs_.abandon_switch();
+      std::snprintf(text, sizeof text, "switch %u dropped: %s", static_cast<unsigned>(held_id_),
+                    !fresh              ? "the share is stale"
+                    : sw.id != held_id_ ? "withdrawn by the leader's daemon"
+                                        : "the fleet left flying");
+      event(out, -1, "switch", text);
+      done_id_ = held_id_;
+      held_id_ = 0;
+    } else if (sw.go) {
+      const double start = core::shared_start_time(remote_sample_);
+      core::Command c;
+      c.kind = core::CommandKind::formation;
+      c.switch_duration_s = fs_.result().total_duration_s + std::max(0.0, start - t);
+      char why[160];
+      if (!sup_.check(c, why)) {
+        fs_.abandon_switch();
+        std::snprintf(text, sizeof text, "switch %u not flown: %.70s",
+                      static_cast<unsigned>(held_id_), why);
+        event(out, -1, "switch", text);
+        done_id_ = held_id_;
+        held_id_ = 0;
+        return;
+      }
+      sup_.apply(c, t);
+      fs_.begin_switch(start);
+      std::snprintf(text, sizeof text, "switch %u to %.40s: flown with the leader's daemon",
+                    static_cast<unsigned>(held_id_), sw.formation);
+      event(out, -1, "switch", text);
+    }
+    return;
+  }
+  if (held_id_ != 0 && !fs_.switch_flying()) {  // flown (or reset): not held again
+    done_id_ = held_id_;
+    held_id_ = 0;
+  }
+  if (held_id_ != 0 || !fresh || sw.id == 0 || sw.id == done_id_) return;
+  if (fs_.phase() != FormationSwitch::Phase::idle || sup_.state() != FleetState::flying) return;
+  for (std::size_t i = 0; i < n_; ++i) {
+    const auto& d = sup_.drone(i);
+    active_[i] = d.airborne && d.tracked && !d.retired;
+  }
+  char why[160];
+  if (!core::check_shared_switch(sw, own_names_, std::span<const bool>(active_.get(), n_), why,
+                                 sizeof why)) {
+    done_id_ = sw.id;
+    std::snprintf(text, sizeof text, "switch refused: %.80s", why);
+    event(out, -1, "switch", text);
+    return;
+  }
+  PlanResult& p = fs_.hold_buffer();
+  core::plan_from_shared(sw, own_names_, p);
+  p.formation = find_formation(*cfg_, sw.formation);
+  fs_.hold();
+  held_id_ = sw.id;
+  std::snprintf(text, sizeof text, "switch %u to %.40s held: acknowledged (%zu drones here)",
+                static_cast<unsigned>(held_id_), sw.formation, p.n);
+  event(out, -1, "switch", text);
+}
+
+// A follower daemon's state for the leader's daemon: per drone its leader-frame position (eq. 2,
+// as FormationSwitch plans with), its commanded slot, active; the switch it holds. Control-loop
+// safe.
+void ControlStep::fill_follower_state(Outputs& out) const noexcept {
+  core::FollowerSample& f = out.follower;
+  std::snprintf(f.daemon_id, sizeof f.daemon_id, "%s", cfg_->dds.daemon_id.c_str());
+  f.seq = tick_;
+  f.n = std::min(n_, core::kMaxDaemonDrones);
+  f.switch_ack = held_id_;
+  const auto& L = sup_.drone(leader_);
+  for (std::size_t i = 0; i < f.n; ++i) {
+    const auto& d = sup_.drone(i);
+    core::FollowerDrone& o = f.drone[i];
+    std::snprintf(o.name, sizeof o.name, "%s", own_names_[i].c_str());
+    const core::Vec2 rel = core::world_to_body(
+        core::Vec2(d.position.x() - L.position.x(), d.position.y() - L.position.y()), L.yaw);
+    o.lx = rel.x();
+    o.ly = rel.y();
+    o.dz = d.position.z() - L.position.z();
+    o.slot = cur_slot_[i];
+    o.active = d.airborne && d.tracked && !d.retired && L.tracked;
+  }
+}
+
 void ControlStep::step(const Snapshot& s, double t, Outputs& out) noexcept {
   now_ns_ = s.now_ns;
   ++tick_;
@@ -591,16 +781,24 @@ void ControlStep::step(const Snapshot& s, double t, Outputs& out) noexcept {
   sup_.clear_events();
   sup_.step(inputs_, t);
   if (remote_) follow_remote(t, out);
+  if (cross_ && !s.followers.empty()) {
+    n_followers_ = std::min(s.followers.size(), followers_.size());
+    std::copy_n(s.followers.begin(), n_followers_, followers_.begin());
+  }
   for (const OpRequest& r : s.requests) handle(r, t, out);
   if (prev_state_ == FleetState::taking_off && sup_.state() == FleetState::forming)
     fs_.request_formup(sup_, leader_, cur_slot_, formation_, plan_limits(), planner_);
   prev_state_ = sup_.state();
   poll_plan(t, out);
+  if (cross_) advance_acks(t, out);
+  if (remote_) follow_switch(t, out);
   fs_.advance(sup_.state(), t, cur_slot_, formation_);
   advance_identify(t, out);
   for (std::size_t i = 0; i < n_; ++i) control(i, t, dt, out);
   log_events(s, t, out);
   fill_fleet(out);
+  out.shared_switch = shared_;
+  if (remote_) fill_follower_state(out);
 }
 
 }  // namespace skein::daemon

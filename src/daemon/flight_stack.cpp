@@ -103,6 +103,12 @@ LoopIo FlightStack::loop_io() noexcept {
   io.frames = &frames_;
   io.reference = &reference_;
   io.remote_leader = &remote_leader_;
+  if (!cfg_.dds.follower_daemons.empty() && cfg_.dds.remote_leader.empty()) {
+    io.followers = followers_.data();
+    io.n_followers = std::min(cfg_.dds.follower_daemons.size(), followers_.size());
+    io.shared_switch = &shared_switch_;
+  }
+  if (!cfg_.dds.remote_leader.empty()) io.follower_state = &follower_state_;
   return io;
 }
 

@@ -19,6 +19,8 @@ FormationSwitch::FormationSwitch(std::size_t n)
 
 const char* FormationSwitch::switch_refusal() const noexcept {
   if (phase_ == Phase::switch_planning) return "a formation switch is being planned";
+  if (phase_ == Phase::switch_held)
+    return "a formation switch waits for the follower daemons' acknowledgements";
   if (phase_ == Phase::formup_planning || phase_ == Phase::formup_flying)
     return "the followers are still forming up";
   return nullptr;
@@ -26,7 +28,7 @@ const char* FormationSwitch::switch_refusal() const noexcept {
 
 bool FormationSwitch::blocks_reload() const noexcept {
   return phase_ == Phase::formup_planning || phase_ == Phase::switch_planning ||
-         phase_ == Phase::switch_flying;
+         phase_ == Phase::switch_held || phase_ == Phase::switch_flying;
 }
 
 // The active followers (airborne, tracked, not retired) with their leader-frame positions
@@ -77,7 +79,7 @@ void FormationSwitch::request_formup(const core::Supervisor& sup, std::size_t le
   q.duration_s = lim.duration_s;
   q.max_speed_mps = lim.max_speed_mps;
   q.min_separation_m = lim.min_separation_m;
-  if (phase_ == Phase::switch_planning) return;
+  if (phase_ == Phase::switch_planning || phase_ == Phase::switch_held) return;
   if (planner.submit(q))
     phase_ = Phase::formup_planning;
   else if (phase_ == Phase::formup_planning)
@@ -87,11 +89,14 @@ void FormationSwitch::request_formup(const core::Supervisor& sup, std::size_t le
 bool FormationSwitch::request_switch(std::uint64_t op, int f, std::span<const core::Slot> target,
                                      const core::Supervisor& sup, std::size_t leader,
                                      std::span<core::Slot> cur_slot, int& formation,
-                                     const PlanLimits& lim, Planner& planner) noexcept {
+                                     const PlanLimits& lim, Planner& planner,
+                                     std::span<const core::FollowerSample> remote) noexcept {
   PlanRequest& q = *req_;
   q.op_id = op;
   q.formation = f;
   fill_followers(sup, leader, cur_slot, false);
+  char why[96];
+  if (!remote.empty() && !core::add_remote_followers(q, remote, n_, why, sizeof why)) return false;
   q.m = std::min(target.size(), core::kMaxDrones);
   for (std::size_t k = 0; k < q.m; ++k) q.target[k] = target[k];
   q.duration_s = lim.duration_s;
@@ -111,6 +116,7 @@ FormationSwitch::Polled FormationSwitch::poll(Planner& planner, FleetState st, d
   // plan, when it comes back, is stale.
   if (phase_ == Phase::formup_planning && st != FleetState::forming && st != FleetState::flying)
     phase_ = Phase::idle;
+  if (phase_ == Phase::switch_held) return Polled::nothing;  // in_ holds the plan
   if (!planner.poll(*in_)) return Polled::nothing;
   if (phase_ == Phase::formup_planning && in_->op_id == 0) {
     phase_ = Phase::idle;
@@ -139,9 +145,10 @@ void FormationSwitch::begin_switch(double t) noexcept {
 }
 
 void FormationSwitch::finish_switch(std::span<core::Slot> cur_slot, int& formation) noexcept {
-  for (std::size_t k = 0; k < plan_->n; ++k)
-    cur_slot[static_cast<std::size_t>(plan_->drone[k])] = plan_->path[k].end;
-  formation = plan_->formation;
+  for (std::size_t k = 0; k < plan_->n; ++k)  // another daemon's drones are not ours to keep
+    if (plan_->drone[k] >= 0 && static_cast<std::size_t>(plan_->drone[k]) < cur_slot.size())
+      cur_slot[static_cast<std::size_t>(plan_->drone[k])] = plan_->path[k].end;
+  if (plan_->formation >= 0) formation = plan_->formation;
   phase_ = Phase::idle;
   std::fill(plan_index_.begin(), plan_index_.end(), -1);
 }

@@ -57,8 +57,8 @@ bool check_formations(const config::Config& c, char* why, std::size_t n) noexcep
       std::snprintf(why, n, "formation '%s' is not resolved to listed slots", spec.name.c_str());
       return false;
     }
-    for (const auto& d : spec.drones)
-      if (c.drone_index(d) < 0) {
+    for (const auto& d : spec.drones)  // another daemon's drones: with follower daemons only
+      if (c.drone_index(d) < 0 && c.dds.follower_daemons.empty()) {
         std::snprintf(why, n, "formation '%s' names unknown drone '%s'", spec.name.c_str(),
                       d.c_str());
         return false;

@@ -39,6 +39,9 @@ struct Bridge::Dds {
   std::vector<dds_entity_t> pose, setpoint, battery;  // per drone
   dds_entity_t tf = 0, status = 0, reference = 0, waitset = 0, read_cond = 0;
   dds_entity_t share = 0, share_reader = 0, share_cond = 0;  // the leader share (one of them)
+  dds_entity_t follower = 0, follower_reader = 0, follower_cond = 0;  // follower states
+  std::vector<SwitchPathMsg> paths;                                   // the share's switch paths
+  std::vector<FollowerDroneMsg> fdrones;                              // the follower state's drones
   // Message storage reused every cycle (the bridge thread may allocate; it rarely needs to).
   std::vector<TransformStamped> transforms;
   std::vector<DroneStatusMsg> drones;
@@ -119,6 +122,22 @@ Bridge::Bridge(daemon::FlightStack& stack)
     check(dds_waitset_attach(d.waitset, d.share_cond, d.share_reader), "waitset attach");
     spdlog::info("dds: following remote leader {} on {}", opt_.remote_leader, share_topic);
   }
+  const std::string follower_topic = fleet_topic(opt_.ns, "follower/state");
+  if (!opt_.remote_leader.empty()) {
+    d.follower = d.writer(&skein_msgs_msg_dds__FollowerState__desc, follower_topic);
+  } else if (!opt_.follower_daemons.empty()) {  // keep-last per writer: one per follower daemon
+    dds_qos_t* fq = dds_create_qos();
+    dds_qset_reliability(fq, DDS_RELIABILITY_BEST_EFFORT, 0);
+    dds_qset_history(fq, DDS_HISTORY_KEEP_LAST, 1);
+    d.follower_reader = dds_create_reader(
+        d.participant, d.topic(&skein_msgs_msg_dds__FollowerState__desc, follower_topic), fq,
+        nullptr);
+    dds_delete_qos(fq);
+    check(d.follower_reader, "create reader follower/state");
+    d.follower_cond =
+        check(dds_create_readcondition(d.follower_reader, DDS_ANY_STATE), "read condition");
+    check(dds_waitset_attach(d.waitset, d.follower_cond, d.follower_reader), "waitset attach");
+  }
   d.transforms.assign(names_.size(), TransformStamped{});
   d.drones.assign(names_.size(), DroneStatusMsg{});
   d.records.assign(names_.size(), daemon::DroneRecord{});
@@ -135,8 +154,13 @@ Bridge::~Bridge() {
 }
 
 BridgeStats Bridge::stats() const noexcept {
-  return {cycles_.load(), references_.load(), rejected_.load(), shares_.load(),
-          shares_rejected_.load()};
+  return {cycles_.load(),
+          references_.load(),
+          rejected_.load(),
+          shares_.load(),
+          shares_rejected_.load(),
+          follower_states_.load(),
+          follower_states_rejected_.load()};
 }
 
 void Bridge::run() noexcept {
@@ -156,6 +180,7 @@ void Bridge::run() noexcept {
     dds_waitset_wait(dds_->waitset, nullptr, 0, next > now ? next - now : 0);
     take_references();
     if (dds_->share_reader > 0) take_shares();
+    if (dds_->follower_reader > 0) take_follower_states();
   }
 }
 
@@ -183,6 +208,48 @@ void Bridge::take_shares() {
   dds_return_loan(d.share_reader, samples, n);
 }
 
+// The follower daemons' states: each into its listed daemon's seqlock; an unlisted one refused.
+void Bridge::take_follower_states() {
+  Dds& d = *dds_;
+  constexpr std::size_t kMax = 8;
+  void* samples[kMax] = {};
+  dds_sample_info_t infos[kMax];
+  const dds_return_t n = dds_take(d.follower_reader, samples, infos, kMax, kMax);
+  if (n <= 0) return;
+  const std::int64_t rx = rt::mono_ns();
+  for (dds_return_t k = 0; k < n; ++k) {
+    if (!infos[k].valid_data) continue;
+    std::string why;
+    const auto f = follower_state_from(*static_cast<const FollowerStateMsg*>(samples[k]), rx, why);
+    std::size_t at = opt_.follower_daemons.size();
+    if (f)
+      for (std::size_t i = 0; i < opt_.follower_daemons.size(); ++i)
+        if (opt_.follower_daemons[i] == f->daemon_id) at = i;
+    if (f && at == opt_.follower_daemons.size())
+      why = std::string("daemon '") + f->daemon_id + "' is not in dds.follower_daemons";
+    if (!f || at >= core::kMaxFollowerDaemons) {
+      if (follower_states_rejected_.fetch_add(1) % 100 == 0)
+        spdlog::warn("dds: follower state refused: {} ({} so far)", why,
+                     follower_states_rejected_.load());
+      continue;
+    }
+    stack_.follower(at).store(*f);
+    follower_states_.fetch_add(1, std::memory_order_relaxed);
+  }
+  dds_return_loan(d.follower_reader, samples, n);
+}
+
+// A follower daemon's state: the loop's view of its drones and its ack.
+void Bridge::publish_follower_state(std::int64_t mono, std::int64_t offset) {
+  const core::FollowerSample f = stack_.follower_state().load();
+  if (f.daemon_id[0] == '\0') return;  // the loop has not filled it yet
+  FollowerStateMsg m{};
+  fill_follower_state(m, f, dds_->fdrones, mono, rt::mono_ns(), offset);
+  m.seq = ++follower_seq_;
+  dds_write(dds_->follower, &m);
+  follower_states_.fetch_add(1, std::memory_order_relaxed);
+}
+
 // The leader share: the leader's latest mocap sample (once per sample), its record, the fleet,
 // and the trajectory's acceleration while the fleet flies it (the followers' feed-forward).
 void Bridge::publish_share(const daemon::FleetView& fleet, std::int64_t mono, std::int64_t offset) {
@@ -206,8 +273,9 @@ void Bridge::publish_share(const daemon::FleetView& fleet, std::int64_t mono, st
       }
   src.send_ns = mono;
   src.mono_to_real_ns = offset;
+  if (!opt_.follower_daemons.empty()) src.sw = stack_.shared_switch().load();
   LeaderShareMsg m{};
-  fill_share(m, src);
+  fill_share(m, src, dds_->paths);
   dds_write(dds_->share, &m);
   shares_.fetch_add(1, std::memory_order_relaxed);
 }
@@ -262,6 +330,7 @@ void Bridge::publish() {
     dds_write(d.setpoint[i], &sp);
   }
   if (d.share > 0 && leader_ >= 0) publish_share(fleet, rt::mono_ns(), offset);
+  if (d.follower > 0) publish_follower_state(mono, offset);
   if (ntf > 0) {
     TFMessage tf{};
     tf.transforms._maximum = static_cast<std::uint32_t>(ntf);

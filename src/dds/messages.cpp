@@ -1,6 +1,7 @@
 // Records <-> ROS messages (see messages.hpp).
 #include "skein/dds/messages.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -142,7 +143,25 @@ std::optional<core::ReferenceSample> reference_from(const PoseStamped& m, std::i
   return r;
 }
 
-void fill_share(LeaderShareMsg& m, const ShareSource& src) noexcept {
+namespace {
+
+skein_msgs_msg_dds__Slot_ slot_msg(const core::Slot& s) noexcept {
+  return {s.lx, s.ly, s.dz, s.dyaw};
+}
+core::Slot slot_of(const skein_msgs_msg_dds__Slot_& m) noexcept {
+  return core::Slot{m.lx, m.ly, m.dz, m.dyaw};
+}
+// A name into a fixed field: false when missing or too long.
+template <std::size_t N>
+bool copy_name(char (&dst)[N], const char* src) noexcept {
+  if (src == nullptr || *src == '\0' || std::strlen(src) >= N) return false;
+  std::snprintf(dst, N, "%s", src);
+  return true;
+}
+
+}  // namespace
+
+void fill_share(LeaderShareMsg& m, const ShareSource& src, std::vector<SwitchPathMsg>& paths) {
   const mocap::BodySample& s = src.pose;
   const std::int64_t capture = s.capture_ns != 0 ? s.capture_ns : s.receive_ns;
   header(m.header, capture + src.mono_to_real_ns);
@@ -166,6 +185,29 @@ void fill_share(LeaderShareMsg& m, const ShareSource& src) noexcept {
   m.leader_tracked = src.record.pose_ok && s.valid && capture != 0;
   m.age_at_send_ns = capture != 0 ? src.send_ns - capture : 0;
   m.capture_monotonic_ns = capture;
+  const core::SharedSwitch& sw = src.sw;
+  paths.resize(std::min(sw.n, core::kMaxSharedDrones));
+  for (std::size_t k = 0; k < paths.size(); ++k) {
+    SwitchPathMsg& p = paths[k];
+    const core::SlotPath& q = sw.path[k];
+    p.drone = text(sw.name[k]);
+    p.start = slot_msg(q.start);
+    p.target = slot_msg(q.end);
+    p.delay = q.delay;
+    p.duration = q.duration;
+    p.bump = q.bump;
+    p.bump_ramp = q.bump_ramp;
+  }
+  m.switch_id = sw.id;
+  m.switch_formation = text(sw.formation);
+  m.switch_paths._maximum = static_cast<std::uint32_t>(paths.size());
+  m.switch_paths._length = static_cast<std::uint32_t>(paths.size());
+  m.switch_paths._buffer = paths.data();
+  m.switch_paths._release = false;
+  m.switch_duration = sw.total_duration_s;
+  m.switch_go = sw.go;
+  m.switch_start_offset =
+      sw.go && capture != 0 ? sw.start_s - static_cast<double>(capture) * 1e-9 : 0.0;
 }
 
 std::optional<core::RemoteLeaderSample> remote_leader_from(const LeaderShareMsg& m,
@@ -216,7 +258,101 @@ std::optional<core::RemoteLeaderSample> remote_leader_from(const LeaderShareMsg&
   r.source_capture_ns = m.capture_monotonic_ns;
   r.receive_ns = receive_ns;
   r.seq = m.seq;
+  std::snprintf(r.source, sizeof r.source, "%s", m.source != nullptr ? m.source : "");
+  if (m.switch_id != 0) {  // the values are checked by core::check_shared_switch in B's loop
+    core::SharedSwitch& sw = r.sw;
+    if (m.switch_paths._length > core::kMaxSharedDrones) {
+      why = "the switch has " + std::to_string(m.switch_paths._length) + " paths: at most " +
+            std::to_string(core::kMaxSharedDrones);
+      return std::nullopt;
+    }
+    sw.id = m.switch_id;
+    if (!copy_name(sw.formation, m.switch_formation)) {
+      why = "the switch's formation name is missing or too long";
+      return std::nullopt;
+    }
+    sw.n = m.switch_paths._length;
+    for (std::size_t k = 0; k < sw.n; ++k) {
+      const SwitchPathMsg& p = m.switch_paths._buffer[k];
+      if (!copy_name(sw.name[k], p.drone)) {
+        why = "switch path " + std::to_string(k + 1) + ": drone name missing or too long";
+        return std::nullopt;
+      }
+      sw.path[k].start = slot_of(p.start);
+      sw.path[k].end = slot_of(p.target);
+      sw.path[k].delay = p.delay;
+      sw.path[k].duration = p.duration;
+      sw.path[k].bump = p.bump;
+      sw.path[k].bump_ramp = p.bump_ramp;
+    }
+    sw.total_duration_s = m.switch_duration;
+    sw.go = m.switch_go;
+    sw.start_offset_s = m.switch_start_offset;
+  }
   return r;
+}
+
+void fill_follower_state(FollowerStateMsg& m, const core::FollowerSample& f,
+                         std::vector<FollowerDroneMsg>& drones, std::int64_t tick_ns,
+                         std::int64_t send_ns, std::int64_t mono_to_real_ns) {
+  header(m.header, tick_ns + mono_to_real_ns);
+  m.source = text(f.daemon_id);
+  m.seq = f.seq;
+  drones.resize(std::min(f.n, core::kMaxDaemonDrones));
+  for (std::size_t i = 0; i < drones.size(); ++i) {
+    const core::FollowerDrone& d = f.drone[i];
+    drones[i].name = text(d.name);
+    drones[i].lx = d.lx;
+    drones[i].ly = d.ly;
+    drones[i].dz = d.dz;
+    drones[i].slot = slot_msg(d.slot);
+    drones[i].active = d.active;
+  }
+  m.drones._maximum = static_cast<std::uint32_t>(drones.size());
+  m.drones._length = static_cast<std::uint32_t>(drones.size());
+  m.drones._buffer = drones.data();
+  m.drones._release = false;
+  m.switch_ack = f.switch_ack;
+  m.age_at_send_ns = send_ns - tick_ns;
+}
+
+std::optional<core::FollowerSample> follower_state_from(const FollowerStateMsg& m,
+                                                        std::int64_t receive_ns, std::string& why) {
+  core::FollowerSample f;
+  if (!copy_name(f.daemon_id, m.source)) {
+    why = "the follower state's source (daemon_id) is missing or too long";
+    return std::nullopt;
+  }
+  if (m.drones._length > core::kMaxDaemonDrones) {
+    why = "the follower state has " + std::to_string(m.drones._length) + " drones: at most " +
+          std::to_string(core::kMaxDaemonDrones);
+    return std::nullopt;
+  }
+  f.seq = m.seq;
+  f.n = m.drones._length;
+  for (std::size_t i = 0; i < f.n; ++i) {
+    const FollowerDroneMsg& d = m.drones._buffer[i];
+    core::FollowerDrone& o = f.drone[i];
+    if (!copy_name(o.name, d.name)) {
+      why = "follower drone " + std::to_string(i + 1) + ": name missing or too long";
+      return std::nullopt;
+    }
+    o.lx = d.lx;
+    o.ly = d.ly;
+    o.dz = d.dz;
+    o.slot = slot_of(d.slot);
+    o.active = d.active;
+    if (!std::isfinite(o.lx) || !std::isfinite(o.ly) || !std::isfinite(o.dz) ||
+        !std::isfinite(o.slot.lx) || !std::isfinite(o.slot.ly) || !std::isfinite(o.slot.dz) ||
+        !std::isfinite(o.slot.dyaw)) {
+      why = std::string("follower drone ") + o.name + ": non-finite position or slot";
+      return std::nullopt;
+    }
+  }
+  f.switch_ack = m.switch_ack;
+  f.age_at_send_ns = m.age_at_send_ns;
+  f.receive_ns = receive_ns;
+  return f;
 }
 
 }  // namespace skein::dds

@@ -101,6 +101,23 @@ TEST_CASE("dds section: a follower daemon names the remote leader") {
   CHECK(a2.config->dds.follower_daemons == std::vector<std::string>{"lab-b", "lab_c"});
 }
 
+TEST_CASE("dds section: a formation names a follower daemon's drone only with follower_daemons") {
+  const std::string remote = "      uav3: [-0.8, -0.8]\n      uav9: [-1.6, 0.0]\n";
+  check_rule({"a formation slot for a drone of no daemon", "      uav3: [-0.8, -0.8]\n", remote,
+              "formations.triangle.slots.uav9", "uav9: [-1.6", "uav9",
+              "unknown drone 'uav9' (not in drones; a follower daemon's drone needs "
+              "dds.follower_daemons)"},
+             kBase + kSection);
+  const LoadResult a = load_config_string(edit(kBase, "      uav3: [-0.8, -0.8]\n", remote) +
+                                              kSection + "  follower_daemons: [lab-b]\n",
+                                          "a.yaml");
+  INFO(format_errors(a.errors));
+  REQUIRE(a.ok());
+  const auto& tri = a.config->formations[0];
+  CHECK(tri.drones == std::vector<std::string>{"uav2", "uav3", "uav9"});
+  CHECK(tri.slots[2].lx == -1.6);
+}
+
 TEST_CASE("dds section: remote_leader and daemon_id rules at file:line:col") {
   const std::string b = follower_daemon("");
   const auto check = [&](const char* what, const std::string& base, const std::string& from,

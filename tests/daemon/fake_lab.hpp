@@ -123,6 +123,7 @@ class FakeLab {
     if (fresh_reference) reference.receive_ns = s.now_ns;
     s.reference = &reference;
     s.remote_leader = remote_leader;
+    s.followers = followers;
     step_.step(s, t_, out_);
     for (std::size_t k = 0; k < out_.n_replies; ++k) replies.push_back(out_.replies[k]);
   }
@@ -162,6 +163,8 @@ class FakeLab {
   bool fresh_reference = false;
   /// The remote leader's share the loop sees (dds.remote_leader; null: none).
   const core::RemoteLeaderSample* remote_leader = nullptr;
+  /// The follower daemons' states the loop sees (dds.follower_daemons; empty: none).
+  std::span<const core::FollowerSample> followers;
 
   /// Where drone i's slot is in the world now (leader pose + R(psi_L) l^d).
   core::Vec3 slot_world(std::size_t i) {

@@ -138,8 +138,7 @@ TEST_CASE("remote leader: a share that stops holds B's fleet, then lands it") {
   CHECK(lab.b.t() - cut == Approx(2.0).margin(0.05));  // leader_land_timeout_s
 }
 
-TEST_CASE(
-    "remote leader: A with follower daemons refuses formation switches (not across daemons)") {
+TEST_CASE("remote leader: A with a silent follower daemon refuses formation switches naming it") {
   auto cfg = skein::test::make_config(3);
   cfg->dds.enabled = true;
   cfg->dds.follower_daemons = {"lab-b"};
@@ -149,7 +148,7 @@ TEST_CASE(
   REQUIRE(a.step().supervisor().state() == FleetState::flying);
   const auto r = a.request(OpKind::formation, "column");
   CHECK_FALSE(r.accepted);
-  CHECK(std::string(r.reason).find("lab-b flies followers of this leader") != std::string::npos);
+  CHECK(std::string(r.reason) == "follower daemon lab-b is silent (no state received)");
   CHECK(a.step().supervisor().state() == FleetState::flying);
   CHECK(std::string(a.out().fleet.formation) == "tri");
 }

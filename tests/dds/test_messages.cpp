@@ -3,6 +3,8 @@
 
 #include <cmath>
 #include <cstring>
+#include <string>
+#include <vector>
 
 #include "skein/core/geometry.hpp"
 #include "skein/dds/messages.hpp"
@@ -153,7 +155,8 @@ TEST_CASE("dds messages: the leader share from A's views, and back into B's samp
   src.send_ns = 7'015'000'000;  // 15 ms after the capture
   src.mono_to_real_ns = 1'700'000'000'000'000'000LL;
   LeaderShareMsg m{};
-  fill_share(m, src);
+  std::vector<SwitchPathMsg> paths;
+  fill_share(m, src, paths);
   CHECK(std::strcmp(m.source, "lab-a") == 0);
   CHECK(std::strcmp(m.leader, "uav1") == 0);
   CHECK(std::strcmp(m.state, "switching") == 0);
@@ -195,7 +198,121 @@ TEST_CASE("dds messages: the leader share from A's views, and back into B's samp
 
   src.record.flight = core::FlightStatus::landed;
   src.record.pose_ok = false;  // A has no fresh pose of its leader
-  fill_share(m, src);
+  fill_share(m, src, paths);
   CHECK(std::strcmp(m.flight, "landed") == 0);
   CHECK_FALSE(m.leader_tracked);
+}
+
+TEST_CASE("dds messages: a shared switch in the leader share, and back into B's sample") {
+  ShareSource src;
+  src.daemon_id = "lab-a";
+  src.leader = "uav1";
+  src.pose.qw = 1;
+  src.pose.valid = true;
+  src.pose.capture_ns = 7'000'000'000;
+  src.send_ns = 7'010'000'000;
+  src.fleet.state = static_cast<std::uint8_t>(core::FleetState::switching);
+  core::SharedSwitch& sw = src.sw;
+  sw.id = 3;
+  std::strcpy(sw.formation, "wide");
+  sw.n = 2;
+  std::strcpy(sw.name[0], "uav3");
+  std::strcpy(sw.name[1], "uav4");
+  sw.path[0].start = core::Slot{-1, 1, 0, 0};
+  sw.path[0].end = core::Slot{-2, 0, 0.1, 0.2};
+  sw.path[0].duration = 3.0;
+  sw.path[1].delay = 0.5;
+  sw.path[1].bump = 0.4;
+  sw.path[1].bump_ramp = 0.25;
+  sw.total_duration_s = 3.5;
+  sw.go = true;
+  sw.start_s = 7.3;  // 0.3 s after the capture
+  LeaderShareMsg m{};
+  std::vector<SwitchPathMsg> paths;
+  fill_share(m, src, paths);
+  CHECK(m.switch_id == 3);
+  CHECK(std::strcmp(m.switch_formation, "wide") == 0);
+  REQUIRE(m.switch_paths._length == 2);
+  CHECK(std::strcmp(m.switch_paths._buffer[1].drone, "uav4") == 0);
+  CHECK(m.switch_go);
+  CHECK(m.switch_start_offset == Approx(0.3));
+  std::string why;
+  const auto r = remote_leader_from(m, "uav1", 9'000'000'000, why);
+  REQUIRE(r);
+  CHECK(std::strcmp(r->source, "lab-a") == 0);
+  CHECK(r->sw.id == 3);
+  CHECK(r->sw.n == 2);
+  CHECK(std::strcmp(r->sw.name[0], "uav3") == 0);
+  CHECK(r->sw.path[0].end.dz == 0.1);
+  CHECK(r->sw.path[0].end.dyaw == 0.2);
+  CHECK(r->sw.path[1].delay == 0.5);
+  CHECK(r->sw.path[1].bump == 0.4);
+  CHECK(r->sw.path[1].bump_ramp == 0.25);
+  CHECK(r->sw.total_duration_s == 3.5);
+  CHECK(r->sw.go);
+  CHECK(core::shared_start_time(*r) == Approx(9.0 - 0.01 + 0.3));  // on B's clock
+  // A path without a drone name, or too many paths: refused.
+  LeaderShareMsg bad = m;
+  std::vector<SwitchPathMsg> bad_paths(paths);
+  bad_paths[0].drone = const_cast<char*>("");
+  bad.switch_paths._buffer = bad_paths.data();
+  CHECK_FALSE(remote_leader_from(bad, "uav1", 1, why));
+  CHECK(why == "switch path 1: drone name missing or too long");
+  bad = m;
+  bad.switch_paths._length = core::kMaxSharedDrones + 1;
+  CHECK_FALSE(remote_leader_from(bad, "uav1", 1, why));
+  CHECK(why.find("at most 32") != std::string::npos);
+  // No switch: none in the sample.
+  src.sw = core::SharedSwitch{};
+  fill_share(m, src, paths);
+  CHECK(m.switch_id == 0);
+  CHECK(m.switch_paths._length == 0);
+  const auto none = remote_leader_from(m, "uav1", 1, why);
+  REQUIRE(none);
+  CHECK(none->sw.id == 0);
+}
+
+TEST_CASE("dds messages: a follower daemon's state, and back into A's sample") {
+  core::FollowerSample f;
+  std::strcpy(f.daemon_id, "lab-b");
+  f.n = 2;
+  std::strcpy(f.drone[0].name, "uav3");
+  std::strcpy(f.drone[1].name, "uav4");
+  f.drone[1].lx = -2.0;
+  f.drone[1].ly = 0.5;
+  f.drone[1].dz = 0.1;
+  f.drone[1].slot = core::Slot{-2, 0.5, 0, 0};
+  f.drone[1].active = true;
+  f.switch_ack = 4;
+  FollowerStateMsg m{};
+  std::vector<FollowerDroneMsg> drones;
+  fill_follower_state(m, f, drones, 5'000'000'000, 5'004'000'000, 1'000'000'000);
+  CHECK(std::strcmp(m.source, "lab-b") == 0);
+  CHECK(m.age_at_send_ns == 4'000'000);
+  CHECK(from_ros_time(m.header.stamp) == 6'000'000'000);
+  REQUIRE(m.drones._length == 2);
+  std::string why;
+  const auto r = follower_state_from(m, 8'000'000'000, why);
+  REQUIRE(r);
+  CHECK(std::strcmp(r->daemon_id, "lab-b") == 0);
+  CHECK(r->n == 2);
+  CHECK(std::strcmp(r->drone[1].name, "uav4") == 0);
+  CHECK(r->drone[1].lx == -2.0);
+  CHECK(r->drone[1].slot.ly == 0.5);
+  CHECK(r->drone[1].active);
+  CHECK_FALSE(r->drone[0].active);
+  CHECK(r->switch_ack == 4);
+  CHECK(core::follower_sample_time(*r) == Approx(7.996));
+  FollowerStateMsg bad = m;
+  std::vector<FollowerDroneMsg> bd(drones);
+  bd[1].dz = std::nan("");
+  bad.drones._buffer = bd.data();
+  CHECK_FALSE(follower_state_from(bad, 1, why));
+  CHECK(why == "follower drone uav4: non-finite position or slot");
+  bad = m;
+  bad.source = const_cast<char*>("");
+  CHECK_FALSE(follower_state_from(bad, 1, why));
+  bad = m;
+  bad.drones._length = core::kMaxDaemonDrones + 1;
+  CHECK_FALSE(follower_state_from(bad, 1, why));
 }

@@ -15,3 +15,10 @@ string flight                     # the leader's: landed taking_off flying landi
 bool leader_tracked
 int64 age_at_send_ns              # send time - capture time, on the sender's clock
 int64 capture_monotonic_ns        # capture time on the sender's CLOCK_MONOTONIC
+# A formation switch across daemons (switch_id 0: none)
+uint32 switch_id
+string switch_formation
+SwitchPath[] switch_paths         # the follower daemons' drones
+float64 switch_duration           # s, the whole switch
+bool switch_go                    # every follower daemon acked: fly from the start
+float64 switch_start_offset       # s: the start - this share's capture time

@@ -15,6 +15,7 @@
 
 #include <cstdint>
 
+#include "skein/core/cross_switch.hpp"
 #include "skein/core/predictor.hpp"
 #include "skein/core/supervisor.hpp"
 
@@ -35,11 +36,17 @@ struct RemoteLeaderSample {
   std::int64_t source_capture_ns = 0;  // the capture time on A's CLOCK_MONOTONIC (latency)
   std::int64_t receive_ns = 0;         // B's CLOCK_MONOTONIC arrival; 0 = none received yet
   std::uint32_t seq = 0;               // A's sequence number
+  char source[32] = {};                // A's dds.daemon_id
+  SharedSwitch sw;                     // A's formation switch across daemons (id 0: none)
 };
 
 /// The sample's capture time on B's clock (s): its arrival minus its age when A sent it (the
 /// transport's own delay counts as age: the rules see a pose as old as it is, or older).
 double remote_sample_time(const RemoteLeaderSample& s) noexcept;
+
+/// A shared switch's start on B's clock (s): the share's capture time on B's clock plus the
+/// switch's start offset from it. Control-loop safe.
+double shared_start_time(const RemoteLeaderSample& s) noexcept;
 
 /// The remote leader as one supervisor input: connected and tracked while samples come (none
 /// yet: no sample, link connecting), A's leader's flight status, battery unknown (100), no Tello

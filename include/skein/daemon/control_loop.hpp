@@ -16,6 +16,7 @@
 // ControlStep, the planners (daemon/planner.hpp) and the config adapters (daemon/loop_config.hpp).
 #pragma once
 
+#include <array>
 #include <atomic>
 #include <cstddef>
 #include <cstdint>
@@ -60,6 +61,14 @@ struct LoopIo {
   /// The remote leader's share (dds.remote_leader; written by the DDS bridge's thread; null:
   /// none).
   const rt::Seqlock<core::RemoteLeaderSample>* remote_leader = nullptr;
+  /// Formation switches across daemons (core/cross_switch.hpp; the DDS bridge's other ends):
+  /// the follower daemons' states in (n_followers of them, dds.follower_daemons' order), this
+  /// daemon's shared switch out (a leader's daemon with follower daemons), its follower state
+  /// out (a follower daemon). Null: none.
+  const rt::Seqlock<core::FollowerSample>* followers = nullptr;
+  std::size_t n_followers = 0;
+  rt::Seqlock<core::SharedSwitch>* shared_switch = nullptr;
+  rt::Seqlock<core::FollowerSample>* follower_state = nullptr;
 };
 
 class ControlLoop {
@@ -118,6 +127,7 @@ class ControlLoop {
   std::vector<OpRequest> ops_;
   core::ReferenceSample ref_;
   core::RemoteLeaderSample remote_;
+  std::array<core::FollowerSample, core::kMaxFollowerDaemons> followers_{};
   std::vector<std::uint32_t> sent_seq_;
   std::vector<OpReply> backlog_;  // replies the ring refused, retried next tick
   std::size_t n_backlog_ = 0;

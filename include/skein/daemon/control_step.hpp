@@ -14,10 +14,12 @@
 // of it and swaps the pointer.
 #pragma once
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <memory>
 #include <span>
+#include <string>
 #include <vector>
 
 #include "skein/config/config.hpp"
@@ -69,6 +71,9 @@ struct Snapshot {
   /// supervisor holds one more drone than the config (the leader, index size()), never
   /// commanded: its input is this sample (core/remote_leader.hpp).
   const core::RemoteLeaderSample* remote_leader = nullptr;
+  /// The leader's daemon with dds.follower_daemons: each follower daemon's latest state, in the
+  /// listed order (core/cross_switch.hpp; empty: none received, the daemons are silent).
+  std::span<const core::FollowerSample> followers;
 };
 
 class ControlStep {
@@ -106,7 +111,7 @@ class ControlStep {
  private:
   void take_inputs(const Snapshot& s, Outputs& out) noexcept;
   void handle(const OpRequest& r, double t, Outputs& out) noexcept;
-  void request_switch(const OpRequest& r, int f, Outputs& out) noexcept;
+  void request_switch(const OpRequest& r, int f, double t, Outputs& out) noexcept;
   void handle_reload(const OpRequest& r, Outputs& out) noexcept;
   void handle_identify(const OpRequest& r, double t, Outputs& out) noexcept;
   void advance_identify(double t, Outputs& out) noexcept;
@@ -166,6 +171,26 @@ class ControlStep {
   const char* drone_name(int i) const noexcept;
   bool remote_ = false;
   core::RemoteLeaderSample remote_sample_;
+  // Formation switches across daemons (core/cross_switch.hpp). The leader's daemon (cross_:
+  // dds.follower_daemons listed) plans one switch over every daemon's followers, shares it and
+  // waits for the acks; a follower daemon (remote_) holds the shared switch, acks it, flies it
+  // on go.
+  void advance_acks(double t, Outputs& out) noexcept;
+  void withdraw_switch(Outputs& out, std::uint64_t op, const char* why) noexcept;
+  void follow_switch(double t, Outputs& out) noexcept;
+  void fill_follower_state(Outputs& out) const noexcept;
+  bool remote_fresh(double t) const noexcept;
+  bool cross_ = false;
+  std::array<core::FollowerSample, core::kMaxFollowerDaemons> followers_{};
+  std::size_t n_followers_ = 0;  // follower daemons' states received (listed order)
+  core::AckBook acks_;
+  std::uint64_t ack_op_ = 0;
+  std::uint32_t switch_id_ = 0;
+  core::SharedSwitch shared_;
+  std::uint32_t held_id_ = 0;  // a follower daemon: the switch it holds (acked) or flies
+  std::uint32_t done_id_ = 0;  // ... the last one it refused, dropped or flew (not held again)
+  std::vector<std::string> own_names_;  // this daemon's drones
+  std::unique_ptr<bool[]> active_;      // per drone: airborne, tracked, not retired
 };
 
 }  // namespace skein::daemon

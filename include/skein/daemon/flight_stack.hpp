@@ -9,6 +9,7 @@
 // Nothing here runs in the control loop. Not control-loop safe (every member function).
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -115,6 +116,14 @@ class FlightStack {
   rt::Seqlock<core::ReferenceSample>& reference() noexcept { return reference_; }
   /// The remote leader's share into the loop (dds.remote_leader; the DDS bridge writes it).
   rt::Seqlock<core::RemoteLeaderSample>& remote_leader() noexcept { return remote_leader_; }
+  /// Formation switches across daemons (core/cross_switch.hpp): follower daemon k's state into
+  /// the loop (dds.follower_daemons[k]; the bridge writes it), the loop's shared switch and its
+  /// follower state out (the bridge reads them).
+  rt::Seqlock<core::FollowerSample>& follower(std::size_t k) noexcept { return followers_[k]; }
+  const rt::Seqlock<core::SharedSwitch>& shared_switch() const noexcept { return shared_switch_; }
+  const rt::Seqlock<core::FollowerSample>& follower_state() const noexcept {
+    return follower_state_;
+  }
 
  private:
   LoopIo loop_io() noexcept;  // the addresses of the members above loop_ (built before it)
@@ -133,6 +142,9 @@ class FlightStack {
   FleetStatus status_;
   rt::Seqlock<core::ReferenceSample> reference_;
   rt::Seqlock<core::RemoteLeaderSample> remote_leader_;
+  std::array<rt::Seqlock<core::FollowerSample>, core::kMaxFollowerDaemons> followers_;
+  rt::Seqlock<core::SharedSwitch> shared_switch_;
+  rt::Seqlock<core::FollowerSample> follower_state_;
   std::unique_ptr<Planner> planner_;
   IdentWorker ident_;  // before step_: the loop hands it finished identification records
   ControlStep step_;

@@ -7,6 +7,12 @@
 //   switch_planning -> switch_flying    the plan is back and the supervisor agrees
 //   switch_planning -> idle             the plan is infeasible or the supervisor refuses
 //   switch_flying   -> idle             the fleet left switching (the followers keep the ends)
+//   switch_planning -> switch_held      across daemons (leader's daemon): the plan is back and
+//                                       waits for every follower daemon's ack (hold())
+//   idle            -> switch_held      across daemons (follower daemon): the leader daemon's
+//                                       plan, checked, held until its go (hold_buffer(), hold())
+//   switch_held     -> switch_flying    go: begin_switch(start), the start may be ahead of now
+//   switch_held     -> idle             refused, timed out or withdrawn (abandon_switch())
 //
 // Form-up: from taking_off to forming, the followers fly planned paths (leader frame) from where
 // they took off to their slots, so they never cross the leader or each other; while the plan is
@@ -23,6 +29,7 @@
 #include <span>
 #include <vector>
 
+#include "skein/core/cross_switch.hpp"
 #include "skein/core/supervisor.hpp"
 #include "skein/daemon/planner.hpp"
 
@@ -43,6 +50,7 @@ class FormationSwitch {
     formup_planning,
     formup_flying,
     switch_planning,
+    switch_held,
     switch_flying
   };
   /// What poll() took from the planner.
@@ -73,20 +81,30 @@ class FormationSwitch {
   void request_formup(const core::Supervisor& sup, std::size_t leader,
                       std::span<const core::Slot> cur_slot, int formation, const PlanLimits& lim,
                       Planner& planner) noexcept;
-  /// Plans a switch of the active followers from `cur_slot` to formation `f`'s `target` slots.
-  /// A switch being flown ends first (its followers keep their path ends). False: the planner
-  /// was busy (nothing changed).
+  /// Plans a switch of the active followers from `cur_slot` to formation `f`'s `target` slots;
+  /// with `remote` (the follower daemons' states, checked: core/cross_switch.hpp) their active
+  /// drones too, in ONE assignment (indices from core::remote_index(n, daemon, drone)). A switch
+  /// being flown ends first (its followers keep their path ends). False: the planner was busy,
+  /// or too many remote drones (nothing changed).
   bool request_switch(std::uint64_t op, int f, std::span<const core::Slot> target,
                       const core::Supervisor& sup, std::size_t leader,
                       std::span<core::Slot> cur_slot, int& formation, const PlanLimits& lim,
-                      Planner& planner) noexcept;
+                      Planner& planner, std::span<const core::FollowerSample> remote = {}) noexcept;
 
   /// Takes a planner result, if one is back (call every tick: a form-up being planned is
   /// dropped here when the fleet state `st` is neither forming nor flying).
   Polled poll(Planner& planner, core::FleetState st, double t) noexcept;
-  /// After switch_ready: the switch is flown from t (the supervisor agreed) ...
+  /// After switch_ready (or from switch_held): the switch is flown from t (the supervisor
+  /// agreed; t may be ahead of now: the followers stay on their paths' starts until then) ...
   void begin_switch(double t) noexcept;
-  /// ... or not (the supervisor refused): idle.
+  /// After switch_ready: the plan (result()) is held until begin_switch() or abandon_switch()
+  /// (a switch across daemons waits for the follower daemons' acks); the planner is not polled
+  /// meanwhile.
+  void hold() noexcept { phase_ = Phase::switch_held; }
+  /// A follower daemon: the buffer to write the leader daemon's plan into, then hold(). Only
+  /// when idle (no form-up or switch of its own is being planned or flown).
+  PlanResult& hold_buffer() noexcept { return *in_; }
+  /// ... or not (the supervisor refused, no ack, withdrawn): idle.
   void abandon_switch() noexcept { phase_ = Phase::idle; }
   /// The last result poll() took (switch_ready, switch_infeasible, formup_unplanned: its
   /// reason), valid until begin_switch().

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "skein/core/body_binding.hpp"
+#include "skein/core/cross_switch.hpp"
 #include "skein/core/formation_law.hpp"
 #include "skein/core/supervisor.hpp"
 #include "skein/daemon/drone_record.hpp"
@@ -37,6 +38,9 @@ struct Outputs {
   std::vector<LogRecord> logs;  // capacity; n_logs used
   std::size_t n_logs = 0;
   std::uint64_t dropped_logs = 0;  // records that did not fit this tick
+  // Formation switches across daemons (core/cross_switch.hpp), for the DDS bridge:
+  core::SharedSwitch shared_switch;  // the leader's daemon: its switch for the share (id 0: none)
+  core::FollowerSample follower;     // a follower daemon: its drones and its ack
 };
 
 /// The next free log record of the tick (cleared, stamped), or nullptr (counted in

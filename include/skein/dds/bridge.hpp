@@ -14,6 +14,11 @@
 // its CLOCK_MONOTONIC capture time) each cycle with a new leader sample, from the same views; a
 // follower daemon (dds.remote_leader) reads it instead, into one more seqlock
 // (FlightStack::remote_leader()) beside the reference.
+// Formation switches across daemons (core/cross_switch.hpp): the leader's share carries the
+// loop's shared switch (FlightStack::shared_switch(), its start sent as an offset from the
+// share's capture time); a follower daemon writes <ns>/follower/state (skein_msgs/FollowerState:
+// its drones and its ack, from FlightStack::follower_state()) every cycle with a new tick; the
+// leader's daemon reads them into one seqlock per listed follower daemon (FlightStack::follower).
 //
 // QoS: writers reliable, volatile, keep-last 1 (serve reliable and best-effort ROS readers); the
 // reference reader best-effort, keep-last 1 (matches either kind of ROS publisher).
@@ -39,6 +44,8 @@ struct BridgeStats {
   std::uint64_t rejected = 0;         // reference samples refused (wrong frame, non-finite)
   std::uint64_t shares = 0;           // leader shares written (own leader) or accepted (remote)
   std::uint64_t shares_rejected = 0;  // remote: shares refused (another leader, bad values)
+  std::uint64_t follower_states = 0;  // follower states written (follower) or accepted (leader)
+  std::uint64_t follower_states_rejected = 0;  // leader: refused (unlisted daemon, bad values)
 };
 
 class Bridge : public daemon::Sidecar {
@@ -59,6 +66,8 @@ class Bridge : public daemon::Sidecar {
   void publish();
   void take_references();
   void take_shares();
+  void take_follower_states();
+  void publish_follower_state(std::int64_t mono, std::int64_t offset);
   void publish_share(const daemon::FleetView& fleet, std::int64_t mono, std::int64_t offset);
 
   daemon::FlightStack& stack_;
@@ -74,8 +83,9 @@ class Bridge : public daemon::Sidecar {
   std::uint32_t share_seq_ = 0;
   std::int64_t last_share_capture_ = 0;
   std::atomic<bool> stop_{false};
+  std::uint32_t follower_seq_ = 0;
   std::atomic<std::uint64_t> cycles_{0}, references_{0}, rejected_{0}, shares_{0},
-      shares_rejected_{0};
+      shares_rejected_{0}, follower_states_{0}, follower_states_rejected_{0};
   std::thread thread_;
 };
 

@@ -26,6 +26,9 @@ using FleetStatusMsg = skein_msgs_msg_dds__FleetStatus_;
 using DroneStatusMsg = skein_msgs_msg_dds__DroneStatus_;
 using RosTime = builtin_interfaces_msg_dds__Time_;
 using LeaderShareMsg = skein_msgs_msg_dds__LeaderShare_;
+using SwitchPathMsg = skein_msgs_msg_dds__SwitchPath_;
+using FollowerStateMsg = skein_msgs_msg_dds__FollowerState_;
+using FollowerDroneMsg = skein_msgs_msg_dds__FollowerDrone_;
 
 /// A ROS time (sec, nanosec) from ns since the Unix epoch (CLOCK_REALTIME, what ROS stamps with).
 RosTime ros_time(std::int64_t realtime_ns) noexcept;
@@ -64,9 +67,12 @@ struct ShareSource {
   double acceleration[3] = {0, 0, 0};  // the trajectory's at trajectory_time (0 off-track)
   std::int64_t send_ns = 0;            // now, CLOCK_MONOTONIC
   std::int64_t mono_to_real_ns = 0;    // CLOCK_REALTIME - CLOCK_MONOTONIC
+  core::SharedSwitch sw;  // the loop's switch across daemons (start_s on CLOCK_MONOTONIC, s)
 };
-/// The leader share (<ns>/leader/share): strings point into `src` (keep it alive for the write).
-void fill_share(LeaderShareMsg& m, const ShareSource& src) noexcept;
+/// The leader share (<ns>/leader/share): strings point into `src` (keep it alive for the write);
+/// the switch's paths go into `paths` (resized to the switch's drones; kept for the write). The
+/// switch's start is sent as an offset from the pose's capture time (core/cross_switch.hpp).
+void fill_share(LeaderShareMsg& m, const ShareSource& src, std::vector<SwitchPathMsg>& paths);
 
 /// The remote leader sample from a received share, with its arrival (CLOCK_MONOTONIC ns).
 /// nullopt for another leader than `want_leader` (dds.remote_leader), an unknown fleet state or
@@ -75,5 +81,17 @@ std::optional<core::RemoteLeaderSample> remote_leader_from(const LeaderShareMsg&
                                                            const std::string& want_leader,
                                                            std::int64_t receive_ns,
                                                            std::string& why);
+
+/// A follower daemon's state (<ns>/follower/state) from the loop's view `f` (its tick at
+/// `tick_ns`, CLOCK_MONOTONIC), sent at `send_ns`: strings point into `f`; the drones go into
+/// `drones` (kept for the write).
+void fill_follower_state(FollowerStateMsg& m, const core::FollowerSample& f,
+                         std::vector<FollowerDroneMsg>& drones, std::int64_t tick_ns,
+                         std::int64_t send_ns, std::int64_t mono_to_real_ns);
+/// The follower state from a received message, with its arrival (CLOCK_MONOTONIC ns). nullopt
+/// for more than core::kMaxDaemonDrones drones, a name too long or missing, or non-finite
+/// numbers; `why` says which (the values are checked again by core::check_followers).
+std::optional<core::FollowerSample> follower_state_from(const FollowerStateMsg& m,
+                                                        std::int64_t receive_ns, std::string& why);
 
 }  // namespace skein::dds

@@ -9,6 +9,8 @@
 //   /tf                       tf2_msgs/TFMessage         (world -> each drone)
 //   <ns>/status               skein_msgs/FleetStatus
 //   <ns>/leader/reference     geometry_msgs/PoseStamped  (subscribed: trajectory "external")
+//   <ns>/leader/share         skein_msgs/LeaderShare     (several daemons: the leader's daemon)
+//   <ns>/follower/state       skein_msgs/FollowerState   (several daemons: each follower daemon)
 // Not control-loop safe (allocates).
 #pragma once
 

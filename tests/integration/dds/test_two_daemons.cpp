@@ -11,6 +11,7 @@
 #include <cmath>
 #include <fstream>
 #include <map>
+#include <set>
 #include <string>
 #include <thread>
 
@@ -61,10 +62,29 @@ void remove_line(std::string& y, const std::string& start) {
   y.erase(p, y.find('\n', p) + 1 - p);
 }
 
-std::string dds_section(const std::string& id, const std::string& remote) {
+std::string dds_section(const std::string& id, const std::string& remote,
+                        const std::string& followers = "") {
   return "\ndds:\n  enabled: true\n  namespace: /skein\n  domain: " + std::to_string(kDomain) +
          "\n  interface: lo\n  peers: [127.0.0.1]\n  daemon_id: " + id + "\n" +
-         (remote.empty() ? "" : "  remote_leader: " + remote + "\n");
+         (remote.empty() ? "" : "  remote_leader: " + remote + "\n") +
+         (followers.empty() ? "" : "  follower_daemons: [" + followers + "]\n");
+}
+
+// The column the cross-daemon switch goes to (leader frame): its slots cross the V's.
+const std::vector<std::pair<double, double>> kColumn = {{-0.9, 0.0}, {-1.8, 0.0}, {-2.7, 0.0}};
+
+// A's formations for the switch across daemons: the V of all three followers (uav3 and uav4
+// are daemon b's: allowed with dds.follower_daemons) and the column.
+void cross_formations(std::string& y) {
+  set_formation(y, {"uav2", "uav3", "uav4"});
+  const auto p = y.find("\ndefault_formation:");
+  REQUIRE(p != std::string::npos);
+  std::string col = "\n  col:\n    slots:\n";
+  const char* names[] = {"uav2", "uav3", "uav4"};
+  for (std::size_t k = 0; k < 3; ++k)
+    col += "      " + std::string(names[k]) + ": [" + std::to_string(kColumn[k].first) + ", " +
+           std::to_string(kColumn[k].second) + "]\n";
+  y.insert(p, col.substr(0, col.size() - 1));
 }
 
 // The sim's lab: four drones, the V of three followers.
@@ -149,7 +169,15 @@ struct TwoDaemons {
     set_formation(y, {"uav2"});
     y += dds_section("a", "");
   }
-  TwoDaemons() : lab("natnet", env(), false, true, four_drones, daemon_a, false) {
+  // A for switches across daemons: its formations name b's drones, b listed as follower daemon.
+  static void daemon_a_cross(std::string& y) {
+    remove_line(y, "  - {name: uav3,");
+    remove_line(y, "  - {name: uav4,");
+    cross_formations(y);
+    y += dds_section("a", "", "b");
+  }
+  explicit TwoDaemons(bool cross = false)
+      : lab("natnet", env(), false, true, four_drones, cross ? daemon_a_cross : daemon_a, false) {
     std::string yb = skein::itest::slurp(lab.cfg_path);
     remove_line(yb, "  - {name: uav1,");
     remove_line(yb, "  - {name: uav2,");
@@ -177,8 +205,8 @@ struct TwoDaemons {
     return {{"CYCLONEDDS_URI", kLoopbackUri}};
   }
   // A starts the mission; B follows into flying.
-  void fly() {
-    REQUIRE(lab.ctl("start --formation v4 --trajectory circle") == 0);
+  void fly(const char* trajectory = "circle") {
+    REQUIRE(lab.ctl(std::string("start --formation v4 --trajectory ") + trajectory) == 0);
     REQUIRE(lab.wait_state("flying", 60s));
     CHECK(wait_until([&] { return state_of(b_sock) == "flying"; }, 30s, 250ms));
     CHECK(status_of(b_sock).value("formation", "") == "v4");
@@ -268,4 +296,67 @@ TEST_CASE("two daemons: A's DDS traffic stops (A frozen, SIGSTOP) - B's drones h
   two_labs.lab.daemon->signal(SIGKILL);  // a stopped process dies on SIGKILL
   two_labs.lab.daemon->wait_exit(10s);
   two_labs.lab.daemon.reset();
+}
+
+// A formation switch across daemons: A (the authority) plans one assignment over its uav2 and
+// B's uav3, uav4, B acknowledges, both fly the paths from one start. Ground truth: the followers
+// keep the min separation from each other throughout, and each ends within 0.05 m of a column
+// slot (each its own). B's own `formation` is refused, naming A's daemon.
+TEST_CASE("two daemons: A's formation switch moves A's and B's followers, B's own is refused") {
+  TwoDaemons two_labs(true);
+  Lab& lab = two_labs.lab;
+  two_labs.fly("hover");
+  std::this_thread::sleep_for(5s);  // the form-up paths end
+  const auto [brc, bout] =
+      skein::itest::run(kBin + "/skeinctl --socket '" + two_labs.b_sock + "' formation v4 2>&1");
+  CHECK(brc != 0);
+  CHECK(bout.find("send it to daemon a") != std::string::npos);
+  const std::size_t from = gt_rows(lab.gt());
+  const auto [rc, out] =
+      skein::itest::run(kBin + "/skeinctl --socket '" + lab.sock() + "' formation col 2>&1");
+  INFO("skeinctl formation col: " << out << "\nA's log:\n"
+                                  << lab.daemon->err() << "\nB's log:\n"
+                                  << two_labs.b->err());
+  REQUIRE(rc == 0);
+  CHECK(out.find("across 2 daemons") != std::string::npos);
+  std::this_thread::sleep_for(9s);  // the switch (3 s and its lead) and settling
+  const auto rows = skein::itest::read_gt(lab.gt());
+  const std::size_t to = gt_rows(lab.gt());
+  const char* names[] = {"uav2", "uav3", "uav4"};
+  double min_d = 1e9;
+  for (std::size_t k = from; k < to; ++k)
+    for (int i = 0; i < 3; ++i)
+      for (int j = i + 1; j < 3; ++j) {
+        const auto& a = rows.at(names[i])[k];
+        const auto& b = rows.at(names[j])[k];
+        min_d = std::min(min_d, std::sqrt((a.x - b.x) * (a.x - b.x) + (a.y - b.y) * (a.y - b.y) +
+                                          (a.z - b.z) * (a.z - b.z)));
+      }
+  WARN("cross-daemon switch: min pairwise follower distance " << min_d << " m over " << to - from
+                                                              << " rows");
+  CHECK(min_d >= 0.5);  // safety.min_separation_m of config/sim.yaml
+  const auto& L = rows.at("uav1").back();
+  std::set<std::size_t> taken;
+  for (const char* n : names) {
+    const auto& F = rows.at(n).back();
+    const double dx = F.x - L.x, dy = F.y - L.y;
+    const double lx = std::cos(L.yaw) * dx + std::sin(L.yaw) * dy;
+    const double ly = -std::sin(L.yaw) * dx + std::cos(L.yaw) * dy;
+    double best = 1e9;
+    std::size_t at = 0;
+    for (std::size_t k = 0; k < kColumn.size(); ++k) {
+      const double e = std::hypot(lx - kColumn[k].first, ly - kColumn[k].second);
+      if (e < best) {
+        best = e;
+        at = k;
+      }
+    }
+    CAPTURE(n, lx, ly, best);
+    CHECK(best < 0.05);
+    taken.insert(at);
+  }
+  CHECK(taken.size() == 3);
+  CHECK(status_of(lab.sock()).value("formation", "") == "col");
+  REQUIRE(lab.ctl("stop") == 0);
+  CHECK(wait_until([&] { return state_of(two_labs.b_sock) != "flying"; }, 10s, 100ms));
 }

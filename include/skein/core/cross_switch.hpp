@@ -1,0 +1,137 @@
+// Formation switches across daemons (issue 15, "Several daemons, one formation"). The leader's
+// daemon (A) is the authority; each follower daemon (B) acknowledges; the switch starts when all
+// have. The records that cross between the daemons and the pure rules on them:
+//  - FollowerSample (B -> A, <ns>/follower/state): per B drone its measured leader-frame
+//    position (eq. 2: R(psi_L)^T (p_F - p_L) in x/y, the height difference in z), its commanded
+//    slot and whether it is active (airborne, tracked, not retired); and the id of the switch B
+//    holds ready (its ack).
+//  - SharedSwitch (A -> B, in <ns>/leader/share): A's ONE plan over every active follower, its
+//    own and every follower daemon's (core::plan_switch: the Hungarian assignment, then the
+//    transition of core/transition.hpp, min separation checked over all of them: collision-safe
+//    across daemons). For each remote drone its whole SlotPath (start, end, delay, duration,
+//    bump): the prioritised planner gives paths delays and altitude bumps, so B flies exactly
+//    A's paths, sampled with core::sample. `go` and the start as an offset from the share's pose
+//    capture time (B turns it into its own clock with remote_sample_time: no shared clock).
+//  - AckBook: which follower daemons acked which switch id; all acked -> go; none within the
+//    timeout -> refused, naming the daemon that did not ack.
+// Fixed capacities (the records cross seqlocks and are trivially copyable): kMaxFollowerDaemons
+// follower daemons, kMaxDaemonDrones drones each, kMaxSharedDrones remote drones in one switch.
+// Pure functions on plain values.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <string>
+
+#include "skein/core/formation.hpp"
+#include "skein/core/switch_plan.hpp"
+#include "skein/core/transition.hpp"
+
+namespace skein::core {
+
+inline constexpr std::size_t kMaxFollowerDaemons = 8;
+inline constexpr std::size_t kMaxDaemonDrones = 16;  // follower drones of one follower daemon
+inline constexpr std::size_t kMaxSharedDrones = 32;  // remote drones in one shared switch
+inline constexpr std::size_t kDroneNameLen = 32;
+inline constexpr double kFollowerTimeout_s = 2.0;  // a follower state older than this is stale
+inline constexpr double kAckTimeout_s = 2.0;       // every follower daemon acks within this
+inline constexpr double kSwitchLead_s = 0.3;       // the switch starts this long after go
+
+/// One follower drone of a follower daemon, as it reports it.
+struct FollowerDrone {
+  char name[kDroneNameLen] = {};
+  double lx = 0, ly = 0, dz = 0;  // measured, leader frame (eq. 2), m
+  Slot slot;                      // commanded, leader frame
+  bool active = false;            // airborne, tracked, not retired
+};
+
+/// A follower daemon's state (B -> A). Trivially copyable.
+struct FollowerSample {
+  char daemon_id[32] = {};
+  std::uint32_t seq = 0;
+  std::size_t n = 0;
+  FollowerDrone drone[kMaxDaemonDrones] = {};
+  std::uint32_t switch_ack = 0;     // the switch B holds ready (0: none)
+  std::int64_t age_at_send_ns = 0;  // B's send time - the state's tick time (B's clock)
+  std::int64_t receive_ns = 0;      // A's CLOCK_MONOTONIC arrival; 0 = none received yet
+};
+
+/// The sample's time on A's clock (s): arrival minus its age when B sent it. Control-loop safe.
+double follower_sample_time(const FollowerSample& s) noexcept;
+/// Fresh: received, and follower_sample_time within timeout_s of t. Control-loop safe.
+bool follower_fresh(const FollowerSample& s, double t, double timeout_s) noexcept;
+
+/// A's switch as the share carries it (A -> B). Trivially copyable. id 0: no switch.
+struct SharedSwitch {
+  std::uint32_t id = 0;
+  char formation[48] = {};
+  std::size_t n = 0;  // remote drones
+  char name[kMaxSharedDrones][kDroneNameLen] = {};
+  SlotPath path[kMaxSharedDrones] = {};
+  double total_duration_s = 0;  // the whole switch (every follower, all daemons)
+  bool go = false;              // every follower daemon acked: fly from the start time
+  double start_s = 0;           // A's loop: the start on A's clock (s); the bridge sends ...
+  double start_offset_s = 0;    // ... the start - the share's pose capture time (s)
+};
+
+/// Which follower daemons acked switch `id`, asked at `since` (A's clock, s).
+struct AckBook {
+  std::uint32_t id = 0;  // 0: none pending
+  double since = 0;
+  std::size_t n = 0;  // follower daemons
+  bool acked[kMaxFollowerDaemons] = {};
+};
+enum class AckVerdict : std::uint8_t { none, waiting, all, timed_out };
+
+/// Starts a book for switch `id` over `daemons` follower daemons (at most kMaxFollowerDaemons).
+/// Control-loop safe.
+AckBook open_acks(std::uint32_t id, std::size_t daemons, double t) noexcept;
+/// Takes the acks of `samples` (samples[k]: follower daemon k; a sample acks when it is fresh
+/// and its switch_ack is book.id) and says: all acked; waiting (t - since < timeout_s); else
+/// timed_out, `missing` the first daemon that did not ack. An ack once taken stays.
+/// Control-loop safe.
+AckVerdict take_acks(AckBook& book, std::span<const FollowerSample> samples, double t,
+                     double timeout_s, std::size_t* missing) noexcept;
+
+/// The refusal when a follower daemon did not ack in time:
+/// "follower daemon lab-b did not acknowledge switch 3 within 2.0 s: nobody moved".
+/// Control-loop safe.
+void ack_refusal(char* out, std::size_t n, const char* daemon, std::uint32_t id,
+                 double timeout_s) noexcept;
+
+/// Before A plans: every listed follower daemon `ids[k]` has a fresh sample `samples[k]` whose
+/// daemon_id is ids[k] and whose drones' values are finite. False: `why` names the daemon and
+/// what is wrong ("follower daemon lab-b is silent (no state for 2.4 s)"). Control-loop safe.
+bool check_followers(std::span<const FollowerSample> samples, std::span<const std::string> ids,
+                     double t, double timeout_s, char* why, std::size_t n) noexcept;
+
+/// Adds every active drone of every sample to the plan request (after A's own followers):
+/// its measured leader-frame position and commanded slot; its drone index is `base` + k, k the
+/// running index over the samples' drones (daemon-major). False (why): more than
+/// kMaxSharedDrones remote drones, or the request is full. Control-loop safe.
+inline int remote_index(std::size_t base, std::size_t daemon, std::size_t drone) noexcept {
+  return static_cast<int>(base + daemon * kMaxDaemonDrones + drone);
+}
+bool add_remote_followers(PlanRequest& q, std::span<const FollowerSample> samples, std::size_t base,
+                          char* why, std::size_t n) noexcept;
+
+/// The remote drones' paths of A's plan `p` (drone index >= base, see remote_index) into `sw`
+/// (id, formation name, names from `samples`, paths, total duration; go false). Control-loop
+/// safe.
+void share_plan(const PlanResult& p, std::span<const FollowerSample> samples, std::size_t base,
+                std::uint32_t id, const char* formation, SharedSwitch& sw) noexcept;
+
+/// B checks a received switch: values finite, durations > 0, bump ramps in (0, 0.5], total
+/// duration >= every path's end, names unique, and every active drone of B (names[i] with
+/// active[i]) named. False: `why` says what is wrong. Control-loop safe.
+bool check_shared_switch(const SharedSwitch& sw, std::span<const std::string> names,
+                         std::span<const bool> active, char* why, std::size_t n) noexcept;
+
+/// B's part of a checked switch as its PlanResult: the drones of B it names (index in `names`),
+/// their paths, the switch's total duration, feasible, op_id = id, formation = -1 (the caller
+/// sets its own index). Control-loop safe.
+void plan_from_shared(const SharedSwitch& sw, std::span<const std::string> names,
+                      PlanResult& out) noexcept;
+
+}  // namespace skein::core
