@@ -797,7 +797,7 @@ void ControlStep::step(const Snapshot& s, double t, Outputs& out) noexcept {
   for (std::size_t i = 0; i < n_; ++i) control(i, t, dt, out);
   log_events(s, t, out);
   fill_fleet(out);
-  out.shared_switch = shared_;
+  if (cross_) out.shared_switch = shared_;
   if (remote_) fill_follower_state(out);
 }
 
