@@ -582,9 +582,7 @@ void ControlStep::reference_rules(const Snapshot& s, double t) noexcept {
 // This fleet follows the remote leader's (core::follow_fleet) while its share is fresh: A takes
 // off -> a start here (in A's formation when this config has it); A lands -> a land here.
 void ControlStep::follow_remote(double t, Outputs& out) noexcept {
-  const bool fresh =
-      remote_sample_.receive_ns > 0 &&
-      t - core::remote_sample_time(remote_sample_) <= cfg_->safety.leader_hold_timeout_s;
+  const bool fresh = remote_fresh(t);
   const core::FollowFleet f = core::follow_fleet(remote_sample_.fleet, sup_.state(), fresh);
   if (f == core::FollowFleet::none) return;
   core::Command c;
@@ -660,6 +658,7 @@ void ControlStep::advance_acks(double t, Outputs& out) noexcept {
 }
 
 // The held switch dropped (nobody moves), the operator's request refused (`op` 0: no reply).
+// Control-loop safe.
 void ControlStep::withdraw_switch(Outputs& out, std::uint64_t op, const char* why) noexcept {
   if (fs_.phase() == FormationSwitch::Phase::switch_held) fs_.abandon_switch();
   acks_ = core::AckBook{};
@@ -667,6 +666,7 @@ void ControlStep::withdraw_switch(Outputs& out, std::uint64_t op, const char* wh
   if (op != 0) reply(out, op, false, why);
 }
 
+// The remote leader's share is not stale (leader_hold_timeout_s). Control-loop safe.
 bool ControlStep::remote_fresh(double t) const noexcept {
   return remote_sample_.receive_ns > 0 &&
          t - core::remote_sample_time(remote_sample_) <= cfg_->safety.leader_hold_timeout_s;
@@ -719,10 +719,7 @@ void ControlStep::follow_switch(double t, Outputs& out) noexcept {
   }
   if (held_id_ != 0 || !fresh || sw.id == 0 || sw.id == done_id_) return;
   if (fs_.phase() != FormationSwitch::Phase::idle || sup_.state() != FleetState::flying) return;
-  for (std::size_t i = 0; i < n_; ++i) {
-    const auto& d = sup_.drone(i);
-    active_[i] = d.airborne && d.tracked && !d.retired;
-  }
+  for (std::size_t i = 0; i < n_; ++i) active_[i] = follower_active(i);
   char why[160];
   if (!core::check_shared_switch(sw, own_names_, std::span<const bool>(active_.get(), n_), why,
                                  sizeof why)) {
@@ -741,6 +738,13 @@ void ControlStep::follow_switch(double t, Outputs& out) noexcept {
   event(out, -1, "switch", text);
 }
 
+// A follower daemon's drone i takes part in a switch: airborne, tracked, not retired, and the
+// remote leader tracked (its leader-frame position means something). Control-loop safe.
+bool ControlStep::follower_active(std::size_t i) const noexcept {
+  const auto& d = sup_.drone(i);
+  return d.airborne && d.tracked && !d.retired && sup_.drone(leader_).tracked;
+}
+
 // A follower daemon's state for the leader's daemon: per drone its leader-frame position (eq. 2,
 // as FormationSwitch plans with), its commanded slot, active; the switch it holds. Control-loop
 // safe.
@@ -751,17 +755,17 @@ void ControlStep::fill_follower_state(Outputs& out) const noexcept {
   f.n = std::min(n_, core::kMaxDaemonDrones);
   f.switch_ack = held_id_;
   const auto& L = sup_.drone(leader_);
+  const core::Pose leader{L.position, core::quat_from_yaw(L.yaw), L.yaw};
   for (std::size_t i = 0; i < f.n; ++i) {
     const auto& d = sup_.drone(i);
     core::FollowerDrone& o = f.drone[i];
     std::snprintf(o.name, sizeof o.name, "%s", own_names_[i].c_str());
-    const core::Vec2 rel = core::world_to_body(
-        core::Vec2(d.position.x() - L.position.x(), d.position.y() - L.position.y()), L.yaw);
-    o.lx = rel.x();
-    o.ly = rel.y();
-    o.dz = d.position.z() - L.position.z();
+    const core::Vec3 l = core::to_leader_frame(leader, d.position);
+    o.lx = l.x();
+    o.ly = l.y();
+    o.dz = l.z();
     o.slot = cur_slot_[i];
-    o.active = d.airborne && d.tracked && !d.retired && L.tracked;
+    o.active = follower_active(i);
   }
 }
 

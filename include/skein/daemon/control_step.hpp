@@ -180,6 +180,7 @@ class ControlStep {
   void follow_switch(double t, Outputs& out) noexcept;
   void fill_follower_state(Outputs& out) const noexcept;
   bool remote_fresh(double t) const noexcept;
+  bool follower_active(std::size_t i) const noexcept;
   bool cross_ = false;
   std::array<core::FollowerSample, core::kMaxFollowerDaemons> followers_{};
   std::size_t n_followers_ = 0;  // follower daemons' states received (listed order)
