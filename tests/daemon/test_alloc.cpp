@@ -4,6 +4,7 @@
 // log records).
 #include <catch2/catch.hpp>
 
+#include "cross_lab.hpp"
 #include "fake_lab.hpp"
 #include "skein/bench/alloc_counter.hpp"
 
@@ -70,4 +71,25 @@ TEST_CASE("alloc: zero allocations over 400 steady-state ticks of a follower dae
   alloc::start(alloc::this_tid());
   for (int k = 0; k < 400; ++k) tick();
   CHECK(alloc::stop() == 0);
+}
+
+TEST_CASE("alloc: zero allocations in both daemons over a formation switch across daemons") {
+  // A's `formation wide` is planned off the loop (here the inline planner, in the request's
+  // tick: not counted); then A's ack wait, go and switch, and B's hold, ack and switch.
+  skein::test::cross::Lab lab;
+  lab.fly();
+  skein::daemon::OpRequest r;
+  r.id = 77;
+  r.kind = skein::daemon::OpKind::formation;
+  skein::daemon::set_field(r.arg, "wide");
+  lab.tick({r});
+  lab.tick();  // the vector of requests used by tick() is empty from here on
+  alloc::start(alloc::this_tid());
+  for (int k = 0; k < 400; ++k) lab.tick();
+  const long n = alloc::stop();
+  bool accepted = false;
+  for (const auto& rep : lab.a.replies) accepted = accepted || (rep.id == 77 && rep.accepted);
+  CHECK(accepted);
+  CHECK(std::string(lab.a.out().fleet.formation) == "wide");  // the switch was flown
+  CHECK(n == 0);
 }
