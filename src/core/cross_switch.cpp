@@ -140,6 +140,42 @@ bool add_remote_followers(PlanRequest& q, std::span<const FollowerSample> sample
   return true;
 }
 
+void add_fixed_followers(PlanRequest& q, std::span<const FollowerSample> samples,
+                         double t) noexcept {
+  q.n_fixed = 0;
+  for (const FollowerSample& s : samples) {
+    if (!follower_fresh(s, t, kFollowerTimeout_s)) continue;
+    for (std::size_t i = 0; i < s.n && i < kMaxDaemonDrones; ++i) {
+      const FollowerDrone& d = s.drone[i];
+      if (!d.active || q.n_fixed + 2 > kMaxFixedPoints) continue;
+      const double p[2][3] = {{d.lx, d.ly, d.dz}, {d.slot.lx, d.slot.ly, d.slot.dz}};
+      for (const auto& x : p) {
+        for (int c = 0; c < 3; ++c) q.fixed[q.n_fixed][c] = x[c];
+        ++q.n_fixed;
+      }
+    }
+  }
+}
+
+bool fixed_point_of(std::span<const FollowerSample> samples, double t, std::size_t k,
+                    const char** drone, const char** daemon, bool* position) noexcept {
+  std::size_t at = 0;
+  for (const FollowerSample& s : samples) {
+    if (!follower_fresh(s, t, kFollowerTimeout_s)) continue;
+    for (std::size_t i = 0; i < s.n && i < kMaxDaemonDrones; ++i) {
+      if (!s.drone[i].active || at + 2 > kMaxFixedPoints) continue;
+      if (k == at || k == at + 1) {
+        *drone = s.drone[i].name;
+        *daemon = s.daemon_id;
+        *position = k == at;
+        return true;
+      }
+      at += 2;
+    }
+  }
+  return false;
+}
+
 void share_plan(const PlanResult& p, std::span<const FollowerSample> samples, std::size_t base,
                 std::uint32_t id, const char* formation, SharedSwitch& sw) noexcept {
   sw = SharedSwitch{};

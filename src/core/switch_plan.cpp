@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <exception>
+#include <limits>
 #include <vector>
 
 #include "skein/core/assignment.hpp"
@@ -38,6 +39,31 @@ double switch_duration(const PlanRequest& req, const std::vector<Slot>& start,
 }
 
 }  // namespace
+
+double fixed_clearance(const PlanResult& p, const double (*pts)[3], std::size_t m, double dt,
+                       int* path, int* point) noexcept {
+  double best = std::numeric_limits<double>::infinity();
+  int bp = -1, bq = -1;
+  const double step = dt > 0 ? dt : 0.01;
+  const auto steps = static_cast<std::size_t>(std::ceil(p.total_duration_s / step));
+  for (std::size_t s = 0; s <= steps; ++s) {
+    const double t = std::min(p.total_duration_s, static_cast<double>(s) * step);
+    for (std::size_t k = 0; k < p.n && k < kMaxDrones; ++k) {
+      const Slot at = sample(p.path[k], t);
+      for (std::size_t j = 0; j < m; ++j) {
+        const double d = std::hypot(at.lx - pts[j][0], at.ly - pts[j][1], at.dz - pts[j][2]);
+        if (d < best) {
+          best = d;
+          bp = static_cast<int>(k);
+          bq = static_cast<int>(j);
+        }
+      }
+    }
+  }
+  if (path != nullptr) *path = bp;
+  if (point != nullptr) *point = bq;
+  return best;
+}
 
 PlanResult plan_switch(const PlanRequest& req) noexcept {
   PlanResult res;
@@ -83,6 +109,15 @@ PlanResult plan_switch(const PlanRequest& req) noexcept {
     res.total_duration_s = plan.total_duration;
     res.min_separation_m = plan.min_separation;
     res.feasible = true;
+    if (req.n_fixed > 0) {
+      int path = -1, point = -1;
+      res.fixed_clearance_m = fixed_clearance(
+          res, req.fixed, std::min(req.n_fixed, kMaxFixedPoints), 0.01, &path, &point);
+      if (res.fixed_clearance_m < req.min_separation_m) {
+        res.conflict_path = path;
+        res.conflict_point = point;
+      }
+    }
   } catch (const std::exception& e) {
     std::snprintf(res.reason, sizeof res.reason, "formation switch planning failed: %s", e.what());
   }

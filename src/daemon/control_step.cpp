@@ -340,7 +340,9 @@ void ControlStep::advance_identify(double t, Outputs& out) noexcept {
 void ControlStep::poll_plan(double t, Outputs& out) noexcept {
   switch (fs_.poll(planner_, sup_.state(), t)) {
     case FormationSwitch::Polled::nothing:
+      return;
     case FormationSwitch::Polled::formup_started:
+      if (cross_) check_formup(t, out);
       return;
     case FormationSwitch::Polled::formup_unplanned: {
       char text[104];
@@ -615,6 +617,27 @@ void ControlStep::follow_remote(double t, Outputs& out) noexcept {
   event(out, -1, "remote", text);
 }
 
+// The leader's daemon's form-up, checked against the follower daemons' followers (their
+// reported positions and commanded slots, fixed points: each daemon plans its own form-up): a
+// path closer than the min separation to one is reported, an event "formup" and the status
+// alert. Control-loop safe.
+void ControlStep::check_formup(double t, Outputs& out) noexcept {
+  const PlanResult& p = fs_.plan();
+  if (p.conflict_path < 0 || p.conflict_point < 0) return;
+  const char* drone = "?";
+  const char* daemon = "?";
+  bool position = true;
+  core::fixed_point_of(std::span(followers_.data(), n_followers_), t,
+                       static_cast<std::size_t>(p.conflict_point), &drone, &daemon, &position);
+  const int own = p.drone[static_cast<std::size_t>(p.conflict_path)];
+  char text[104];
+  std::snprintf(text, sizeof text, "form-up conflict: %.20s passes %.2f m from %.20s's %.20s (%s)",
+                drone_name(own), p.fixed_clearance_m, daemon, drone,
+                position ? "where it is" : "its slot");
+  event(out, own, "formup", text);
+  set_field(alert_, text);
+}
+
 // The leader's daemon: a held switch starts when every follower daemon acked it (kSwitchLead_s
 // ahead, so that the go reaches them first), or is refused (no ack within kAckTimeout_s, the
 // fleet left flying). A switch flown or refused is withdrawn from the share. Control-loop safe.
@@ -791,7 +814,8 @@ void ControlStep::step(const Snapshot& s, double t, Outputs& out) noexcept {
   }
   for (const OpRequest& r : s.requests) handle(r, t, out);
   if (prev_state_ == FleetState::taking_off && sup_.state() == FleetState::forming)
-    fs_.request_formup(sup_, leader_, cur_slot_, formation_, plan_limits(), planner_);
+    fs_.request_formup(sup_, leader_, cur_slot_, formation_, plan_limits(), planner_,
+                       std::span(followers_.data(), cross_ ? n_followers_ : 0), t);
   prev_state_ = sup_.state();
   poll_plan(t, out);
   if (cross_) advance_acks(t, out);

@@ -70,11 +70,14 @@ void FormationSwitch::fill_followers(const core::Supervisor& sup, std::size_t le
 
 void FormationSwitch::request_formup(const core::Supervisor& sup, std::size_t leader,
                                      std::span<const core::Slot> cur_slot, int formation,
-                                     const PlanLimits& lim, Planner& planner) noexcept {
+                                     const PlanLimits& lim, Planner& planner,
+                                     std::span<const core::FollowerSample> remote,
+                                     double t) noexcept {
   PlanRequest& q = *req_;
   q.op_id = 0;
   q.formation = formation;
   fill_followers(sup, leader, cur_slot, true);
+  core::add_fixed_followers(q, remote, t);
   q.m = q.n;
   q.duration_s = lim.duration_s;
   q.max_speed_mps = lim.max_speed_mps;
@@ -95,6 +98,7 @@ bool FormationSwitch::request_switch(std::uint64_t op, int f, std::span<const co
   q.op_id = op;
   q.formation = f;
   fill_followers(sup, leader, cur_slot, false);
+  q.n_fixed = 0;  // a switch plans every daemon's followers together: nothing fixed
   char why[96];
   if (!remote.empty() && !core::add_remote_followers(q, remote, n_, why, sizeof why)) return false;
   q.m = std::min(target.size(), core::kMaxDrones);

@@ -301,3 +301,72 @@ TEST_CASE("cross switch: the start on B's clock is the share's capture time plus
       CHECK(shared_start_time(s) == Approx(50.0 - age + offset));
     }
 }
+
+TEST_CASE("cross switch: form-up check points are the fresh, active drones' positions and slots") {
+  std::array<FollowerSample, 2> s = {follower("b", 10.0, 0.0), follower("c", 5.0, 0.0)};
+  s[0].drone[0].active = false;
+  s[0].drone[1].slot.dz = 0.25;
+  PlanRequest q;
+  add_fixed_followers(q, s, 10.5);  // c is stale: left out
+  REQUIRE(q.n_fixed == 2);
+  CHECK(q.fixed[0][0] == -2.0);  // b-uav2 where it is
+  CHECK(q.fixed[1][2] == 0.25);  // ... and its slot
+  const char* drone = nullptr;
+  const char* daemon = nullptr;
+  bool position = false;
+  REQUIRE(fixed_point_of(s, 10.5, 1, &drone, &daemon, &position));
+  CHECK(std::string(drone) == "b-uav2");
+  CHECK(std::string(daemon) == "b");
+  CHECK_FALSE(position);
+  REQUIRE(fixed_point_of(s, 10.5, 0, &drone, &daemon, &position));
+  CHECK(position);
+  CHECK_FALSE(fixed_point_of(s, 10.5, 2, &drone, &daemon, &position));
+  // Both fresh: c's two drones after b's one.
+  add_fixed_followers(q, s, 6.0);
+  CHECK(q.n_fixed == 6);
+  REQUIRE(fixed_point_of(s, 6.0, 4, &drone, &daemon, &position));
+  CHECK(std::string(drone) == "c-uav2");
+}
+
+TEST_CASE("cross switch: the clearance of planned paths from fixed points, and the conflict") {
+  PlanResult p;
+  p.n = 1;
+  p.drone[0] = 1;
+  p.path[0].start = Slot{-1, -1, 0, 0};
+  p.path[0].end = Slot{-1, 1, 0, 0};  // crosses (-1, 0) halfway
+  p.path[0].duration = 2.0;
+  p.total_duration_s = 2.0;
+  for (const double off : {0.0, 0.2, 0.45, 0.7, 1.5}) {
+    CAPTURE(off);
+    const double pts[2][3] = {{5, 5, 0}, {-1 + off, 0, 0}};
+    int path = -2, point = -2;
+    CHECK(fixed_clearance(p, pts, 2, 0.01, &path, &point) == Approx(off).margin(1e-3));
+    CHECK(path == 0);
+    CHECK(point == 1);
+  }
+  int path = -2, point = -2;
+  CHECK(std::isinf(fixed_clearance(p, nullptr, 0, 0.01, &path, &point)));
+  CHECK(path == -1);
+  // plan_switch reports a conflict under the min separation, and none over it.
+  PlanRequest q;
+  q.n = 1;
+  q.m = 1;
+  q.drone[0] = 1;
+  q.start[0] = Slot{-1, -1, 0, 0};
+  q.current[0][0] = -1;
+  q.current[0][1] = -1;
+  q.target[0] = Slot{-1, 1, 0, 0};
+  q.assign = false;
+  q.min_separation_m = 0.5;
+  q.n_fixed = 1;
+  for (const double off : {0.3, 0.8}) {
+    CAPTURE(off);
+    q.fixed[0][0] = -1 + off;
+    q.fixed[0][1] = 0;
+    const PlanResult r = plan_switch(q);
+    REQUIRE(r.feasible);  // a check, not a refusal
+    CHECK(r.fixed_clearance_m == Approx(off).margin(1e-3));
+    CHECK(r.conflict_path == (off < 0.5 ? 0 : -1));
+    CHECK(r.conflict_point == (off < 0.5 ? 0 : -1));
+  }
+}

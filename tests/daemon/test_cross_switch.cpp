@@ -140,3 +140,34 @@ TEST_CASE("cross switch: B's own formation request is refused naming A's daemon"
   CHECK(std::string(r.reason).find("the authority for formation switches: send it to daemon "
                                    "lab-a") != std::string::npos);
 }
+
+TEST_CASE("cross switch: A's form-up passing a follower daemon's drone is reported") {
+  Lab lab;
+  lab.run(0.3);
+  lab.reporting = false;  // B's state as A gets it: a drone of B right on uav2's way to its slot
+  lab.state = lab.b.out().follower;
+  const Slot target = lab.a.step().slot(1);
+  // uav2 takes off at (-1, 0) next to the leader at (0, -1): its slot's leader-frame midpoint.
+  skein::core::FollowerDrone& d = lab.state.drone[0];
+  d.active = true;
+  d.lx = 0.5 * (target.lx + (-1.0 - 0.0));
+  d.ly = 0.5 * (target.ly + (0.0 - -1.0));
+  d.dz = 0.0;
+  d.slot = Slot{d.lx, d.ly, 0, 0};
+  lab.state.receive_ns = static_cast<std::int64_t>(lab.a.t() * 1e9);
+  REQUIRE(lab.a.request(OpKind::start, "tri", "hover").accepted);
+  for (int k = 0; k < 400 && lab.a.step().supervisor().state() != FleetState::flying; ++k) {
+    lab.state.receive_ns = static_cast<std::int64_t>((lab.a.t() + FakeLab::kDt) * 1e9);
+    lab.tick();
+  }
+  const std::string alert = lab.a.out().fleet.alert;
+  CAPTURE(alert);
+  CHECK(alert.find("form-up conflict: uav2 passes") == 0);
+  CHECK(alert.find("from lab-b's uav3") != std::string::npos);
+}
+
+TEST_CASE("cross switch: A's form-up clear of the follower daemon's drones reports nothing") {
+  Lab lab;
+  lab.fly();
+  CHECK(std::string(lab.a.out().fleet.alert).empty());
+}

@@ -116,6 +116,17 @@ inline int remote_index(std::size_t base, std::size_t daemon, std::size_t drone)
 bool add_remote_followers(PlanRequest& q, std::span<const FollowerSample> samples, std::size_t base,
                           char* why, std::size_t n) noexcept;
 
+/// Form-up across daemons: every active drone of every fresh sample (follower_fresh at t within
+/// kFollowerTimeout_s) as two fixed points of the request (core::PlanRequest::fixed): its
+/// reported position, then its commanded slot (at most kMaxFixedPoints). Control-loop safe.
+void add_fixed_followers(PlanRequest& q, std::span<const FollowerSample> samples,
+                         double t) noexcept;
+/// The fixed point k that add_fixed_followers() wrote: its drone's name and its daemon's id,
+/// and whether it is the drone's position (else its commanded slot). False: no such point.
+/// Control-loop safe.
+bool fixed_point_of(std::span<const FollowerSample> samples, double t, std::size_t k,
+                    const char** drone, const char** daemon, bool* position) noexcept;
+
 /// The remote drones' paths of A's plan `p` (drone index >= base, see remote_index) into `sw`
 /// (id, formation name, names from `samples`, paths, total duration; go false). Control-loop
 /// safe.

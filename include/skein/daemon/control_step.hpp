@@ -176,6 +176,7 @@ class ControlStep {
   // waits for the acks; a follower daemon (remote_) holds the shared switch, acks it, flies it
   // on go.
   void advance_acks(double t, Outputs& out) noexcept;
+  void check_formup(double t, Outputs& out) noexcept;
   void withdraw_switch(Outputs& out, std::uint64_t op, const char* why) noexcept;
   void follow_switch(double t, Outputs& out) noexcept;
   void fill_follower_state(Outputs& out) const noexcept;

@@ -78,9 +78,12 @@ class FormationSwitch {
   /// The fleet went taking_off -> forming: plans the followers' paths from where they are to
   /// `cur_slot` (the formation's slots). A busy planner (a stale switch plan queued) only loses
   /// the form-up plan: straight to the slots.
+  /// With `remote` (the follower daemons' states at t) their active drones are checked
+  /// against the plan as fixed points (core::add_fixed_followers; plan().conflict_path).
   void request_formup(const core::Supervisor& sup, std::size_t leader,
                       std::span<const core::Slot> cur_slot, int formation, const PlanLimits& lim,
-                      Planner& planner) noexcept;
+                      Planner& planner, std::span<const core::FollowerSample> remote = {},
+                      double t = 0) noexcept;
   /// Plans a switch of the active followers from `cur_slot` to formation `f`'s `target` slots;
   /// with `remote` (the follower daemons' states, checked: core/cross_switch.hpp) their active
   /// drones too, in ONE assignment (indices from core::remote_index(n, daemon, drone)). A switch
