@@ -321,7 +321,8 @@ TEST_CASE("two daemons: A's formation switch moves A's and B's followers, B's ow
   CHECK(out.find("across 2 daemons") != std::string::npos);
   std::this_thread::sleep_for(9s);  // the switch (3 s and its lead) and settling
   const auto rows = skein::itest::read_gt(lab.gt());
-  const std::size_t to = gt_rows(lab.gt());
+  std::size_t to = static_cast<std::size_t>(-1);  // the rows read, not a later count of them
+  for (const auto& [name, r] : rows) to = std::min(to, r.size());
   const char* names[] = {"uav2", "uav3", "uav4"};
   double min_d = 1e9;
   for (std::size_t k = from; k < to; ++k)
