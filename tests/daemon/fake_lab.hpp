@@ -124,6 +124,7 @@ class FakeLab {
     s.reference = &reference;
     s.path = path;
     s.remote_leader = remote_leader;
+    s.followers = followers;
     if (split || control_only) {  // the loop's order: control(), the rc out, then record()
       step_.control(s, t_, out_);
       if (!control_only) step_.record(s, out_);
@@ -174,6 +175,8 @@ class FakeLab {
   /// control_only: control() alone.
   bool split = false;
   bool control_only = false;
+  /// The follower daemons' states the loop sees (dds.follower_daemons; empty: none).
+  std::span<const core::FollowerSample> followers;
 
   /// Where drone i's slot is in the world now (leader pose + R(psi_L) l^d).
   core::Vec3 slot_world(std::size_t i) {

@@ -11,6 +11,8 @@
 //   <ns>/leader/reference     geometry_msgs/PoseStamped  (subscribed: trajectory "external")
 //   <ns>/leader/path          nav_msgs/Path              (subscribed: trajectory "external",
 //                                                         a timed reference: reference_path.hpp)
+//   <ns>/leader/share         skein_msgs/LeaderShare     (several daemons: the leader's daemon)
+//   <ns>/follower/state       skein_msgs/FollowerState   (several daemons: each follower daemon)
 // Not control-loop safe (allocates).
 #pragma once
 

@@ -1,0 +1,173 @@
+// Formation switches across daemons through the real ControlStep (core/cross_switch.hpp): daemon
+// A flies the leader uav1 and the follower uav2 and lists follower daemon lab-b; daemon B (lab-b)
+// flies uav3 and uav4 as followers of A's leader. A's `formation wide` plans one assignment over
+// all three followers, shares it, waits for B's ack, and both fly the paths from the same start.
+// The share and B's follower state cross as the bridges would carry them (one tick late).
+#include <catch2/catch.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "cross_lab.hpp"
+
+using namespace skein::test::cross;
+using skein::test::FakeLab;
+
+namespace {
+
+double min_pair(const std::array<Vec3, 3>& p) {
+  double m = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < 3; ++i)
+    for (std::size_t j = i + 1; j < 3; ++j) m = std::min(m, (p[i] - p[j]).norm());
+  return m;
+}
+
+bool same(const Slot& x, const Slot& y) {
+  return std::abs(x.lx - y.lx) < 1e-9 && std::abs(x.ly - y.ly) < 1e-9 &&
+         std::abs(x.dz - y.dz) < 1e-9;
+}
+
+}  // namespace
+
+TEST_CASE("cross switch: A switches its and B's followers in one assignment after B acks") {
+  Lab lab;
+  lab.fly();
+  const auto before = lab.slots();
+  std::array<double, 3> err_before{};
+  for (std::size_t i = 0; i < 3; ++i)
+    err_before[i] = (lab.positions()[i] - lab.world(before[i])).norm();
+  const double min_sep = lab.a.step().config().safety.min_separation_m;
+  const OpReply r = lab.request(OpKind::formation, "wide");
+  REQUIRE(r.accepted);
+  CHECK(std::string(r.reason).find("switching to wide across 2 daemons") != std::string::npos);
+  CHECK(lab.a.step().supervisor().state() == FleetState::switching);
+  // B acked (A started only then) and switches with A.
+  CHECK(lab.state.switch_ack != 0);
+  lab.tick();
+  CHECK(lab.b.step().supervisor().state() == FleetState::switching);
+  CHECK(lab.b.step().switch_phase() == skein::daemon::FormationSwitch::Phase::switch_flying);
+  double min_sp = std::numeric_limits<double>::infinity();
+  double min_real = min_sp;
+  for (int k = 0; k < 400 && (lab.a.step().supervisor().state() == FleetState::switching ||
+                              lab.b.step().supervisor().state() == FleetState::switching);
+       ++k) {
+    lab.tick();
+    min_sp = std::min(min_sp, min_pair(lab.setpoints()));
+    min_real = std::min(min_real, min_pair(lab.positions()));
+  }
+  CAPTURE(min_sp, min_real);
+  CHECK(min_sp >= min_sep - 1e-3);  // along the planned paths, A's and B's followers together
+  CHECK(min_real >= 0.8 * min_sep);
+  REQUIRE(lab.a.step().supervisor().state() == FleetState::flying);
+  REQUIRE(lab.b.step().supervisor().state() == FleetState::flying);
+  CHECK(std::string(lab.a.out().fleet.formation) == "wide");
+  // Every follower has one of wide's slots, no two the same, and the slots moved.
+  const auto after = lab.slots();
+  std::array<int, 3> taken = {-1, -1, -1};
+  for (std::size_t i = 0; i < 3; ++i) {
+    for (std::size_t k = 0; k < 3; ++k)
+      if (same(after[i], kWide[k])) taken[i] = static_cast<int>(k);
+    CAPTURE(i);
+    CHECK(taken[i] >= 0);
+    CHECK_FALSE(same(after[i], before[i]));
+  }
+  CHECK(taken[0] != taken[1]);
+  CHECK(taken[0] != taken[2]);
+  CHECK(taken[1] != taken[2]);
+  lab.run(10.0);  // settled: each follower at its new slot
+  const auto p = lab.positions();
+  for (std::size_t i = 0; i < 3; ++i) {
+    CAPTURE(i, err_before[i], (p[i] - lab.world(after[i])).norm());
+    // As close to its new slot as it was to its old one (B's followers of the remote leader
+    // sit ~0.08 m off their slots in this kinematic lab before any switch), and within 0.05 m
+    // where it was.
+    CHECK((p[i] - lab.world(after[i])).norm() < std::max(0.05, err_before[i]) + 0.01);
+  }
+  // The shared switch is withdrawn after it was flown; B does not take it again.
+  CHECK(lab.a.out().shared_switch.id == 0);
+  CHECK(lab.b.step().switch_phase() == skein::daemon::FormationSwitch::Phase::idle);
+}
+
+TEST_CASE("cross switch: B silent -> A refuses naming lab-b and nobody moves") {
+  Lab lab;
+  lab.fly();
+  const auto before = lab.slots();
+  lab.reporting = false;  // B's state stops reaching A
+  lab.run(2.5);
+  const OpReply r = lab.request(OpKind::formation, "wide");
+  CHECK_FALSE(r.accepted);
+  CHECK(std::string(r.reason).find("follower daemon lab-b is silent") != std::string::npos);
+  lab.run(1.0);
+  CHECK(lab.a.step().supervisor().state() == FleetState::flying);
+  CHECK(lab.b.step().supervisor().state() == FleetState::flying);
+  const auto after = lab.slots();
+  for (std::size_t i = 0; i < 3; ++i) CHECK(same(after[i], before[i]));
+  CHECK(std::string(lab.a.out().fleet.formation) == "tri");
+}
+
+TEST_CASE("cross switch: B's ack never arrives -> A refuses after the timeout naming lab-b") {
+  Lab lab;
+  lab.fly();
+  const auto before = lab.slots();
+  lab.acking = false;
+  const double t0 = lab.a.t();
+  const OpReply r = lab.request(OpKind::formation, "wide");
+  CHECK_FALSE(r.accepted);
+  CHECK(std::string(r.reason) ==
+        "follower daemon lab-b did not acknowledge switch 1 within 2.0 s: nobody moved");
+  CHECK(lab.a.t() - t0 == Approx(skein::core::kAckTimeout_s).margin(0.1));
+  CHECK(lab.a.out().shared_switch.id == 0);  // withdrawn
+  lab.run(0.5);                              // ... so B drops the switch it held
+  CHECK(lab.b.step().switch_phase() == skein::daemon::FormationSwitch::Phase::idle);
+  CHECK(lab.a.step().supervisor().state() == FleetState::flying);
+  CHECK(lab.b.step().supervisor().state() == FleetState::flying);
+  const auto after = lab.slots();
+  for (std::size_t i = 0; i < 3; ++i) CHECK(same(after[i], before[i]));
+  // A new request after that switches (B acks again).
+  lab.acking = true;
+  CHECK(lab.request(OpKind::formation, "wide").accepted);
+}
+
+TEST_CASE("cross switch: B's own formation request is refused naming A's daemon") {
+  Lab lab;
+  lab.fly();
+  const auto r = lab.b.request(OpKind::formation, "tri");
+  CHECK_FALSE(r.accepted);
+  CHECK(std::string(r.reason).find("the authority for formation switches: send it to daemon "
+                                   "lab-a") != std::string::npos);
+}
+
+TEST_CASE("cross switch: A's form-up passing a follower daemon's drone is reported") {
+  Lab lab;
+  lab.run(0.3);
+  lab.reporting = false;  // B's state as A gets it: a drone of B right on uav2's way to its slot
+  lab.state = lab.b.out().follower;
+  const Slot target = lab.a.step().slot(1);
+  // uav2 takes off at (-1, 0) next to the leader at (0, -1): its slot's leader-frame midpoint.
+  skein::core::FollowerDrone& d = lab.state.drone[0];
+  d.active = true;
+  d.lx = 0.5 * (target.lx + (-1.0 - 0.0));
+  d.ly = 0.5 * (target.ly + (0.0 - -1.0));
+  d.dz = 0.0;
+  d.slot = Slot{d.lx, d.ly, 0, 0};
+  lab.state.receive_ns = static_cast<std::int64_t>(lab.a.t() * 1e9);
+  REQUIRE(lab.a.request(OpKind::start, "tri", "hover").accepted);
+  for (int k = 0; k < 400 && lab.a.step().supervisor().state() != FleetState::flying; ++k) {
+    lab.state.receive_ns = static_cast<std::int64_t>((lab.a.t() + FakeLab::kDt) * 1e9);
+    lab.tick();
+  }
+  const std::string alert = lab.a.out().fleet.alert;
+  CAPTURE(alert);
+  CHECK(alert.find("form-up conflict: uav2 passes") == 0);
+  CHECK(alert.find("from lab-b's uav3") != std::string::npos);
+}
+
+TEST_CASE("cross switch: A's form-up clear of the follower daemon's drones reports nothing") {
+  Lab lab;
+  lab.fly();
+  CHECK(std::string(lab.a.out().fleet.alert).empty());
+}
