@@ -181,10 +181,12 @@ json send_floor(int drones, int batches, int fifo_priority, FloorLab lab) {
     std::uint64_t sent = 0;
     auto drained = [&] {  // every datagram of the batch read before the next batch
       sent += static_cast<std::uint64_t>(drones);
-      if (rx)
+      if (rx) {
         wait_received(*rx, sent);
-      else
+        sent = std::min(sent, rx->received());  // a lost datagram costs one wait, not every later
+      } else {
         drain(receivers);
+      }
     };
     std::vector<double> one_by_one, batched;
     for (int k = 0; k < batches; ++k) {
