@@ -47,6 +47,19 @@ bool same_drones(const config::Config& a, const config::Config& b) noexcept {
   return true;
 }
 
+const char* dds_difference(const dds::DdsOptions& a, const dds::DdsOptions& b) noexcept {
+  if (a.enabled != b.enabled) return "enabled";
+  if (a.domain != b.domain) return "domain";
+  if (a.ns != b.ns) return "namespace";
+  if (a.daemon_id != b.daemon_id) return "daemon_id";
+  if (a.remote_leader != b.remote_leader) return "remote_leader";
+  if (a.follower_daemons != b.follower_daemons) return "follower_daemons";
+  if (a.peers != b.peers) return "peers";
+  if (a.interface != b.interface) return "interface";
+  if (a.publish_divisor != b.publish_divisor) return "publish_divisor";
+  return nullptr;
+}
+
 bool check_formations(const config::Config& c, char* why, std::size_t n) noexcept {
   if (c.formations.size() > core::kMaxFormations) {
     std::snprintf(why, n, "more than %zu formations", core::kMaxFormations);
@@ -192,6 +205,11 @@ ReloadCheck check_reload(const config::Config& cur, const config::Config& next, 
   ReloadCheck c;
   if (!same_drones(cur, next)) {
     c.refusal = "reload cannot change the drones or the leader";
+    return c;
+  }
+  if (const char* f = dds_difference(cur.dds, next.dds)) {
+    std::snprintf(why, n, "reload: dds.%s differs: restart skeind to change it", f);
+    c.refusal = why;
     return c;
   }
   if (switch_busy) {

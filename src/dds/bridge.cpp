@@ -137,10 +137,13 @@ Bridge::Bridge(daemon::FlightStack& stack)
   const std::string follower_topic = fleet_topic(opt_.ns, "follower/state");
   if (!opt_.remote_leader.empty()) {
     d.follower = d.writer(&skein_msgs_msg_dds__FollowerState__desc, follower_topic);
-  } else if (!opt_.follower_daemons.empty()) {  // keep-last per writer: one per follower daemon
+  } else if (!opt_.follower_daemons.empty()) {
+    // FollowerState_ is keyless (what ROS's rmw matches), so every follower daemon writes the
+    // one instance: keep-last kFollowerStateDepth (several samples per follower daemon), all
+    // taken each cycle, so one daemon's state does not overwrite another's before it is read.
     dds_qos_t* fq = dds_create_qos();
     dds_qset_reliability(fq, DDS_RELIABILITY_BEST_EFFORT, 0);
-    dds_qset_history(fq, DDS_HISTORY_KEEP_LAST, 1);
+    dds_qset_history(fq, DDS_HISTORY_KEEP_LAST, static_cast<std::int32_t>(kFollowerStateDepth));
     d.follower_reader = dds_create_reader(
         d.participant, d.topic(&skein_msgs_msg_dds__FollowerState__desc, follower_topic), fq,
         nullptr);
@@ -166,15 +169,9 @@ Bridge::~Bridge() {
 }
 
 BridgeStats Bridge::stats() const noexcept {
-  return {cycles_.load(),
-          references_.load(),
-          rejected_.load(),
-          shares_.load(),
-          shares_rejected_.load(),
-          paths_.load(),
-          paths_rejected_.load(),
-          follower_states_.load(),
-          follower_states_rejected_.load()};
+  return {cycles_.load(),         references_.load(),      rejected_.load(),
+          shares_.load(),         shares_rejected_.load(), paths_.load(),
+          paths_rejected_.load(), follower_states_.load(), follower_states_rejected_.load()};
 }
 
 void Bridge::run() noexcept {
@@ -223,10 +220,11 @@ void Bridge::take_shares() {
   dds_return_loan(d.share_reader, samples, n);
 }
 
-// The follower daemons' states: each into its listed daemon's seqlock; an unlisted one refused.
+// The follower daemons' states, all the reader holds (kFollowerStateDepth): each into its listed
+// daemon's seqlock, in order (the last one of a daemon is its latest); an unlisted one refused.
 void Bridge::take_follower_states() {
   Dds& d = *dds_;
-  constexpr std::size_t kMax = 8;
+  constexpr std::size_t kMax = kFollowerStateDepth;
   void* samples[kMax] = {};
   dds_sample_info_t infos[kMax];
   const dds_return_t n = dds_take(d.follower_reader, samples, infos, kMax, kMax);

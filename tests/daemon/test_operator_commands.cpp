@@ -95,3 +95,38 @@ TEST_CASE("operator commands: reload checks, in their order") {
   c = daemon::check_reload(*cur, *next, false, core::FleetState::idle, 0, 0, why, sizeof why);
   CHECK(std::string(c.refusal) == "reload cannot change the drones or the leader");
 }
+
+TEST_CASE("operator commands: reload refuses a dds section differing in a startup field") {
+  auto cur = test::make_config(3);
+  daemon::resolve_generated_formations(*cur);
+  cur->dds.present = true;
+  cur->dds.enabled = true;
+  cur->dds.follower_daemons = {"b"};
+  cur->dds.peers = {"127.0.0.2"};
+  char why[160] = {};
+  const auto refusal = [&](auto change) {
+    auto next = std::make_unique<config::Config>(*cur);
+    change(next->dds);
+    const auto c =
+        daemon::check_reload(*cur, *next, false, core::FleetState::flying, 0, 0, why, sizeof why);
+    return std::string(c.refusal ? c.refusal : "");
+  };
+  CHECK(refusal([](dds::DdsOptions&) {}).empty());
+  CHECK(refusal([](dds::DdsOptions& d) { d.reference_timeout_s = 1.0; }).empty());
+  const auto msg = [](const char* f) {
+    return std::string("reload: dds.") + f + " differs: restart skeind to change it";
+  };
+  CHECK(refusal([](dds::DdsOptions& d) { d.enabled = false; }) == msg("enabled"));
+  CHECK(refusal([](dds::DdsOptions& d) { d.domain = 3; }) == msg("domain"));
+  CHECK(refusal([](dds::DdsOptions& d) { d.ns = "/other"; }) == msg("namespace"));
+  CHECK(refusal([](dds::DdsOptions& d) { d.daemon_id = "x"; }) == msg("daemon_id"));
+  CHECK(refusal([](dds::DdsOptions& d) { d.remote_leader = "a"; }) == msg("remote_leader"));
+  CHECK(refusal([](dds::DdsOptions& d) { d.follower_daemons.push_back("c"); }) ==
+        msg("follower_daemons"));
+  CHECK(refusal([](dds::DdsOptions& d) { d.follower_daemons[0] = "c"; }) ==
+        msg("follower_daemons"));
+  CHECK(refusal([](dds::DdsOptions& d) { d.follower_daemons.clear(); }) == msg("follower_daemons"));
+  CHECK(refusal([](dds::DdsOptions& d) { d.peers.clear(); }) == msg("peers"));
+  CHECK(refusal([](dds::DdsOptions& d) { d.interface = "lo"; }) == msg("interface"));
+  CHECK(refusal([](dds::DdsOptions& d) { d.publish_divisor = 2; }) == msg("publish_divisor"));
+}

@@ -40,3 +40,8 @@ TEST_CASE("dds config: the interface applies only without CYCLONEDDS_URI") {
   CHECK(c.find("AllowMulticast") == std::string::npos);  // no peers: multicast as configured
   CHECK(cyclone_config(o, "<CycloneDDS/>").empty());     // the lab's file chooses
 }
+
+TEST_CASE("dds qos: the follower state reader holds several states of every follower daemon") {
+  // Keyless FollowerState_: one instance for all follower daemons; depth 1 lost all but one.
+  STATIC_REQUIRE(kFollowerStateDepth >= 2 * skein::core::kMaxFollowerDaemons);
+}

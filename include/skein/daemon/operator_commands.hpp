@@ -33,6 +33,12 @@ int find_drone(const config::Config& c, const char* name) noexcept;
 /// Control-loop safe.
 bool same_drones(const config::Config& a, const config::Config& b) noexcept;
 
+/// The first `dds:` field fixed at startup (the bridge, FlightStack's loop_io, ControlStep's
+/// cross-daemon and remote-leader parts) that differs between a and b, as its config key
+/// ("enabled", "domain", "namespace", "daemon_id", "remote_leader", "follower_daemons", "peers",
+/// "interface", "publish_divisor"); nullptr if none does. Control-loop safe (compares only).
+const char* dds_difference(const dds::DdsOptions& a, const dds::DdsOptions& b) noexcept;
+
 /// The loop can run c's formations: at most kMaxFormations, each resolved to listed slots
 /// (resolve_generated_formations) naming known drones. Else false with the reason in why.
 /// Control-loop safe.
@@ -74,7 +80,11 @@ struct ReloadCheck {
 
 /// The checks on a reloaded config `next` against the running `cur` (active `formation`,
 /// `trajectory`) in fleet state `st`; `switch_busy`: a switch or form-up is being planned or
-/// flown. `why` holds a formation check's reason. Control-loop safe.
+/// flown. Refused, in this order: other drones or leader; a `dds:` section differing in any
+/// field fixed at startup (enabled, domain, namespace, daemon_id, remote_leader,
+/// follower_daemons, peers, interface, publish_divisor), the reason in `why` naming the field;
+/// a busy switch; a bad formation (reason in `why`); the active formation or trajectory gone
+/// while running. Control-loop safe.
 ReloadCheck check_reload(const config::Config& cur, const config::Config& next, bool switch_busy,
                          core::FleetState st, int formation, int trajectory, char* why,
                          std::size_t n) noexcept;

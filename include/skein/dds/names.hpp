@@ -19,6 +19,7 @@
 #include <string>
 #include <string_view>
 
+#include "skein/core/cross_switch.hpp"
 #include "skein/dds/options.hpp"
 
 namespace skein::dds {
@@ -35,6 +36,10 @@ std::string dds_type(std::string_view ros_type);
 
 inline constexpr const char* kWorldFrame = "world";  // frame_id of every published pose
 inline constexpr const char* kTfTopic = "/tf";
+/// History depth of the <ns>/follower/state reader. FollowerState_ has no key (keyless types
+/// are what ROS's rmw matches), so all follower daemons share one instance: keep-last 1 would
+/// let one daemon's state overwrite another's. Four samples per follower daemon.
+inline constexpr std::size_t kFollowerStateDepth = 4 * core::kMaxFollowerDaemons;
 
 /// The Cyclone configuration for dds_create_domain: `env_uri` (CYCLONEDDS_URI; may be null or
 /// empty) first, unchanged, then Skein's fragment: dds.peers (multicast off, participant index
