@@ -1,8 +1,11 @@
 // The `dds:` section (dds/options.hpp): the DDS bridge that makes the flight visible to ROS 2
 // tools and lets a ROS node lead it (issue 15). A build without Cyclone DDS (SKEIN_WITH_DDS
 // undefined) refuses the whole section: skeind could not honour it.
+#include <algorithm>
 #include <cmath>
 #include <string>
+
+#include "skein/core/cross_switch.hpp"
 
 #include "sections.hpp"
 
@@ -112,7 +115,8 @@ const Fields<DdsConfig>& dds_fields() {
                 [](Reader& r, const YAML::Node& n, const std::string& p, D& d) {
                   const YAML::Node list = Reader::child(n, "follower_daemons");
                   const std::string lp = join_path(p, "follower_daemons");
-                  if (!r.check_sequence(list, lp, 64)) return false;
+                  // ControlStep's cross-daemon switch holds kMaxFollowerDaemons.
+                  if (!r.check_sequence(list, lp, core::kMaxFollowerDaemons)) return false;
                   if (!list.IsDefined() || list.IsNull()) return true;
                   bool ok = true;
                   std::vector<std::string> ids;
@@ -123,6 +127,10 @@ const Fields<DdsConfig>& dds_fields() {
                       r.error(item, lp + "[" + std::to_string(k) + "]",
                               "must be a daemon_id: 1-31 letters, digits, '_' or '-' (got '" + id +
                                   "')");
+                      ok = false;
+                    } else if (std::find(ids.begin(), ids.end(), id) != ids.end()) {
+                      r.error(item, lp + "[" + std::to_string(k) + "]",
+                              "daemon '" + id + "' is listed twice");
                       ok = false;
                     }
                     ids.push_back(id);
@@ -187,6 +195,12 @@ void check_remote_leader(Reader& r, const YAML::Node& root, const Config& c) {
   if (!c.dds.enabled)
     r.error(at, "dds.remote_leader",
             "needs dds.enabled: true (the remote leader's state comes over DDS)");
+  // Its state (core::FollowerSample) carries at most kMaxDaemonDrones drones.
+  if (c.drones.size() > core::kMaxDaemonDrones)
+    r.error(Reader::child(root, "drones"), "drones",
+            "a follower daemon (dds.remote_leader) flies at most " +
+                std::to_string(core::kMaxDaemonDrones) + " drones (got " +
+                std::to_string(c.drones.size()) + ")");
 }
 
 }  // namespace skein::config::detail

@@ -143,6 +143,28 @@ TEST_CASE("dds section: remote_leader and daemon_id rules at file:line:col") {
               "follower_daemons: [lab-b, \"lab c\"]", "dds.follower_daemons[1]",
               "follower_daemons: [lab-b, \"lab c\"]", "\"lab c\"", "must be a daemon_id"},
              kBase + kSection + "  follower_daemons: [lab-b]\n");
+  check_rule({"nine follower daemons", "follower_daemons: [lab-b]",
+              "follower_daemons: [b1, b2, b3, b4, b5, b6, b7, b8, b9]", "dds.follower_daemons",
+              "follower_daemons: [b1", "[b1", "too many items: 9 (at most 8"},
+             kBase + kSection + "  follower_daemons: [lab-b]\n");
+  check_rule({"a follower daemon listed twice", "follower_daemons: [lab-b]",
+              "follower_daemons: [lab-b, lab-c, lab-b]", "dds.follower_daemons[2]", "lab-c, lab-b]",
+              "lab-b]", "daemon 'lab-b' is listed twice"},
+             kBase + kSection + "  follower_daemons: [lab-b]\n");
+  // A follower daemon's state carries at most kMaxDaemonDrones (16) drones: 17 is refused.
+  std::string more;
+  for (int k = 4; k <= 18; ++k)
+    more += "  - {name: uav" + std::to_string(k) + ", ip: 127.0.0." + std::to_string(10 + k) +
+            ", body_id: " + std::to_string(k) + "}\n";
+  const std::string uav3 = "  - {name: uav3, ip: 127.0.0.13, body_id: 3}\n";
+  const std::string b17 = edit(b, uav3, uav3 + more);
+  check_rule({"a follower daemon with 17 drones", "remote_leader: uav1", "remote_leader: uav1",
+              "drones", "drones:\n  - {name: uav2", "- {name: uav2",
+              "a follower daemon (dds.remote_leader) flies at most 16 drones (got 17)"},
+             b17);
+  const LoadResult b16 = load_config_string(
+      edit(b17, "  - {name: uav18, ip: 127.0.0.28, body_id: 18}\n", ""), "b16.yaml");
+  CHECK(errors_at(b16, "drones").empty());  // 16: no drone-count error (formations lack slots)
   // The leader line names no drone and is not the remote leader: the old rule, unchanged.
   check_rule({"leader not a drone", "remote_leader: uav1", "remote_leader: uav1", "leader",
               "leader: uav7", "uav7", "leader must be one of the drones"},
