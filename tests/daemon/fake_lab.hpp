@@ -127,6 +127,7 @@ class FakeLab {
     s.followers = followers;
     if (split || control_only) {  // the loop's order: control(), the rc out, then record()
       step_.control(s, t_, out_);
+      after_control = out_;
       if (!control_only) step_.record(s, out_);
     } else {
       step_.step(s, t_, out_);
@@ -175,6 +176,8 @@ class FakeLab {
   /// control_only: control() alone.
   bool split = false;
   bool control_only = false;
+  /// With split or control_only: the outputs as control() left them, before record().
+  daemon::Outputs after_control;
   /// The follower daemons' states the loop sees (dds.follower_daemons; empty: none).
   std::span<const core::FollowerSample> followers;
 

@@ -1,6 +1,6 @@
 // ControlStep's tick in two parts (issue #18): control() makes the rc, the loop sends them, then
-// record() writes the records, events and status views. The two together are step(), record
-// for record; control() alone writes no drone's tick record.
+// record() writes the records, events and status views. control() alone makes the final rc,
+// actions and replies (record() changes none of them); control() alone writes no tick record.
 #include <catch2/catch.hpp>
 
 #include <cstring>
@@ -20,75 +20,64 @@ int tick_records(const daemon::Outputs& o) {
   return n;
 }
 
-/// The tick's outputs of the two labs, field by field (records, events, views, rc, actions).
-void check_same(const daemon::Outputs& a, const daemon::Outputs& b) {
-  REQUIRE(a.n_logs == b.n_logs);
-  REQUIRE(a.n_replies == b.n_replies);
-  for (std::size_t k = 0; k < a.n_logs; ++k) {
-    const LogRecord &x = a.logs[k], &y = b.logs[k];
-    REQUIRE(x.type == y.type);
-    CHECK(x.drone == y.drone);
-    CHECK(x.tick == y.tick);
-    CHECK(x.t_ns == y.t_ns);
-    CHECK(x.fleet_state == y.fleet_state);
-    if (x.type == LogRecord::Type::event) {
-      CHECK(std::string(x.event.kind) == y.event.kind);
-      CHECK(std::string(x.event.text) == y.event.text);
-    } else if (x.type == LogRecord::Type::tick) {
-      CHECK(x.record.mode == y.record.mode);
-      CHECK(std::memcmp(x.record.position, y.record.position, sizeof x.record.position) == 0);
-      CHECK(std::memcmp(x.record.setpoint, y.record.setpoint, sizeof x.record.setpoint) == 0);
-      CHECK(x.record.formation_error == y.record.formation_error);
-      CHECK(std::memcmp(x.record.rc, y.record.rc, sizeof x.record.rc) == 0);
-      CHECK(x.record.battery == y.record.battery);
-    }
-  }
-  for (std::size_t i = 0; i < a.views.size(); ++i) {
-    CHECK(a.views[i].mode == b.views[i].mode);
-    CHECK(a.views[i].battery == b.views[i].battery);
-    CHECK(std::memcmp(a.views[i].position, b.views[i].position, sizeof a.views[i].position) == 0);
-    CHECK(a.views[i].setpoint_ahead_s == b.views[i].setpoint_ahead_s);
+/// The command outputs (rc, actions, replies) are the same in a and b.
+void check_same_commands(const daemon::Outputs& a, const daemon::Outputs& b) {
+  REQUIRE(a.rc.size() == b.rc.size());
+  for (std::size_t i = 0; i < a.rc.size(); ++i) {
+    CAPTURE(i);
     CHECK(a.rc[i].a == b.rc[i].a);
     CHECK(a.rc[i].b == b.rc[i].b);
     CHECK(a.rc[i].c == b.rc[i].c);
     CHECK(a.rc[i].d == b.rc[i].d);
     CHECK(a.rc[i].stream == b.rc[i].stream);
+    CHECK(a.actions[i].action == b.actions[i].action);
     CHECK(a.actions[i].seq == b.actions[i].seq);
   }
-  CHECK(a.fleet.state == b.fleet.state);
-  CHECK(std::string(a.fleet.formation) == b.fleet.formation);
+  REQUIRE(a.n_replies == b.n_replies);
+  for (std::size_t k = 0; k < a.n_replies; ++k) {
+    CHECK(a.replies[k].id == b.replies[k].id);
+    CHECK(a.replies[k].accepted == b.replies[k].accepted);
+    CHECK(std::string(a.replies[k].reason) == b.replies[k].reason);
+  }
 }
 }  // namespace
 
-TEST_CASE("control step in two parts: control() then record() is step(), tick for tick") {
+TEST_CASE("control step in two parts: control() makes the final rc, actions and replies") {
+  // The loop sends control()'s rc before record() runs: record() must not change any of them.
   for (const int n : {2, 5, 9}) {
     CAPTURE(n);
-    test::FakeLab whole(n), split(n);
-    split.split = true;
-    int link_ticks = 0;
-    auto both = [&](std::vector<daemon::OpRequest> ops) {
-      whole.tick(ops);
-      split.tick(ops);
-      check_same(whole.out(), split.out());
-      for (std::size_t k = 0; k < whole.out().n_logs; ++k)
-        link_ticks += std::string(whole.out().logs[k].event.kind) == "link" &&
-                      whole.out().logs[k].type == LogRecord::Type::event;
+    test::FakeLab lab(n);
+    lab.split = true;
+    int replies = 0, actions = 0, moving = 0;
+    auto tick = [&](std::vector<daemon::OpRequest> ops) {
+      lab.tick(ops);
+      check_same_commands(lab.after_control, lab.out());
+      replies += static_cast<int>(lab.after_control.n_replies);
+      for (int i = 0; i < n; ++i) {
+        const auto& rc = lab.after_control.rc[static_cast<std::size_t>(i)];
+        actions +=
+            lab.after_control.actions[static_cast<std::size_t>(i)].action != core::Action::none;
+        moving += rc.stream && (rc.a != 0 || rc.b != 0 || rc.c != 0 || rc.d != 0);
+      }
     };
-    for (int k = 0; k < 10; ++k) both({});
+    for (int k = 0; k < 10; ++k) tick({});
     daemon::OpRequest start;
     start.id = 1;
     start.kind = OpKind::start;
-    both({start});
-    for (int k = 0; k < 400; ++k) both({});  // 8 s: take-off, form-up
-    for (int k = 0; k < 1000 && split.step().supervisor().state() != FleetState::flying; ++k)
-      both({});
-    CHECK(split.step().supervisor().state() == FleetState::flying);
-    CHECK(link_ticks >= 8 * n);  // the once-a-second link events were compared too
+    tick({start});
+    for (int k = 0; k < 400; ++k) tick({});  // 8 s: take-off, form-up
+    for (int k = 0; k < 1000 && lab.step().supervisor().state() != FleetState::flying; ++k)
+      tick({});
+    CHECK(lab.step().supervisor().state() == FleetState::flying);
     daemon::OpRequest land;
     land.id = 2;
     land.kind = OpKind::land;
-    both({land});
-    for (int k = 0; k < 100; ++k) both({});
+    tick({land});
+    for (int k = 0; k < 100; ++k) tick({});
+    // Not vacuous: control() alone answered both requests, sent actions and moving rc.
+    CHECK(replies == 2);
+    CHECK(actions >= 2 * n);  // take-off and land, each drone
+    CHECK(moving > 0);
   }
 }
 
