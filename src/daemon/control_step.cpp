@@ -805,6 +805,7 @@ void ControlStep::fill_follower_state(Outputs& out) const noexcept {
   core::FollowerSample& f = out.follower;
   std::snprintf(f.daemon_id, sizeof f.daemon_id, "%s", cfg_->dds.daemon_id.c_str());
   f.seq = tick_;
+  f.tick_ns = now_ns_;  // the bridge sends age_at_send = its send time - this
   f.n = std::min(n_, core::kMaxDaemonDrones);
   f.switch_ack = held_id_;
   const auto& L = sup_.drone(leader_);

@@ -257,7 +257,9 @@ void Bridge::publish_follower_state(std::int64_t mono, std::int64_t offset) {
   const core::FollowerSample f = stack_.follower_state().load();
   if (f.daemon_id[0] == '\0') return;  // the loop has not filled it yet
   FollowerStateMsg m{};
-  fill_follower_state(m, f, dds_->fdrones, mono, rt::mono_ns(), offset);
+  // Stamped and aged from the loop's tick (f.tick_ns), not this publish cycle's time.
+  const std::int64_t tick = f.tick_ns != 0 ? f.tick_ns : mono;
+  fill_follower_state(m, f, dds_->fdrones, tick, rt::mono_ns(), offset);
   m.seq = ++follower_seq_;
   dds_write(dds_->follower, &m);
   follower_states_.fetch_add(1, std::memory_order_relaxed);

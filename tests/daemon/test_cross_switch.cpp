@@ -132,6 +132,16 @@ TEST_CASE("cross switch: B's ack never arrives -> A refuses after the timeout na
   CHECK(lab.request(OpKind::formation, "wide").accepted);
 }
 
+TEST_CASE("cross switch: B's state carries its loop tick time (the age at send is from it)") {
+  Lab lab;
+  lab.run(0.3);
+  const auto now = [](double t) { return static_cast<std::int64_t>(t * 1e9); };
+  CHECK(lab.b.out().follower.tick_ns == now(lab.b.t()));
+  lab.tick();
+  CHECK(lab.b.out().follower.tick_ns == now(lab.b.t()));
+  CHECK(lab.b.out().follower.tick_ns > 0);
+}
+
 TEST_CASE("cross switch: B's own formation request is refused naming A's daemon") {
   Lab lab;
   lab.fly();

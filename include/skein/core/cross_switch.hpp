@@ -53,6 +53,7 @@ struct FollowerSample {
   std::size_t n = 0;
   FollowerDrone drone[kMaxDaemonDrones] = {};
   std::uint32_t switch_ack = 0;     // the switch B holds ready (0: none)
+  std::int64_t tick_ns = 0;         // B's loop tick of the state (CLOCK_MONOTONIC; B's clock)
   std::int64_t age_at_send_ns = 0;  // B's send time - the state's tick time (B's clock)
   std::int64_t receive_ns = 0;      // A's CLOCK_MONOTONIC arrival; 0 = none received yet
 };
