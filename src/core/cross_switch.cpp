@@ -38,11 +38,14 @@ bool follower_fresh(const FollowerSample& s, double t, double timeout_s) noexcep
   return s.receive_ns > 0 && t - follower_sample_time(s) <= timeout_s;
 }
 
-AckBook open_acks(std::uint32_t id, std::size_t daemons, double t) noexcept {
+AckBook open_acks(std::uint32_t id, std::span<const FollowerSample> samples, double t) noexcept {
   AckBook b;
   b.id = id;
   b.since = t;
-  b.n = std::min(daemons, kMaxFollowerDaemons);
+  b.n = std::min(samples.size(), kMaxFollowerDaemons);
+  for (std::size_t k = 0; k < b.n; ++k)
+    for (std::size_t i = 0; i < samples[k].n && i < kMaxDaemonDrones; ++i)
+      b.needed[k] = b.needed[k] || samples[k].drone[i].active;
   return b;
 }
 
@@ -52,10 +55,15 @@ AckVerdict take_acks(AckBook& book, std::span<const FollowerSample> samples, dou
   bool all = true;
   std::size_t first = book.n;
   for (std::size_t k = 0; k < book.n; ++k) {
-    if (!book.acked[k] && k < samples.size() && samples[k].switch_ack == book.id &&
-        follower_fresh(samples[k], t, kFollowerTimeout_s))
-      book.acked[k] = true;
-    if (!book.acked[k]) {
+    if (!book.needed[k]) continue;
+    const bool now = k < samples.size() && samples[k].switch_ack == book.id &&
+                     follower_fresh(samples[k], t, kFollowerTimeout_s);
+    if (book.acked[k] && !now) {
+      if (missing != nullptr) *missing = k;
+      return AckVerdict::dropped;
+    }
+    book.acked[k] = now;
+    if (!now) {
       all = false;
       if (first == book.n) first = k;
     }
@@ -66,8 +74,13 @@ AckVerdict take_acks(AckBook& book, std::span<const FollowerSample> samples, dou
   return AckVerdict::timed_out;
 }
 
-void ack_refusal(char* out, std::size_t n, const char* daemon, std::uint32_t id,
-                 double timeout_s) noexcept {
+void ack_refusal(char* out, std::size_t n, const char* daemon, std::uint32_t id, double timeout_s,
+                 bool dropped) noexcept {
+  if (dropped) {
+    std::snprintf(out, n, "follower daemon %.31s dropped switch %u after its ack: nobody moved",
+                  daemon, static_cast<unsigned>(id));
+    return;
+  }
   std::snprintf(out, n,
                 "follower daemon %.31s did not acknowledge switch %u within %.1f s: nobody moved",
                 daemon, static_cast<unsigned>(id), timeout_s);
@@ -208,6 +221,12 @@ bool check_shared_switch(const SharedSwitch& sw, std::span<const std::string> na
   if (!std::isfinite(sw.total_duration_s) || sw.total_duration_s <= 0 ||
       !std::isfinite(sw.start_offset_s)) {
     std::snprintf(why, n, "switch %u: bad duration or start", static_cast<unsigned>(sw.id));
+    return false;
+  }
+  if (sw.start_offset_s < kMinStartOffset_s || sw.start_offset_s > kMaxStartOffset_s) {
+    std::snprintf(why, n, "switch %u: start offset %.2f s outside [%.1f, %.1f] s",
+                  static_cast<unsigned>(sw.id), sw.start_offset_s, kMinStartOffset_s,
+                  kMaxStartOffset_s);
     return false;
   }
   for (std::size_t k = 0; k < sw.n; ++k) {

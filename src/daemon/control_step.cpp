@@ -259,18 +259,10 @@ void ControlStep::request_switch(const OpRequest& r, int f, double t, Outputs& o
                                core::kFollowerTimeout_s, why, sizeof why))
       return reply(out, r.id, false, why);
     remote = std::span(followers_.data(), ids.size());
-    std::size_t active = 0;
-    for (const auto& s : remote)
-      for (std::size_t i = 0; i < s.n; ++i) active += s.drone[i].active ? 1 : 0;
-    if (active > core::kMaxSharedDrones) {
-      std::snprintf(why, sizeof why, "%zu remote followers: at most %zu in one switch", active,
-                    core::kMaxSharedDrones);
-      return reply(out, r.id, false, why);
-    }
   }
   if (!fs_.request_switch(r.id, f, spec.slots, sup_, leader_, cur_slot_, formation_, plan_limits(),
-                          planner_, remote))
-    reply(out, r.id, false, "the switch planner is busy");
+                          planner_, remote, why, sizeof why))
+    reply(out, r.id, false, why);
 }
 
 void ControlStep::handle_reload(const OpRequest& r, Outputs& out) noexcept {
@@ -372,7 +364,8 @@ void ControlStep::poll_plan(double t, Outputs& out) noexcept {
     core::share_plan(p, std::span(followers_.data(), cfg_->dds.follower_daemons.size()), n_,
                      ++switch_id_,
                      cfg_->formations[static_cast<std::size_t>(p.formation)].name.c_str(), shared_);
-    acks_ = core::open_acks(switch_id_, cfg_->dds.follower_daemons.size(), t);
+    acks_ = core::open_acks(switch_id_,
+                            std::span(followers_.data(), cfg_->dds.follower_daemons.size()), t);
     char text[104];
     std::snprintf(text, sizeof text, "switch %u to %.40s planned: waiting for %zu acks",
                   static_cast<unsigned>(switch_id_), shared_.formation, acks_.n);
@@ -683,11 +676,11 @@ void ControlStep::advance_acks(double t, Outputs& out) noexcept {
   const core::AckVerdict v = core::take_acks(acks_, std::span(followers_.data(), n_followers_), t,
                                              core::kAckTimeout_s, &missing);
   if (v == core::AckVerdict::waiting) return;
-  if (v == core::AckVerdict::timed_out) {
+  if (v == core::AckVerdict::timed_out || v == core::AckVerdict::dropped) {
     char why[160];
     const auto& ids = cfg_->dds.follower_daemons;
     core::ack_refusal(why, sizeof why, missing < ids.size() ? ids[missing].c_str() : "?", acks_.id,
-                      core::kAckTimeout_s);
+                      core::kAckTimeout_s, v == core::AckVerdict::dropped);
     return withdraw_switch(out, ack_op_, why);
   }
   const PlanResult& p = fs_.result();
@@ -733,6 +726,9 @@ void ControlStep::follow_switch(double t, Outputs& out) noexcept {
   const core::SharedSwitch& sw = remote_sample_.sw;
   const bool fresh = remote_fresh(t);
   char text[104];
+  // The share's seq went backwards: A restarted and numbers its switches from 1 again.
+  if (remote_sample_.seq < share_seq_) done_id_ = 0;
+  share_seq_ = remote_sample_.seq;
   if (held_id_ != 0 && fs_.phase() == FormationSwitch::Phase::switch_held) {
     if (!fresh || sw.id != held_id_ || sup_.state() != FleetState::flying) {
       fs_.abandon_switch();
@@ -745,6 +741,24 @@ void ControlStep::follow_switch(double t, Outputs& out) noexcept {
       held_id_ = 0;
     } else if (sw.go) {
       const double start = core::shared_start_time(remote_sample_);
+      const double off = sw.start_offset_s;
+      // Flown now, a start in the past would make B jump along its paths.
+      if (start < t - core::kMaxGoLate_s || off < core::kMinStartOffset_s ||
+          off > core::kMaxStartOffset_s) {
+        fs_.abandon_switch();
+        if (start < t - core::kMaxGoLate_s)
+          std::snprintf(text, sizeof text, "switch %u dropped: its go came %.2f s after its start",
+                        static_cast<unsigned>(held_id_), t - start);
+        else
+          std::snprintf(text, sizeof text,
+                        "switch %u dropped: start offset %.2f s outside [%.1f, %.1f] s",
+                        static_cast<unsigned>(held_id_), off, core::kMinStartOffset_s,
+                        core::kMaxStartOffset_s);
+        event(out, -1, "switch", text);
+        done_id_ = held_id_;
+        held_id_ = 0;
+        return;
+      }
       core::Command c;
       c.kind = core::CommandKind::formation;
       c.switch_duration_s = fs_.result().total_duration_s + std::max(0.0, start - t);

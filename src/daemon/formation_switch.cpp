@@ -2,6 +2,7 @@
 #include "skein/daemon/formation_switch.hpp"
 
 #include <algorithm>
+#include <cstdio>
 
 #include "skein/core/frames.hpp"
 
@@ -93,20 +94,28 @@ bool FormationSwitch::request_switch(std::uint64_t op, int f, std::span<const co
                                      const core::Supervisor& sup, std::size_t leader,
                                      std::span<core::Slot> cur_slot, int& formation,
                                      const PlanLimits& lim, Planner& planner,
-                                     std::span<const core::FollowerSample> remote) noexcept {
+                                     std::span<const core::FollowerSample> remote, char* why,
+                                     std::size_t why_n) noexcept {
+  char none[1];
+  if (why == nullptr || why_n == 0) {
+    why = none;
+    why_n = sizeof none;
+  }
   PlanRequest& q = *req_;
   q.op_id = op;
   q.formation = f;
   fill_followers(sup, leader, cur_slot, false);
   q.n_fixed = 0;  // a switch plans every daemon's followers together: nothing fixed
-  char why[96];
-  if (!remote.empty() && !core::add_remote_followers(q, remote, n_, why, sizeof why)) return false;
+  if (!remote.empty() && !core::add_remote_followers(q, remote, n_, why, why_n)) return false;
   q.m = std::min(target.size(), core::kMaxDrones);
   for (std::size_t k = 0; k < q.m; ++k) q.target[k] = target[k];
   q.duration_s = lim.duration_s;
   q.max_speed_mps = lim.max_speed_mps;
   q.min_separation_m = lim.min_separation_m;
-  if (!planner.submit(q)) return false;
+  if (!planner.submit(q)) {
+    std::snprintf(why, why_n, "the switch planner is busy");
+    return false;
+  }
   // A request in the tick the previous switch ended (the supervisor is flying again, the end
   // is taken at the tick's end): that switch ends here, its followers keep their path ends.
   if (phase_ == Phase::switch_flying) finish_switch(cur_slot, formation);

@@ -166,15 +166,10 @@ Bridge::~Bridge() {
 }
 
 BridgeStats Bridge::stats() const noexcept {
-  return {cycles_.load(),
-          references_.load(),
-          rejected_.load(),
-          shares_.load(),
-          shares_rejected_.load(),
-          paths_.load(),
-          paths_rejected_.load(),
-          follower_states_.load(),
-          follower_states_rejected_.load()};
+  return {cycles_.load(),          references_.load(),      rejected_.load(),
+          shares_.load(),          shares_rejected_.load(), paths_.load(),
+          paths_rejected_.load(),  follower_states_.load(), follower_states_rejected_.load(),
+          switches_dropped_.load()};
 }
 
 void Bridge::run() noexcept {
@@ -209,14 +204,17 @@ void Bridge::take_shares() {
   const std::int64_t rx = rt::mono_ns();
   for (dds_return_t k = 0; k < n; ++k) {  // in order: the last valid one is the latest
     if (!infos[k].valid_data) continue;
-    std::string why;
+    std::string why, switch_why;
     const auto r = remote_leader_from(*static_cast<const LeaderShareMsg*>(samples[k]),
-                                      opt_.remote_leader, rx, why);
+                                      opt_.remote_leader, rx, why, &switch_why);
     if (!r) {
       if (shares_rejected_.fetch_add(1) % 100 == 0)
         spdlog::warn("dds: leader share refused: {} ({} so far)", why, shares_rejected_.load());
       continue;
     }
+    if (!switch_why.empty() && switches_dropped_.fetch_add(1) % 100 == 0)
+      spdlog::warn("dds: the leader share's switch dropped (the share kept): {} ({} so far)",
+                   switch_why, switches_dropped_.load());
     stack_.remote_leader().store(*r);
     shares_.fetch_add(1, std::memory_order_relaxed);
   }

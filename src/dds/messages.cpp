@@ -267,10 +267,48 @@ void fill_share(LeaderShareMsg& m, const ShareSource& src, std::vector<SwitchPat
       sw.go && capture != 0 ? sw.start_s - static_cast<double>(capture) * 1e-9 : 0.0;
 }
 
+namespace {
+
+// The share's switch part into `sw`. False: `why` says what is wrong (sw half filled).
+bool switch_from(const LeaderShareMsg& m, core::SharedSwitch& sw, std::string& why) {
+  if (m.switch_paths._length > core::kMaxSharedDrones) {
+    why = "the switch has " + std::to_string(m.switch_paths._length) + " paths: at most " +
+          std::to_string(core::kMaxSharedDrones);
+    return false;
+  }
+  sw.id = m.switch_id;
+  if (!copy_name(sw.formation, m.switch_formation)) {
+    why = "the switch's formation name is missing or too long";
+    return false;
+  }
+  sw.n = m.switch_paths._length;
+  for (std::size_t k = 0; k < sw.n; ++k) {
+    const SwitchPathMsg& p = m.switch_paths._buffer[k];
+    if (!copy_name(sw.name[k], p.drone)) {
+      why = "switch path " + std::to_string(k + 1) + ": drone name missing or too long";
+      return false;
+    }
+    sw.path[k].start = slot_of(p.start);
+    sw.path[k].end = slot_of(p.target);
+    sw.path[k].delay = p.delay;
+    sw.path[k].duration = p.duration;
+    sw.path[k].bump = p.bump;
+    sw.path[k].bump_ramp = p.bump_ramp;
+  }
+  sw.total_duration_s = m.switch_duration;
+  sw.go = m.switch_go;
+  sw.start_offset_s = m.switch_start_offset;
+  return true;
+}
+
+}  // namespace
+
 std::optional<core::RemoteLeaderSample> remote_leader_from(const LeaderShareMsg& m,
                                                            const std::string& want_leader,
                                                            std::int64_t receive_ns,
-                                                           std::string& why) {
+                                                           std::string& why,
+                                                           std::string* switch_why) {
+  if (switch_why != nullptr) switch_why->clear();
   const char* leader = m.leader != nullptr ? m.leader : "";
   if (want_leader != leader) {
     why = std::string("the share is of leader '") + leader + "', not dds.remote_leader '" +
@@ -317,34 +355,11 @@ std::optional<core::RemoteLeaderSample> remote_leader_from(const LeaderShareMsg&
   r.seq = m.seq;
   std::snprintf(r.source, sizeof r.source, "%s", m.source != nullptr ? m.source : "");
   if (m.switch_id != 0) {  // the values are checked by core::check_shared_switch in B's loop
-    core::SharedSwitch& sw = r.sw;
-    if (m.switch_paths._length > core::kMaxSharedDrones) {
-      why = "the switch has " + std::to_string(m.switch_paths._length) + " paths: at most " +
-            std::to_string(core::kMaxSharedDrones);
-      return std::nullopt;
+    std::string bad;
+    if (!switch_from(m, r.sw, bad)) {
+      r.sw = core::SharedSwitch{};  // only the switch is dropped: the leader stays
+      if (switch_why != nullptr) *switch_why = bad;
     }
-    sw.id = m.switch_id;
-    if (!copy_name(sw.formation, m.switch_formation)) {
-      why = "the switch's formation name is missing or too long";
-      return std::nullopt;
-    }
-    sw.n = m.switch_paths._length;
-    for (std::size_t k = 0; k < sw.n; ++k) {
-      const SwitchPathMsg& p = m.switch_paths._buffer[k];
-      if (!copy_name(sw.name[k], p.drone)) {
-        why = "switch path " + std::to_string(k + 1) + ": drone name missing or too long";
-        return std::nullopt;
-      }
-      sw.path[k].start = slot_of(p.start);
-      sw.path[k].end = slot_of(p.target);
-      sw.path[k].delay = p.delay;
-      sw.path[k].duration = p.duration;
-      sw.path[k].bump = p.bump;
-      sw.path[k].bump_ramp = p.bump_ramp;
-    }
-    sw.total_duration_s = m.switch_duration;
-    sw.go = m.switch_go;
-    sw.start_offset_s = m.switch_start_offset;
   }
   return r;
 }

@@ -110,12 +110,12 @@ TEST_CASE("cross switch: acks over every combination of daemons acked, fresh and
     for (unsigned stale = 0; stale < 8; ++stale)
       for (const double wait : {0.5, 2.5}) {
         CAPTURE(acked, stale, wait);
-        AckBook b = open_acks(5, 3, 100.0);
         const double t = 100.0 + wait;
         std::array<FollowerSample, 3> s;
         for (std::size_t k = 0; k < 3; ++k)
           s[k] = follower(ids[k].c_str(), (stale >> k & 1u) ? t - 3.0 : t, 0.0,
                           (acked >> k & 1u) ? 5u : 4u);
+        AckBook b = open_acks(5, s, 100.0);
         std::size_t missing = 99;
         const AckVerdict v = take_acks(b, s, t, kAckTimeout_s, &missing);
         const unsigned good = acked & ~stale & 7u;
@@ -131,12 +131,27 @@ TEST_CASE("cross switch: acks over every combination of daemons acked, fresh and
         }
         for (std::size_t k = 0; k < 3; ++k) CHECK(b.acked[k] == ((good >> k & 1u) != 0));
       }
-  // An ack once taken stays (the daemon went on to a newer sample without it).
-  AckBook b = open_acks(9, 1, 0.0);
+  // An ack taken and then withdrawn (B dropped the switch: its operator held or landed it, the
+  // share went stale, its supervisor refused) or gone stale: dropped, naming the daemon.
+  for (const bool stale : {false, true}) {
+    CAPTURE(stale);
+    std::array<FollowerSample, 2> s = {follower("x", 0.1, 0.0, 9), follower("y", 0.1, 0.0, 8)};
+    AckBook b = open_acks(9, s, 0.0);
+    std::size_t missing = 99;
+    CHECK(take_acks(b, s, 0.1, 2.0, &missing) == AckVerdict::waiting);
+    s[1].switch_ack = 9;
+    if (stale)
+      s[0].receive_ns = 0;  // never fresh again (as if its state stopped)
+    else
+      s[0].switch_ack = 0;
+    CHECK(take_acks(b, s, 0.2, 2.0, &missing) == AckVerdict::dropped);
+    CHECK(missing == 0);
+  }
   std::array<FollowerSample, 1> s = {follower("x", 0.1, 0.0, 9)};
+  AckBook b = open_acks(9, s, 0.0);
   CHECK(take_acks(b, s, 0.1, 2.0, nullptr) == AckVerdict::all);
   s[0].switch_ack = 0;
-  CHECK(take_acks(b, s, 0.2, 2.0, nullptr) == AckVerdict::all);
+  CHECK(take_acks(b, s, 0.2, 2.0, nullptr) == AckVerdict::dropped);
   AckBook none;
   CHECK(take_acks(none, s, 0.2, 2.0, nullptr) == AckVerdict::none);
   char why[160];
@@ -144,6 +159,35 @@ TEST_CASE("cross switch: acks over every combination of daemons acked, fresh and
   CHECK(std::string(why) ==
         "follower daemon lab-b did not acknowledge switch 3 within 2.0 s: "
         "nobody moved");
+  ack_refusal(why, sizeof why, "lab-b", 3, 2.0, true);
+  CHECK(std::string(why) == "follower daemon lab-b dropped switch 3 after its ack: nobody moved");
+}
+
+TEST_CASE("cross switch: a follower daemon without an active drone need not ack") {
+  // Every combination of daemons with / without an active drone, acking or silent.
+  for (unsigned landed = 0; landed < 8; ++landed)
+    for (unsigned acked = 0; acked < 8; ++acked) {
+      CAPTURE(landed, acked);
+      std::array<FollowerSample, 3> s;
+      for (std::size_t k = 0; k < 3; ++k) {
+        s[k] = follower("d", 102.5, 0.0, (acked >> k & 1u) ? 5u : 0u);
+        if (landed >> k & 1u)
+          for (auto& d : s[k].drone) d.active = false;
+      }
+      AckBook b = open_acks(5, s, 100.0);
+      for (std::size_t k = 0; k < 3; ++k) CHECK(b.needed[k] == ((landed >> k & 1u) == 0));
+      std::size_t missing = 99;
+      const AckVerdict v = take_acks(b, s, 102.5, 2.0, &missing);
+      const unsigned need = ~landed & 7u;
+      if ((acked & need) == need) {
+        CHECK(v == AckVerdict::all);
+      } else {
+        CHECK(v == AckVerdict::timed_out);
+        std::size_t first = 0;
+        while (((need & ~acked) >> first & 1u) == 0) ++first;
+        CHECK(missing == first);
+      }
+    }
 }
 
 TEST_CASE("cross switch: the active remote drones join the plan request, indexed per daemon") {
@@ -276,6 +320,14 @@ TEST_CASE("cross switch: B refuses a shared switch with any bad value") {
   SharedSwitch offset = two_paths();
   offset.start_offset_s = std::numeric_limits<double>::infinity();
   CHECK_FALSE(check_shared_switch(offset, names, active, why, sizeof why));
+  for (const double off : {-1.5, -1.0, 0.0, 0.3, 5.0, 5.5, 1e9}) {
+    CAPTURE(off);
+    SharedSwitch o = two_paths();
+    o.start_offset_s = off;
+    const bool in = off >= kMinStartOffset_s && off <= kMaxStartOffset_s;
+    CHECK(check_shared_switch(o, names, active, why, sizeof why) == in);
+    if (!in) CHECK(std::string(why).find("switch 7: start offset") != std::string::npos);
+  }
   SharedSwitch many = two_paths();
   many.n = kMaxSharedDrones + 1;
   CHECK_FALSE(check_shared_switch(many, names, active, why, sizeof why));

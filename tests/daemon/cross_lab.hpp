@@ -98,7 +98,8 @@ struct Lab {
       share.receive_ns = static_cast<std::int64_t>((a.t() + FakeLab::kDt) * 1e9);
       share.age_at_send_ns = static_cast<std::int64_t>(FakeLab::kDt * 1e9);
       share.sw = a.out().shared_switch;
-      share.sw.start_offset_s = share.sw.start_s - a.t();  // the bridge's offset from capture
+      // The bridge's offset from capture (0 before the go, as dds::fill_share sends it).
+      share.sw.start_offset_s = share.sw.go ? share.sw.start_s - a.t() : 0.0;
       ++share.seq;
     }
     b.tick();

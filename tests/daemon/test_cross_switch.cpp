@@ -171,3 +171,106 @@ TEST_CASE("cross switch: A's form-up clear of the follower daemon's drones repor
   lab.fly();
   CHECK(std::string(lab.a.out().fleet.alert).empty());
 }
+
+namespace {
+
+// B's "switch" events of its last tick.
+std::vector<std::string> switch_events(FakeLab& b) {
+  std::vector<std::string> got;
+  for (std::size_t k = 0; k < b.out().n_logs; ++k) {
+    const auto& r = b.out().logs[k];
+    if (r.type == skein::daemon::LogRecord::Type::event && std::string(r.event.kind) == "switch")
+      got.emplace_back(r.event.text);
+  }
+  return got;
+}
+
+// A's share as the bridge carries it, written by hand from now on (A's own share stops).
+void hand_share(Lab& lab, const skein::core::SharedSwitch& sw) {
+  lab.sharing = false;
+  lab.share.sw = sw;
+  lab.share.receive_ns = static_cast<std::int64_t>((lab.a.t() + FakeLab::kDt) * 1e9);
+  lab.share.age_at_send_ns = static_cast<std::int64_t>(FakeLab::kDt * 1e9);
+  ++lab.share.seq;
+}
+
+// Ticks until B holds a switch of A's (A's `formation wide` sent, B's ack kept from A).
+skein::core::SharedSwitch held_by_b(Lab& lab) {
+  lab.acking = false;
+  OpRequest r;
+  r.id = ++lab.next_id;
+  r.kind = OpKind::formation;
+  skein::daemon::set_field(r.arg, "wide");
+  lab.tick({r});
+  for (int k = 0;
+       k < 200 && lab.b.step().switch_phase() != skein::daemon::FormationSwitch::Phase::switch_held;
+       ++k)
+    lab.tick();
+  REQUIRE(lab.b.step().switch_phase() == skein::daemon::FormationSwitch::Phase::switch_held);
+  return lab.share.sw;
+}
+
+}  // namespace
+
+TEST_CASE("cross switch: B drops a go whose start is more than 0.2 s in the past") {
+  for (const double late : {0.1, 0.5}) {
+    CAPTURE(late);
+    Lab lab;
+    lab.fly();
+    const auto before = lab.slots();
+    skein::core::SharedSwitch sw = held_by_b(lab);
+    sw.go = true;
+    // The start `late` s before the share's capture (+ its 2-tick age on B's clock).
+    sw.start_offset_s = -late;
+    hand_share(lab, sw);
+    lab.tick();
+    const auto ev = switch_events(lab.b);
+    if (late < skein::core::kMaxGoLate_s) {
+      CHECK(lab.b.step().switch_phase() == skein::daemon::FormationSwitch::Phase::switch_flying);
+    } else {
+      CHECK(lab.b.step().switch_phase() == skein::daemon::FormationSwitch::Phase::idle);
+      CHECK(lab.b.step().supervisor().state() == FleetState::flying);
+      REQUIRE(ev.size() == 1);
+      CHECK(ev[0].find("switch 1 dropped: its go came 0.5") == 0);
+      CHECK(lab.b.out().follower.switch_ack == 0);  // A sees the ack go
+      const auto after = lab.slots();
+      CHECK(same(after[1], before[1]));
+      CHECK(same(after[2], before[2]));
+    }
+  }
+}
+
+TEST_CASE("cross switch: B drops a go whose start offset is out of bounds") {
+  Lab lab;
+  lab.fly();
+  skein::core::SharedSwitch sw = held_by_b(lab);
+  sw.go = true;
+  sw.start_offset_s = 9.0;
+  hand_share(lab, sw);
+  lab.tick();
+  CHECK(lab.b.step().switch_phase() == skein::daemon::FormationSwitch::Phase::idle);
+  const auto ev = switch_events(lab.b);
+  REQUIRE(ev.size() == 1);
+  CHECK(ev[0] == "switch 1 dropped: start offset 9.00 s outside [-1.0, 5.0] s");
+}
+
+TEST_CASE("cross switch: after A restarts (its share's seq goes back) B takes switch 1 again") {
+  Lab lab;
+  lab.fly();
+  skein::core::SharedSwitch sw = held_by_b(lab);  // switch 1, held by B
+  // A withdraws it (no ack in time): B drops it and will not take id 1 again ...
+  for (int k = 0;
+       k < 600 && lab.b.step().switch_phase() != skein::daemon::FormationSwitch::Phase::idle; ++k)
+    lab.tick();
+  REQUIRE(lab.b.step().switch_phase() == skein::daemon::FormationSwitch::Phase::idle);
+  hand_share(lab, sw);
+  lab.tick();
+  lab.tick();
+  CHECK(lab.b.step().switch_phase() == skein::daemon::FormationSwitch::Phase::idle);
+  // ... unless A restarted: its seq starts again, its first switch is id 1 again.
+  lab.share.seq = 1;
+  hand_share(lab, sw);
+  lab.tick();
+  CHECK(lab.b.step().switch_phase() == skein::daemon::FormationSwitch::Phase::switch_held);
+  CHECK(lab.b.out().follower.switch_ack == 1);
+}

@@ -346,17 +346,35 @@ TEST_CASE("dds messages: a shared switch in the leader share, and back into B's 
   CHECK(r->sw.total_duration_s == 3.5);
   CHECK(r->sw.go);
   CHECK(core::shared_start_time(*r) == Approx(9.0 - 0.01 + 0.3));  // on B's clock
-  // A path without a drone name, or too many paths: refused.
+  // A path without a drone name, too many paths, no formation name: only the switch is dropped
+  // (id 0), the share (B's leader) is kept, the reason in switch_why.
+  std::string sw_why;
   LeaderShareMsg bad = m;
   std::vector<SwitchPathMsg> bad_paths(paths);
   bad_paths[0].drone = const_cast<char*>("");
   bad.switch_paths._buffer = bad_paths.data();
-  CHECK_FALSE(remote_leader_from(bad, "uav1", 1, why));
-  CHECK(why == "switch path 1: drone name missing or too long");
+  auto kept = remote_leader_from(bad, "uav1", 1, why, &sw_why);
+  REQUIRE(kept);
+  CHECK(kept->sw.id == 0);
+  CHECK(kept->sw.n == 0);
+  CHECK(std::strcmp(kept->source, "lab-a") == 0);
+  CHECK(sw_why == "switch path 1: drone name missing or too long");
   bad = m;
   bad.switch_paths._length = core::kMaxSharedDrones + 1;
-  CHECK_FALSE(remote_leader_from(bad, "uav1", 1, why));
-  CHECK(why.find("at most 32") != std::string::npos);
+  kept = remote_leader_from(bad, "uav1", 1, why, &sw_why);
+  REQUIRE(kept);
+  CHECK(kept->sw.id == 0);
+  CHECK(sw_why.find("at most 32") != std::string::npos);
+  bad = m;
+  bad.switch_formation = nullptr;
+  kept = remote_leader_from(bad, "uav1", 1, why, &sw_why);
+  REQUIRE(kept);
+  CHECK(kept->sw.id == 0);
+  CHECK(sw_why == "the switch's formation name is missing or too long");
+  kept = remote_leader_from(m, "uav1", 1, why, &sw_why);  // a good one clears it
+  REQUIRE(kept);
+  CHECK(kept->sw.id == 3);
+  CHECK(sw_why.empty());
   // No switch: none in the sample.
   src.sw = core::SharedSwitch{};
   fill_share(m, src, paths);

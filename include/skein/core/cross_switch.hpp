@@ -37,6 +37,9 @@ inline constexpr std::size_t kDroneNameLen = 32;
 inline constexpr double kFollowerTimeout_s = 2.0;  // a follower state older than this is stale
 inline constexpr double kAckTimeout_s = 2.0;       // every follower daemon acks within this
 inline constexpr double kSwitchLead_s = 0.3;       // the switch starts this long after go
+inline constexpr double kMaxGoLate_s = 0.2;  // B drops a go whose start is further in the past
+inline constexpr double kMinStartOffset_s = -1.0;  // a shared start offset outside ...
+inline constexpr double kMaxStartOffset_s = 5.0;   // ... [-1, 5] s is refused
 
 /// One follower drone of a follower daemon, as it reports it.
 struct FollowerDrone {
@@ -79,26 +82,32 @@ struct SharedSwitch {
 struct AckBook {
   std::uint32_t id = 0;  // 0: none pending
   double since = 0;
-  std::size_t n = 0;  // follower daemons
-  bool acked[kMaxFollowerDaemons] = {};
+  std::size_t n = 0;                      // follower daemons
+  bool needed[kMaxFollowerDaemons] = {};  // it has an active drone (it gets paths)
+  bool acked[kMaxFollowerDaemons] = {};   // it acked once
 };
-enum class AckVerdict : std::uint8_t { none, waiting, all, timed_out };
+enum class AckVerdict : std::uint8_t { none, waiting, all, timed_out, dropped };
 
-/// Starts a book for switch `id` over `daemons` follower daemons (at most kMaxFollowerDaemons).
-/// Control-loop safe.
-AckBook open_acks(std::uint32_t id, std::size_t daemons, double t) noexcept;
+/// Starts a book for switch `id` over the follower daemons of `samples` (samples[k]: daemon k,
+/// at most kMaxFollowerDaemons). A daemon none of whose drones is active (landed, holding) gets
+/// no paths (add_remote_followers skips it) and is left out of the book: it need not ack (else
+/// a landed daemon would block every switch). Control-loop safe.
+AckBook open_acks(std::uint32_t id, std::span<const FollowerSample> samples, double t) noexcept;
 /// Takes the acks of `samples` (samples[k]: follower daemon k; a sample acks when it is fresh
-/// and its switch_ack is book.id) and says: all acked; waiting (t - since < timeout_s); else
-/// timed_out, `missing` the first daemon that did not ack. An ack once taken stays.
+/// and its switch_ack is book.id) over the needed daemons and says: all (every needed daemon's
+/// latest sample is fresh and acks NOW: the go may be given); dropped (a daemon that acked no
+/// longer does, or its state went stale: it dropped the switch; `missing` names it); waiting
+/// (t - since < timeout_s); else timed_out, `missing` the first daemon that did not ack.
 /// Control-loop safe.
 AckVerdict take_acks(AckBook& book, std::span<const FollowerSample> samples, double t,
                      double timeout_s, std::size_t* missing) noexcept;
 
-/// The refusal when a follower daemon did not ack in time:
-/// "follower daemon lab-b did not acknowledge switch 3 within 2.0 s: nobody moved".
+/// The refusal when a follower daemon did not ack in time (`dropped` false):
+/// "follower daemon lab-b did not acknowledge switch 3 within 2.0 s: nobody moved", or dropped
+/// it after its ack ("follower daemon lab-b dropped switch 3 after its ack: nobody moved").
 /// Control-loop safe.
-void ack_refusal(char* out, std::size_t n, const char* daemon, std::uint32_t id,
-                 double timeout_s) noexcept;
+void ack_refusal(char* out, std::size_t n, const char* daemon, std::uint32_t id, double timeout_s,
+                 bool dropped = false) noexcept;
 
 /// Before A plans: every listed follower daemon `ids[k]` has a fresh sample `samples[k]` whose
 /// daemon_id is ids[k] and whose drones' values are finite. False: `why` names the daemon and
@@ -134,8 +143,9 @@ void share_plan(const PlanResult& p, std::span<const FollowerSample> samples, st
                 std::uint32_t id, const char* formation, SharedSwitch& sw) noexcept;
 
 /// B checks a received switch: values finite, durations > 0, bump ramps in (0, 0.5], total
-/// duration >= every path's end, names unique, and every active drone of B (names[i] with
-/// active[i]) named. False: `why` says what is wrong. Control-loop safe.
+/// duration >= every path's end, start_offset_s in [kMinStartOffset_s, kMaxStartOffset_s], names
+/// unique, and every active drone of B (names[i] with active[i]) named. False: `why` says what is
+/// wrong. Control-loop safe.
 bool check_shared_switch(const SharedSwitch& sw, std::span<const std::string> names,
                          std::span<const bool> active, char* why, std::size_t n) noexcept;
 

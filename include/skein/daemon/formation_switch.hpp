@@ -87,12 +87,14 @@ class FormationSwitch {
   /// Plans a switch of the active followers from `cur_slot` to formation `f`'s `target` slots;
   /// with `remote` (the follower daemons' states, checked: core/cross_switch.hpp) their active
   /// drones too, in ONE assignment (indices from core::remote_index(n, daemon, drone)). A switch
-  /// being flown ends first (its followers keep their path ends). False: the planner was busy,
-  /// or too many remote drones (nothing changed).
+  /// being flown ends first (its followers keep their path ends). False (nothing changed; `why`,
+  /// when given, says which): too many remote drones (core::add_remote_followers' reason), or
+  /// "the switch planner is busy".
   bool request_switch(std::uint64_t op, int f, std::span<const core::Slot> target,
                       const core::Supervisor& sup, std::size_t leader,
                       std::span<core::Slot> cur_slot, int& formation, const PlanLimits& lim,
-                      Planner& planner, std::span<const core::FollowerSample> remote = {}) noexcept;
+                      Planner& planner, std::span<const core::FollowerSample> remote = {},
+                      char* why = nullptr, std::size_t why_n = 0) noexcept;
 
   /// Takes a planner result, if one is back (call every tick: a form-up being planned is
   /// dropped here when the fleet state `st` is neither forming nor flying).

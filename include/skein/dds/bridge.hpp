@@ -53,6 +53,7 @@ struct BridgeStats {
   std::uint64_t paths_rejected = 0;   // Paths refused (frame, too many poses, stamps, values)
   std::uint64_t follower_states = 0;  // follower states written (follower) or accepted (leader)
   std::uint64_t follower_states_rejected = 0;  // leader: refused (unlisted daemon, bad values)
+  std::uint64_t switches_dropped = 0;          // remote: shares taken without their bad switch part
 };
 
 class Bridge : public daemon::Sidecar {
@@ -95,7 +96,7 @@ class Bridge : public daemon::Sidecar {
   std::uint32_t follower_seq_ = 0;
   std::atomic<std::uint64_t> cycles_{0}, references_{0}, rejected_{0}, shares_{0},
       shares_rejected_{0}, paths_{0}, paths_rejected_{0}, follower_states_{0},
-      follower_states_rejected_{0};
+      follower_states_rejected_{0}, switches_dropped_{0};
   std::thread thread_;
 };
 

@@ -90,11 +90,14 @@ void fill_share(LeaderShareMsg& m, const ShareSource& src, std::vector<SwitchPat
 
 /// The remote leader sample from a received share, with its arrival (CLOCK_MONOTONIC ns).
 /// nullopt for another leader than `want_leader` (dds.remote_leader), an unknown fleet state or
-/// non-finite numbers; `why` says which.
+/// non-finite numbers; `why` says which. A bad switch part (too many paths, a name missing or
+/// too long) drops only the switch (sw.id 0: B keeps its leader) and says why in `switch_why`
+/// (when given; emptied otherwise).
 std::optional<core::RemoteLeaderSample> remote_leader_from(const LeaderShareMsg& m,
                                                            const std::string& want_leader,
                                                            std::int64_t receive_ns,
-                                                           std::string& why);
+                                                           std::string& why,
+                                                           std::string* switch_why = nullptr);
 
 /// A follower daemon's state (<ns>/follower/state) from the loop's view `f` (its tick at
 /// `tick_ns`, CLOCK_MONOTONIC), sent at `send_ns`: strings point into `f`; the drones go into
