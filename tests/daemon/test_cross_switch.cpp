@@ -274,3 +274,16 @@ TEST_CASE("cross switch: after A restarts (its share's seq goes back) B takes sw
   CHECK(lab.b.step().switch_phase() == skein::daemon::FormationSwitch::Phase::switch_held);
   CHECK(lab.b.out().follower.switch_ack == 1);
 }
+
+TEST_CASE("cross switch: B landed (no active drone) does not block A's switch") {
+  Lab lab;
+  lab.fly();
+  REQUIRE(lab.b.request(OpKind::land, "").accepted);
+  lab.run(10.0);
+  REQUIRE(lab.b.step().supervisor().state() != FleetState::flying);
+  for (std::size_t i = 0; i < lab.state.n; ++i) REQUIRE_FALSE(lab.state.drone[i].active);
+  const OpReply r = lab.request(OpKind::formation, "wide");
+  CAPTURE(r.reason);
+  CHECK(r.accepted);
+  CHECK(std::string(r.reason).find("switching to wide") != std::string::npos);
+}

@@ -233,3 +233,27 @@ TEST_CASE("formation switch: refused, infeasible, busy, reset") {
     CHECK(f.formation == 1);
   }
 }
+
+TEST_CASE("formation switch: a refused request says why (busy planner or too many remote)") {
+  Fixture f;
+  char why[160] = {};
+  f.planner.accept = false;
+  CHECK_FALSE(f.fs.request_switch(1, 1, f.target, f.sup, 0, f.cur, f.formation, f.lim, f.planner,
+                                  {}, why, sizeof why));
+  CHECK(std::string(why) == "the switch planner is busy");
+  f.planner.accept = true;
+  std::vector<core::FollowerSample> remote(3);
+  for (auto& s : remote) {
+    s.n = core::kMaxDaemonDrones;
+    for (std::size_t i = 0; i < s.n; ++i) s.drone[i].active = true;
+  }
+  why[0] = '\0';
+  CHECK_FALSE(f.fs.request_switch(2, 1, f.target, f.sup, 0, f.cur, f.formation, f.lim, f.planner,
+                                  remote, why, sizeof why));
+  CHECK(std::string(why) == "more than 32 remote followers in one switch");
+  CHECK(f.planner.submitted == 0);
+  CHECK(f.fs.phase() == Phase::idle);
+  // Without a buffer: still refused, nothing written.
+  CHECK_FALSE(
+      f.fs.request_switch(3, 1, f.target, f.sup, 0, f.cur, f.formation, f.lim, f.planner, remote));
+}
