@@ -662,8 +662,11 @@ void ControlStep::check_formup(double t, Outputs& out) noexcept {
 }
 
 // The leader's daemon: a held switch starts when every follower daemon acked it (kSwitchLead_s
-// ahead, so that the go reaches them first), or is refused (no ack within kAckTimeout_s, the
-// fleet left flying). A switch flown or refused is withdrawn from the share. Control-loop safe.
+// ahead, so that the go reaches them first: at the go tick every needed daemon's latest fresh
+// state still acks it, core::take_acks), or is refused (no ack within kAckTimeout_s, a daemon
+// dropped it after its ack, the fleet left flying). Follower daemons without an active drone are
+// not asked (core::open_acks). A switch flown or refused is withdrawn from the share. Control-loop
+// safe.
 void ControlStep::advance_acks(double t, Outputs& out) noexcept {
   if (shared_.go && !fs_.switch_flying()) shared_ = core::SharedSwitch{};  // flown: withdrawn
   if (acks_.id == 0) return;
@@ -721,7 +724,11 @@ bool ControlStep::remote_fresh(double t) const noexcept {
 // A follower daemon: the leader daemon's shared switch. A new one, while this fleet flies and
 // no switch of its own is on, is checked (core::check_shared_switch), held and acked; its go
 // starts it at its start time (on this daemon's clock: core::shared_start_time); withdrawn (or
-// the share stale) before the go, it is dropped. Control-loop safe.
+// the share stale) before the go, it is dropped; a go whose start is more than
+// core::kMaxGoLate_s in the past (flown, the drones would jump along their paths) or whose start
+// offset is outside [kMinStartOffset_s, kMaxStartOffset_s] is dropped too, with an event. A
+// switch id refused, dropped or flown is not held again, unless the share's seq went backwards
+// (A restarted: its ids start from 1 again). Control-loop safe.
 void ControlStep::follow_switch(double t, Outputs& out) noexcept {
   const core::SharedSwitch& sw = remote_sample_.sw;
   const bool fresh = remote_fresh(t);

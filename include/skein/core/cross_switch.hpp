@@ -12,8 +12,10 @@
 //    bump): the prioritised planner gives paths delays and altitude bumps, so B flies exactly
 //    A's paths, sampled with core::sample. `go` and the start as an offset from the share's pose
 //    capture time (B turns it into its own clock with remote_sample_time: no shared clock).
-//  - AckBook: which follower daemons acked which switch id; all acked -> go; none within the
-//    timeout -> refused, naming the daemon that did not ack.
+//  - AckBook: which follower daemons acked which switch id; every one with an active drone
+//    acking in its latest fresh state -> go; one that acked and then dropped it (or went stale)
+//    -> refused at once; not all within the timeout -> refused, naming the daemon that did not
+//    ack. Daemons without an active drone get no paths and need not ack.
 // Fixed capacities (the records cross seqlocks and are trivially copyable): kMaxFollowerDaemons
 // follower daemons, kMaxDaemonDrones drones each, kMaxSharedDrones remote drones in one switch.
 // Pure functions on plain values.
