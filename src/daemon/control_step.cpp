@@ -259,18 +259,10 @@ void ControlStep::request_switch(const OpRequest& r, int f, double t, Outputs& o
                                core::kFollowerTimeout_s, why, sizeof why))
       return reply(out, r.id, false, why);
     remote = std::span(followers_.data(), ids.size());
-    std::size_t active = 0;
-    for (const auto& s : remote)
-      for (std::size_t i = 0; i < s.n; ++i) active += s.drone[i].active ? 1 : 0;
-    if (active > core::kMaxSharedDrones) {
-      std::snprintf(why, sizeof why, "%zu remote followers: at most %zu in one switch", active,
-                    core::kMaxSharedDrones);
-      return reply(out, r.id, false, why);
-    }
   }
   if (!fs_.request_switch(r.id, f, spec.slots, sup_, leader_, cur_slot_, formation_, plan_limits(),
-                          planner_, remote))
-    reply(out, r.id, false, "the switch planner is busy");
+                          planner_, remote, why, sizeof why))
+    reply(out, r.id, false, why);
 }
 
 void ControlStep::handle_reload(const OpRequest& r, Outputs& out) noexcept {
@@ -372,7 +364,8 @@ void ControlStep::poll_plan(double t, Outputs& out) noexcept {
     core::share_plan(p, std::span(followers_.data(), cfg_->dds.follower_daemons.size()), n_,
                      ++switch_id_,
                      cfg_->formations[static_cast<std::size_t>(p.formation)].name.c_str(), shared_);
-    acks_ = core::open_acks(switch_id_, cfg_->dds.follower_daemons.size(), t);
+    acks_ = core::open_acks(switch_id_,
+                            std::span(followers_.data(), cfg_->dds.follower_daemons.size()), t);
     char text[104];
     std::snprintf(text, sizeof text, "switch %u to %.40s planned: waiting for %zu acks",
                   static_cast<unsigned>(switch_id_), shared_.formation, acks_.n);
@@ -669,8 +662,11 @@ void ControlStep::check_formup(double t, Outputs& out) noexcept {
 }
 
 // The leader's daemon: a held switch starts when every follower daemon acked it (kSwitchLead_s
-// ahead, so that the go reaches them first), or is refused (no ack within kAckTimeout_s, the
-// fleet left flying). A switch flown or refused is withdrawn from the share. Control-loop safe.
+// ahead, so that the go reaches them first: at the go tick every needed daemon's latest fresh
+// state still acks it, core::take_acks), or is refused (no ack within kAckTimeout_s, a daemon
+// dropped it after its ack, the fleet left flying). Follower daemons without an active drone are
+// not asked (core::open_acks). A switch flown or refused is withdrawn from the share. Control-loop
+// safe.
 void ControlStep::advance_acks(double t, Outputs& out) noexcept {
   if (shared_.go && !fs_.switch_flying()) shared_ = core::SharedSwitch{};  // flown: withdrawn
   if (acks_.id == 0) return;
@@ -683,11 +679,11 @@ void ControlStep::advance_acks(double t, Outputs& out) noexcept {
   const core::AckVerdict v = core::take_acks(acks_, std::span(followers_.data(), n_followers_), t,
                                              core::kAckTimeout_s, &missing);
   if (v == core::AckVerdict::waiting) return;
-  if (v == core::AckVerdict::timed_out) {
+  if (v == core::AckVerdict::timed_out || v == core::AckVerdict::dropped) {
     char why[160];
     const auto& ids = cfg_->dds.follower_daemons;
     core::ack_refusal(why, sizeof why, missing < ids.size() ? ids[missing].c_str() : "?", acks_.id,
-                      core::kAckTimeout_s);
+                      core::kAckTimeout_s, v == core::AckVerdict::dropped);
     return withdraw_switch(out, ack_op_, why);
   }
   const PlanResult& p = fs_.result();
@@ -728,11 +724,18 @@ bool ControlStep::remote_fresh(double t) const noexcept {
 // A follower daemon: the leader daemon's shared switch. A new one, while this fleet flies and
 // no switch of its own is on, is checked (core::check_shared_switch), held and acked; its go
 // starts it at its start time (on this daemon's clock: core::shared_start_time); withdrawn (or
-// the share stale) before the go, it is dropped. Control-loop safe.
+// the share stale) before the go, it is dropped; a go whose start is more than
+// core::kMaxGoLate_s in the past (flown, the drones would jump along their paths) or whose start
+// offset is outside [kMinStartOffset_s, kMaxStartOffset_s] is dropped too, with an event. A
+// switch id refused, dropped or flown is not held again, unless the share's seq went backwards
+// (A restarted: its ids start from 1 again). Control-loop safe.
 void ControlStep::follow_switch(double t, Outputs& out) noexcept {
   const core::SharedSwitch& sw = remote_sample_.sw;
   const bool fresh = remote_fresh(t);
   char text[104];
+  // The share's seq went backwards: A restarted and numbers its switches from 1 again.
+  if (remote_sample_.seq < share_seq_) done_id_ = 0;
+  share_seq_ = remote_sample_.seq;
   if (held_id_ != 0 && fs_.phase() == FormationSwitch::Phase::switch_held) {
     if (!fresh || sw.id != held_id_ || sup_.state() != FleetState::flying) {
       fs_.abandon_switch();
@@ -745,6 +748,24 @@ void ControlStep::follow_switch(double t, Outputs& out) noexcept {
       held_id_ = 0;
     } else if (sw.go) {
       const double start = core::shared_start_time(remote_sample_);
+      const double off = sw.start_offset_s;
+      // Flown now, a start in the past would make B jump along its paths.
+      if (start < t - core::kMaxGoLate_s || off < core::kMinStartOffset_s ||
+          off > core::kMaxStartOffset_s) {
+        fs_.abandon_switch();
+        if (start < t - core::kMaxGoLate_s)
+          std::snprintf(text, sizeof text, "switch %u dropped: its go came %.2f s after its start",
+                        static_cast<unsigned>(held_id_), t - start);
+        else
+          std::snprintf(text, sizeof text,
+                        "switch %u dropped: start offset %.2f s outside [%.1f, %.1f] s",
+                        static_cast<unsigned>(held_id_), off, core::kMinStartOffset_s,
+                        core::kMaxStartOffset_s);
+        event(out, -1, "switch", text);
+        done_id_ = held_id_;
+        held_id_ = 0;
+        return;
+      }
       core::Command c;
       c.kind = core::CommandKind::formation;
       c.switch_duration_s = fs_.result().total_duration_s + std::max(0.0, start - t);
