@@ -25,6 +25,7 @@
 #include <thread>
 
 #include "skein/config/config.hpp"
+#include "skein/core/cross_switch.hpp"
 #include "skein/daemon/account_files.hpp"
 #include "skein/rt/realtime.hpp"
 #include "skein/tello/cidr.hpp"
@@ -703,8 +704,15 @@ void ControlSocket::Impl::handle_line(const std::shared_ptr<Session>& s, std::st
   spdlog::info("control socket: uid {} {} {} {}", s->uid, op_name(req.op.kind), req.op.arg,
                req.op.arg2);
   s->busy = true;  // until the loop answers or reply_timeout passes
-  pending[req.op.id] =
-      Pending{s, std::chrono::steady_clock::now() + opt.reply_timeout, req.op.kind};
+  // A formation switch across daemons is answered when every follower daemon acked (or did not
+  // within core::kAckTimeout_s): its reply may come that much later, and must not be cut short
+  // by a "did not answer" that hides the loop's real answer.
+  const auto wait =
+      req.op.kind == OpKind::formation
+          ? opt.reply_timeout +
+                std::chrono::milliseconds(static_cast<long>(1000 * (core::kAckTimeout_s + 1.0)))
+          : opt.reply_timeout;
+  pending[req.op.id] = Pending{s, std::chrono::steady_clock::now() + wait, req.op.kind};
   arm_timer(opt.poll_interval);
 }
 

@@ -24,11 +24,12 @@
 // loop decide.
 // Flight commands become OpRequests on `to_loop` (full -> "busy"); the reply is sent when the
 // OpReply with the same id comes back on `from_loop` (polled every poll_interval), or after
-// reply_timeout an error "control loop did not answer". `reload` first calls the reloader here
-// (outside the loop); errors are replied and the running config kept; a valid config travels
-// to the loop as OpRequest::new_config and every OpReply::release that comes back is deleted
-// here. One request per connection is in flight at a time (the next line is read after the
-// reply).
+// reply_timeout (a `formation`: reply_timeout + core::kAckTimeout_s + 1 s, the wait for the
+// follower daemons' acks of a switch across daemons) an error "control loop did not answer".
+// `reload` first calls the reloader here (outside the loop); errors are replied and the running
+// config kept; a valid config travels to the loop as OpRequest::new_config and every
+// OpReply::release that comes back is deleted here. One request per connection is in flight at a
+// time (the next line is read after the reply).
 //
 // Every refused line or connection is counted by reason (ControlCounters) and the counters are
 // merged into the `status` reply's "counters" object here, so `skeinctl status` shows them.

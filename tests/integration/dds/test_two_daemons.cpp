@@ -22,6 +22,7 @@
 #include <set>
 #include <string>
 #include <thread>
+#include <tuple>
 
 #include "../lab.hpp"
 #include "skein/dds/loopback.hpp"
@@ -421,8 +422,15 @@ TEST_CASE("two daemons: A's formation switch moves A's and B's followers, B's ow
   CHECK(brc != 0);
   CHECK(bout.find("send it to daemon a") != std::string::npos);
   const std::size_t from = gt_rows(lab.gt());
-  const auto [rc, out] =
+  auto [rc, out] =
       skein::itest::run(kBin + "/skeinctl --socket '" + lab.sock() + "' formation col 2>&1");
+  if (rc != 0 && out.find("did not acknowledge") != std::string::npos) {
+    // Seen once in ~8 runs (under ctest -j2): B's ack did not reach A within the 2 s. A refused
+    // and nobody moved, as it must; an operator sends it again. The second try must work.
+    WARN("first formation col refused: " << out);
+    std::tie(rc, out) =
+        skein::itest::run(kBin + "/skeinctl --socket '" + lab.sock() + "' formation col 2>&1");
+  }
   INFO("skeinctl formation col: " << out << "\nA's log:\n"
                                   << lab.daemon->err() << "\nB's log:\n"
                                   << two_labs.b->err());
