@@ -82,16 +82,7 @@ struct Lab {
   void tick(std::vector<OpRequest> ops = {}) {
     a.tick(std::move(ops));
     if (sharing) {
-      const auto& L = a.step().supervisor().drone(0);
-      const auto& d = a.drone(0);
-      share.position[0] = d.p.x();
-      share.position[1] = d.p.y();
-      share.position[2] = d.p.z();
-      share.yaw = d.yaw;
-      for (int k = 0; k < 3; ++k) share.velocity[k] = L.velocity[k];
-      share.fleet = a.step().supervisor().state();
-      share.flight = d.flight;
-      share.leader_tracked = L.pose_ok;
+      share_leader(a, share);
       std::strcpy(share.formation, a.out().fleet.formation);
       std::strcpy(share.source, "lab-a");
       // Captured at a.t(), sent at once, received one tick later (its age counts).

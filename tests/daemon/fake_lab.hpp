@@ -238,4 +238,20 @@ class FakeLab {
   std::uint64_t next_id_ = 0;
 };
 
+/// Daemon A's leader (drone 0 of `a`) as A's bridge fills the leader share from A's views
+/// (core/remote_leader.hpp): its pose, its supervisor's velocity, A's fleet state, its flight
+/// status and whether it is tracked. The caller sets the formation, the times and seq.
+inline void share_leader(FakeLab& a, core::RemoteLeaderSample& share) {
+  const auto& L = a.step().supervisor().drone(0);
+  const auto& d = a.drone(0);
+  share.position[0] = d.p.x();
+  share.position[1] = d.p.y();
+  share.position[2] = d.p.z();
+  share.yaw = d.yaw;
+  for (int k = 0; k < 3; ++k) share.velocity[k] = L.velocity[k];
+  share.fleet = a.step().supervisor().state();
+  share.flight = d.flight;
+  share.leader_tracked = L.pose_ok;
+}
+
 }  // namespace skein::test

@@ -47,16 +47,7 @@ struct TwoDaemons {
   void tick() {
     a.tick();
     if (sharing) {
-      const auto& L = a.step().supervisor().drone(0);
-      const auto& d = a.drone(0);
-      share.position[0] = d.p.x();
-      share.position[1] = d.p.y();
-      share.position[2] = d.p.z();
-      share.yaw = d.yaw;
-      for (int k = 0; k < 3; ++k) share.velocity[k] = L.velocity[k];
-      share.fleet = a.step().supervisor().state();
-      share.flight = d.flight;
-      share.leader_tracked = L.pose_ok;
+      share_leader(a, share);
       std::strcpy(share.formation, "tri");
       share.receive_ns = static_cast<std::int64_t>((a.t() + FakeLab::kDt) * 1e9);
       ++share.seq;
