@@ -2,6 +2,7 @@
 #include "skein/daemon/control_step.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <stdexcept>
@@ -653,10 +654,12 @@ void ControlStep::check_formup(double t, Outputs& out) noexcept {
   core::fixed_point_of(std::span(followers_.data(), n_followers_), t,
                        static_cast<std::size_t>(p.conflict_point), &drone, &daemon, &position);
   const int own = p.drone[static_cast<std::size_t>(p.conflict_path)];
-  char text[104];
-  std::snprintf(text, sizeof text, "form-up conflict: %.20s passes %.2f m from %.20s's %.20s (%s)",
-                drone_name(own), p.fixed_clearance_m, daemon, drone,
-                position ? "where it is" : "its slot");
+  // The clearance in cm, bounded: a %.2f of any double could not be bounded in the buffer.
+  const long cm = std::lround(std::clamp(p.fixed_clearance_m, 0.0, 999.0) * 100.0);
+  char text[192];
+  std::snprintf(
+      text, sizeof text, "form-up conflict: %.20s passes %ld.%02ld m from %.20s's %.20s (%s)",
+      drone_name(own), cm / 100, cm % 100, daemon, drone, position ? "where it is" : "its slot");
   event(out, own, "formup", text);
   set_field(alert_, text);
 }
