@@ -133,7 +133,7 @@ bool check_followers(std::span<const FollowerSample> samples, std::span<const st
 }
 
 bool add_remote_followers(PlanRequest& q, std::span<const FollowerSample> samples, std::size_t base,
-                          char* why, std::size_t n) noexcept {
+                          char* why, std::size_t n, bool formup) noexcept {
   std::size_t remote = 0;
   for (std::size_t k = 0; k < samples.size(); ++k)
     for (std::size_t i = 0; i < samples[k].n && i < kMaxDaemonDrones; ++i) {
@@ -144,12 +144,26 @@ bool add_remote_followers(PlanRequest& q, std::span<const FollowerSample> sample
         return false;
       }
       q.drone[q.n] = remote_index(base, k, i);
-      q.start[q.n] = d.slot;
+      q.start[q.n] = formup ? Slot{d.lx, d.ly, d.slot.dz, d.slot.dyaw} : d.slot;
       q.current[q.n][0] = d.lx;
       q.current[q.n][1] = d.ly;
-      q.current[q.n][2] = d.dz;
+      q.current[q.n][2] = formup ? d.slot.dz : d.dz;
+      if (formup) q.target[q.n] = d.slot;
       ++q.n;
     }
+  return true;
+}
+
+bool formup_ready(std::span<const FollowerSample> samples, std::size_t n_ids, double t,
+                  std::size_t* missing) noexcept {
+  for (std::size_t k = 0; k < n_ids; ++k) {
+    const bool ok = k < samples.size() && follower_fresh(samples[k], t, kFollowerTimeout_s) &&
+                    (samples[k].n == 0 || samples[k].formup_wait);
+    if (!ok) {
+      if (missing != nullptr) *missing = k;
+      return false;
+    }
+  }
   return true;
 }
 

@@ -12,6 +12,14 @@
 //    bump): the prioritised planner gives paths delays and altitude bumps, so B flies exactly
 //    A's paths, sampled with core::sample. `go` and the start as an offset from the share's pose
 //    capture time (B turns it into its own clock with remote_sample_time: no shared clock).
+//  - The form-up across daemons (after takeoff) rides the same records: A marks its share
+//    (SharedSwitch::formup, id 0) from its takeoff on; B, having seen the mark, holds its drones
+//    where they are after takeoff and says so (FollowerSample::formup_wait); once every follower
+//    daemon waits (formup_ready) A plans ONE form-up over its and their followers (each from
+//    where it is, at its slot's height, to its own slot: no assignment, as a daemon's own
+//    form-up) and shares it as a SharedSwitch with formup set; B acks and both fly it from the
+//    go's start. No ack, no plan, a silent daemon: B holds, A's own followers fly only a plan of
+//    their own whose paths clear every follower daemon's reported drones (fixed_clearance).
 //  - AckBook: which follower daemons acked which switch id; every one with an active drone
 //    acking in its latest fresh state -> go; one that acked and then dropped it (or went stale)
 //    -> refused at once; not all within the timeout -> refused, naming the daemon that did not
@@ -42,6 +50,8 @@ inline constexpr double kSwitchLead_s = 0.3;       // the switch starts this lon
 inline constexpr double kMaxGoLate_s = 0.2;  // B drops a go whose start is further in the past
 inline constexpr double kMinStartOffset_s = -1.0;  // a shared start offset outside ...
 inline constexpr double kMaxStartOffset_s = 5.0;   // ... [-1, 5] s is refused
+inline constexpr double kFormupReady_s = 3.0;  // A waits this long for every daemon's formup_wait
+inline constexpr double kFormupWait_s = 6.0;   // B alerts when no form-up came within this
 
 /// One follower drone of a follower daemon, as it reports it.
 struct FollowerDrone {
@@ -58,6 +68,7 @@ struct FollowerSample {
   std::size_t n = 0;
   FollowerDrone drone[kMaxDaemonDrones] = {};
   std::uint32_t switch_ack = 0;     // the switch B holds ready (0: none)
+  bool formup_wait = false;         // B holds its drones for A's joint form-up (none held yet)
   std::int64_t tick_ns = 0;         // B's loop tick of the state (CLOCK_MONOTONIC; B's clock)
   std::int64_t age_at_send_ns = 0;  // B's send time - the state's tick time (B's clock)
   std::int64_t receive_ns = 0;      // A's CLOCK_MONOTONIC arrival; 0 = none received yet
@@ -79,6 +90,7 @@ struct SharedSwitch {
   bool go = false;              // every follower daemon acked: fly from the start time
   double start_s = 0;           // A's loop: the start on A's clock (s); the bridge sends ...
   double start_offset_s = 0;    // ... the start - the share's pose capture time (s)
+  bool formup = false;          // a form-up (B: its drones from where they hold); id 0: A plans one
 };
 
 /// Which follower daemons acked switch `id`, asked at `since` (A's clock, s).
@@ -119,17 +131,25 @@ bool check_followers(std::span<const FollowerSample> samples, std::span<const st
                      double t, double timeout_s, char* why, std::size_t n) noexcept;
 
 /// Adds every active drone of every sample to the plan request (after A's own followers):
-/// its measured leader-frame position and commanded slot; its drone index is `base` + k, k the
-/// running index over the samples' drones (daemon-major). False (why): more than
-/// kMaxSharedDrones remote drones, or the request is full. Control-loop safe.
+/// its measured leader-frame position and commanded slot; its drone index is
+/// remote_index(base, daemon, drone). `formup`: as FormationSwitch's own form-up, it starts
+/// where it is at its slot's height and yaw (lx, ly, slot.dz, slot.dyaw) and goes to its own
+/// slot (target[q.n] = its slot: the request has assign false and m = n). False (why): more
+/// than kMaxSharedDrones remote drones, or the request is full. Control-loop safe.
 inline int remote_index(std::size_t base, std::size_t daemon, std::size_t drone) noexcept {
   return static_cast<int>(base + daemon * kMaxDaemonDrones + drone);
 }
 bool add_remote_followers(PlanRequest& q, std::span<const FollowerSample> samples, std::size_t base,
-                          char* why, std::size_t n) noexcept;
+                          char* why, std::size_t n, bool formup = false) noexcept;
 
-/// Form-up across daemons: every active drone of every fresh sample (follower_fresh at t within
-/// kFollowerTimeout_s) as two fixed points of the request (core::PlanRequest::fixed): its
+/// A may plan the joint form-up: every listed follower daemon `ids[k]` has a fresh sample
+/// `samples[k]` (follower_fresh within kFollowerTimeout_s) that either reports no drone or
+/// waits for it (formup_wait). False: `*missing` the first that does not. Control-loop safe.
+bool formup_ready(std::span<const FollowerSample> samples, std::size_t n_ids, double t,
+                  std::size_t* missing) noexcept;
+
+/// A's fallback form-up (no joint one): every active drone of every fresh sample (follower_fresh at
+/// t within kFollowerTimeout_s) as two fixed points of the request (core::PlanRequest::fixed): its
 /// reported position, then its commanded slot (at most kMaxFixedPoints). Control-loop safe.
 void add_fixed_followers(PlanRequest& q, std::span<const FollowerSample> samples,
                          double t) noexcept;
