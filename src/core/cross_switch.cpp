@@ -75,15 +75,15 @@ AckVerdict take_acks(AckBook& book, std::span<const FollowerSample> samples, dou
 }
 
 void ack_refusal(char* out, std::size_t n, const char* daemon, std::uint32_t id, double timeout_s,
-                 bool dropped) noexcept {
+                 bool dropped, const char* what) noexcept {
   if (dropped) {
-    std::snprintf(out, n, "follower daemon %.31s dropped switch %u after its ack: nobody moved",
-                  daemon, static_cast<unsigned>(id));
+    std::snprintf(out, n, "follower daemon %.31s dropped %.10s %u after its ack: nobody moved",
+                  daemon, what, static_cast<unsigned>(id));
     return;
   }
   std::snprintf(out, n,
-                "follower daemon %.31s did not acknowledge switch %u within %.1f s: nobody moved",
-                daemon, static_cast<unsigned>(id), timeout_s);
+                "follower daemon %.31s did not acknowledge %.10s %u within %.1f s: nobody moved",
+                daemon, what, static_cast<unsigned>(id), timeout_s);
 }
 
 bool check_followers(std::span<const FollowerSample> samples, std::span<const std::string> ids,

@@ -243,8 +243,13 @@ void ControlStep::handle(const OpRequest& r, double t, Outputs& out) noexcept {
 // Across daemons (cross_): every listed follower daemon's state must be fresh and known; their
 // active drones join the one assignment (core/cross_switch.hpp).
 void ControlStep::request_switch(const OpRequest& r, int f, double t, Outputs& out) noexcept {
-  if (const char* no = fs_.switch_refusal()) return reply(out, r.id, false, no);
   char why[160] = {};
+  if (xf_ == CrossFormup::held) {  // its followers hold where they took off: no plan from there
+    std::snprintf(why, sizeof why, "the form-up is held (%.104s): no switch in this flight",
+                  alert_);
+    return reply(out, r.id, false, why);
+  }
+  if (const char* no = fs_.switch_refusal()) return reply(out, r.id, false, no);
   if (f == formation_ && !fs_.switch_flying()) {
     std::snprintf(why, sizeof why, "already in formation %s", r.arg);
     return reply(out, r.id, false, why);
@@ -336,10 +341,17 @@ void ControlStep::poll_plan(double t, Outputs& out) noexcept {
     case FormationSwitch::Polled::nothing:
       return;
     case FormationSwitch::Polled::formup_started:
-      if (cross_) check_formup(t, out);
       return;
+    case FormationSwitch::Polled::formup_ready:
+      return formup_planned(t, out);
     case FormationSwitch::Polled::formup_unplanned: {
       char text[104];
+      if (xf_ == CrossFormup::planning || xf_ == CrossFormup::fallback) {
+        std::snprintf(text, sizeof text, "%s form-up unplanned (%.60s)",
+                      xf_ == CrossFormup::planning ? "the joint" : "its own", fs_.result().reason);
+        return xf_ == CrossFormup::planning ? formup_fallback(t, out, text)
+                                            : formup_held(out, text);
+      }
       std::snprintf(text, sizeof text, "form-up unplanned (%.60s): straight to the slots",
                     fs_.result().reason);
       event(out, -1, "formup", text);
@@ -533,6 +545,13 @@ void ControlStep::begin_flight(int formation) noexcept {
   command_slots();
   std::fill(law_.begin(), law_.end(), core::LawState{});
   fs_.reset();
+  if (xf_ != CrossFormup::none) {  // a form-up across daemons of the last flight: withdrawn
+    acks_ = core::AckBook{};
+    shared_ = core::SharedSwitch{};
+  }
+  xf_ = CrossFormup::none;
+  formup_mark_ = false;
+  formup_wait_ = false;
   alert_[0] = '\0';
 }
 
@@ -641,13 +660,14 @@ void ControlStep::follow_remote(double t, Outputs& out) noexcept {
   event(out, -1, "remote", text);
 }
 
-// The leader's daemon's form-up, checked against the follower daemons' followers (their
-// reported positions and commanded slots, fixed points: each daemon plans its own form-up): a
-// path closer than the min separation to one is reported, an event "formup" and the status
-// alert. Control-loop safe.
-void ControlStep::check_formup(double t, Outputs& out) noexcept {
-  const PlanResult& p = fs_.plan();
-  if (p.conflict_path < 0 || p.conflict_point < 0) return;
+// The leader's daemon's fallback form-up (no joint one: core/cross_switch.hpp), its own
+// followers' plan checked against the follower daemons' followers (their reported positions and
+// commanded slots, fixed points): true when every path clears them by the min separation; else
+// the conflict is reported (an event "formup", the status alert) and false: its followers hold.
+// Control-loop safe.
+bool ControlStep::check_formup(double t, Outputs& out) noexcept {
+  const PlanResult& p = fs_.result();
+  if (p.conflict_path < 0 || p.conflict_point < 0) return true;
   const char* drone = "?";
   const char* daemon = "?";
   bool position = true;
@@ -657,11 +677,13 @@ void ControlStep::check_formup(double t, Outputs& out) noexcept {
   // The clearance in cm, bounded: a %.2f of any double could not be bounded in the buffer.
   const long cm = std::lround(std::clamp(p.fixed_clearance_m, 0.0, 999.0) * 100.0);
   char text[192];
-  std::snprintf(
-      text, sizeof text, "form-up conflict: %.20s passes %ld.%02ld m from %.20s's %.20s (%s)",
-      drone_name(own), cm / 100, cm % 100, daemon, drone, position ? "where it is" : "its slot");
+  std::snprintf(text, sizeof text,
+                "form-up conflict: %.20s passes %ld.%02ld m from %.20s's %.20s (%s): holding",
+                drone_name(own), cm / 100, cm % 100, daemon, drone,
+                position ? "where it is" : "its slot");
   event(out, own, "formup", text);
   set_field(alert_, text);
+  return false;
 }
 
 // The leader's daemon: a held switch starts when every follower daemon acked it (kSwitchLead_s
@@ -671,8 +693,10 @@ void ControlStep::check_formup(double t, Outputs& out) noexcept {
 // not asked (core::open_acks). A switch flown or refused is withdrawn from the share. Control-loop
 // safe.
 void ControlStep::advance_acks(double t, Outputs& out) noexcept {
-  if (shared_.go && !fs_.switch_flying()) shared_ = core::SharedSwitch{};  // flown: withdrawn
+  if (shared_.go && !fs_.switch_flying() && fs_.phase() != FormationSwitch::Phase::formup_flying)
+    shared_ = core::SharedSwitch{};  // flown: withdrawn
   if (acks_.id == 0) return;
+  if (xf_ == CrossFormup::acking) return advance_formup_acks(t, out);
   if (fs_.phase() != FormationSwitch::Phase::switch_held)
     return withdraw_switch(out, 0, nullptr);  // a new mission reset the phase
   if (sup_.state() != FleetState::flying)
@@ -739,6 +763,10 @@ void ControlStep::follow_switch(double t, Outputs& out) noexcept {
   // The share's seq went backwards: A restarted and numbers its switches from 1 again.
   if (remote_sample_.seq < share_seq_) done_id_ = 0;
   share_seq_ = remote_sample_.seq;
+  const FleetState st = sup_.state();
+  if (fresh && sw.formup && (st == FleetState::taking_off || st == FleetState::forming))
+    formup_mark_ = true;  // the leader's daemon plans this flight's form-up
+  if (fs_.phase() == FormationSwitch::Phase::formup_held) return follow_formup(t, out);
   if (held_id_ != 0 && fs_.phase() == FormationSwitch::Phase::switch_held) {
     if (!fresh || sw.id != held_id_ || sup_.state() != FleetState::flying) {
       fs_.abandon_switch();
@@ -790,11 +818,12 @@ void ControlStep::follow_switch(double t, Outputs& out) noexcept {
     }
     return;
   }
-  if (held_id_ != 0 && !fs_.switch_flying()) {  // flown (or reset): not held again
+  if (held_id_ != 0 && !fs_.switch_flying() &&
+      fs_.phase() != FormationSwitch::Phase::formup_flying) {  // flown (or reset): not again
     done_id_ = held_id_;
     held_id_ = 0;
   }
-  if (held_id_ != 0 || !fresh || sw.id == 0 || sw.id == done_id_) return;
+  if (held_id_ != 0 || !fresh || sw.id == 0 || sw.id == done_id_ || sw.formup) return;
   if (fs_.phase() != FormationSwitch::Phase::idle || sup_.state() != FleetState::flying) return;
   for (std::size_t i = 0; i < n_; ++i) active_[i] = follower_active(i);
   char why[160];
@@ -832,6 +861,8 @@ void ControlStep::fill_follower_state(Outputs& out) const noexcept {
   f.tick_ns = now_ns_;  // the bridge sends age_at_send = its send time - this
   f.n = std::min(n_, core::kMaxDaemonDrones);
   f.switch_ack = held_id_;
+  f.formup_wait =
+      formup_wait_ && held_id_ == 0 && fs_.phase() == FormationSwitch::Phase::formup_held;
   const auto& L = sup_.drone(leader_);
   const core::Pose leader{L.position, core::quat_from_yaw(L.yaw), L.yaw};
   for (std::size_t i = 0; i < f.n; ++i) {
@@ -845,6 +876,244 @@ void ControlStep::fill_follower_state(Outputs& out) const noexcept {
     o.slot = cur_slot_[i];
     o.active = follower_active(i);
   }
+}
+
+// ---- The form-up across daemons (core/cross_switch.hpp) ----
+
+// The follower daemons' latest states in the listed order (never received: none, not fresh).
+std::span<const core::FollowerSample> ControlStep::listed_followers() const noexcept {
+  return std::span(followers_.data(),
+                   std::min(cfg_->dds.follower_daemons.size(), followers_.size()));
+}
+
+// The leader's daemon, its fleet taking_off -> forming: its followers hold where they took off
+// while it waits (up to kFormupReady_s) for every follower daemon to hold its drones for the
+// joint form-up (the share's mark since the takeoff told them). Control-loop safe.
+void ControlStep::begin_cross_formup(double t, Outputs& out) noexcept {
+  fs_.hold_formup(sup_, leader_, cur_slot_);
+  xf_ = CrossFormup::ready_wait;
+  xf_since_ = t;
+  acks_ = core::AckBook{};
+  shared_ = core::SharedSwitch{};
+  shared_.formup = true;
+  event(out, -1, "formup", "holding for the follower daemons: one form-up for all of them");
+}
+
+// The leader's daemon, every tick: the mark while taking off; the wait for the follower
+// daemons (all wait -> the joint plan is asked: FormationSwitch::request_formup joint; one does
+// not within kFormupReady_s -> formup_fallback); the end of the flown paths. Control-loop safe.
+void ControlStep::advance_cross_formup(double t, Outputs& out) noexcept {
+  if (xf_ == CrossFormup::none) {
+    if (sup_.state() == FleetState::taking_off && shared_.id == 0)
+      shared_.formup = true;  // the mark: the follower daemons hold for this one
+    else if (shared_.id == 0 && shared_.formup)
+      shared_ = core::SharedSwitch{};
+    return;
+  }
+  const FormationSwitch::Phase ph = fs_.phase();
+  if (ph == FormationSwitch::Phase::idle || xf_ == CrossFormup::flying) {
+    // Flown, or the fleet is down: the form-up is over (a shared one withdrawn).
+    if (ph == FormationSwitch::Phase::formup_flying) return;
+    if (xf_ != CrossFormup::flying) acks_ = core::AckBook{};  // a form-up's (none after a go)
+    xf_ = CrossFormup::none;
+    if (shared_.formup) shared_ = core::SharedSwitch{};
+    return;
+  }
+  if ((xf_ == CrossFormup::planning || xf_ == CrossFormup::fallback) &&
+      ph == FormationSwitch::Phase::formup_held)
+    return formup_held(out, "the fleet left forming/flying while the form-up was planned");
+  if (xf_ != CrossFormup::ready_wait) return;
+  const auto remote = listed_followers();
+  std::size_t missing = 0;
+  if (core::formup_ready(remote, remote.size(), t, &missing)) {
+    if (fs_.request_formup(sup_, leader_, cur_slot_, formation_, plan_limits(), planner_, remote, t,
+                           true)) {
+      xf_ = CrossFormup::planning;
+      return;
+    }
+    return formup_fallback(t, out, "the joint form-up was not asked (too many drones or busy)");
+  }
+  if (t - xf_since_ < core::kFormupReady_s) return;
+  char why[104];
+  const auto& ids = cfg_->dds.follower_daemons;
+  std::snprintf(why, sizeof why, "follower daemon %.31s did not wait for the form-up in %.1f s",
+                missing < ids.size() ? ids[missing].c_str() : "?", core::kFormupReady_s);
+  formup_fallback(t, out, why);
+}
+
+// A held form-up plan is back. The joint one is shared (SharedSwitch with formup, a new switch
+// id) and the acks are asked; A's own fallback plan is flown now if it clears every follower
+// daemon's drones (check_formup), else its followers hold. Control-loop safe.
+void ControlStep::formup_planned(double t, Outputs& out) noexcept {
+  const PlanResult& p = fs_.result();
+  if (xf_ == CrossFormup::fallback) {
+    if (!check_formup(t, out)) {
+      xf_ = CrossFormup::held;
+      return;
+    }
+    fs_.begin_formup(t);
+    xf_ = CrossFormup::flying;
+    event(out, -1, "formup", "its own followers form up alone: clear of the follower daemons'");
+    return;
+  }
+  if (xf_ != CrossFormup::planning) return;
+  const auto remote = listed_followers();
+  const int f = p.formation >= 0 ? p.formation : formation_;
+  core::share_plan(
+      p, remote, n_, ++switch_id_,
+      cfg_->formations.empty() ? "" : cfg_->formations[static_cast<std::size_t>(f)].name.c_str(),
+      shared_);
+  shared_.formup = true;
+  acks_ = core::open_acks(switch_id_, remote, t);
+  xf_ = CrossFormup::acking;
+  char text[104];
+  std::snprintf(text, sizeof text, "form-up %u planned for %zu drones here and there: %zu acks",
+                static_cast<unsigned>(switch_id_), p.n, acks_.n);
+  event(out, -1, "formup", text);
+}
+
+// The leader's daemon: the shared form-up starts when every follower daemon acked it (as a
+// switch: kSwitchLead_s ahead, so that the go reaches them first); no ack within kAckTimeout_s,
+// or one dropped -> formup_fallback (the shared one withdrawn: nobody flies it). No supervisor
+// command: a form-up flies in forming/flying. Control-loop safe.
+void ControlStep::advance_formup_acks(double t, Outputs& out) noexcept {
+  if (fs_.phase() != FormationSwitch::Phase::formup_held) {  // the fleet is down
+    acks_ = core::AckBook{};
+    shared_ = core::SharedSwitch{};
+    xf_ = CrossFormup::none;
+    return;
+  }
+  std::size_t missing = 0;
+  const core::AckVerdict v =
+      core::take_acks(acks_, listed_followers(), t, core::kAckTimeout_s, &missing);
+  if (v == core::AckVerdict::waiting) return;
+  if (v == core::AckVerdict::timed_out || v == core::AckVerdict::dropped) {
+    char why[160];
+    const auto& ids = cfg_->dds.follower_daemons;
+    core::ack_refusal(why, sizeof why, missing < ids.size() ? ids[missing].c_str() : "?", acks_.id,
+                      core::kAckTimeout_s, v == core::AckVerdict::dropped, "form-up");
+    return formup_fallback(t, out, why);
+  }
+  shared_.go = true;
+  shared_.start_s = t + core::kSwitchLead_s;
+  acks_ = core::AckBook{};
+  fs_.begin_formup(shared_.start_s);
+  xf_ = CrossFormup::flying;
+  const PlanResult& p = fs_.plan();
+  char text[104];
+  std::snprintf(text, sizeof text, "form-up %u across %zu daemons: %d ms, min separation %d mm",
+                static_cast<unsigned>(shared_.id), cfg_->dds.follower_daemons.size() + 1,
+                static_cast<int>(p.total_duration_s * 1000),
+                static_cast<int>(p.min_separation_m * 1000));
+  event(out, -1, "formup", text);
+}
+
+// No joint form-up (`why`): the shared one is withdrawn (the follower daemons keep holding their
+// drones where they took off). With every follower daemon's state fresh, its own followers'
+// form-up is planned with their drones as fixed points (checked in formup_planned); a silent
+// one's drones are nowhere known: its followers hold. Control-loop safe.
+void ControlStep::formup_fallback(double t, Outputs& out, const char* why) noexcept {
+  acks_ = core::AckBook{};
+  shared_ = core::SharedSwitch{};
+  const auto remote = listed_followers();
+  char text[160];
+  char silent[160];
+  if (!core::check_followers(remote, cfg_->dds.follower_daemons, t, core::kFollowerTimeout_s,
+                             silent, sizeof silent)) {
+    std::snprintf(text, sizeof text, "%.60s: holding (%.60s)", silent, why);
+    return formup_held(out, text);
+  }
+  if (!fs_.request_formup(sup_, leader_, cur_slot_, formation_, plan_limits(), planner_, remote, t,
+                          false)) {
+    std::snprintf(text, sizeof text, "%.80s; its own form-up was not asked: holding", why);
+    return formup_held(out, text);
+  }
+  xf_ = CrossFormup::fallback;
+  std::snprintf(text, sizeof text, "%.80s: its own followers alone, if clear of the others'", why);
+  event(out, -1, "formup", text);
+}
+
+// The leader's daemon's followers hold where they took off (FormationSwitch formup_held) until
+// the fleet is down; `why` goes to the events and the status alert. Control-loop safe.
+void ControlStep::formup_held(Outputs& out, const char* why) noexcept {
+  xf_ = CrossFormup::held;
+  event(out, -1, "formup", why);
+  set_field(alert_, why);
+}
+
+// A follower daemon holding its drones where they took off for the leader daemon's form-up
+// (the share's mark seen since its start): a shared form-up (formup set) is checked
+// (core::check_shared_switch), held and acked, and flown from its go's start
+// (core::shared_start_time). Stale, withdrawn, or a go late or out of bounds (as a switch's):
+// dropped, the drones keep holding, alert. No form-up within kFormupWait_s: alert (still
+// waiting). Control-loop safe.
+void ControlStep::follow_formup(double t, Outputs& out) noexcept {
+  const core::SharedSwitch& sw = remote_sample_.sw;
+  const bool fresh = remote_fresh(t);
+  char text[104];
+  if (held_id_ != 0) {
+    if (!fresh) return drop_formup(out, "the share is stale");
+    if (sw.id != held_id_ || !sw.formup)
+      return drop_formup(out, "withdrawn by the leader's daemon");
+    if (!sw.go) return;
+    const double start = core::shared_start_time(remote_sample_);
+    if (start < t - core::kMaxGoLate_s) {
+      std::snprintf(text, sizeof text, "its go came %.2f s after its start", t - start);
+      return drop_formup(out, text);
+    }
+    if (sw.start_offset_s < core::kMinStartOffset_s ||
+        sw.start_offset_s > core::kMaxStartOffset_s) {
+      std::snprintf(text, sizeof text, "start offset %.2f s outside [%.1f, %.1f] s",
+                    sw.start_offset_s, core::kMinStartOffset_s, core::kMaxStartOffset_s);
+      return drop_formup(out, text);
+    }
+    fs_.begin_formup(start);
+    std::snprintf(text, sizeof text, "form-up %u: flown with the leader's daemon",
+                  static_cast<unsigned>(held_id_));
+    event(out, -1, "formup", text);
+    return;
+  }
+  if (!formup_wait_) return;  // refused or dropped: holding
+  if (!formup_alerted_ && t - formup_since_ > core::kFormupWait_s) {
+    formup_alerted_ = true;
+    std::snprintf(text, sizeof text,
+                  "no form-up from the leader's daemon in %.0f s: holding where they took off",
+                  core::kFormupWait_s);
+    event(out, -1, "formup", text);
+    set_field(alert_, text);
+  }
+  if (!fresh || !sw.formup || sw.id == 0 || sw.id == done_id_) return;
+  for (std::size_t i = 0; i < n_; ++i) active_[i] = follower_active(i);
+  char why[160];
+  if (!core::check_shared_switch(sw, own_names_, std::span<const bool>(active_.get(), n_), why,
+                                 sizeof why)) {
+    done_id_ = sw.id;
+    formup_wait_ = false;
+    std::snprintf(text, sizeof text, "form-up refused: %.60s: holding", why);
+    event(out, -1, "formup", text);
+    set_field(alert_, text);
+    return;
+  }
+  PlanResult& p = fs_.hold_buffer();
+  core::plan_from_shared(sw, own_names_, p);
+  p.formation = formation_;
+  held_id_ = sw.id;
+  std::snprintf(text, sizeof text, "form-up %u held: acknowledged (%zu drones here)",
+                static_cast<unsigned>(held_id_), p.n);
+  event(out, -1, "formup", text);
+}
+
+// A follower daemon's held form-up dropped (`why`): its drones keep holding where they took
+// off, alert; not waited for again this flight. Control-loop safe.
+void ControlStep::drop_formup(Outputs& out, const char* why) noexcept {
+  char text[104];
+  std::snprintf(text, sizeof text, "form-up %u dropped: %.50s: holding",
+                static_cast<unsigned>(held_id_), why);
+  event(out, -1, "formup", text);
+  set_field(alert_, text);
+  done_id_ = held_id_;
+  held_id_ = 0;
+  formup_wait_ = false;
 }
 
 void ControlStep::step(const Snapshot& s, double t, Outputs& out) noexcept {
@@ -873,11 +1142,22 @@ void ControlStep::control(const Snapshot& s, double t, Outputs& out) noexcept {
     std::copy_n(s.followers.begin(), n_followers_, followers_.begin());
   }
   for (const OpRequest& r : s.requests) handle(r, t, out);
-  if (prev_state_ == FleetState::taking_off && sup_.state() == FleetState::forming)
-    fs_.request_formup(sup_, leader_, cur_slot_, formation_, plan_limits(), planner_,
-                       std::span(followers_.data(), cross_ ? n_followers_ : 0), t);
+  if (prev_state_ == FleetState::taking_off && sup_.state() == FleetState::forming) {
+    if (cross_) {
+      begin_cross_formup(t, out);
+    } else if (remote_ && formup_mark_) {  // the leader's daemon plans it: held until its go
+      fs_.hold_formup(sup_, leader_, cur_slot_);
+      formup_wait_ = true;
+      formup_since_ = t;
+      formup_alerted_ = false;
+      event(out, -1, "formup", "holding where they took off for the leader daemon's form-up");
+    } else {
+      fs_.request_formup(sup_, leader_, cur_slot_, formation_, plan_limits(), planner_);
+    }
+  }
   prev_state_ = sup_.state();
   poll_plan(t, out);
+  if (cross_) advance_cross_formup(t, out);
   if (cross_) advance_acks(t, out);
   if (remote_) follow_switch(t, out);
   fs_.advance(sup_.state(), t, cur_slot_, formation_);

@@ -22,14 +22,16 @@ const char* FormationSwitch::switch_refusal() const noexcept {
   if (phase_ == Phase::switch_planning) return "a formation switch is being planned";
   if (phase_ == Phase::switch_held)
     return "a formation switch waits for the follower daemons' acknowledgements";
-  if (phase_ == Phase::formup_planning || phase_ == Phase::formup_flying)
+  if (phase_ == Phase::formup_planning || phase_ == Phase::formup_flying ||
+      phase_ == Phase::formup_held)
     return "the followers are still forming up";
   return nullptr;
 }
 
 bool FormationSwitch::blocks_reload() const noexcept {
   return phase_ == Phase::formup_planning || phase_ == Phase::switch_planning ||
-         phase_ == Phase::switch_held || phase_ == Phase::switch_flying;
+         phase_ == Phase::switch_held || phase_ == Phase::switch_flying ||
+         phase_ == Phase::formup_held;
 }
 
 // The active followers (airborne, tracked, not retired) with their leader-frame positions
@@ -69,25 +71,48 @@ void FormationSwitch::fill_followers(const core::Supervisor& sup, std::size_t le
   }
 }
 
-void FormationSwitch::request_formup(const core::Supervisor& sup, std::size_t leader,
+bool FormationSwitch::request_formup(const core::Supervisor& sup, std::size_t leader,
                                      std::span<const core::Slot> cur_slot, int formation,
                                      const PlanLimits& lim, Planner& planner,
-                                     std::span<const core::FollowerSample> remote,
-                                     double t) noexcept {
+                                     std::span<const core::FollowerSample> remote, double t,
+                                     bool joint) noexcept {
+  if (phase_ == Phase::switch_planning || phase_ == Phase::switch_held) return false;
   PlanRequest& q = *req_;
   q.op_id = 0;
   q.formation = formation;
   fill_followers(sup, leader, cur_slot, true);
-  core::add_fixed_followers(q, remote, t);
+  q.n_fixed = 0;
+  if (joint) {
+    char why[160];
+    if (!core::add_remote_followers(q, remote, n_, why, sizeof why, true)) return false;
+  } else {
+    core::add_fixed_followers(q, remote, t);
+  }
   q.m = q.n;
   q.duration_s = lim.duration_s;
   q.max_speed_mps = lim.max_speed_mps;
   q.min_separation_m = lim.min_separation_m;
-  if (phase_ == Phase::switch_planning || phase_ == Phase::switch_held) return;
-  if (planner.submit(q))
+  const bool held = !remote.empty();
+  if (planner.submit(q)) {
     phase_ = Phase::formup_planning;
-  else if (phase_ == Phase::formup_planning)
-    phase_ = Phase::idle;
+    held_formup_ = held;
+    return true;
+  }
+  if (phase_ == Phase::formup_planning) phase_ = held ? Phase::formup_held : Phase::idle;
+  return false;
+}
+
+void FormationSwitch::hold_formup(const core::Supervisor& sup, std::size_t leader,
+                                  std::span<const core::Slot> cur_slot) noexcept {
+  fill_followers(sup, leader, cur_slot, true);  // start_slot_: where each one is
+  phase_ = Phase::formup_held;
+}
+
+void FormationSwitch::begin_formup(double t) noexcept {
+  std::swap(plan_, in_);
+  phase_ = Phase::formup_flying;
+  start_t_ = t;
+  index_plan();
 }
 
 bool FormationSwitch::request_switch(std::uint64_t op, int f, std::span<const core::Slot> target,
@@ -127,10 +152,18 @@ bool FormationSwitch::request_switch(std::uint64_t op, int f, std::span<const co
 FormationSwitch::Polled FormationSwitch::poll(Planner& planner, FleetState st, double t) noexcept {
   // A form-up still being planned when the fleet leaves forming/flying is dropped first: its
   // plan, when it comes back, is stale.
+  // Held (across daemons): it holds instead.
   if (phase_ == Phase::formup_planning && st != FleetState::forming && st != FleetState::flying)
-    phase_ = Phase::idle;
-  if (phase_ == Phase::switch_held) return Polled::nothing;  // in_ holds the plan
+    phase_ = held_formup_ ? Phase::formup_held : Phase::idle;
+  // in_ holds the plan (a follower daemon's: the leader daemon's)
+  if (phase_ == Phase::switch_held || phase_ == Phase::formup_held) return Polled::nothing;
   if (!planner.poll(*in_)) return Polled::nothing;
+  if (phase_ == Phase::formup_planning && in_->op_id == 0 && held_formup_) {
+    phase_ = Phase::formup_held;
+    if (!in_->feasible) return Polled::formup_unplanned;
+    return st == FleetState::forming || st == FleetState::flying ? Polled::formup_ready
+                                                                 : Polled::nothing;
+  }
   if (phase_ == Phase::formup_planning && in_->op_id == 0) {
     phase_ = Phase::idle;
     if (!in_->feasible) return Polled::formup_unplanned;
@@ -175,6 +208,9 @@ void FormationSwitch::advance(FleetState st, double t, std::span<core::Slot> cur
   }
   if (phase_ == Phase::switch_flying && st != FleetState::switching)
     finish_switch(cur_slot, formation);
+  if (phase_ == Phase::formup_held && (st == FleetState::landing || st == FleetState::landed ||
+                                       st == FleetState::idle || st == FleetState::emergency))
+    phase_ = Phase::idle;
 }
 
 core::Slot FormationSwitch::slot(std::size_t i, double t,
@@ -182,7 +218,7 @@ core::Slot FormationSwitch::slot(std::size_t i, double t,
   const bool flying = phase_ == Phase::formup_flying || phase_ == Phase::switch_flying;
   if (flying && plan_index_[i] >= 0)
     return core::sample(plan_->path[static_cast<std::size_t>(plan_index_[i])], t - start_t_);
-  if (phase_ == Phase::formup_planning) return start_slot_[i];
+  if (phase_ == Phase::formup_planning || phase_ == Phase::formup_held) return start_slot_[i];
   return commanded;
 }
 

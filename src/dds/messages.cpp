@@ -265,6 +265,7 @@ void fill_share(LeaderShareMsg& m, const ShareSource& src, std::vector<SwitchPat
   m.switch_go = sw.go;
   m.switch_start_offset =
       sw.go && capture != 0 ? sw.start_s - static_cast<double>(capture) * 1e-9 : 0.0;
+  m.switch_formup = sw.formup;
 }
 
 namespace {
@@ -298,6 +299,7 @@ bool switch_from(const LeaderShareMsg& m, core::SharedSwitch& sw, std::string& w
   sw.total_duration_s = m.switch_duration;
   sw.go = m.switch_go;
   sw.start_offset_s = m.switch_start_offset;
+  sw.formup = m.switch_formup;
   return true;
 }
 
@@ -386,6 +388,7 @@ void fill_follower_state(FollowerStateMsg& m, const core::FollowerSample& f,
   m.drones._release = false;
   m.switch_ack = f.switch_ack;
   m.age_at_send_ns = send_ns - tick_ns;
+  m.formup_wait = f.formup_wait;
 }
 
 std::optional<core::FollowerSample> follower_state_from(const FollowerStateMsg& m,
@@ -422,6 +425,7 @@ std::optional<core::FollowerSample> follower_state_from(const FollowerStateMsg& 
     }
   }
   f.switch_ack = m.switch_ack;
+  f.formup_wait = m.formup_wait;
   f.age_at_send_ns = m.age_at_send_ns;
   f.receive_ns = receive_ns;
   return f;

@@ -161,6 +161,9 @@ TEST_CASE("cross switch: acks over every combination of daemons acked, fresh and
         "nobody moved");
   ack_refusal(why, sizeof why, "lab-b", 3, 2.0, true);
   CHECK(std::string(why) == "follower daemon lab-b dropped switch 3 after its ack: nobody moved");
+  ack_refusal(why, sizeof why, "lab-b", 4, 2.0, false, "form-up");
+  CHECK(std::string(why) ==
+        "follower daemon lab-b did not acknowledge form-up 4 within 2.0 s: nobody moved");
 }
 
 TEST_CASE("cross switch: a follower daemon without an active drone need not ack") {

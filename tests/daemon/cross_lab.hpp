@@ -71,6 +71,7 @@ struct Lab {
   bool sharing = true;                // A's share reaches B
   bool reporting = true;              // B's state reaches A
   bool acking = true;                 // B's ack reaches A
+  bool marking = true;                // A's form-up mark (a shared form-up being planned) reaches B
 
   Lab() {
     b.remote_leader = &share;
@@ -89,6 +90,7 @@ struct Lab {
       share.receive_ns = static_cast<std::int64_t>((a.t() + FakeLab::kDt) * 1e9);
       share.age_at_send_ns = static_cast<std::int64_t>(FakeLab::kDt * 1e9);
       share.sw = a.out().shared_switch;
+      if (!marking && share.sw.id == 0) share.sw.formup = false;
       // The bridge's offset from capture (0 before the go, as dds::fill_share sends it).
       share.sw.start_offset_s = share.sw.go ? share.sw.start_s - a.t() : 0.0;
       ++share.seq;

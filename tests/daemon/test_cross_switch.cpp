@@ -117,8 +117,10 @@ TEST_CASE("cross switch: B's ack never arrives -> A refuses after the timeout na
   const double t0 = lab.a.t();
   const OpReply r = lab.request(OpKind::formation, "wide");
   CHECK_FALSE(r.accepted);
-  CHECK(std::string(r.reason) ==
-        "follower daemon lab-b did not acknowledge switch 1 within 2.0 s: nobody moved");
+  CHECK(
+      std::string(r.reason) ==
+      "follower daemon lab-b did not acknowledge switch 2 within 2.0 s: nobody moved");  // 1: the
+                                                                                         // form-up
   CHECK(lab.a.t() - t0 == Approx(skein::core::kAckTimeout_s).margin(0.1));
   CHECK(lab.a.out().shared_switch.id == 0);  // withdrawn
   lab.run(0.5);                              // ... so B drops the switch it held
@@ -241,8 +243,8 @@ TEST_CASE("cross switch: B drops a go whose start is more than 0.2 s in the past
       CHECK(lab.b.step().switch_phase() == skein::daemon::FormationSwitch::Phase::idle);
       CHECK(lab.b.step().supervisor().state() == FleetState::flying);
       REQUIRE(ev.size() == 1);
-      CHECK(ev[0].find("switch 1 dropped: its go came 0.5") == 0);
-      CHECK(lab.b.out().follower.switch_ack == 0);  // A sees the ack go
+      CHECK(ev[0].find("switch 2 dropped: its go came 0.5") == 0);  // 1 was the form-up
+      CHECK(lab.b.out().follower.switch_ack == 0);                  // A sees the ack go
       const auto after = lab.slots();
       CHECK(same(after[1], before[1]));
       CHECK(same(after[2], before[2]));
@@ -261,14 +263,14 @@ TEST_CASE("cross switch: B drops a go whose start offset is out of bounds") {
   CHECK(lab.b.step().switch_phase() == skein::daemon::FormationSwitch::Phase::idle);
   const auto ev = switch_events(lab.b);
   REQUIRE(ev.size() == 1);
-  CHECK(ev[0] == "switch 1 dropped: start offset 9.00 s outside [-1.0, 5.0] s");
+  CHECK(ev[0] == "switch 2 dropped: start offset 9.00 s outside [-1.0, 5.0] s");
 }
 
-TEST_CASE("cross switch: after A restarts (its share's seq goes back) B takes switch 1 again") {
+TEST_CASE("cross switch: after A restarts (its share's seq goes back) B takes an id again") {
   Lab lab;
   lab.fly();
-  skein::core::SharedSwitch sw = held_by_b(lab);  // switch 1, held by B
-  // A withdraws it (no ack in time): B drops it and will not take id 1 again ...
+  skein::core::SharedSwitch sw = held_by_b(lab);  // switch 2 (1 was the form-up), held by B
+  // A withdraws it (no ack in time): B drops it and will not take its id again ...
   for (int k = 0;
        k < 600 && lab.b.step().switch_phase() != skein::daemon::FormationSwitch::Phase::idle; ++k)
     lab.tick();
@@ -277,12 +279,12 @@ TEST_CASE("cross switch: after A restarts (its share's seq goes back) B takes sw
   lab.tick();
   lab.tick();
   CHECK(lab.b.step().switch_phase() == skein::daemon::FormationSwitch::Phase::idle);
-  // ... unless A restarted: its seq starts again, its first switch is id 1 again.
+  // ... unless A restarted: its seq starts again, its ids repeat.
   lab.share.seq = 1;
   hand_share(lab, sw);
   lab.tick();
   CHECK(lab.b.step().switch_phase() == skein::daemon::FormationSwitch::Phase::switch_held);
-  CHECK(lab.b.out().follower.switch_ack == 1);
+  CHECK(lab.b.out().follower.switch_ack == sw.id);
 }
 
 TEST_CASE("cross switch: B landed (no active drone) does not block A's switch") {

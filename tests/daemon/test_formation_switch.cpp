@@ -257,3 +257,51 @@ TEST_CASE("formation switch: a refused request says why (busy planner or too man
   CHECK_FALSE(
       f.fs.request_switch(3, 1, f.target, f.sup, 0, f.cur, f.formation, f.lim, f.planner, remote));
 }
+
+// Across daemons (core/cross_switch.hpp): the form-up is held (the followers stay where they
+// took off) until the caller begins it; a held plan's result is kept, not flown at once.
+TEST_CASE("formation switch: a held form-up holds, keeps its plan and flies it from its start") {
+  Fixture f;
+  const core::Slot commanded{-3, 3, 0, 0};
+  f.fs.hold_formup(f.sup, 0, f.cur);
+  REQUIRE(f.fs.phase() == Phase::formup_held);
+  CHECK(f.fs.blocks_reload());
+  CHECK(std::string(f.fs.switch_refusal()) == "the followers are still forming up");
+  CHECK(f.fs.slot(1, 0.0, commanded).lx != -3.0);  // where it took off, not the commanded slot
+  f.planner.result(0, true, core::Slot{-2, 2, 0, 0});
+  CHECK(f.fs.poll(f.planner, FleetState::forming, 0.0) == Polled::nothing);  // not asked
+  CHECK(f.planner.has);
+  f.planner.has = false;
+  const core::FollowerSample none[1] = {};
+  SECTION("a held request: its result is ready, not flown, until begin_formup") {
+    REQUIRE(f.fs.request_formup(f.sup, 0, f.cur, 0, f.lim, f.planner, none, 0.0, true));
+    CHECK(f.fs.phase() == Phase::formup_planning);
+    f.planner.result(0, true, core::Slot{-2, 2, 0, 0});
+    CHECK(f.fs.poll(f.planner, FleetState::forming, 1.0) == Polled::formup_ready);
+    CHECK(f.fs.phase() == Phase::formup_held);
+    CHECK(f.fs.result().path[0].end.lx == -2.0);
+    f.fs.begin_formup(2.0);  // a start ahead: on the path's start until then
+    CHECK(f.fs.phase() == Phase::formup_flying);
+    CHECK(f.fs.slot(1, 1.5, commanded).lx == -1.0);
+    CHECK(f.fs.slot(1, 4.0, commanded).lx == Approx(-2.0));
+    int formation = 0;
+    f.fs.advance(FleetState::forming, 4.1, f.cur, formation);
+    CHECK(f.fs.phase() == Phase::idle);
+  }
+  SECTION("a held request unplanned, or back after the fleet left forming: still holding") {
+    REQUIRE(f.fs.request_formup(f.sup, 0, f.cur, 0, f.lim, f.planner, none, 0.0, false));
+    f.planner.result(0, false);
+    CHECK(f.fs.poll(f.planner, FleetState::forming, 1.0) == Polled::formup_unplanned);
+    CHECK(f.fs.phase() == Phase::formup_held);
+    REQUIRE(f.fs.request_formup(f.sup, 0, f.cur, 0, f.lim, f.planner, none, 0.0, false));
+    CHECK(f.fs.poll(f.planner, FleetState::holding, 1.0) == Polled::nothing);
+    CHECK(f.fs.phase() == Phase::formup_held);
+  }
+  SECTION("the fleet down ends the hold; holding (leader lost) does not") {
+    int formation = 0;
+    f.fs.advance(FleetState::holding, 1.0, f.cur, formation);
+    CHECK(f.fs.phase() == Phase::formup_held);
+    f.fs.advance(FleetState::landing, 1.0, f.cur, formation);
+    CHECK(f.fs.phase() == Phase::idle);
+  }
+}

@@ -137,9 +137,15 @@ TEST_CASE("remote leader: A with a silent follower daemon refuses formation swit
   REQUIRE(a.request(OpKind::start, "tri", "hover").accepted);
   a.run(20.0);
   REQUIRE(a.step().supervisor().state() == FleetState::flying);
+  // Silent from the takeoff on: its drones are nowhere known, A's followers held their form-up
+  // (core/cross_switch.hpp) and no switch is planned from where they hold.
+  CHECK(std::string(a.out().fleet.alert)
+            .find("follower daemon lab-b is silent (no state "
+                  "received): holding") == 0);
   const auto r = a.request(OpKind::formation, "column");
   CHECK_FALSE(r.accepted);
-  CHECK(std::string(r.reason) == "follower daemon lab-b is silent (no state received)");
+  CHECK(std::string(r.reason).find("follower daemon lab-b is silent (no state received)") !=
+        std::string::npos);
   CHECK(a.step().supervisor().state() == FleetState::flying);
   CHECK(std::string(a.out().fleet.formation) == "tri");
 }

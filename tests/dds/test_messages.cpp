@@ -322,6 +322,7 @@ TEST_CASE("dds messages: a shared switch in the leader share, and back into B's 
   sw.total_duration_s = 3.5;
   sw.go = true;
   sw.start_s = 7.3;  // 0.3 s after the capture
+  sw.formup = true;
   LeaderShareMsg m{};
   std::vector<SwitchPathMsg> paths;
   fill_share(m, src, paths);
@@ -331,6 +332,7 @@ TEST_CASE("dds messages: a shared switch in the leader share, and back into B's 
   CHECK(std::strcmp(m.switch_paths._buffer[1].drone, "uav4") == 0);
   CHECK(m.switch_go);
   CHECK(m.switch_start_offset == Approx(0.3));
+  CHECK(m.switch_formup);
   std::string why;
   const auto r = remote_leader_from(m, "uav1", 9'000'000'000, why);
   REQUIRE(r);
@@ -345,6 +347,7 @@ TEST_CASE("dds messages: a shared switch in the leader share, and back into B's 
   CHECK(r->sw.path[1].bump_ramp == 0.25);
   CHECK(r->sw.total_duration_s == 3.5);
   CHECK(r->sw.go);
+  CHECK(r->sw.formup);
   CHECK(core::shared_start_time(*r) == Approx(9.0 - 0.01 + 0.3));  // on B's clock
   // A path without a drone name, too many paths, no formation name: only the switch is dropped
   // (id 0), the share (B's leader) is kept, the reason in switch_why.
@@ -397,6 +400,7 @@ TEST_CASE("dds messages: a follower daemon's state, and back into A's sample") {
   f.drone[1].slot = core::Slot{-2, 0.5, 0, 0};
   f.drone[1].active = true;
   f.switch_ack = 4;
+  f.formup_wait = true;
   FollowerStateMsg m{};
   std::vector<FollowerDroneMsg> drones;
   fill_follower_state(m, f, drones, 5'000'000'000, 5'004'000'000, 1'000'000'000);
@@ -415,6 +419,8 @@ TEST_CASE("dds messages: a follower daemon's state, and back into A's sample") {
   CHECK(r->drone[1].active);
   CHECK_FALSE(r->drone[0].active);
   CHECK(r->switch_ack == 4);
+  CHECK(r->formup_wait);
+  CHECK(m.formup_wait);
   CHECK(core::follower_sample_time(*r) == Approx(7.996));
   FollowerStateMsg bad = m;
   std::vector<FollowerDroneMsg> bd(drones);

@@ -119,10 +119,10 @@ AckVerdict take_acks(AckBook& book, std::span<const FollowerSample> samples, dou
 
 /// The refusal when a follower daemon did not ack in time (`dropped` false):
 /// "follower daemon lab-b did not acknowledge switch 3 within 2.0 s: nobody moved", or dropped
-/// it after its ack ("follower daemon lab-b dropped switch 3 after its ack: nobody moved").
-/// Control-loop safe.
+/// it after its ack ("follower daemon lab-b dropped switch 3 after its ack: nobody moved");
+/// `what` names the switch ("switch", or "form-up" for a shared form-up). Control-loop safe.
 void ack_refusal(char* out, std::size_t n, const char* daemon, std::uint32_t id, double timeout_s,
-                 bool dropped = false) noexcept;
+                 bool dropped = false, const char* what = "switch") noexcept;
 
 /// Before A plans: every listed follower daemon `ids[k]` has a fresh sample `samples[k]` whose
 /// daemon_id is ids[k] and whose drones' values are finite. False: `why` names the daemon and

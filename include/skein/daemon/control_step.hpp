@@ -193,7 +193,34 @@ class ControlStep {
   // waits for the acks; a follower daemon (remote_) holds the shared switch, acks it, flies it
   // on go.
   void advance_acks(double t, Outputs& out) noexcept;
-  void check_formup(double t, Outputs& out) noexcept;
+  bool check_formup(double t, Outputs& out) noexcept;
+  // The form-up across daemons (core/cross_switch.hpp). The leader's daemon: xf_ its step.
+  enum class CrossFormup : std::uint8_t {
+    none,        // no form-up across daemons (the mark is shared while taking off)
+    ready_wait,  // its followers hold; waiting for every follower daemon's formup_wait
+    planning,    // the joint plan is being made
+    acking,      // shared: waiting for the acks
+    fallback,    // no joint form-up: its own plan, checked against the others' drones
+    flying,      // the paths are flown (joint from the go, or its own)
+    held         // its followers hold where they are (alert): until the fleet is down
+  };
+  void begin_cross_formup(double t, Outputs& out) noexcept;
+  void advance_cross_formup(double t, Outputs& out) noexcept;
+  void advance_formup_acks(double t, Outputs& out) noexcept;
+  void formup_planned(double t, Outputs& out) noexcept;
+  void formup_fallback(double t, Outputs& out, const char* why) noexcept;
+  void formup_held(Outputs& out, const char* why) noexcept;
+  std::span<const core::FollowerSample> listed_followers() const noexcept;
+  CrossFormup xf_ = CrossFormup::none;
+  double xf_since_ = 0;
+  // A follower daemon: the mark was seen since its start (the leader's daemon plans the
+  // form-up), it waits for the plan (none held or dropped yet), since when, alerted.
+  void follow_formup(double t, Outputs& out) noexcept;
+  void drop_formup(Outputs& out, const char* why) noexcept;
+  bool formup_mark_ = false;
+  bool formup_wait_ = false;
+  double formup_since_ = 0;
+  bool formup_alerted_ = false;
   void withdraw_switch(Outputs& out, std::uint64_t op, const char* why) noexcept;
   void follow_switch(double t, Outputs& out) noexcept;
   void fill_follower_state(Outputs& out) const noexcept;

@@ -13,6 +13,12 @@
 //                                       plan, checked, held until its go (hold_buffer(), hold())
 //   switch_held     -> switch_flying    go: begin_switch(start), the start may be ahead of now
 //   switch_held     -> idle             refused, timed out or withdrawn (abandon_switch())
+//   idle            -> formup_held      across daemons: the followers hold where they took off
+//                                       (hold_formup()) while the joint form-up is waited for
+//   formup_held     -> formup_planning  a plan whose result is held (request_formup, held)
+//   formup_planning -> formup_held      that plan is back (formup_ready / formup_unplanned)
+//   formup_held     -> formup_flying    begin_formup(start): the caller checked it (or acked)
+//   formup_held     -> idle             the fleet is down (landing, landed, idle, emergency)
 //
 // Form-up: from taking_off to forming, the followers fly planned paths (leader frame) from where
 // they took off to their slots, so they never cross the leader or each other; while the plan is
@@ -51,13 +57,15 @@ class FormationSwitch {
     formup_flying,
     switch_planning,
     switch_held,
-    switch_flying
+    switch_flying,
+    formup_held
   };
   /// What poll() took from the planner.
   enum class Polled : std::uint8_t {
     nothing,           // no result, or a stale one (discarded)
     formup_started,    // the form-up paths are flown from now
-    formup_unplanned,  // no form-up plan (reason()): straight to the slots
+    formup_unplanned,  // no form-up plan (reason()): straight to the slots (held: holding)
+    formup_ready,      // a held form-up plan is back (result()): begin_formup() or keep holding
     switch_ready,      // the switch plan is back, feasible: the caller asks the supervisor
     switch_infeasible  // the switch plan failed (reason()): the caller refuses the request
   };
@@ -78,12 +86,25 @@ class FormationSwitch {
   /// The fleet went taking_off -> forming: plans the followers' paths from where they are to
   /// `cur_slot` (the formation's slots). A busy planner (a stale switch plan queued) only loses
   /// the form-up plan: straight to the slots.
-  /// With `remote` (the follower daemons' states at t) their active drones are checked
-  /// against the plan as fixed points (core::add_fixed_followers; plan().conflict_path).
-  void request_formup(const core::Supervisor& sup, std::size_t leader,
+  /// Across daemons (`remote`, the follower daemons' states at t; the result is then held:
+  /// poll() says formup_ready, the followers hold where they are until begin_formup()):
+  /// `joint` plans their active drones too, each from where it is to its own slot
+  /// (core::add_remote_followers formup; indices from core::remote_index(n, daemon, drone));
+  /// else they are fixed points the plan is checked against (core::add_fixed_followers;
+  /// result().conflict_path). False: nothing submitted (a switch is on, or the planner is busy).
+  bool request_formup(const core::Supervisor& sup, std::size_t leader,
                       std::span<const core::Slot> cur_slot, int formation, const PlanLimits& lim,
                       Planner& planner, std::span<const core::FollowerSample> remote = {},
-                      double t = 0) noexcept;
+                      double t = 0, bool joint = false) noexcept;
+  /// Across daemons: the followers hold where they are (leader frame, at their slots' height)
+  /// from now, no plan asked: the leader's daemon waits to plan the joint form-up, a follower
+  /// daemon waits for it. Control-loop safe.
+  void hold_formup(const core::Supervisor& sup, std::size_t leader,
+                   std::span<const core::Slot> cur_slot) noexcept;
+  /// From formup_held, with a plan in result() (formup_ready, or a follower daemon's
+  /// hold_buffer()): its paths are flown from t (which may be ahead of now: the followers stay
+  /// on their paths' starts until then). Control-loop safe.
+  void begin_formup(double t) noexcept;
   /// Plans a switch of the active followers from `cur_slot` to formation `f`'s `target` slots;
   /// with `remote` (the follower daemons' states, checked: core/cross_switch.hpp) their active
   /// drones too, in ONE assignment (indices from core::remote_index(n, daemon, drone)). A switch
@@ -106,8 +127,8 @@ class FormationSwitch {
   /// (a switch across daemons waits for the follower daemons' acks); the planner is not polled
   /// meanwhile.
   void hold() noexcept { phase_ = Phase::switch_held; }
-  /// A follower daemon: the buffer to write the leader daemon's plan into, then hold(). Only
-  /// when idle (no form-up or switch of its own is being planned or flown).
+  /// A follower daemon: the buffer to write the leader daemon's plan into, then hold() (a
+  /// switch; only when idle) or begin_formup() at the go (a form-up; from formup_held).
   PlanResult& hold_buffer() noexcept { return *in_; }
   /// ... or not (the supervisor refused, no ack, withdrawn): idle.
   void abandon_switch() noexcept { phase_ = Phase::idle; }
@@ -139,6 +160,7 @@ class FormationSwitch {
   std::size_t n_;
   Phase phase_ = Phase::idle;
   std::uint64_t pending_op_ = 0;
+  bool held_formup_ = false;            // the form-up being planned is held when it is back
   double start_t_ = 0;                  // when the paths being flown started
   std::vector<core::Slot> start_slot_;  // per drone: where it was (leader frame) at form-up
   std::vector<int> plan_index_;         // per drone: its path in plan_, or -1

@@ -1,0 +1,223 @@
+// The form-up across daemons through the real ControlStep (core/cross_switch.hpp): daemon A flies
+// the leader uav1 and the follower uav2 and lists follower daemon lab-b; daemon B (lab-b) flies
+// uav3 and uav4 as followers of A's leader. uav3 takes off where its straight way to its slot
+// crosses uav2's: the two daemons' own form-ups (as before) would cross. A plans ONE form-up over
+// all three, shares B's paths, B acks, both fly from the go's start. Without B's ack nobody flies
+// the shared plan and B holds; A's uav2 forms up alone when its path clears B's drones, and
+// holds too when it does not.
+#include <catch2/catch.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "cross_lab.hpp"
+
+using namespace skein::test::cross;
+using skein::daemon::FormationSwitch;
+using skein::test::FakeLab;
+using Phase = skein::daemon::FormationSwitch::Phase;
+
+namespace {
+
+double min_pair(const std::array<Vec3, 3>& p) {
+  double m = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < 3; ++i)
+    for (std::size_t j = i + 1; j < 3; ++j) m = std::min(m, (p[i] - p[j]).norm());
+  return m;
+}
+
+// The events of `kind` of a daemon's last tick.
+std::vector<std::string> events(FakeLab& d, const char* kind) {
+  std::vector<std::string> got;
+  for (std::size_t k = 0; k < d.out().n_logs; ++k) {
+    const auto& r = d.out().logs[k];
+    if (r.type == skein::daemon::LogRecord::Type::event && std::string(r.event.kind) == kind)
+      got.emplace_back(r.event.text);
+  }
+  return got;
+}
+
+// The leader on the ground under its hover point (0, 0, 1), yaw 0: it climbs straight up, the
+// leader frame is the world's (x, y). uav3 at (-0.9, 0.65): its way to its slot (-0.87, -0.5)
+// crosses uav2's, from (-1, 0) to (-0.87, 0.5), 0.4 of the way along.
+void crossing(Lab& lab) {
+  lab.a.drone(0).p = Vec3(0, 0, 0);
+  lab.b.drone(0).p = Vec3(-0.9, 0.65, 0);
+}
+
+}  // namespace
+
+TEST_CASE("cross formup: B's drones fly A's one form-up over both daemons, clear of uav2") {
+  Lab lab;
+  crossing(lab);
+  const double min_sep = lab.a.step().config().safety.min_separation_m;
+  lab.run(0.3);
+  REQUIRE(lab.a.request(OpKind::start, "tri", "hover").accepted);
+  skein::core::SharedSwitch sw;  // A's form-up as B received it with the go
+  double b_start = 0;
+  bool b_waited = false, b_acked = false, together = false;
+  std::vector<std::string> a_ev, b_ev;
+  double min_sp = std::numeric_limits<double>::infinity(), min_real = min_sp, off_path = 0;
+  for (int k = 0; k < static_cast<int>(20.0 / FakeLab::kDt); ++k) {
+    lab.tick();
+    for (auto& e : events(lab.a, "formup")) a_ev.push_back(e);
+    for (auto& e : events(lab.b, "formup")) b_ev.push_back(e);
+    b_waited = b_waited || lab.state.formup_wait;
+    b_acked = b_acked || (lab.state.switch_ack != 0 && !lab.share.sw.go);
+    if (sw.id == 0 && lab.share.sw.go && lab.share.sw.formup) {
+      sw = lab.share.sw;
+      b_start = skein::core::shared_start_time(lab.share);
+    }
+    const bool a_fly = lab.a.step().switch_phase() == Phase::formup_flying;
+    const bool b_fly = lab.b.step().switch_phase() == Phase::formup_flying;
+    together = together || (a_fly && b_fly);
+    const auto st = lab.a.step().supervisor().state();
+    if (st == FleetState::forming || st == FleetState::flying) {
+      min_sp = std::min(min_sp, min_pair(lab.setpoints()));
+      min_real = std::min(min_real, min_pair(lab.positions()));
+    }
+    if (b_fly && sw.id != 0) {
+      // B's set-points are on A's shared paths (a little ahead: the law's prediction horizon).
+      for (std::size_t i = 0; i < 2; ++i) {
+        const std::string name = i == 0 ? "uav3" : "uav4";
+        std::size_t p = sw.n;
+        for (std::size_t q = 0; q < sw.n; ++q)
+          if (name == sw.name[q]) p = q;
+        REQUIRE(p < sw.n);
+        const auto& v = lab.b.out().views[i];
+        const Vec3 sp(v.setpoint[0], v.setpoint[1], v.setpoint[2]);
+        double best = std::numeric_limits<double>::infinity();
+        for (double h = 0; h <= 0.3; h += 0.005)
+          best = std::min(
+              best,
+              (sp - lab.world(skein::core::sample(sw.path[p], lab.b.t() - b_start + h))).norm());
+        off_path = std::max(off_path, best);
+      }
+    }
+  }
+  CAPTURE(a_ev, b_ev, min_sp, min_real, off_path);
+  CHECK(b_waited);  // B held its drones and said so
+  CHECK(b_acked);   // ... acked the shared form-up before the go
+  REQUIRE(sw.id != 0);
+  CHECK(sw.n == 2);
+  CHECK(together);  // both daemons flew the form-up at once
+  CHECK(off_path < 0.03);
+  CHECK(min_sp >= min_sep - 0.02);
+  CHECK(min_real >= 0.8 * min_sep);
+  CHECK(std::find_if(a_ev.begin(), a_ev.end(), [](const std::string& e) {
+          return e.find("across 2 daemons") != std::string::npos;
+        }) != a_ev.end());
+  CHECK(std::find_if(b_ev.begin(), b_ev.end(), [](const std::string& e) {
+          return e.find("flown with the leader's daemon") != std::string::npos;
+        }) != b_ev.end());
+  CHECK(std::string(lab.a.out().fleet.alert).empty());
+  CHECK(std::string(lab.b.out().fleet.alert).empty());
+  REQUIRE(lab.a.step().supervisor().state() == FleetState::flying);
+  REQUIRE(lab.b.step().supervisor().state() == FleetState::flying);
+  CHECK(lab.a.step().switch_phase() == Phase::idle);
+  CHECK(lab.b.step().switch_phase() == Phase::idle);
+  CHECK(lab.a.out().shared_switch.id == 0);  // withdrawn after it was flown
+  // Each at its slot.
+  const auto p = lab.positions();
+  const auto s = lab.slots();
+  for (std::size_t i = 0; i < 3; ++i) {
+    CAPTURE(i);
+    CHECK((p[i] - lab.world(s[i])).norm() < 0.1);
+  }
+  // A switch after it works as before.
+  const OpReply r = lab.request(OpKind::formation, "wide");
+  CAPTURE(r.reason);
+  CHECK(r.accepted);
+}
+
+TEST_CASE("cross formup: no ack from B - B holds where it took off, uav2 forms up alone") {
+  Lab lab;
+  lab.a.drone(0).p = Vec3(0, 0, 0);  // under its hover point; B's drones where Lab puts them
+  lab.acking = false;                // B's ack never reaches A
+  const double min_sep = lab.a.step().config().safety.min_separation_m;
+  lab.run(0.3);
+  const std::array<Vec3, 2> ground = {lab.b.drone(0).p, lab.b.drone(1).p};
+  REQUIRE(lab.a.request(OpKind::start, "tri", "hover").accepted);
+  std::vector<std::string> a_ev, b_ev;
+  double min_real = std::numeric_limits<double>::infinity();
+  bool b_flew = false;
+  for (int k = 0; k < static_cast<int>(20.0 / FakeLab::kDt); ++k) {
+    lab.tick();
+    for (auto& e : events(lab.a, "formup")) a_ev.push_back(e);
+    for (auto& e : events(lab.b, "formup")) b_ev.push_back(e);
+    b_flew = b_flew || lab.b.step().switch_phase() == Phase::formup_flying;
+    CHECK_FALSE(lab.share.sw.go);  // the shared form-up is never started
+    min_real = std::min(min_real, min_pair(lab.positions()));
+  }
+  CAPTURE(a_ev, b_ev, min_real);
+  CHECK_FALSE(b_flew);
+  CHECK(min_real >= 0.8 * min_sep);
+  // A: no ack -> its own plan, checked clear of B's drones, flown.
+  CHECK(std::find_if(a_ev.begin(), a_ev.end(), [](const std::string& e) {
+          return e.find("follower daemon lab-b did not acknowledge form-up 1 within 2.0 s") == 0;
+        }) != a_ev.end());
+  CHECK(std::find_if(a_ev.begin(), a_ev.end(), [](const std::string& e) {
+          return e.find("its own followers form up alone") == 0;
+        }) != a_ev.end());
+  const Vec3 uav2 = lab.a.drone(1).p;
+  CHECK((uav2 - lab.world(lab.slots()[0])).norm() < 0.1);
+  // B: the share withdrawn -> dropped, its drones hold where they took off (leader hovering),
+  // the alert says so; it stays held (no switch plans from there).
+  const std::string alert = lab.b.out().fleet.alert;
+  CAPTURE(alert);
+  CHECK(alert.find("form-up 1 dropped: withdrawn by the leader's daemon: holding") == 0);
+  CHECK(lab.b.step().switch_phase() == Phase::formup_held);
+  CHECK_FALSE(lab.b.out().follower.formup_wait);  // dropped: no longer waiting for one
+  for (std::size_t i = 0; i < 2; ++i) {
+    CAPTURE(i);
+    const Vec3 p = lab.b.drone(i).p;
+    CHECK(std::hypot(p.x() - ground[i].x(), p.y() - ground[i].y()) < 0.1);
+    CHECK(p.z() > 0.5);
+  }
+  CHECK(lab.b.step().supervisor().state() == FleetState::flying);
+}
+
+TEST_CASE("cross formup: A's own path not clear of B's drones - A's follower holds too") {
+  Lab lab;
+  crossing(lab);
+  // uav4 on the ground next to uav2's slot ((-0.8, 0.52); 0.56 m from uav2's start): no ack,
+  // A's own plan would bring uav2 to 0.07 m of it.
+  lab.b.drone(1).p = Vec3(-0.8, 0.52, 0);
+  lab.b.drone(0).p = Vec3(-2.5, 0.6, 0);
+  lab.acking = false;
+  lab.run(0.3);
+  const Vec3 ground2 = lab.a.drone(1).p;
+  REQUIRE(lab.a.request(OpKind::start, "tri", "hover").accepted);
+  lab.run(15.0);
+  const std::string alert = lab.a.out().fleet.alert;
+  CAPTURE(alert);
+  CHECK(alert.find("form-up conflict: uav2 passes") == 0);
+  CHECK(alert.find("from lab-b's uav4") != std::string::npos);
+  CHECK(lab.a.step().switch_phase() == Phase::formup_held);
+  const Vec3 p = lab.a.drone(1).p;
+  CHECK(std::hypot(p.x() - ground2.x(), p.y() - ground2.y()) < 0.1);
+  const OpReply r = lab.request(OpKind::formation, "wide");
+  CHECK_FALSE(r.accepted);
+  CHECK(std::string(r.reason).find("the form-up is held (form-up conflict") == 0);
+}
+
+TEST_CASE("cross formup: B not told (A plans alone, no mark) forms up on its own plan") {
+  Lab lab;
+  lab.marking = false;
+  lab.run(0.3);
+  REQUIRE(lab.a.request(OpKind::start, "tri", "hover").accepted);
+  // A's share without the mark: B (as with a leader daemon that does not plan jointly) plans
+  // its own form-up as before.
+  bool b_held = false;
+  for (int k = 0; k < static_cast<int>(15.0 / FakeLab::kDt); ++k) {
+    lab.tick();
+    b_held = b_held || lab.b.step().switch_phase() == Phase::formup_held;
+  }
+  CHECK_FALSE(b_held);
+  const auto p = lab.positions();
+  const auto s = lab.slots();
+  for (std::size_t i = 1; i < 3; ++i) CHECK((p[i] - lab.world(s[i])).norm() < 0.1);
+}
