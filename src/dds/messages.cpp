@@ -362,6 +362,8 @@ std::optional<core::RemoteLeaderSample> remote_leader_from(const LeaderShareMsg&
       r.sw = core::SharedSwitch{};  // only the switch is dropped: the leader stays
       if (switch_why != nullptr) *switch_why = bad;
     }
+  } else {
+    r.sw.formup = m.switch_formup;  // id 0: the mark (the sender plans the form-up)
   }
   return r;
 }

@@ -359,6 +359,7 @@ TEST_CASE("dds messages: a shared switch in the leader share, and back into B's 
   auto kept = remote_leader_from(bad, "uav1", 1, why, &sw_why);
   REQUIRE(kept);
   CHECK(kept->sw.id == 0);
+  CHECK_FALSE(kept->sw.formup);  // dropped whole: no mark either
   CHECK(kept->sw.n == 0);
   CHECK(std::strcmp(kept->source, "lab-a") == 0);
   CHECK(sw_why == "switch path 1: drone name missing or too long");
@@ -434,4 +435,30 @@ TEST_CASE("dds messages: a follower daemon's state, and back into A's sample") {
   bad = m;
   bad.drones._length = core::kMaxDaemonDrones + 1;
   CHECK_FALSE(follower_state_from(bad, 1, why));
+}
+
+TEST_CASE("dds messages: the form-up mark (switch id 0, formup) crosses alone") {
+  ShareSource src;
+  src.daemon_id = "lab-a";
+  src.leader = "uav1";
+  src.pose.qw = 1;
+  src.pose.valid = true;
+  src.pose.capture_ns = 7'000'000'000;
+  src.send_ns = 7'010'000'000;
+  src.fleet.state = static_cast<std::uint8_t>(core::FleetState::taking_off);
+  src.sw.formup = true;  // id 0: A plans this flight's form-up
+  LeaderShareMsg m{};
+  std::vector<SwitchPathMsg> paths;
+  fill_share(m, src, paths);
+  CHECK(m.switch_id == 0);
+  CHECK(m.switch_formup);
+  std::string why;
+  auto r = remote_leader_from(m, "uav1", 9'000'000'000, why);
+  REQUIRE(r);
+  CHECK(r->sw.id == 0);
+  CHECK(r->sw.formup);
+  m.switch_formup = false;
+  r = remote_leader_from(m, "uav1", 9'000'000'000, why);
+  REQUIRE(r);
+  CHECK_FALSE(r->sw.formup);
 }
