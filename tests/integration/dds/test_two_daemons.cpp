@@ -163,6 +163,19 @@ std::map<std::string, double> measure(const std::string& gt) {
   return formation_rms(gt, from, gt_rows(gt));
 }
 
+// The "formup" events of the newest flight under a daemon's log dir (events.csv), one a line.
+std::string formup_events(const std::filesystem::path& log_dir) {
+  std::string newest, got;
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator(log_dir, ec))
+    if (e.is_directory() && e.path().string() > newest) newest = e.path().string();
+  if (newest.empty()) return got;
+  std::ifstream in(newest + "/events.csv");
+  for (std::string line; std::getline(in, line);)
+    if (line.find("formup") != std::string::npos) got += line + "\n";
+  return got;
+}
+
 std::string figures(const std::map<std::string, double>& m) {
   std::string s;
   for (const auto& [n, e] : m) s += n + " " + std::to_string(e) + " m  ";
@@ -433,7 +446,9 @@ TEST_CASE("two daemons: A's formation switch moves A's and B's followers, B's ow
   }
   INFO("skeinctl formation col: " << out << "\nA's log:\n"
                                   << lab.daemon->err() << "\nB's log:\n"
-                                  << two_labs.b->err());
+                                  << two_labs.b->err() << "\nA's form-up events:\n"
+                                  << formup_events(lab.dir / "flights") << "B's form-up events:\n"
+                                  << formup_events(lab.dir / "flights-b"));
   REQUIRE(rc == 0);
   CHECK(out.find("across 2 daemons") != std::string::npos);
   std::this_thread::sleep_for(9s);  // the switch (3 s and its lead) and settling
