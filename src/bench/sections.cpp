@@ -231,9 +231,12 @@ void floor_ratios(json& out) {
   }
 }
 
+bool floor_target_size(int drones) noexcept {
+  return drones == 200 || drones == 1000;
+}
+
 void latency_targets(const RunContext& c, const json& out, std::vector<Target>& targets) {
   if (c.latency_sizes.empty()) return;
-  const int largest = c.latency_sizes.back();
   const std::string load = "--load " + std::to_string(c.load_threads);
   for (const json& l : out["latency_us"]) {
     const int nd = l["drones"].get<int>();
@@ -244,7 +247,7 @@ void latency_targets(const RunContext& c, const json& out, std::vector<Target>& 
                             dds_tag(l.value("dds", false));
     const std::string why = refused ? " (SCHED_FIFO refused)" : "";
     const double p99 = ok ? l["p99"].get<double>() : NAN;
-    if (c.load_threads >= 1 && fifo && (nd == 200 || nd == largest)) {
+    if (c.load_threads >= 1 && fifo && floor_target_size(nd)) {
       // Judged against the floor measured under the row's own conditions (receiver in epoll,
       // sniffer on lo) when it ran; the bare floor's ratio stays in the entry and the table.
       const bool lab = l.value("floor_judged", std::string()) == "lab";

@@ -83,3 +83,41 @@ TEST_CASE("send floor with the sim's receiver: it reads every datagram of every 
   CHECK_FALSE(bare.contains("lab"));
   CHECK_FALSE(bare.contains("received"));
 }
+
+TEST_CASE("latency targets: the floor ratio is judged at 200 and 1000 drones only") {
+  // Issue #18 names the FIFO floor-ratio target "at 200 and at 1000 drones"; a 3-drone (or any
+  // other size's) FIFO row is a figure, not a target, even when it is the run's only size.
+  for (const int n : {1, 3, 10, 199, 200, 201, 500, 1000, 1024})
+    CHECK(floor_target_size(n) == (n == 200 || n == 1000));
+  json out = {
+      {"latency_us", json::array({row(3, "other", 400), row(3, "fifo", 930), row(200, "fifo", 900),
+                                  row(500, "fifo", 5000), row(1000, "fifo", 3000)})},
+      {"floor_us",
+       json::array({floor_entry(3, 40, 30, 50, 300), floor_entry(200, 240, 200, 480, 450),
+                    floor_entry(500, 600, 500, 1000, 1000),
+                    floor_entry(1000, 2000, 1800, 2000, 2000)})}};
+  floor_ratios(out);
+  CHECK(out["latency_us"][1]["floor_lab_ratio_p99"].get<double>() == Approx(3.1));  // a figure
+  auto named = [](const std::vector<Target>& t, const std::string& what) {
+    int k = 0;
+    for (const auto& g : t) k += g.name.find(what) != std::string::npos ? 1 : 0;
+    return k;
+  };
+  for (const std::vector<int>& sizes : {std::vector<int>{3}, std::vector<int>{3, 200, 500, 1000}}) {
+    RunContext c;
+    c.latency_sizes = sizes;
+    c.load_threads = 1;
+    std::vector<Target> t;
+    latency_targets(c, out, t);
+    CHECK(named(t, "3 drones, fifo") == 0);
+    CHECK(named(t, "500 drones") == 0);
+    CHECK(named(t, "3 drones, other") == 1);  // the 3-drone target is the 1 ms one, OTHER
+    CHECK(named(t, "200 drones, fifo") == 1);
+    CHECK(named(t, "1000 drones, fifo") == 1);
+    for (const auto& g : t) {
+      if (g.name.find("200 drones, fifo") != std::string::npos) CHECK(g.pass);   // 2.0
+      if (g.name.find("1000 drones, fifo") != std::string::npos) CHECK(g.pass);  // 1.5
+      if (g.name.find("3 drones, other") != std::string::npos) CHECK(g.pass);    // 400 us
+    }
+  }
+}

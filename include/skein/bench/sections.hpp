@@ -77,11 +77,14 @@ void run_floor(const std::vector<int>& sizes, nlohmann::json& out);
 /// under the row's conditions, when it ran). "floor_judged" says which one its target uses:
 /// "lab" when it ran, else "bare".
 void floor_ratios(nlohmann::json& out);
+/// The fleet sizes issue #18 sets the floor-ratio target for: 200 and 1000 drones (no other).
+bool floor_target_size(int drones) noexcept;
 /// The latency targets of issue #18 from out["latency_us"] (after floor_ratios), for the runs
-/// they are set for: with --load >= 1, frame->rc p99 <= 2x the floor's p99 (the floor under the
-/// row's own conditions when it ran: floor_judged) under SCHED_FIFO at
-/// 200 drones and at the largest size, and <= 1 ms for 3 drones under SCHED_OTHER; with
-/// --load 0 ("idle"), 200 drones <= 1 ms. A SCHED_FIFO row the kernel refused fails its target.
+/// and sizes the issue names, no others: with --load >= 1, frame->rc p99 <= 2x the floor's p99
+/// (the floor under the row's own conditions when it ran: floor_judged) under SCHED_FIFO at
+/// 200 and at 1000 drones (floor_target_size), and <= 1 ms for 3 drones under SCHED_OTHER;
+/// with --load 0 ("idle"), 200 drones <= 1 ms. Every other row's ratio is a figure in the
+/// tables (report.cpp), not a target. A SCHED_FIFO row the kernel refused fails its target.
 void latency_targets(const RunContext& c, const nlohmann::json& out, std::vector<Target>& targets);
 /// Fills out["loop"].
 void run_loop(const RunContext& c, nlohmann::json& out, std::vector<Target>& targets);
