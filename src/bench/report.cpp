@@ -34,8 +34,8 @@ std::string machine_text(const json& e) {
 }
 
 /// The daemon's threads in the order of the data flow (others, if any, after them).
-const char* const kThreadOrder[] = {"skein-mocap", "skein-loop",  "skein-io", "skein-log",
-                                    "skein-plan",  "skein-ident", "skein-ctl"};
+const char* const kThreadOrder[] = {"skein-mocap", "skein-loop", "skein-io",    "skein-log",
+                                    "skein-dds",   "skein-plan", "skein-ident", "skein-ctl"};
 
 /// One entry's thread costs: "mocap 1.2us 0.6% | loop ... || sim 12.0%"; with --pin, each
 /// thread's allowed CPUs too ("loop@1").
@@ -119,7 +119,8 @@ void latency_table(const json& out, std::ostringstream& t) {
   if (!out["latency_us"].empty()) {
     t << "\nlatency (50 Hz, mocap 120 Hz, loop.align_to_mocap on)\n"
          "  drones  policy  dds  frame->rc p50/p99/max us     pose age p99 us  wake->rc p99 us  "
-         "p99/floor bare/lab (the target: lab, the row's conditions)  allocs/tick  machine\n";
+         "p99/floor bare/lab (a target only fifo at 200 and 1000 drones: lab)  allocs/tick  "
+         "machine\n";
     for (const auto& l : out["latency_us"]) {
       const std::string policy = l.value("policy", std::string("other"));
       if (l.contains("error")) {
@@ -179,7 +180,8 @@ void floor_table(const json& out, std::ostringstream& t) {
   char line[512];
   if (!out.contains("floor_us") || out["floor_us"].empty()) return;
   t << "\nfloor (the same rc batch on loopback, no daemon): bare, and under a latency row's "
-       "conditions (the FIFO targets are judged against the latter)\n"
+       "conditions (the FIFO targets, at 200 and 1000 drones only, are judged against the "
+       "latter)\n"
        "  drones  sendto each min/mean/p99 us     one sendmmsg min/mean/p99 us  sendmmsg at FIFO "
        "min/mean/p99 us  latency p99 / floor other/fifo  machine\n";
   for (const auto& f : out["floor_us"]) {

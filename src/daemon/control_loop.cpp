@@ -171,7 +171,7 @@ void ControlLoop::log_timing(std::int64_t wake, std::int64_t late, std::int64_t 
   io_.log->push(r);
 }
 
-void ControlLoop::publish_status(std::uint64_t beat) noexcept {
+void ControlLoop::publish_status(std::uint64_t beat, std::int64_t wake_ns) noexcept {
   if (beat % 50 == 1) {
     lat_p99_ = lateness_.percentile_us(0.99);
     comp_p99_ = compute_.percentile_us(0.99);
@@ -179,6 +179,7 @@ void ControlLoop::publish_status(std::uint64_t beat) noexcept {
   if (!io_.status) return;
   FleetView& f = out_.fleet;
   f.tick = beat;
+  f.tick_ns = wake_ns;
   f.rate_hz = cfg_.rate_hz;
   f.lateness_p99_us = lat_p99_;
   f.compute_p99_us = comp_p99_;
@@ -236,7 +237,7 @@ void ControlLoop::run() noexcept {
     if (overrun) ++overruns_;
     log_timing(w.wake_ns, w.late_ns, compute, overrun);
     const std::uint64_t beat = heartbeat_.load(std::memory_order_relaxed) + 1;
-    publish_status(beat);
+    publish_status(beat, w.wake_ns);
     heartbeat_.store(beat, std::memory_order_release);
 
     waiter_.advance(rt::mono_ns());

@@ -3,15 +3,21 @@
 
 #include <dds/dds.h>
 #include <spdlog/spdlog.h>
+#include <sys/resource.h>
 #include <time.h>
+#include <unistd.h>
 
+#include <cerrno>
 #include <cstdlib>
+#include <cstring>
 #include <stdexcept>
 
 #include "skein/core/trajectory.hpp"
 #include "skein/dds/messages.hpp"
 #include "skein/dds/names.hpp"
+#include "skein/dds/publish_phase.hpp"
 #include "skein/rt/clock.hpp"
+#include "skein/rt/realtime.hpp"
 
 namespace skein::dds {
 
@@ -19,6 +25,7 @@ namespace {
 
 constexpr std::int64_t kStatusPeriodNs = 100'000'000;     // status at 10 Hz at most
 constexpr std::int64_t kBatteryPeriodNs = 1'000'000'000;  // battery at 1 Hz (the Tello: 10 Hz)
+constexpr int kBridgeNice = 5;  // the bridge thread's nice (the loop's chain: 0 or SCHED_FIFO)
 
 dds_entity_t check(dds_entity_t e, const char* what) {
   if (e < 0) throw std::runtime_error(std::string("dds: ") + what + ": " + dds_strretcode(e));
@@ -74,8 +81,7 @@ Bridge::Bridge(daemon::FlightStack& stack)
     : stack_(stack),
       opt_(stack.config().dds),
       names_(stack.names()),
-      period_ns_(
-          static_cast<std::int64_t>(1e9 * opt_.publish_divisor / stack.config().loop.rate_hz)),
+      loop_period_ns_(static_cast<std::int64_t>(1e9 / stack.config().loop.rate_hz)),
       dds_(std::make_unique<Dds>()),
       last_capture_(stack.size(), 0) {
   Dds& d = *dds_;
@@ -157,9 +163,11 @@ Bridge::Bridge(daemon::FlightStack& stack)
   d.drones.assign(names_.size(), DroneStatusMsg{});
   d.records.assign(names_.size(), daemon::DroneRecord{});
   spdlog::info("dds: domain {}, namespace {}, {} drones, publishing every {:.1f} ms{}", opt_.domain,
-               opt_.ns, names_.size(), static_cast<double>(period_ns_) * 1e-6,
+               opt_.ns, names_.size(),
+               static_cast<double>(loop_period_ns_ * opt_.publish_divisor) * 1e-6,
                cfg.empty() ? "" : " (interface/peers from the config)");
   thread_ = std::thread([this] { run(); });
+  rt::set_thread_name(thread_.native_handle(), "skein-dds");  // skein-bench reports its CPU
 }
 
 Bridge::~Bridge() {
@@ -175,7 +183,14 @@ BridgeStats Bridge::stats() const noexcept {
           switches_dropped_.load()};
 }
 
+// Publishes half a loop period after a tick (dds/publish_phase.hpp: in the loop's idle gap, not
+// beside its frame -> rc chain), at nice kBridgeNice; between publishes it waits on the readers.
 void Bridge::run() noexcept {
+  // A lower CFS weight than the frame -> rc chain's threads (nice 0, or SCHED_FIFO): under
+  // SCHED_OTHER a waking receiver, loop or asio thread preempts the bridge sooner. Its own thread
+  // only (the tid); a refusal (e.g. a seccomp sandbox) leaves it at nice 0, said once.
+  if (::setpriority(PRIO_PROCESS, static_cast<id_t>(::gettid()), kBridgeNice) != 0)
+    spdlog::warn("dds: the bridge thread stays at nice 0 (setpriority: {})", std::strerror(errno));
   std::int64_t next = rt::mono_ns();
   while (!stop_.load(std::memory_order_acquire)) {
     std::int64_t now = rt::mono_ns();
@@ -185,8 +200,8 @@ void Bridge::run() noexcept {
       } catch (const std::exception& e) {  // std::bad_alloc: skip the cycle
         spdlog::error("dds: publish: {}", e.what());
       }
-      next += period_ns_;
-      if (next <= now) next = now + period_ns_;  // fell behind: no burst
+      next = next_publish_ns(last_tick_ns_, last_tick_ != 0, rt::mono_ns(), loop_period_ns_,
+                             opt_.publish_divisor);
     }
     now = rt::mono_ns();
     dds_waitset_wait(dds_->waitset, nullptr, 0, next > now ? next - now : 0);
@@ -354,6 +369,7 @@ void Bridge::publish() {
   const daemon::FleetView fleet = stack_.status().fleet();
   if (fleet.tick == last_tick_) return;  // the loop has not ticked since: nothing new
   last_tick_ = fleet.tick;
+  last_tick_ns_ = fleet.tick_ns;
   cycles_.fetch_add(1, std::memory_order_relaxed);
   const std::int64_t mono = rt::mono_ns();
   const std::int64_t real = realtime_ns();

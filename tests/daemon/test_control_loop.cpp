@@ -12,6 +12,7 @@
 
 #include "fake_lab.hpp"
 #include "skein/core/frames.hpp"
+#include "skein/rt/clock.hpp"
 #include "skein/rt/frame_signal.hpp"
 
 using namespace skein;
@@ -251,6 +252,14 @@ TEST_CASE("control loop thread: ticks, answers requests on both rings, publishes
   CHECK(has(rep, "nothing is flying"));
   const auto f = status.fleet();
   CHECK(f.tick > 5);
+  // The tick's wake-up is published with it (the DDS bridge's publish phase): a past
+  // CLOCK_MONOTONIC time, at most a few periods old while the loop runs, and it moves on.
+  const std::int64_t now = rt::mono_ns();
+  CHECK(f.tick_ns > 0);
+  CHECK(f.tick_ns <= now);
+  CHECK(now - f.tick_ns < 500'000'000);
+  REQUIRE(wait_for([&] { return status.fleet().tick > f.tick; }));
+  CHECK(status.fleet().tick_ns > f.tick_ns);
   CHECK(f.state == static_cast<std::uint8_t>(FleetState::idle));
   CHECK(std::string(f.formation) == "tri");
   CHECK(status.drone(0).leader);

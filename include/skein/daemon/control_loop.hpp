@@ -121,7 +121,7 @@ class ControlLoop {
   void deliver_replies() noexcept;
   void log_timing(std::int64_t wake, std::int64_t late, std::int64_t compute,
                   bool overrun) noexcept;
-  void publish_status(std::uint64_t beat) noexcept;
+  void publish_status(std::uint64_t beat, std::int64_t wake_ns) noexcept;
 
   ControlStep& step_;
   LoopIo io_;

@@ -27,7 +27,8 @@ struct FleetView {
   std::uint8_t state = 0;  // core::FleetState
   char formation[48] = {};
   char trajectory[48] = {};
-  std::uint64_t tick = 0;  // ticks completed: the loop's heartbeat
+  std::uint64_t tick = 0;    // ticks completed: the loop's heartbeat
+  std::int64_t tick_ns = 0;  // the last tick's wake-up (CLOCK_MONOTONIC; the DDS bridge's phase)
   double trajectory_time = 0;
   double rate_hz = 0;
   double lateness_p99_us = 0;

@@ -3,7 +3,9 @@
 // never the loop's: it reads what the loop already publishes (FleetStatus, the seqlock views
 // `skeinctl status` reads: each drone's DroneRecord and the fleet header) and what the loop
 // reads (the PoseBuffer's mocap samples: orientation and capture time), every
-// dds.publish_divisor loop periods; the loop does no work for it. A received
+// dds.publish_divisor loop periods, half a loop period after the tick (dds/publish_phase.hpp:
+// after the tick's rc went out, before the next tick's frame -> rc chain), at nice 5; the loop
+// does no work for it. A received
 // <ns>/leader/reference PoseStamped crosses into the loop through one rt::Seqlock
 // (FlightStack::reference()), read by the loop each tick and flown when the trajectory is
 // "external" (core/external_reference.hpp: geofence, speed limit, staleness). A received
@@ -82,10 +84,11 @@ class Bridge : public daemon::Sidecar {
   daemon::FlightStack& stack_;
   const DdsOptions opt_;
   const std::vector<std::string> names_;
-  const std::int64_t period_ns_;
+  const std::int64_t loop_period_ns_;  // one loop period (publishes: every publish_divisor)
   std::unique_ptr<Dds> dds_;
   std::vector<std::int64_t> last_capture_;  // per drone: the sample last published
   std::uint64_t last_tick_ = 0;
+  std::int64_t last_tick_ns_ = 0;  // that tick's wake-up (FleetView::tick_ns): the publish phase
   std::int64_t last_status_ns_ = 0, last_battery_ns_ = 0;
   std::uint32_t ref_seq_ = 0;
   std::uint32_t path_seq_ = 0;
