@@ -61,6 +61,9 @@ loop:
   align_to_mocap: false       # start each tick right after a mocap frame (rate <= mocap.rate_hz)
   sched_fifo: false           # SCHED_FIFO: needs CAP_SYS_NICE / LimitRTPRIO in the unit
   priority: 50                # SCHED_FIFO priority, 1..99
+  nice: 0                     # -20..19: the mocap receiver's, loop's and io thread's nice under
+                              # SCHED_OTHER (their CFS weight; negative needs CAP_SYS_NICE, which
+                              # the unit keeps; refused -> a warning, they keep nice 0)
   cpu: -1                     # pin the loop's thread (skein-loop) to this CPU; -1 = not pinned
                               # (a CPU this machine lacks is a config error; a pin the kernel
                               # refuses at start, e.g. outside the unit's cpuset, is a warning)

@@ -184,6 +184,7 @@ const Fields<LoopConfig>& loop_fields() {
       flag("align_to_mocap", &L::align_to_mocap),
       flag("sched_fifo", &L::sched_fifo),
       integer("priority", &L::priority, Range::closed(1, 99)),
+      integer("nice", &L::nice, Range::closed(-20, 19)),
       cpu_field("cpu", &L::cpu),
   };
   return fields;

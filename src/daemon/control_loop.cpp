@@ -42,8 +42,18 @@ void ControlLoop::start() {
   if (thread_.joinable()) return;
   stop_.store(false);
   go_.store(false);
+  tid_.clear();
   thread_ = std::thread([this] { run(); });
   rt::set_thread_name(thread_.native_handle(), "skein-loop");
+  if (cfg_.nice != 0) {
+    if (const int e = rt::set_nice(tid_.wait(), cfg_.nice); e != 0)
+      spdlog::warn(
+          "loop: nice {} for skein-loop refused ({}: {}); it keeps the nice it inherited (grant "
+          "CAP_SYS_NICE)",
+          cfg_.nice, e, std::strerror(e));
+    else
+      spdlog::info("loop: thread skein-loop at nice {}", cfg_.nice);
+  }
   if (cfg_.cpu >= 0) {
     if (const int e = rt::pin_to_cpu(thread_.native_handle(), cfg_.cpu); e != 0)
       spdlog::warn(
@@ -192,6 +202,7 @@ void ControlLoop::publish_status(std::uint64_t beat) noexcept {
 }
 
 void ControlLoop::run() noexcept {
+  tid_.publish();
   rt::set_timer_slack(1000UL);  // 1 us
   while (!go_.load(std::memory_order_acquire)) {
     timespec ts{0, 1'000'000};

@@ -129,7 +129,26 @@ void FlightStack::start_io() {
     else
       spdlog::info("io: thread skein-io pinned to CPU {}", cpu);
   }
+  if (cfg_.loop.nice != 0) set_chain_nice();
   if (cfg_.loop.sched_fifo) set_chain_fifo();
+}
+
+// loop.nice: the frame -> rc chain's CFS weight under SCHED_OTHER (the receiver and the asio
+// thread here; the loop sets its own, ControlLoop::start). Refused (no CAP_SYS_NICE for a
+// negative value) -> a warning; the daemon runs on at the nice it inherited.
+void FlightStack::set_chain_nice() {
+  const int nice = cfg_.loop.nice;
+  auto say = [nice](const char* what, int e) {
+    if (e == 0)
+      spdlog::info("{}: nice {}", what, nice);
+    else if (e == ENOTSUP)
+      spdlog::info("{}: this mocap backend has no receiver thread to renice", what);
+    else
+      spdlog::warn("{}: nice {} refused ({}); it keeps the nice it inherited (grant CAP_SYS_NICE)",
+                   what, nice, std::strerror(e));
+  };
+  say("mocap receiver skein-mocap", source_->set_nice(nice));
+  say("io thread skein-io", fleet_.set_nice(nice));
 }
 
 // The whole frame -> rc chain real-time, not only the loop (issue #18): the loop alone at FIFO

@@ -112,13 +112,22 @@ class NatNetSource final : public Source {
     if (thread_.joinable()) return;
     if (cmd_fd_ < 0) open_sockets();
     running_.store(true);
-    thread_ = std::thread([this] { run(); });
+    tid_.clear();
+    thread_ = std::thread([this] {
+      tid_.publish();
+      run();
+    });
     rt::set_thread_name(thread_.native_handle(), "skein-mocap");
   }
 
   int set_fifo(int priority) noexcept override {
     if (!thread_.joinable()) return ESRCH;
     return rt::set_fifo(thread_.native_handle(), priority);
+  }
+
+  int set_nice(int nice) noexcept override {
+    if (!thread_.joinable()) return ESRCH;
+    return rt::set_nice(tid_.wait(), nice);
   }
 
   void stop() override {
@@ -465,6 +474,7 @@ class NatNetSource final : public Source {
   int cmd_fd_ = -1;
   int data_fd_ = -1;
   std::thread thread_;
+  rt::ThreadId tid_;  // the receiver thread's kernel id (published by the thread itself)
   std::atomic<bool> running_{false};
 
   // Receiver-thread state.

@@ -42,8 +42,17 @@ class VrpnSource final : public Source {
   void start() override {
     if (thread_.joinable()) return;
     running_ = true;
-    thread_ = std::thread([this] { run(); });
+    tid_.clear();
+    thread_ = std::thread([this] {
+      tid_.publish();
+      run();
+    });
     rt::set_thread_name(thread_.native_handle(), "skein-mocap");
+  }
+
+  int set_nice(int nice) noexcept override {
+    if (!thread_.joinable()) return ESRCH;
+    return rt::set_nice(tid_.wait(), nice);
   }
 
   void stop() override {
@@ -358,6 +367,7 @@ class VrpnSource final : public Source {
   std::vector<BodyStatsAccumulator> stats_;
   sockaddr_in server_{};
   std::thread thread_;
+  rt::ThreadId tid_;  // the receiver thread's kernel id (published by the thread itself)
   std::atomic<bool> running_{false};
   std::atomic<bool> connected_{false};
   std::atomic<std::uint64_t> frames_{0}, malformed_{0}, unknown_body_{0}, reconnects_{0};

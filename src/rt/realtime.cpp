@@ -4,8 +4,13 @@
 #include <sched.h>
 #include <sys/mman.h>
 #include <sys/prctl.h>
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <time.h>
+#include <unistd.h>
 
 #include <cerrno>
+#include <climits>
 #include <cstring>
 
 namespace skein::rt {
@@ -18,6 +23,32 @@ int set_fifo(pthread_t t, int priority) noexcept {
   sched_param sp{};
   sp.sched_priority = priority;
   return pthread_setschedparam(t, SCHED_FIFO, &sp);
+}
+
+long this_thread_id() noexcept {
+  return static_cast<long>(::syscall(SYS_gettid));
+}
+
+int set_nice(long tid, int nice) noexcept {
+  if (tid <= 0) return ESRCH;
+  if (nice < -20 || nice > 19) return EINVAL;
+  return ::setpriority(PRIO_PROCESS, static_cast<id_t>(tid), nice) == 0 ? 0 : errno;
+}
+
+int get_nice(long tid) noexcept {
+  if (tid <= 0) return INT_MIN;
+  errno = 0;
+  const int n = ::getpriority(PRIO_PROCESS, static_cast<id_t>(tid));
+  return n == -1 && errno != 0 ? INT_MIN : n;
+}
+
+long ThreadId::wait(int timeout_ms) const noexcept {
+  for (int waited = 0;; ++waited) {
+    if (const long t = tid_.load(std::memory_order_acquire); t != 0) return t;
+    if (waited >= timeout_ms) return 0;
+    timespec ts{0, 1'000'000};
+    nanosleep(&ts, nullptr);
+  }
 }
 
 int set_timer_slack(unsigned long ns) noexcept {

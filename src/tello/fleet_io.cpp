@@ -587,7 +587,11 @@ void FleetIo::start() {
   ops.arm_wake();
   ops.arm_recv(false);
   ops.arm_recv(true);
-  thread_ = std::thread([&m] { m.io.run(); });
+  tid_.clear();
+  thread_ = std::thread([this, &m] {
+    tid_.publish();
+    m.io.run();
+  });
   rt::set_thread_name(thread_.native_handle(), "skein-io");
 }
 
@@ -599,6 +603,11 @@ int FleetIo::pin_thread(int cpu) noexcept {
 int FleetIo::set_fifo(int priority) noexcept {
   if (!thread_.joinable()) return ESRCH;
   return rt::set_fifo(thread_.native_handle(), priority);
+}
+
+int FleetIo::set_nice(int nice) noexcept {
+  if (!thread_.joinable()) return ESRCH;
+  return rt::set_nice(tid_.wait(), nice);
 }
 
 void FleetIo::stop() {

@@ -167,6 +167,30 @@ TEST_CASE("loop.cpu and io.cpu: -1 or absent is not pinned, a CPU must exist on 
   for (const Rule& rule : rules) check_rule(rule);
 }
 
+TEST_CASE("loop.nice: absent is 0, -20..19 is kept, anything else names file:line:col") {
+  {
+    const LoadResult r = load_config_string(kBase, "base.yaml");
+    REQUIRE(r.ok());
+    CHECK(r.config->loop.nice == 0);
+  }
+  {
+    const LoadResult r = load_config_string(
+        edit(kBase, "  rate_hz: 50\n", "  rate_hz: 50\n  nice: -20\n"), "n.yaml");
+    INFO(format_errors(r.errors));
+    REQUIRE(r.ok());
+    CHECK(r.config->loop.nice == -20);
+  }
+  const Rule rules[] = {
+      {"loop.nice below -20", "  rate_hz: 50\n", "  rate_hz: 50\n  nice: -21\n", "loop.nice",
+       "nice: -21", "-21", "in [-20, 19]"},
+      {"loop.nice above 19", "  rate_hz: 50\n", "  rate_hz: 50\n  nice: 20\n", "loop.nice",
+       "nice: 20", "20", "in [-20, 19]"},
+      {"loop.nice not an integer", "  rate_hz: 50\n", "  rate_hz: 50\n  nice: -5.5\n", "loop.nice",
+       "nice: -5.5", "-5.5", "integer"},
+  };
+  for (const Rule& rule : rules) check_rule(rule);
+}
+
 TEST_CASE("addresses and enums are checked") {
   const Rule rules[] = {
       {"IPv4", "ip: 127.0.0.12", "ip: 127.0.0.300", "drones[1].ip", "127.0.0.300", "127.0.0.300",

@@ -12,7 +12,8 @@
 // -> it starts at the window's end, so a stalled stream never stops the loop. The nominal
 // deadlines stay absolute, so the mean rate stays loop.rate_hz. An aligned tick's lateness is
 // measured from the frame's receive time. start() does the real-time setup (rt/realtime.hpp:
-// timer slack 1 us, optional SCHED_FIFO + mlockall, warnings logged before the first tick); the
+// timer slack 1 us, loop.nice, optional SCHED_FIFO + mlockall, warnings logged before the first
+// tick); the
 // loop records lateness, compute time and overruns (p99 from rt::Histogram).
 //
 // This header also brings the rest of the flight path to its users (daemon, bench, tests):
@@ -35,6 +36,7 @@
 #include "skein/mocap/pose_buffer.hpp"
 #include "skein/rt/frame_signal.hpp"
 #include "skein/rt/histogram.hpp"
+#include "skein/rt/realtime.hpp"
 #include "skein/rt/seqlock.hpp"
 #include "skein/rt/spsc_ring.hpp"
 #include "skein/rt/tick_waiter.hpp"
@@ -146,6 +148,7 @@ class ControlLoop {
   std::atomic<bool> go_{false};
   std::atomic<std::uint64_t> heartbeat_{0};
   std::atomic<int> stall_ms_{0};
+  rt::ThreadId tid_;  // the loop thread's kernel id (its nice value is set by id)
   std::uint64_t overruns_ = 0, late_ = 0, dropped_replies_ = 0, dropped_logs_ = 0;
   double lat_p99_ = 0, comp_p99_ = 0;  // refreshed every 50 ticks
   std::thread thread_;

@@ -130,6 +130,7 @@ class FlightStack {
  private:
   LoopIo loop_io() noexcept;  // the addresses of the members above loop_ (built before it)
   void set_chain_fifo();      // start_io with loop.sched_fifo: receiver and asio thread FIFO
+  void set_chain_nice();      // start_io with loop.nice != 0: receiver and asio thread reniced
 
   const config::Config cfg_;
   const std::vector<std::string> names_;

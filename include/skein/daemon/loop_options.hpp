@@ -9,6 +9,10 @@ struct LoopOptions {
   bool align_to_mocap = false;  // start each tick right after a mocap frame arrives
   bool sched_fifo = false;      // SCHED_FIFO (needs CAP_SYS_NICE / LimitRTPRIO)
   int priority = 50;
+  // The frame -> rc chain's nice value (-20..19; the mocap receiver, this loop, FleetIo's asio
+  // thread: rt::set_nice): their CFS weight when they run SCHED_OTHER (loop.sched_fifo off, or
+  // refused). Negative needs CAP_SYS_NICE; refused -> a warning, and they run at nice 0.
+  int nice = 0;
   int cpu = -1;  // pin the loop's thread to this CPU (rt::pin_to_cpu); -1 = not pinned
 };
 

@@ -75,6 +75,13 @@ class Source {
     (void)priority;
     return ENOTSUP;
   }
+  /// The receiver thread's nice value (rt::set_nice; loop.nice, for the frame -> rc chain under
+  /// SCHED_OTHER), after start(). 0 or the error number; ESRCH when it is not running, ENOTSUP for
+  /// a backend without a receiver thread of its own. Never call from the control loop.
+  virtual int set_nice(int nice) noexcept {
+    (void)nice;
+    return ENOTSUP;
+  }
 
  protected:
   std::function<void(std::int64_t)> on_frame_;

@@ -6,6 +6,8 @@
 
 #include <pthread.h>
 
+#include <atomic>
+
 namespace skein::rt {
 
 /// mlockall(MCL_CURRENT | MCL_FUTURE): no page faults later. 0 or errno.
@@ -14,6 +16,37 @@ int lock_memory() noexcept;
 /// SCHED_FIFO at `priority` for thread `t` (needs CAP_SYS_NICE / LimitRTPRIO). 0 or the error
 /// number pthread_setschedparam returned.
 int set_fifo(pthread_t t, int priority) noexcept;
+
+/// The calling thread's kernel thread id (gettid(2)): what setpriority, /proc/<pid>/task and
+/// skein-bench's per-thread figures name a thread by.
+long this_thread_id() noexcept;
+
+/// Nice value `nice` (-20..19) for kernel thread `tid` (setpriority(PRIO_PROCESS, tid): on Linux
+/// the nice value is per thread). Under SCHED_OTHER (CFS) it is the thread's weight,
+/// w(nice) = 1024 / 1.25^nice (nice -10: ~9.3x a nice-0 thread's share; a woken thread whose
+/// weight is higher preempts the running one sooner), and it is kept if the thread later goes
+/// SCHED_FIFO. A value below the thread's current one needs CAP_SYS_NICE (or RLIMIT_NICE). 0 or
+/// the errno setpriority gave (EACCES / EPERM refused, EINVAL out of range, ESRCH no such thread).
+int set_nice(long tid, int nice) noexcept;
+
+/// Kernel thread `tid`'s nice value, or INT_MIN if it cannot be read (getpriority(2)).
+int get_nice(long tid) noexcept;
+
+/// The kernel id of a thread that publishes it itself, for whoever started the thread to set its
+/// nice value (a pthread_t does not name a kernel thread). The thread calls publish() first
+/// thing; the starter calls wait(). Not control-loop safe (wait() sleeps).
+class ThreadId {
+ public:
+  /// Stores the calling thread's id. Cheap; never blocks.
+  void publish() noexcept { tid_.store(this_thread_id(), std::memory_order_release); }
+  /// The published id, waiting up to `timeout_ms` for it; 0 if none came.
+  long wait(int timeout_ms = 2000) const noexcept;
+  /// Forgets it (the thread ended; a restarted thread publishes its new id).
+  void clear() noexcept { tid_.store(0, std::memory_order_release); }
+
+ private:
+  std::atomic<long> tid_{0};
+};
 
 /// The calling thread's timer slack (prctl PR_SET_TIMERSLACK), ns: how late the kernel may
 /// wake it to batch timers. 0 or errno.

@@ -34,6 +34,7 @@
 #include <vector>
 
 #include "skein/core/rc.hpp"
+#include "skein/rt/realtime.hpp"
 #include "skein/rt/seqlock.hpp"
 #include "skein/rt/spsc_ring.hpp"
 #include "skein/tello/link.hpp"
@@ -157,6 +158,10 @@ class FleetIo {
   /// events; its work is bounded by what arrives and the 20 ms timer. 0 or the error number
   /// (ESRCH when it is not running). Never call from the control loop.
   int set_fifo(int priority) noexcept;
+  /// The I/O thread's nice value (rt::set_nice; loop.nice, for the frame -> rc chain under
+  /// SCHED_OTHER), after start(). 0 or the error number (ESRCH when it is not running). Never
+  /// call from the control loop.
+  int set_nice(int nice) noexcept;
 
   std::size_t size() const noexcept { return drones_.size(); }
 
@@ -205,6 +210,7 @@ class FleetIo {
   int event_fd_ = -1;
   std::unique_ptr<Impl> impl_;
   std::thread thread_;
+  rt::ThreadId tid_;  // the I/O thread's kernel id (published by the thread itself)
   // rediscover()/scan() -> I/O thread (rare; a mutex, never touched by the control loop).
   std::mutex discover_mu_;
   bool rediscover_ = false;
