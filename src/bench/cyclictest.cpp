@@ -12,10 +12,11 @@
 
 namespace skein::bench {
 
-nlohmann::json cyclictest(double rate_hz, bool fifo, double seconds) {
+nlohmann::json cyclictest(double rate_hz, bool fifo, double seconds, int nice) {
   const int period_us = static_cast<int>(std::lround(1e6 / rate_hz));
-  const std::string cmd = "cyclictest -q -D " + std::to_string(static_cast<int>(seconds)) + " -i " +
-                          std::to_string(period_us) + " -t1 -m -h 20000 " +
+  const std::string prefix = !fifo && nice != 0 ? "nice -n " + std::to_string(nice) + " " : "";
+  const std::string cmd = prefix + "cyclictest -q -D " + std::to_string(static_cast<int>(seconds)) +
+                          " -i " + std::to_string(period_us) + " -t1 -m -h 20000 " +
                           (fifo ? "-p 80 --policy=fifo" : "--policy=other") + " 2>&1";
   int st = 0;
   const std::string out = run_capture(cmd, st);

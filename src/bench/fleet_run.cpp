@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cctype>
+#include <climits>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -29,6 +30,7 @@
 #include "skein/daemon/daemon.hpp"
 #include "skein/daemon/flight_stack.hpp"
 #include "skein/rt/clock.hpp"
+#include "skein/rt/realtime.hpp"
 #if SKEIN_WITH_DDS
 #include "skein/dds/bridge.hpp"
 #include "skein/dds/loopback.hpp"
@@ -111,12 +113,15 @@ struct ThreadCost {
   std::string policy;  // "fifo <priority>" or "other"
 };
 
+/// "fifo <priority>", "other", or "other nice <n>" (a SCHED_OTHER thread at a nice other than 0:
+/// loop.nice, skein-bench --nice).
 std::string thread_policy(long tid) {
   sched_param sp{};
   if (::sched_getparam(static_cast<pid_t>(tid), &sp) != 0) return "?";
-  return ::sched_getscheduler(static_cast<pid_t>(tid)) == SCHED_FIFO
-             ? "fifo " + std::to_string(sp.sched_priority)
-             : "other";
+  if (::sched_getscheduler(static_cast<pid_t>(tid)) == SCHED_FIFO)
+    return "fifo " + std::to_string(sp.sched_priority);
+  const int nice = rt::get_nice(tid);
+  return nice != 0 && nice != INT_MIN ? "other nice " + std::to_string(nice) : "other";
 }
 
 /// Each thread of this process whose name starts with "skein-" (the daemon's own,
@@ -247,6 +252,7 @@ json figures(const ChildArgs& a, const daemon::FlightStack& stack, int policy, c
   r["unaligned_ticks"] = stack.loop().unaligned_ticks();
   r["loop_cpu_pinned"] = a.loop_cpu;
   r["io_cpu_pinned"] = a.io_cpu;
+  r["nice"] = a.nice;  // loop.nice asked; each thread's own is in threads[].policy
   // Each daemon thread's cost: CPU us per loop tick and % of one core over the window.
   const double ticks = static_cast<double>(std::max<std::size_t>(tm.late.size(), 1));
   json th = json::object();
@@ -409,7 +415,8 @@ json child_run(const ChildArgs& a) {
   if (!d) return {{"error", "mkdtemp failed"}};
   const TempDir dir{d};
 
-  std::string yaml = lab_yaml(a.drones, a.rate_hz, a.fifo, a.align, dir.path, a.loop_cpu, a.io_cpu);
+  std::string yaml =
+      lab_yaml(a.drones, a.rate_hz, a.fifo, a.align, dir.path, a.loop_cpu, a.io_cpu, a.nice);
   if (a.dds) {
 #if SKEIN_WITH_DDS
     ::setenv("CYCLONEDDS_URI", dds::kLoopbackCycloneUri, 1);
@@ -454,14 +461,16 @@ json run_child_process(const std::string& self, const ChildArgs& a) {
   cmd << "'" << self << "' --child --drones " << a.drones << " --rate " << a.rate_hz
       << " --seconds " << a.seconds << " --sim '" << a.sim << "'" << (a.fifo ? " --fifo" : "")
       << (a.sniff ? " --sniff" : "") << (a.align ? " --align" : "") << " --pin loop=" << a.loop_cpu
-      << ",io=" << a.io_cpu << (a.dds ? " --dds-child" : "");
-  std::fprintf(stderr, "skein-bench: %d drones, %g Hz, %s%s%s%s, %g s%s ...\n", a.drones, a.rate_hz,
-               a.fifo ? "fifo" : "other", a.dds ? ", DDS bridge on" : "",
-               a.sniff ? ", sniffing lo" : "", a.align ? ", aligned to mocap" : "", a.seconds,
-               a.loop_cpu >= 0 || a.io_cpu >= 0 ? (", pinned loop=" + std::to_string(a.loop_cpu) +
-                                                   ",io=" + std::to_string(a.io_cpu))
-                                                      .c_str()
-                                                : "");
+      << ",io=" << a.io_cpu << " --nice " << a.nice << (a.dds ? " --dds-child" : "");
+  std::fprintf(
+      stderr, "skein-bench: %d drones, %g Hz, %s%s%s%s%s, %g s%s ...\n", a.drones, a.rate_hz,
+      a.fifo ? "fifo" : "other", a.nice != 0 ? (", nice " + std::to_string(a.nice)).c_str() : "",
+      a.dds ? ", DDS bridge on" : "", a.sniff ? ", sniffing lo" : "",
+      a.align ? ", aligned to mocap" : "", a.seconds,
+      a.loop_cpu >= 0 || a.io_cpu >= 0
+          ? (", pinned loop=" + std::to_string(a.loop_cpu) + ",io=" + std::to_string(a.io_cpu))
+                .c_str()
+          : "");
   int st = 0;
   const std::string out = run_capture(cmd.str(), st);
   const auto pos = out.rfind("\n{");

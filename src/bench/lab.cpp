@@ -15,7 +15,7 @@ void grid_pos(int n, int i, double& x, double& y) {
 }
 
 std::string lab_yaml(int n, double rate_hz, bool fifo, bool align, const std::string& dir,
-                     int loop_cpu, int io_cpu) {
+                     int loop_cpu, int io_cpu, int nice) {
   std::ostringstream y;
   y << "drones:\n";
   for (int i = 1; i <= n; ++i)
@@ -31,7 +31,8 @@ std::string lab_yaml(int n, double rate_hz, bool fifo, bool align, const std::st
     << ", state_port: " << kStatePort << ", drone_port: " << kDronePort << "}\n"
     << "loop: {rate_hz: " << rate_hz << ", align_to_mocap: " << (align ? "true" : "false")
     << ", sched_fifo: " << (fifo ? "true" : "false") << ", priority: 80"
-    << (loop_cpu >= 0 ? ", cpu: " + std::to_string(loop_cpu) : std::string()) << "}\n"
+    << (loop_cpu >= 0 ? ", cpu: " + std::to_string(loop_cpu) : std::string())
+    << (nice != 0 ? ", nice: " + std::to_string(nice) : std::string()) << "}\n"
     << "control:\n"
     << "  xy:  {kp: 60, ki: 8, kd: 30, u_max: 60, nu: 0.7, e_max: 0.3, anti_windup: multi_type, "
        "d_cutoff_hz: 5}\n"

@@ -48,7 +48,9 @@ std::string threads_text(const json& e) {
     auto add = [&](const std::string& name, const json& v) {
       const std::string at = pinned ? "@" + v.value("cpus", std::string("?")) : "";
       const std::string pol = v.value("policy", std::string("other"));
-      const std::string rt = pol.rfind("fifo ", 0) == 0 ? "/f" + pol.substr(5) : "";
+      const std::string rt = pol.rfind("fifo ", 0) == 0         ? "/f" + pol.substr(5)
+                             : pol.rfind("other nice ", 0) == 0 ? "/n" + pol.substr(11)
+                                                                : "";
       std::snprintf(b, sizeof b, "%s%s%s%s %.1fus %.1f%%", t.empty() ? "" : " | ",
                     name.substr(name.rfind('-') + 1).c_str(), rt.c_str(), at.c_str(),
                     num(v["us_per_tick"]), num(v["cpu_pct"]));

@@ -32,8 +32,9 @@ namespace {
 /// The figures every fleet entry carries from its run: each daemon thread's CPU, the sim's
 /// CPU and its on-time ticks (when it reports them), and the pins the run had.
 void copy_costs(const json& r, json& e) {
-  for (const char* k : {"threads", "daemon_threads_cpu_pct", "sim_cpu_pct", "sim_on_time",
-                        "sim_on_time_note", "sim_policy", "loop_cpu_pinned", "io_cpu_pinned"})
+  for (const char* k :
+       {"threads", "daemon_threads_cpu_pct", "sim_cpu_pct", "sim_on_time", "sim_on_time_note",
+        "sim_policy", "loop_cpu_pinned", "io_cpu_pinned", "nice"})
     if (r.contains(k)) e[k] = r[k];
 }
 
@@ -43,6 +44,7 @@ ChildArgs child_args(const RunContext& c, int drones, double hz, bool fifo, bool
   ChildArgs a{drones, hz, fifo, c.seconds, sniff, c.sim, align};
   a.loop_cpu = c.loop_cpu;
   a.io_cpu = c.io_cpu;
+  a.nice = c.nice;
   a.dds = dds;
   return a;
 }
@@ -271,13 +273,14 @@ void run_loop(const RunContext& ctx, json& out, std::vector<Target>& targets) {
         const LoadSample load;
         const json r = run_child_process(ctx.self, child_args(ctx, 3, hz, ff, false, false, dds));
         std::fprintf(stderr, "skein-bench: cyclictest %g Hz %s ...\n", hz, ff ? "fifo" : "other");
-        const json c = cyclictest(hz, ff, ctx.seconds);
+        const json c = cyclictest(hz, ff, ctx.seconds, ff ? 0 : ctx.nice);
         json e;
         e["machine"] = load.end();  // around both: the loop's run and cyclictest's
         e["rate_hz"] = hz;
         e["policy"] = ff ? "fifo" : "other";
         e["dds"] = dds;
         e["cyclictest_us"] = c;
+        e["nice"] = ff ? 0 : ctx.nice;  // the loop's and cyclictest's (SCHED_OTHER rows only)
         if (r.contains("error")) {
           e["error"] = r["error"];
           e["lateness_us"] = nullptr;

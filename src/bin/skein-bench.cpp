@@ -61,7 +61,7 @@ struct Cli {
   bool quick = false, child = false, child_remote = false, fifo = false, sniff = false,
        align = false, dds_child = false;
   double seconds = 0, rate = 50;
-  int drones = 3, load = 0, loop_cpu = -1, io_cpu = -1;
+  int drones = 3, load = 0, loop_cpu = -1, io_cpu = -1, nice = 0;
   std::string json_path, only = "parse,scale,latency,loop,floor,remote", sim, pin, dds = "off";
   std::vector<int> fleet_sizes = {1, 3, 10, 50, 64, 200};
   std::vector<int> latency_sizes = {3, 64, 200};
@@ -82,6 +82,11 @@ void add_options(CLI::App& app, Cli& o) {
   app.add_option("--pin", o.pin,
                  "pin the daemon's threads in every fleet run: loop=CPU,io=CPU (loop.cpu, "
                  "io.cpu; -1 or left out: not pinned)");
+  app.add_option("--nice", o.nice,
+                 "loop.nice of every fleet run: the mocap receiver's, loop's and io thread's nice "
+                 "under SCHED_OTHER (negative needs root / CAP_SYS_NICE); the loop section's "
+                 "OTHER cyclictest runs at the same nice (default 0)")
+      ->check(CLI::Range(-20, 19));
   app.add_option("--fleet-sizes", o.fleet_sizes, "drone counts of the scale section")
       ->delimiter(',')
       ->check(CLI::Range(1, static_cast<int>(skein::core::kMaxDrones)));
@@ -121,6 +126,7 @@ json run_sections(const Cli& o, const bench::RunContext& ctx, std::vector<bench:
   out["cpus"] = std::thread::hardware_concurrency();
   out["load_threads"] = ctx.load_threads;
   out["pin"] = {{"loop_cpu", ctx.loop_cpu}, {"io_cpu", ctx.io_cpu}};
+  out["nice"] = ctx.nice;
   out["loop"] = json::array();
   out["latency_us"] = json::array();
   out["scale"] = json::array();
@@ -183,6 +189,7 @@ int main(int argc, char** argv) {
     bench::ChildArgs a{o.drones, o.rate, o.fifo, o.seconds, o.sniff, o.sim, o.align};
     a.loop_cpu = o.loop_cpu;
     a.io_cpu = o.io_cpu;
+    a.nice = o.nice;
     a.dds = o.dds_child;
     std::printf("\n%s\n", bench::child_run(a).dump().c_str());
     return 0;
@@ -197,6 +204,7 @@ int main(int argc, char** argv) {
   std::vector<bench::Target> targets;
   bench::RunContext ctx{self,   o.sim,      o.seconds, o.latency_sizes,
                         o.load, o.loop_cpu, o.io_cpu,  o.loop_rates};
+  ctx.nice = o.nice;
   ctx.dds_modes =
       o.dds == "both" ? std::vector<bool>{false, true} : std::vector<bool>{o.dds == "on"};
   json out = run_sections(o, ctx, targets);

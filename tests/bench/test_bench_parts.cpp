@@ -69,6 +69,19 @@ TEST_CASE(
   CHECK(bad.errors.front().message.find("does not exist on this machine") != std::string::npos);
 }
 
+TEST_CASE("bench lab config: --nice becomes loop.nice, 0 leaves it out") {
+  const auto plain = skein::config::load_config_string(lab_yaml(3, 50, false, true, "/tmp"), "l");
+  INFO(skein::config::format_errors(plain.errors));
+  REQUIRE(plain.ok());
+  CHECK(plain.config->loop.nice == 0);
+  CHECK(lab_yaml(3, 50, false, true, "/tmp").find("nice") == std::string::npos);
+  const auto niced =
+      skein::config::load_config_string(lab_yaml(3, 50, false, true, "/tmp", -1, -1, -10), "l");
+  INFO(skein::config::format_errors(niced.errors));
+  REQUIRE(niced.ok());
+  CHECK(niced.config->loop.nice == -10);
+}
+
 TEST_CASE("bench lab config with the DDS bridge on (--dds on): its own domain, loopback only") {
   const std::string yaml =
       lab_yaml(3, 50, false, false, "/tmp") + dds_section(kBenchDdsDomain, "bench", nullptr);

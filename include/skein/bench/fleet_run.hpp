@@ -56,6 +56,7 @@ struct ChildArgs {
   bool align = false;  // loop.align_to_mocap
   int loop_cpu = -1;   // loop.cpu (-1: not pinned)
   int io_cpu = -1;     // io.cpu
+  int nice = 0;        // loop.nice (the chain's nice under SCHED_OTHER; skein-bench --nice)
   bool dds = false;    // the DDS bridge on (a dds: section, kBenchDdsDomain, loopback only)
 };
 

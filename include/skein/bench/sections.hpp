@@ -41,6 +41,7 @@ struct RunContext {
   /// --dds: the loop and latency sections' runs without the DDS bridge ({false}), with it
   /// ({true}) or both, each off run beside its on run ({false, true}).
   std::vector<bool> dds_modes = {false};
+  int nice = 0;  // --nice: loop.nice of every fleet run, and cyclictest's nice in OTHER rows
 };
 
 /// The machine's load around one measurement: the load average at its start and end and the
