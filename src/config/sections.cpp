@@ -185,6 +185,7 @@ const Fields<LoopConfig>& loop_fields() {
       flag("sched_fifo", &L::sched_fifo),
       integer("priority", &L::priority, Range::closed(1, 99)),
       integer("nice", &L::nice, Range::closed(-20, 19)),
+      integer("frame_spin_us", &L::frame_spin_us, Range::closed(0, 2000)),
       cpu_field("cpu", &L::cpu),
   };
   return fields;

@@ -31,7 +31,8 @@ ControlLoop::ControlLoop(ControlStep& step, LoopIo io, const LoopOptions& cfg, d
       throw std::invalid_argument("loop.align_to_mocap needs mocap.rate_hz >= loop.rate_hz");
     align_half_ns_ = static_cast<std::int64_t>(0.5e9 / mocap_rate_hz);
   }
-  waiter_.configure(static_cast<std::int64_t>(1e9 / cfg_.rate_hz), align_half_ns_, io_.frames);
+  waiter_.configure(static_cast<std::int64_t>(1e9 / cfg_.rate_hz), align_half_ns_, io_.frames,
+                    std::int64_t{cfg_.frame_spin_us} * 1000);
 }
 
 ControlLoop::~ControlLoop() {
@@ -76,8 +77,10 @@ void ControlLoop::start() {
       spdlog::info("loop: SCHED_FIFO priority {}", cfg_.priority);
   }
   if (align_half_ns_ > 0)
-    spdlog::info("loop: {} Hz, aligned to mocap frames (window +-{:.1f} ms), {} drones",
-                 cfg_.rate_hz, static_cast<double>(align_half_ns_) * 1e-6, step_.size());
+    spdlog::info(
+        "loop: {} Hz, aligned to mocap frames (window +-{:.1f} ms, spinning +-{} us around the "
+        "expected frame), {} drones",
+        cfg_.rate_hz, static_cast<double>(align_half_ns_) * 1e-6, cfg_.frame_spin_us, step_.size());
   else
     spdlog::info("loop: {} Hz on absolute deadlines, {} drones", cfg_.rate_hz, step_.size());
   go_.store(true, std::memory_order_release);

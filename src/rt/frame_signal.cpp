@@ -22,7 +22,24 @@ std::uint32_t* word(const std::atomic<std::uint32_t>& a) noexcept {
   return const_cast<std::uint32_t*>(reinterpret_cast<const std::uint32_t*>(&a));
 }
 
+/// One pause of a spin-wait (x86 PAUSE, aarch64 YIELD): cheaper for the sibling hyperthread.
+inline void cpu_relax() noexcept {
+#if defined(__x86_64__) || defined(__i386__)
+  __builtin_ia32_pause();
+#elif defined(__aarch64__)
+  asm volatile("yield" ::: "memory");
+#endif
+}
+
 }  // namespace
+
+bool FrameSignal::spin_newer(std::uint32_t seen, std::int64_t until_ns) const noexcept {
+  for (int k = 0;; ++k) {
+    if (seq_.load(std::memory_order_acquire) != seen) return true;
+    if ((k & 15) == 0 && mono_ns() >= until_ns) return seq_.load(std::memory_order_acquire) != seen;
+    cpu_relax();
+  }
+}
 
 void FrameSignal::notify(std::int64_t rx_ns) noexcept {
   rx_ns_.store(rx_ns, std::memory_order_release);

@@ -6,7 +6,9 @@
 #include <atomic>
 #include <thread>
 
+#include "skein/rt/clock.hpp"
 #include "skein/rt/frame_signal.hpp"
+#include "skein/rt/tick_waiter.hpp"
 
 namespace {
 std::int64_t mono_ns() {
@@ -64,4 +66,63 @@ TEST_CASE("frame signal: a waiter sees every notify of another thread, with what
   CHECK(s.last_rx_ns() == kFrames);
   CHECK(wakes >= 1);
   CHECK(stale == 0);
+}
+
+TEST_CASE(
+    "frame signal: spin_newer returns false at its end, true for a frame from another thread") {
+  skein::rt::FrameSignal s;
+  CHECK_FALSE(s.spin_newer(s.seq(), mono_ns() + 200'000));
+  s.notify(5);
+  CHECK(s.spin_newer(0, 0));  // already newer: true even with the end passed
+  const std::uint32_t seen = s.seq();
+  std::thread t([&s] { s.notify(77); });
+  const bool got = s.spin_newer(seen, mono_ns() + 5'000'000'000LL);
+  t.join();
+  CHECK(got);
+  CHECK(s.last_rx_ns() == 77);
+}
+
+TEST_CASE("expected frame: the latest frame plus whole frame periods, the first after now") {
+  using skein::rt::expected_frame_ns;
+  CHECK(expected_frame_ns(0, 100, 50) == 0);     // no frame yet
+  CHECK(expected_frame_ns(1000, 0, 1050) == 0);  // no period
+  CHECK(expected_frame_ns(1000, 100, 1000) == 1100);
+  CHECK(expected_frame_ns(1000, 100, 1050) == 1100);
+  CHECK(expected_frame_ns(1000, 100, 1099) == 1100);
+  CHECK(expected_frame_ns(1000, 100, 1100) == 1200);  // strictly after now
+  CHECK(expected_frame_ns(1000, 100, 1350) == 1400);
+  CHECK(expected_frame_ns(2000, 100, 1500) == 2100);  // a stamp after now: the next period
+  for (std::int64_t now = 1000; now < 3000; now += 7) {
+    const std::int64_t e = expected_frame_ns(1000, 100, now);
+    CHECK(e > now);
+    CHECK(e - now <= 100);
+    CHECK((e - 1000) % 100 == 0);
+  }
+}
+
+TEST_CASE("aligned wait with a spin: a frame in the window starts the tick, none -> window's end") {
+  using skein::rt::FrameSignal;
+  using skein::rt::TickWake;
+  using skein::rt::to_timespec;
+  using skein::rt::wait_aligned;
+  FrameSignal s;
+  const std::int64_t half = 20'000'000, spin = 300'000;  // wide: a loaded CI machine
+  s.notify(mono_ns());  // the previous frame: the next is expected one frame (2 x half) later
+  const std::int64_t deadline = mono_ns() + 40'000'000;
+  std::thread t([&s, deadline] {
+    const timespec ts = to_timespec(deadline);
+    while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) != 0) {
+    }
+    s.notify(mono_ns());
+  });
+  bool by_frame = false;
+  const TickWake w = wait_aligned(deadline, half, s, by_frame, spin);
+  t.join();
+  CHECK(by_frame);
+  CHECK(w.wake_ns >= s.last_rx_ns());
+  // No frame: the spin around the expected one ends, then the window's end.
+  const std::int64_t d2 = mono_ns() + 30'000'000;
+  const TickWake w2 = wait_aligned(d2, half, s, by_frame, spin);
+  CHECK_FALSE(by_frame);
+  CHECK(w2.wake_ns >= d2 + half);
 }

@@ -25,6 +25,12 @@ class FrameSignal {
   /// Blocks until seq() != `seen` (true) or CLOCK_MONOTONIC reaches `deadline_ns` (false).
   /// Control-loop safe: no allocation, no lock; it blocks only by design, as the loop's sleep.
   bool wait_newer(std::uint32_t seen, std::int64_t deadline_ns) const noexcept;
+  /// The same, but spinning on the sequence (a CPU pause between reads, no syscall) instead of
+  /// sleeping in the kernel: for a short, bounded window around an expected frame, so the
+  /// waiter's CPU is not halted (a halted vCPU or a deep C-state takes tens to hundreds of us to
+  /// wake on an IPI) when the frame comes. Spins at most until `until_ns`. Control-loop safe (no
+  /// allocation, no lock, no syscall; it burns CPU until `until_ns` by design).
+  bool spin_newer(std::uint32_t seen, std::int64_t until_ns) const noexcept;
 
  private:
   alignas(64) std::atomic<std::uint32_t> seq_{0};

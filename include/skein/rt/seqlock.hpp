@@ -19,7 +19,8 @@ namespace skein::rt {
 template <class T>
 class alignas(128) Seqlock {
   static_assert(std::is_trivially_copyable_v<T>, "Seqlock payload must be trivially copyable");
-  static constexpr std::size_t kWords = (sizeof(T) + sizeof(std::uint64_t) - 1) / sizeof(std::uint64_t);
+  static constexpr std::size_t kWords =
+      (sizeof(T) + sizeof(std::uint64_t) - 1) / sizeof(std::uint64_t);
 
  public:
   Seqlock() noexcept {

@@ -30,17 +30,27 @@ TickWake wait_periodic(std::int64_t deadline_ns) noexcept;
 /// `by_frame` says which. Frames that came before the window opened belong to the previous
 /// tick. Control-loop safe.
 TickWake wait_aligned(std::int64_t deadline_ns, std::int64_t half_ns, const FrameSignal& frames,
-                      bool& by_frame) noexcept;
+                      bool& by_frame, std::int64_t spin_ns = 0) noexcept;
+
+/// When the frame after `now_ns` is expected: the latest frame's receive time `last_rx_ns` plus
+/// whole frame periods (`frame_ns` = 2 x half the window), the first such time after `now_ns`;
+/// 0 when no frame has come yet (or frame_ns <= 0). Pure; control-loop safe.
+///   expect = last_rx + k * frame_ns,  k = the smallest integer >= 1 with expect > now
+std::int64_t expected_frame_ns(std::int64_t last_rx_ns, std::int64_t frame_ns,
+                               std::int64_t now_ns) noexcept;
 
 class TickWaiter {
  public:
   TickWaiter() = default;
   /// `align_half_ns` = 0: periodic; > 0: aligned to `frames` (required then). Before start().
-  void configure(std::int64_t period_ns, std::int64_t align_half_ns,
-                 const FrameSignal* frames) noexcept {
+  /// `spin_ns` > 0 (loop.frame_spin_us, aligned only): the wait spins, instead of sleeping, in
+  /// [expected - spin, expected + spin] around the frame expected_frame_ns() predicts.
+  void configure(std::int64_t period_ns, std::int64_t align_half_ns, const FrameSignal* frames,
+                 std::int64_t spin_ns = 0) noexcept {
     period_ = period_ns;
     half_ = align_half_ns;
     frames_ = frames;
+    spin_ = spin_ns > 0 ? spin_ns : 0;
   }
 
   std::int64_t period_ns() const noexcept { return period_; }
@@ -62,6 +72,7 @@ class TickWaiter {
  private:
   std::int64_t period_ = 0;
   std::int64_t half_ = 0;
+  std::int64_t spin_ = 0;
   const FrameSignal* frames_ = nullptr;
   std::int64_t next_ = 0;
   std::atomic<std::uint64_t> aligned_{0}, unaligned_{0};
