@@ -253,6 +253,7 @@ json figures(const ChildArgs& a, const daemon::FlightStack& stack, int policy, c
   r["loop_cpu_pinned"] = a.loop_cpu;
   r["io_cpu_pinned"] = a.io_cpu;
   r["nice"] = a.nice;  // loop.nice asked; each thread's own is in threads[].policy
+  r["frame_spin_us"] = a.frame_spin_us >= 0 ? a.frame_spin_us : daemon::LoopOptions{}.frame_spin_us;
   // Each daemon thread's cost: CPU us per loop tick and % of one core over the window.
   const double ticks = static_cast<double>(std::max<std::size_t>(tm.late.size(), 1));
   json th = json::object();
@@ -415,8 +416,8 @@ json child_run(const ChildArgs& a) {
   if (!d) return {{"error", "mkdtemp failed"}};
   const TempDir dir{d};
 
-  std::string yaml =
-      lab_yaml(a.drones, a.rate_hz, a.fifo, a.align, dir.path, a.loop_cpu, a.io_cpu, a.nice);
+  std::string yaml = lab_yaml(a.drones, a.rate_hz, a.fifo, a.align, dir.path, a.loop_cpu, a.io_cpu,
+                              a.nice, a.frame_spin_us);
   if (a.dds) {
 #if SKEIN_WITH_DDS
     ::setenv("CYCLONEDDS_URI", dds::kLoopbackCycloneUri, 1);
@@ -461,7 +462,8 @@ json run_child_process(const std::string& self, const ChildArgs& a) {
   cmd << "'" << self << "' --child --drones " << a.drones << " --rate " << a.rate_hz
       << " --seconds " << a.seconds << " --sim '" << a.sim << "'" << (a.fifo ? " --fifo" : "")
       << (a.sniff ? " --sniff" : "") << (a.align ? " --align" : "") << " --pin loop=" << a.loop_cpu
-      << ",io=" << a.io_cpu << " --nice " << a.nice << (a.dds ? " --dds-child" : "");
+      << ",io=" << a.io_cpu << " --nice " << a.nice << " --frame-spin-us " << a.frame_spin_us
+      << (a.dds ? " --dds-child" : "");
   std::fprintf(
       stderr, "skein-bench: %d drones, %g Hz, %s%s%s%s%s, %g s%s ...\n", a.drones, a.rate_hz,
       a.fifo ? "fifo" : "other", a.nice != 0 ? (", nice " + std::to_string(a.nice)).c_str() : "",

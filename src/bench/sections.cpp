@@ -34,7 +34,7 @@ namespace {
 void copy_costs(const json& r, json& e) {
   for (const char* k :
        {"threads", "daemon_threads_cpu_pct", "sim_cpu_pct", "sim_on_time", "sim_on_time_note",
-        "sim_policy", "loop_cpu_pinned", "io_cpu_pinned", "nice"})
+        "sim_policy", "loop_cpu_pinned", "io_cpu_pinned", "nice", "frame_spin_us"})
     if (r.contains(k)) e[k] = r[k];
 }
 
@@ -45,6 +45,7 @@ ChildArgs child_args(const RunContext& c, int drones, double hz, bool fifo, bool
   a.loop_cpu = c.loop_cpu;
   a.io_cpu = c.io_cpu;
   a.nice = c.nice;
+  a.frame_spin_us = c.frame_spin_us;
   a.dds = dds;
   return a;
 }

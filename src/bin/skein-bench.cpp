@@ -61,7 +61,7 @@ struct Cli {
   bool quick = false, child = false, child_remote = false, fifo = false, sniff = false,
        align = false, dds_child = false;
   double seconds = 0, rate = 50;
-  int drones = 3, load = 0, loop_cpu = -1, io_cpu = -1, nice = 0;
+  int drones = 3, load = 0, loop_cpu = -1, io_cpu = -1, nice = 0, frame_spin_us = -1;
   std::string json_path, only = "parse,scale,latency,loop,floor,remote", sim, pin, dds = "off";
   std::vector<int> fleet_sizes = {1, 3, 10, 50, 64, 200};
   std::vector<int> latency_sizes = {3, 64, 200};
@@ -87,6 +87,10 @@ void add_options(CLI::App& app, Cli& o) {
                  "under SCHED_OTHER (negative needs root / CAP_SYS_NICE); the loop section's "
                  "OTHER cyclictest runs at the same nice (default 0)")
       ->check(CLI::Range(-20, 19));
+  app.add_option("--frame-spin-us", o.frame_spin_us,
+                 "loop.frame_spin_us of every fleet run: the aligned loop spins +-N us around "
+                 "the expected mocap frame (0: sleep only; default: the config's, 50)")
+      ->check(CLI::Range(-1, 2000));
   app.add_option("--fleet-sizes", o.fleet_sizes, "drone counts of the scale section")
       ->delimiter(',')
       ->check(CLI::Range(1, static_cast<int>(skein::core::kMaxDrones)));
@@ -127,6 +131,7 @@ json run_sections(const Cli& o, const bench::RunContext& ctx, std::vector<bench:
   out["load_threads"] = ctx.load_threads;
   out["pin"] = {{"loop_cpu", ctx.loop_cpu}, {"io_cpu", ctx.io_cpu}};
   out["nice"] = ctx.nice;
+  out["frame_spin_us"] = ctx.frame_spin_us;
   out["loop"] = json::array();
   out["latency_us"] = json::array();
   out["scale"] = json::array();
@@ -190,6 +195,7 @@ int main(int argc, char** argv) {
     a.loop_cpu = o.loop_cpu;
     a.io_cpu = o.io_cpu;
     a.nice = o.nice;
+    a.frame_spin_us = o.frame_spin_us;
     a.dds = o.dds_child;
     std::printf("\n%s\n", bench::child_run(a).dump().c_str());
     return 0;
@@ -205,6 +211,7 @@ int main(int argc, char** argv) {
   bench::RunContext ctx{self,   o.sim,      o.seconds, o.latency_sizes,
                         o.load, o.loop_cpu, o.io_cpu,  o.loop_rates};
   ctx.nice = o.nice;
+  ctx.frame_spin_us = o.frame_spin_us;
   ctx.dds_modes =
       o.dds == "both" ? std::vector<bool>{false, true} : std::vector<bool>{o.dds == "on"};
   json out = run_sections(o, ctx, targets);

@@ -53,11 +53,12 @@ struct ChildArgs {
   double seconds = 10;
   bool sniff = false;
   std::string sim;
-  bool align = false;  // loop.align_to_mocap
-  int loop_cpu = -1;   // loop.cpu (-1: not pinned)
-  int io_cpu = -1;     // io.cpu
-  int nice = 0;        // loop.nice (the chain's nice under SCHED_OTHER; skein-bench --nice)
-  bool dds = false;    // the DDS bridge on (a dds: section, kBenchDdsDomain, loopback only)
+  bool align = false;      // loop.align_to_mocap
+  int loop_cpu = -1;       // loop.cpu (-1: not pinned)
+  int io_cpu = -1;         // io.cpu
+  int nice = 0;            // loop.nice (the chain's nice under SCHED_OTHER; skein-bench --nice)
+  int frame_spin_us = -1;  // loop.frame_spin_us (-1: the config's default; --frame-spin-us)
+  bool dds = false;        // the DDS bridge on (a dds: section, kBenchDdsDomain, loopback only)
 };
 
 /// The run itself (in the child): its figures, or {"error": why}.

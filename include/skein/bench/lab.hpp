@@ -21,9 +21,10 @@ void grid_pos(int n, int i, double& x, double& y);
 /// The lab of n drones (uav1..uavN at sim::lab_drone_ip(1..N)), the loop at rate_hz (SCHED_FIFO
 /// when `fifo`, aligned to mocap frames when `align`), the control socket and flight logs under
 /// `dir`; loop.cpu / io.cpu when `loop_cpu` / `io_cpu` >= 0 (skein-bench --pin); loop.nice when
-/// `nice` != 0 (skein-bench --nice).
+/// `nice` != 0 (skein-bench --nice); loop.frame_spin_us when `frame_spin_us` >= 0 (else the
+/// config's default; skein-bench --frame-spin-us).
 std::string lab_yaml(int n, double rate_hz, bool fifo, bool align, const std::string& dir,
-                     int loop_cpu = -1, int io_cpu = -1, int nice = 0);
+                     int loop_cpu = -1, int io_cpu = -1, int nice = 0, int frame_spin_us = -1);
 
 /// DDS domain id of the fleet runs with the bridge on (skein-bench --dds on|both); the remote
 /// section has its own (kRemoteDomain), the DDS integration tests theirs (41..43, 51).
