@@ -7,6 +7,10 @@
 //             around its nominal deadline; no frame in the window -> it starts at the window's
 //             end, so a stalled stream never stops the loop. Lateness is measured from the
 //             frame's receive time (or from the window's end).
+//             With a spin (loop.frame_spin_us) the wait spins instead of sleeping in
+//             [expected - spin, expected + spin], expected = the last frame's receive time plus
+//             whole frame periods (expected_frame_ns): a halted CPU/vCPU woken by the receiver's
+//             futex wake costs tens to hundreds of us; at most 2 x spin of CPU per tick.
 // Either way the nominal deadlines stay absolute (deadline += period), so the mean rate stays
 // the configured one; missed deadlines are skipped, not caught up.
 #pragma once
