@@ -128,6 +128,16 @@ bool check_followers(std::span<const FollowerSample> samples, std::span<const st
         return false;
       }
     }
+    if (!(s.formup_left_s >= 0 && s.formup_left_s <= kMaxFormupLeft_s)) {
+      std::snprintf(why, n, "follower daemon %.31s: its form-up time left is not valid", id);
+      return false;
+    }
+    if (s.formup_left_s > 0) {
+      // Rounded up: "0.0 s left" would read as ready.
+      std::snprintf(why, n, "follower daemon %.31s is still forming up (%.1f s left): nobody moved",
+                    id, std::ceil(s.formup_left_s * 10.0) / 10.0);
+      return false;
+    }
   }
   return true;
 }

@@ -562,6 +562,7 @@ void ControlStep::fill_fleet(Outputs& out) const noexcept {
                              : cfg_->formations[static_cast<std::size_t>(formation_)].name);
   set_field(f.trajectory, trajectory_name(*cfg_, trajectory_));
   f.trajectory_time = sup_.trajectory_time();
+  f.formup_left_s = fs_.formup_left(last_t_);
   std::uint64_t rej = 0;
   for (std::size_t i = 0; i < n_; ++i) rej += sup_.drone(i).rejected_poses;
   f.rejected_poses = rej;
@@ -731,7 +732,9 @@ bool ControlStep::remote_fresh(double t) const noexcept {
 // core::kMaxGoLate_s in the past (flown, the drones would jump along their paths) or whose start
 // offset is outside [kMinStartOffset_s, kMaxStartOffset_s] is dropped too, with an event. A
 // switch id refused, dropped or flown is not held again, unless the share's seq went backwards
-// (A restarted: its ids start from 1 again). Control-loop safe.
+// (A restarted: its ids start from 1 again). While this daemon's own form-up flies no switch is
+// held (an event says so once per id; the follower state's formup_left_s tells A, which refuses
+// it at once: core::check_followers). Control-loop safe.
 void ControlStep::follow_switch(double t, Outputs& out) noexcept {
   const core::SharedSwitch& sw = remote_sample_.sw;
   const bool fresh = remote_fresh(t);
@@ -795,7 +798,17 @@ void ControlStep::follow_switch(double t, Outputs& out) noexcept {
     held_id_ = 0;
   }
   if (held_id_ != 0 || !fresh || sw.id == 0 || sw.id == done_id_) return;
-  if (fs_.phase() != FormationSwitch::Phase::idle || sup_.state() != FleetState::flying) return;
+  if (fs_.phase() != FormationSwitch::Phase::idle || sup_.state() != FleetState::flying) {
+    const double left = fs_.formup_left(t);
+    if (left > 0 && waited_id_ != sw.id) {  // said once: A refuses it (the state carries it)
+      waited_id_ = sw.id;
+      std::snprintf(text, sizeof text,
+                    "switch %u not held: this daemon's form-up flies %.1f s more",
+                    static_cast<unsigned>(sw.id), left);
+      event(out, -1, "switch", text);
+    }
+    return;
+  }
   for (std::size_t i = 0; i < n_; ++i) active_[i] = follower_active(i);
   char why[160];
   if (!core::check_shared_switch(sw, own_names_, std::span<const bool>(active_.get(), n_), why,
@@ -823,8 +836,8 @@ bool ControlStep::follower_active(std::size_t i) const noexcept {
 }
 
 // A follower daemon's state for the leader's daemon: per drone its leader-frame position (eq. 2,
-// as FormationSwitch plans with), its commanded slot, active; the switch it holds. Control-loop
-// safe.
+// as FormationSwitch plans with), its commanded slot, active; the switch it holds; its own
+// form-up's time left. Control-loop safe.
 void ControlStep::fill_follower_state(Outputs& out) const noexcept {
   core::FollowerSample& f = out.follower;
   std::snprintf(f.daemon_id, sizeof f.daemon_id, "%s", cfg_->dds.daemon_id.c_str());
@@ -832,6 +845,7 @@ void ControlStep::fill_follower_state(Outputs& out) const noexcept {
   f.tick_ns = now_ns_;  // the bridge sends age_at_send = its send time - this
   f.n = std::min(n_, core::kMaxDaemonDrones);
   f.switch_ack = held_id_;
+  f.formup_left_s = std::min(fs_.formup_left(last_t_), core::kMaxFormupLeft_s);
   const auto& L = sup_.drone(leader_);
   const core::Pose leader{L.position, core::quat_from_yaw(L.yaw), L.yaw};
   for (std::size_t i = 0; i < f.n; ++i) {

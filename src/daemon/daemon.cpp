@@ -282,13 +282,15 @@ int run_daemon(const DaemonOptions& options) {
 
     MainThread main_thread(options, stack, reloader, sfd);
     main_thread.run();
-    sidecar.reset();
     stack.stop_loop();
     OpReply rep;
     while (stack.loop().pop_local_reply(rep)) delete rep.release;
     sock.stop();
     stack.stop_io();
     if (main_thread.flight_open()) stack.logger().end_flight();
+    // Last: the drones are down and the flight log closed before the sidecar's teardown, which
+    // may end the process when it cannot finish (the DDS bridge's, under a traffic cut).
+    sidecar.reset();
     spdlog::info("skeind: stopped");
   } catch (const std::exception& e) {
     spdlog::error("skeind: {}", e.what());

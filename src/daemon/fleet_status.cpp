@@ -105,6 +105,7 @@ json status_json(const FleetStatus& status, const std::vector<std::string>& name
       {"drones", drones},
       {"tick", f.tick},
       {"trajectory_time_s", f.trajectory_time},
+      {"formup_left_s", f.formup_left_s},
       {"identify_flight",
        {{"flying", f.identifying}, {"segment", f.ident_segment}, {"segments", f.ident_segments}}}};
   if (f.alert[0] != '\0') j["alert"] = std::string(f.alert);

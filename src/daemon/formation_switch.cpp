@@ -150,6 +150,12 @@ FormationSwitch::Polled FormationSwitch::poll(Planner& planner, FleetState st, d
   return Polled::switch_ready;  // phase stays switch_planning until begin/abandon
 }
 
+double FormationSwitch::formup_left(double t) const noexcept {
+  if (phase_ == Phase::formup_planning) return req_->duration_s;
+  if (phase_ != Phase::formup_flying) return 0.0;
+  return std::max(0.0, plan_->total_duration_s - (t - start_t_));
+}
+
 void FormationSwitch::begin_switch(double t) noexcept {
   std::swap(plan_, in_);
   phase_ = Phase::switch_flying;

@@ -5,7 +5,10 @@
 #include <spdlog/spdlog.h>
 #include <time.h>
 
+#include <chrono>
+#include <condition_variable>
 #include <cstdlib>
+#include <mutex>
 #include <stdexcept>
 
 #include "skein/core/trajectory.hpp"
@@ -81,10 +84,10 @@ Bridge::Bridge(daemon::FlightStack& stack)
   Dds& d = *dds_;
   const std::string cfg = cyclone_config(opt_, std::getenv("CYCLONEDDS_URI"));
   const auto domain = static_cast<dds_domainid_t>(opt_.domain);
-  if (!cfg.empty())  // Cyclone logs its reason on stderr; the usual ones are said here
-    d.domain = check(dds_create_domain(domain, cfg.c_str()),
-                     "create domain (an interface that does not exist, a bad peer address, or "
-                     "sockets the sandbox refuses: Cyclone's own message is on stderr above)");
+  // Cyclone logs its reason on stderr; the usual ones are said here.
+  d.domain = check(dds_create_domain(domain, cfg.c_str()),
+                   "create domain (an interface that does not exist, a bad peer address, or "
+                   "sockets the sandbox refuses: Cyclone's own message is on stderr above)");
   d.participant = check(dds_create_participant(domain, nullptr, nullptr), "create participant");
   for (const std::string& n : names_) {
     d.pose.push_back(
@@ -156,16 +159,44 @@ Bridge::Bridge(daemon::FlightStack& stack)
   d.transforms.assign(names_.size(), TransformStamped{});
   d.drones.assign(names_.size(), DroneStatusMsg{});
   d.records.assign(names_.size(), daemon::DroneRecord{});
-  spdlog::info("dds: domain {}, namespace {}, {} drones, publishing every {:.1f} ms{}", opt_.domain,
-               opt_.ns, names_.size(), static_cast<double>(period_ns_) * 1e-6,
-               cfg.empty() ? "" : " (interface/peers from the config)");
+  spdlog::info(
+      "dds: domain {}, namespace {}, {} drones, publishing every {:.1f} ms{}", opt_.domain, opt_.ns,
+      names_.size(), static_cast<double>(period_ns_) * 1e-6,
+      opt_.peers.empty() && opt_.interface.empty() ? "" : " (interface/peers from the config)");
   thread_ = std::thread([this] { run(); });
 }
 
+// The thread stopped, then Cyclone's entities deleted under a deadline: dds_delete joins
+// Cyclone's receive threads, and one blocked for good (a receive thread waiting for a packet a
+// firewall drops, with a lab's MultipleReceiveThreads) would keep skeind from exiting and
+// systemd from restarting it. skeind tears the bridge down last (the drones down, the flight log
+// closed), so past kTeardownTimeout_s nothing is left to lose: the process exits (status 0: the
+// stop did everything a stop must), saying so.
 Bridge::~Bridge() {
   stop_.store(true, std::memory_order_release);
   if (dds_ && dds_->waitset > 0) dds_waitset_set_trigger(dds_->waitset, true);
   if (thread_.joinable()) thread_.join();
+  std::mutex m;
+  std::condition_variable cv;
+  bool done = false;
+  std::thread watchdog([&] {
+    std::unique_lock lk(m);
+    const auto limit = std::chrono::duration<double>(kTeardownTimeout_s);
+    if (cv.wait_for(lk, limit, [&] { return done; })) return;
+    spdlog::error(
+        "dds: the DDS teardown (dds_delete) has not returned after {:.0f} s (Cyclone's receive "
+        "thread waits for a packet that does not come: a DDS traffic cut?): exiting without it",
+        kTeardownTimeout_s);
+    spdlog::default_logger()->flush();
+    std::_Exit(0);
+  });
+  dds_.reset();
+  {
+    const std::lock_guard lk(m);
+    done = true;
+  }
+  cv.notify_one();
+  watchdog.join();
 }
 
 BridgeStats Bridge::stats() const noexcept {

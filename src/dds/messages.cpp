@@ -386,6 +386,7 @@ void fill_follower_state(FollowerStateMsg& m, const core::FollowerSample& f,
   m.drones._release = false;
   m.switch_ack = f.switch_ack;
   m.age_at_send_ns = send_ns - tick_ns;
+  m.formup_left_s = f.formup_left_s;
 }
 
 std::optional<core::FollowerSample> follower_state_from(const FollowerStateMsg& m,
@@ -421,7 +422,13 @@ std::optional<core::FollowerSample> follower_state_from(const FollowerStateMsg& 
       return std::nullopt;
     }
   }
+  if (!(m.formup_left_s >= 0 && m.formup_left_s <= core::kMaxFormupLeft_s)) {
+    why = "the follower state's form-up time left is not in [0, " +
+          std::to_string(static_cast<int>(core::kMaxFormupLeft_s)) + "] s";
+    return std::nullopt;
+  }
   f.switch_ack = m.switch_ack;
+  f.formup_left_s = m.formup_left_s;
   f.age_at_send_ns = m.age_at_send_ns;
   f.receive_ns = receive_ns;
   return f;

@@ -45,21 +45,28 @@ std::string cyclone_config(const DdsOptions& o, const char* env_uri) {
   // The lab's CYCLONEDDS_URI chooses the interfaces when it is set (Cyclone refuses one
   // selected twice); dds.interface applies without it.
   const bool itf = !o.interface.empty() && !env;
-  if (o.peers.empty() && !itf) return "";
   std::string c;
   if (env) {
     c = env_uri;
     c += ',';
   }
-  c += "<CycloneDDS><Domain id=\"any\"><General>";
-  if (itf) c += "<Interfaces><NetworkInterface name=\"" + o.interface + "\"/></Interfaces>";
-  if (!o.peers.empty()) c += "<AllowMulticast>false</AllowMulticast>";
-  c += "</General>";
+  c += "<CycloneDDS><Domain id=\"any\">";
+  if (itf || !o.peers.empty()) {
+    c += "<General>";
+    if (itf) c += "<Interfaces><NetworkInterface name=\"" + o.interface + "\"/></Interfaces>";
+    if (!o.peers.empty()) c += "<AllowMulticast>false</AllowMulticast>";
+    c += "</General>";
+  }
   if (!o.peers.empty()) {
     c += "<Discovery><ParticipantIndex>auto</ParticipantIndex><Peers>";
     for (const std::string& p : o.peers) c += "<Peer address=\"" + p + "\"/>";
     c += "</Peers></Discovery>";
   }
+  // One receive thread on a socket waitset Cyclone wakes itself: with several (0.10's default
+  // on Linux) each blocks in recvmsg and dds_delete wakes it with a packet to its own port,
+  // which a firewall dropping the DDS ports also drops: the teardown then never returns
+  // (eclipse-cyclonedds issue 1916, default changed by PR 1920 after 0.10).
+  c += "<Internal><MultipleReceiveThreads>false</MultipleReceiveThreads></Internal>";
   c += "</Domain></CycloneDDS>";
   return c;
 }

@@ -5,6 +5,7 @@
 
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <limits>
 #include <string>
@@ -102,6 +103,42 @@ TEST_CASE("cross switch: check_followers names the silent, stale, foreign or unk
   auto nameless = s;
   nameless[0].drone[0].name[0] = '\0';
   CHECK_FALSE(check_followers(nameless, ids, 10.5, 2.0, why, sizeof why));
+}
+
+// The missed ack of issue 15's flight test: B's own form-up still flew (a B drone slow to take
+// off: B formed up 16 s after A), B holds no switch then, and A waited kAckTimeout_s for an ack
+// that could not come ("did not acknowledge"). B's state says how long its form-up flies; A
+// refuses at once, naming it.
+TEST_CASE("cross switch: check_followers refuses while a follower daemon forms up, over a sweep") {
+  const std::vector<std::string> ids = {"lab-b", "lab-c"};
+  for (std::size_t busy = 0; busy < 3; ++busy)  // 2: none forms up
+    for (const double left : {1e-6, 0.04, 0.5, 3.21, 12.33, kMaxFormupLeft_s}) {
+      CAPTURE(busy, left);
+      std::array<FollowerSample, 2> s = {follower("lab-b", 10.0, 0.01),
+                                         follower("lab-c", 10.0, 0.0)};
+      if (busy < 2) s[busy].formup_left_s = left;
+      char why[160] = {};
+      if (busy == 2) {
+        CHECK(check_followers(s, ids, 10.5, 2.0, why, sizeof why));
+        continue;
+      }
+      REQUIRE_FALSE(check_followers(s, ids, 10.5, 2.0, why, sizeof why));
+      char want[160];
+      std::snprintf(want, sizeof want,
+                    "follower daemon %s is still forming up (%.1f s left): nobody moved",
+                    ids[busy].c_str(), std::ceil(left * 10.0) / 10.0);
+      CHECK(std::string(why) == want);
+      CHECK(std::string(why).find("(0.0 s left)") == std::string::npos);  // rounded up
+    }
+  for (const double bad :
+       {-0.01, kNaN, kMaxFormupLeft_s + 1.0, std::numeric_limits<double>::infinity()}) {
+    CAPTURE(bad);
+    std::array<FollowerSample, 1> s = {follower("lab-b", 10.0, 0.0)};
+    s[0].formup_left_s = bad;
+    char why[160] = {};
+    REQUIRE_FALSE(check_followers(s, std::span(ids.data(), 1), 10.5, 2.0, why, sizeof why));
+    CHECK(std::string(why) == "follower daemon lab-b: its form-up time left is not valid");
+  }
 }
 
 TEST_CASE("cross switch: acks over every combination of daemons acked, fresh and timed out") {

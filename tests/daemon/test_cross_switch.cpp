@@ -297,3 +297,45 @@ TEST_CASE("cross switch: B landed (no active drone) does not block A's switch") 
   CHECK(r.accepted);
   CHECK(std::string(r.reason).find("switching to wide") != std::string::npos);
 }
+
+// Issue 15's missed ack: a B drone far from its slot (in the flight test: slow to take off, so
+// B's form-up began late) makes B's form-up fly on after both fleets are `flying`. B holds no
+// switch meanwhile; A waited the whole ack timeout and refused "did not acknowledge". Now B's
+// state carries its form-up's time left and A refuses at once, naming it; after the form-up
+// the switch goes.
+TEST_CASE("cross switch: B still forming up -> A refuses at once naming it, then switches") {
+  Lab lab;
+  lab.b.drone(1).p = Vec3(-4.5, -4.0, 0);  // far from its slot: a long form-up
+  lab.run(0.3);
+  REQUIRE(lab.a.request(OpKind::start, "tri", "hover").accepted);
+  for (int k = 0; k < 2000 && (lab.a.step().supervisor().state() != FleetState::flying ||
+                               lab.b.step().supervisor().state() != FleetState::flying);
+       ++k)
+    lab.tick();
+  REQUIRE(lab.a.step().supervisor().state() == FleetState::flying);
+  REQUIRE(lab.b.step().supervisor().state() == FleetState::flying);
+  REQUIRE(lab.b.step().switch_phase() == skein::daemon::FormationSwitch::Phase::formup_flying);
+  const double left = lab.b.out().follower.formup_left_s;
+  CAPTURE(left);
+  REQUIRE(left > 0.5);
+  CHECK(lab.b.out().fleet.formup_left_s == Approx(left));
+  const auto before = lab.slots();
+  const double t0 = lab.a.t();
+  const OpReply r = lab.request(OpKind::formation, "wide");
+  CHECK_FALSE(r.accepted);
+  const std::string why = r.reason;
+  CAPTURE(why);
+  CHECK(why.find("follower daemon lab-b is still forming up (") == 0);
+  CHECK(why.find(" s left): nobody moved") != std::string::npos);
+  CHECK(lab.a.t() - t0 < 0.5);  // at once: not after the ack timeout
+  // B said why it held nothing (an event), and nobody moved.
+  const auto after = lab.slots();
+  for (std::size_t i = 0; i < 3; ++i) CHECK(same(after[i], before[i]));
+  // The form-up over (its time left counted down to 0), the same request switches.
+  lab.run(left + 0.2);
+  CHECK(lab.b.out().follower.formup_left_s == 0.0);
+  CHECK(lab.b.step().switch_phase() == skein::daemon::FormationSwitch::Phase::idle);
+  const OpReply r2 = lab.request(OpKind::formation, "wide");
+  CAPTURE(r2.reason);
+  CHECK(r2.accepted);
+}

@@ -397,6 +397,7 @@ TEST_CASE("dds messages: a follower daemon's state, and back into A's sample") {
   f.drone[1].slot = core::Slot{-2, 0.5, 0, 0};
   f.drone[1].active = true;
   f.switch_ack = 4;
+  f.formup_left_s = 2.5;
   FollowerStateMsg m{};
   std::vector<FollowerDroneMsg> drones;
   fill_follower_state(m, f, drones, 5'000'000'000, 5'004'000'000, 1'000'000'000);
@@ -415,6 +416,7 @@ TEST_CASE("dds messages: a follower daemon's state, and back into A's sample") {
   CHECK(r->drone[1].active);
   CHECK_FALSE(r->drone[0].active);
   CHECK(r->switch_ack == 4);
+  CHECK(r->formup_left_s == 2.5);
   CHECK(core::follower_sample_time(*r) == Approx(7.996));
   FollowerStateMsg bad = m;
   std::vector<FollowerDroneMsg> bd(drones);
@@ -428,4 +430,11 @@ TEST_CASE("dds messages: a follower daemon's state, and back into A's sample") {
   bad = m;
   bad.drones._length = core::kMaxDaemonDrones + 1;
   CHECK_FALSE(follower_state_from(bad, 1, why));
+  for (const double left : {-0.1, std::nan(""), core::kMaxFormupLeft_s + 1}) {
+    CAPTURE(left);
+    bad = m;
+    bad.formup_left_s = left;
+    CHECK_FALSE(follower_state_from(bad, 1, why));
+    CHECK(why == "the follower state's form-up time left is not in [0, 600] s");
+  }
 }

@@ -19,10 +19,19 @@ TEST_CASE("dds names: a ROS type is pkg::msg::dds_::Name_") {
   CHECK(dds_type("skein_msgs/msg/FleetStatus") == "skein_msgs::msg::dds_::FleetStatus_");
 }
 
-TEST_CASE("dds config: nothing added without peers or interface, CYCLONEDDS_URI kept first") {
+namespace {
+constexpr const char* kOneReceiveThread =
+    "<Internal><MultipleReceiveThreads>false</MultipleReceiveThreads></Internal>";
+}
+
+TEST_CASE("dds config: without peers or interface only one receive thread, CYCLONEDDS_URI first") {
   DdsOptions o;
-  CHECK(cyclone_config(o, nullptr).empty());
-  CHECK(cyclone_config(o, "<CycloneDDS/>").empty());  // Cyclone reads the variable itself
+  CHECK(cyclone_config(o, nullptr) == std::string("<CycloneDDS><Domain id=\"any\">") +
+                                          kOneReceiveThread + "</Domain></CycloneDDS>");
+  const std::string e = cyclone_config(o, "<CycloneDDS/>");
+  CHECK(e.rfind("<CycloneDDS/>,<CycloneDDS>", 0) == 0);
+  CHECK(e.find("General") == std::string::npos);
+  CHECK(e.find(kOneReceiveThread) != std::string::npos);
   o.peers = {"127.0.0.1", "10.0.0.7"};
   const std::string c = cyclone_config(o, "file:///etc/lab.xml");
   CHECK(c.rfind("file:///etc/lab.xml,<CycloneDDS>", 0) == 0);
@@ -30,6 +39,7 @@ TEST_CASE("dds config: nothing added without peers or interface, CYCLONEDDS_URI 
   CHECK(c.find("<AllowMulticast>false</AllowMulticast>") != std::string::npos);
   CHECK(c.find("<ParticipantIndex>auto</ParticipantIndex>") != std::string::npos);
   CHECK(c.find("NetworkInterface") == std::string::npos);
+  CHECK(c.find(kOneReceiveThread) != std::string::npos);
 }
 
 TEST_CASE("dds config: the interface applies only without CYCLONEDDS_URI") {
@@ -38,7 +48,9 @@ TEST_CASE("dds config: the interface applies only without CYCLONEDDS_URI") {
   const std::string c = cyclone_config(o, "");
   CHECK(c.find("<NetworkInterface name=\"lo\"/>") != std::string::npos);
   CHECK(c.find("AllowMulticast") == std::string::npos);  // no peers: multicast as configured
-  CHECK(cyclone_config(o, "<CycloneDDS/>").empty());     // the lab's file chooses
+  CHECK(c.find(kOneReceiveThread) != std::string::npos);
+  // The lab's file chooses the interfaces.
+  CHECK(cyclone_config(o, "<CycloneDDS/>").find("NetworkInterface") == std::string::npos);
 }
 
 TEST_CASE("dds qos: the follower state reader holds several states of every follower daemon") {

@@ -6,3 +6,4 @@ uint32 seq
 FollowerDrone[] drones
 uint32 switch_ack                 # the switch it holds ready (0: none)
 int64 age_at_send_ns              # send time - the tick's time, on the sender's clock
+float64 formup_left_s             # its own form-up flies this long still (s; 0: none)

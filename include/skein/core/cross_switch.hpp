@@ -3,8 +3,10 @@
 // have. The records that cross between the daemons and the pure rules on them:
 //  - FollowerSample (B -> A, <ns>/follower/state): per B drone its measured leader-frame
 //    position (eq. 2: R(psi_L)^T (p_F - p_L) in x/y, the height difference in z), its commanded
-//    slot and whether it is active (airborne, tracked, not retired); and the id of the switch B
-//    holds ready (its ack).
+//    slot and whether it is active (airborne, tracked, not retired); the id of the switch B
+//    holds ready (its ack); and how long B's own form-up still flies (formup_left_s: B takes no
+//    switch before it ends, so A refuses one at once instead of waiting for an ack that cannot
+//    come).
 //  - SharedSwitch (A -> B, in <ns>/leader/share): A's ONE plan over every active follower, its
 //    own and every follower daemon's (core::plan_switch: the Hungarian assignment, then the
 //    transition of core/transition.hpp, min separation checked over all of them: collision-safe
@@ -42,6 +44,7 @@ inline constexpr double kSwitchLead_s = 0.3;       // the switch starts this lon
 inline constexpr double kMaxGoLate_s = 0.2;  // B drops a go whose start is further in the past
 inline constexpr double kMinStartOffset_s = -1.0;  // a shared start offset outside ...
 inline constexpr double kMaxStartOffset_s = 5.0;   // ... [-1, 5] s is refused
+inline constexpr double kMaxFormupLeft_s = 600.0;  // a follower state's formup_left_s bound
 
 /// One follower drone of a follower daemon, as it reports it.
 struct FollowerDrone {
@@ -58,6 +61,7 @@ struct FollowerSample {
   std::size_t n = 0;
   FollowerDrone drone[kMaxDaemonDrones] = {};
   std::uint32_t switch_ack = 0;     // the switch B holds ready (0: none)
+  double formup_left_s = 0;         // B's own form-up flies this long still (s; 0: none)
   std::int64_t tick_ns = 0;         // B's loop tick of the state (CLOCK_MONOTONIC; B's clock)
   std::int64_t age_at_send_ns = 0;  // B's send time - the state's tick time (B's clock)
   std::int64_t receive_ns = 0;      // A's CLOCK_MONOTONIC arrival; 0 = none received yet
@@ -113,8 +117,12 @@ void ack_refusal(char* out, std::size_t n, const char* daemon, std::uint32_t id,
                  bool dropped = false) noexcept;
 
 /// Before A plans: every listed follower daemon `ids[k]` has a fresh sample `samples[k]` whose
-/// daemon_id is ids[k] and whose drones' values are finite. False: `why` names the daemon and
-/// what is wrong ("follower daemon lab-b is silent (no state for 2.4 s)"). Control-loop safe.
+/// daemon_id is ids[k], whose drones' values are finite, and that is not flying its own
+/// form-up (formup_left_s 0: B holds and acks no switch before its form-up ends, so A would
+/// only wait kAckTimeout_s for nothing; a late or slow takeoff makes B's form-up end well after
+/// A's). False: `why` names the daemon and what is wrong ("follower daemon lab-b is silent (no
+/// state for 2.4 s)", "follower daemon lab-b is still forming up (3.2 s left): nobody moved").
+/// Control-loop safe.
 bool check_followers(std::span<const FollowerSample> samples, std::span<const std::string> ids,
                      double t, double timeout_s, char* why, std::size_t n) noexcept;
 

@@ -208,6 +208,7 @@ class ControlStep {
   core::SharedSwitch shared_;
   std::uint32_t held_id_ = 0;    // a follower daemon: the switch it holds (acked) or flies
   std::uint32_t done_id_ = 0;    // ... the last one it refused, dropped or flew (not held again)
+  std::uint32_t waited_id_ = 0;  // ... the last one it said it cannot hold yet (its form-up)
   std::uint32_t share_seq_ = 0;  // ... the last share's seq (backwards: A restarted, ids repeat)
   std::vector<std::string> own_names_;  // this daemon's drones
   std::unique_ptr<bool[]> active_;      // per drone: airborne, tracked, not retired

@@ -22,8 +22,9 @@ namespace skein::daemon {
 class FlightStack;
 
 /// A part that runs beside the flight stack on threads of its own (the DDS bridge, dds/bridge.hpp):
-/// made once the control loop runs, destroyed before the loop stops. It only reads the stack's
-/// published state and writes its lock-free inputs (FlightStack::reference()).
+/// made once the control loop runs, destroyed last (the loop and the I/O stopped, the flight
+/// log closed: its teardown may end the process when it cannot finish). It only reads the
+/// stack's published state and writes its lock-free inputs (FlightStack::reference()).
 class Sidecar {
  public:
   virtual ~Sidecar() = default;

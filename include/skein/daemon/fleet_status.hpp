@@ -29,6 +29,7 @@ struct FleetView {
   char trajectory[48] = {};
   std::uint64_t tick = 0;  // ticks completed: the loop's heartbeat
   double trajectory_time = 0;
+  double formup_left_s = 0;  // the form-up's paths fly this long still (0: none)
   double rate_hz = 0;
   double lateness_p99_us = 0;
   double compute_p99_us = 0;

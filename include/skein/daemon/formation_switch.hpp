@@ -71,6 +71,9 @@ class FormationSwitch {
   /// A reload must wait while a plan is being made or a switch is flown.
   bool blocks_reload() const noexcept;
   bool switch_flying() const noexcept { return phase_ == Phase::switch_flying; }
+  /// How long the form-up still flies at t (s): its paths' end - t while they are flown, the
+  /// shortest form-up (the request's duration) while it is planned, else 0. Control-loop safe.
+  double formup_left(double t) const noexcept;
 
   /// Back to idle, plans dropped (a new mission).
   void reset() noexcept { phase_ = Phase::idle; }

@@ -56,13 +56,18 @@ struct BridgeStats {
   std::uint64_t switches_dropped = 0;          // remote: shares taken without their bad switch part
 };
 
+/// The bound on the DDS teardown (dds_delete of the participant and the domain), s.
+inline constexpr double kTeardownTimeout_s = 5.0;
+
 class Bridge : public daemon::Sidecar {
  public:
   /// Creates the domain (dds.domain, with dds.interface / dds.peers added to CYCLONEDDS_URI),
   /// the participant, topics, writers and the reader, and starts the thread. Throws
   /// std::runtime_error naming the failing call and Cyclone's error text.
   explicit Bridge(daemon::FlightStack& stack);
-  ~Bridge() override;  // stops the thread, deletes the participant (and the domain)
+  /// Stops the thread, deletes the participant and the domain; a deletion that has not returned
+  /// after kTeardownTimeout_s ends the process (std::_Exit(0)) with an error line.
+  ~Bridge() override;
   Bridge(const Bridge&) = delete;
   Bridge& operator=(const Bridge&) = delete;
 

@@ -44,8 +44,10 @@ inline constexpr std::size_t kFollowerStateDepth = 4 * core::kMaxFollowerDaemons
 /// The Cyclone configuration for dds_create_domain: `env_uri` (CYCLONEDDS_URI; may be null or
 /// empty) first, unchanged, then Skein's fragment: dds.peers (multicast off, participant index
 /// auto, each peer) and dds.interface (only without CYCLONEDDS_URI: the lab's file chooses the
-/// interfaces when it is set). "" when the options add nothing (Cyclone then reads
-/// CYCLONEDDS_URI itself). Addresses and interface names are validated by the config.
+/// interfaces when it is set), and always one receive thread (Internal/MultipleReceiveThreads
+/// false: the teardown then needs no packet to its own port, which a DDS traffic cut drops; it
+/// comes after CYCLONEDDS_URI, so it wins over the lab's file). Never empty. Addresses and
+/// interface names are validated by the config.
 std::string cyclone_config(const DdsOptions& o, const char* env_uri);
 
 }  // namespace skein::dds

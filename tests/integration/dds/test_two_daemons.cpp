@@ -13,6 +13,7 @@
 #include <catch2/catch.hpp>
 
 #include <cerrno>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -22,9 +23,9 @@
 #include <set>
 #include <string>
 #include <thread>
-#include <tuple>
 
 #include "../lab.hpp"
+#include "skein/dds/bridge.hpp"  // kTeardownTimeout_s
 #include "skein/dds/loopback.hpp"
 
 using namespace std::chrono_literals;
@@ -368,9 +369,7 @@ TEST_CASE(
   WARN("A's follower uav2 after the cut: formation error RMS " << uav2 << " m");
   CHECK(uav2 < 0.05);
   // The cut undone, A still flying: B's drones stay down (no rejoin of that flight on their
-  // own). And B exits: under the cut it cannot (Cyclone's dds_delete joins its receive thread,
-  // woken by a packet to its own port, which the INPUT rule drops too; a cut between two
-  // machines leaves a host's own loopback alone).
+  // own).
   REQUIRE(skein::itest::run("iptables -D " + rule + " 2>&1").first == 0);
   std::this_thread::sleep_for(3s);
   const auto after = skein::itest::read_gt(lab.gt());
@@ -379,7 +378,23 @@ TEST_CASE(
     CHECK(after.at(n).back().motor == "landed");
     CHECK(after.at(n).back().z < 0.05);
   }
-  two_labs.stop_b();
+  // B stopped (SIGTERM) with the cut in place again: it exits, cleanly, within a bound. (Was a
+  // hang in dds_delete: Cyclone's receive threads each waited for a wake-up packet to their own
+  // port, which the rule drops; one receive thread, woken without the network, and a teardown
+  // deadline, skein::dds::kTeardownTimeout_s, bound it now.)
+  REQUIRE(skein::itest::run("iptables -A " + rule + " 2>&1").first == 0);
+  std::this_thread::sleep_for(1s);
+  const auto t_term = std::chrono::steady_clock::now();
+  two_labs.b->signal(SIGTERM);
+  const int b_rc = two_labs.b->wait_exit(15s);
+  const double took =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t_term).count();
+  WARN("B under the cut: exit " << b_rc << " " << took << " s after SIGTERM");
+  CHECK(b_rc == 0);
+  CHECK(took < 1.0 + skein::dds::kTeardownTimeout_s);
+  // Cyclone's own teardown returned (the deadline is the fallback, not the way out).
+  CHECK(two_labs.b->err().find("has not returned after") == std::string::npos);
+  REQUIRE(skein::itest::run("iptables -D " + rule + " 2>&1").first == 0);
   REQUIRE(lab.ctl("stop") == 0);
   CHECK(lab.wait_state("idle", 60s));
 }
@@ -416,24 +431,32 @@ TEST_CASE("two daemons: A's formation switch moves A's and B's followers, B's ow
   TwoDaemons two_labs(true, true);
   Lab& lab = two_labs.lab;
   two_labs.fly("hover");
-  std::this_thread::sleep_for(5s);  // the form-up paths end
+  // Both daemons' form-up paths end first (each status' formup_left_s 0). B's may end well
+  // after A's: a B drone slow to take off (seen under load: 20 s) makes B's form-up start late
+  // and run long (12 s), and B takes no switch while it flies it (A refuses one then, saying
+  // so: "follower daemon b is still forming up"). A fixed sleep here was why A's switch
+  // timed out waiting for B's ack once in ~8 runs under ctest -j2.
+  const auto formed = [](const std::string& sock) {
+    const auto s = status_of(sock);
+    return s.contains("formup_left_s") && s["formup_left_s"].is_number() &&
+           s["formup_left_s"].get<double>() == 0.0;
+  };
+  CHECK(wait_until([&] { return formed(lab.sock()) && formed(two_labs.b_sock); }, 40s, 100ms));
+  std::this_thread::sleep_for(2s);  // settled on the slots
   const auto [brc, bout] =
       skein::itest::run(kBin + "/skeinctl --socket '" + two_labs.b_sock + "' formation v4 2>&1");
   CHECK(brc != 0);
   CHECK(bout.find("send it to daemon a") != std::string::npos);
   const std::size_t from = gt_rows(lab.gt());
-  auto [rc, out] =
+  const auto [rc, out] =
       skein::itest::run(kBin + "/skeinctl --socket '" + lab.sock() + "' formation col 2>&1");
-  if (rc != 0 && out.find("did not acknowledge") != std::string::npos) {
-    // Seen once in ~8 runs (under ctest -j2): B's ack did not reach A within the 2 s. A refused
-    // and nobody moved, as it must; an operator sends it again. The second try must work.
-    WARN("first formation col refused: " << out);
-    std::tie(rc, out) =
-        skein::itest::run(kBin + "/skeinctl --socket '" + lab.sock() + "' formation col 2>&1");
-  }
   INFO("skeinctl formation col: " << out << "\nA's log:\n"
                                   << lab.daemon->err() << "\nB's log:\n"
-                                  << two_labs.b->err());
+                                  << two_labs.b->err() << "\nevents (A's, then B's):\n"
+                                  << skein::itest::run("cat " + lab.dir / "flights" +
+                                                       "/*/events.csv " + lab.dir / "flights-b" +
+                                                       "/*/events.csv 2>&1")
+                                         .second);
   REQUIRE(rc == 0);
   CHECK(out.find("across 2 daemons") != std::string::npos);
   std::this_thread::sleep_for(9s);  // the switch (3 s and its lead) and settling
