@@ -218,3 +218,46 @@ TEST_CASE("remote leader: B landed for a lost leader does not rejoin that flight
   lab.run(0.2);
   CHECK(lab.b.step().supervisor().state() == FleetState::taking_off);
 }
+
+// A late join whose way to the slots would cross A's flying leader: B's uav2 stands on the far
+// side of the leader from its slot (its straight path runs through the leader). B refuses to
+// join, its drones stay on the ground, with an event and the alert naming uav2, the leader and
+// the distance; with uav2 moved clear, B joins.
+TEST_CASE("remote leader: a late join whose path to a slot crosses the leader is refused") {
+  // Where A's leader hovers (the labs are deterministic): a first lab, flown the same way.
+  skein::core::Vec3 hover;
+  double yaw = 0;
+  {
+    TwoDaemons probe;
+    probe.sharing = false;
+    probe.run(0.2);
+    REQUIRE(probe.a.request(OpKind::start, "tri", "hover").accepted);
+    probe.run(15.0);
+    hover = probe.a.drone(0).p;
+    yaw = probe.a.drone(0).yaw;
+  }
+  const auto slot = skein::core::make_triangle(2, 1.0).slots[0];  // uav2's
+  const auto at = [&](double s) {  // the world x/y of leader-frame s * (the slot's x/y)
+    return skein::core::Vec3(hover.x() + s * (std::cos(yaw) * slot.lx - std::sin(yaw) * slot.ly),
+                             hover.y() + s * (std::sin(yaw) * slot.lx + std::cos(yaw) * slot.ly),
+                             0.0);
+  };
+  TwoDaemons late;
+  late.b.drone(0).p = at(-1.0);  // before B sees it (a pose that jumps is refused)
+  late.sharing = false;
+  late.run(0.2);
+  REQUIRE(late.a.request(OpKind::start, "tri", "hover").accepted);
+  late.run(15.0);
+  REQUIRE(late.a.step().supervisor().state() == FleetState::flying);
+  CHECK((late.a.drone(0).p - hover).norm() < 1e-9);
+  late.sharing = true;
+  late.run(1.0);
+  CHECK(late.b.step().supervisor().state() == FleetState::idle);
+  CHECK(late.b.drone(0).flight == skein::core::FlightStatus::landed);
+  CHECK(late.b.drone(1).flight == skein::core::FlightStatus::landed);
+  const std::string alert = late.b.out().fleet.alert;
+  CAPTURE(alert);
+  CHECK(alert ==
+        "late join refused: uav2 would pass 0.00 m from the leader uav1 (min 0.50 m): "
+        "staying down");
+}
