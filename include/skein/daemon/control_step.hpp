@@ -183,6 +183,8 @@ class ControlStep {
   // The remote leader (dds.remote_leader, core/remote_leader.hpp): leader_ == n_.
   void remote_rules(const Snapshot& s) noexcept;
   void follow_remote(double t, Outputs& out) noexcept;
+  bool join_clear(int formation, double t, Outputs& out) noexcept;
+  std::vector<core::Vec3> join_from_, join_to_;  // 2 n_: the climbs, then the level paths
   double last_follow_refusal_ = -1e18;
   bool no_rejoin_ = false;  // core::rejoin_latch: landed for a lost leader, no start on its own
   const char* drone_name(int i) const noexcept;
@@ -208,6 +210,7 @@ class ControlStep {
   core::SharedSwitch shared_;
   std::uint32_t held_id_ = 0;    // a follower daemon: the switch it holds (acked) or flies
   std::uint32_t done_id_ = 0;    // ... the last one it refused, dropped or flew (not held again)
+  std::uint32_t waited_id_ = 0;  // ... the last one it said it cannot hold yet (its form-up)
   std::uint32_t share_seq_ = 0;  // ... the last share's seq (backwards: A restarted, ids repeat)
   std::vector<std::string> own_names_;  // this daemon's drones
   std::unique_ptr<bool[]> active_;      // per drone: airborne, tracked, not retired
