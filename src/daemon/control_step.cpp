@@ -885,9 +885,10 @@ void ControlStep::follow_switch(double t, Outputs& out) noexcept {
     const double left = fs_.formup_left(t);
     if (left > 0 && waited_id_ != sw.id) {  // said once: A refuses it (the state carries it)
       waited_id_ = sw.id;
+      const long ds = std::lround(std::min(left, core::kMaxFormupLeft_s) * 10.0);  // bounded
       std::snprintf(text, sizeof text,
-                    "switch %u not held: this daemon's form-up flies %.1f s more",
-                    static_cast<unsigned>(sw.id), left);
+                    "switch %u not held: this daemon's form-up flies %ld.%ld s more",
+                    static_cast<unsigned>(sw.id), ds / 10, ds % 10);
       event(out, -1, "switch", text);
     }
     return;
