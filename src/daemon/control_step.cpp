@@ -5,12 +5,10 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
-#include <limits>
 #include <stdexcept>
 #include <string>
 
 #include "skein/core/frames.hpp"
-#include "skein/core/join_clearance.hpp"
 #include "skein/core/setpoint.hpp"
 #include "skein/daemon/loop_config.hpp"
 #include "skein/daemon/operator_commands.hpp"
@@ -66,8 +64,6 @@ ControlStep::ControlStep(std::unique_ptr<config::Config> cfg, Planner& planner, 
                                 std::to_string(core::kMaxFollowerDaemons) + " follower daemons");
   for (const auto& d : cfg->drones) own_names_.push_back(d.name);
   active_ = std::make_unique<bool[]>(n_);
-  join_from_.assign(2 * n_, core::Vec3::Zero());
-  join_to_.assign(2 * n_, core::Vec3::Zero());
   cfg_ = std::move(cfg);
   gains_.assign(n_, core::LawGains{});
   history_.assign(n_, core::CommandHistory{});
@@ -628,16 +624,12 @@ void ControlStep::follow_remote(double t, Outputs& out) noexcept {
     }
     return;
   }
-  const int f_found = find_formation(*cfg_, remote_sample_.formation);
-  const int f_idx = f_found >= 0 ? f_found : std::max(0, find_formation(*cfg_, ""));
-  if (c.kind == core::CommandKind::start && join == core::FollowStart::in_flight &&
-      !join_clear(f_idx, t, out))
-    return;
   sup_.apply(c, t);
   char text[104];
   if (c.kind == core::CommandKind::start) {
     const bool in_flight = join == core::FollowStart::in_flight && sup_.leader_already_up(t);
-    begin_flight(f_idx);
+    const int f_idx = find_formation(*cfg_, remote_sample_.formation);
+    begin_flight(f_idx >= 0 ? f_idx : std::max(0, find_formation(*cfg_, "")));
     std::snprintf(text, sizeof text, "the remote leader %.40s %s: start (formation %.40s)",
                   cfg_->leader.c_str(), in_flight ? "is up: joining in flight" : "took off",
                   cfg_->formations.empty()
@@ -648,81 +640,6 @@ void ControlStep::follow_remote(double t, Outputs& out) noexcept {
                   core::to_string(remote_sample_.fleet));
   }
   event(out, -1, "remote", text);
-}
-
-// A late join (the remote leader flies already): before this fleet's drones take off where
-// they stand and fly to their slots of formation f, their ways there (leader frame, the leader
-// at the origin) are checked against the leader and each other (core::check_join): each
-// drone's climb, straight up from where it stands to its slot's height, against the leader;
-// then the straight paths at that height to the slots, flown together, against the leader and
-// each other. Closer than safety.min_separation_m: no join. The drones stay on the ground (they
-// are safe there; hovering where they are would put them in the air beside a flying formation
-// with no path planned), with an event and the status alert naming the drones and the distance
-// (every 10 s while it lasts). The leader daemon's other drones are not in the share: they are
-// not checked here (A's own form-up and switch checks see B's drones). Control-loop safe.
-bool ControlStep::join_clear(int f, double t, Outputs& out) noexcept {
-  const auto& L = sup_.drone(leader_);
-  const core::Pose leader{L.position, core::quat_from_yaw(L.yaw), L.yaw};
-  const core::Vec3 origin = core::Vec3::Zero();
-  const double sep = cfg_->safety.min_separation_m;
-  std::size_t m = 0;  // the drones that take off
-  int who[2] = {-1, -1};
-  const char* other = nullptr;
-  core::JoinClearance worst;
-  worst.distance_m = std::numeric_limits<double>::infinity();
-  for (std::size_t i = 0; i < n_ && m < n_; ++i) {
-    const auto& d = sup_.drone(i);
-    if (d.retired) continue;
-    const core::Slot& s = table_[static_cast<std::size_t>(f) * n_ + i];
-    const core::Vec3 here = core::to_leader_frame(leader, d.position);
-    join_from_[m] = here;                                // the climb ...
-    join_to_[m] = core::Vec3(here.x(), here.y(), s.dz);  // ... to the slot's height
-    join_from_[n_ + m] = join_to_[m];                    // the level path ...
-    join_to_[n_ + m] = core::Vec3(s.lx, s.ly, s.dz);     // ... to the slot
-    const auto climb = core::check_join(std::span(&join_from_[m], 1), std::span(&join_to_[m], 1),
-                                        std::span(&origin, 1), sep);
-    if (!climb.clear && !(climb.distance_m >= worst.distance_m)) {
-      worst = climb;
-      who[0] = static_cast<int>(i);
-      other = cfg_->leader.c_str();
-    }
-    ++m;
-  }
-  const auto level = core::check_join(std::span(&join_from_[n_], m), std::span(&join_to_[n_], m),
-                                      std::span(&origin, 1), sep);
-  if (!level.clear && !(level.distance_m >= worst.distance_m)) {
-    // level.drone / level.other index the drones taken in order (the non-retired ones).
-    std::size_t k = 0;
-    for (std::size_t i = 0; i < n_; ++i) {
-      if (sup_.drone(i).retired) continue;
-      if (static_cast<int>(k) == level.drone) who[0] = static_cast<int>(i);
-      if (static_cast<int>(k) == level.other) who[1] = static_cast<int>(i);
-      ++k;
-    }
-    worst = level;
-    other = level.other >= 0 ? drone_name(who[1]) : cfg_->leader.c_str();
-  }
-  if (worst.clear || who[0] < 0) return true;
-  if (t - last_follow_refusal_ >= 10.0) {
-    last_follow_refusal_ = t;
-    const long cm = std::isfinite(worst.distance_m)
-                        ? std::lround(std::clamp(worst.distance_m, 0.0, 999.0) * 100.0)
-                        : -1;
-    char text[192];
-    if (cm < 0)
-      std::snprintf(text, sizeof text,
-                    "late join refused: the way of %.20s to its slot is unknown: staying down",
-                    drone_name(who[0]));
-    else
-      std::snprintf(text, sizeof text,
-                    "late join refused: %.20s would pass %ld.%02ld m from %s%.20s (min %.2f m): "
-                    "staying down",
-                    drone_name(who[0]), cm / 100, cm % 100, worst.other >= 0 ? "" : "the leader ",
-                    other, sep);
-    event(out, who[0], "remote", text);
-    set_field(alert_, text);
-  }
-  return false;
 }
 
 // The leader's daemon's form-up, checked against the follower daemons' followers (their

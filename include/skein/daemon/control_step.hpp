@@ -183,8 +183,6 @@ class ControlStep {
   // The remote leader (dds.remote_leader, core/remote_leader.hpp): leader_ == n_.
   void remote_rules(const Snapshot& s) noexcept;
   void follow_remote(double t, Outputs& out) noexcept;
-  bool join_clear(int formation, double t, Outputs& out) noexcept;
-  std::vector<core::Vec3> join_from_, join_to_;  // 2 n_: the climbs, then the level paths
   double last_follow_refusal_ = -1e18;
   bool no_rejoin_ = false;  // core::rejoin_latch: landed for a lost leader, no start on its own
   const char* drone_name(int i) const noexcept;
