@@ -216,10 +216,11 @@ TEST_CASE("bench: --quick --json has every key of the schema") {
     const std::string name = t["name"].get<std::string>();
     if (name.find("--load 1") != std::string::npos) ++loaded;
     CHECK(name.find("idle") == std::string::npos);  // the idle target is for --load 0 runs
+    // The floor ratio is a target at 200 and 1000 drones only (issue 18); this run flies 3 and 5.
+    CHECK(name.find("floor p99") == std::string::npos);
   }
-  // The issue-18 latency targets of a --load 1 run: 3 drones under OTHER (<= 1 ms) and the
-  // largest size (5) under FIFO (<= 2x the floor).
-  CHECK(loaded == 2);
+  // The issue-18 latency target of this --load 1 run: 3 drones under OTHER (<= 1 ms).
+  CHECK(loaded == 1);
   // the table carries PASS/FAIL lines too
   const std::string table = skein::itest::slurp(dir / "table.txt");
   CHECK((table.find("PASS") != std::string::npos || table.find("FAIL") != std::string::npos));
