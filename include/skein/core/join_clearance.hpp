@@ -10,7 +10,9 @@
 //    position is linear in s).
 // A least distance under the min separation is a conflict: B refuses to join (its drones stay
 // on the ground) and says which drones and how close.
-// Pure functions on plain values.
+// Pure functions on plain values. NOT wired into ControlStep yet: taken at B's takeoff the
+// leader-frame starts are not where B's form-up begins (A's leader flies on during B's climb),
+// and the first wiring refused every late join; the starts must be taken at the form-up.
 #pragma once
 
 #include <cstddef>
