@@ -61,7 +61,7 @@ loop:
   align_to_mocap: false       # start each tick right after a mocap frame (rate <= mocap.rate_hz)
   sched_fifo: false           # SCHED_FIFO: needs CAP_SYS_NICE / LimitRTPRIO in the unit
   priority: 50                # SCHED_FIFO priority, 1..99
-  frame_spin_us: 50           # with align_to_mocap: spin (no sleep) +-this around the expected
+  frame_spin_us: 0            # with align_to_mocap: spin (no sleep) +-this around the expected
                               # frame, so a halted CPU need not wake for it; <= 2x per tick of
                               # CPU; 0 = sleep only. 0..2000
   nice: 0                     # -20..19: the mocap receiver's, loop's and io thread's nice under
