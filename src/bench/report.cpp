@@ -34,8 +34,8 @@ std::string machine_text(const json& e) {
 }
 
 /// The daemon's threads in the order of the data flow (others, if any, after them).
-const char* const kThreadOrder[] = {"skein-mocap", "skein-loop",  "skein-io", "skein-log",
-                                    "skein-plan",  "skein-ident", "skein-ctl"};
+const char* const kThreadOrder[] = {"skein-mocap", "skein-loop", "skein-io",    "skein-log",
+                                    "skein-dds",   "skein-plan", "skein-ident", "skein-ctl"};
 
 /// One entry's thread costs: "mocap 1.2us 0.6% | loop ... || sim 12.0%"; with --pin, each
 /// thread's allowed CPUs too ("loop@1").
@@ -48,7 +48,9 @@ std::string threads_text(const json& e) {
     auto add = [&](const std::string& name, const json& v) {
       const std::string at = pinned ? "@" + v.value("cpus", std::string("?")) : "";
       const std::string pol = v.value("policy", std::string("other"));
-      const std::string rt = pol.rfind("fifo ", 0) == 0 ? "/f" + pol.substr(5) : "";
+      const std::string rt = pol.rfind("fifo ", 0) == 0         ? "/f" + pol.substr(5)
+                             : pol.rfind("other nice ", 0) == 0 ? "/n" + pol.substr(11)
+                                                                : "";
       std::snprintf(b, sizeof b, "%s%s%s%s %.1fus %.1f%%", t.empty() ? "" : " | ",
                     name.substr(name.rfind('-') + 1).c_str(), rt.c_str(), at.c_str(),
                     num(v["us_per_tick"]), num(v["cpu_pct"]));
@@ -119,7 +121,8 @@ void latency_table(const json& out, std::ostringstream& t) {
   if (!out["latency_us"].empty()) {
     t << "\nlatency (50 Hz, mocap 120 Hz, loop.align_to_mocap on)\n"
          "  drones  policy  dds  frame->rc p50/p99/max us     pose age p99 us  wake->rc p99 us  "
-         "p99/floor bare/lab (the target: lab, the row's conditions)  allocs/tick  machine\n";
+         "p99/floor bare/lab (a target only fifo at 200 and 1000 drones: lab)  allocs/tick  "
+         "machine\n";
     for (const auto& l : out["latency_us"]) {
       const std::string policy = l.value("policy", std::string("other"));
       if (l.contains("error")) {
@@ -179,7 +182,8 @@ void floor_table(const json& out, std::ostringstream& t) {
   char line[512];
   if (!out.contains("floor_us") || out["floor_us"].empty()) return;
   t << "\nfloor (the same rc batch on loopback, no daemon): bare, and under a latency row's "
-       "conditions (the FIFO targets are judged against the latter)\n"
+       "conditions (the FIFO targets, at 200 and 1000 drones only, are judged against the "
+       "latter)\n"
        "  drones  sendto each min/mean/p99 us     one sendmmsg min/mean/p99 us  sendmmsg at FIFO "
        "min/mean/p99 us  latency p99 / floor other/fifo  machine\n";
   for (const auto& f : out["floor_us"]) {

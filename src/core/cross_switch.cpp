@@ -87,7 +87,8 @@ void ack_refusal(char* out, std::size_t n, const char* daemon, std::uint32_t id,
 }
 
 bool check_followers(std::span<const FollowerSample> samples, std::span<const std::string> ids,
-                     double t, double timeout_s, char* why, std::size_t n) noexcept {
+                     double t, double timeout_s, char* why, std::size_t n,
+                     bool forming_ok) noexcept {
   if (ids.size() > kMaxFollowerDaemons) {
     std::snprintf(why, n, "%zu follower daemons listed: at most %zu", ids.size(),
                   kMaxFollowerDaemons);
@@ -127,6 +128,16 @@ bool check_followers(std::span<const FollowerSample> samples, std::span<const st
                       id, d.name);
         return false;
       }
+    }
+    if (!(s.formup_left_s >= 0 && s.formup_left_s <= kMaxFormupLeft_s)) {
+      std::snprintf(why, n, "follower daemon %.31s: its form-up time left is not valid", id);
+      return false;
+    }
+    if (s.formup_left_s > 0 && !forming_ok) {
+      // Rounded up: "0.0 s left" would read as ready.
+      std::snprintf(why, n, "follower daemon %.31s is still forming up (%.1f s left): nobody moved",
+                    id, std::ceil(s.formup_left_s * 10.0) / 10.0);
+      return false;
     }
   }
   return true;

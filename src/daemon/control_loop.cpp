@@ -31,7 +31,8 @@ ControlLoop::ControlLoop(ControlStep& step, LoopIo io, const LoopOptions& cfg, d
       throw std::invalid_argument("loop.align_to_mocap needs mocap.rate_hz >= loop.rate_hz");
     align_half_ns_ = static_cast<std::int64_t>(0.5e9 / mocap_rate_hz);
   }
-  waiter_.configure(static_cast<std::int64_t>(1e9 / cfg_.rate_hz), align_half_ns_, io_.frames);
+  waiter_.configure(static_cast<std::int64_t>(1e9 / cfg_.rate_hz), align_half_ns_, io_.frames,
+                    std::int64_t{cfg_.frame_spin_us} * 1000);
 }
 
 ControlLoop::~ControlLoop() {
@@ -42,8 +43,18 @@ void ControlLoop::start() {
   if (thread_.joinable()) return;
   stop_.store(false);
   go_.store(false);
+  tid_.clear();
   thread_ = std::thread([this] { run(); });
   rt::set_thread_name(thread_.native_handle(), "skein-loop");
+  if (cfg_.nice != 0) {
+    if (const int e = rt::set_nice(tid_.wait(), cfg_.nice); e != 0)
+      spdlog::warn(
+          "loop: nice {} for skein-loop refused ({}: {}); it keeps the nice it inherited (grant "
+          "CAP_SYS_NICE)",
+          cfg_.nice, e, std::strerror(e));
+    else
+      spdlog::info("loop: thread skein-loop at nice {}", cfg_.nice);
+  }
   if (cfg_.cpu >= 0) {
     if (const int e = rt::pin_to_cpu(thread_.native_handle(), cfg_.cpu); e != 0)
       spdlog::warn(
@@ -66,8 +77,10 @@ void ControlLoop::start() {
       spdlog::info("loop: SCHED_FIFO priority {}", cfg_.priority);
   }
   if (align_half_ns_ > 0)
-    spdlog::info("loop: {} Hz, aligned to mocap frames (window +-{:.1f} ms), {} drones",
-                 cfg_.rate_hz, static_cast<double>(align_half_ns_) * 1e-6, step_.size());
+    spdlog::info(
+        "loop: {} Hz, aligned to mocap frames (window +-{:.1f} ms, spinning +-{} us around the "
+        "expected frame), {} drones",
+        cfg_.rate_hz, static_cast<double>(align_half_ns_) * 1e-6, cfg_.frame_spin_us, step_.size());
   else
     spdlog::info("loop: {} Hz on absolute deadlines, {} drones", cfg_.rate_hz, step_.size());
   go_.store(true, std::memory_order_release);
@@ -171,7 +184,7 @@ void ControlLoop::log_timing(std::int64_t wake, std::int64_t late, std::int64_t 
   io_.log->push(r);
 }
 
-void ControlLoop::publish_status(std::uint64_t beat) noexcept {
+void ControlLoop::publish_status(std::uint64_t beat, std::int64_t wake_ns) noexcept {
   if (beat % 50 == 1) {
     lat_p99_ = lateness_.percentile_us(0.99);
     comp_p99_ = compute_.percentile_us(0.99);
@@ -179,6 +192,7 @@ void ControlLoop::publish_status(std::uint64_t beat) noexcept {
   if (!io_.status) return;
   FleetView& f = out_.fleet;
   f.tick = beat;
+  f.tick_ns = wake_ns;
   f.rate_hz = cfg_.rate_hz;
   f.lateness_p99_us = lat_p99_;
   f.compute_p99_us = comp_p99_;
@@ -192,6 +206,7 @@ void ControlLoop::publish_status(std::uint64_t beat) noexcept {
 }
 
 void ControlLoop::run() noexcept {
+  tid_.publish();
   rt::set_timer_slack(1000UL);  // 1 us
   while (!go_.load(std::memory_order_acquire)) {
     timespec ts{0, 1'000'000};
@@ -236,7 +251,7 @@ void ControlLoop::run() noexcept {
     if (overrun) ++overruns_;
     log_timing(w.wake_ns, w.late_ns, compute, overrun);
     const std::uint64_t beat = heartbeat_.load(std::memory_order_relaxed) + 1;
-    publish_status(beat);
+    publish_status(beat, w.wake_ns);
     heartbeat_.store(beat, std::memory_order_release);
 
     waiter_.advance(rt::mono_ns());

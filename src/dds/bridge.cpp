@@ -3,15 +3,24 @@
 
 #include <dds/dds.h>
 #include <spdlog/spdlog.h>
+#include <sys/resource.h>
 #include <time.h>
+#include <unistd.h>
 
+#include <cerrno>
+#include <chrono>
+#include <condition_variable>
 #include <cstdlib>
+#include <cstring>
+#include <mutex>
 #include <stdexcept>
 
 #include "skein/core/trajectory.hpp"
 #include "skein/dds/messages.hpp"
 #include "skein/dds/names.hpp"
+#include "skein/dds/publish_phase.hpp"
 #include "skein/rt/clock.hpp"
+#include "skein/rt/realtime.hpp"
 
 namespace skein::dds {
 
@@ -19,6 +28,7 @@ namespace {
 
 constexpr std::int64_t kStatusPeriodNs = 100'000'000;     // status at 10 Hz at most
 constexpr std::int64_t kBatteryPeriodNs = 1'000'000'000;  // battery at 1 Hz (the Tello: 10 Hz)
+constexpr int kBridgeNice = 5;  // the bridge thread's nice (the loop's chain: 0 or SCHED_FIFO)
 
 dds_entity_t check(dds_entity_t e, const char* what) {
   if (e < 0) throw std::runtime_error(std::string("dds: ") + what + ": " + dds_strretcode(e));
@@ -74,17 +84,16 @@ Bridge::Bridge(daemon::FlightStack& stack)
     : stack_(stack),
       opt_(stack.config().dds),
       names_(stack.names()),
-      period_ns_(
-          static_cast<std::int64_t>(1e9 * opt_.publish_divisor / stack.config().loop.rate_hz)),
+      loop_period_ns_(static_cast<std::int64_t>(1e9 / stack.config().loop.rate_hz)),
       dds_(std::make_unique<Dds>()),
       last_capture_(stack.size(), 0) {
   Dds& d = *dds_;
   const std::string cfg = cyclone_config(opt_, std::getenv("CYCLONEDDS_URI"));
   const auto domain = static_cast<dds_domainid_t>(opt_.domain);
-  if (!cfg.empty())  // Cyclone logs its reason on stderr; the usual ones are said here
-    d.domain = check(dds_create_domain(domain, cfg.c_str()),
-                     "create domain (an interface that does not exist, a bad peer address, or "
-                     "sockets the sandbox refuses: Cyclone's own message is on stderr above)");
+  // Cyclone logs its reason on stderr; the usual ones are said here.
+  d.domain = check(dds_create_domain(domain, cfg.c_str()),
+                   "create domain (an interface that does not exist, a bad peer address, or "
+                   "sockets the sandbox refuses: Cyclone's own message is on stderr above)");
   d.participant = check(dds_create_participant(domain, nullptr, nullptr), "create participant");
   for (const std::string& n : names_) {
     d.pose.push_back(
@@ -156,16 +165,45 @@ Bridge::Bridge(daemon::FlightStack& stack)
   d.transforms.assign(names_.size(), TransformStamped{});
   d.drones.assign(names_.size(), DroneStatusMsg{});
   d.records.assign(names_.size(), daemon::DroneRecord{});
-  spdlog::info("dds: domain {}, namespace {}, {} drones, publishing every {:.1f} ms{}", opt_.domain,
-               opt_.ns, names_.size(), static_cast<double>(period_ns_) * 1e-6,
-               cfg.empty() ? "" : " (interface/peers from the config)");
+  spdlog::info(
+      "dds: domain {}, namespace {}, {} drones, publishing every {:.1f} ms{}", opt_.domain, opt_.ns,
+      names_.size(), static_cast<double>(loop_period_ns_ * opt_.publish_divisor) * 1e-6,
+      opt_.peers.empty() && opt_.interface.empty() ? "" : " (interface/peers from the config)");
   thread_ = std::thread([this] { run(); });
+  rt::set_thread_name(thread_.native_handle(), "skein-dds");  // skein-bench reports its CPU
 }
 
+// The thread stopped, then Cyclone's entities deleted under a deadline: dds_delete joins
+// Cyclone's receive threads, and one blocked for good (a receive thread waiting for a packet a
+// firewall drops, with a lab's MultipleReceiveThreads) would keep skeind from exiting and
+// systemd from restarting it. skeind tears the bridge down last (the drones down, the flight log
+// closed), so past kTeardownTimeout_s nothing is left to lose: the process exits (status 0: the
+// stop did everything a stop must), saying so.
 Bridge::~Bridge() {
   stop_.store(true, std::memory_order_release);
   if (dds_ && dds_->waitset > 0) dds_waitset_set_trigger(dds_->waitset, true);
   if (thread_.joinable()) thread_.join();
+  std::mutex m;
+  std::condition_variable cv;
+  bool done = false;
+  std::thread watchdog([&] {
+    std::unique_lock lk(m);
+    const auto limit = std::chrono::duration<double>(kTeardownTimeout_s);
+    if (cv.wait_for(lk, limit, [&] { return done; })) return;
+    spdlog::error(
+        "dds: the DDS teardown (dds_delete) has not returned after {:.0f} s (Cyclone's receive "
+        "thread waits for a packet that does not come: a DDS traffic cut?): exiting without it",
+        kTeardownTimeout_s);
+    spdlog::default_logger()->flush();
+    std::_Exit(0);
+  });
+  dds_.reset();
+  {
+    const std::lock_guard lk(m);
+    done = true;
+  }
+  cv.notify_one();
+  watchdog.join();
 }
 
 BridgeStats Bridge::stats() const noexcept {
@@ -175,7 +213,14 @@ BridgeStats Bridge::stats() const noexcept {
           switches_dropped_.load()};
 }
 
+// Publishes half a loop period after a tick (dds/publish_phase.hpp: in the loop's idle gap, not
+// beside its frame -> rc chain), at nice kBridgeNice; between publishes it waits on the readers.
 void Bridge::run() noexcept {
+  // A lower CFS weight than the frame -> rc chain's threads (nice 0, or SCHED_FIFO): under
+  // SCHED_OTHER a waking receiver, loop or asio thread preempts the bridge sooner. Its own thread
+  // only (the tid); a refusal (e.g. a seccomp sandbox) leaves it at nice 0, said once.
+  if (::setpriority(PRIO_PROCESS, static_cast<id_t>(::gettid()), kBridgeNice) != 0)
+    spdlog::warn("dds: the bridge thread stays at nice 0 (setpriority: {})", std::strerror(errno));
   std::int64_t next = rt::mono_ns();
   while (!stop_.load(std::memory_order_acquire)) {
     std::int64_t now = rt::mono_ns();
@@ -185,8 +230,8 @@ void Bridge::run() noexcept {
       } catch (const std::exception& e) {  // std::bad_alloc: skip the cycle
         spdlog::error("dds: publish: {}", e.what());
       }
-      next += period_ns_;
-      if (next <= now) next = now + period_ns_;  // fell behind: no burst
+      next = next_publish_ns(last_tick_ns_, last_tick_ != 0, rt::mono_ns(), loop_period_ns_,
+                             opt_.publish_divisor);
     }
     now = rt::mono_ns();
     dds_waitset_wait(dds_->waitset, nullptr, 0, next > now ? next - now : 0);
@@ -354,6 +399,7 @@ void Bridge::publish() {
   const daemon::FleetView fleet = stack_.status().fleet();
   if (fleet.tick == last_tick_) return;  // the loop has not ticked since: nothing new
   last_tick_ = fleet.tick;
+  last_tick_ns_ = fleet.tick_ns;
   cycles_.fetch_add(1, std::memory_order_relaxed);
   const std::int64_t mono = rt::mono_ns();
   const std::int64_t real = realtime_ns();
