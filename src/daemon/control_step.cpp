@@ -9,6 +9,7 @@
 #include <string>
 
 #include "skein/core/frames.hpp"
+#include "skein/core/join_clearance.hpp"
 #include "skein/core/setpoint.hpp"
 #include "skein/daemon/loop_config.hpp"
 #include "skein/daemon/operator_commands.hpp"
@@ -156,7 +157,7 @@ core::Vec3 ControlStep::leader_acceleration(double ahead_s) const noexcept {
     const auto& a = remote_sample_.acceleration;
     return core::Vec3(a[0], a[1], a[2]);
   }
-  if (sup_.drone(leader_).mode != DroneMode::track || trajectory_ < 0 ||
+  if (sup_.drone(leader_).mode != DroneMode::track || leader_waits() || trajectory_ < 0 ||
       static_cast<std::size_t>(trajectory_) >= cfg_->trajectories.size())
     return core::Vec3::Zero();
   return core::sample(cfg_->trajectories[static_cast<std::size_t>(trajectory_)],
@@ -413,6 +414,11 @@ void ControlStep::control_drone(std::size_t i, double t, double dt, Outputs& out
   ctx.min_separation_m = cfg_->safety.min_separation_m;
   if (st.mode == DroneMode::form) ctx.slot = fs_.slot(i, t + ahead, cur_slot_[i]);
   core::Setpoint sp = core::setpoint(st, ctx);
+  if (i == leader_ && st.mode == DroneMode::track && leader_waits()) {
+    sp.target = core::Target{};  // where it took off, still (advance_leader_hold)
+    sp.target.position = lead_at_;
+    sp.target.yaw = lead_yaw_;
+  }
   if (i == leader_ && trajectory_ == kExternalTrajectory && st.mode == DroneMode::track) {
     if (mode_changed) {  // the reference is flown from where the leader is
       ref_target_ = st.position;
@@ -551,6 +557,7 @@ void ControlStep::begin_flight(int formation) noexcept {
   }
   xf_ = CrossFormup::none;
   formup_mark_ = false;
+  lead_hold_ = false;
   formup_wait_ = false;
   alert_[0] = '\0';
 }
@@ -867,7 +874,8 @@ bool ControlStep::follower_active(std::size_t i) const noexcept {
 
 // A follower daemon's state for the leader's daemon: per drone its leader-frame position (eq. 2,
 // as FormationSwitch plans with), its commanded slot, active; the switch it holds; its own
-// form-up's time left. Control-loop safe.
+// form-up's time left. The leader's daemon fills it too: its own followers (its leader not
+// active), which its share carries. Control-loop safe.
 void ControlStep::fill_follower_state(Outputs& out) const noexcept {
   core::FollowerSample& f = out.follower;
   std::snprintf(f.daemon_id, sizeof f.daemon_id, "%s", cfg_->dds.daemon_id.c_str());
@@ -889,7 +897,7 @@ void ControlStep::fill_follower_state(Outputs& out) const noexcept {
     o.ly = l.y();
     o.dz = l.z();
     o.slot = cur_slot_[i];
-    o.active = follower_active(i);
+    o.active = i != leader_ && follower_active(i);  // a leader's daemon's leader: not one
   }
 }
 
@@ -906,12 +914,49 @@ std::span<const core::FollowerSample> ControlStep::listed_followers() const noex
 // joint form-up (the share's mark since the takeoff told them). Control-loop safe.
 void ControlStep::begin_cross_formup(double t, Outputs& out) noexcept {
   fs_.hold_formup(sup_, leader_, cur_slot_);
+  const auto& L = sup_.drone(leader_);
+  lead_hold_ = true;  // where it took off, at its takeoff height: advance_leader_hold
+  lead_at_ = L.position;
+  lead_yaw_ = L.yaw;
   xf_ = CrossFormup::ready_wait;
   xf_since_ = t;
   acks_ = core::AckBook{};
   shared_ = core::SharedSwitch{};
   shared_.formup = true;
   event(out, -1, "formup", "holding for the follower daemons: one form-up for all of them");
+}
+
+// The leader's daemon's leader while a form-up across daemons is pending (from its fleet's
+// `forming` until the form-up is flown, dropped to A's own plan included, or held): it waits
+// where it took off (lead_at_, at its takeoff height) instead of flying to its trajectory's
+// start, and the fleet stays `forming` (the supervisor's trajectory command, applied each tick,
+// keeps the trajectory clock at 0: no trajectory acceleration is shared meanwhile). So the
+// leader frame stands still in the world while A's followers hold in it and B's drones still
+// climb where they stand (world): the starts the joint plan takes are where everyone is. Then
+// the forming is restarted once (form_up_s to fly to its start, as after a takeoff); the
+// followers go with it in its frame, each in its slot or, held (CrossFormup::held: everyone
+// holds where they took off, in the leader frame), as a rigid body: the leader's move changes
+// no distance between them. No follower daemon listed (cross_ false): never. Control-loop safe.
+void ControlStep::advance_leader_hold(double t, Outputs& out) noexcept {
+  if (!lead_hold_) return;
+  const FleetState st = sup_.state();
+  if (xf_ == CrossFormup::none || xf_ == CrossFormup::held) {
+    lead_hold_ = false;
+    if (st == FleetState::forming)
+      event(out, -1, "formup",
+            xf_ == CrossFormup::held
+                ? "the leader goes on to its trajectory's start: the followers hold in its frame"
+                : "the form-up flown: the leader goes on to its trajectory's start");
+  }
+  if (st != FleetState::forming) return;
+  core::Command c;
+  c.kind = core::CommandKind::trajectory;  // forming from now: the clock stays 0
+  sup_.apply(c, t);
+}
+
+// The leader waits where it took off (advance_leader_hold). Control-loop safe.
+bool ControlStep::leader_waits() const noexcept {
+  return lead_hold_ && sup_.state() == FleetState::forming;
 }
 
 // The leader's daemon, every tick: the mark while taking off; the wait for the follower
@@ -1120,6 +1165,79 @@ void ControlStep::follow_formup(double t, Outputs& out) noexcept {
   event(out, -1, "formup", text);
 }
 
+// A follower daemon's own form-up (it never saw the leader daemon's mark: a late join, or a
+// leader's daemon that does not list it), when its fleet reaches `forming` (after the climb):
+// each active drone's straight way from where it is to its slot, leader frame (eq. 2) at this
+// tick, is checked against fixed points (core::check_join): the leader (the origin) and the
+// leader daemon's followers of its latest share, each where it is and at its slot. Its own
+// drones are not checked against each other here (its form-up plan keeps them apart). Closer
+// than safety.min_separation_m to one: no form-up; its drones hold where they are in the leader
+// frame (FormationSwitch formup_held, as a dropped joint form-up), with an event "formup" and
+// the status alert naming the drones and the distance ("form-up not flown: uav4 would pass
+// 0.31 m from a's uav2 (its slot; min 0.50 m): holding"). A share without followers (the
+// leader's daemon lists no follower daemon): the leader only. Control-loop safe.
+bool ControlStep::join_clear(Outputs& out) noexcept {
+  const auto& L = sup_.drone(leader_);
+  const core::Pose leader{L.position, core::quat_from_yaw(L.yaw), L.yaw};
+  const core::RemoteLeaderSample& s = remote_sample_;
+  const double sep = cfg_->safety.min_separation_m;
+  core::Vec3 fixed[1 + 2 * core::kMaxDaemonDrones];
+  int owner[1 + 2 * core::kMaxDaemonDrones];  // the share's follower of each point (-1: leader)
+  std::size_t m = 0;
+  fixed[m] = core::Vec3::Zero();
+  owner[m++] = -1;
+  for (std::size_t j = 0; j < std::min(s.n_followers, core::kMaxDaemonDrones); ++j) {
+    const core::FollowerDrone& f = s.follower[j];
+    if (!f.active) continue;
+    fixed[m] = core::Vec3(f.lx, f.ly, f.dz);  // where it is ...
+    owner[m++] = static_cast<int>(j);
+    fixed[m] = core::Vec3(f.slot.lx, f.slot.ly, f.slot.dz);  // ... and its slot
+    owner[m++] = static_cast<int>(j);
+  }
+  core::JoinClearance worst;
+  worst.distance_m = 1e9;
+  int who = -1;
+  for (std::size_t i = 0; i < n_; ++i) {
+    if (!follower_active(i)) continue;
+    const core::Vec3 from = core::to_leader_frame(leader, sup_.drone(i).position);
+    const core::Vec3 to(cur_slot_[i].lx, cur_slot_[i].ly, cur_slot_[i].dz);
+    const core::JoinClearance c = core::check_join(std::span(&from, 1), std::span(&to, 1),
+                                                   std::span<const core::Vec3>(fixed, m), sep);
+    if (!c.clear && (who < 0 || !(c.distance_m >= worst.distance_m))) {
+      worst = c;
+      who = static_cast<int>(i);
+    }
+  }
+  if (who < 0) return true;
+  const int p = worst.point;
+  const int j = p >= 0 ? owner[p] : -1;
+  const bool at_slot = p > 0 && p % 2 == 0;  // points 1, 3, ...: where; 2, 4, ...: the slot
+  char other[80];
+  if (p < 0 || j < 0)
+    std::snprintf(other, sizeof other, "the leader %.20s", cfg_->leader.c_str());
+  else
+    std::snprintf(other, sizeof other, "%.20s's %.20s (%s)", s.source,
+                  s.follower[static_cast<std::size_t>(j)].name,
+                  at_slot ? "its slot" : "where it is");
+  const long cm = std::isfinite(worst.distance_m)
+                      ? std::lround(std::clamp(worst.distance_m, 0.0, 999.0) * 100.0)
+                      : -1;
+  char text[192];
+  if (cm < 0)
+    std::snprintf(text, sizeof text,
+                  "form-up not flown: the way of %.20s to its slot is unknown: holding",
+                  drone_name(who));
+  else
+    std::snprintf(text, sizeof text,
+                  "form-up not flown: %.20s would pass %ld.%02ld m from %.60s (min %.2f m): "
+                  "holding",
+                  drone_name(who), cm / 100, cm % 100, other, sep);
+  fs_.hold_formup(sup_, leader_, cur_slot_);
+  event(out, who, "formup", text);
+  set_field(alert_, text);
+  return false;
+}
+
 // A follower daemon's held form-up dropped (`why`): its drones keep holding where they took
 // off, alert; not waited for again this flight. Control-loop safe.
 void ControlStep::drop_formup(Outputs& out, const char* why) noexcept {
@@ -1168,13 +1286,14 @@ void ControlStep::control(const Snapshot& s, double t, Outputs& out) noexcept {
       formup_since_ = t;
       formup_alerted_ = false;
       event(out, -1, "formup", "holding where they took off for the leader daemon's form-up");
-    } else {
+    } else if (!remote_ || join_clear(out)) {
       fs_.request_formup(sup_, leader_, cur_slot_, formation_, plan_limits(), planner_);
     }
   }
   prev_state_ = sup_.state();
   poll_plan(t, out);
   if (cross_) advance_cross_formup(t, out);
+  if (cross_) advance_leader_hold(t, out);
   if (cross_) advance_acks(t, out);
   if (remote_) follow_switch(t, out);
   fs_.advance(sup_.state(), t, cur_slot_, formation_);
@@ -1193,7 +1312,7 @@ void ControlStep::record(const Snapshot& s, Outputs& out) noexcept {
   log_events(s, last_t_, out);
   fill_fleet(out);
   if (cross_) out.shared_switch = shared_;
-  if (remote_) fill_follower_state(out);
+  if (remote_ || cross_) fill_follower_state(out);  // cross_: its own followers, for the share
 }
 
 }  // namespace skein::daemon

@@ -109,7 +109,10 @@ LoopIo FlightStack::loop_io() noexcept {
     io.n_followers = std::min(cfg_.dds.follower_daemons.size(), followers_.size());
     io.shared_switch = &shared_switch_;
   }
-  if (!cfg_.dds.remote_leader.empty()) io.follower_state = &follower_state_;
+  // A follower daemon's state for the leader's daemon; the leader's daemon's own followers, in
+  // the same form, for its share (a late-joining follower daemon checks against them).
+  if (!cfg_.dds.remote_leader.empty() || !cfg_.dds.follower_daemons.empty())
+    io.follower_state = &follower_state_;
   return io;
 }
 

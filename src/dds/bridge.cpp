@@ -54,6 +54,8 @@ struct Bridge::Dds {
   dds_entity_t follower = 0, follower_reader = 0, follower_cond = 0;  // follower states
   std::vector<SwitchPathMsg> paths;                                   // the share's switch paths
   std::vector<FollowerDroneMsg> fdrones;                              // the follower state's drones
+  std::vector<FollowerDroneMsg> own;  // the share's own followers (a leader's daemon's)
+  core::FollowerSample own_state;     // their source (the loop's follower state)
   // Message storage reused every cycle (the bridge thread may allocate; it rarely needs to).
   std::vector<TransformStamped> transforms;
   std::vector<DroneStatusMsg> drones;
@@ -315,7 +317,8 @@ void Bridge::publish_follower_state(std::int64_t mono, std::int64_t offset) {
 }
 
 // The leader share: the leader's latest mocap sample (once per sample), its record, the fleet,
-// and the trajectory's acceleration while the fleet flies it (the followers' feed-forward).
+// and the trajectory's acceleration while the fleet flies it (the followers' feed-forward);
+// with follower daemons listed, the switch across daemons and its own followers.
 void Bridge::publish_share(const daemon::FleetView& fleet, std::int64_t mono, std::int64_t offset) {
   const auto li = static_cast<std::size_t>(leader_);
   ShareSource src;
@@ -337,9 +340,13 @@ void Bridge::publish_share(const daemon::FleetView& fleet, std::int64_t mono, st
       }
   src.send_ns = mono;
   src.mono_to_real_ns = offset;
-  if (!opt_.follower_daemons.empty()) src.sw = stack_.shared_switch().load();
+  if (!opt_.follower_daemons.empty()) {
+    src.sw = stack_.shared_switch().load();
+    dds_->own_state = stack_.follower_state().load();
+    src.followers = &dds_->own_state;
+  }
   LeaderShareMsg m{};
-  fill_share(m, src, dds_->paths);
+  fill_share(m, src, dds_->paths, dds_->own);
   dds_write(dds_->share, &m);
   shares_.fetch_add(1, std::memory_order_relaxed);
 }

@@ -218,7 +218,67 @@ bool copy_name(char (&dst)[N], const char* src) noexcept {
 
 }  // namespace
 
-void fill_share(LeaderShareMsg& m, const ShareSource& src, std::vector<SwitchPathMsg>& paths) {
+namespace {
+
+// n follower drones into `out` (kept for the write) and the sequence `seq` over it.
+template <class Seq>
+void drones_msg(const core::FollowerDrone* d, std::size_t n, std::vector<FollowerDroneMsg>& out,
+                Seq& seq) {
+  out.resize(std::min(n, core::kMaxDaemonDrones));
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    out[i].name = text(d[i].name);
+    out[i].lx = d[i].lx;
+    out[i].ly = d[i].ly;
+    out[i].dz = d[i].dz;
+    out[i].slot = slot_msg(d[i].slot);
+    out[i].active = d[i].active;
+  }
+  seq._maximum = static_cast<std::uint32_t>(out.size());
+  seq._length = static_cast<std::uint32_t>(out.size());
+  seq._buffer = out.data();
+  seq._release = false;
+}
+
+// A received sequence of follower drones into d[0..n). False: `why` names what is wrong
+// ("<what> has 17 drones: at most 16", a name missing or too long, non-finite values).
+template <class Seq>
+bool drones_from(const Seq& seq, core::FollowerDrone* d, std::size_t& n, const char* what,
+                 std::string& why) {
+  if (seq._length > core::kMaxDaemonDrones) {
+    why = std::string(what) + " has " + std::to_string(seq._length) + " drones: at most " +
+          std::to_string(core::kMaxDaemonDrones);
+    return false;
+  }
+  n = seq._length;
+  for (std::size_t i = 0; i < n; ++i) {
+    const FollowerDroneMsg& m = seq._buffer[i];
+    core::FollowerDrone& o = d[i];
+    if (!copy_name(o.name, m.name)) {
+      why = "follower drone " + std::to_string(i + 1) + ": name missing or too long";
+      return false;
+    }
+    o.lx = m.lx;
+    o.ly = m.ly;
+    o.dz = m.dz;
+    o.slot = slot_of(m.slot);
+    o.active = m.active;
+    if (!std::isfinite(o.lx) || !std::isfinite(o.ly) || !std::isfinite(o.dz) ||
+        !std::isfinite(o.slot.lx) || !std::isfinite(o.slot.ly) || !std::isfinite(o.slot.dz) ||
+        !std::isfinite(o.slot.dyaw)) {
+      why = std::string("follower drone ") + o.name + ": non-finite position or slot";
+      return false;
+    }
+  }
+  return true;
+}
+
+}  // namespace
+
+namespace {
+
+// The share; its followers part from `f` into `out` (f null: none, out untouched).
+void share_msg(LeaderShareMsg& m, const ShareSource& src, std::vector<SwitchPathMsg>& paths,
+               const core::FollowerSample* f, std::vector<FollowerDroneMsg>* out) {
   const mocap::BodySample& s = src.pose;
   const std::int64_t capture = s.capture_ns != 0 ? s.capture_ns : s.receive_ns;
   header(m.header, capture + src.mono_to_real_ns);
@@ -266,6 +326,19 @@ void fill_share(LeaderShareMsg& m, const ShareSource& src, std::vector<SwitchPat
   m.switch_start_offset =
       sw.go && capture != 0 ? sw.start_s - static_cast<double>(capture) * 1e-9 : 0.0;
   m.switch_formup = sw.formup;
+  m.followers = {};
+  if (f != nullptr && out != nullptr) drones_msg(f->drone, f->n, *out, m.followers);
+}
+
+}  // namespace
+
+void fill_share(LeaderShareMsg& m, const ShareSource& src, std::vector<SwitchPathMsg>& paths) {
+  share_msg(m, src, paths, nullptr, nullptr);
+}
+
+void fill_share(LeaderShareMsg& m, const ShareSource& src, std::vector<SwitchPathMsg>& paths,
+                std::vector<FollowerDroneMsg>& followers) {
+  share_msg(m, src, paths, src.followers, &followers);
 }
 
 namespace {
@@ -365,6 +438,8 @@ std::optional<core::RemoteLeaderSample> remote_leader_from(const LeaderShareMsg&
   } else {
     r.sw.formup = m.switch_formup;  // id 0: the mark (the sender plans the form-up)
   }
+  if (!drones_from(m.followers, r.follower, r.n_followers, "the share's followers", why))
+    return std::nullopt;
   return r;
 }
 
@@ -374,20 +449,7 @@ void fill_follower_state(FollowerStateMsg& m, const core::FollowerSample& f,
   header(m.header, tick_ns + mono_to_real_ns);
   m.source = text(f.daemon_id);
   m.seq = f.seq;
-  drones.resize(std::min(f.n, core::kMaxDaemonDrones));
-  for (std::size_t i = 0; i < drones.size(); ++i) {
-    const core::FollowerDrone& d = f.drone[i];
-    drones[i].name = text(d.name);
-    drones[i].lx = d.lx;
-    drones[i].ly = d.ly;
-    drones[i].dz = d.dz;
-    drones[i].slot = slot_msg(d.slot);
-    drones[i].active = d.active;
-  }
-  m.drones._maximum = static_cast<std::uint32_t>(drones.size());
-  m.drones._length = static_cast<std::uint32_t>(drones.size());
-  m.drones._buffer = drones.data();
-  m.drones._release = false;
+  drones_msg(f.drone, f.n, drones, m.drones);
   m.switch_ack = f.switch_ack;
   m.age_at_send_ns = send_ns - tick_ns;
   m.formup_wait = f.formup_wait;
@@ -401,32 +463,8 @@ std::optional<core::FollowerSample> follower_state_from(const FollowerStateMsg& 
     why = "the follower state's source (daemon_id) is missing or too long";
     return std::nullopt;
   }
-  if (m.drones._length > core::kMaxDaemonDrones) {
-    why = "the follower state has " + std::to_string(m.drones._length) + " drones: at most " +
-          std::to_string(core::kMaxDaemonDrones);
-    return std::nullopt;
-  }
   f.seq = m.seq;
-  f.n = m.drones._length;
-  for (std::size_t i = 0; i < f.n; ++i) {
-    const FollowerDroneMsg& d = m.drones._buffer[i];
-    core::FollowerDrone& o = f.drone[i];
-    if (!copy_name(o.name, d.name)) {
-      why = "follower drone " + std::to_string(i + 1) + ": name missing or too long";
-      return std::nullopt;
-    }
-    o.lx = d.lx;
-    o.ly = d.ly;
-    o.dz = d.dz;
-    o.slot = slot_of(d.slot);
-    o.active = d.active;
-    if (!std::isfinite(o.lx) || !std::isfinite(o.ly) || !std::isfinite(o.dz) ||
-        !std::isfinite(o.slot.lx) || !std::isfinite(o.slot.ly) || !std::isfinite(o.slot.dz) ||
-        !std::isfinite(o.slot.dyaw)) {
-      why = std::string("follower drone ") + o.name + ": non-finite position or slot";
-      return std::nullopt;
-    }
-  }
+  if (!drones_from(m.drones, f.drone, f.n, "the follower state", why)) return std::nullopt;
   if (!(m.formup_left_s >= 0 && m.formup_left_s <= core::kMaxFormupLeft_s)) {
     why = "the follower state's form-up time left is not in [0, " +
           std::to_string(static_cast<int>(core::kMaxFormupLeft_s)) + "] s";

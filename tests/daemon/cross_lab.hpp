@@ -4,6 +4,7 @@
 // share and B's follower state cross as the bridges would carry them (one tick late).
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstring>
@@ -90,6 +91,9 @@ struct Lab {
       share.receive_ns = static_cast<std::int64_t>((a.t() + FakeLab::kDt) * 1e9);
       share.age_at_send_ns = static_cast<std::int64_t>(FakeLab::kDt * 1e9);
       share.sw = a.out().shared_switch;
+      const auto& own = a.out().follower;  // A's own followers, as its bridge shares them
+      share.n_followers = own.n;
+      std::copy_n(own.drone, own.n, share.follower);
       if (!marking && share.sw.id == 0) share.sw.formup = false;
       // The bridge's offset from capture (0 before the go, as dds::fill_share sends it).
       share.sw.start_offset_s = share.sw.go ? share.sw.start_s - a.t() : 0.0;

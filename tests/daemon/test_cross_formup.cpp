@@ -207,6 +207,9 @@ TEST_CASE("cross formup: A's own path not clear of B's drones - A's follower hol
 TEST_CASE("cross formup: B not told (A plans alone, no mark) forms up on its own plan") {
   Lab lab;
   lab.marking = false;
+  // uav3 stands where its straight way to its slot clears A's uav2 (from (-1.5, 1.5) it would
+  // pass 0.18 m from it: B's check of its own form-up holds then; see the late-join cases).
+  lab.b.drone(0).p = Vec3(-0.9, -3.0, 0);
   lab.run(0.3);
   REQUIRE(lab.a.request(OpKind::start, "tri", "hover").accepted);
   // A's share without the mark: B (as with a leader daemon that does not plan jointly) plans
@@ -216,8 +219,83 @@ TEST_CASE("cross formup: B not told (A plans alone, no mark) forms up on its own
     lab.tick();
     b_held = b_held || lab.b.step().switch_phase() == Phase::formup_held;
   }
+  CAPTURE(std::string(lab.b.out().fleet.alert));
   CHECK_FALSE(b_held);
   const auto p = lab.positions();
   const auto s = lab.slots();
   for (std::size_t i = 1; i < 3; ++i) CHECK((p[i] - lab.world(s[i])).norm() < 0.1);
+}
+
+// Issue 15's two-daemon flight: A's leader took off 1.5 m from its trajectory's start and flew
+// there at A's `forming` while A's held followers moved with it (leader frame) and B's drones
+// still climbed where they stood: the joint plan started too tight (no conflict-free schedule)
+// and everyone held. Now A's leader waits where it took off, the fleet `forming`, until the
+// joint form-up is flown; then it flies to its start and the trajectory begins.
+TEST_CASE("cross formup: A's leader waits where it took off until the joint form-up is flown") {
+  Lab lab;
+  lab.a.drone(0).p = Vec3(0, 1.5, 0);  // 1.5 m from the hover point (0, 0, 1), as in the sim lab
+  lab.run(0.3);
+  REQUIRE(lab.a.request(OpKind::start, "tri", "hover").accepted);
+  bool formed = false, across = false, flown = false;
+  double worst = 0;  // the leader's greatest x, y distance from its takeoff point while pending
+  for (int k = 0; k < static_cast<int>(40.0 / FakeLab::kDt) && !flown; ++k) {
+    lab.tick();
+    for (const auto& e : events(lab.a, "formup"))
+      across = across || e.find("across 2 daemons") != std::string::npos;
+    const FleetState st = lab.a.step().supervisor().state();
+    formed = formed || st == FleetState::forming;
+    if (!formed) continue;
+    const Vec3 L = lab.a.drone(0).p;
+    worst = std::max(worst, std::hypot(L.x(), L.y() - 1.5));
+    CHECK(st == FleetState::forming);  // the trajectory clock stays 0 meanwhile
+    flown = across && lab.a.step().switch_phase() == Phase::idle;
+  }
+  REQUIRE(across);
+  REQUIRE(flown);
+  CHECK(worst < 0.1);
+  // Flown: the leader goes on to its start (forming once more), then flies; the followers in
+  // their slots around it.
+  lab.run(12.0);
+  const Vec3 L = lab.a.drone(0).p;
+  CHECK(std::hypot(L.x(), L.y()) < 0.1);
+  CHECK(lab.a.step().supervisor().state() == FleetState::flying);
+  const auto p = lab.positions();
+  const auto s = lab.slots();
+  for (std::size_t i = 0; i < 3; ++i) {
+    CAPTURE(i);
+    CHECK((p[i] - lab.world(s[i])).norm() < 0.1);
+  }
+}
+
+// A late join (B started while A flies: it never saw the form-up mark, and plans its own
+// form-up): B checks its drones' straight ways to their slots, from where they are when its
+// fleet reaches `forming` (leader frame), against A's followers in A's share (core::check_join).
+// uav3 stands where its way crosses A's uav2's slot: B holds its drones (alert naming both).
+TEST_CASE("cross formup: a late join whose way crosses A's uav2 holds, naming it") {
+  Lab lab;
+  lab.sharing = false;                    // B hears nothing of A until A flies
+  lab.b.drone(0).p = Vec3(-0.9, 1.6, 0);  // its way to (-0.87, -0.5) crosses uav2's slot
+  lab.run(0.3);
+  REQUIRE(lab.a.request(OpKind::start, "tri", "hover").accepted);
+  lab.run(25.0);
+  REQUIRE(lab.a.step().supervisor().state() == FleetState::flying);
+  REQUIRE(lab.b.step().supervisor().state() == FleetState::idle);
+  lab.sharing = true;  // B joins in flight
+  bool forming = false;
+  for (int k = 0; k < static_cast<int>(30.0 / FakeLab::kDt) && !forming; ++k) {
+    lab.tick();
+    forming = lab.b.step().supervisor().state() == FleetState::forming;
+  }
+  REQUIRE(forming);
+  lab.tick();
+  const std::string alert = lab.b.out().fleet.alert;
+  CAPTURE(alert);
+  CHECK(alert.find("form-up not flown: uav3 would pass 0.") == 0);
+  CHECK(alert.find("from lab-a's uav2 (") != std::string::npos);
+  CHECK(lab.b.step().switch_phase() == Phase::formup_held);
+  const Vec3 before = lab.b.drone(0).p;
+  lab.run(6.0);  // held where it is (leader frame; the leader hovers): not on its way
+  CHECK((lab.b.drone(0).p - before).norm() < 0.3);  // its way to its slot is 2.1 m
+  CHECK((lab.b.drone(0).p - lab.world(lab.slots()[1])).norm() > 1.5);
+  CHECK(std::string(lab.b.out().fleet.alert) == alert);
 }

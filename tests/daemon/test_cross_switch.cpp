@@ -309,7 +309,8 @@ TEST_CASE("cross switch: B landed (no active drone) does not block A's switch") 
 TEST_CASE("cross switch: B still forming up -> A refuses at once naming it, then switches") {
   Lab lab;
   lab.marking = false;
-  lab.b.drone(1).p = Vec3(-4.5, -4.0, 0);  // far from its slot: a long form-up
+  lab.b.drone(0).p = Vec3(-0.9, -3.0, 0);  // its way to its slot clears A's uav2 (B's check)
+  lab.b.drone(1).p = Vec3(-9.5, -8.0, 0);  // far from its slot: a long form-up
   lab.run(0.3);
   REQUIRE(lab.a.request(OpKind::start, "tri", "hover").accepted);
   for (int k = 0; k < 2000 && (lab.a.step().supervisor().state() != FleetState::flying ||

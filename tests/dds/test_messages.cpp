@@ -471,3 +471,58 @@ TEST_CASE("dds messages: the form-up mark (switch id 0, formup) crosses alone") 
   REQUIRE(r);
   CHECK_FALSE(r->sw.formup);
 }
+
+TEST_CASE("dds messages: the leader share carries the sender's own followers, checked") {
+  ShareSource src;
+  src.daemon_id = "lab-a";
+  src.leader = "uav1";
+  src.pose.qw = 1;
+  src.pose.valid = true;
+  src.pose.capture_ns = 7'000'000'000;
+  src.send_ns = 7'010'000'000;
+  src.fleet.state = static_cast<std::uint8_t>(core::FleetState::flying);
+  core::FollowerSample own;
+  own.n = 2;
+  std::strcpy(own.drone[0].name, "uav1");  // the leader: listed, not active
+  std::strcpy(own.drone[1].name, "uav2");
+  own.drone[1].lx = -0.8;
+  own.drone[1].ly = 0.9;
+  own.drone[1].dz = 0.05;
+  own.drone[1].slot = core::Slot{-0.9, 0.9, 0, 0};
+  own.drone[1].active = true;
+  src.followers = &own;
+  LeaderShareMsg m{};
+  std::vector<SwitchPathMsg> paths;
+  std::vector<FollowerDroneMsg> followers;
+  fill_share(m, src, paths, followers);
+  REQUIRE(m.followers._length == 2);
+  std::string why;
+  auto r = remote_leader_from(m, "uav1", 9'000'000'000, why);
+  REQUIRE(r);
+  REQUIRE(r->n_followers == 2);
+  CHECK_FALSE(r->follower[0].active);
+  CHECK(std::string(r->follower[1].name) == "uav2");
+  CHECK(r->follower[1].lx == -0.8);
+  CHECK(r->follower[1].ly == 0.9);
+  CHECK(r->follower[1].dz == 0.05);
+  CHECK(r->follower[1].slot.lx == -0.9);
+  CHECK(r->follower[1].active);
+  // The three-argument form sends none.
+  LeaderShareMsg bare{};
+  fill_share(bare, src, paths);
+  CHECK(bare.followers._length == 0);
+  r = remote_leader_from(bare, "uav1", 9'000'000'000, why);
+  REQUIRE(r);
+  CHECK(r->n_followers == 0);
+  // A follower's non-finite value, or too many: the share is refused, naming it.
+  std::vector<FollowerDroneMsg> bad(followers);
+  bad[1].ly = std::nan("");
+  LeaderShareMsg b = m;
+  b.followers._buffer = bad.data();
+  CHECK_FALSE(remote_leader_from(b, "uav1", 9'000'000'000, why));
+  CHECK(why == "follower drone uav2: non-finite position or slot");
+  b = m;
+  b.followers._length = core::kMaxDaemonDrones + 1;
+  CHECK_FALSE(remote_leader_from(b, "uav1", 9'000'000'000, why));
+  CHECK(why == "the share's followers has 17 drones: at most 16");
+}

@@ -23,3 +23,4 @@ float64 switch_duration           # s, the whole switch
 bool switch_go                    # every follower daemon acked: fly from the start
 float64 switch_start_offset       # s: the start - this share's capture time
 bool switch_formup                # the switch is a form-up (switch_id 0: the sender plans one)
+FollowerDrone[] followers         # the sender's own followers (leader frame: where, slot)

@@ -38,6 +38,8 @@ struct RemoteLeaderSample {
   std::uint32_t seq = 0;               // A's sequence number
   char source[32] = {};                // A's dds.daemon_id
   SharedSwitch sw;                     // A's formation switch across daemons (id 0: none)
+  std::size_t n_followers = 0;         // A's own followers (none: A lists no follower daemon)
+  FollowerDrone follower[kMaxDaemonDrones] = {};  // leader frame: where each is, its slot
 };
 
 /// The sample's capture time on B's clock (s): its arrival minus its age when A sent it (the

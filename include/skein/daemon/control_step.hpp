@@ -213,9 +213,19 @@ class ControlStep {
   std::span<const core::FollowerSample> listed_followers() const noexcept;
   CrossFormup xf_ = CrossFormup::none;
   double xf_since_ = 0;
+  // The leader's daemon's leader waits where it took off (lead_at_, lead_yaw_) while a form-up
+  // across daemons is pending (lead_hold_): advance_leader_hold, leader_waits.
+  void advance_leader_hold(double t, Outputs& out) noexcept;
+  bool leader_waits() const noexcept;
+  bool lead_hold_ = false;
+  core::Vec3 lead_at_ = core::Vec3::Zero();
+  double lead_yaw_ = 0;
   // A follower daemon: the mark was seen since its start (the leader's daemon plans the
   // form-up), it waits for the plan (none held or dropped yet), since when, alerted.
   void follow_formup(double t, Outputs& out) noexcept;
+  // A follower daemon's own form-up (no mark seen: a late join) against the leader daemon's
+  // followers (its share) and its leader: core::check_join. False: held (alert).
+  bool join_clear(Outputs& out) noexcept;
   void drop_formup(Outputs& out, const char* why) noexcept;
   bool formup_mark_ = false;
   bool formup_wait_ = false;

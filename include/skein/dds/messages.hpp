@@ -82,17 +82,23 @@ struct ShareSource {
   std::int64_t send_ns = 0;            // now, CLOCK_MONOTONIC
   std::int64_t mono_to_real_ns = 0;    // CLOCK_REALTIME - CLOCK_MONOTONIC
   core::SharedSwitch sw;  // the loop's switch across daemons (start_s on CLOCK_MONOTONIC, s)
+  const core::FollowerSample* followers = nullptr;  // its own followers (null: none shared)
 };
 /// The leader share (<ns>/leader/share): strings point into `src` (keep it alive for the write);
 /// the switch's paths go into `paths` (resized to the switch's drones; kept for the write). The
 /// switch's start is sent as an offset from the pose's capture time (core/cross_switch.hpp).
 void fill_share(LeaderShareMsg& m, const ShareSource& src, std::vector<SwitchPathMsg>& paths);
+/// The same with the sender's own followers (src.followers' active drones) in `followers` (kept
+/// for the write); the one above sends none.
+void fill_share(LeaderShareMsg& m, const ShareSource& src, std::vector<SwitchPathMsg>& paths,
+                std::vector<FollowerDroneMsg>& followers);
 
 /// The remote leader sample from a received share, with its arrival (CLOCK_MONOTONIC ns).
 /// nullopt for another leader than `want_leader` (dds.remote_leader), an unknown fleet state or
 /// non-finite numbers; `why` says which. A bad switch part (too many paths, a name missing or
 /// too long) drops only the switch (sw.id 0: B keeps its leader) and says why in `switch_why`
-/// (when given; emptied otherwise).
+/// (when given; emptied otherwise). A bad followers part (more than core::kMaxDaemonDrones, a
+/// name, non-finite values) drops the whole share.
 std::optional<core::RemoteLeaderSample> remote_leader_from(const LeaderShareMsg& m,
                                                            const std::string& want_leader,
                                                            std::int64_t receive_ns,

@@ -177,6 +177,50 @@ std::string formup_events(const std::filesystem::path& log_dir) {
   return got;
 }
 
+// The form-up's starting geometry from ground truth (the failure output of the switch flight):
+// every 0.5 s from the first row where any drone is airborne (z > 0.3 m) for 14 s, the leader's
+// world x, y and each follower's position in the leader frame (x, y, dz), with the least
+// distance of A's uav2 to B's drones. What the joint plan starts from is in there.
+std::string start_geometry(const std::string& gt) {
+  const auto rows = skein::itest::read_gt(gt);
+  if (!rows.contains("uav1")) return "no ground truth of uav1\n";
+  const auto& L = rows.at("uav1");
+  std::size_t n = L.size();
+  for (const auto& [name, r] : rows) n = std::min(n, r.size());
+  std::size_t k0 = n;
+  for (std::size_t k = 0; k < n && k0 == n; ++k)
+    for (const auto& [name, r] : rows)
+      if (r[k].z > 0.3) k0 = k;
+  std::string s;
+  double next = -1;
+  char line[256];
+  for (std::size_t k = k0; k < n && L[k].t - (k0 < n ? L[k0].t : 0) <= 14.0; ++k) {
+    if (L[k].t < next) continue;
+    next = L[k].t + 0.5;
+    std::snprintf(line, sizeof line, "t %.1f leader (%.2f, %.2f, %.2f):", L[k].t - L[k0].t, L[k].x,
+                  L[k].y, L[k].z);
+    s += line;
+    double d2 = 1e9;
+    for (const char* f : {"uav2", "uav3", "uav4"}) {
+      if (!rows.contains(f)) continue;
+      const auto& F = rows.at(f)[k];
+      const double dx = F.x - L[k].x, dy = F.y - L[k].y;
+      const double lx = std::cos(L[k].yaw) * dx + std::sin(L[k].yaw) * dy;
+      const double ly = -std::sin(L[k].yaw) * dx + std::cos(L[k].yaw) * dy;
+      std::snprintf(line, sizeof line, " %s (%.2f, %.2f, %.2f)", f, lx, ly, F.z - L[k].z);
+      s += line;
+      if (std::string(f) != "uav2" && rows.contains("uav2")) {
+        const auto& U = rows.at("uav2")[k];
+        d2 = std::min(d2, std::sqrt((U.x - F.x) * (U.x - F.x) + (U.y - F.y) * (U.y - F.y) +
+                                    (U.z - F.z) * (U.z - F.z)));
+      }
+    }
+    std::snprintf(line, sizeof line, " | uav2 to B's %.2f m\n", d2);
+    s += line;
+  }
+  return s;
+}
+
 std::string figures(const std::map<std::string, double>& m) {
   std::string s;
   for (const auto& [n, e] : m) s += n + " " + std::to_string(e) + " m  ";
@@ -469,7 +513,9 @@ TEST_CASE("two daemons: A's formation switch moves A's and B's followers, B's ow
                                   << skein::itest::run("cat " + lab.dir / "flights" +
                                                        "/*/events.csv " + lab.dir / "flights-b" +
                                                        "/*/events.csv 2>&1")
-                                         .second);
+                                         .second
+                                  << "\nthe form-up's geometry (ground truth):\n"
+                                  << start_geometry(lab.gt()));
   WARN("A's form-up events:\n"
        << formup_events(lab.dir / "flights") << "B's form-up events:\n"
        << formup_events(lab.dir / "flights-b"));
