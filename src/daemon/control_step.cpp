@@ -910,8 +910,9 @@ std::span<const core::FollowerSample> ControlStep::listed_followers() const noex
 }
 
 // The leader's daemon, its fleet taking_off -> forming: its followers hold where they took off
-// while it waits (up to kFormupReady_s) for every follower daemon to hold its drones for the
-// joint form-up (the share's mark since the takeoff told them). Control-loop safe.
+// while it waits (kFormupReady_s; up to kFormupReadyMax_s while they come) for every follower
+// daemon to hold its drones for the joint form-up (the share's mark since the takeoff told them).
+// Control-loop safe.
 void ControlStep::begin_cross_formup(double t, Outputs& out) noexcept {
   fs_.hold_formup(sup_, leader_, cur_slot_);
   const auto& L = sup_.drone(leader_);
@@ -961,7 +962,8 @@ bool ControlStep::leader_waits() const noexcept {
 
 // The leader's daemon, every tick: the mark while taking off; the wait for the follower
 // daemons (all wait -> the joint plan is asked: FormationSwitch::request_formup joint; one does
-// not within kFormupReady_s -> formup_fallback); the end of the flown paths. Control-loop safe.
+// not within kFormupReady_s and is silent or flies its own form-up, or not within
+// kFormupReadyMax_s -> formup_fallback); the end of the flown paths. Control-loop safe.
 void ControlStep::advance_cross_formup(double t, Outputs& out) noexcept {
   if (xf_ == CrossFormup::none) {
     if (sup_.state() == FleetState::taking_off && shared_.id == 0)
@@ -994,10 +996,21 @@ void ControlStep::advance_cross_formup(double t, Outputs& out) noexcept {
     return formup_fallback(t, out, "the joint form-up was not asked (too many drones or busy)");
   }
   if (t - xf_since_ < core::kFormupReady_s) return;
-  char why[104];
+  // Past kFormupReady_s, still waiting while every follower daemon is fresh and none flies a
+  // form-up of its own: one whose drone is slow to take off (its takeoff reply came 20 s late
+  // in a loaded two-daemon flight) is still taking off, and comes (up to kFormupReadyMax_s).
   const auto& ids = cfg_->dds.follower_daemons;
-  std::snprintf(why, sizeof why, "follower daemon %.31s did not wait for the form-up in %.1f s",
-                missing < ids.size() ? ids[missing].c_str() : "?", core::kFormupReady_s);
+  char no[160];
+  const bool coming =
+      core::check_followers(remote, ids, t, core::kFollowerTimeout_s, no, sizeof no);
+  const double waited = t - xf_since_;
+  if (coming && waited < core::kFormupReadyMax_s) return;
+  char why[104];
+  if (coming)
+    std::snprintf(why, sizeof why, "follower daemon %.31s did not wait for the form-up in %.1f s",
+                  missing < ids.size() ? ids[missing].c_str() : "?", waited);
+  else
+    std::snprintf(why, sizeof why, "no joint form-up (%.80s)", no);
   formup_fallback(t, out, why);
 }
 
@@ -1174,8 +1187,9 @@ void ControlStep::follow_formup(double t, Outputs& out) noexcept {
 // than safety.min_separation_m to one: no form-up; its drones hold where they are in the leader
 // frame (FormationSwitch formup_held, as a dropped joint form-up), with an event "formup" and
 // the status alert naming the drones and the distance ("form-up not flown: uav4 would pass
-// 0.31 m from a's uav2 (its slot; min 0.50 m): holding"). A share without followers (the
-// leader's daemon lists no follower daemon): the leader only. Control-loop safe.
+// 0.31 m from a's uav2 (its slot) (min 0.50 m): holding"). The share carries the first
+// core::kMaxDaemonDrones of the leader daemon's drones; one without followers: the leader
+// only. Control-loop safe.
 bool ControlStep::join_clear(Outputs& out) noexcept {
   const auto& L = sup_.drone(leader_);
   const core::Pose leader{L.position, core::quat_from_yaw(L.yaw), L.yaw};
@@ -1312,7 +1326,8 @@ void ControlStep::record(const Snapshot& s, Outputs& out) noexcept {
   log_events(s, last_t_, out);
   fill_fleet(out);
   if (cross_) out.shared_switch = shared_;
-  if (remote_ || cross_) fill_follower_state(out);  // cross_: its own followers, for the share
+  // A leader's daemon (DDS on): its own followers, for its share (a late join checks them).
+  if (remote_ || cfg_->dds.enabled) fill_follower_state(out);
 }
 
 }  // namespace skein::daemon

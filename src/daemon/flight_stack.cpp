@@ -111,8 +111,7 @@ LoopIo FlightStack::loop_io() noexcept {
   }
   // A follower daemon's state for the leader's daemon; the leader's daemon's own followers, in
   // the same form, for its share (a late-joining follower daemon checks against them).
-  if (!cfg_.dds.remote_leader.empty() || !cfg_.dds.follower_daemons.empty())
-    io.follower_state = &follower_state_;
+  if (cfg_.dds.enabled) io.follower_state = &follower_state_;
   return io;
 }
 

@@ -318,7 +318,8 @@ void Bridge::publish_follower_state(std::int64_t mono, std::int64_t offset) {
 
 // The leader share: the leader's latest mocap sample (once per sample), its record, the fleet,
 // and the trajectory's acceleration while the fleet flies it (the followers' feed-forward);
-// with follower daemons listed, the switch across daemons and its own followers.
+// its own followers (leader frame: where, slot); with follower daemons listed, the switch
+// across daemons.
 void Bridge::publish_share(const daemon::FleetView& fleet, std::int64_t mono, std::int64_t offset) {
   const auto li = static_cast<std::size_t>(leader_);
   ShareSource src;
@@ -340,11 +341,9 @@ void Bridge::publish_share(const daemon::FleetView& fleet, std::int64_t mono, st
       }
   src.send_ns = mono;
   src.mono_to_real_ns = offset;
-  if (!opt_.follower_daemons.empty()) {
-    src.sw = stack_.shared_switch().load();
-    dds_->own_state = stack_.follower_state().load();
-    src.followers = &dds_->own_state;
-  }
+  if (!opt_.follower_daemons.empty()) src.sw = stack_.shared_switch().load();
+  dds_->own_state = stack_.follower_state().load();  // its own followers (any late join's check)
+  src.followers = &dds_->own_state;
   LeaderShareMsg m{};
   fill_share(m, src, dds_->paths, dds_->own);
   dds_write(dds_->share, &m);

@@ -277,7 +277,7 @@ TEST_CASE("cross formup: a late join whose way crosses A's uav2 holds, naming it
   lab.b.drone(0).p = Vec3(-0.9, 1.6, 0);  // its way to (-0.87, -0.5) crosses uav2's slot
   lab.run(0.3);
   REQUIRE(lab.a.request(OpKind::start, "tri", "hover").accepted);
-  lab.run(25.0);
+  lab.run(50.0);  // A waits for B (kFormupReadyMax_s: B's state is fresh), forms up alone, flies
   REQUIRE(lab.a.step().supervisor().state() == FleetState::flying);
   REQUIRE(lab.b.step().supervisor().state() == FleetState::idle);
   lab.sharing = true;  // B joins in flight

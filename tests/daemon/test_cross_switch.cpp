@@ -168,7 +168,9 @@ TEST_CASE("cross switch: A's form-up passing a follower daemon's drone is report
   d.slot = Slot{d.lx, d.ly, 0, 0};
   lab.state.receive_ns = static_cast<std::int64_t>(lab.a.t() * 1e9);
   REQUIRE(lab.a.request(OpKind::start, "tri", "hover").accepted);
-  for (int k = 0; k < 400 && lab.a.step().supervisor().state() != FleetState::flying; ++k) {
+  // B's state fresh, never waiting: A waits for it (kFormupReadyMax_s), then plans alone.
+  for (int k = 0; k < static_cast<int>(45.0 / FakeLab::kDt) && lab.a.out().fleet.alert[0] == '\0';
+       ++k) {
     lab.state.receive_ns = static_cast<std::int64_t>((lab.a.t() + FakeLab::kDt) * 1e9);
     lab.tick();
   }

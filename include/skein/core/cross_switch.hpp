@@ -53,7 +53,9 @@ inline constexpr double kMaxGoLate_s = 0.2;  // B drops a go whose start is furt
 inline constexpr double kMinStartOffset_s = -1.0;  // a shared start offset outside ...
 inline constexpr double kMaxStartOffset_s = 5.0;   // ... [-1, 5] s is refused
 inline constexpr double kFormupReady_s = 3.0;  // A waits this long for every daemon's formup_wait
-inline constexpr double kFormupWait_s = 6.0;   // B alerts when no form-up came within this
+inline constexpr double kFormupReadyMax_s = 30.0;  // ... and up to this while they are all fresh
+                                                   // and none flies a form-up of its own
+inline constexpr double kFormupWait_s = 6.0;       // B alerts when no form-up came within this
 inline constexpr double kMaxFormupLeft_s = 600.0;  // a follower state's formup_left_s bound
 
 /// One follower drone of a follower daemon, as it reports it.
