@@ -299,3 +299,29 @@ TEST_CASE("cross formup: a late join whose way crosses A's uav2 holds, naming it
   CHECK((lab.b.drone(0).p - lab.world(lab.slots()[1])).norm() > 1.5);
   CHECK(std::string(lab.b.out().fleet.alert) == alert);
 }
+
+// A B drone's takeoff reply 12 s late (seen 20 s under load in the two-daemon flight): A waits
+// for B past kFormupReady_s (B's state is fresh and B flies no form-up of its own), its leader
+// and follower holding where they took off, and flies ONE form-up with B once B waits.
+TEST_CASE("cross formup: A waits for a follower daemon whose drone is slow to take off") {
+  Lab lab;
+  crossing(lab);
+  lab.run(0.3);
+  REQUIRE(lab.a.request(OpKind::start, "tri", "hover").accepted);
+  bool delayed = false, across = false, alone = false;
+  for (int k = 0; k < static_cast<int>(40.0 / FakeLab::kDt) && !across; ++k) {
+    lab.tick();
+    auto& d = lab.b.drone(1);
+    if (!delayed && d.flight == skein::core::FlightStatus::taking_off) {
+      d.busy_until += 12.0;
+      delayed = true;
+    }
+    for (const auto& e : events(lab.a, "formup")) {
+      across = across || e.find("across 2 daemons") != std::string::npos;
+      alone = alone || e.find("its own followers") != std::string::npos;
+    }
+  }
+  REQUIRE(delayed);
+  CHECK(across);
+  CHECK_FALSE(alone);
+}

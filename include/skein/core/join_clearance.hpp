@@ -8,11 +8,16 @@
 //  - path k to fixed point q: min over s of |p_k(s) - q| (the point's distance to the segment);
 //  - paths j, k: min over s of |(a_k - a_j) + s ((b_k - a_k) - (b_j - a_j))| (the relative
 //    position is linear in s).
-// A least distance under the min separation is a conflict: B refuses to join (its drones stay
-// on the ground) and says which drones and how close.
-// Pure functions on plain values. NOT wired into ControlStep yet: taken at B's takeoff the
-// leader-frame starts are not where B's form-up begins (A's leader flies on during B's climb),
-// and the first wiring refused every late join; the starts must be taken at the form-up.
+// A least distance under the min separation is a conflict, named (which drones, how close).
+// Wired into ControlStep::join_clear: a follower daemon that plans its own form-up (it never
+// saw the leader daemon's form-up mark: a late join) checks each drone's way against fixed
+// points, the leader and the leader daemon's followers from its share (each where it is and at
+// its slot), with the starts taken when its fleet reaches `forming`: after the climb, in the
+// leader frame of that tick (taken at B's takeoff, as first wired, they were not where B's
+// form-up begins: A's leader flew on during the climb, and every late join was refused). On a
+// conflict its drones hold where they are (leader frame) and the status alert names it. Its
+// own drones are not checked against each other there (its form-up plan keeps them apart).
+// Pure functions on plain values.
 #pragma once
 
 #include <cstddef>
