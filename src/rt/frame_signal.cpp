@@ -43,6 +43,7 @@ bool FrameSignal::spin_newer(std::uint32_t seen, std::int64_t until_ns) const no
 
 void FrameSignal::notify(std::int64_t rx_ns) noexcept {
   rx_ns_.store(rx_ns, std::memory_order_release);
+  notify_ns_.store(mono_ns(), std::memory_order_release);
   seq_.fetch_add(1, std::memory_order_acq_rel);
   syscall(SYS_futex, word(seq_), FUTEX_WAKE_PRIVATE, INT_MAX, nullptr, nullptr, 0);
 }

@@ -26,40 +26,68 @@ TickWake wait_periodic(std::int64_t deadline_ns) noexcept {
   return w;
 }
 
-std::int64_t expected_frame_ns(std::int64_t last_rx_ns, std::int64_t frame_ns,
-                               std::int64_t now_ns) noexcept {
-  if (last_rx_ns <= 0 || frame_ns <= 0) return 0;
-  if (last_rx_ns > now_ns) return last_rx_ns + frame_ns;
-  const std::int64_t k = (now_ns - last_rx_ns) / frame_ns + 1;
-  return last_rx_ns + k * frame_ns;
+namespace {
+/// floor(a / b) for b > 0.
+std::int64_t floor_div(std::int64_t a, std::int64_t b) noexcept {
+  const std::int64_t q = a / b;
+  return (a % b != 0 && a < 0) ? q - 1 : q;
+}
+}  // namespace
+
+AlignedPlan plan_aligned(std::int64_t deadline_ns, std::int64_t half_ns, std::int64_t spin_ns,
+                         std::int64_t last_rx_ns, std::int64_t used_rx_ns) noexcept {
+  AlignedPlan p;
+  const std::int64_t frame = 2 * half_ns;
+  p.expect_ns = deadline_ns;
+  if (last_rx_ns > 0 && frame > 0) {
+    const std::int64_t k = floor_div(deadline_ns - last_rx_ns + half_ns, frame);
+    const std::int64_t k_min =
+        used_rx_ns > 0 ? floor_div(used_rx_ns + half_ns - last_rx_ns, frame) + 1 : k;
+    p.expect_ns = last_rx_ns + std::max(k, k_min) * frame;
+  }
+  p.open_ns = p.expect_ns - half_ns;
+  p.close_ns = p.expect_ns + half_ns;
+  p.spin_from_ns = p.close_ns;
+  p.spin_until_ns = p.close_ns;
+  if (spin_ns > 0) {
+    p.spin_from_ns = std::max(p.expect_ns - spin_ns, p.open_ns);
+    p.spin_until_ns = std::min(p.expect_ns + spin_ns, p.close_ns);
+  }
+  return p;
 }
 
-// With a spin: sleep (futex) to expected - spin, spin to expected + spin, then sleep again to the
-// window's end; a frame at any point ends the wait. The spin is bounded by 2 x spin per tick.
+// Sleep to the window's opening; a frame already in it starts the tick. Else, with a spin: sleep
+// (futex) to expect - spin, spin to expect + spin, expect re-planned from the newest frame
+// (frames before the opening refine the grid) and moved by the receiver's notify lag (the spin
+// ends on the notify, which comes after the decode); then sleep (futex) to the window's end. A
+// frame at any point ends the wait. The spin is bounded by 2 x spin per tick.
 TickWake wait_aligned(std::int64_t deadline_ns, std::int64_t half_ns, const FrameSignal& frames,
-                      bool& by_frame, std::int64_t spin_ns) noexcept {
-  sleep_until(deadline_ns - half_ns);
+                      bool& by_frame, std::int64_t spin_ns, std::int64_t used_rx_ns) noexcept {
+  const AlignedPlan p =
+      plan_aligned(deadline_ns, half_ns, spin_ns, frames.last_rx_ns(), used_rx_ns);
+  sleep_until(p.open_ns);
   const std::uint32_t seen = frames.seq();
-  const std::int64_t end = deadline_ns + half_ns;
-  by_frame = false;
-  if (spin_ns > 0) {
-    const std::int64_t expect = expected_frame_ns(frames.last_rx_ns(), 2 * half_ns, mono_ns());
-    if (expect > 0 && expect - spin_ns < end) {
-      by_frame = frames.wait_newer(seen, expect - spin_ns) ||
-                 frames.spin_newer(seen, std::min(expect + spin_ns, end));
-    }
+  const std::int64_t rx = frames.last_rx_ns();
+  by_frame = frame_starts_tick(rx, p.open_ns, used_rx_ns);
+  if (!by_frame && spin_ns > 0) {
+    const AlignedPlan q = plan_aligned(p.expect_ns, half_ns, spin_ns, rx, used_rx_ns);
+    const std::int64_t lag = notify_lag_ns(frames.last_notify_ns(), rx, half_ns);
+    const std::int64_t until = std::min(q.spin_until_ns + lag, p.close_ns);
+    if (q.spin_from_ns + lag < until)
+      by_frame = frames.wait_newer(seen, q.spin_from_ns + lag) || frames.spin_newer(seen, until);
   }
-  if (!by_frame) by_frame = frames.wait_newer(seen, end);
+  if (!by_frame) by_frame = frames.wait_newer(seen, p.close_ns);
   TickWake w;
   w.wake_ns = mono_ns();
-  w.late_ns = w.wake_ns - (by_frame ? frames.last_rx_ns() : deadline_ns + half_ns);
+  w.late_ns = w.wake_ns - (by_frame ? frames.last_rx_ns() : p.close_ns);
   return w;
 }
 
 TickWake TickWaiter::wait() noexcept {
   if (half_ == 0 || frames_ == nullptr) return wait_periodic(next_);
   bool by_frame = false;
-  const TickWake w = wait_aligned(next_, half_, *frames_, by_frame, spin_);
+  const TickWake w = wait_aligned(next_, half_, *frames_, by_frame, spin_, used_rx_);
+  used_rx_ = frames_->last_rx_ns();
   (by_frame ? aligned_ : unaligned_).fetch_add(1, std::memory_order_relaxed);
   return w;
 }

@@ -82,24 +82,6 @@ TEST_CASE(
   CHECK(s.last_rx_ns() == 77);
 }
 
-TEST_CASE("expected frame: the latest frame plus whole frame periods, the first after now") {
-  using skein::rt::expected_frame_ns;
-  CHECK(expected_frame_ns(0, 100, 50) == 0);     // no frame yet
-  CHECK(expected_frame_ns(1000, 0, 1050) == 0);  // no period
-  CHECK(expected_frame_ns(1000, 100, 1000) == 1100);
-  CHECK(expected_frame_ns(1000, 100, 1050) == 1100);
-  CHECK(expected_frame_ns(1000, 100, 1099) == 1100);
-  CHECK(expected_frame_ns(1000, 100, 1100) == 1200);  // strictly after now
-  CHECK(expected_frame_ns(1000, 100, 1350) == 1400);
-  CHECK(expected_frame_ns(2000, 100, 1500) == 2100);  // a stamp after now: the next period
-  for (std::int64_t now = 1000; now < 3000; now += 7) {
-    const std::int64_t e = expected_frame_ns(1000, 100, now);
-    CHECK(e > now);
-    CHECK(e - now <= 100);
-    CHECK((e - 1000) % 100 == 0);
-  }
-}
-
 TEST_CASE("aligned wait with a spin: a frame in the window starts the tick, none -> window's end") {
   using skein::rt::FrameSignal;
   using skein::rt::TickWake;
@@ -116,13 +98,14 @@ TEST_CASE("aligned wait with a spin: a frame in the window starts the tick, none
     s.notify(mono_ns());
   });
   bool by_frame = false;
-  const TickWake w = wait_aligned(deadline, half, s, by_frame, spin);
+  const TickWake w = wait_aligned(deadline, half, s, by_frame, spin, s.last_rx_ns());
   t.join();
   CHECK(by_frame);
   CHECK(w.wake_ns >= s.last_rx_ns());
   // No frame: the spin around the expected one ends, then the window's end.
   const std::int64_t d2 = mono_ns() + 30'000'000;
-  const TickWake w2 = wait_aligned(d2, half, s, by_frame, spin);
+  const skein::rt::AlignedPlan p2 = skein::rt::plan_aligned(d2, half, spin, s.last_rx_ns());
+  const TickWake w2 = wait_aligned(d2, half, s, by_frame, spin, s.last_rx_ns());
   CHECK_FALSE(by_frame);
-  CHECK(w2.wake_ns >= d2 + half);
+  CHECK(w2.wake_ns >= p2.close_ns);
 }
