@@ -89,7 +89,7 @@ void add_options(CLI::App& app, Cli& o) {
       ->check(CLI::Range(-20, 19));
   app.add_option("--frame-spin-us", o.frame_spin_us,
                  "loop.frame_spin_us of every fleet run: the aligned loop spins +-N us around "
-                 "the expected mocap frame (0: sleep only; default: the config's, 50)")
+                 "the expected mocap frame (0: sleep only; default: the config's, 0)")
       ->check(CLI::Range(-1, 2000));
   app.add_option("--fleet-sizes", o.fleet_sizes, "drone counts of the scale section")
       ->delimiter(',')

@@ -16,7 +16,8 @@ struct LoopOptions {
   // With align_to_mocap: the wait spins (no syscall) from this long before the expected frame
   // (the last frame's receive time + whole frame periods) to as long after it, instead of
   // sleeping: a halted CPU / vCPU takes tens to hundreds of us to wake. At most 2 x this per
-  // tick of one core (0.5 % at 50 Hz for 50 us); 0 = sleep only (rt::wait_aligned).
+  // tick of one core (0.5 % at 50 Hz for 50 us); 0 = sleep only (rt::wait_aligned,
+  // rt::plan_aligned).
   int frame_spin_us = 0;
   int cpu = -1;  // pin the loop's thread to this CPU (rt::pin_to_cpu); -1 = not pinned
 };
