@@ -223,6 +223,24 @@ Timing read_timing(const std::string& path) {
   return tm;
 }
 
+json stale_ticks(const std::vector<std::int64_t>& rx, const std::vector<std::int64_t>& wire,
+                 const std::vector<std::int64_t>& wakes, std::int64_t frame_ns) {
+  long n = 0, just_after = 0, none = 0, other = 0;
+  for (std::int64_t w : wakes) {
+    const std::int64_t m = latest_before(rx, w);
+    if (m <= 0 || w - m <= frame_ns / 2) continue;
+    ++n;
+    const auto next = std::upper_bound(wire.begin(), wire.end(), w);
+    if (w - m > frame_ns * 3 / 2)
+      ++none;
+    else if (next != wire.end() && *next - w < 1'500'000)
+      ++just_after;
+    else
+      ++other;
+  }
+  return {{"n", n}, {"frame_just_after", just_after}, {"no_frame", none}, {"other", other}};
+}
+
 namespace {
 
 json figures(const ChildArgs& a, const daemon::FlightStack& stack, int policy, const Window& w,
@@ -304,7 +322,7 @@ json pose_age_inside(const FrameStamps& stamps, std::size_t rx1, const Timing& t
 ///                   up to notify(), the asio thread's wake-up, the first sendmmsg)
 ///   first_to_last_rc  the tick's first -> last rc datagram (the batch itself; the floor's part)
 void wire_figures(const Sniffer& sniffer, const Window& win, const FrameStamps& stamps,
-                  const Timing& tm, json& r) {
+                  const Timing& tm, std::int64_t frame_ns, json& r) {
   const std::int64_t off = (win.off0 + win.off1) / 2;
   std::vector<std::int64_t> fr;
   for (std::int64_t t : sniffer.frames()) fr.push_back(t - off);
@@ -354,6 +372,9 @@ void wire_figures(const Sniffer& sniffer, const Window& win, const FrameStamps& 
                       {"rx_to_wake", r.value("pose_age_inside_us", json())},
                       {"wake_to_first_rc", stats_json(stats_of(first))},
                       {"first_to_last_rc", stats_json(stats_of(spread))}};
+    const std::vector<std::int64_t> rx_all(stamps.t.begin(),
+                                           stamps.t.begin() + static_cast<long>(win.rx1));
+    r["stale_ticks"] = stale_ticks(rx_all, fr, tm.wakes, frame_ns);
   }
   r["pose_age_outside_us"] = stats_json(stats_of(age_out));
   r["rc_datagrams"] = lat.size();
@@ -401,7 +422,8 @@ json fly_and_measure(const ChildArgs& a, const config::Config& cfg, Sniffer* sni
   r["dds"] = a.dds;
   if (!bridge_stats.is_null()) r["dds_bridge"] = bridge_stats;
   r["pose_age_inside_us"] = pose_age_inside(stamps, w.rx1, tm);
-  if (sniffer) wire_figures(*sniffer, w, stamps, tm, r);
+  if (sniffer)
+    wire_figures(*sniffer, w, stamps, tm, static_cast<std::int64_t>(1e9 / cfg.mocap.rate_hz), r);
   // The lab is not the thing measured: a SCHED_FIFO run starts the sim at SCHED_FIFO too
   // (kSimFifoPriority, below the daemon's threads); what it got, beside its on-time ticks.
   r["sim_policy"] = sim.policy();

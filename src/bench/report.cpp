@@ -153,6 +153,15 @@ void latency_table(const json& out, std::ostringstream& t) {
                       p("first_to_last_rc"));
         t << line;
       }
+      if (l.contains("stale_ticks") && l["stale_ticks"].is_object()) {
+        const json& s = l["stale_ticks"];
+        std::snprintf(line, sizeof line,
+                      "          stale ticks (pose > half a frame old) %ld: frame just after the "
+                      "wake %ld, no frame for 1.5 frames %ld, other %ld\n",
+                      s.value("n", 0L), s.value("frame_just_after", 0L), s.value("no_frame", 0L),
+                      s.value("other", 0L));
+        t << line;
+      }
     }
   }
 }

@@ -165,6 +165,7 @@ void run_latency(const RunContext& c, json& out) {
           l["pose_age_outside_p99_us"] = r["pose_age_outside_us"]["p99"];
           l["wake_to_rc_us"] = r["wake_to_rc_us"];
           l["stages_us"] = r.value("stages_us", json());
+          l["stale_ticks"] = r.value("stale_ticks", json());
           l["rc_datagrams"] = r["rc_datagrams"];
           l["sniffer_kernel_drops"] = r["sniffer_kernel_drops"];
           l["aligned_ticks"] = r["aligned_ticks"];

@@ -172,3 +172,29 @@ TEST_CASE("timing.csv read back: a follower daemon's remote_capture_ns, 0 for an
   CHECK(tm.late[0] == Approx(12.345));
   CHECK(tm.overruns == 1);
 }
+
+TEST_CASE("stale ticks: a pose older than half a frame, by why (frame just after, none, other)") {
+  using skein::bench::stale_ticks;
+  const std::int64_t ms = 1'000'000, frame = 8 * ms;  // 125 Hz
+  // Frames received at 0, 8, 16, 24 ms, then a stall to 60 ms; on the wire 50 us earlier, except
+  // the 40 ms one, on the wire but received only at 42.9 ms (the receiver late).
+  const std::vector<std::int64_t> rx{1 * ms, 9 * ms, 17 * ms, 25 * ms, 43 * ms, 61 * ms};
+  std::vector<std::int64_t> wire;
+  for (std::int64_t t : rx) wire.push_back(t - 50'000);
+  wire[4] = 40 * ms;  // received 3 ms after it was on the wire
+  const std::vector<std::int64_t> wakes{
+      1 * ms + 200'000,   // fresh: not stale
+      9 * ms + 4 * ms,    // 4 ms old = half a frame: not stale
+      16 * ms + 900'000,  // 7.9 ms old, the frame on the wire 50 us later: just after
+      41 * ms,            // 16 ms old > 1.5 frames: no frame
+      42 * ms + 500'000,  // 17.5 ms old: no frame
+      59 * ms,            // 16 ms old: no frame
+      43 * ms + 6 * ms,   // 6 ms old, next frame 12 ms later: other
+  };
+  const nlohmann::json j = stale_ticks(rx, wire, wakes, frame);
+  CHECK(j["n"] == 5);
+  CHECK(j["frame_just_after"] == 1);
+  CHECK(j["no_frame"] == 3);
+  CHECK(j["other"] == 1);
+  CHECK(stale_ticks({}, {}, wakes, frame)["n"] == 0);  // no frames at all: nothing to judge
+}

@@ -46,6 +46,16 @@ struct Timing {
 };
 Timing read_timing(const std::string& path);
 
+/// Ticks whose pose was stale (older than half a frame period `frame_ns` at the wake, from the
+/// daemon's own receive stamps `rx`, sorted), by why (issue #18): `frame_just_after` the next
+/// frame was on the wire (`wire`, sorted) within 1.5 ms after the wake (the tick started just
+/// before its frame: the aligned window's edge), `no_frame` none had been received for 1.5 frame
+/// periods (the stream, the sim or the machine stalled: no waiting policy helps), `other` the rest.
+/// JSON {n, frame_just_after, no_frame, other}. Not control-loop safe (bench only).
+nlohmann::json stale_ticks(const std::vector<std::int64_t>& rx,
+                           const std::vector<std::int64_t>& wire,
+                           const std::vector<std::int64_t>& wakes, std::int64_t frame_ns);
+
 struct ChildArgs {
   int drones = 3;
   double rate_hz = 50;
