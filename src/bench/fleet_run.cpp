@@ -20,6 +20,8 @@
 #include <vector>
 
 #include "skein/bench/alloc_count.hpp"
+#include "skein/bench/cyclictest.hpp"
+#include "skein/bench/interleave.hpp"
 #include "skein/bench/lab.hpp"
 #include "skein/bench/proc_stats.hpp"
 #include "skein/bench/sim_process.hpp"
@@ -165,10 +167,44 @@ std::int64_t real_minus_mono() {
 
 namespace {
 
+/// The loop section's cyclictest slices in the child's window (ChildArgs::cyclictest_slice_s).
+struct CtSlices {
+  double rate_hz = 0, slice_s = 0;
+  bool fifo = false;
+  int nice = 0;
+  std::vector<Span> spans;  // each cyclictest run, fork to exit (CLOCK_MONOTONIC)
+  std::vector<Histogram> hists;
+  std::string why;  // the first failed run's reason ("" none)
+};
+
+/// `seconds` of loop slices and `seconds` of cyclictest runs, alternating (loop first), each of
+/// ct.slice_s. A failed run is said (ct.why) and its time left to the loop.
+void run_slices(CtSlices& ct, double seconds) {
+  const int n = slice_count(seconds, ct.slice_s);
+  const long loops = slice_loops(ct.rate_hz, ct.slice_s);
+  for (int k = 0; k < n; ++k) {
+    sleep_s(ct.slice_s);
+    Histogram h;
+    std::string why;
+    const std::int64_t t0 = rt::mono_ns();
+    const bool ok =
+        ct.why.empty() && cyclictest_run(ct.rate_hz, ct.fifo, ct.slice_s, ct.nice, loops, h, why);
+    const std::int64_t t1 = rt::mono_ns();
+    if (ok) {
+      ct.spans.push_back({t0, t1});
+      ct.hists.push_back(std::move(h));
+    } else {
+      if (ct.why.empty()) ct.why = why;
+      sleep_s(ct.slice_s);
+    }
+  }
+}
+
 /// The measured window: one flight of the flight log (time column = monotonic s), the sniffer
-/// recording, the loop's thread counted. False: the flight directory could not be created.
+/// recording, the loop's thread counted; with `ct`, cyclictest's slices in it (run_slices).
+/// False: the flight directory could not be created.
 bool measure(daemon::FlightStack& stack, Sniffer* sniffer, const FrameStamps& stamps, long loop_tid,
-             int sim_pid, double seconds, Window& w) {
+             int sim_pid, double seconds, Window& w, CtSlices* ct) {
   const auto flight = stack.logger().begin_flight(std::int64_t{0});
   if (!flight) return false;
   w.flight = *flight;
@@ -182,7 +218,10 @@ bool measure(daemon::FlightStack& stack, Sniffer* sniffer, const FrameStamps& st
   w.lcpu0 = thread_cpu_ns(loop_tid), w.cpu0 = process_cpu_s();
   w.w0 = rt::mono_ns();
   alloc::start(loop_tid);
-  sleep_s(seconds);
+  if (ct)
+    run_slices(*ct, seconds);
+  else
+    sleep_s(seconds);
   w.allocs = alloc::stop();
   w.w1 = rt::mono_ns();
   w.lcpu1 = thread_cpu_ns(loop_tid), w.cpu1 = process_cpu_s();
@@ -385,14 +424,20 @@ json fly_and_measure(const ChildArgs& a, const config::Config& cfg, Sniffer* sni
   if (const std::string why = fly_fleet(stack); !why.empty()) return {{"error", why}};
   sleep_s(1.5);  // the leader on its trajectory, followers in formation
   Window w;
-  if (!measure(stack, sniffer, stamps, loop_tid, sim_pid, a.seconds, w))
+  CtSlices ct;
+  ct.rate_hz = a.rate_hz, ct.slice_s = a.cyclictest_slice_s, ct.fifo = a.fifo;
+  ct.nice = a.fifo ? 0 : a.nice;
+  if (!measure(stack, sniffer, stamps, loop_tid, sim_pid, a.seconds, w,
+               a.cyclictest_slice_s > 0 ? &ct : nullptr))
     return {{"error", "flight log directory could not be created"}};
   stack.stop();
   if (sniffer) sniffer->stop();
   json bridge_stats;
 #if SKEIN_WITH_DDS
   if (const auto* b = dynamic_cast<const dds::Bridge*>(bridge.get()))
-    bridge_stats = {{"cycles", b->stats().cycles}, {"shares", b->stats().shares}};
+    bridge_stats = {{"cycles", b->stats().cycles},
+                    {"shares", b->stats().shares},
+                    {"shares_mid_gap", b->stats().shares_mid_gap}};
 #endif
   bridge.reset();
 
@@ -401,6 +446,23 @@ json fly_and_measure(const ChildArgs& a, const config::Config& cfg, Sniffer* sni
   r["dds"] = a.dds;
   if (!bridge_stats.is_null()) r["dds_bridge"] = bridge_stats;
   r["pose_age_inside_us"] = pose_age_inside(stamps, w.rx1, tm);
+  if (a.cyclictest_slice_s > 0) {  // the loop's ticks outside cyclictest's runs, like for like
+    const std::vector<double> own = lateness_outside(tm.wakes, tm.late, w.w0, w.w1, ct.spans);
+    const std::vector<double> all = lateness_outside(tm.wakes, tm.late, w.w0, w.w1, {});
+    std::vector<double> beside;  // the ticks during cyclictest's runs (not judged)
+    for (const Span& s : ct.spans)
+      for (double v : lateness_outside(tm.wakes, tm.late, s.begin_ns, s.end_ns, {}))
+        beside.push_back(v);
+    r["lateness_us"] = stats_json(stats_of(own));
+    r["ticks"] = own.size();
+    r["lateness_beside_cyclictest_us"] = stats_json(stats_of(beside));
+    r["ticks_in_window"] = all.size();
+    json c = ct.why.empty() ? cyclictest_json(pool(ct.hists)) : json{{"error", ct.why}};
+    c["runs"] = ct.hists.size();
+    c["loops_per_run"] = slice_loops(a.rate_hz, a.cyclictest_slice_s);
+    r["cyclictest_us"] = c;
+    r["slice_s"] = a.cyclictest_slice_s;
+  }
   if (sniffer) wire_figures(*sniffer, w, stamps, tm, r);
   // The lab is not the thing measured: a SCHED_FIFO run starts the sim at SCHED_FIFO too
   // (kSimFifoPriority, below the daemon's threads); what it got, beside its on-time ticks.
@@ -464,6 +526,7 @@ json run_child_process(const std::string& self, const ChildArgs& a) {
       << (a.sniff ? " --sniff" : "") << (a.align ? " --align" : "") << " --pin loop=" << a.loop_cpu
       << ",io=" << a.io_cpu << " --nice " << a.nice << " --frame-spin-us " << a.frame_spin_us
       << (a.dds ? " --dds-child" : "");
+  if (a.cyclictest_slice_s > 0) cmd << " --cyclictest-slice-s " << a.cyclictest_slice_s;
   std::fprintf(
       stderr, "skein-bench: %d drones, %g Hz, %s%s%s%s%s, %g s%s ...\n", a.drones, a.rate_hz,
       a.fifo ? "fifo" : "other", a.nice != 0 ? (", nice " + std::to_string(a.nice)).c_str() : "",

@@ -29,6 +29,9 @@ json LoadSample::end() const {
 
 namespace {
 
+/// The loop section's slice: the loop and cyclictest alternate this long (bench/interleave.hpp).
+constexpr double kCyclictestSliceS = 1.0;
+
 /// The figures every fleet entry carries from its run: each daemon thread's CPU, the sim's
 /// CPU and its on-time ticks (when it reports them), and the pins the run had.
 void copy_costs(const json& r, json& e) {
@@ -275,11 +278,24 @@ void run_loop(const RunContext& ctx, json& out, std::vector<Target>& targets) {
     for (double hz : ctx.loop_rates)
       for (bool dds : ctx.dds_modes) {
         const LoadSample load;
-        const json r = run_child_process(ctx.self, child_args(ctx, 3, hz, ff, false, false, dds));
-        std::fprintf(stderr, "skein-bench: cyclictest %g Hz %s ...\n", hz, ff ? "fifo" : "other");
-        const json c = cyclictest(hz, ff, ctx.seconds, ff ? 0 : ctx.nice);
+        // cyclictest inside the loop child's window, in alternating slices (interleave.hpp): the
+        // two samples see the same machine, not two conditions seconds apart.
+        ChildArgs a = child_args(ctx, 3, hz, ff, false, false, dds);
+        a.cyclictest_slice_s = kCyclictestSliceS;
+        const json r = run_child_process(ctx.self, a);
+        const json c = r.contains("cyclictest_us") ? r["cyclictest_us"]
+                                                   : json{{"error", "the loop child ran none"}};
         json e;
         e["machine"] = load.end();  // around both: the loop's run and cyclictest's
+        e["method"] =
+            "interleaved: one loop child flies for 2 x --seconds; the window alternates "
+            "--seconds of loop slices and of cyclictest runs (-l rate x slice_s samples each, "
+            "the loop's rate, policy and nice), loop first; lateness_us pools the loop's ticks "
+            "outside cyclictest's runs (fork to exit), cyclictest_us the runs' summed histograms; "
+            "lateness_beside_cyclictest_us: the loop's ticks during the runs (not judged)";
+        e["slice_s"] = kCyclictestSliceS;
+        if (r.contains("lateness_beside_cyclictest_us"))
+          e["lateness_beside_cyclictest_us"] = r["lateness_beside_cyclictest_us"];
         e["rate_hz"] = hz;
         e["policy"] = ff ? "fifo" : "other";
         e["dds"] = dds;
@@ -301,13 +317,11 @@ void run_loop(const RunContext& ctx, json& out, std::vector<Target>& targets) {
           const double lp99 = r["lateness_us"]["p99"].get<double>();
           const double mean = r["lateness_us"]["mean"].get<double>();
           const bool cok = !c.contains("error");
-          const double cp99 = cok ? c["p99"].get<double>() : NAN;
-          e["ratio_p99"] = cok && cp99 > 0 ? json(r1(100 * lp99 / cp99) / 100) : json(nullptr);
+          const Verdict v = judge_lateness(lp99, cok ? c["p99"].get<double>() : NAN);
+          e["ratio_p99"] = std::isfinite(v.ratio) ? json(r1(100 * v.ratio) / 100) : json(nullptr);
           const std::string tag = std::to_string(static_cast<int>(hz)) + " Hz " +
                                   (ff ? "fifo" : "other") + dds_tag(dds);
-          targets.push_back({"lateness p99 / cyclictest p99, " + tag,
-                             cok && cp99 > 0 ? lp99 / cp99 : NAN, "<= 1.5",
-                             cok && lp99 <= 1.5 * std::max(cp99, 1.0)});
+          targets.push_back({"lateness p99 / cyclictest p99, " + tag, v.ratio, "<= 1.5", v.pass});
           const double pct = 100.0 * mean / (1e6 / hz);
           targets.push_back(
               {"mean lateness % of period, " + tag, r1(pct * 100) / 100, "< 3", pct < 3.0});

@@ -1,7 +1,8 @@
 // skein-bench: how fast and how tight the daemon is (issue 7). One run measures
 //   loop     the real ControlLoop (3 simulated drones flying) at 50/100/500 Hz, SCHED_OTHER and
 //            SCHED_FIFO: wake-up lateness p50/p99/max and overruns, beside cyclictest run with
-//            the same period and policy (the machine's floor);
+//            the same period and policy (the machine's floor) in alternating 1 s slices of the
+//            same window (bench/interleave.hpp), each side's samples pooled;
 //   latency  from a mocap datagram on the wire to the rc datagram it caused on the wire, and the
 //            age of the pose when the control law used it, each fleet size under SCHED_OTHER
 //            and SCHED_FIFO;
@@ -60,7 +61,7 @@ namespace {
 struct Cli {
   bool quick = false, child = false, child_remote = false, fifo = false, sniff = false,
        align = false, dds_child = false;
-  double seconds = 0, rate = 50;
+  double seconds = 0, rate = 50, cyclictest_slice_s = 0;
   int drones = 3, load = 0, loop_cpu = -1, io_cpu = -1, nice = 0, frame_spin_us = -1;
   std::string json_path, only = "parse,scale,latency,loop,floor,remote", sim, pin, dds = "off";
   std::vector<int> fleet_sizes = {1, 3, 10, 50, 64, 200};
@@ -118,6 +119,10 @@ void add_options(CLI::App& app, Cli& o) {
   app.add_flag("--sniff", o.sniff, "internal (--child)")->group("");
   app.add_flag("--align", o.align, "internal (--child): loop.align_to_mocap")->group("");
   app.add_flag("--dds-child", o.dds_child, "internal (--child): the DDS bridge on")->group("");
+  app.add_option("--cyclictest-slice-s", o.cyclictest_slice_s,
+                 "internal (--child): cyclictest slices in the window (the loop section)")
+      ->group("")
+      ->check(CLI::Range(0.0, 60.0));
 }
 
 /// Every section asked for, in order, into one JSON document and its targets.
@@ -197,6 +202,7 @@ int main(int argc, char** argv) {
     a.nice = o.nice;
     a.frame_spin_us = o.frame_spin_us;
     a.dds = o.dds_child;
+    a.cyclictest_slice_s = o.cyclictest_slice_s;
     std::printf("\n%s\n", bench::child_run(a).dump().c_str());
     return 0;
   }

@@ -138,7 +138,7 @@ std::size_t ControlLoop::take_requests() noexcept {
   return nops;
 }
 
-void ControlLoop::send_outputs() noexcept {
+void ControlLoop::send_outputs(std::int64_t wake_ns) noexcept {
   if (!io_.fleet) return;
   for (std::size_t i = 0; i < step_.size(); ++i) {
     io_.fleet->set_rc(i, out_.rc[i]);
@@ -147,7 +147,7 @@ void ControlLoop::send_outputs() noexcept {
         io_.fleet->request(i, a.action, a.seq))
       sent_seq_[i] = a.seq;
   }
-  io_.fleet->notify();
+  io_.fleet->notify(wake_ns);
 }
 
 // Replies go to the ring they came from (kLocalBit: the daemon's own); those a ring refuses
@@ -235,7 +235,8 @@ void ControlLoop::run() noexcept {
     s.followers = std::span<const core::FollowerSample>(
         followers_.data(), io_.followers ? std::min(io_.n_followers, followers_.size()) : 0);
     step_.control(s, static_cast<double>(w.wake_ns) * 1e-9, out_);
-    send_outputs();  // the rc out first (notify): records, replies, logs and status after it
+    send_outputs(
+        w.wake_ns);  // the rc out first (notify): records, replies, logs and status after it
     step_.record(s, out_);
     if (io_.shared_switch) io_.shared_switch->store(out_.shared_switch);
     if (io_.follower_state) io_.follower_state->store(out_.follower);

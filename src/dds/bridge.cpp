@@ -52,8 +52,14 @@ struct Bridge::Dds {
   dds_entity_t path = 0, path_cond = 0;                      // the leader's Path reader
   core::ReferencePath path_scratch;                          // path_from's output
   dds_entity_t follower = 0, follower_reader = 0, follower_cond = 0;  // follower states
-  std::vector<SwitchPathMsg> paths;                                   // the share's switch paths
-  std::vector<FollowerDroneMsg> fdrones;                              // the follower state's drones
+  // The leader share after the tick's rc (publish_phase.hpp, share_due): a guard condition on
+  // the waitset that FleetIo's I/O thread triggers after each rc pass (tello::RcSentHook).
+  struct RcSent final : tello::RcSentHook {
+    dds_entity_t guard = 0;
+    void rc_sent() noexcept override { dds_set_guardcondition(guard, true); }
+  } rc_sent;
+  std::vector<SwitchPathMsg> paths;       // the share's switch paths
+  std::vector<FollowerDroneMsg> fdrones;  // the follower state's drones
   // Message storage reused every cycle (the bridge thread may allocate; it rarely needs to).
   std::vector<TransformStamped> transforms;
   std::vector<DroneStatusMsg> drones;
@@ -162,6 +168,11 @@ Bridge::Bridge(daemon::FlightStack& stack)
         check(dds_create_readcondition(d.follower_reader, DDS_ANY_STATE), "read condition");
     check(dds_waitset_attach(d.waitset, d.follower_cond, d.follower_reader), "waitset attach");
   }
+  if (d.share > 0 && leader_ >= 0) {
+    d.rc_sent.guard = check(dds_create_guardcondition(d.participant), "create guard condition");
+    check(dds_waitset_attach(d.waitset, d.rc_sent.guard, d.rc_sent.guard), "waitset attach");
+    stack_.fleet().set_rc_sent_hook(&d.rc_sent);
+  }
   d.transforms.assign(names_.size(), TransformStamped{});
   d.drones.assign(names_.size(), DroneStatusMsg{});
   d.records.assign(names_.size(), daemon::DroneRecord{});
@@ -181,6 +192,7 @@ Bridge::Bridge(daemon::FlightStack& stack)
 // stop did everything a stop must), saying so.
 Bridge::~Bridge() {
   stop_.store(true, std::memory_order_release);
+  if (dds_ && dds_->rc_sent.guard > 0) stack_.fleet().set_rc_sent_hook(nullptr);  // waits it out
   if (dds_ && dds_->waitset > 0) dds_waitset_set_trigger(dds_->waitset, true);
   if (thread_.joinable()) thread_.join();
   std::mutex m;
@@ -207,14 +219,17 @@ Bridge::~Bridge() {
 }
 
 BridgeStats Bridge::stats() const noexcept {
-  return {cycles_.load(),          references_.load(),      rejected_.load(),
-          shares_.load(),          shares_rejected_.load(), paths_.load(),
-          paths_rejected_.load(),  follower_states_.load(), follower_states_rejected_.load(),
-          switches_dropped_.load()};
+  return {cycles_.load(),           references_.load(),      rejected_.load(),
+          shares_.load(),           shares_rejected_.load(), paths_.load(),
+          paths_rejected_.load(),   follower_states_.load(), follower_states_rejected_.load(),
+          switches_dropped_.load(), shares_mid_gap_.load()};
 }
 
 // Publishes half a loop period after a tick (dds/publish_phase.hpp: in the loop's idle gap, not
 // beside its frame -> rc chain), at nice kBridgeNice; between publishes it waits on the readers.
+// A daemon with its own leader writes the leader share earlier: right after the tick's rc batch
+// went out (share_due; the I/O thread's RcSentHook wakes the waitset), at mid-gap only when
+// that did not happen by then.
 void Bridge::run() noexcept {
   // A lower CFS weight than the frame -> rc chain's threads (nice 0, or SCHED_FIFO): under
   // SCHED_OTHER a waking receiver, loop or asio thread preempts the bridge sooner. Its own thread
@@ -224,17 +239,20 @@ void Bridge::run() noexcept {
   std::int64_t next = rt::mono_ns();
   while (!stop_.load(std::memory_order_acquire)) {
     std::int64_t now = rt::mono_ns();
-    if (now >= next) {
-      try {
+    ShareDue due = ShareDue::wait;
+    try {
+      if (dds_->rc_sent.guard > 0) due = share_after_rc();
+      if (now >= next) {
         publish();
-      } catch (const std::exception& e) {  // std::bad_alloc: skip the cycle
-        spdlog::error("dds: publish: {}", e.what());
+        next = next_publish_ns(last_tick_ns_, last_tick_ != 0, rt::mono_ns(), loop_period_ns_,
+                               opt_.publish_divisor);
       }
-      next = next_publish_ns(last_tick_ns_, last_tick_ != 0, rt::mono_ns(), loop_period_ns_,
-                             opt_.publish_divisor);
+    } catch (const std::exception& e) {  // std::bad_alloc: skip the cycle
+      spdlog::error("dds: publish: {}", e.what());
     }
     now = rt::mono_ns();
-    dds_waitset_wait(dds_->waitset, nullptr, 0, next > now ? next - now : 0);
+    const std::int64_t wake = next_wake_ns(next, due, now);
+    dds_waitset_wait(dds_->waitset, nullptr, 0, wake > now ? wake - now : 0);
     take_references();
     take_paths();
     if (dds_->share_reader > 0) take_shares();
@@ -314,9 +332,25 @@ void Bridge::publish_follower_state(std::int64_t mono, std::int64_t offset) {
   follower_states_.fetch_add(1, std::memory_order_relaxed);
 }
 
+// The leader share once the tick's rc is out (share_due): clears the guard, writes the share
+// of the latest published tick when it is due. ShareDue::poll: look again soon.
+ShareDue Bridge::share_after_rc() {
+  bool triggered = false;
+  dds_take_guardcondition(dds_->rc_sent.guard, &triggered);
+  const daemon::FleetView fleet = stack_.status().fleet();
+  const ShareDue due = share_due(fleet.tick_ns, shared_tick_ns_, stack_.fleet().rc_sent_tick_ns());
+  if (due != ShareDue::now) return due;
+  shared_tick_ns_ = fleet.tick_ns;
+  const std::int64_t mono = rt::mono_ns();
+  publish_share(fleet, stack_.status().drone(static_cast<std::size_t>(leader_)), mono,
+                realtime_ns() - mono);
+  return ShareDue::wait;
+}
+
 // The leader share: the leader's latest mocap sample (once per sample), its record, the fleet,
 // and the trajectory's acceleration while the fleet flies it (the followers' feed-forward).
-void Bridge::publish_share(const daemon::FleetView& fleet, std::int64_t mono, std::int64_t offset) {
+void Bridge::publish_share(const daemon::FleetView& fleet, const daemon::DroneRecord& record,
+                           std::int64_t mono, std::int64_t offset) {
   const auto li = static_cast<std::size_t>(leader_);
   ShareSource src;
   src.pose = stack_.poses().read(li);
@@ -326,7 +360,7 @@ void Bridge::publish_share(const daemon::FleetView& fleet, std::int64_t mono, st
   src.daemon_id = opt_.daemon_id.c_str();
   src.leader = names_[li].c_str();
   src.seq = ++share_seq_;
-  src.record = dds_->records[li];
+  src.record = record;
   src.fleet = fleet;
   const auto st = static_cast<core::FleetState>(fleet.state);
   if (st == core::FleetState::flying || st == core::FleetState::switching)
@@ -419,7 +453,12 @@ void Bridge::publish() {
     fill_setpoint(sp, d.records[i], real);
     dds_write(d.setpoint[i], &sp);
   }
-  if (d.share > 0 && leader_ >= 0) publish_share(fleet, rt::mono_ns(), offset);
+  // The share here only when it did not go out after the tick's rc (no rc pass by now).
+  if (d.share > 0 && leader_ >= 0 && fleet.tick_ns > shared_tick_ns_) {
+    shared_tick_ns_ = fleet.tick_ns;
+    if (d.rc_sent.guard > 0) shares_mid_gap_.fetch_add(1, std::memory_order_relaxed);
+    publish_share(fleet, d.records[static_cast<std::size_t>(leader_)], rt::mono_ns(), offset);
+  }
   if (d.follower > 0) publish_follower_state(mono, offset);
   if (ntf > 0) {
     TFMessage tf{};

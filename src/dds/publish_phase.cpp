@@ -15,4 +15,16 @@ std::int64_t next_publish_ns(std::int64_t tick_ns, bool published, std::int64_t 
   return base + (k_now > k_min ? k_now : k_min) * p;
 }
 
+ShareDue share_due(std::int64_t tick_ns, std::int64_t shared_ns, std::int64_t sent_ns) noexcept {
+  if (tick_ns > shared_ns && sent_ns >= tick_ns && tick_ns > 0) return ShareDue::now;
+  if (sent_ns > tick_ns && sent_ns > shared_ns) return ShareDue::poll;
+  return ShareDue::wait;
+}
+
+std::int64_t next_wake_ns(std::int64_t next_publish, ShareDue due, std::int64_t now_ns) noexcept {
+  if (due != ShareDue::poll) return next_publish;
+  const std::int64_t poll = now_ns + kSharePollNs;
+  return poll < next_publish ? poll : next_publish;
+}
+
 }  // namespace skein::dds

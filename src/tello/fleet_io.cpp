@@ -332,8 +332,19 @@ void FleetIo::start() {
     /// work this event was for (issue #18: the batch never waits behind receive work).
     void rc_first(std::int64_t now) const noexcept {
       if (!f.rc_due_.exchange(false, std::memory_order_acq_rel)) return;
+      rc_pass(now);
+    }
+    /// One rc pass after a notify() (its flag taken): the mailboxes read and their rc sent
+    /// (send_now), then the notified tick marked sent and the hook told (rc_sent_tick_ns()).
+    void rc_pass(std::int64_t now) const noexcept {
+      const std::int64_t tick = f.notified_ns_.load(std::memory_order_acquire);
       service(now, false);
       send_now();
+      if (tick == f.rc_sent_ns_.load(std::memory_order_relaxed)) return;  // told already
+      f.rc_sent_ns_.store(tick, std::memory_order_release);
+      f.hook_busy_.store(true);  // seq_cst with set_rc_sent_hook's store and load
+      if (RcSentHook* h = f.hook_.load()) h->rc_sent();
+      f.hook_busy_.store(false, std::memory_order_release);
     }
     /// What service() queued goes out (one sendmmsg per 1024), THEN the ticked drones' Telemetry
     /// is published: at 1000 drones the publishing is most of the pass, and the rc batch does
@@ -522,8 +533,7 @@ void FleetIo::start() {
                             // EAGAIN: a spurious wake-up; nothing to drain.
                           }
                           f.rc_due_.store(false, std::memory_order_release);
-                          service(rt::mono_ns(), false);
-                          send_now();  // the tick's rc: one sendmmsg per kChunk drones
+                          rc_pass(rt::mono_ns());  // the tick's rc: one sendmmsg per 1024
                           arm_wake();
                         });
     }
@@ -635,12 +645,23 @@ Telemetry FleetIo::telemetry(std::size_t drone) const noexcept {
   return slots_[drone].telemetry.load();
 }
 
-void FleetIo::notify() noexcept {
+void FleetIo::notify(std::int64_t tick_ns) noexcept {
+  notified_ns_.store(tick_ns, std::memory_order_release);
   rc_due_.store(true, std::memory_order_release);
   const std::uint64_t one = 1;
   if (::write(event_fd_, &one, sizeof one) < 0) {
     // EAGAIN only if the counter would overflow: the I/O thread is awake anyway.
   }
+}
+
+std::int64_t FleetIo::rc_sent_tick_ns() const noexcept {
+  return rc_sent_ns_.load(std::memory_order_acquire);
+}
+
+void FleetIo::set_rc_sent_hook(RcSentHook* hook) noexcept {
+  hook_.store(hook);  // seq_cst: the I/O thread either sees it gone or is seen busy
+  if (hook != nullptr) return;
+  while (hook_busy_.load()) std::this_thread::yield();
 }
 
 void FleetIo::rediscover() {

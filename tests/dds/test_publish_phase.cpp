@@ -48,3 +48,52 @@ TEST_CASE("publish phase: sweep: always ahead, always on the phase, at least div
           CHECK(next - now <= (published ? div * p + p / 2 : p));  // and the first such point
         }
 }
+
+using skein::dds::kSharePollNs;
+using skein::dds::next_wake_ns;
+using skein::dds::share_due;
+using skein::dds::ShareDue;
+
+TEST_CASE("leader share: right after the tick's rc batch and once per tick") {
+  const std::int64_t t = 1000 * kMs;
+  // The tick's status published and its rc out: now.
+  CHECK(share_due(t, t - kP, t) == ShareDue::now);
+  // The status published, the rc not yet out (the I/O thread still sending the previous one, or
+  // not woken yet): wait for its batch.
+  CHECK(share_due(t, t - kP, t - kP) == ShareDue::wait);
+  CHECK(share_due(t, t - kP, 0) == ShareDue::wait);
+  // The rc of tick t out, the loop's status of t not yet published (still t - P): poll.
+  CHECK(share_due(t - kP, t - kP, t) == ShareDue::poll);
+  // Already shared: nothing until the next tick.
+  CHECK(share_due(t, t, t) == ShareDue::wait);
+  // A batch for a later tick than the status (t + P out, status at t, share of t not yet
+  // written): the share of t goes now (the status it needs is there), not a poll.
+  CHECK(share_due(t, t - kP, t + kP) == ShareDue::now);
+  // Nothing yet anywhere.
+  CHECK(share_due(0, 0, 0) == ShareDue::wait);
+  // No tick seen but a batch (a notify without a published status): poll.
+  CHECK(share_due(0, 0, t) == ShareDue::poll);
+}
+
+TEST_CASE("leader share: sweep: now only for an unshared tick whose rc is out") {
+  for (std::int64_t tick = 0; tick <= 4; ++tick)
+    for (std::int64_t shared = 0; shared <= 4; ++shared)
+      for (std::int64_t sent = 0; sent <= 4; ++sent) {
+        const ShareDue d = share_due(tick * kP, shared * kP, sent * kP);
+        INFO("tick " << tick << " shared " << shared << " sent " << sent);
+        CHECK((d == ShareDue::now) == (tick > 0 && tick > shared && sent >= tick));
+        // Never poll when there is nothing newer than the status to wait for.
+        if (sent <= tick) CHECK(d != ShareDue::poll);
+        // A poll always ends in a share once the status catches up with the batch.
+        if (d == ShareDue::poll)
+          CHECK(share_due(sent * kP, shared * kP, sent * kP) == ShareDue::now);
+      }
+}
+
+TEST_CASE("leader share: the bridge's wake-up: the poll never past the mid-gap publish") {
+  const std::int64_t now = 1000 * kMs, mid = now + 10 * kMs;
+  CHECK(next_wake_ns(mid, ShareDue::wait, now) == mid);
+  CHECK(next_wake_ns(mid, ShareDue::now, now) == mid);
+  CHECK(next_wake_ns(mid, ShareDue::poll, now) == now + kSharePollNs);
+  CHECK(next_wake_ns(now + kSharePollNs / 2, ShareDue::poll, now) == now + kSharePollNs / 2);
+}

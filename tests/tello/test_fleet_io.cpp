@@ -5,6 +5,7 @@
 // never timing assertions.
 #include <catch2/catch.hpp>
 
+#include <atomic>
 #include <boost/asio.hpp>
 #include <cerrno>
 #include <chrono>
@@ -110,6 +111,30 @@ TEST_CASE("fleet_io: handshake, rc after notify, replies and state dispatched by
   fleet.set_rc(0, tello::RcCommand{{5, 5, 5, 5}, true});
   fleet.notify();
   REQUIRE(d1.expect("rc 5 5 5 5"));
+
+  // The notified tick is told back once its rc batch is out, to the hook once per tick (issue
+  // 15: the DDS bridge writes the leader share then); a removed hook is not called again.
+  struct Hook final : tello::RcSentHook {
+    std::atomic<int> n{0};
+    void rc_sent() noexcept override { n.fetch_add(1); }
+  } hook;
+  fleet.set_rc_sent_hook(&hook);
+  fleet.set_rc(1, tello::RcCommand{{1, 2, 3, 4}, true});
+  fleet.notify(12345);
+  REQUIRE(d2.expect("rc 1 2 3 4"));
+  REQUIRE(wait_for([&] { return fleet.rc_sent_tick_ns() == 12345 && hook.n.load() == 1; }));
+  fleet.notify(12345);  // the same tick again (nothing changed): not told twice
+  fleet.set_rc(1, tello::RcCommand{{4, 3, 2, 1}, true});
+  fleet.notify(23456);
+  REQUIRE(d2.expect("rc 4 3 2 1"));
+  REQUIRE(wait_for([&] { return fleet.rc_sent_tick_ns() == 23456 && hook.n.load() >= 2; }));
+  CHECK(hook.n.load() == 2);
+  fleet.set_rc_sent_hook(nullptr);
+  fleet.set_rc(1, tello::RcCommand{{5, 6, 7, 8}, true});
+  fleet.notify(34567);
+  REQUIRE(d2.expect("rc 5 6 7 8"));
+  REQUIRE(wait_for([&] { return fleet.rc_sent_tick_ns() == 34567; }));
+  CHECK(hook.n.load() == 2);
 
   // State by source IP.
   d2.send_state(

@@ -59,6 +59,11 @@ struct ChildArgs {
   int nice = 0;            // loop.nice (the chain's nice under SCHED_OTHER; skein-bench --nice)
   int frame_spin_us = -1;  // loop.frame_spin_us (-1: the config's default; --frame-spin-us)
   bool dds = false;        // the DDS bridge on (a dds: section, kBenchDdsDomain, loopback only)
+  // > 0: the window alternates loop slices and cyclictest runs of this length (the loop
+  // section, bench/interleave.hpp): "lateness_us" pools the ticks outside cyclictest's runs,
+  // "cyclictest_us" the runs' histograms (the loop's rate and policy, `nice` under OTHER); the
+  // window lasts 2 x seconds (each side gets `seconds`). 0: the window is the loop's alone.
+  double cyclictest_slice_s = 0;
 };
 
 /// The run itself (in the child): its figures, or {"error": why}.

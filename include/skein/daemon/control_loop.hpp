@@ -119,7 +119,7 @@ class ControlLoop {
   // The parts of a tick. Control-loop safe.
   void read_inputs() noexcept;
   std::size_t take_requests() noexcept;
-  void send_outputs() noexcept;
+  void send_outputs(std::int64_t wake_ns) noexcept;  // notify(wake_ns): FleetIo::rc_sent_tick_ns
   void deliver_replies() noexcept;
   void log_timing(std::int64_t wake, std::int64_t late, std::int64_t compute,
                   bool overrun) noexcept;

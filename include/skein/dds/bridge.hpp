@@ -17,7 +17,9 @@
 // Several daemons (core/remote_leader.hpp): a daemon with its own leader writes
 // <ns>/leader/share (skein_msgs/LeaderShare: the leader's latest mocap sample, its velocity, the
 // trajectory's acceleration and time, formation, fleet state, the sample's age at sending and
-// its CLOCK_MONOTONIC capture time) each cycle with a new leader sample, from the same views; a
+// its CLOCK_MONOTONIC capture time) once per loop tick with a new leader sample, from the same
+// views, right after the tick's rc batch went out (publish_phase.hpp share_due: FleetIo's
+// RcSentHook wakes the bridge; the remote leader's latency does not wait for mid-gap); a
 // follower daemon (dds.remote_leader) reads it instead, into one more seqlock
 // (FlightStack::remote_leader()) beside the reference.
 // Formation switches across daemons (core/cross_switch.hpp): the leader's share carries the
@@ -42,6 +44,7 @@
 #include "skein/daemon/daemon.hpp"
 #include "skein/daemon/flight_stack.hpp"
 #include "skein/dds/options.hpp"
+#include "skein/dds/publish_phase.hpp"
 
 namespace skein::dds {
 
@@ -56,6 +59,7 @@ struct BridgeStats {
   std::uint64_t follower_states = 0;  // follower states written (follower) or accepted (leader)
   std::uint64_t follower_states_rejected = 0;  // leader: refused (unlisted daemon, bad values)
   std::uint64_t switches_dropped = 0;          // remote: shares taken without their bad switch part
+  std::uint64_t shares_mid_gap = 0;  // own leader: shares written at mid-gap (no rc pass by then)
 };
 
 /// The bound on the DDS teardown (dds_delete of the participant and the domain), s.
@@ -84,7 +88,9 @@ class Bridge : public daemon::Sidecar {
   void take_paths();
   void take_follower_states();
   void publish_follower_state(std::int64_t mono, std::int64_t offset);
-  void publish_share(const daemon::FleetView& fleet, std::int64_t mono, std::int64_t offset);
+  ShareDue share_after_rc();
+  void publish_share(const daemon::FleetView& fleet, const daemon::DroneRecord& record,
+                     std::int64_t mono, std::int64_t offset);
 
   daemon::FlightStack& stack_;
   const DdsOptions opt_;
@@ -100,11 +106,12 @@ class Bridge : public daemon::Sidecar {
   int leader_ = -1;  // the leader's index among this daemon's drones (-1: remote)
   std::uint32_t share_seq_ = 0;
   std::int64_t last_share_capture_ = 0;
+  std::int64_t shared_tick_ns_ = 0;  // the tick (FleetView::tick_ns) the last share was for
   std::atomic<bool> stop_{false};
   std::uint32_t follower_seq_ = 0;
   std::atomic<std::uint64_t> cycles_{0}, references_{0}, rejected_{0}, shares_{0},
       shares_rejected_{0}, paths_{0}, paths_rejected_{0}, follower_states_{0},
-      follower_states_rejected_{0}, switches_dropped_{0};
+      follower_states_rejected_{0}, switches_dropped_{0}, shares_mid_gap_{0};
   std::thread thread_;
 };
 

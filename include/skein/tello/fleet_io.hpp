@@ -125,6 +125,18 @@ struct Counters {
   std::uint64_t sweeps = 0;
 };
 
+/// Told on the I/O thread after each rc pass that followed a notify(): the tick's rc batch went
+/// out (one or more sendmmsg) and the ticked drones' Telemetry is published (issue 15: the DDS
+/// bridge writes the leader share then, off the frame -> rc chain). rc_sent() must be short and
+/// must not block (it runs on the I/O thread, SCHED_FIFO when the loop is); it must not call
+/// back into FleetIo.
+struct RcSentHook {
+  virtual void rc_sent() noexcept = 0;
+
+ protected:
+  ~RcSentHook() = default;
+};
+
 /// Discovery (issue 13): a drone with a serial and no ip starts unresolved (Identity::pending
 /// while a sweep runs, then unresolved / duplicate / its address). At start() FleetIo sweeps
 /// tello.discovery (tello/sweep.hpp) from its own command socket; replies from non-drone sources
@@ -176,7 +188,17 @@ class FleetIo {
   /// The rc batch goes first: an I/O thread busy with received datagrams or the 20 ms timer's
   /// pass over every drone sees the flag notify() sets and sends the tick's rc (one sendmmsg
   /// per 1024) before it goes on, not after.
-  void notify() noexcept;
+  /// `tick_ns` is the tick's wake-up (CLOCK_MONOTONIC; the loop's), returned by
+  /// rc_sent_tick_ns() once this notify's rc batch is out.
+  void notify(std::int64_t tick_ns = 0) noexcept;
+  /// The `tick_ns` of the latest notify() whose rc pass has sent its batch (0: none yet): a tick
+  /// that woke at t has its rc out when rc_sent_tick_ns() >= t. Any thread; lock-free.
+  /// Control-loop safe.
+  std::int64_t rc_sent_tick_ns() const noexcept;
+  /// Installs (or, nullptr, removes) the hook told after each rc pass (RcSentHook). Any thread
+  /// but the I/O thread, any time; removing it returns once the I/O thread is out of it (so the
+  /// hook may be destroyed then). Not control-loop safe (the removal waits).
+  void set_rc_sent_hook(RcSentHook* hook) noexcept;
   /// Control-loop safe (published by the I/O thread every tick, ~20 ms).
   Counters counters() const noexcept;
 
@@ -206,7 +228,11 @@ class FleetIo {
   rt::SpscRing<Request> requests_;
   rt::Seqlock<Counters> counters_;
   std::atomic<std::uint64_t> dropped_requests_{0};
-  std::atomic<bool> rc_due_{false};  // set by notify(); the I/O thread's rc pass clears it
+  std::atomic<bool> rc_due_{false};           // set by notify(); the I/O thread's rc pass clears it
+  std::atomic<std::int64_t> notified_ns_{0};  // the latest notify()'s tick_ns
+  std::atomic<std::int64_t> rc_sent_ns_{0};   // the notified tick_ns whose rc pass sent
+  std::atomic<RcSentHook*> hook_{nullptr};
+  std::atomic<bool> hook_busy_{false};  // the I/O thread is inside hook_->rc_sent()
   int event_fd_ = -1;
   std::unique_ptr<Impl> impl_;
   std::thread thread_;
