@@ -25,8 +25,14 @@
 #include "skein/daemon/flight_stack.hpp"
 #include "skein/rt/clock.hpp"
 #if SKEIN_WITH_DDS
+#include <dds/dds.h>
+
+#include <thread>
+
 #include "skein/dds/bridge.hpp"
 #include "skein/dds/loopback.hpp"
+#include "skein/dds/messages.hpp"
+#include "skein/dds/names.hpp"
 #endif
 
 namespace skein::bench {
@@ -128,6 +134,78 @@ json figures(const Timing& tm, const Sniffer& sn, std::int64_t off) {
   return r;
 }
 
+/// A plain reader of A's leader share in B's process (its own participant on B's domain, after
+/// B's bridge made it): per share received while recording, its age at A's send
+/// (age_at_send_ns) and capture -> here (this thread's receive time - capture_monotonic_ns, one
+/// clock on one machine). Both are independent of B's tick phase, which capture_to_b_rc_us is
+/// not: B flies a share at its next tick, wherever A's ticks fall in B's period.
+class ShareProbe {
+ public:
+  bool open(std::string& why) {
+    part_ = dds_create_participant(static_cast<dds_domainid_t>(kRemoteDomain), nullptr, nullptr);
+    if (part_ < 0) return fail(why, "participant", part_);
+    const std::string name = dds::dds_topic(dds::fleet_topic("/skein", "leader/share"));
+    const dds_entity_t t = dds_create_topic(part_, &skein_msgs_msg_dds__LeaderShare__desc,
+                                            name.c_str(), nullptr, nullptr);
+    if (t < 0) return fail(why, "topic", t);
+    dds_qos_t* q = dds_create_qos();
+    dds_qset_reliability(q, DDS_RELIABILITY_BEST_EFFORT, 0);
+    dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 8);
+    reader_ = dds_create_reader(part_, t, q, nullptr);
+    dds_delete_qos(q);
+    if (reader_ < 0) return fail(why, "reader", reader_);
+    ws_ = dds_create_waitset(part_);
+    const dds_entity_t c = dds_create_readcondition(reader_, DDS_ANY_STATE);
+    if (ws_ < 0 || c < 0 || dds_waitset_attach(ws_, c, reader_) < 0)
+      return fail(why, "waitset", ws_ < 0 ? ws_ : c);
+    thread_ = std::thread([this] { run(); });
+    return true;
+  }
+  ~ShareProbe() {
+    stop_.store(true);
+    if (ws_ > 0) dds_waitset_set_trigger(ws_, true);
+    if (thread_.joinable()) thread_.join();
+    if (part_ > 0) dds_delete(part_);
+  }
+  void record(bool on) { recording_.store(on); }
+  /// After record(false) and a moment: the figures (p50/p99/max/mean/n).
+  json figures() {
+    stop_.store(true);
+    if (ws_ > 0) dds_waitset_set_trigger(ws_, true);
+    if (thread_.joinable()) thread_.join();
+    return {{"age_at_a_send_us", stats_json(stats_of(age_))},
+            {"capture_to_share_at_b_us", stats_json(stats_of(rx_))}};
+  }
+
+ private:
+  bool fail(std::string& why, const char* what, dds_entity_t e) {
+    why = std::string("share probe: ") + what + ": " + dds_strretcode(e);
+    return false;
+  }
+  void run() {
+    while (!stop_.load()) {
+      dds_waitset_wait(ws_, nullptr, 0, DDS_MSECS(100));
+      constexpr std::size_t kMax = 8;
+      void* samples[kMax] = {};
+      dds_sample_info_t infos[kMax];
+      const dds_return_t n = dds_take(reader_, samples, infos, kMax, kMax);
+      if (n <= 0) continue;
+      const std::int64_t now = rt::mono_ns();
+      for (dds_return_t k = 0; k < n; ++k) {
+        if (!infos[k].valid_data || !recording_.load()) continue;
+        const auto& m = *static_cast<const dds::LeaderShareMsg*>(samples[k]);
+        age_.push_back(static_cast<double>(m.age_at_send_ns) * 1e-3);
+        rx_.push_back(static_cast<double>(now - m.capture_monotonic_ns) * 1e-3);
+      }
+      dds_return_loan(reader_, samples, n);
+    }
+  }
+  dds_entity_t part_ = 0, reader_ = 0, ws_ = 0;
+  std::atomic<bool> stop_{false}, recording_{false};
+  std::vector<double> age_, rx_;
+  std::thread thread_;
+};
+
 /// Daemon A in a process of its own (Cyclone allows one domain of an id per process): forked
 /// from the child before B's parts exist; it flies A's fleet and stays until killed. -1: failed.
 pid_t start_daemon_a(const config::Config& ca) {
@@ -173,18 +251,24 @@ json fly_b(const config::Config& cb, double seconds, Sniffer& sniffer) {
   sleep_s(1.5);  // B's followers in their slots
   const auto flight = b.logger().begin_flight(std::int64_t{0});
   if (!flight) return {{"error", "B's flight log directory could not be created"}};
+  ShareProbe probe;
+  std::string probe_why;
+  const bool probing = probe.open(probe_why);
   const std::int64_t off0 = real_minus_mono();
+  probe.record(true);
   sniffer.record(true);
   const std::int64_t w0 = rt::mono_ns();
   sleep_s(seconds);
   const std::int64_t w1 = rt::mono_ns();
   sniffer.record(false);
+  probe.record(false);
   b.logger().end_flight();
   const std::int64_t off1 = real_minus_mono();
   b.stop();
   sniffer.stop();
   json r = figures(read_timing(*flight + "/timing.csv"), sniffer, (off0 + off1) / 2);
   r["seconds"] = r1(static_cast<double>(w1 - w0) * 1e-9);
+  r["share"] = probing ? probe.figures() : json{{"error", probe_why}};
   return r;
 }
 
@@ -254,7 +338,11 @@ void run_remote(const RunContext& c, json& out) {
       "by (B's timing.csv remote_capture_ns); frame_wire_to_b_rc_us: the same rc minus that "
       "mocap frame on lo (the first NatNet frame sniffed after the capture stamp, within 4 ms); "
       "stages_us: capture -> B's tick wake -> the rc. One machine, one CLOCK_MONOTONIC: across "
-      "two machines the figure needs synchronised clocks.";
+      "two machines the figure needs synchronised clocks. share: a plain reader in B's process "
+      "(age_at_a_send_us: the share's age when A wrote it; capture_to_share_at_b_us: capture -> "
+      "the share read in B's process), independent of B's tick phase: B flies a share at its "
+      "next tick, and where A's ticks fall in B's period differs run to run (the loops are not "
+      "aligned to each other), so capture_to_b_rc_us carries up to one B period of phase.";
   r["daemons"] = "A: uav1 (leader), uav2; B: uav3, uav4 (dds.remote_leader uav1)";
   r["dds_domain"] = kRemoteDomain;
   r["machine"] = load.end();

@@ -453,8 +453,10 @@ void Bridge::publish() {
     fill_setpoint(sp, d.records[i], real);
     dds_write(d.setpoint[i], &sp);
   }
-  // The share here only when it did not go out after the tick's rc (no rc pass by now).
-  if (d.share > 0 && leader_ >= 0 && fleet.tick_ns > shared_tick_ns_) {
+  // The share here only when it did not go out after the tick's rc (no rc pass by this tick's
+  // mid-gap); a bridge that runs late and finds a newer tick leaves that one to share_after_rc.
+  if (d.share > 0 && leader_ >= 0 && fleet.tick_ns > shared_tick_ns_ &&
+      (d.rc_sent.guard == 0 || mono - fleet.tick_ns >= loop_period_ns_ / 2)) {
     shared_tick_ns_ = fleet.tick_ns;
     if (d.rc_sent.guard > 0) shares_mid_gap_.fetch_add(1, std::memory_order_relaxed);
     publish_share(fleet, d.records[static_cast<std::size_t>(leader_)], rt::mono_ns(), offset);

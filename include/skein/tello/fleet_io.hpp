@@ -128,8 +128,9 @@ struct Counters {
 /// Told on the I/O thread after each rc pass that followed a notify(): the tick's rc batch went
 /// out (one or more sendmmsg) and the ticked drones' Telemetry is published (issue 15: the DDS
 /// bridge writes the leader share then, off the frame -> rc chain). rc_sent() must be short and
-/// must not block (it runs on the I/O thread, SCHED_FIFO when the loop is); it must not call
-/// back into FleetIo.
+/// must not wait for anything slow (it runs on the I/O thread, SCHED_FIFO when the loop is, after
+/// the tick's batch and Telemetry; the bridge's sets a Cyclone guard condition: a mutex held for
+/// microseconds and a futex wake); it must not call back into FleetIo.
 struct RcSentHook {
   virtual void rc_sent() noexcept = 0;
 
