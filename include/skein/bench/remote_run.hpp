@@ -6,6 +6,8 @@
 // the loopback-only CYCLONEDDS_URI the integration tests use. Over the measured window the
 // sniffer times every rc datagram to B's drones on lo; B's timing.csv says which leader sample
 // (its capture stamp on A's CLOCK_MONOTONIC, remote_capture_ns) the tick that sent it flew by.
+// A plain share reader in B's process (ShareProbe) times each leader share apart from B's
+// tick phase: its age at A's send and capture -> read at B.
 // Both daemons are on one machine, hence one CLOCK_MONOTONIC: a two-machine figure would need
 // the clocks synchronised (PTP/chrony) and is not what this measures.
 // Built with Cyclone DDS only; without it the section reports {"error": "built without Cyclone
