@@ -180,6 +180,14 @@ TEST_CASE("bench: --quick --json has every key of the schema") {
     if (!e.contains("error")) require_stats(e["lateness_us"]);
     if (!e["cyclictest_us"].contains("error")) require_stats(e["cyclictest_us"]);
     require_machine(e);
+    // Like for like (issue 18): cyclictest ran inside the loop child's window, in slices.
+    CHECK(e["method"].get<std::string>().find("interleaved") == 0);
+    CHECK(e["slice_s"].get<double>() > 0);
+    if (!e.contains("error") && !e["cyclictest_us"].contains("error")) {
+      CHECK(e["cyclictest_us"]["runs"].get<long>() > 0);
+      CHECK(e["lateness_us"]["n"].get<long>() > 0);
+      require_stats(e["lateness_beside_cyclictest_us"]);
+    }
   }
 
   // The remote section (issue 15): two daemons on DDS, B's rc minus the capture stamp of the
@@ -199,6 +207,11 @@ TEST_CASE("bench: --quick --json has every key of the schema") {
   // Every rc of B's flying drones came from a tick that had A's leader sample, and the sample
   // is older than the rc it caused (one CLOCK_MONOTONIC).
   CHECK(rl["b_rc_without_sample"] == 0);
+  // The share probe in B's process: the shares' age at A's send and capture -> read at B.
+  REQUIRE_FALSE(rl["share"].contains("error"));
+  require_stats(rl["share"]["age_at_a_send_us"]);
+  require_stats(rl["share"]["capture_to_share_at_b_us"]);
+  CHECK(rl["share"]["capture_to_share_at_b_us"]["n"].get<long>() > 0);
   CHECK(rl["capture_to_b_rc_us"]["p50"].get<double>() > 0);
   CHECK(rl["capture_to_b_rc_us"]["p50"].get<double>() <=
         rl["capture_to_b_rc_us"]["max"].get<double>());
