@@ -8,6 +8,7 @@
 #include <array>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -21,6 +22,14 @@ using skein::core::Vec3;
 using skein::daemon::OpKind;
 using skein::daemon::OpReply;
 using skein::daemon::OpRequest;
+
+// The smallest distance between any two of three drones (positions or set-points).
+inline double min_pair(const std::array<Vec3, 3>& p) {
+  double m = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < 3; ++i)
+    for (std::size_t j = i + 1; j < 3; ++j) m = std::min(m, (p[i] - p[j]).norm());
+  return m;
+}
 
 // The one formation "tri" (uav2..uav4 behind the leader) and "wide", a column behind it.
 inline const std::vector<Slot>& tri_slots() {

@@ -22,13 +22,6 @@ using Phase = skein::daemon::FormationSwitch::Phase;
 
 namespace {
 
-double min_pair(const std::array<Vec3, 3>& p) {
-  double m = std::numeric_limits<double>::infinity();
-  for (std::size_t i = 0; i < 3; ++i)
-    for (std::size_t j = i + 1; j < 3; ++j) m = std::min(m, (p[i] - p[j]).norm());
-  return m;
-}
-
 // The events of `kind` of a daemon's last tick.
 std::vector<std::string> events(FakeLab& d, const char* kind) {
   std::vector<std::string> got;

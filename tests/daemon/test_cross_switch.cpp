@@ -19,13 +19,6 @@ using skein::test::FakeLab;
 
 namespace {
 
-double min_pair(const std::array<Vec3, 3>& p) {
-  double m = std::numeric_limits<double>::infinity();
-  for (std::size_t i = 0; i < 3; ++i)
-    for (std::size_t j = i + 1; j < 3; ++j) m = std::min(m, (p[i] - p[j]).norm());
-  return m;
-}
-
 bool same(const Slot& x, const Slot& y) {
   return std::abs(x.lx - y.lx) < 1e-9 && std::abs(x.ly - y.ly) < 1e-9 &&
          std::abs(x.dz - y.dz) < 1e-9;

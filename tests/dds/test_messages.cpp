@@ -226,6 +226,18 @@ struct PathFixture {
     m.poses._release = false;
   }
 };
+// A leader share's source from lab-a's uav1: identity pose captured at 7 s, sent 10 ms later.
+ShareSource share_source(core::FleetState state) {
+  ShareSource src;
+  src.daemon_id = "lab-a";
+  src.leader = "uav1";
+  src.pose.qw = 1;
+  src.pose.valid = true;
+  src.pose.capture_ns = 7'000'000'000;
+  src.send_ns = 7'010'000'000;
+  src.fleet.state = static_cast<std::uint8_t>(state);
+  return src;
+}
 }  // namespace
 
 TEST_CASE("dds messages: a received Path as the loop's timed reference") {
@@ -299,14 +311,7 @@ TEST_CASE("dds messages: a received Path as the loop's timed reference") {
 }
 
 TEST_CASE("dds messages: a shared switch in the leader share, and back into B's sample") {
-  ShareSource src;
-  src.daemon_id = "lab-a";
-  src.leader = "uav1";
-  src.pose.qw = 1;
-  src.pose.valid = true;
-  src.pose.capture_ns = 7'000'000'000;
-  src.send_ns = 7'010'000'000;
-  src.fleet.state = static_cast<std::uint8_t>(core::FleetState::switching);
+  ShareSource src = share_source(core::FleetState::switching);
   core::SharedSwitch& sw = src.sw;
   sw.id = 3;
   std::strcpy(sw.formation, "wide");
@@ -447,14 +452,7 @@ TEST_CASE("dds messages: a follower daemon's state, and back into A's sample") {
 }
 
 TEST_CASE("dds messages: the form-up mark (switch id 0, formup) crosses alone") {
-  ShareSource src;
-  src.daemon_id = "lab-a";
-  src.leader = "uav1";
-  src.pose.qw = 1;
-  src.pose.valid = true;
-  src.pose.capture_ns = 7'000'000'000;
-  src.send_ns = 7'010'000'000;
-  src.fleet.state = static_cast<std::uint8_t>(core::FleetState::taking_off);
+  ShareSource src = share_source(core::FleetState::taking_off);
   src.sw.formup = true;  // id 0: A plans this flight's form-up
   LeaderShareMsg m{};
   std::vector<SwitchPathMsg> paths;
@@ -473,14 +471,7 @@ TEST_CASE("dds messages: the form-up mark (switch id 0, formup) crosses alone") 
 }
 
 TEST_CASE("dds messages: the leader share carries the sender's own followers, checked") {
-  ShareSource src;
-  src.daemon_id = "lab-a";
-  src.leader = "uav1";
-  src.pose.qw = 1;
-  src.pose.valid = true;
-  src.pose.capture_ns = 7'000'000'000;
-  src.send_ns = 7'010'000'000;
-  src.fleet.state = static_cast<std::uint8_t>(core::FleetState::flying);
+  ShareSource src = share_source(core::FleetState::flying);
   core::FollowerSample own;
   own.n = 2;
   std::strcpy(own.drone[0].name, "uav1");  // the leader: listed, not active
