@@ -413,12 +413,18 @@ void ControlStep::control_drone(std::size_t i, double t, double dt, Outputs& out
   ctx.min_separation_m = cfg_->safety.min_separation_m;
   if (st.mode == DroneMode::form) ctx.slot = fs_.slot(i, t + ahead, cur_slot_[i]);
   core::Setpoint sp = core::setpoint(st, ctx);
-  if (i == leader_ && st.mode == DroneMode::track && leader_waits()) {
+  const bool waits = i == leader_ && st.mode == DroneMode::track && leader_waits();
+  if (waits) {
     sp.target = core::Target{};  // where it took off, still (advance_leader_hold)
     sp.target.position = lead_at_;
     sp.target.yaw = lead_yaw_;
+    ref_target_ = lead_at_;  // an external reference is flown from here once the wait ends
+    ref_yaw_ = lead_yaw_;
   }
-  if (i == leader_ && trajectory_ == kExternalTrajectory && st.mode == DroneMode::track) {
+  // The external reference, unless the leader waits for a form-up across daemons (issue 15: it
+  // waits at its takeoff point like the built-in trajectories; the reference's age counts from
+  // `flying`, reference_rules).
+  if (!waits && i == leader_ && trajectory_ == kExternalTrajectory && st.mode == DroneMode::track) {
     if (mode_changed) {  // the reference is flown from where the leader is
       ref_target_ = st.position;
       ref_yaw_ = st.yaw;

@@ -318,3 +318,55 @@ TEST_CASE("cross formup: A waits for a follower daemon whose drone is slow to ta
   CHECK(across);
   CHECK_FALSE(alone);
 }
+
+// Issue 15: an external-reference leader (`skeinctl trajectory external`) waits at its takeoff
+// point during the joint form-up like the built-in trajectories (it flew to the reference at
+// once, A's and B's followers holding in its moving frame); then it flies the reference, and the
+// reference's silence still holds, then lands both fleets.
+TEST_CASE("cross formup: an external-reference leader waits at its takeoff point too") {
+  Lab lab;
+  lab.a.drone(0).p = Vec3(0, 0, 0);
+  lab.a.reference.x = 1.5;  // 1.5 m from its takeoff point
+  lab.a.reference.z = 1.0;
+  lab.a.fresh_reference = true;
+  const auto& safety = lab.a.step().config().safety;
+  const double timeout = lab.a.step().config().dds.reference_timeout_s;
+  const double grace = safety.leader_land_timeout_s - safety.leader_hold_timeout_s;
+  lab.run(0.3);
+  REQUIRE(lab.a.request(OpKind::start, "tri", "external").accepted);
+  bool formed = false, across = false, flown = false;
+  double worst = 0;  // the leader's greatest x, y distance from its takeoff point while pending
+  for (int k = 0; k < static_cast<int>(40.0 / FakeLab::kDt) && !flown; ++k) {
+    lab.tick();
+    for (const auto& e : events(lab.a, "formup"))
+      across = across || e.find("across 2 daemons") != std::string::npos;
+    formed = formed || lab.a.step().supervisor().state() == FleetState::forming;
+    if (!formed) continue;
+    const Vec3 L = lab.a.drone(0).p;
+    worst = std::max(worst, std::hypot(L.x(), L.y()));
+    flown = across && lab.a.step().switch_phase() == Phase::idle;
+  }
+  REQUIRE(across);
+  REQUIRE(flown);
+  CHECK(worst < 0.1);
+  lab.run(20.0);  // then it flies to the reference, the followers in their slots around it
+  REQUIRE(lab.a.step().supervisor().state() == FleetState::flying);
+  CHECK(lab.a.drone(0).p.x() == Approx(1.5).margin(0.1));
+  const auto p = lab.positions();
+  const auto s = lab.slots();
+  for (std::size_t i = 0; i < 3; ++i) {
+    CAPTURE(i);  // near (the fake leader settles a little past the reference: 0.11 m seen)
+    CHECK((p[i] - lab.world(s[i])).norm() < 0.2);
+  }
+  // The reference goes silent: A holds after reference_timeout_s, then lands; B follows.
+  lab.a.fresh_reference = false;
+  lab.run(timeout - 0.1);
+  CHECK(lab.a.step().supervisor().state() == FleetState::flying);
+  lab.run(0.2);
+  CHECK(lab.a.step().supervisor().state() == FleetState::holding);
+  lab.run(grace);
+  CHECK(lab.a.step().supervisor().state() == FleetState::landing);
+  lab.run(1.0);
+  const FleetState b = lab.b.step().supervisor().state();
+  CHECK((b == FleetState::landing || b == FleetState::landed));
+}
