@@ -11,6 +11,8 @@
 
 #include "skein/core/frames.hpp"
 #include "skein/core/join_clearance.hpp"
+#include "skein/core/leader_way.hpp"
+#include "skein/core/trajectory.hpp"
 #include "skein/daemon/operator_commands.hpp"
 
 namespace skein::daemon {
@@ -326,6 +328,8 @@ void ControlStep::begin_cross_formup(double t, Outputs& out) noexcept {
   lead_yaw_ = L.yaw;
   xf_ = CrossFormup::ready_wait;
   xf_since_ = t;
+  joint_flown_ = false;
+  way_held_ = false;
   acks_ = core::AckBook{};
   shared_ = core::SharedSwitch{};
   shared_.formup = true;
@@ -343,10 +347,14 @@ void ControlStep::begin_cross_formup(double t, Outputs& out) noexcept {
 // followers go with it in its frame, each in its slot or, held (CrossFormup::held: everyone
 // holds where they took off, in the leader frame), as a rigid body: the leader's move changes
 // no distance between them. No follower daemon listed (cross_ false): never. Control-loop safe.
+// Released without the joint form-up flown (A's followers formed up alone, or hold), the
+// leader goes only once its way to its start clears the follower daemons' drones as last heard
+// (leader_way_clear); meanwhile it waits on, with the alert. Control-loop safe.
 void ControlStep::advance_leader_hold(double t, Outputs& out) noexcept {
   if (!lead_hold_) return;
   const FleetState st = sup_.state();
-  if (xf_ == CrossFormup::none || xf_ == CrossFormup::held) {
+  const bool over = xf_ == CrossFormup::none || xf_ == CrossFormup::held;
+  if (over && (st != FleetState::forming || joint_flown_ || leader_way_clear(t, out))) {
     lead_hold_ = false;
     if (st == FleetState::forming)
       event(out, -1, "formup",
@@ -358,6 +366,68 @@ void ControlStep::advance_leader_hold(double t, Outputs& out) noexcept {
   core::Command c;
   c.kind = core::CommandKind::trajectory;  // forming from now: the clock stays 0
   sup_.apply(c, t);
+}
+
+// The leader's start: its trajectory's point at time 0, or the external reference (none
+// received, or no trajectory: false, it has no way to check). Control-loop safe.
+bool ControlStep::leader_start(core::Vec3& at) const noexcept {
+  if (trajectory_ == kExternalTrajectory) {
+    if (ref_.receive_ns <= 0) return false;
+    at = core::Vec3(ref_.x, ref_.y, ref_.z);
+    return true;
+  }
+  if (trajectory_ < 0 || static_cast<std::size_t>(trajectory_) >= cfg_->trajectories.size())
+    return false;
+  at = core::sample(cfg_->trajectories[static_cast<std::size_t>(trajectory_)], 0.0).position;
+  return true;
+}
+
+// The leader's way from where it is to its start against the follower daemons' drones that do
+// not fly with it (core::check_leader_way, min separation): not clear -> false, the status alert
+// "the leader uav1 holds: its way to its start passes 0.31 m from lab-b's uav3 (heard 4.2 s ago,
+// min 0.50 m)" and, when the hold begins, an event "formup"; clear after a hold -> an event.
+// Control-loop safe.
+bool ControlStep::leader_way_clear(double t, Outputs& out) noexcept {
+  core::Vec3 to;
+  const auto& L = sup_.drone(leader_);
+  core::LeaderWay w;
+  if (leader_start(to))
+    w = core::check_leader_way(L.position, to, L.yaw, listed_followers(), t,
+                               cfg_->safety.min_separation_m);
+  char text[192];
+  if (w.clear) {
+    if (way_held_) {
+      way_held_ = false;
+      std::memcpy(alert_, way_saved_, sizeof alert_);  // the alert before the hold
+      std::snprintf(text, sizeof text,
+                    "the leader %.20s's way to its start is clear of the follower daemons' drones",
+                    cfg_->leader.c_str());
+      event(out, -1, "formup", text);
+    }
+    return true;
+  }
+  const auto& ids = cfg_->dds.follower_daemons;
+  if (!w.named) {
+    std::snprintf(text, sizeof text,
+                  "leader %.20s holds: its way to its start is unknown (non-finite)",
+                  cfg_->leader.c_str());
+  } else {
+    const core::FollowerSample& f = listed_followers()[w.daemon];
+    const long cm = std::lround(std::clamp(w.distance_m, 0.0, 999.0) * 100.0);
+    std::snprintf(text, sizeof text,
+                  "leader %.20s holds: its way to its start passes %ld.%02ld m from %.31s's "
+                  "%.20s (heard %.1f s ago, min %.2f m)",
+                  cfg_->leader.c_str(), cm / 100, cm % 100,
+                  w.daemon < ids.size() ? ids[w.daemon].c_str() : "?", f.drone[w.drone].name,
+                  std::clamp(w.age_s, 0.0, core::kSilentDown_s), cfg_->safety.min_separation_m);
+  }
+  if (!way_held_) {
+    event(out, -1, "formup", text);
+    std::memcpy(way_saved_, alert_, sizeof alert_);
+  }
+  way_held_ = true;
+  set_field(alert_, text);
+  return false;
 }
 
 // The leader waits where it took off (advance_leader_hold). Control-loop safe.
@@ -477,6 +547,7 @@ void ControlStep::advance_formup_acks(double t, Outputs& out) noexcept {
   acks_ = core::AckBook{};
   fs_.begin_formup(shared_.start_s);
   xf_ = CrossFormup::flying;
+  joint_flown_ = true;  // every follower daemon flies it: their drones go with the leader
   const PlanResult& p = fs_.plan();
   char text[104];
   std::snprintf(text, sizeof text, "form-up %u across %zu daemons: %d ms, min separation %d mm",

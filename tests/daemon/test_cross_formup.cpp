@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "cross_lab.hpp"
+#include "skein/core/leader_way.hpp"
 
 using namespace skein::test::cross;
 using skein::daemon::FormationSwitch;
@@ -369,4 +370,93 @@ TEST_CASE("cross formup: an external-reference leader waits at its takeoff point
   lab.run(1.0);
   const FleetState b = lab.b.step().supervisor().state();
   CHECK((b == FleetState::landing || b == FleetState::landed));
+}
+
+namespace {
+
+// The leader at (0, 1.5) takes off 1.5 m from its hover point (0, 0, 1); B's uav3 stands
+// 0.2 m beside that way, at (0.2, 0.8).
+void beside_the_way(Lab& lab) {
+  lab.a.drone(0).p = Vec3(0, 1.5, 0);
+  lab.b.drone(0).p = Vec3(0.2, 0.8, 0);
+}
+
+// The alert that the leader holds for `drone`.
+bool way_alert(FakeLab& d, const char* drone) {
+  const std::string a = d.out().fleet.alert;
+  return a.find("leader uav1 holds: its way to its start passes 0.") == 0 &&
+         a.find(std::string("from lab-b's ") + drone + " (heard ") != std::string::npos;
+}
+
+}  // namespace
+
+// Issue 15: B's uav3 still taking off past kFormupReadyMax_s (B heard A's start 10 s late, and
+// uav3's takeoff reply came 22 s late: A gives up the joint form-up): A's leader flew to its start
+// at once (uav2 holds: its own way is not clear either), past uav3 climbing 0.2 m beside its
+// way. Now it holds where it took off, alert naming uav3, until uav3 is up and B holds it in the
+// leader's frame (its state waits for the form-up: it flies with the leader); then it goes on.
+TEST_CASE("cross formup: the leader holds while its way passes a B drone still taking off") {
+  Lab lab;
+  beside_the_way(lab);
+  lab.run(0.3);
+  lab.sharing = false;  // B hears A's start late
+  REQUIRE(lab.a.request(OpKind::start, "tri", "hover").accepted);
+  const double t0 = lab.a.t();
+  bool delayed = false, alone = false, alerted = false, b_waits = false;
+  double worst = 0;  // the leader's x, y distance from its takeoff point while uav3 climbs
+  for (int k = 0; k < static_cast<int>(60.0 / FakeLab::kDt); ++k) {
+    lab.tick();
+    if (lab.a.t() > t0 + 10.0) lab.sharing = true;
+    auto& d = lab.b.drone(0);
+    if (!delayed && d.flight == skein::core::FlightStatus::taking_off) {
+      d.busy_until += 22.0;  // its takeoff reply 22 s late: past A's kFormupReadyMax_s
+      delayed = true;
+    }
+    for (const auto& e : events(lab.a, "formup"))
+      alone = alone || e.find("follower daemon lab-b did not wait for the form-up in 30") == 0;
+    alerted = alerted || way_alert(lab.a, "uav3");
+    b_waits = b_waits || lab.state.formup_wait;
+    if (!b_waits) {
+      const Vec3 L = lab.a.drone(0).p;
+      worst = std::max(worst, std::hypot(L.x(), L.y() - 1.5));
+    }
+  }
+  CAPTURE(std::string(lab.a.out().fleet.alert), std::string(lab.b.out().fleet.alert));
+  REQUIRE(delayed);
+  CHECK(alone);
+  CHECK(alerted);
+  CHECK(b_waits);
+  CHECK(worst < 0.1);
+  const Vec3 L = lab.a.drone(0).p;  // it went on once uav3 waited
+  CHECK(std::hypot(L.x(), L.y()) < 0.1);
+  CHECK_FALSE(way_alert(lab.a, "uav3"));
+  CHECK(lab.b.step().supervisor().state() == FleetState::flying);
+}
+
+// Issue 15: B silent from its takeoff on (its state stops reaching A): A's followers hold, and
+// its leader flew to its start at once, past where uav3 was last heard climbing. Now it holds
+// (alert naming uav3) until B has been silent kSilentDown_s (its drones land on their own rules
+// by then), then goes on.
+TEST_CASE("cross formup: B silent - the leader holds kSilentDown_s, then goes on") {
+  Lab lab;
+  beside_the_way(lab);
+  lab.run(0.3);
+  REQUIRE(lab.a.request(OpKind::start, "tri", "hover").accepted);
+  double silent_at = -1, went = -1;
+  bool alerted = false;
+  for (int k = 0; k < static_cast<int>(60.0 / FakeLab::kDt) && went < 0; ++k) {
+    lab.tick();
+    if (silent_at < 0 && lab.state.drone[0].active) {
+      lab.reporting = false;  // B's state stops here
+      silent_at = lab.a.t();
+    }
+    alerted = alerted || way_alert(lab.a, "uav3");
+    const Vec3 L = lab.a.drone(0).p;
+    if (std::hypot(L.x(), L.y() - 1.5) > 0.1) went = lab.a.t();
+  }
+  REQUIRE(silent_at > 0);
+  CHECK(alerted);
+  REQUIRE(went > 0);
+  CHECK(went - silent_at > skein::core::kSilentDown_s);
+  CHECK(went - silent_at < skein::core::kSilentDown_s + 1.0);
 }

@@ -220,6 +220,13 @@ class ControlStep {
   bool lead_hold_ = false;
   core::Vec3 lead_at_ = core::Vec3::Zero();
   double lead_yaw_ = 0;
+  bool joint_flown_ = false;  // the wait ended with the joint form-up flown (its go given)
+  bool way_held_ = false;     // the leader holds: its way is not clear (core/leader_way.hpp)
+  char way_saved_[sizeof alert_] = {};  // the alert before that hold
+  // The leader's way after a wait that ended without the joint form-up: clear of the follower
+  // daemons' drones (core::check_leader_way), else the alert; leader_start its end.
+  bool leader_way_clear(double t, Outputs& out) noexcept;
+  bool leader_start(core::Vec3& at) const noexcept;
   // A follower daemon: the mark was seen since its start (the leader's daemon plans the
   // form-up), it waits for the plan (none held or dropped yet), since when, alerted.
   void follow_formup(double t, Outputs& out) noexcept;
