@@ -139,6 +139,13 @@ bool check_followers(std::span<const FollowerSample> samples, std::span<const st
                     id, std::ceil(s.formup_left_s * 10.0) / 10.0);
       return false;
     }
+    if (s.formup_held && !forming_ok) {
+      std::snprintf(why, n,
+                    "follower daemon %.31s holds its drones where they are (its form-up was not "
+                    "flown): no switch: nobody moved",
+                    id);
+      return false;
+    }
   }
   return true;
 }

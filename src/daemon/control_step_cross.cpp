@@ -281,8 +281,9 @@ bool ControlStep::follower_active(std::size_t i) const noexcept {
 
 // A follower daemon's state for the leader's daemon: per drone its leader-frame position (eq. 2,
 // as FormationSwitch plans with), its commanded slot, active; the switch it holds; its own
-// form-up's time left. The leader's daemon fills it too: its own followers (its leader not
-// active), which its share carries. Control-loop safe.
+// form-up's time left; whether its drones hold where they are (formup_held); its drone count. The
+// leader's daemon fills it too: its own followers (its leader not active), which its share carries.
+// Control-loop safe.
 void ControlStep::fill_follower_state(Outputs& out) const noexcept {
   core::FollowerSample& f = out.follower;
   std::snprintf(f.daemon_id, sizeof f.daemon_id, "%s", cfg_->dds.daemon_id.c_str());
@@ -293,6 +294,9 @@ void ControlStep::fill_follower_state(Outputs& out) const noexcept {
   f.formup_wait =
       formup_wait_ && held_id_ == 0 && fs_.phase() == FormationSwitch::Phase::formup_held;
   f.formup_left_s = std::min(fs_.formup_left(last_t_), core::kMaxFormupLeft_s);
+  // Its drones hold where they are, no joint form-up awaited: it takes no switch (A refuses one).
+  f.formup_held = remote_ && !formup_wait_ && fs_.phase() == FormationSwitch::Phase::formup_held;
+  f.total = static_cast<std::uint32_t>(n_);
   const auto& L = sup_.drone(leader_);
   const core::Pose leader{L.position, core::quat_from_yaw(L.yaw), L.yaw};
   for (std::size_t i = 0; i < f.n; ++i) {
@@ -624,7 +628,17 @@ void ControlStep::follow_formup(double t, Outputs& out) noexcept {
     event(out, -1, "formup", text);
     return;
   }
-  if (!formup_wait_) return;  // refused or dropped: holding
+  if (!formup_wait_) {  // refused, dropped or a late join's conflict: holding, no switch
+    if (fresh && sw.id != 0 && !sw.formup && waited_id_ != sw.id) {  // said once (A refuses it)
+      waited_id_ = sw.id;
+      std::snprintf(text, sizeof text,
+                    "switch %u not held: the drones hold where they are (the form-up was not "
+                    "flown)",
+                    static_cast<unsigned>(sw.id));
+      event(out, -1, "switch", text);
+    }
+    return;
+  }
   if (!formup_alerted_ && t - formup_since_ > core::kFormupWait_s) {
     formup_alerted_ = true;
     std::snprintf(text, sizeof text,
@@ -665,12 +679,27 @@ void ControlStep::follow_formup(double t, Outputs& out) noexcept {
 // the status alert naming the drones and the distance ("form-up not flown: uav4 would pass
 // 0.31 m from a's uav2 (its slot) (min 0.50 m): holding"). The share carries the first
 // core::kMaxDaemonDrones of the leader daemon's drones; one without followers: the leader
-// only. Control-loop safe.
+// only. A leader's daemon with more drones than that (its share's followers_total) cannot be
+// checked: no form-up, the drones hold the same way ("form-up not flown: lab-a flies 40 drones,
+// its share carries 16: the ways cannot be checked: holding"). Carrying all of them instead
+// (fleet cap 1024) would make the share ~100 kB at the loop rate for every follower daemon.
+// Control-loop safe.
 bool ControlStep::join_clear(Outputs& out) noexcept {
   const auto& L = sup_.drone(leader_);
   const core::Pose leader{L.position, core::quat_from_yaw(L.yaw), L.yaw};
   const core::RemoteLeaderSample& s = remote_sample_;
   const double sep = cfg_->safety.min_separation_m;
+  if (s.followers_total > s.n_followers) {
+    char text[192];
+    std::snprintf(text, sizeof text,
+                  "form-up not flown: %.20s flies %zu drones, its share carries %zu: the ways "
+                  "cannot be checked: holding",
+                  s.source, s.followers_total, s.n_followers);
+    fs_.hold_formup(sup_, leader_, cur_slot_);
+    event(out, -1, "formup", text);
+    set_field(alert_, text);
+    return false;
+  }
   core::Vec3 fixed[1 + 2 * core::kMaxDaemonDrones];
   int owner[1 + 2 * core::kMaxDaemonDrones];  // the share's follower of each point (-1: leader)
   std::size_t m = 0;

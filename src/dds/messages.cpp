@@ -328,6 +328,7 @@ void share_msg(LeaderShareMsg& m, const ShareSource& src, std::vector<SwitchPath
   m.switch_formup = sw.formup;
   m.followers = {};
   if (f != nullptr && out != nullptr) drones_msg(f->drone, f->n, *out, m.followers);
+  m.followers_total = f != nullptr && out != nullptr ? f->total : 0;
 }
 
 }  // namespace
@@ -440,6 +441,7 @@ std::optional<core::RemoteLeaderSample> remote_leader_from(const LeaderShareMsg&
   }
   if (!drones_from(m.followers, r.follower, r.n_followers, "the share's followers", why))
     return std::nullopt;
+  r.followers_total = m.followers_total;
   return r;
 }
 
@@ -454,6 +456,7 @@ void fill_follower_state(FollowerStateMsg& m, const core::FollowerSample& f,
   m.age_at_send_ns = send_ns - tick_ns;
   m.formup_wait = f.formup_wait;
   m.formup_left_s = f.formup_left_s;
+  m.formup_held = f.formup_held;
 }
 
 std::optional<core::FollowerSample> follower_state_from(const FollowerStateMsg& m,
@@ -473,6 +476,7 @@ std::optional<core::FollowerSample> follower_state_from(const FollowerStateMsg& 
   f.switch_ack = m.switch_ack;
   f.formup_wait = m.formup_wait;
   f.formup_left_s = m.formup_left_s;
+  f.formup_held = m.formup_held;
   f.age_at_send_ns = m.age_at_send_ns;
   f.receive_ns = receive_ns;
   return f;

@@ -144,6 +144,31 @@ TEST_CASE("cross switch: check_followers refuses while a follower daemon forms u
   }
 }
 
+// Issue 15: after a late join's conflict (or a joint form-up dropped) B's drones hold where
+// they are and B holds no switch; A waited kAckTimeout_s for its ack. B's state says it holds;
+// A refuses at once, naming it, over every combination of the two daemons holding.
+TEST_CASE("cross switch: check_followers refuses while a follower daemon holds its drones") {
+  const std::vector<std::string> ids = {"lab-b", "lab-c"};
+  for (unsigned held = 0; held < 4; ++held) {
+    CAPTURE(held);
+    std::array<FollowerSample, 2> s = {follower("lab-b", 10.0, 0.01), follower("lab-c", 10.0, 0.0)};
+    s[0].formup_held = (held & 1) != 0;
+    s[1].formup_held = (held & 2) != 0;
+    char why[160] = {};
+    // The fallback form-up's check (forming_ok): held drones are known, they pass.
+    CHECK(check_followers(s, ids, 10.5, 2.0, why, sizeof why, true));
+    if (held == 0) {
+      CHECK(check_followers(s, ids, 10.5, 2.0, why, sizeof why));
+      continue;
+    }
+    REQUIRE_FALSE(check_followers(s, ids, 10.5, 2.0, why, sizeof why));
+    const std::string first = (held & 1) != 0 ? "lab-b" : "lab-c";
+    CHECK(std::string(why) == "follower daemon " + first +
+                                  " holds its drones where they are (its form-up was not "
+                                  "flown): no switch: nobody moved");
+  }
+}
+
 TEST_CASE("cross switch: acks over every combination of daemons acked, fresh and timed out") {
   const std::vector<std::string> ids = {"a0", "a1", "a2"};
   for (unsigned acked = 0; acked < 8; ++acked)

@@ -59,7 +59,8 @@ TEST_CASE("leader way: the least x-y distance of its way to a drone, swept over 
   }
 }
 
-TEST_CASE("leader way: which drones count - heard, active, not waiting fresh, not silent long") {
+TEST_CASE(
+    "leader way: which drones count - heard and active and not waiting fresh nor silent long") {
   const Vec3 from(0, 1.5, 1), to(0, 0, 1);
   const double lx = 0.2, ly = -0.7;  // 0.2 m beside the way, yaw 0
   struct Case {
@@ -96,7 +97,7 @@ TEST_CASE("leader way: which drones count - heard, active, not waiting fresh, no
   CHECK(std::isinf(none.distance_m));
 }
 
-TEST_CASE("leader way: the closest of two daemons is named; a non-finite value is a conflict") {
+TEST_CASE("leader way: the closest of two daemons is named and a non-finite value is a conflict") {
   const Vec3 from(0, 0, 1), to(2, 0, 1);
   FollowerSample s[] = {heard(1.0, 1.0, 0.45), heard(1.0, 1.0, 0.3)};
   std::strcpy(s[1].daemon_id, "lab-c");

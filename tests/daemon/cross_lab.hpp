@@ -82,6 +82,7 @@ struct Lab {
   bool reporting = true;              // B's state reaches A
   bool acking = true;                 // B's ack reaches A
   bool marking = true;                // A's form-up mark (a shared form-up being planned) reaches B
+  std::size_t claimed_total = 0;      // nonzero: A's share says it flies this many drones
 
   Lab() {
     b.remote_leader = &share;
@@ -102,6 +103,7 @@ struct Lab {
       share.sw = a.out().shared_switch;
       const auto& own = a.out().follower;  // A's own followers, as its bridge shares them
       share.n_followers = own.n;
+      share.followers_total = claimed_total != 0 ? claimed_total : own.total;
       std::copy_n(own.drone, own.n, share.follower);
       if (!marking && share.sw.id == 0) share.sw.formup = false;
       // The bridge's offset from capture (0 before the go, as dds::fill_share sends it).

@@ -172,6 +172,12 @@ TEST_CASE("cross formup: no ack from B - B holds where it took off, uav2 forms u
     CHECK(p.z() > 0.5);
   }
   CHECK(lab.b.step().supervisor().state() == FleetState::flying);
+  // A's switch then: refused at once, naming B, which holds (issue 15: not a timeout on its ack).
+  const OpReply r = lab.request(OpKind::formation, "wide", 0.2);
+  CAPTURE(r.reason);
+  CHECK(r.id != 0);
+  CHECK_FALSE(r.accepted);
+  CHECK(std::string(r.reason).find("follower daemon lab-b holds its drones where they are") == 0);
 }
 
 TEST_CASE("cross formup: A's own path not clear of B's drones - A's follower holds too") {
@@ -265,10 +271,9 @@ TEST_CASE("cross formup: A's leader waits where it took off until the joint form
 // form-up): B checks its drones' straight ways to their slots, from where they are when its
 // fleet reaches `forming` (leader frame), against A's followers in A's share (core::check_join).
 // uav3 stands where its way crosses A's uav2's slot: B holds its drones (alert naming both).
-TEST_CASE("cross formup: a late join whose way crosses A's uav2 holds, naming it") {
-  Lab lab;
-  lab.sharing = false;                    // B hears nothing of A until A flies
-  lab.b.drone(0).p = Vec3(-0.9, 1.6, 0);  // its way to (-0.87, -0.5) crosses uav2's slot
+// A flies; then B joins in flight (it heard nothing of A until then) up to its `forming`.
+void late_join(Lab& lab) {
+  lab.sharing = false;  // B hears nothing of A until A flies
   lab.run(0.3);
   REQUIRE(lab.a.request(OpKind::start, "tri", "hover").accepted);
   lab.run(50.0);  // A waits for B (kFormupReadyMax_s: B's state is fresh), forms up alone, flies
@@ -282,6 +287,12 @@ TEST_CASE("cross formup: a late join whose way crosses A's uav2 holds, naming it
   }
   REQUIRE(forming);
   lab.tick();
+}
+
+TEST_CASE("cross formup: a late join whose way crosses A's uav2 holds, naming it") {
+  Lab lab;
+  lab.b.drone(0).p = Vec3(-0.9, 1.6, 0);  // its way to (-0.87, -0.5) crosses uav2's slot
+  late_join(lab);
   const std::string alert = lab.b.out().fleet.alert;
   CAPTURE(alert);
   CHECK(alert.find("form-up not flown: uav3 would pass 0.") == 0);
@@ -292,6 +303,39 @@ TEST_CASE("cross formup: a late join whose way crosses A's uav2 holds, naming it
   CHECK((lab.b.drone(0).p - before).norm() < 0.3);  // its way to its slot is 2.1 m
   CHECK((lab.b.drone(0).p - lab.world(lab.slots()[1])).norm() > 1.5);
   CHECK(std::string(lab.b.out().fleet.alert) == alert);
+  // Issue 15: B takes no switch while its drones hold there (a switch dropped after its ack
+  // would fly them straight to their slots): A's switch is refused at once, naming B (it timed
+  // out on B's ack, kAckTimeout_s).
+  const double asked = lab.a.t();
+  const OpReply r = lab.request(OpKind::formation, "wide");
+  CAPTURE(r.reason);
+  CHECK_FALSE(r.accepted);
+  CHECK(std::string(r.reason) ==
+        "follower daemon lab-b holds its drones where they are (its form-up was not flown): no "
+        "switch: nobody moved");
+  CHECK(lab.a.t() - asked < 0.2);
+  CHECK(lab.b.step().switch_phase() == Phase::formup_held);
+}
+
+// Issue 15: the share carries the leader daemon's first kMaxDaemonDrones drones. When A says it
+// flies more, a late join cannot check its ways against the rest: it holds, saying why (its way
+// here is clear of the drones the share does carry: it flew before).
+TEST_CASE("cross formup: a late join holds when A flies more drones than its share carries") {
+  Lab lab;
+  lab.claimed_total = 40;                  // A's share says it flies 40 drones
+  lab.b.drone(0).p = Vec3(-0.9, -3.0, 0);  // its way clears A's uav2
+  late_join(lab);
+  const std::string alert = lab.b.out().fleet.alert;
+  CAPTURE(alert);
+  CHECK(alert ==
+        "form-up not flown: lab-a flies 40 drones, its share carries 2: the ways cannot be "
+        "checked: holding");
+  CHECK(lab.b.step().switch_phase() == Phase::formup_held);
+  Lab ok;  // the same join, A's true count: B forms up
+  ok.b.drone(0).p = Vec3(-0.9, -3.0, 0);
+  late_join(ok);
+  CHECK(std::string(ok.b.out().fleet.alert).empty());
+  CHECK(ok.b.step().switch_phase() != Phase::formup_held);
 }
 
 // A B drone's takeoff reply 12 s late (seen 20 s under load in the two-daemon flight): A waits

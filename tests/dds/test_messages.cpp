@@ -429,7 +429,17 @@ TEST_CASE("dds messages: a follower daemon's state, and back into A's sample") {
   CHECK(r->formup_wait);
   CHECK(m.formup_wait);
   CHECK(r->formup_left_s == 2.5);
+  CHECK_FALSE(r->formup_held);
   CHECK(core::follower_sample_time(*r) == Approx(7.996));
+  // Its drones held where they are (a late join's conflict): carried, A refuses switches.
+  f.formup_wait = false;
+  f.formup_held = true;
+  fill_follower_state(m, f, drones, 5'000'000'000, 5'004'000'000, 1'000'000'000);
+  CHECK(m.formup_held);
+  const auto held = follower_state_from(m, 8'000'000'000, why);
+  REQUIRE(held);
+  CHECK(held->formup_held);
+  CHECK_FALSE(held->formup_wait);
   FollowerStateMsg bad = m;
   std::vector<FollowerDroneMsg> bd(drones);
   bd[1].dz = std::nan("");
@@ -481,6 +491,7 @@ TEST_CASE("dds messages: the leader share carries the sender's own followers, ch
   own.drone[1].dz = 0.05;
   own.drone[1].slot = core::Slot{-0.9, 0.9, 0, 0};
   own.drone[1].active = true;
+  own.total = 40;  // it flies 40: the share carries only these
   src.followers = &own;
   LeaderShareMsg m{};
   std::vector<SwitchPathMsg> paths;
@@ -491,6 +502,8 @@ TEST_CASE("dds messages: the leader share carries the sender's own followers, ch
   auto r = remote_leader_from(m, "uav1", 9'000'000'000, why);
   REQUIRE(r);
   REQUIRE(r->n_followers == 2);
+  CHECK(m.followers_total == 40);
+  CHECK(r->followers_total == 40);
   CHECK_FALSE(r->follower[0].active);
   CHECK(std::string(r->follower[1].name) == "uav2");
   CHECK(r->follower[1].lx == -0.8);
@@ -505,6 +518,8 @@ TEST_CASE("dds messages: the leader share carries the sender's own followers, ch
   r = remote_leader_from(bare, "uav1", 9'000'000'000, why);
   REQUIRE(r);
   CHECK(r->n_followers == 0);
+  CHECK(bare.followers_total == 0);
+  CHECK(r->followers_total == 0);
   // A follower's non-finite value, or too many: the share is refused, naming it.
   std::vector<FollowerDroneMsg> bad(followers);
   bad[1].ly = std::nan("");

@@ -8,3 +8,4 @@ uint32 switch_ack                 # the switch it holds ready (0: none)
 int64 age_at_send_ns              # send time - the tick's time, on the sender's clock
 bool formup_wait                  # it holds its drones for the leader daemon's joint form-up
 float64 formup_left_s             # its own form-up flies this long still (s; 0: none)
+bool formup_held                  # its drones hold where they are, its form-up not flown: no switch

@@ -24,3 +24,4 @@ bool switch_go                    # every follower daemon acked: fly from the st
 float64 switch_start_offset       # s: the start - this share's capture time
 bool switch_formup                # the switch is a form-up (switch_id 0: the sender plans one)
 FollowerDrone[] followers         # the sender's own followers (leader frame: where, slot)
+uint32 followers_total            # the sender's drones (its leader too); followers: the first 16

@@ -6,7 +6,8 @@
 //    slot and whether it is active (airborne, tracked, not retired); the id of the switch B
 //    holds ready (its ack); and how long B's own form-up still flies (formup_left_s: B takes no
 //    switch before it ends, so A refuses one at once instead of waiting for an ack that cannot
-//    come).
+//    come); whether its drones hold where they are, its form-up not flown (formup_held: a late
+//    join's conflict, a joint form-up dropped; A refuses a switch at once, the same way).
 //  - SharedSwitch (A -> B, in <ns>/leader/share): A's ONE plan over every active follower, its
 //    own and every follower daemon's (core::plan_switch: the Hungarian assignment, then the
 //    transition of core/transition.hpp, min separation checked over all of them: collision-safe
@@ -75,6 +76,9 @@ struct FollowerSample {
   std::uint32_t switch_ack = 0;     // the switch B holds ready (0: none)
   bool formup_wait = false;         // B holds its drones for A's joint form-up (none held yet)
   double formup_left_s = 0;         // B's own form-up flies this long still (s; 0: none)
+  bool formup_held = false;         // B's drones hold where they are, its form-up not flown
+                                    // (a late join's conflict, a joint one dropped): no switch
+  std::uint32_t total = 0;          // the daemon's drones (its leader too); drone[]: the first n
   std::int64_t tick_ns = 0;         // B's loop tick of the state (CLOCK_MONOTONIC; B's clock)
   std::int64_t age_at_send_ns = 0;  // B's send time - the state's tick time (B's clock)
   std::int64_t receive_ns = 0;      // A's CLOCK_MONOTONIC arrival; 0 = none received yet
@@ -134,8 +138,13 @@ void ack_refusal(char* out, std::size_t n, const char* daemon, std::uint32_t id,
 /// daemon_id is ids[k], whose drones' values are finite, and that is not flying its own
 /// form-up (formup_left_s 0: B holds and acks no switch before its form-up ends, so A would
 /// only wait kAckTimeout_s for nothing; a late or slow takeoff makes B's form-up end well after
-/// A's). False: `why` names the daemon and what is wrong ("follower daemon lab-b is silent (no
-/// state for 2.4 s)", "follower daemon lab-b is still forming up (3.2 s left): nobody moved").
+/// A's) nor holding its drones where they are (formup_held: a late join's conflict, a joint
+/// form-up dropped; B acks no switch then, its held drones are off their slots and a switch
+/// dropped after its ack would fly them straight to their slots, the way that was refused).
+/// False: `why` names the daemon and what is wrong ("follower daemon lab-b is silent (no state
+/// for 2.4 s)", "follower daemon lab-b is still forming up (3.2 s left): nobody moved",
+/// "follower daemon lab-b holds its drones where they are (its form-up was not flown): no
+/// switch: nobody moved").
 /// `forming_ok`: a daemon flying its own form-up passes (the leader's daemon's own fallback
 /// form-up, planned while B flies one it planned alone, needs B's drones known, not still).
 /// Control-loop safe.

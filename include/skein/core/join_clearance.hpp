@@ -17,6 +17,9 @@
 // form-up begins: A's leader flew on during the climb, and every late join was refused). On a
 // conflict its drones hold where they are (leader frame) and the status alert names it. Its
 // own drones are not checked against each other there (its form-up plan keeps them apart).
+// The share carries the leader daemon's first kMaxDaemonDrones drones; when it says the daemon
+// flies more (followers_total), the rest are unknown: no form-up, the drones hold (alert). Held,
+// B takes no switch (FollowerSample::formup_held: A refuses one at once, naming B).
 // Pure functions on plain values.
 #pragma once
 

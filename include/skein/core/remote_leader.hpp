@@ -40,6 +40,8 @@ struct RemoteLeaderSample {
   SharedSwitch sw;                     // A's formation switch across daemons (id 0: none)
   std::size_t n_followers = 0;         // A's own followers (none: A lists no follower daemon)
   FollowerDrone follower[kMaxDaemonDrones] = {};  // leader frame: where each is, its slot
+  std::size_t followers_total = 0;  // A's drones (its leader too): more than n_followers -> the
+                                    // share does not carry them all (a late join holds)
 };
 
 /// The sample's capture time on B's clock (s): its arrival minus its age when A sent it (the
