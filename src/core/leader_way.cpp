@@ -23,8 +23,8 @@ LeaderWay check_leader_way(const Vec3& from, const Vec3& to, double yaw,
     const FollowerSample& f = samples[k];
     if (f.receive_ns <= 0) continue;  // never heard: nothing known
     const double age = t - follower_sample_time(f);
-    if (age > kSilentDown_s) continue;                         // its drones are down
-    if (age <= kFollowerTimeout_s && f.formup_wait) continue;  // they fly with the leader
+    if (age > kSilentDown_s) continue;  // its drones are down
+    if (age <= kFollowerTimeout_s && (f.formup_wait || f.formup_held)) continue;  // with it
     for (std::size_t j = 0; j < std::min(f.n, kMaxDaemonDrones); ++j) {
       const FollowerDrone& d = f.drone[j];
       if (!d.active) continue;

@@ -72,6 +72,10 @@ TEST_CASE(
   waiting.formup_wait = true;  // fresh and holding in the leader frame: flies with the leader
   FollowerSample waited = heard(kFollowerTimeout_s + 0.1, lx, ly);
   waited.formup_wait = true;  // ... but silent since: it may hold in the world now
+  FollowerSample holding = heard(1.0, lx, ly);
+  holding.formup_held = true;  // its form-up dropped, holding in the leader frame: the same
+  FollowerSample held = heard(kFollowerTimeout_s + 0.1, lx, ly);
+  held.formup_held = true;
   FollowerSample never = heard(1.0, lx, ly);
   never.receive_ns = 0;
   const Case cases[] = {
@@ -82,6 +86,8 @@ TEST_CASE(
       {"inactive", heard(0.5, lx, ly, false), false},
       {"fresh, waiting for the joint form-up", waiting, false},
       {"waited, then silent", waited, true},
+      {"fresh, holding its drones (a form-up dropped)", holding, false},
+      {"held, then silent", held, true},
       {"never heard", never, false},
   };
   for (const Case& c : cases) {

@@ -13,16 +13,17 @@
 // Which drones count:
 //  - every active drone (FollowerDrone::active) of every follower daemon heard at least once,
 //    fresh or not;
-//  - except those of a fresh daemon that waits for the joint form-up (formup_wait): it holds them
-//    in A's leader frame (FormationSwitch formup_held), they move with the leader;
+//  - except those of a fresh daemon that waits for the joint form-up (formup_wait) or holds its
+//    drones where they are (formup_held: a form-up dropped): it holds them in A's leader frame
+//    (FormationSwitch formup_held), they move with the leader;
 //  - and except those of a daemon silent for more than kSilentDown_s: its drones are down by
 //    then. B deaf to A lands them on its own rules (its share stale: hold after
 //    leader_hold_timeout_s, land after leader_land_timeout_s); B dead sends no command and the
 //    Tello lands on its own 15 s after the last one (reference/tello-sdk.md); a landing from the
 //    geofence's top at 0.5 m/s takes a few seconds more. So A's leader may go kSilentDown_s
 //    after B's last state, or before that once its way clears B's drones where last heard.
-// A daemon that dropped the joint form-up and holds (fresh, formup_wait false) counts too: its
-// state does not say whether its drones hold in the leader frame or still climb.
+// A fresh daemon neither waiting nor holding is taking off (or flies a form-up of its own): its
+// drones count.
 // Pure functions on plain values.
 #pragma once
 
