@@ -64,6 +64,8 @@ loop:
   frame_spin_us: 0            # with align_to_mocap: spin (no sleep) +-this around the expected
                               # frame, so a halted CPU need not wake for it; <= 2x per tick of
                               # CPU; 0 = sleep only. 0..2000
+  rc_chunk: 32                # pipelining: the first 32 drones' rc go to the io thread while
+                              # the loop computes the next 32, ...; 0 = all at once. 0..1024
   nice: 0                     # -20..19: the mocap receiver's, loop's and io thread's nice under
                               # SCHED_OTHER (their CFS weight; negative needs CAP_SYS_NICE, which
                               # the unit keeps; refused -> a warning, they keep nice 0)

@@ -311,6 +311,7 @@ json figures(const ChildArgs& a, const daemon::FlightStack& stack, int policy, c
   r["io_cpu_pinned"] = a.io_cpu;
   r["nice"] = a.nice;  // loop.nice asked; each thread's own is in threads[].policy
   r["frame_spin_us"] = a.frame_spin_us >= 0 ? a.frame_spin_us : daemon::LoopOptions{}.frame_spin_us;
+  r["rc_chunk"] = a.rc_chunk >= 0 ? a.rc_chunk : daemon::LoopOptions{}.rc_chunk;
   // Each daemon thread's cost: CPU us per loop tick and % of one core over the window.
   const double ticks = static_cast<double>(std::max<std::size_t>(tm.late.size(), 1));
   json th = json::object();
@@ -501,7 +502,7 @@ json child_run(const ChildArgs& a) {
   const TempDir dir{d};
 
   std::string yaml = lab_yaml(a.drones, a.rate_hz, a.fifo, a.align, dir.path, a.loop_cpu, a.io_cpu,
-                              a.nice, a.frame_spin_us);
+                              a.nice, a.frame_spin_us, a.rc_chunk);
   if (a.dds) {
 #if SKEIN_WITH_DDS
     ::setenv("CYCLONEDDS_URI", dds::kLoopbackCycloneUri, 1);
@@ -547,7 +548,7 @@ json run_child_process(const std::string& self, const ChildArgs& a) {
       << " --seconds " << a.seconds << " --sim '" << a.sim << "'" << (a.fifo ? " --fifo" : "")
       << (a.sniff ? " --sniff" : "") << (a.align ? " --align" : "") << " --pin loop=" << a.loop_cpu
       << ",io=" << a.io_cpu << " --nice " << a.nice << " --frame-spin-us " << a.frame_spin_us
-      << (a.dds ? " --dds-child" : "");
+      << " --rc-chunk " << a.rc_chunk << (a.dds ? " --dds-child" : "");
   if (a.cyclictest_slice_s > 0) cmd << " --cyclictest-slice-s " << a.cyclictest_slice_s;
   std::fprintf(
       stderr, "skein-bench: %d drones, %g Hz, %s%s%s%s%s, %g s%s ...\n", a.drones, a.rate_hz,

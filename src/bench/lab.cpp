@@ -15,7 +15,7 @@ void grid_pos(int n, int i, double& x, double& y) {
 }
 
 std::string lab_yaml(int n, double rate_hz, bool fifo, bool align, const std::string& dir,
-                     int loop_cpu, int io_cpu, int nice, int frame_spin_us) {
+                     int loop_cpu, int io_cpu, int nice, int frame_spin_us, int rc_chunk) {
   std::ostringstream y;
   y << "drones:\n";
   for (int i = 1; i <= n; ++i)
@@ -34,7 +34,7 @@ std::string lab_yaml(int n, double rate_hz, bool fifo, bool align, const std::st
     << (loop_cpu >= 0 ? ", cpu: " + std::to_string(loop_cpu) : std::string())
     << (nice != 0 ? ", nice: " + std::to_string(nice) : std::string())
     << (frame_spin_us >= 0 ? ", frame_spin_us: " + std::to_string(frame_spin_us) : std::string())
-    << "}\n"
+    << (rc_chunk >= 0 ? ", rc_chunk: " + std::to_string(rc_chunk) : std::string()) << "}\n"
     << "control:\n"
     << "  xy:  {kp: 60, ki: 8, kd: 30, u_max: 60, nu: 0.7, e_max: 0.3, anti_windup: multi_type, "
        "d_cutoff_hz: 5}\n"

@@ -37,7 +37,7 @@ constexpr double kCyclictestSliceS = 1.0;
 void copy_costs(const json& r, json& e) {
   for (const char* k :
        {"threads", "daemon_threads_cpu_pct", "sim_cpu_pct", "sim_on_time", "sim_on_time_note",
-        "sim_policy", "loop_cpu_pinned", "io_cpu_pinned", "nice", "frame_spin_us"})
+        "sim_policy", "loop_cpu_pinned", "io_cpu_pinned", "nice", "frame_spin_us", "rc_chunk"})
     if (r.contains(k)) e[k] = r[k];
 }
 
@@ -49,6 +49,7 @@ ChildArgs child_args(const RunContext& c, int drones, double hz, bool fifo, bool
   a.io_cpu = c.io_cpu;
   a.nice = c.nice;
   a.frame_spin_us = c.frame_spin_us;
+  a.rc_chunk = c.rc_chunk;
   a.dds = dds;
   return a;
 }

@@ -62,7 +62,7 @@ struct Cli {
   bool quick = false, child = false, child_remote = false, fifo = false, sniff = false,
        align = false, dds_child = false;
   double seconds = 0, rate = 50, cyclictest_slice_s = 0;
-  int drones = 3, load = 0, loop_cpu = -1, io_cpu = -1, nice = 0, frame_spin_us = -1;
+  int drones = 3, load = 0, loop_cpu = -1, io_cpu = -1, nice = 0, frame_spin_us = -1, rc_chunk = -1;
   std::string json_path, only = "parse,scale,latency,loop,floor,remote", sim, pin, dds = "off";
   std::vector<int> fleet_sizes = {1, 3, 10, 50, 64, 200};
   std::vector<int> latency_sizes = {3, 64, 200};
@@ -92,6 +92,10 @@ void add_options(CLI::App& app, Cli& o) {
                  "loop.frame_spin_us of every fleet run: the aligned loop spins +-N us around "
                  "the expected mocap frame (0: sleep only; default: the config's, 0)")
       ->check(CLI::Range(-1, 2000));
+  app.add_option("--rc-chunk", o.rc_chunk,
+                 "loop.rc_chunk of every fleet run: the loop hands each N drones' rc to the io "
+                 "thread while it computes the next N (0: all at once; default: the config's, 32)")
+      ->check(CLI::Range(-1, 1024));
   app.add_option("--fleet-sizes", o.fleet_sizes, "drone counts of the scale section")
       ->delimiter(',')
       ->check(CLI::Range(1, static_cast<int>(skein::core::kMaxDrones)));
@@ -137,6 +141,7 @@ json run_sections(const Cli& o, const bench::RunContext& ctx, std::vector<bench:
   out["pin"] = {{"loop_cpu", ctx.loop_cpu}, {"io_cpu", ctx.io_cpu}};
   out["nice"] = ctx.nice;
   out["frame_spin_us"] = ctx.frame_spin_us;
+  out["rc_chunk"] = ctx.rc_chunk;
   out["loop"] = json::array();
   out["latency_us"] = json::array();
   out["scale"] = json::array();
@@ -201,6 +206,7 @@ int main(int argc, char** argv) {
     a.io_cpu = o.io_cpu;
     a.nice = o.nice;
     a.frame_spin_us = o.frame_spin_us;
+    a.rc_chunk = o.rc_chunk;
     a.dds = o.dds_child;
     a.cyclictest_slice_s = o.cyclictest_slice_s;
     std::printf("\n%s\n", bench::child_run(a).dump().c_str());
@@ -218,6 +224,7 @@ int main(int argc, char** argv) {
                         o.load, o.loop_cpu, o.io_cpu,  o.loop_rates};
   ctx.nice = o.nice;
   ctx.frame_spin_us = o.frame_spin_us;
+  ctx.rc_chunk = o.rc_chunk;
   ctx.dds_modes =
       o.dds == "both" ? std::vector<bool>{false, true} : std::vector<bool>{o.dds == "on"};
   json out = run_sections(o, ctx, targets);

@@ -186,6 +186,7 @@ const Fields<LoopConfig>& loop_fields() {
       integer("priority", &L::priority, Range::closed(1, 99)),
       integer("nice", &L::nice, Range::closed(-20, 19)),
       integer("frame_spin_us", &L::frame_spin_us, Range::closed(0, 2000)),
+      integer("rc_chunk", &L::rc_chunk, Range::closed(0, 1024)),
       cpu_field("cpu", &L::cpu),
   };
   return fields;

@@ -138,16 +138,33 @@ std::size_t ControlLoop::take_requests() noexcept {
   return nops;
 }
 
-void ControlLoop::send_outputs(std::int64_t wake_ns) noexcept {
-  if (!io_.fleet) return;
-  for (std::size_t i = 0; i < step_.size(); ++i) {
+void ControlLoop::control_and_send(const Snapshot& s, std::int64_t wake_ns) noexcept {
+  const std::size_t n = step_.size();
+  const double t = static_cast<double>(wake_ns) * 1e-9;
+  if (!io_.fleet || cfg_.rc_chunk <= 0) {
+    step_.control(s, t, out_);
+    if (io_.fleet) send_rc(0, n);
+  } else {
+    step_.control_fleet(s, t, out_);
+    const auto chunk = static_cast<std::size_t>(cfg_.rc_chunk);
+    for (std::size_t b = 0; b < n; b += chunk) {
+      const std::size_t e = std::min(n, b + chunk);
+      step_.control_drones(b, e, out_);
+      send_rc(b, e);
+      if (e < n) io_.fleet->rc_ready(e);  // sent while the next chunk is computed
+    }
+  }
+  if (io_.fleet) io_.fleet->notify(wake_ns);
+}
+
+void ControlLoop::send_rc(std::size_t begin, std::size_t end) noexcept {
+  for (std::size_t i = begin; i < end; ++i) {
     io_.fleet->set_rc(i, out_.rc[i]);
     const ActionOut& a = out_.actions[i];
     if (a.seq != sent_seq_[i] && a.action != core::Action::none &&
         io_.fleet->request(i, a.action, a.seq))
       sent_seq_[i] = a.seq;
   }
-  io_.fleet->notify(wake_ns);
 }
 
 // Replies go to the ring they came from (kLocalBit: the daemon's own); those a ring refuses
@@ -234,9 +251,7 @@ void ControlLoop::run() noexcept {
     s.remote_leader = io_.remote_leader ? &remote_ : nullptr;
     s.followers = std::span<const core::FollowerSample>(
         followers_.data(), io_.followers ? std::min(io_.n_followers, followers_.size()) : 0);
-    step_.control(s, static_cast<double>(w.wake_ns) * 1e-9, out_);
-    send_outputs(
-        w.wake_ns);  // the rc out first (notify): records, replies, logs and status after it
+    control_and_send(s, w.wake_ns);  // the rc out first: records, replies, logs, status after
     step_.record(s, out_);
     if (io_.shared_switch) io_.shared_switch->store(out_.shared_switch);
     if (io_.follower_state) io_.follower_state->store(out_.follower);

@@ -618,9 +618,19 @@ void ControlStep::step(const Snapshot& s, double t, Outputs& out) noexcept {
 }
 
 void ControlStep::control(const Snapshot& s, double t, Outputs& out) noexcept {
+  control_fleet(s, t, out);
+  control_drones(0, n_, out);
+}
+
+void ControlStep::control_drones(std::size_t begin, std::size_t end, Outputs& out) noexcept {
+  for (std::size_t i = begin; i < std::min(end, n_); ++i) control_drone(i, last_t_, dt_, out);
+}
+
+void ControlStep::control_fleet(const Snapshot& s, double t, Outputs& out) noexcept {
   now_ns_ = s.now_ns;
   ++tick_;
   const double dt = stepped_ ? std::clamp(t - last_t_, 0.0, 0.2) : 0.0;
+  dt_ = dt;
   last_t_ = t;
   stepped_ = true;
   out.n_replies = 0;
@@ -659,7 +669,6 @@ void ControlStep::control(const Snapshot& s, double t, Outputs& out) noexcept {
   if (remote_) follow_switch(t, out);
   fs_.advance(sup_.state(), t, cur_slot_, formation_);
   advance_identify(t, out);
-  for (std::size_t i = 0; i < n_; ++i) control_drone(i, t, dt, out);
 }
 
 // The records in the order step() always wrote them: each drone's tick record, then the link and

@@ -338,7 +338,7 @@ void FleetIo::start() {
     /// (send_now), then the notified tick marked sent and the hook told (rc_sent_tick_ns()).
     void rc_pass(std::int64_t now) const noexcept {
       const std::int64_t tick = f.notified_ns_.load(std::memory_order_acquire);
-      service(now, false);
+      service(now, false, m.links.size());
       send_now();
       if (tick == f.rc_sent_ns_.load(std::memory_order_relaxed)) return;  // told already
       f.rc_sent_ns_.store(tick, std::memory_order_release);
@@ -357,10 +357,19 @@ void FleetIo::start() {
           publish(i);
         }
     }
-    /// Requests, then (not tick_all: after a notify()) the rc mailboxes that changed; ticks the
-    /// links that got something, or every link (tick_all, the 20 ms timer), which looks for a
-    /// notify() every kRcCheck drones. Marks them for send_now() to publish.
-    void service(std::int64_t now, bool tick_all) const noexcept {
+    /// Part of a tick (rc_ready()): the changed rc of drones below its `upto` out now, in one
+    /// sendmmsg, while the loop computes the rest. Their Telemetry is published by the tick's
+    /// rc_pass (send_now), after the whole batch, so the batch never waits for it; the hook is
+    /// not told (notify() ends a tick).
+    void rc_part(std::int64_t now) const noexcept {
+      service(now, false, f.rc_ready_.load(std::memory_order_acquire));
+      m.batch->flush();
+    }
+    /// Requests, then (not tick_all: after a notify() or an rc_ready()) the rc mailboxes of
+    /// drones below `upto` that changed; ticks the links that got something, or every link
+    /// (tick_all, the 20 ms timer; `upto` unused), which looks for a notify() every kRcCheck
+    /// drones. Marks them for send_now() to publish.
+    void service(std::int64_t now, bool tick_all, std::size_t upto) const noexcept {
       Request r;
       while (f.requests_.pop(r)) {
         if (r.drone < m.links.size()) {
@@ -372,7 +381,8 @@ void FleetIo::start() {
           }
         }
       }
-      for (std::size_t i = 0; i < m.links.size(); ++i) {
+      const std::size_t end = tick_all ? m.links.size() : std::min(upto, m.links.size());
+      for (std::size_t i = 0; i < end; ++i) {
         // The rc mailboxes are read on the loop's notify() only (the tick_all pass leaves them):
         // a timer pass that ran while the loop was still filling them sent part of a tick's rc
         // early and the rest at notify(), so one tick's batch went out in pieces.
@@ -518,7 +528,7 @@ void FleetIo::start() {
         const std::int64_t now = rt::mono_ns();
         rc_first(now);
         discover(now);
-        service(now, true);
+        service(now, true, 0);
         send_now();
         publish_counters();
         arm_timer();
@@ -532,8 +542,10 @@ void FleetIo::start() {
                           if (::read(m.wake.native_handle(), &v, sizeof v) < 0) {
                             // EAGAIN: a spurious wake-up; nothing to drain.
                           }
-                          f.rc_due_.store(false, std::memory_order_release);
-                          rc_pass(rt::mono_ns());  // the tick's rc: one sendmmsg per 1024
+                          if (f.rc_due_.exchange(false, std::memory_order_acq_rel))
+                            rc_pass(rt::mono_ns());  // the tick's rc: one sendmmsg per 1024
+                          else
+                            rc_part(rt::mono_ns());  // rc_ready(): the part computed so far
                           arm_wake();
                         });
     }
@@ -646,8 +658,17 @@ Telemetry FleetIo::telemetry(std::size_t drone) const noexcept {
 }
 
 void FleetIo::notify(std::int64_t tick_ns) noexcept {
+  rc_ready_.store(drones_.size(), std::memory_order_release);
   notified_ns_.store(tick_ns, std::memory_order_release);
   rc_due_.store(true, std::memory_order_release);
+  const std::uint64_t one = 1;
+  if (::write(event_fd_, &one, sizeof one) < 0) {
+    // EAGAIN only if the counter would overflow: the I/O thread is awake anyway.
+  }
+}
+
+void FleetIo::rc_ready(std::size_t upto) noexcept {
+  rc_ready_.store(std::min(upto, drones_.size()), std::memory_order_release);
   const std::uint64_t one = 1;
   if (::write(event_fd_, &one, sizeof one) < 0) {
     // EAGAIN only if the counter would overflow: the I/O thread is awake anyway.

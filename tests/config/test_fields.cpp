@@ -22,7 +22,7 @@ TEST_CASE("config fields: each section's table has exactly the section's keys, i
         Keys{"local_ip", "command_local_port", "state_port", "drone_port", "command_timeout_s",
              "takeoff_timeout_s", "retries", "keepalive_s", "discovery_interval_s", "discovery"});
   CHECK(keys_of(loop_fields()) == Keys{"rate_hz", "align_to_mocap", "sched_fifo", "priority",
-                                       "nice", "frame_spin_us", "cpu"});
+                                       "nice", "frame_spin_us", "rc_chunk", "cpu"});
   CHECK(keys_of(io_fields()) == Keys{"cpu"});
   const LoopConfig loop;
   CHECK(keys_of(gains_fields(loop)) == Keys{"kp", "ki", "kd", "u_max", "nu", "e_max", "i_max", "kb",

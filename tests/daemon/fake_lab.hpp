@@ -125,7 +125,13 @@ class FakeLab {
     s.path = path;
     s.remote_leader = remote_leader;
     s.followers = followers;
-    if (split || control_only) {  // the loop's order: control(), the rc out, then record()
+    if (chunk > 0) {  // the pipelined loop: control_fleet(), then the drones chunk by chunk
+      step_.control_fleet(s, t_, out_);
+      for (std::size_t b = 0; b < drones_.size(); b += chunk)
+        step_.control_drones(b, b + chunk, out_);  // the last range runs past size(): clamped
+      after_control = out_;
+      step_.record(s, out_);
+    } else if (split || control_only) {  // the loop's order: control(), rc out, then record()
       step_.control(s, t_, out_);
       after_control = out_;
       if (!control_only) step_.record(s, out_);
@@ -176,6 +182,9 @@ class FakeLab {
   /// control_only: control() alone.
   bool split = false;
   bool control_only = false;
+  /// > 0: ticks run control_fleet(), control_drones() over each `chunk` drones, then record()
+  /// (ControlLoop with loop.rc_chunk).
+  std::size_t chunk = 0;
   /// With split or control_only: the outputs as control() left them, before record().
   daemon::Outputs after_control;
   /// The follower daemons' states the loop sees (dds.follower_daemons; empty: none).

@@ -1,8 +1,9 @@
 // FleetIo over real loopback sockets with two fake drones (plain UDP sockets).
 // Addresses/ports used only by this test: drones 127.0.0.71 and 127.0.0.72 on UDP 31889, a
 // stranger at 127.0.0.79; the daemon side on 127.0.0.1:31900 (commands) and 127.0.0.1:31890
-// (state); the bad-input test uses 127.0.0.1:31901 and :31891. Waits are bounded polls (up to 5 s),
-// never timing assertions.
+// (state); the bad-input test uses 127.0.0.1:31901 and :31891; the one-sendmmsg test 127.0.45.x,
+// the rc_ready() test 127.0.47.x (daemon side .1, drones .11-.18). Waits are bounded polls (up to 5
+// s), never timing assertions.
 #include <catch2/catch.hpp>
 
 #include <atomic>
@@ -255,5 +256,69 @@ TEST_CASE("fleet_io: one wake-up sends every drone's rc in one sendmmsg") {
   CHECK(calls >= 20);
   CHECK(calls * 4 <= datagrams);  // eight per wake-up; timer ticks send all eight together too
   CHECK(after.send_errors == before.send_errors);
+  fleet.stop();
+}
+
+TEST_CASE("fleet_io: rc_ready sends the drones below it now and the rest at notify") {
+  // Pipelining (issue #18): the loop hands each computed chunk over with rc_ready(upto); only
+  // mailboxes below upto are read, and the tick is told sent (rc_sent_tick_ns, hook) only after
+  // notify().
+  constexpr int kDrones = 8;
+  std::vector<std::unique_ptr<FakeDrone>> drones;
+  std::vector<tello::DroneAddress> addresses;
+  for (int i = 0; i < kDrones; ++i) {
+    const std::string ip = "127.0.47." + std::to_string(11 + i);
+    drones.push_back(std::make_unique<FakeDrone>(ip));
+    addresses.push_back({"uav" + std::to_string(i + 1), ip, ""});
+  }
+  tello::FleetIo fleet(addresses, test::fleet_test_config("127.0.47.1"));
+  fleet.start();
+  for (auto& d : drones) {
+    REQUIRE(d->expect("command"));
+    d->reply("ok");
+  }
+  REQUIRE(wait_for([&] {
+    for (int i = 0; i < kDrones; ++i)
+      if (fleet.telemetry(static_cast<std::size_t>(i)).link != tello::LinkState::ok) return false;
+    return true;
+  }));
+  struct Hook final : tello::RcSentHook {
+    std::atomic<int> n{0};
+    void rc_sent() noexcept override { n.fetch_add(1); }
+  } hook;
+  fleet.set_rc_sent_hook(&hook);
+  for (int round = 1; round <= 3; ++round) {
+    CAPTURE(round);
+    const std::string want = "rc " + std::to_string(round) + " 0 0 0";
+    const std::int64_t tick = 1000 * round;
+    for (int i = 0; i < kDrones; ++i)  // every mailbox written, but only 3 handed over
+      fleet.set_rc(static_cast<std::size_t>(i), tello::RcCommand{{round, 0, 0, 0}, true});
+    fleet.rc_ready(3);
+    for (int i = 0; i < 3; ++i) REQUIRE(drones[static_cast<std::size_t>(i)]->expect(want));
+    // Two timer passes later the others still have not got this tick's rc, nor is it told sent.
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    for (int i = 3; i < kDrones; ++i) {
+      char buf[256];
+      udp::endpoint from;
+      boost::system::error_code ec;
+      for (;;) {
+        const std::size_t n = drones[static_cast<std::size_t>(i)]->cmd.receive_from(
+            boost::asio::buffer(buf), from, 0, ec);
+        if (ec) break;
+        CHECK(std::string(buf, n) != want);
+      }
+    }
+    CHECK(fleet.rc_sent_tick_ns() != tick);
+    CHECK(hook.n.load() == round - 1);
+    fleet.notify(tick);
+    for (int i = 3; i < kDrones; ++i) REQUIRE(drones[static_cast<std::size_t>(i)]->expect(want));
+    REQUIRE(wait_for([&] { return fleet.rc_sent_tick_ns() == tick && hook.n.load() == round; }));
+  }
+  // An upto past the fleet is the whole fleet (clamped), not a crash.
+  for (int i = 0; i < kDrones; ++i)
+    fleet.set_rc(static_cast<std::size_t>(i), tello::RcCommand{{9, 0, 0, 0}, true});
+  fleet.rc_ready(1000);
+  for (auto& d : drones) REQUIRE(d->expect("rc 9 0 0 0"));
+  fleet.set_rc_sent_hook(nullptr);
   fleet.stop();
 }

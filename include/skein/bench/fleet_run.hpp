@@ -68,6 +68,7 @@ struct ChildArgs {
   int io_cpu = -1;         // io.cpu
   int nice = 0;            // loop.nice (the chain's nice under SCHED_OTHER; skein-bench --nice)
   int frame_spin_us = -1;  // loop.frame_spin_us (-1: the config's default; --frame-spin-us)
+  int rc_chunk = -1;       // loop.rc_chunk (-1: the config's default; --rc-chunk)
   bool dds = false;        // the DDS bridge on (a dds: section, kBenchDdsDomain, loopback only)
   // > 0: the window alternates loop slices and cyclictest runs of this length (the loop
   // section, bench/interleave.hpp): "lateness_us" pools the ticks outside cyclictest's runs,

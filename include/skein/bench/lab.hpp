@@ -22,9 +22,11 @@ void grid_pos(int n, int i, double& x, double& y);
 /// when `fifo`, aligned to mocap frames when `align`), the control socket and flight logs under
 /// `dir`; loop.cpu / io.cpu when `loop_cpu` / `io_cpu` >= 0 (skein-bench --pin); loop.nice when
 /// `nice` != 0 (skein-bench --nice); loop.frame_spin_us when `frame_spin_us` >= 0 (else the
-/// config's default; skein-bench --frame-spin-us).
+/// config's default; skein-bench --frame-spin-us); loop.rc_chunk when `rc_chunk` >= 0
+/// (skein-bench --rc-chunk).
 std::string lab_yaml(int n, double rate_hz, bool fifo, bool align, const std::string& dir,
-                     int loop_cpu = -1, int io_cpu = -1, int nice = 0, int frame_spin_us = -1);
+                     int loop_cpu = -1, int io_cpu = -1, int nice = 0, int frame_spin_us = -1,
+                     int rc_chunk = -1);
 
 /// DDS domain id of the fleet runs with the bridge on (skein-bench --dds on|both); the remote
 /// section has its own (kRemoteDomain), the DDS integration tests theirs (41..43, 51).

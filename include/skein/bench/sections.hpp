@@ -43,6 +43,7 @@ struct RunContext {
   std::vector<bool> dds_modes = {false};
   int nice = 0;  // --nice: loop.nice of every fleet run, and cyclictest's nice in OTHER rows
   int frame_spin_us = -1;  // --frame-spin-us: loop.frame_spin_us of every run (-1: default)
+  int rc_chunk = -1;       // --rc-chunk: loop.rc_chunk of every run (-1: default)
 };
 
 /// The machine's load around one measurement: the load average at its start and end and the

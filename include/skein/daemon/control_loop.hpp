@@ -119,7 +119,10 @@ class ControlLoop {
   // The parts of a tick. Control-loop safe.
   void read_inputs() noexcept;
   std::size_t take_requests() noexcept;
-  void send_outputs(std::int64_t wake_ns) noexcept;  // notify(wake_ns): FleetIo::rc_sent_tick_ns
+  // control_fleet(), then each rc_chunk drones' law and their rc handed over (send_rc,
+  // FleetIo::rc_ready), then notify(wake_ns) (FleetIo::rc_sent_tick_ns). Control-loop safe.
+  void control_and_send(const Snapshot& s, std::int64_t wake_ns) noexcept;
+  void send_rc(std::size_t begin, std::size_t end) noexcept;  // mailboxes + actions of [b, e)
   void deliver_replies() noexcept;
   void log_timing(std::int64_t wake, std::int64_t late, std::int64_t compute,
                   bool overrun) noexcept;

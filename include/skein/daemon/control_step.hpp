@@ -103,6 +103,14 @@ class ControlStep {
   /// events those write). The loop sends the rc right after it, then calls record().
   /// Control-loop safe.
   void control(const Snapshot& s, double t, Outputs& out) noexcept;
+  /// control() in parts, so the loop can hand the first drones' rc to the I/O thread while it
+  /// computes the rest (issue #18, pipelining): control_fleet() is everything before the
+  /// per-drone law (inputs, supervisor, requests, switch phase), then control_drones(b, e) runs
+  /// drone i's law for b <= i < e (clamped to size()). control_fleet() then control_drones()
+  /// over consecutive ranges covering [0, size()) in order makes exactly what control() makes:
+  /// control() = control_fleet(s, t, out); control_drones(0, size(), out). Control-loop safe.
+  void control_fleet(const Snapshot& s, double t, Outputs& out) noexcept;
+  void control_drones(std::size_t begin, std::size_t end, Outputs& out) noexcept;
   /// The rest of the same tick, for the log and the status only: each drone's DroneRecord
   /// (out.views, a tick LogRecord), the once-a-second "link" events (200 snprintf at 200
   /// drones), the supervisor's events, the fleet view. `s` is the Snapshot control() got. The
@@ -169,6 +177,7 @@ class ControlStep {
   int trajectory_ = 0;
   std::int64_t now_ns_ = 0;
   double last_t_ = 0;
+  double dt_ = 0;                // control_fleet()'s dt, for control_drones()
   double last_link_log_ = -1e9;  // the last "link" quality events (once a second)
   bool stepped_ = false;
   core::FleetState prev_state_ = core::FleetState::idle;

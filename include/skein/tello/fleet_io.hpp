@@ -19,7 +19,8 @@
 // Thread crossings (latest-value or bounded, never a lock):
 //   loop -> I/O : rc mailbox (rt::Seqlock per drone), action requests (rt::SpscRing), eventfd
 //   I/O -> loop : Telemetry (rt::Seqlock per drone), Counters (rt::Seqlock)
-// Exactly ONE thread (the control loop) may call set_rc/request/notify; any thread may read.
+// Exactly ONE thread (the control loop) may call set_rc/request/rc_ready/notify; any thread may
+// read.
 #pragma once
 
 #include <atomic>
@@ -192,6 +193,13 @@ class FleetIo {
   /// `tick_ns` is the tick's wake-up (CLOCK_MONOTONIC; the loop's), returned by
   /// rc_sent_tick_ns() once this notify's rc batch is out.
   void notify(std::int64_t tick_ns = 0) noexcept;
+  /// Part of a tick (issue #18, pipelining): the mailboxes of drones [0, upto) hold this tick's
+  /// rc, the rest are still being computed. Wakes the I/O thread (eventfd write), which sends
+  /// the changed rc of drones below `upto` (one sendmmsg) while the loop computes the rest; the
+  /// others wait for a later rc_ready() or the tick's notify(), which still ends every tick
+  /// (rc_sent_tick_ns() and the hook are told only after it). The wire order stays the drones'
+  /// order: a pass never reads a mailbox at or above the `upto` it read. Control-loop safe.
+  void rc_ready(std::size_t upto) noexcept;
   /// The `tick_ns` of the latest notify() whose rc pass has sent its batch (0: none yet): a tick
   /// that woke at t has its rc out when rc_sent_tick_ns() >= t. Any thread; lock-free.
   /// Control-loop safe.
@@ -230,6 +238,7 @@ class FleetIo {
   rt::Seqlock<Counters> counters_;
   std::atomic<std::uint64_t> dropped_requests_{0};
   std::atomic<bool> rc_due_{false};           // set by notify(); the I/O thread's rc pass clears it
+  std::atomic<std::size_t> rc_ready_{0};      // rc_ready()'s upto (notify(): every drone)
   std::atomic<std::int64_t> notified_ns_{0};  // the latest notify()'s tick_ns
   std::atomic<std::int64_t> rc_sent_ns_{0};   // the notified tick_ns whose rc pass sent
   std::atomic<RcSentHook*> hook_{nullptr};
