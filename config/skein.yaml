@@ -65,7 +65,8 @@ loop:
                               # frame, so a halted CPU need not wake for it; <= 2x per tick of
                               # CPU; 0 = sleep only. 0..2000
   rc_chunk: 32                # pipelining: the first 32 drones' rc go to the io thread while
-                              # the loop computes the next 32, ...; 0 = all at once. 0..1024
+                              # the loop computes the next 64, then 128, ...; 0 = all at once.
+                              # 0..1024
   nice: 0                     # -20..19: the mocap receiver's, loop's and io thread's nice under
                               # SCHED_OTHER (their CFS weight; negative needs CAP_SYS_NICE, which
                               # the unit keeps; refused -> a warning, they keep nice 0)

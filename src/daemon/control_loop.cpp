@@ -146,8 +146,11 @@ void ControlLoop::control_and_send(const Snapshot& s, std::int64_t wake_ns) noex
     if (io_.fleet) send_rc(0, n);
   } else {
     step_.control_fleet(s, t, out_);
-    const auto chunk = static_cast<std::size_t>(cfg_.rc_chunk);
-    for (std::size_t b = 0; b < n; b += chunk) {
+    // Chunks of rc_chunk, 2 x rc_chunk, 4 x ...: the io thread sends a drone's rc slower than
+    // the loop computes one, so after the first chunk it is always behind, and doubling costs
+    // it nothing while it keeps the eventfd writes at ~log2(n / rc_chunk) per tick.
+    std::size_t chunk = static_cast<std::size_t>(cfg_.rc_chunk);
+    for (std::size_t b = 0; b < n; b += chunk, chunk *= 2) {
       const std::size_t e = std::min(n, b + chunk);
       step_.control_drones(b, e, out_);
       send_rc(b, e);

@@ -127,8 +127,8 @@ class FakeLab {
     s.followers = followers;
     if (chunk > 0) {  // the pipelined loop: control_fleet(), then the drones chunk by chunk
       step_.control_fleet(s, t_, out_);
-      for (std::size_t b = 0; b < drones_.size(); b += chunk)
-        step_.control_drones(b, b + chunk, out_);  // the last range runs past size(): clamped
+      for (std::size_t b = 0, c = chunk; b < drones_.size(); b += c, c *= chunk_growth)
+        step_.control_drones(b, b + c, out_);  // the last range runs past size(): clamped
       after_control = out_;
       step_.record(s, out_);
     } else if (split || control_only) {  // the loop's order: control(), rc out, then record()
@@ -182,9 +182,10 @@ class FakeLab {
   /// control_only: control() alone.
   bool split = false;
   bool control_only = false;
-  /// > 0: ticks run control_fleet(), control_drones() over each `chunk` drones, then record()
-  /// (ControlLoop with loop.rc_chunk).
+  /// > 0: ticks run control_fleet(), control_drones() over `chunk` drones, then chunk x
+  /// chunk_growth, ... (ControlLoop with loop.rc_chunk: growth 2), then record().
   std::size_t chunk = 0;
+  std::size_t chunk_growth = 1;
   /// With split or control_only: the outputs as control() left them, before record().
   daemon::Outputs after_control;
   /// The follower daemons' states the loop sees (dds.follower_daemons; empty: none).

@@ -104,38 +104,40 @@ TEST_CASE(
   // parts, in order, must make the same rc, actions, replies and records as one control().
   for (const int n : {1, 5, 9}) {
     for (const std::size_t chunk :
-         {std::size_t{1}, std::size_t{2}, std::size_t{4}, std::size_t{32}}) {
-      CAPTURE(n, chunk);
-      test::FakeLab whole(n), parts(n);
-      whole.split = true;
-      parts.chunk = chunk;
-      int moving = 0, replies = 0;
-      auto tick = [&](std::vector<daemon::OpRequest> ops) {
-        whole.tick(ops);
-        parts.tick(ops);
-        check_same_commands(whole.after_control, parts.after_control);
-        check_same_commands(whole.out(), parts.out());
-        CHECK(tick_records(whole.out()) == tick_records(parts.out()));
-        replies += static_cast<int>(parts.after_control.n_replies);
-        for (int i = 0; i < n; ++i) {
-          const auto& rc = parts.after_control.rc[static_cast<std::size_t>(i)];
-          moving += rc.stream && (rc.a != 0 || rc.b != 0 || rc.c != 0 || rc.d != 0);
-        }
-      };
-      for (int k = 0; k < 5; ++k) tick({});
-      daemon::OpRequest start;
-      start.id = 1;
-      start.kind = OpKind::start;
-      tick({start});
-      for (int k = 0; k < 450; ++k) tick({});  // 9 s: take-off, form-up, flying
-      daemon::OpRequest land;
-      land.id = 2;
-      land.kind = OpKind::land;
-      tick({land});
-      for (int k = 0; k < 50; ++k) tick({});
-      // Not vacuous: both requests answered, the drones flown with moving rc.
-      CHECK(replies == 2);
-      CHECK(moving > 0);
-    }
+         {std::size_t{1}, std::size_t{2}, std::size_t{4}, std::size_t{32}})
+      for (const std::size_t growth : {std::size_t{1}, std::size_t{2}}) {
+        CAPTURE(n, chunk, growth);
+        test::FakeLab whole(n), parts(n);
+        whole.split = true;
+        parts.chunk = chunk;
+        parts.chunk_growth = growth;
+        int moving = 0, replies = 0;
+        auto tick = [&](std::vector<daemon::OpRequest> ops) {
+          whole.tick(ops);
+          parts.tick(ops);
+          check_same_commands(whole.after_control, parts.after_control);
+          check_same_commands(whole.out(), parts.out());
+          CHECK(tick_records(whole.out()) == tick_records(parts.out()));
+          replies += static_cast<int>(parts.after_control.n_replies);
+          for (int i = 0; i < n; ++i) {
+            const auto& rc = parts.after_control.rc[static_cast<std::size_t>(i)];
+            moving += rc.stream && (rc.a != 0 || rc.b != 0 || rc.c != 0 || rc.d != 0);
+          }
+        };
+        for (int k = 0; k < 5; ++k) tick({});
+        daemon::OpRequest start;
+        start.id = 1;
+        start.kind = OpKind::start;
+        tick({start});
+        for (int k = 0; k < 450; ++k) tick({});  // 9 s: take-off, form-up, flying
+        daemon::OpRequest land;
+        land.id = 2;
+        land.kind = OpKind::land;
+        tick({land});
+        for (int k = 0; k < 50; ++k) tick({});
+        // Not vacuous: both requests answered, the drones flown with moving rc.
+        CHECK(replies == 2);
+        CHECK(moving > 0);
+      }
   }
 }

@@ -20,9 +20,10 @@ struct LoopOptions {
   // rt::plan_aligned).
   int frame_spin_us = 0;
   // Pipelining (issue #18): the loop hands the rc of the first rc_chunk drones to the I/O
-  // thread (FleetIo::rc_ready) while it computes the next rc_chunk, and so on; the tick's
-  // notify() after the last. The I/O thread sends while the loop computes (on two cores the
-  // last rc goes out at ~max(compute, send), not their sum). 0 = off (one notify() per tick).
+  // thread (FleetIo::rc_ready) while it computes the next 2 x rc_chunk, then 4 x ..., the
+  // tick's notify() after the last (200 drones, 32: hand-overs at 32, 96, then notify). The I/O
+  // thread sends while the loop computes (on two cores the last rc goes out at ~max(compute, send),
+  // not their sum). 0 = off (one notify() per tick).
   int rc_chunk = 32;
   int cpu = -1;  // pin the loop's thread to this CPU (rt::pin_to_cpu); -1 = not pinned
 };
