@@ -12,6 +12,8 @@
 #include <sstream>
 #include <thread>
 
+#include "skein/rt/threads.hpp"
+
 namespace skein::bench {
 
 std::string slurp(const std::string& path) {
@@ -46,11 +48,8 @@ std::string loadavg() {
 }
 
 std::set<long> thread_ids() {
-  std::set<long> out;
-  std::error_code ec;
-  for (const auto& e : std::filesystem::directory_iterator("/proc/self/task", ec))
-    out.insert(std::strtol(e.path().filename().c_str(), nullptr, 10));
-  return out;
+  const std::vector<long> ids = rt::thread_ids();
+  return {ids.begin(), ids.end()};
 }
 
 ThreadFaults thread_faults(long tid) {
@@ -74,9 +73,7 @@ double thread_cpu_ns(long tid) {
 }
 
 std::string thread_name(long tid) {
-  std::string s = slurp("/proc/self/task/" + std::to_string(tid) + "/comm");
-  while (!s.empty() && (s.back() == '\n' || s.back() == ' ')) s.pop_back();
-  return s;
+  return rt::thread_name(tid);
 }
 
 std::string thread_cpus(long tid) {

@@ -21,6 +21,7 @@
 #include "skein/dds/publish_phase.hpp"
 #include "skein/rt/clock.hpp"
 #include "skein/rt/realtime.hpp"
+#include "skein/rt/threads.hpp"
 
 namespace skein::dds {
 
@@ -39,6 +40,27 @@ std::int64_t realtime_ns() noexcept {
   timespec ts{};
   clock_gettime(CLOCK_REALTIME, &ts);
   return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
+
+// Cyclone's own threads (gc, dq.builtins, dq.user, tev, recv, lease, ...: those
+// dds_create_domain and dds_create_participant started) at the bridge thread's nice (issue 15).
+// At nice 0 they weigh as much as the frame -> rc chain's SCHED_OTHER threads; the gc thread is
+// woken by the bridge's writes (about 4 times a tick, /proc/<pid>/task/*/schedstat) and, at
+// nice 0, preempted the nice-5 bridge thread at each wake-up (a perf sched trace: bridge -> gc ->
+// bridge -> gc -> bridge right after each tick's rc batch). Cyclone's own
+// Domain/Threads/Thread/Scheduling cannot say this (its timeshare class takes no nice on Linux).
+// A thread whose name starts with "skein-" is the daemon's own (started meanwhile on another
+// thread), left alone; a refusal is said once.
+// Not control-loop safe (the bridge's constructor: reads /proc).
+void cyclone_threads_nice(const std::vector<long>& started) {
+  int refused = 0;
+  for (const long tid : started) {
+    if (rt::thread_name(tid).rfind("skein-", 0) == 0) continue;
+    if (rt::set_nice(tid, kBridgeNice) != 0) ++refused;
+  }
+  if (refused > 0)
+    spdlog::warn("dds: {} of Cyclone's {} threads stay at their nice (setpriority refused)",
+                 refused, started.size());
 }
 
 }  // namespace
@@ -99,10 +121,12 @@ Bridge::Bridge(daemon::FlightStack& stack)
   const std::string cfg = cyclone_config(opt_, std::getenv("CYCLONEDDS_URI"));
   const auto domain = static_cast<dds_domainid_t>(opt_.domain);
   // Cyclone logs its reason on stderr; the usual ones are said here.
+  const std::vector<long> before = rt::thread_ids();
   d.domain = check(dds_create_domain(domain, cfg.c_str()),
                    "create domain (an interface that does not exist, a bad peer address, or "
                    "sockets the sandbox refuses: Cyclone's own message is on stderr above)");
   d.participant = check(dds_create_participant(domain, nullptr, nullptr), "create participant");
+  cyclone_threads_nice(rt::added_threads(before, rt::thread_ids()));
   for (const std::string& n : names_) {
     d.pose.push_back(
         d.writer(&geometry_msgs_msg_dds__PoseStamped__desc, drone_topic(opt_.ns, n, "pose")));

@@ -13,8 +13,11 @@
 #include <atomic>
 #include <cmath>
 #include <cstring>
+#include <filesystem>
+#include <fstream>
 #include <map>
 #include <set>
+#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -143,6 +146,31 @@ TEST_CASE(
       20s, 200ms);
   REQUIRE(announced);
   for (const auto& [t, ty] : want_pubs) CHECK(got_pubs[t] == ty);
+  // Cyclone's own threads at the bridge thread's nice (5), not beside the frame -> rc chain's
+  // nice-0 threads (issue 15); the chain's own threads untouched.
+  {
+    std::map<std::string, int> nice;
+    const std::string task = "/proc/" + std::to_string(lab.daemon->pid()) + "/task";
+    for (const auto& e : std::filesystem::directory_iterator(task)) {
+      std::ifstream c(e.path() / "comm"), st(e.path() / "stat");
+      std::string name, stat;
+      std::getline(c, name);
+      std::getline(st, stat);
+      std::istringstream f(stat.substr(stat.rfind(')') + 2));
+      std::string field;
+      for (int k = 3; k <= 19 && f >> field; ++k) {
+      }  // field 19: nice
+      nice[name] = std::stoi(field);
+    }
+    INFO("threads: " << nice.size());
+    for (const char* t : {"gc", "tev", "recv", "dq.builtins", "skein-dds"}) {
+      INFO(t);
+      REQUIRE(nice.count(t) == 1);
+      CHECK(nice[t] == 5);
+    }
+    CHECK(nice["skein-loop"] == 0);
+    CHECK(nice["skein-mocap"] == 0);
+  }
   CHECK(got_subs["rt/skein/leader/reference"] == "geometry_msgs::msg::dds_::PoseStamped_");
 
   const dds_entity_t pose =
