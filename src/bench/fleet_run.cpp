@@ -24,6 +24,7 @@
 #include "skein/bench/interleave.hpp"
 #include "skein/bench/lab.hpp"
 #include "skein/bench/proc_stats.hpp"
+#include "skein/bench/quantile_ci.hpp"
 #include "skein/bench/sim_process.hpp"
 #include "skein/bench/sniffer.hpp"
 #include "skein/bench/stats.hpp"
@@ -481,6 +482,13 @@ json fly_and_measure(const ChildArgs& a, const config::Config& cfg, Sniffer* sni
     json c = ct.why.empty() ? cyclictest_json(pool(ct.hists)) : json{{"error", ct.why}};
     c["runs"] = ct.hists.size();
     c["loops_per_run"] = slice_loops(a.rate_hz, a.cyclictest_slice_s);
+    if (!c.contains("error")) {  // the p99s' intervals and the ratio's verdict (quantile_ci.hpp)
+      const QuantileInterval li = quantile_interval(own, 0.99, kRatioConfidenceEach);
+      const QuantileInterval ci = quantile_interval(pool(ct.hists), 0.99, kRatioConfidenceEach);
+      r["lateness_p99_interval_us"] = interval_json(li, kRatioConfidenceEach);
+      c["p99_interval_us"] = interval_json(ci, kRatioConfidenceEach);
+      r["ratio_p99_interval"] = ratio_json(judge_ratio(li, ci), kRatioConfidence);
+    }
     r["cyclictest_us"] = c;
     r["slice_s"] = a.cyclictest_slice_s;
   }

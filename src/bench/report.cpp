@@ -258,6 +258,30 @@ void loop_table(const json& out, std::ostringstream& t) {
                     num(e.value("allocs_per_tick", json())), machine_text(e).c_str(),
                     e.contains("note") ? "  (fifo refused)" : "");
       t << line;
+      if (e.contains("ratio_p99_interval")) {  // the intervals behind the verdict
+        const json& ri = e["ratio_p99_interval"];
+        const json& li = e["lateness_p99_interval_us"];
+        const json& ci = c["p99_interval_us"];
+        auto fixed = [](double v, int digits) {
+          char b[32];
+          std::snprintf(b, sizeof b, "%.*f", digits, v);
+          return std::string(b);
+        };
+        auto side = [&](const json& q, const char* k, const char* open) {
+          return q[std::string(k) + "_bounded"].get<bool>() ? fixed(q[k].get<double>(), 1)
+                                                            : std::string(open);
+        };
+        std::snprintf(line, sizeof line,
+                      "              p99 97.5 %% intervals: loop %s..%s us (%ld ticks), cyclictest "
+                      "%s..%s us (%ld); ratio %.2f..%s at 95 %%: %s\n",
+                      side(li, "lower", "open").c_str(), side(li, "upper", "open").c_str(),
+                      li["n"].get<long>(), side(ci, "lower", "open").c_str(),
+                      side(ci, "upper", "open").c_str(), ci["n"].get<long>(),
+                      ri["lower"].get<double>(),
+                      ri["upper"].is_null() ? "open" : fixed(ri["upper"].get<double>(), 2).c_str(),
+                      ri["verdict"].get<std::string>().c_str());
+        t << line;
+      }
     }
   }
 }
@@ -297,13 +321,15 @@ std::string report(json& out, const std::vector<Target>& targets) {
   t << "\ntargets\n";
   json tj = json::array();
   for (const auto& g : targets) {
-    std::snprintf(line, sizeof line, "  %-4s %-58s %10.3g  (%s)\n", g.pass ? "PASS" : "FAIL",
-                  g.name.c_str(), g.value, g.limit.c_str());
+    const std::string word = !g.verdict.empty() ? g.verdict : g.pass ? "PASS" : "FAIL";
+    std::snprintf(line, sizeof line, "  %-9s %-58s %10.3g  (%s)\n", word.c_str(), g.name.c_str(),
+                  g.value, g.limit.c_str());
     t << line;
     tj.push_back({{"name", g.name},
                   {"value", std::isnan(g.value) ? json(nullptr) : json(g.value)},
                   {"limit", g.limit},
-                  {"pass", g.pass}});
+                  {"pass", g.pass},
+                  {"verdict", word}});
   }
   out["targets"] = tj;
   return t.str();

@@ -283,6 +283,7 @@ void run_loop(const RunContext& ctx, json& out, std::vector<Target>& targets) {
         // two samples see the same machine, not two conditions seconds apart.
         ChildArgs a = child_args(ctx, 3, hz, ff, false, false, dds);
         a.cyclictest_slice_s = kCyclictestSliceS;
+        if (ctx.loop_seconds > 0) a.seconds = ctx.loop_seconds;
         const json r = run_child_process(ctx.self, a);
         const json c = r.contains("cyclictest_us") ? r["cyclictest_us"]
                                                    : json{{"error", "the loop child ran none"}};
@@ -293,7 +294,12 @@ void run_loop(const RunContext& ctx, json& out, std::vector<Target>& targets) {
             "--seconds of loop slices and of cyclictest runs (-l rate x slice_s samples each, "
             "the loop's rate, policy and nice), loop first; lateness_us pools the loop's ticks "
             "outside cyclictest's runs (fork to exit), cyclictest_us the runs' summed histograms; "
-            "lateness_beside_cyclictest_us: the loop's ticks during the runs (not judged)";
+            "lateness_beside_cyclictest_us: the loop's ticks during the runs (not judged); "
+            "verdict: each p99's distribution-free order-statistic interval at 97.5 % "
+            "(lateness_p99_interval_us, cyclictest_us.p99_interval_us), the ratio's interval "
+            "from them (both hold at >= 95 %): PASS when its top <= 1.5, FAIL when its bottom "
+            "> 1.5, UNDECIDED when it spans 1.5 or a bound is open (too few ticks: "
+            "--loop-seconds)";
         e["slice_s"] = kCyclictestSliceS;
         if (r.contains("lateness_beside_cyclictest_us"))
           e["lateness_beside_cyclictest_us"] = r["lateness_beside_cyclictest_us"];
@@ -320,9 +326,22 @@ void run_loop(const RunContext& ctx, json& out, std::vector<Target>& targets) {
           const bool cok = !c.contains("error");
           const Verdict v = judge_lateness(lp99, cok ? c["p99"].get<double>() : NAN);
           e["ratio_p99"] = std::isfinite(v.ratio) ? json(r1(100 * v.ratio) / 100) : json(nullptr);
+          e["seconds"] = a.seconds;
+          if (r.contains("lateness_p99_interval_us"))
+            e["lateness_p99_interval_us"] = r["lateness_p99_interval_us"];
           const std::string tag = std::to_string(static_cast<int>(hz)) + " Hz " +
                                   (ff ? "fifo" : "other") + dds_tag(dds);
-          targets.push_back({"lateness p99 / cyclictest p99, " + tag, v.ratio, "<= 1.5", v.pass});
+          // The verdict from the ratio's interval (quantile_ci.hpp): PASS / FAIL only when the
+          // interval is on one side of 1.5, UNDECIDED when it spans it (too few ticks); the
+          // point ratio stays the target's value.
+          std::string verdict = "UNDECIDED";
+          if (r.contains("ratio_p99_interval")) {
+            e["ratio_p99_interval"] = r["ratio_p99_interval"];
+            verdict = r["ratio_p99_interval"]["verdict"].get<std::string>();
+          }
+          e["verdict"] = verdict;
+          targets.push_back({"lateness p99 / cyclictest p99, " + tag, v.ratio,
+                             "<= 1.5, 95 % interval", verdict == "PASS", verdict});
           const double pct = 100.0 * mean / (1e6 / hz);
           targets.push_back(
               {"mean lateness % of period, " + tag, r1(pct * 100) / 100, "< 3", pct < 3.0});

@@ -29,6 +29,7 @@
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -61,7 +62,7 @@ namespace {
 struct Cli {
   bool quick = false, child = false, child_remote = false, fifo = false, sniff = false,
        align = false, dds_child = false;
-  double seconds = 0, rate = 50, cyclictest_slice_s = 0;
+  double seconds = 0, loop_seconds = 0, rate = 50, cyclictest_slice_s = 0;
   int drones = 3, load = 0, loop_cpu = -1, io_cpu = -1, nice = 0, frame_spin_us = -1;
   std::string json_path, only = "parse,scale,latency,loop,floor,remote", sim, pin, dds = "off";
   std::vector<int> fleet_sizes = {1, 3, 10, 50, 64, 200};
@@ -72,6 +73,10 @@ struct Cli {
 void add_options(CLI::App& app, Cli& o) {
   app.add_flag("--quick", o.quick, "3 s samples (CI smoke run)");
   app.add_option("--seconds", o.seconds, "sample length per measurement (default 10, quick 3)")
+      ->check(CLI::Range(1.0, 600.0));
+  app.add_option("--loop-seconds", o.loop_seconds,
+                 "the loop section's sample per row (its child flies twice that: loop and "
+                 "cyclictest slices), so the p99s' intervals close (default 20, quick: --seconds)")
       ->check(CLI::Range(1.0, 600.0));
   app.add_option("--json", o.json_path, "write the results as JSON to this file ('-': stdout)");
   app.add_option("--only", o.only, "sections to run: parse,scale,latency,loop,floor,remote");
@@ -131,6 +136,7 @@ json run_sections(const Cli& o, const bench::RunContext& ctx, std::vector<bench:
   json out;
   out["quick"] = o.quick;
   out["seconds_per_sample"] = o.seconds;
+  out["loop_seconds"] = ctx.loop_seconds;
   out["loadavg_at_start"] = bench::loadavg();
   out["cpus"] = std::thread::hardware_concurrency();
   out["load_threads"] = ctx.load_threads;
@@ -217,6 +223,7 @@ int main(int argc, char** argv) {
   bench::RunContext ctx{self,   o.sim,      o.seconds, o.latency_sizes,
                         o.load, o.loop_cpu, o.io_cpu,  o.loop_rates};
   ctx.nice = o.nice;
+  ctx.loop_seconds = o.loop_seconds > 0 ? o.loop_seconds : o.quick ? o.seconds : 20;
   ctx.frame_spin_us = o.frame_spin_us;
   ctx.dds_modes =
       o.dds == "both" ? std::vector<bool>{false, true} : std::vector<bool>{o.dds == "on"};

@@ -187,6 +187,13 @@ TEST_CASE("bench: --quick --json has every key of the schema") {
       CHECK(e["cyclictest_us"]["runs"].get<long>() > 0);
       CHECK(e["lateness_us"]["n"].get<long>() > 0);
       require_stats(e["lateness_beside_cyclictest_us"]);
+      // The verdict from the p99s' intervals (issue 18: no coin flip on ~300 ticks).
+      const std::string v = e["verdict"].get<std::string>();
+      CHECK((v == "PASS" || v == "FAIL" || v == "UNDECIDED"));
+      CHECK(e["ratio_p99_interval"]["verdict"] == v);
+      CHECK(e["lateness_p99_interval_us"]["n"] == e["lateness_us"]["n"]);
+      CHECK(e["cyclictest_us"]["p99_interval_us"]["upper"].is_number());
+      CHECK(e["seconds"] == 1);  // --quick: --loop-seconds is --seconds
     }
   }
 

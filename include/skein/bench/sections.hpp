@@ -27,6 +27,7 @@ struct Target {
   double value;
   std::string limit;
   bool pass;
+  std::string verdict = {};  // "" : PASS or FAIL by `pass`; else shown instead (e.g. UNDECIDED)
 };
 
 /// What every fleet run needs: this binary (for --child), skein-sim, the sample length.
@@ -43,6 +44,7 @@ struct RunContext {
   std::vector<bool> dds_modes = {false};
   int nice = 0;  // --nice: loop.nice of every fleet run, and cyclictest's nice in OTHER rows
   int frame_spin_us = -1;  // --frame-spin-us: loop.frame_spin_us of every run (-1: default)
+  double loop_seconds = 0;  // --loop-seconds: the loop section's sample (0: `seconds`)
 };
 
 /// The machine's load around one measurement: the load average at its start and end and the
