@@ -42,25 +42,29 @@ std::int64_t realtime_ns() noexcept {
   return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
 }
 
-// Cyclone's own threads (gc, dq.builtins, dq.user, tev, recv, lease, ...: those
-// dds_create_domain and dds_create_participant started) at the bridge thread's nice (issue 15).
-// At nice 0 they weigh as much as the frame -> rc chain's SCHED_OTHER threads; the gc thread is
-// woken by the bridge's writes (about 4 times a tick, /proc/<pid>/task/*/schedstat) and, at
-// nice 0, preempted the nice-5 bridge thread at each wake-up (a perf sched trace: bridge -> gc ->
-// bridge -> gc -> bridge right after each tick's rc batch). Cyclone's own
-// Domain/Threads/Thread/Scheduling cannot say this (its timeshare class takes no nice on Linux).
-// A thread whose name starts with "skein-" is the daemon's own (started meanwhile on another
-// thread), left alone; a refusal is said once.
-// Not control-loop safe (the bridge's constructor: reads /proc).
-void cyclone_threads_nice(const std::vector<long>& started) {
-  int refused = 0;
-  for (const long tid : started) {
-    if (rt::thread_name(tid).rfind("skein-", 0) == 0) continue;
-    if (rt::set_nice(tid, kBridgeNice) != 0) ++refused;
+// Cyclone's own threads (gc, dq.builtins, dq.user, tev, recv, lease, ...: cyclone_thread_name)
+// among those started since `before` at the bridge thread's nice (issue 15). At nice 0 they weigh
+// as much as the frame -> rc chain's SCHED_OTHER threads; the gc thread is woken by the bridge's
+// writes (about 4 times a tick, /proc/<pid>/task/*/schedstat) and, at nice 0, preempted the
+// nice-5 bridge thread at each wake-up (a perf sched trace: bridge -> gc -> bridge -> gc ->
+// bridge right after each tick's rc batch). Cyclone's own Domain/Threads/Thread/Scheduling
+// cannot say this (its timeshare class takes no nice on Linux). By name, not "every new
+// thread": a daemon thread just started still has the process's name until it names itself.
+// Run at the constructor's end and once more a second into run() (a thread Cyclone starts
+// later: the recv thread of a SCHED_FIFO daemon was found at nice 0 after the first pass alone).
+// A refusal is said once. Returns how many threads it set. Not control-loop safe (reads /proc).
+int cyclone_threads_nice(const std::vector<long>& before, bool warn) {
+  int set = 0, refused = 0;
+  for (const long tid : rt::added_threads(before, rt::thread_ids())) {
+    if (!cyclone_thread_name(rt::thread_name(tid)) || rt::get_nice(tid) == kBridgeNice) continue;
+    if (rt::set_nice(tid, kBridgeNice) == 0)
+      ++set;
+    else
+      ++refused;
   }
-  if (refused > 0)
-    spdlog::warn("dds: {} of Cyclone's {} threads stay at their nice (setpriority refused)",
-                 refused, started.size());
+  if (refused > 0 && warn)
+    spdlog::warn("dds: {} of Cyclone's threads stay at their nice (setpriority refused)", refused);
+  return set;
 }
 
 }  // namespace
@@ -121,12 +125,11 @@ Bridge::Bridge(daemon::FlightStack& stack)
   const std::string cfg = cyclone_config(opt_, std::getenv("CYCLONEDDS_URI"));
   const auto domain = static_cast<dds_domainid_t>(opt_.domain);
   // Cyclone logs its reason on stderr; the usual ones are said here.
-  const std::vector<long> before = rt::thread_ids();
+  threads_before_ = rt::thread_ids();
   d.domain = check(dds_create_domain(domain, cfg.c_str()),
                    "create domain (an interface that does not exist, a bad peer address, or "
                    "sockets the sandbox refuses: Cyclone's own message is on stderr above)");
   d.participant = check(dds_create_participant(domain, nullptr, nullptr), "create participant");
-  cyclone_threads_nice(rt::added_threads(before, rt::thread_ids()));
   for (const std::string& n : names_) {
     d.pose.push_back(
         d.writer(&geometry_msgs_msg_dds__PoseStamped__desc, drone_topic(opt_.ns, n, "pose")));
@@ -206,6 +209,7 @@ Bridge::Bridge(daemon::FlightStack& stack)
       "dds: domain {}, namespace {}, {} drones, publishing every {:.1f} ms{}", opt_.domain, opt_.ns,
       names_.size(), static_cast<double>(loop_period_ns_ * opt_.publish_divisor) * 1e-6,
       opt_.peers.empty() && opt_.interface.empty() ? "" : " (interface/peers from the config)");
+  cyclone_threads_nice(threads_before_, true);
   thread_ = std::thread([this] { run(); });
   rt::set_thread_name(thread_.native_handle(), "skein-dds");  // skein-bench reports its CPU
 }
@@ -263,8 +267,15 @@ void Bridge::run() noexcept {
   if (::setpriority(PRIO_PROCESS, static_cast<id_t>(::gettid()), kBridgeNice) != 0)
     spdlog::warn("dds: the bridge thread stays at nice 0 (setpriority: {})", std::strerror(errno));
   std::int64_t next = rt::mono_ns();
+  const std::int64_t renice_at = next + 1'000'000'000;  // Cyclone's late threads (see above)
+  bool reniced = false;
   while (!stop_.load(std::memory_order_acquire)) {
     std::int64_t now = rt::mono_ns();
+    if (!reniced && now >= renice_at) {
+      reniced = true;
+      if (const int n = cyclone_threads_nice(threads_before_, false); n > 0)
+        spdlog::info("dds: {} of Cyclone's threads started late, at nice {} now", n, kBridgeNice);
+    }
     ShareDue due = ShareDue::wait;
     try {
       if (dds_->rc_sent.guard > 0) due = share_after_rc();

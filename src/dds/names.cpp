@@ -3,6 +3,12 @@
 
 namespace skein::dds {
 
+bool cyclone_thread_name(std::string_view n) noexcept {
+  auto starts = [n](std::string_view p) { return n.substr(0, p.size()) == p; };
+  return n == "gc" || n == "lease" || n == "fsm" || n == "tev" || starts("recv") ||
+         starts("tev.") || starts("dq.") || starts("xmit.");
+}
+
 std::string dds_topic(std::string_view ros_topic) {
   std::string t = "rt";
   if (ros_topic.empty() || ros_topic.front() != '/') t += '/';

@@ -57,3 +57,12 @@ TEST_CASE("dds qos: the follower state reader holds several states of every foll
   // Keyless FollowerState_: one instance for all follower daemons; depth 1 lost all but one.
   STATIC_REQUIRE(kFollowerStateDepth >= 2 * skein::core::kMaxFollowerDaemons);
 }
+
+TEST_CASE("dds names: Cyclone's own thread names and nothing of the daemon's") {
+  for (const char* n : {"gc", "lease", "fsm", "tev", "recv", "recvUC", "recvMC", "recvMC0",
+                        "tev.user", "dq.builtins", "dq.user", "xmit.user"})
+    CHECK(skein::dds::cyclone_thread_name(n));
+  for (const char* n : {"", "skeind", "skein-bench", "skein-dds", "skein-loop", "skein-io", "g",
+                        "gcx", "leases", "tevx", "dq", "xmit", "bench-sniffer", "rec"})
+    CHECK_FALSE(skein::dds::cyclone_thread_name(n));
+}

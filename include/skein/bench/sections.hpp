@@ -43,7 +43,7 @@ struct RunContext {
   /// ({true}) or both, each off run beside its on run ({false, true}).
   std::vector<bool> dds_modes = {false};
   int nice = 0;  // --nice: loop.nice of every fleet run, and cyclictest's nice in OTHER rows
-  int frame_spin_us = -1;  // --frame-spin-us: loop.frame_spin_us of every run (-1: default)
+  int frame_spin_us = -1;   // --frame-spin-us: loop.frame_spin_us of every run (-1: default)
   double loop_seconds = 0;  // --loop-seconds: the loop section's sample (0: `seconds`)
 };
 

@@ -112,6 +112,7 @@ class Bridge : public daemon::Sidecar {
   std::atomic<std::uint64_t> cycles_{0}, references_{0}, rejected_{0}, shares_{0},
       shares_rejected_{0}, paths_{0}, paths_rejected_{0}, follower_states_{0},
       follower_states_rejected_{0}, switches_dropped_{0}, shares_mid_gap_{0};
+  std::vector<long> threads_before_;  // this process's threads before Cyclone's (their nice)
   std::thread thread_;
 };
 

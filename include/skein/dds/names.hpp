@@ -24,6 +24,12 @@
 
 namespace skein::dds {
 
+/// Whether a thread name is one of Cyclone DDS 0.10's own threads (its config's
+/// Domain/Threads/Thread[@Name] list): "gc", "lease", "fsm", "recv" and "recv..." (recvUC, recvMC,
+/// the per-socket ones), "tev" and "tev.<channel>", "dq.<channel>" (dq.builtins, dq.user, ...),
+/// "xmit.<channel>". The bridge gives those its nice (bridge.cpp).
+bool cyclone_thread_name(std::string_view name) noexcept;
+
 /// The DDS topic of a ROS topic: "/skein/uav1/pose" -> "rt/skein/uav1/pose".
 std::string dds_topic(std::string_view ros_topic);
 /// A drone's ROS topic: ("/skein", "uav1", "pose") -> "/skein/uav1/pose".
