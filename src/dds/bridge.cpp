@@ -48,10 +48,10 @@ std::int64_t realtime_ns() noexcept {
 // writes (about 4 times a tick, /proc/<pid>/task/*/schedstat) and, at nice 0, preempted the
 // nice-5 bridge thread at each wake-up (a perf sched trace: bridge -> gc -> bridge -> gc ->
 // bridge right after each tick's rc batch). Cyclone's own Domain/Threads/Thread/Scheduling
-// cannot say this (its timeshare class takes no nice on Linux). By name, not "every new
-// thread": a daemon thread just started still has the process's name until it names itself.
-// Run at the constructor's end and once more a second into run() (a thread Cyclone starts
-// later: the recv thread of a SCHED_FIFO daemon was found at nice 0 after the first pass alone).
+// cannot say this (its timeshare class takes no nice on Linux). By name: a thread Cyclone just
+// started carries the process's name until it first runs and names itself (a pass right after
+// dds_create_participant found `recv` still named skein-bench, and a daemon thread can be
+// unnamed as well), so this runs at the constructor's end and once more a second into run().
 // A refusal is said once. Returns how many threads it set. Not control-loop safe (reads /proc).
 int cyclone_threads_nice(const std::vector<long>& before, bool warn) {
   int set = 0, refused = 0;

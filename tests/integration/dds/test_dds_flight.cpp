@@ -147,21 +147,31 @@ TEST_CASE(
   REQUIRE(announced);
   for (const auto& [t, ty] : want_pubs) CHECK(got_pubs[t] == ty);
   // Cyclone's own threads at the bridge thread's nice (5), not beside the frame -> rc chain's
-  // nice-0 threads (issue 15); the chain's own threads untouched.
+  // nice-0 threads (issue 15); the chain's own threads untouched. Within the bridge's second pass
+  // (a second into its thread: Cyclone's threads name themselves when they first run).
   {
     std::map<std::string, int> nice;
     const std::string task = "/proc/" + std::to_string(lab.daemon->pid()) + "/task";
-    for (const auto& e : std::filesystem::directory_iterator(task)) {
-      std::ifstream c(e.path() / "comm"), st(e.path() / "stat");
-      std::string name, stat;
-      std::getline(c, name);
-      std::getline(st, stat);
-      std::istringstream f(stat.substr(stat.rfind(')') + 2));
-      std::string field;
-      for (int k = 3; k <= 19 && f >> field; ++k) {
-      }  // field 19: nice
-      nice[name] = std::stoi(field);
-    }
+    auto read_nice = [&] {
+      nice.clear();
+      for (const auto& e : std::filesystem::directory_iterator(task)) {
+        std::ifstream c(e.path() / "comm"), st(e.path() / "stat");
+        std::string name, stat;
+        std::getline(c, name);
+        std::getline(st, stat);
+        const auto close = stat.rfind(')');
+        if (close == std::string::npos || close + 2 > stat.size()) continue;  // gone meanwhile
+        std::istringstream f(stat.substr(close + 2));
+        std::string field;
+        int k = 3;  // the field after "(comm)"; field 19 is the nice value
+        while (k <= 19 && f >> field) ++k;
+        if (k == 20) nice[name] = std::stoi(field);
+      }
+      for (const char* t : {"gc", "tev", "recv", "dq.builtins", "skein-dds"})
+        if (nice.count(t) != 1 || nice[t] != 5) return false;
+      return true;
+    };
+    wait_until(read_nice, 5s, 100ms);
     INFO("threads: " << nice.size());
     for (const char* t : {"gc", "tev", "recv", "dq.builtins", "skein-dds"}) {
       INFO(t);
