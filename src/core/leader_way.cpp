@@ -27,7 +27,7 @@ LeaderWay check_leader_way(const Vec3& from, const Vec3& to, double yaw,
     if (age <= kFollowerTimeout_s && (f.formup_wait || f.formup_held)) continue;  // with it
     for (std::size_t j = 0; j < std::min(f.n, kMaxDaemonDrones); ++j) {
       const FollowerDrone& d = f.drone[j];
-      if (!d.active) continue;
+      if (!d.active && !d.airborne) continue;  // on the ground (a retired one landing counts)
       fixed[m] = Vec3(from.x() + c * d.lx - s * d.ly, from.y() + s * d.lx + c * d.ly, 0.0);
       daemon[m] = k;
       drone[m++] = j;

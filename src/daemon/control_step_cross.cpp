@@ -309,6 +309,7 @@ void ControlStep::fill_follower_state(Outputs& out) const noexcept {
     o.dz = l.z();
     o.slot = cur_slot_[i];
     o.active = i != leader_ && follower_active(i);  // a leader's daemon's leader: not one
+    o.airborne = i != leader_ && d.airborne;        // retired or not (the leader's way counts it)
   }
 }
 

@@ -232,6 +232,7 @@ void drones_msg(const core::FollowerDrone* d, std::size_t n, std::vector<Followe
     out[i].dz = d[i].dz;
     out[i].slot = slot_msg(d[i].slot);
     out[i].active = d[i].active;
+    out[i].airborne = d[i].airborne;
   }
   seq._maximum = static_cast<std::uint32_t>(out.size());
   seq._length = static_cast<std::uint32_t>(out.size());
@@ -262,6 +263,7 @@ bool drones_from(const Seq& seq, core::FollowerDrone* d, std::size_t& n, const c
     o.dz = m.dz;
     o.slot = slot_of(m.slot);
     o.active = m.active;
+    o.airborne = m.airborne;
     if (!std::isfinite(o.lx) || !std::isfinite(o.ly) || !std::isfinite(o.dz) ||
         !std::isfinite(o.slot.lx) || !std::isfinite(o.slot.ly) || !std::isfinite(o.slot.dz) ||
         !std::isfinite(o.slot.dyaw)) {

@@ -16,7 +16,7 @@ constexpr double kMinSep = 0.5;
 constexpr double kT = 100.0;  // A's clock at the check, s
 
 // One follower daemon's state heard `age` s before kT, drone 0 at (lx, ly) in the leader frame.
-FollowerSample heard(double age, double lx, double ly, bool active = true) {
+FollowerSample heard(double age, double lx, double ly, bool active = true, bool airborne = false) {
   FollowerSample s;
   std::strcpy(s.daemon_id, "lab-b");
   s.n = 2;
@@ -25,6 +25,7 @@ FollowerSample heard(double age, double lx, double ly, bool active = true) {
   s.drone[0].ly = ly;
   s.drone[0].dz = -0.9;  // still on the ground under a leader at 0.9 m: a column all the same
   s.drone[0].active = active;
+  s.drone[0].airborne = airborne;
   std::strcpy(s.drone[1].name, "uav4");
   s.drone[1].lx = -5;  // far away
   s.drone[1].active = true;
@@ -83,7 +84,9 @@ TEST_CASE(
       {"silent 10 s", heard(10.0, lx, ly), true},
       {"silent just under kSilentDown_s", heard(kSilentDown_s - 0.1, lx, ly), true},
       {"silent past kSilentDown_s: down", heard(kSilentDown_s + 0.1, lx, ly), false},
-      {"inactive", heard(0.5, lx, ly, false), false},
+      {"inactive, on the ground", heard(0.5, lx, ly, false), false},
+      {"inactive but airborne (retired, landing)", heard(0.5, lx, ly, false, true), true},
+      {"retired and airborne, silent 10 s", heard(10.0, lx, ly, false, true), true},
       {"fresh, waiting for the joint form-up", waiting, false},
       {"waited, then silent", waited, true},
       {"fresh, holding its drones (a form-up dropped)", holding, false},

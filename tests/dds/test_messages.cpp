@@ -405,6 +405,7 @@ TEST_CASE("dds messages: a follower daemon's state, and back into A's sample") {
   f.drone[1].dz = 0.1;
   f.drone[1].slot = core::Slot{-2, 0.5, 0, 0};
   f.drone[1].active = true;
+  f.drone[0].airborne = true;  // retired, landing: not active, still in the air
   f.switch_ack = 4;
   f.formup_wait = true;
   f.formup_left_s = 2.5;
@@ -425,6 +426,8 @@ TEST_CASE("dds messages: a follower daemon's state, and back into A's sample") {
   CHECK(r->drone[1].slot.ly == 0.5);
   CHECK(r->drone[1].active);
   CHECK_FALSE(r->drone[0].active);
+  CHECK(r->drone[0].airborne);
+  CHECK_FALSE(r->drone[1].airborne);
   CHECK(r->switch_ack == 4);
   CHECK(r->formup_wait);
   CHECK(m.formup_wait);

@@ -74,6 +74,31 @@ struct FakeDrone {
   }
 };
 
+// `n` fake drones on <net>.11, .12, ... named uav1, uav2, ... (their addresses for FleetIo).
+struct DroneSet {
+  std::vector<std::unique_ptr<FakeDrone>> drones;
+  std::vector<tello::DroneAddress> addresses;
+  DroneSet(const std::string& net, int n) {
+    for (int i = 0; i < n; ++i) {
+      const std::string ip = net + "." + std::to_string(11 + i);
+      drones.push_back(std::make_unique<FakeDrone>(ip));
+      addresses.push_back({"uav" + std::to_string(i + 1), ip, ""});
+    }
+  }
+  // Every drone answers the SDK handshake; true once every link is ok.
+  bool handshake(const tello::FleetIo& fleet) {
+    for (auto& d : drones) {
+      if (!d->expect("command")) return false;
+      d->reply("ok");
+    }
+    return wait_for([&] {
+      for (std::size_t i = 0; i < drones.size(); ++i)
+        if (fleet.telemetry(i).link != tello::LinkState::ok) return false;
+      return true;
+    });
+  }
+};
+
 tello::FleetOptions test_config() {
   return test::fleet_test_config("127.0.0.1");
 }
@@ -222,24 +247,11 @@ TEST_CASE("fleet_io: bad input is refused with clear errors") {
 // one, the two counts would be equal. Own addresses: FleetIo on 127.0.45.1, drones .11-.18.
 TEST_CASE("fleet_io: one wake-up sends every drone's rc in one sendmmsg") {
   constexpr int kDrones = 8;
-  std::vector<std::unique_ptr<FakeDrone>> drones;
-  std::vector<tello::DroneAddress> addresses;
-  for (int i = 0; i < kDrones; ++i) {
-    const std::string ip = "127.0.45." + std::to_string(11 + i);
-    drones.push_back(std::make_unique<FakeDrone>(ip));
-    addresses.push_back({"uav" + std::to_string(i + 1), ip, ""});
-  }
-  tello::FleetIo fleet(addresses, test::fleet_test_config("127.0.45.1"));
+  DroneSet set("127.0.45", kDrones);
+  auto& drones = set.drones;
+  tello::FleetIo fleet(set.addresses, test::fleet_test_config("127.0.45.1"));
   fleet.start();
-  for (auto& d : drones) {
-    REQUIRE(d->expect("command"));
-    d->reply("ok");
-  }
-  REQUIRE(wait_for([&] {
-    for (int i = 0; i < kDrones; ++i)
-      if (fleet.telemetry(static_cast<std::size_t>(i)).link != tello::LinkState::ok) return false;
-    return true;
-  }));
+  REQUIRE(set.handshake(fleet));
   const tello::Counters before = fleet.counters();
   for (int round = 1; round <= 20; ++round) {  // the loop's ticks: every mailbox, then one wake
     for (int i = 0; i < kDrones; ++i)
@@ -264,24 +276,11 @@ TEST_CASE("fleet_io: rc_ready sends the drones below it now and the rest at noti
   // mailboxes below upto are read, and the tick is told sent (rc_sent_tick_ns, hook) only after
   // notify().
   constexpr int kDrones = 8;
-  std::vector<std::unique_ptr<FakeDrone>> drones;
-  std::vector<tello::DroneAddress> addresses;
-  for (int i = 0; i < kDrones; ++i) {
-    const std::string ip = "127.0.47." + std::to_string(11 + i);
-    drones.push_back(std::make_unique<FakeDrone>(ip));
-    addresses.push_back({"uav" + std::to_string(i + 1), ip, ""});
-  }
-  tello::FleetIo fleet(addresses, test::fleet_test_config("127.0.47.1"));
+  DroneSet set("127.0.47", kDrones);
+  auto& drones = set.drones;
+  tello::FleetIo fleet(set.addresses, test::fleet_test_config("127.0.47.1"));
   fleet.start();
-  for (auto& d : drones) {
-    REQUIRE(d->expect("command"));
-    d->reply("ok");
-  }
-  REQUIRE(wait_for([&] {
-    for (int i = 0; i < kDrones; ++i)
-      if (fleet.telemetry(static_cast<std::size_t>(i)).link != tello::LinkState::ok) return false;
-    return true;
-  }));
+  REQUIRE(set.handshake(fleet));
   struct Hook final : tello::RcSentHook {
     std::atomic<int> n{0};
     void rc_sent() noexcept override { n.fetch_add(1); }

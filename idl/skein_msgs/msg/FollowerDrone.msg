@@ -5,3 +5,4 @@ float64 ly
 float64 dz
 Slot slot                         # commanded
 bool active                       # airborne, tracked, not retired
+bool airborne                     # in the air, retired or not

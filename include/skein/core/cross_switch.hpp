@@ -65,6 +65,7 @@ struct FollowerDrone {
   double lx = 0, ly = 0, dz = 0;  // measured, leader frame (eq. 2), m
   Slot slot;                      // commanded, leader frame
   bool active = false;            // airborne, tracked, not retired
+  bool airborne = false;          // in the air, retired or not (a retired one lands where it is)
 };
 
 /// A follower daemon's state (B -> A). Trivially copyable.

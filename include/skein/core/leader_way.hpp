@@ -12,7 +12,8 @@
 // segment a -> b to each point), under min_separation_m -> not clear, the closest one named.
 // Which drones count:
 //  - every active drone (FollowerDrone::active) of every follower daemon heard at least once,
-//    fresh or not;
+//    fresh or not, and every one still in the air though not active (airborne: a retired drone,
+//    a takeoff that timed out, lands where it is; an untracked one, where it was last measured);
 //  - except those of a fresh daemon that waits for the joint form-up (formup_wait) or holds its
 //    drones where they are (formup_held: a form-up dropped): it holds them in A's leader frame
 //    (FormationSwitch formup_held), they move with the leader;
