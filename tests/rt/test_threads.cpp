@@ -24,6 +24,9 @@ TEST_CASE("added_threads: the ids after that were not before - in order") {
 }
 
 TEST_CASE("thread_ids and thread_name: a thread started between two listings is the added one") {
+  // A runtime may start a thread of its own at the process's first thread (TSan's background
+  // thread, seen in CI's tsan stage): one thread started and joined first, so it is in `before`.
+  std::thread([] {}).join();
   const std::vector<long> before = thread_ids();
   REQUIRE(std::is_sorted(before.begin(), before.end()));
   REQUIRE(std::find(before.begin(), before.end(), this_thread_id()) != before.end());
