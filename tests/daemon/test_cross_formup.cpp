@@ -226,6 +226,32 @@ TEST_CASE("cross formup: B not told (A plans alone, no mark) forms up on its own
   for (std::size_t i = 1; i < 3; ++i) CHECK((p[i] - lab.world(s[i])).norm() < 0.1);
 }
 
+// A's fleet ticked (up to 40 s) until the joint form-up across 2 daemons is flown: whether it was
+// (its event, then the switch idle), the leader's greatest x, y distance from `takeoff` from
+// A's `forming` on, and the ticks since then that A was not `forming`.
+struct JointWait {
+  bool across = false, flown = false;
+  double worst = 0;
+  int not_forming = 0;
+};
+JointWait until_joint_flown(Lab& lab, const Vec3& takeoff) {
+  JointWait w;
+  bool formed = false;
+  for (int k = 0; k < static_cast<int>(40.0 / FakeLab::kDt) && !w.flown; ++k) {
+    lab.tick();
+    for (const auto& e : events(lab.a, "formup"))
+      w.across = w.across || e.find("across 2 daemons") != std::string::npos;
+    const FleetState st = lab.a.step().supervisor().state();
+    formed = formed || st == FleetState::forming;
+    if (!formed) continue;
+    const Vec3 L = lab.a.drone(0).p;
+    w.worst = std::max(w.worst, std::hypot(L.x() - takeoff.x(), L.y() - takeoff.y()));
+    if (st != FleetState::forming) ++w.not_forming;
+    w.flown = w.across && lab.a.step().switch_phase() == Phase::idle;
+  }
+  return w;
+}
+
 // Issue 15's two-daemon flight: A's leader took off 1.5 m from its trajectory's start and flew
 // there at A's `forming` while A's held followers moved with it (leader frame) and B's drones
 // still climbed where they stood: the joint plan started too tight (no conflict-free schedule)
@@ -236,23 +262,11 @@ TEST_CASE("cross formup: A's leader waits where it took off until the joint form
   lab.a.drone(0).p = Vec3(0, 1.5, 0);  // 1.5 m from the hover point (0, 0, 1), as in the sim lab
   lab.run(0.3);
   REQUIRE(lab.a.request(OpKind::start, "tri", "hover").accepted);
-  bool formed = false, across = false, flown = false;
-  double worst = 0;  // the leader's greatest x, y distance from its takeoff point while pending
-  for (int k = 0; k < static_cast<int>(40.0 / FakeLab::kDt) && !flown; ++k) {
-    lab.tick();
-    for (const auto& e : events(lab.a, "formup"))
-      across = across || e.find("across 2 daemons") != std::string::npos;
-    const FleetState st = lab.a.step().supervisor().state();
-    formed = formed || st == FleetState::forming;
-    if (!formed) continue;
-    const Vec3 L = lab.a.drone(0).p;
-    worst = std::max(worst, std::hypot(L.x(), L.y() - 1.5));
-    CHECK(st == FleetState::forming);  // the trajectory clock stays 0 meanwhile
-    flown = across && lab.a.step().switch_phase() == Phase::idle;
-  }
-  REQUIRE(across);
-  REQUIRE(flown);
-  CHECK(worst < 0.1);
+  const JointWait w = until_joint_flown(lab, Vec3(0, 1.5, 0));
+  CHECK(w.not_forming == 0);  // the trajectory clock stays 0 meanwhile
+  REQUIRE(w.across);
+  REQUIRE(w.flown);
+  CHECK(w.worst < 0.1);
   // Flown: the leader goes on to its start (forming once more), then flies; the followers in
   // their slots around it.
   lab.run(12.0);
@@ -379,21 +393,10 @@ TEST_CASE("cross formup: an external-reference leader waits at its takeoff point
   const double grace = safety.leader_land_timeout_s - safety.leader_hold_timeout_s;
   lab.run(0.3);
   REQUIRE(lab.a.request(OpKind::start, "tri", "external").accepted);
-  bool formed = false, across = false, flown = false;
-  double worst = 0;  // the leader's greatest x, y distance from its takeoff point while pending
-  for (int k = 0; k < static_cast<int>(40.0 / FakeLab::kDt) && !flown; ++k) {
-    lab.tick();
-    for (const auto& e : events(lab.a, "formup"))
-      across = across || e.find("across 2 daemons") != std::string::npos;
-    formed = formed || lab.a.step().supervisor().state() == FleetState::forming;
-    if (!formed) continue;
-    const Vec3 L = lab.a.drone(0).p;
-    worst = std::max(worst, std::hypot(L.x(), L.y()));
-    flown = across && lab.a.step().switch_phase() == Phase::idle;
-  }
-  REQUIRE(across);
-  REQUIRE(flown);
-  CHECK(worst < 0.1);
+  const JointWait w = until_joint_flown(lab, Vec3(0, 0, 0));
+  REQUIRE(w.across);
+  REQUIRE(w.flown);
+  CHECK(w.worst < 0.1);
   lab.run(20.0);  // then it flies to the reference, the followers in their slots around it
   REQUIRE(lab.a.step().supervisor().state() == FleetState::flying);
   CHECK(lab.a.drone(0).p.x() == Approx(1.5).margin(0.1));
